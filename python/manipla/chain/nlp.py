@@ -1,0 +1,144 @@
+"""The seed's Ritz transcription (eq. 17–18) as one IPOPT problem.
+
+Unknowns: the (N+3) × n B-spline control points C, bounded by the joint
+limits (a B-spline stays in the convex hull of its control points, so the
+whole path then respects them). Constraints: the end conditions, closure at
+the interior knots, and the soft-minimum clearance ≥ margin at collocation
+points. Objective: Gauss quadrature of the tracking error eᵀWe on every
+interval plus a small ∫‖q''‖² term. Per-point CasADi Functions are mapped
+over the points, so building the problem is cheap; everything that changes
+between calls (ends, desired path, weights, margin) is a parameter or a
+bound, so one solver object serves every plan of the same shape.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .bspline import basis_matrix
+from .mechanism import Mechanism
+import os
+JIT = {}
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """The shape of the problem: what fixes the solver's structure."""
+
+    intervals: int = 25
+    quadrature: int = 3
+    clearance_points: tuple[float, ...] = ()
+    smoothness_weight: float = 1e-4
+    max_iter: int = 500
+    tol: float = 1e-9
+
+
+@dataclass
+class NLPSolution:
+    control_points: np.ndarray
+    objective: float
+    iterations: int
+    status: str
+    success: bool
+    cpu_time: float
+
+
+def _sparse(matrix: np.ndarray) -> ca.DM:
+    """A constant matrix without its structural zeros (keeps Jacobians sparse)."""
+    return ca.sparsify(ca.DM(matrix))
+
+
+def gauss_points(intervals: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights of every interval of [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    starts = np.arange(intervals) / intervals
+    s = (starts[:, None] + (x[None, :] + 1) / (2 * intervals)).ravel()
+    return s, np.tile(w / (2 * intervals), intervals)
+
+
+def clearance_grid(intervals: int, per_interval: int) -> np.ndarray:
+    """Knots plus per_interval − 1 evenly spaced points inside each interval."""
+    return np.linspace(0.0, 1.0, intervals * per_interval + 1)
+
+
+class RitzNLP:
+    """One IPOPT solver for a mechanism and a transcription.
+
+    The joint values at every evaluation point are unknowns of their own,
+    tied to the control points by linear equations (q_i = B_i C). Each
+    nonlinear function then touches one point's n joints, so the Hessian of
+    the Lagrangian is block-diagonal plus nothing, and IPOPT's iterations
+    stay cheap.
+    """
+
+    def __init__(self, mechanism: Mechanism, shape: Transcription):
+        started = time.perf_counter()
+        self.mechanism, self.shape = mechanism, shape
+        N, n = shape.intervals, mechanism.nq
+        self.quad_s, self.quad_w = gauss_points(N, shape.quadrature)
+        knots = np.linspace(0, 1, N + 1)
+        extra = np.setdiff1d(np.asarray(shape.clearance_points, dtype=float), knots)
+        # Evaluation points: quadrature nodes, knots, extra clearance points.
+        self.points = np.concatenate([self.quad_s, knots, extra])
+        G, K = self.quad_s.size, knots.size
+        P = self.points.size
+        n_obst = len(mechanism.obstacles)
+
+        c = ca.MX.sym("c", (N + 3) * n)
+        qp = ca.MX.sym("q", n, P)
+        C = ca.reshape(c, N + 3, n)
+        p_Rd, p_pd, p_W = ca.MX.sym("Rd", 3, 3 * G), ca.MX.sym("pd", 3, G), ca.MX.sym("W", 6)
+        track = mechanism.tracking_fn.map(G)(qp[:, :G], p_Rd, p_pd, ca.repmat(p_W, 1, G))
+        f = ca.mtimes(track, ca.DM(self.quad_w))
+        s2, w2 = gauss_points(N, 2)
+        B2 = basis_matrix(s2, N, 2)
+        Hs = B2.T @ (w2[:, None] * B2)
+        f += shape.smoothness_weight * ca.sum1(ca.sum2(C * ca.mtimes(_sparse(Hs), C)))
+
+        link = ca.vec(qp.T - ca.mtimes(_sparse(basis_matrix(self.points, N)), C))
+        ends = ca.vec(ca.mtimes(_sparse(basis_matrix(np.array([0.0, 1.0]), N)), C).T)
+        closure = ca.vec(mechanism.closure_fn.map(K - 2)(qp[:, G + 1:G + K - 1]))
+        g = [link, ends, closure]
+        self.n_link = link.shape[0]
+        self.n_eq = sum(gi.shape[0] for gi in g)
+        if n_obst:
+            g.append(ca.vec(mechanism.soft_clearance_fn.map(P)(qp)))
+        self.n_ineq = P * n_obst
+        self.n_c = (N + 3) * n
+        p = ca.vertcat(ca.vec(p_Rd), ca.vec(p_pd), p_W)
+        x = ca.vertcat(c, ca.vec(qp))
+        options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                   "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
+                   "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive",
+                   **JIT}
+        self.solver = ca.nlpsol("ritz", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}, options)
+        self.setup_time = time.perf_counter() - started
+
+    def solve(self, C0: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray,
+              desired: list[np.ndarray], W: np.ndarray, margin: float) -> NLPSolution:
+        """desired: 4×4 object poses at the quadrature points (self.quad_s)."""
+        m, N = self.mechanism, self.shape.intervals
+        Rd = np.hstack([T[:3, :3] for T in desired])
+        pd = np.stack([T[:3, 3] for T in desired], axis=1)
+        p = np.concatenate([Rd.ravel(order="F"), pd.ravel(order="F"), W])
+        lbg = np.concatenate([np.zeros(self.n_link), q_start, q_goal,
+                              np.zeros(self.n_eq - self.n_link - 2 * m.nq),
+                              np.full(self.n_ineq, margin)])
+        ubg = np.concatenate([lbg[:self.n_eq], np.full(self.n_ineq, np.inf)])
+        P = self.points.size
+        lbx = np.concatenate([np.tile(m.lower, (N + 3, 1)).ravel(order="F"), np.tile(m.lower, P)])
+        ubx = np.concatenate([np.tile(m.upper, (N + 3, 1)).ravel(order="F"), np.tile(m.upper, P)])
+        C0 = np.asarray(C0, dtype=float)
+        Q0 = basis_matrix(self.points, N) @ C0
+        x0 = np.clip(np.concatenate([C0.ravel(order="F"), Q0.ravel()]), lbx, ubx)
+        started = time.process_time()
+        out = self.solver(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+        cpu = time.process_time() - started
+        stats = self.solver.stats()
+        C = np.asarray(out["x"])[:self.n_c].reshape(N + 3, m.nq, order="F")
+        return NLPSolution(C, float(out["f"]), int(stats["iter_count"]), stats["return_status"],
+                           bool(stats["success"]), cpu)

@@ -1,0 +1,215 @@
+"""plan_closed_chain: initial path, Ritz NLP, dense check, refinement.
+
+The executed path is the spline projected onto the closure manifold at
+every evaluation (a minimum-norm Newton step, converged to 1e-13), so
+closure holds everywhere by construction; the size of that correction is
+reported. Clearance is enforced at collocation points and then checked on
+the executed path at dense samples; where the check fails, collocation
+points are added there and the problem is solved again.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import bspline
+from .initial import initial_path, min_clearance
+from .mechanism import Mechanism
+from .nlp import RitzNLP, Transcription
+from ..robots.transforms import interpolate_pose
+
+CLOSURE_TOLERANCE = 1e-6  # start/goal residual accepted (then projected exactly)
+
+
+@dataclass
+class ClosedChainProblem:
+    """What to plan: mechanism, closed start and goal, desired object path."""
+
+    mechanism: Mechanism
+    q_start: np.ndarray
+    q_goal: np.ndarray
+    desired: Callable[[float], np.ndarray] | None = None  # s ↦ 4×4 object pose
+    weights: np.ndarray = field(default_factory=lambda: np.array([1, 1, 1, 0.25, 0.25, 0.25]))
+
+    def desired_pose(self, s: float) -> np.ndarray:
+        if self.desired is not None:
+            return self.desired(s)
+        m = self.mechanism
+        return interpolate_pose(m.object_pose(self.q_start), m.object_pose(self.q_goal), s)
+
+
+@dataclass
+class ClosedChainPath:
+    """The planned path: spline q(s), executed as its projection onto h = 0."""
+
+    mechanism: Mechanism
+    spline: bspline.CubicBSpline
+
+    def __call__(self, s) -> np.ndarray:
+        Q, _ = self.mechanism.project(self.spline(np.atleast_1d(s)))
+        return Q
+
+
+@dataclass
+class PlanStats:
+    setup_time: float = 0.0
+    cpu_time: float = 0.0
+    initial_path_time: float = 0.0
+    iterations: int = 0
+    ipopt_status: str = ""
+    objective: float = float("nan")
+    refinements: int = 0
+    knot_residual: float = float("nan")
+    spline_residual: float = float("nan")
+    dense_residual: float = float("nan")
+    max_correction: float = float("nan")
+    min_clearance: float = float("nan")
+    detour: list | None = None
+
+
+@dataclass
+class Violation:
+    s: float
+    kind: str  # "collision", "joint_limit", "closure"
+    value: float
+
+
+@dataclass
+class ClosedChainResult:
+    status: str
+    reason: str
+    path: ClosedChainPath | None
+    s: np.ndarray
+    Q: np.ndarray
+    stats: PlanStats
+    violations: list[Violation] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def to_dict(self) -> dict:
+        return {"status": self.status, "reason": self.reason,
+                "stats": {k: v for k, v in vars(self.stats).items()},
+                "violations": [vars(v) for v in self.violations[:20]],
+                "n_violations": len(self.violations),
+                "control_points": None if self.path is None else self.path.spline.control_points.tolist()}
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    intervals: int = 25
+    quadrature: int = 3
+    margin: float = 0.005
+    smoothness_weight: float = 1e-4
+    dense_per_interval: int = 40
+    max_refinements: int = 3
+    max_iter: int = 500
+
+
+def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = PlannerOptions()) -> ClosedChainResult:
+    """Plan a closed-chain path; never raises for an infeasible problem."""
+    started = time.process_time()
+    m, stats = problem.mechanism, PlanStats()
+    empty = np.zeros((0, m.nq))
+    checked = [_check_end(m, problem.q_start, "start"), _check_end(m, problem.q_goal, "goal")]
+    for status, reason, _ in checked:
+        if status:
+            return ClosedChainResult(status, reason, None, np.zeros(0), empty, stats)
+    q_start, q_goal = checked[0][2], checked[1][2]
+    W = np.asarray(problem.weights, dtype=float)
+
+    t0 = time.process_time()
+    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin)
+    stats.initial_path_time = time.process_time() - t0
+    stats.detour = None if init.detour is None else [init.detour[0].tolist(), float(init.detour[1])]
+    C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
+    if not init.admissible:
+        path = ClosedChainPath(m, bspline.CubicBSpline(C))
+        s, Q, violations = _dense_check(m, path, options, stats)
+        stats.cpu_time = time.process_time() - started
+        return ClosedChainResult("no_initial_path",
+                                 f"no collision-free initial path found (best clearance "
+                                 f"{init.min_clearance:.4f} m, detours along the world axes tried)",
+                                 path, s, Q, stats, violations)
+
+    extra: tuple[float, ...] = ()
+    end_clear = min_clearance(m, np.vstack([q_start, q_goal])).min()
+    margin = min(options.margin, end_clear)
+    while True:
+        shape = Transcription(options.intervals, options.quadrature, extra,
+                              options.smoothness_weight, options.max_iter)
+        nlp = _solver(m, shape, stats)
+        desired = [problem.desired_pose(si) for si in nlp.quad_s]
+        sol = nlp.solve(C, q_start, q_goal, desired, W, margin)
+        stats.iterations += sol.iterations
+        stats.ipopt_status, stats.objective = sol.status, sol.objective
+        C = sol.control_points
+        path = ClosedChainPath(m, bspline.CubicBSpline(C))
+        s, Q, violations = _dense_check(m, path, options, stats)
+        collisions = [v.s for v in violations if v.kind == "collision"]
+        if not sol.success or not collisions or stats.refinements >= options.max_refinements:
+            break
+        stats.refinements += 1
+        step = 0.5 / (options.intervals * options.dense_per_interval)
+        extra = tuple(np.unique(np.round(np.concatenate(
+            [extra, *[np.array([c - step, c, c + step]) for c in collisions]]).clip(0, 1), 9)))
+    stats.cpu_time = time.process_time() - started
+    if not sol.success:
+        return ClosedChainResult("solver_failed", f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations)
+    if violations:
+        kinds = sorted({v.kind for v in violations})
+        return ClosedChainResult("path_invalid", f"executed path violates: {', '.join(kinds)} "
+                                 f"at {len(violations)} of {s.size} samples", path, s, Q, stats, violations)
+    return ClosedChainResult("success", "", path, s, Q, stats)
+
+
+def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:
+    """One solver per (mechanism, shape), built once and reused."""
+    cache = m.solver_cache
+    if shape not in cache:
+        cache[shape] = RitzNLP(m, shape)
+        stats.setup_time += cache[shape].setup_time
+    return cache[shape]
+
+
+def _check_end(m: Mechanism, q, which: str):
+    """(status, reason, projected q) — status empty when the end is usable."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (m.nq,) or not np.all(np.isfinite(q)):
+        return f"invalid_{which}", f"{which} must be {m.nq} finite joint values, got shape {q.shape}", q
+    residual = float(np.linalg.norm(m.closure(q)))
+    if residual > CLOSURE_TOLERANCE:
+        return f"invalid_{which}", f"{which} does not close the chain (residual {residual:.2e})", q
+    q = m.project(q[None, :])[0][0]
+    outside = np.flatnonzero((q < m.lower - 1e-9) | (q > m.upper + 1e-9))
+    if outside.size:
+        return f"invalid_{which}", f"{which} violates the limits of joints {outside.tolist()}", q
+    clear = float(min_clearance(m, q[None, :])[0])
+    if clear < 0:
+        return f"invalid_{which}", f"{which} is in collision (clearance {clear:.4f} m)", q
+    return "", "", q
+
+
+def _dense_check(m: Mechanism, path: ClosedChainPath, options: PlannerOptions, stats: PlanStats):
+    """Evaluate the executed path densely; fill stats; list violations."""
+    N = path.spline.n_intervals
+    s = np.linspace(0.0, 1.0, N * options.dense_per_interval + 1)
+    raw = path.spline(s)
+    Q, residual = m.project(raw)
+    knots = path.spline(path.spline.knots)
+    stats.knot_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(knots.shape[0])(knots.T)), axis=0).max())
+    stats.spline_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(s.size)(raw.T)), axis=0).max())
+    stats.dense_residual = float(residual.max())
+    stats.max_correction = float(np.abs(Q - raw).max())
+    clear = min_clearance(m, Q)
+    stats.min_clearance = float(clear.min())
+    violations = [Violation(float(si), "collision", float(c)) for si, c in zip(s, clear) if c < 0]
+    over = np.maximum(Q - m.upper, m.lower - Q).max(axis=1)
+    violations += [Violation(float(si), "joint_limit", float(o)) for si, o in zip(s, over) if o > 1e-9]
+    violations += [Violation(float(si), "closure", float(r)) for si, r in zip(s, residual) if r > 1e-9]
+    return s, Q, violations

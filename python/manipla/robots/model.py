@@ -1,0 +1,150 @@
+"""A serial robot read from MJCF or URDF through Pinocchio.
+
+Pinocchio gives forward kinematics and frame Jacobians; this class adds what
+the file formats leave out or scatter: the tool frame, joint velocity and
+acceleration limits (MJCF ``<custom><numeric name="velocity_limit">``) and
+the capsules of the collision model.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import RobotModelError
+
+MODELS_DIR = Path(__file__).parent / "models"
+SUPPORTED_JOINTS = {
+    "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
+    "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
+}
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule fixed in one body: segment a→b (body frame), radius."""
+
+    body: str
+    a: np.ndarray
+    b: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+class RobotModel:
+    """One arm: Pinocchio model, tool frame, limits, collision capsules."""
+
+    def __init__(self, model: pin.Model, tool_frame: str, limits: JointLimits,
+                 capsules: list[Capsule], name: str):
+        for joint in model.joints[1:]:
+            if joint.shortname() not in SUPPORTED_JOINTS:
+                raise RobotModelError(
+                    f"{name}: joint type {joint.shortname()} is not supported "
+                    f"(revolute and prismatic joints only)")
+        if not model.existFrame(tool_frame):
+            raise RobotModelError(f"{name}: no frame named {tool_frame!r}")
+        self.model = model
+        self.data = model.createData()
+        self.tool_frame = tool_frame
+        self.tool_id = model.getFrameId(tool_frame)
+        self.limits = limits
+        self.capsules = capsules
+        self.name = name
+
+    @classmethod
+    def from_file(cls, path: str | Path, tool_frame: str = "tool") -> RobotModel:
+        """Load an MJCF (.xml) or URDF (.urdf) robot."""
+        path = Path(path)
+        if not path.is_file():
+            raise RobotModelError(f"robot file not found: {path}")
+        try:
+            if path.suffix == ".urdf":
+                model = pin.buildModelFromUrdf(str(path))
+            else:
+                model = pin.buildModelFromMJCF(str(path))
+        except Exception as exc:  # Pinocchio raises bare RuntimeErrors
+            raise RobotModelError(f"{path.name}: cannot be parsed: {exc}") from exc
+        velocity, acceleration, capsules = _read_extras(path, model.nq)
+        limits = JointLimits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(),
+                             velocity, acceleration)
+        return cls(model, tool_frame, limits, capsules, path.stem)
+
+    @classmethod
+    def shipped(cls, name: str) -> RobotModel:
+        """A robot shipped with manipla, e.g. ``irp6_5dof`` or ``irp6_6dof``."""
+        path = MODELS_DIR / f"{name}.xml"
+        if not path.is_file():
+            known = sorted(p.stem for p in MODELS_DIR.glob("*.xml"))
+            raise RobotModelError(f"no shipped robot {name!r}; known: {', '.join(known)}")
+        return cls.from_file(path)
+
+    def frame_id(self, name: str) -> int:
+        """Id of a frame by name, preferring the body frame when a joint shares it."""
+        if self.model.existFrame(name, pin.FrameType.BODY):
+            return self.model.getFrameId(name, pin.FrameType.BODY)
+        if not self.model.existFrame(name):
+            raise RobotModelError(f"{self.name}: no frame named {name!r}")
+        return self.model.getFrameId(name)
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self.model.names[1:])
+
+    def tool_pose(self, q: np.ndarray) -> np.ndarray:
+        """4×4 pose of the tool frame in the robot's base frame."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return self.data.oMf[self.tool_id].homogeneous.copy()
+
+    def tool_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """6×nq Jacobian of the tool: [linear; angular] in base-frame axes."""
+        return pin.computeFrameJacobian(self.model, self.data, np.asarray(q, dtype=float),
+                                        self.tool_id, pin.LOCAL_WORLD_ALIGNED).copy()
+
+    def body_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """4×4 pose of every body that carries a capsule."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return {c.body: self.data.oMf[self.frame_id(c.body)].homogeneous.copy()
+                for c in self.capsules}
+
+    def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
+        q = np.asarray(q)
+        return bool(np.all(q >= self.limits.lower - tol) and np.all(q <= self.limits.upper + tol))
+
+
+def _read_extras(path: Path, nq: int):
+    """Velocity/acceleration limits and capsules, read from the MJCF itself."""
+    velocity = np.full(nq, np.inf)
+    acceleration = np.full(nq, np.inf)
+    capsules: list[Capsule] = []
+    if path.suffix == ".urdf":
+        return velocity, acceleration, capsules
+    root = ET.parse(path).getroot()
+    for numeric in root.iter("numeric"):
+        data = np.array([float(x) for x in numeric.get("data", "").split()])
+        if numeric.get("name") in ("velocity_limit", "acceleration_limit"):
+            if data.shape != (nq,):
+                raise RobotModelError(
+                    f"{path.name}: {numeric.get('name')} has {data.size} values, expected {nq}")
+            (velocity if numeric.get("name") == "velocity_limit" else acceleration)[:] = data
+    for body in root.iter("body"):
+        for geom in body.findall("geom"):
+            if geom.get("type") == "capsule" and geom.get("fromto"):
+                ft = np.array([float(x) for x in geom.get("fromto").split()])
+                capsules.append(Capsule(body.get("name"), ft[:3], ft[3:],
+                                        float(geom.get("size").split()[0])))
+    return velocity, acceleration, capsules
