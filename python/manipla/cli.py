@@ -162,6 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cache", default=None, help="table folder (default: $MANIPLA_CACHE or the user cache)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_tables)
+
+    chain = sub.add_parser("chain", help="closed-chain path planning (two arms, one object)")
+    chsub = chain.add_subparsers(dest="chain_command", required=True)
+    from manipla.chain.command import add_parser as add_chain_plan
+
+    add_chain_plan(chsub)
     return parser
 
 

@@ -1,0 +1,74 @@
+"""`manipla chain plan SCENE`: plan, check, time-scale, report, draw."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+
+import numpy as np
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plan", help="plan a closed-chain path for a scene file (YAML/JSON)")
+    p.add_argument("scene", help="scene file, e.g. examples/chain/beam_over_box.yaml")
+    p.add_argument("--intervals", type=int, default=None, help="B-spline intervals N (default: the scene's, else 25)")
+    p.add_argument("--margin", type=float, default=None, help="clearance margin in metres (default 0.005)")
+    p.add_argument("--plot", metavar="FILE", help="write a picture of the plan (PNG or SVG)")
+    p.add_argument("--trajectory", metavar="FILE", help="time-scale the path and write q(t) samples as JSON")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=cmd_plan)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    # Imported here so that `manipla cube …` does not load CasADi and Pinocchio.
+    from .checker import PathChecker
+    from .metrics import path_metrics
+    from .planner import plan_closed_chain
+    from .scene import load_scene
+
+    problem, options, data = load_scene(args.scene)
+    if args.intervals is not None:
+        if not 2 <= args.intervals <= 400:
+            raise ValueError(f"--intervals must be between 2 and 400, got {args.intervals}")
+        options = replace(options, intervals=args.intervals)
+    if args.margin is not None:
+        if not np.isfinite(args.margin) or args.margin < 0:
+            raise ValueError(f"--margin must be a non-negative number, got {args.margin}")
+        options = replace(options, margin=args.margin)
+    result = plan_closed_chain(problem, options)
+    out = {"scene": data.get("name", args.scene), **result.to_dict()}
+    lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
+             f"  IPOPT {result.stats.ipopt_status or '-'}, {result.stats.iterations} iterations, "
+             f"{result.stats.cpu_time:.3f} s CPU (+{result.stats.setup_time:.3f} s set-up)",
+             f"  closure residual: knots {result.stats.knot_residual:.1e}, spline between knots "
+             f"{result.stats.spline_residual:.1e}, executed {result.stats.dense_residual:.1e} "
+             f"(projection moved joints by ≤ {result.stats.max_correction:.1e} rad)",
+             f"  smallest clearance {result.stats.min_clearance * 1000:.1f} mm"]
+    if result.path is not None and result.success:
+        s = np.linspace(0.0, 1.0, 1000)
+        Q = result.path(s)
+        checker = PathChecker(problem.mechanism)
+        metrics = path_metrics(checker, Q, problem.desired_pose, problem.weights)
+        out["metrics"] = metrics
+        lines.append("  independent check (Pinocchio + coal, 1000 samples): "
+                     + ", ".join(f"{k} {v:.3g}" for k, v in metrics.items()))
+        if args.trajectory:
+            from .timing import time_scale
+
+            trajectory = time_scale(result.path)
+            t = np.linspace(0.0, trajectory.duration, 501)
+            Qt, V, A = trajectory.sample(t)
+            with open(args.trajectory, "w") as f:
+                json.dump({"duration": trajectory.duration, "t": t.tolist(), "q": Qt.tolist(),
+                           "qd": V.tolist(), "qdd": A.tolist(),
+                           "joints": [n for a in problem.mechanism.arms for n in a.robot.joint_names]}, f)
+            out["duration"] = trajectory.duration
+            lines.append(f"  time-scaled: {trajectory.duration:.2f} s under the joint limits → {args.trajectory}")
+    if args.plot and result.path is not None:
+        from .plot import plot_plan
+
+        plot_plan(problem, result, args.plot, title=f"{out['scene']}: {result.status}")
+        lines.append(f"  picture → {args.plot}")
+    print(json.dumps(out, indent=2) if args.json else "\n".join(lines))
+    return 0 if result.success else 1
