@@ -1,20 +1,23 @@
 """OMPL's constrained sampling-based planners on a manipla closed-chain problem.
 
 The baseline for the side-by-side benchmark: the closure h(q) = 0 of the
-mechanism becomes an OMPL constraint (CasADi's analytic Jacobian, since the
-numerical one costs nq extra evaluations per Newton step), the clearances of
-the sphere model become the state validity checker, and OMPL's projection
-or atlas state space keeps every state and every motion on the manifold.
-OMPL (BSD) is used through its PyPI Python bindings; nothing of its source is
-copied here.
+mechanism becomes an OMPL constraint with its analytic Jacobian (OMPL's
+numerical one would cost nq extra evaluations per Newton step), the
+clearances of the sphere model become the state validity checker, and OMPL's
+projected or atlas state space keeps every state and motion on the manifold.
+Tolerance 1e-4, delta 0.05 and lambda 2 are OMPL's defaults, as in its
+constrained planning demos. OMPL (BSD) is used through its PyPI bindings;
+nothing of its source is copied here.
 
     python benchmarks/ompl_closed_chain.py
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 
+import casadi as ca
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
@@ -25,57 +28,69 @@ METHODS = {
     "projected_bkpiece1": (ob.ProjectedStateSpace, og.BKPIECE1),
     "atlas_rrtconnect": (ob.AtlasStateSpace, og.RRTConnect),
 }
-TOLERANCE = 1e-4  # OMPL's default projection tolerance on ‖h‖
-DELTA = 0.05  # OMPL's default geodesic step
-LAMBDA = 2.0  # OMPL's default bound on geodesic length / distance
+TOLERANCE = 1e-4  # projection tolerance on ‖h‖
+DELTA = 0.05  # geodesic step
+LAMBDA = 2.0  # bound on geodesic length / distance
 RESOLUTION = 0.005  # validity-checking resolution, a fraction of the space extent
 
 
-class ClosureConstraint(ob.Constraint):
-    """The mechanism's closure h(q) = 0 with its analytic Jacobian.
+class Buffered:
+    """A function of q, evaluated by CasADi straight into numpy arrays.
 
-    OMPL asks for h and then J at the same point in every Newton step of its
-    projection, so the pair is computed once per point and kept.
+    OMPL calls back 10⁴–10⁵ times per query. An ordinary CasADi call converts
+    its argument and results every time (≈ 25 µs here); a FunctionBuffer
+    reads and writes fixed arrays (≈ 3 µs), so the Python callbacks stay a
+    small part of the cost.
     """
+
+    def __init__(self, nq: int, outputs):
+        q = ca.SX.sym("q", nq)
+        expressions = [ca.densify(e) for e in outputs(q)]
+        self.q = np.zeros(nq)
+        self.out = [np.zeros(e.numel()) for e in expressions]
+        self._buffer, self._evaluate = ca.Function("f", [q], expressions).buffer()
+        self._buffer.set_arg(0, memoryview(self.q))
+        for i, out in enumerate(self.out):
+            self._buffer.set_res(i, memoryview(out))
+
+    def __call__(self, q) -> list[np.ndarray]:
+        self.q[:] = q
+        self._evaluate()
+        return self.out
+
+
+class ClosureConstraint(ob.Constraint):
+    """The mechanism's closure h(q) = 0 (n_closure rows) in ℝ^nq."""
 
     def __init__(self, mechanism, tolerance: float = TOLERANCE):
         super().__init__(mechanism.nq, mechanism.n_closure, tolerance)
-        self._closure_jac = mechanism.closure_jac_fn
-        self._x = None
-        self._h = self._J = None
-
-    def _evaluate(self, x: np.ndarray) -> None:
-        if self._x is None or not np.array_equal(x, self._x):
-            h, J = self._closure_jac(x)
-            self._x, self._h, self._J = np.array(x), np.asarray(h).ravel(), np.asarray(J)
+        self._h = Buffered(mechanism.nq, lambda q: [mechanism.closure_fn(q)])
+        self._J = Buffered(mechanism.nq, lambda q: [mechanism.closure_jac_fn(q)[1]])
+        self._shape = (mechanism.n_closure, mechanism.nq)
 
     def function(self, x, out):
-        self._evaluate(x)
-        out[:] = self._h
+        out[:] = self._h(x)[0]
 
     def jacobian(self, x, out):
-        self._evaluate(x)
-        out[:, :] = self._J
-
-
-def state_values(state, n: int) -> np.ndarray:
-    """The joint vector of an OMPL state (the bindings index it, no buffer view)."""
-    return np.fromiter((state[i] for i in range(n)), float, n)
+        out[:, :] = self._J(x)[0].reshape(self._shape, order="F")  # CasADi is column-major
 
 
 def validity_checker(mechanism):
     """Valid iff within the joint limits and every sphere clears every obstacle.
 
-    The limits are checked too because a projection may leave the box that
-    the ambient space's bounds describe.
+    The limits are checked here too because a projection may leave the box
+    that the ambient space's bounds describe.
     """
-    clearances, lower, upper, n = mechanism.clearances_fn, mechanism.lower, mechanism.upper, mechanism.nq
+    n, lower, upper = mechanism.nq, mechanism.lower, mechanism.upper
+    min_clearance = Buffered(n, lambda q: [ca.mmin(mechanism.clearances_fn(q))])
+    q = np.zeros(n)
 
     def valid(state) -> bool:
-        q = state_values(state, n)
+        for i in range(n):  # the bindings index a state; there is no buffer view
+            q[i] = state[i]
         if np.any(q < lower) or np.any(q > upper):
             return False
-        return bool(np.asarray(clearances(q)).min() >= 0.0)
+        return bool(min_clearance(q)[0][0] >= 0.0)
 
     return valid
 
@@ -97,12 +112,15 @@ def make_state(space, q: np.ndarray):
     return state
 
 
-def setup(problem, method: str) -> tuple[og.SimpleSetup, ob.ConstrainedStateSpace]:
-    """SimpleSetup on the constrained space, with start, goal and planner set."""
+def simple_setup(problem, method: str) -> og.SimpleSetup:
+    """Constrained space, start, goal and planner, set up.
+
+    BKPIECE1 uses the default projection that the constrained space wraps
+    from ℝ^nq (OMPL's random linear projection), as the demos do.
+    """
     space_type, planner_type = METHODS[method]
     m = problem.mechanism
-    constraint = ClosureConstraint(m)
-    space = space_type(ambient_space(m), constraint)
+    space = space_type(ambient_space(m), ClosureConstraint(m))
     space.setDelta(DELTA)
     space.setLambda(LAMBDA)
     si = ob.ConstrainedSpaceInformation(space)
@@ -111,45 +129,84 @@ def setup(problem, method: str) -> tuple[og.SimpleSetup, ob.ConstrainedStateSpac
     ss.setStateValidityChecker(validity_checker(m))
     start, goal = make_state(space, problem.q_start), make_state(space, problem.q_goal)
     if isinstance(space, ob.AtlasStateSpace):
-        # As in OMPL's demos: charts at both ends, so the atlas grows from each.
+        # As in OMPL's demos: charts at both ends, so the atlas covers them.
         space.anchorChart(start)
         space.anchorChart(goal)
     ss.setStartAndGoalStates(start, goal)
     ss.setPlanner(planner_type(si))
     ss.setup()
-    return ss, space
+    return ss
 
 
 def path_matrix(path: og.PathGeometric, n: int) -> np.ndarray:
-    return np.array([state_values(s, n) for s in path.getStates()]).reshape(-1, n)
+    """Waypoints as rows, without the zero-length steps OMPL's interpolation leaves.
 
-
-def plan_ompl(problem, method: str, seed: int, time_limit: float = 10.0, simplify: bool = True) -> dict:
-    """Plan start → goal with one of METHODS; the path as OMPL would execute it.
-
-    cpu_time covers everything per query (building the spaces, setup, solve,
-    simplification, interpolation), so it compares with a planner that is
-    handed the problem cold. Q is the simplified path interpolated along the
-    constrained space's geodesics, consecutive states ≤ delta apart.
+    Interpolating on a constrained space repeats each vertex where two
+    geodesics meet; the repeat moves nothing, so it is dropped.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; one of {sorted(METHODS)}")
+    Q = np.array([[s[i] for i in range(n)] for s in path.getStates()]).reshape(-1, n)
+    keep = np.r_[True, np.any(Q[1:] != Q[:-1], axis=1)]
+    return Q[keep]
+
+
+def plan_here(problem, method: str, seed: int, time_limit: float, simplify: bool) -> dict:
+    """One query in this process; reproducible only if OMPL drew no random number yet."""
     ou.setLogLevel(ou.LOG_WARN)
-    ou.RNG.setSeed(seed)
+    ou.RNG.setSeed(seed + 1)  # OMPL rejects seed 0
+    if ou.RNG.getSeed() != seed + 1:
+        raise RuntimeError("OMPL's seed is already fixed in this process")
     n = problem.mechanism.nq
     t0 = time.process_time()
-    ss, _ = setup(problem, method)
+    ss = simple_setup(problem, method)
     status = ss.solve(time_limit)
     success = status == ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION
     Q = np.zeros((0, n))
     if success:
-        path = ss.getSolutionPath()
         if simplify:
-            og.PathSimplifier(ss.getSpaceInformation()).simplifyMax(path)
-        path.interpolate()
+            ss.simplifySolution()  # no duration: simplify until nothing improves
+        path = ss.getSolutionPath()
+        path.interpolate()  # geodesic states ≤ delta apart, as executed
         Q = path_matrix(path, n)
     cpu_time = time.process_time() - t0
     return {"success": bool(success), "Q": Q, "cpu_time": cpu_time, "status": status.asString()}
+
+
+def _child(conn, *args) -> None:
+    try:
+        conn.send(plan_here(*args))
+    except Exception as error:  # report, do not hang the parent
+        conn.send(error)
+
+
+def plan_ompl(problem, method: str, seed: int, time_limit: float = 10.0, simplify: bool = True) -> dict:
+    """Plan start → goal with one of METHODS in a fresh (forked) process.
+
+    OMPL's seed is process-wide and can be set only before its first random
+    number, so a fresh process per query is what makes (method, seed) give
+    the same path whatever ran before. cpu_time is the child's process time
+    for everything per query: spaces, setup, solve, simplification and
+    interpolation. Q holds the simplified path interpolated along the
+    constrained space's geodesics (consecutive states ≤ delta apart); it is
+    empty unless OMPL found an exact solution.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; one of {sorted(METHODS)}")
+    ctx = multiprocessing.get_context("fork")  # the child inherits problem, no pickling
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child, args=(send, problem, method, seed, time_limit, simplify))
+    child.start()
+    send.close()
+    try:
+        result = receive.recv()
+    except EOFError:
+        result = None
+    child.join()
+    if isinstance(result, Exception):
+        raise result
+    if result is None:
+        return {"success": False, "Q": np.zeros((0, problem.mechanism.nq)), "cpu_time": float("nan"),
+                "status": f"crashed (exit code {child.exitcode})"}
+    return result
 
 
 def main() -> None:
@@ -161,14 +218,11 @@ def main() -> None:
         for seed in range(3):
             r = plan_ompl(problem, method, seed)
             Q = r["Q"]
-            if len(Q):
-                residual = max(np.linalg.norm(m.closure(q)) for q in Q)
-                clearance = min(np.asarray(m.clearances_fn(q)).min() for q in Q)
-            else:
-                residual = clearance = float("nan")
-            print(f"{method:22s} seed {seed}  success {r['success']!s:5s}  "
-                  f"cpu {r['cpu_time']:6.2f} s  waypoints {len(Q):4d}  "
-                  f"max ‖h‖ {residual:.1e}  min clearance {clearance * 1000:6.2f} mm  ({r['status']})")
+            residual = max((np.linalg.norm(m.closure(q)) for q in Q), default=np.nan)
+            clearance = min((np.asarray(m.clearances_fn(q)).min() for q in Q), default=np.nan)
+            print(f"{method:21s} seed {seed}  success {r['success']!s:5s}  cpu {r['cpu_time']:5.2f} s  "
+                  f"waypoints {len(Q):4d}  max ‖h‖ {residual:.1e}  "
+                  f"min clearance {1000 * clearance:5.1f} mm  ({r['status']})")
 
 
 if __name__ == "__main__":

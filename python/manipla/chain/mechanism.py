@@ -18,7 +18,7 @@ from ..robots import casadi_fk
 from ..robots.model import RobotModel
 from ..robots.transforms import inverse
 
-SOFTMIN_SHARPNESS = 400.0  # 1/m; the soft minimum under-reports by ≤ ln(n)/400
+SOFTMIN_SHARPNESS = 1000.0  # 1/m; the soft minimum under-reports by ≤ ln(n)/1000 m
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ class Mechanism:
         local = ca.mtimes(ca.DM(obstacle.rotation.T),
                           centres - ca.repmat(ca.DM(obstacle.centre), 1, centres.shape[1]))
         u = ca.fabs(local) - ca.repmat(ca.DM(obstacle.half_extents), 1, centres.shape[1])
-        outside = ca.sqrt(ca.sum1(ca.fmax(u, 0) ** 2) + 1e-14)
+        outside = ca.sqrt(ca.sum1(ca.fmax(u, 0) ** 2) + 1e-18)  # ε keeps d√ finite inside
         inside = ca.fmin(ca.fmax(ca.fmax(u[0, :], u[1, :]), u[2, :]), 0)
         return (outside + inside).T - ca.DM(radii)
 

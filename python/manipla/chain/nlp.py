@@ -32,7 +32,7 @@ class Transcription:
     intervals: int = 25
     quadrature: int = 3
     clearance_points: tuple[float, ...] = ()
-    smoothness_weight: float = 1e-4
+    smoothness_weight: float = 6e-5
     max_iter: int = 500
     tol: float = 1e-9
 

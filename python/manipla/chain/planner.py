@@ -105,7 +105,7 @@ class PlannerOptions:
     intervals: int = 25
     quadrature: int = 3
     margin: float = 0.005
-    smoothness_weight: float = 1e-4
+    smoothness_weight: float = 6e-5
     dense_per_interval: int = 40
     max_refinements: int = 3
     max_iter: int = 500

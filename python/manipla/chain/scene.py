@@ -16,7 +16,7 @@ import pinocchio as pin
 import numpy as np
 import yaml
 
-from ..robots.errors import SceneError
+from ..robots.errors import RobotModelError, SceneError
 from ..robots.model import RobotModel
 from ..robots.transforms import pose, rpy_matrix
 from .initial import reach_poses
@@ -135,10 +135,11 @@ def scene_from_dict(data, base_dir: Path = Path(".")):
 
 def _arm(spec: dict, base_dir: Path) -> Arm:
     name = spec["robot"]
-    if name.endswith((".xml", ".urdf")):
-        robot = RobotModel.from_file(base_dir / name)
-    else:
-        robot = RobotModel.shipped(name)
+    try:
+        robot = (RobotModel.from_file(base_dir / name) if name.endswith((".xml", ".urdf"))
+                 else RobotModel.shipped(name))
+    except RobotModelError as exc:
+        raise SceneError(f"arm {spec.get('name', name)}: {exc}") from None
     spheres = _spheres(spec["spheres"]) if "spheres" in spec else capsule_spheres(robot)
     for body, _, _ in spheres:
         if body is None or not robot.model.existFrame(body, pin.FrameType.BODY):

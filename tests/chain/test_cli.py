@@ -1,0 +1,38 @@
+"""`manipla chain plan`: text, JSON, picture, trajectory, bad input."""
+
+import json
+
+from manipla.cli import main
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_plan_json_with_plot_and_trajectory(capsys, tmp_path, scene_file):
+    png, traj = tmp_path / "plan.png", tmp_path / "traj.json"
+    code, out, _ = run(capsys, "chain", "plan", scene_file("beam_over_box"), "--json",
+                       "--plot", png, "--trajectory", traj)
+    data = json.loads(out)
+    assert code == 0 and data["status"] == "success"
+    assert data["metrics"]["dense_residual"] < 1e-9 and data["metrics"]["dense_clearance"] >= 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    trajectory = json.loads(traj.read_text())
+    assert trajectory["duration"] > 0 and len(trajectory["q"][0]) == 10
+    assert trajectory["t"][-1] == trajectory["duration"]
+
+
+def test_plan_text(capsys, scene_file):
+    code, out, _ = run(capsys, "chain", "plan", scene_file("beam"), "--intervals", "12")
+    assert code == 0 and "beam: success" in out and "independent check" in out
+
+
+def test_bad_scene_and_bad_options(capsys, tmp_path, scene_file):
+    code, _, err = run(capsys, "chain", "plan", tmp_path / "missing.yaml")
+    assert code == 2 and "not found" in err
+    code, out, _ = run(capsys, "chain", "plan", scene_file("beam"), "--intervals", "1", "--json")
+    assert code == 2 and "--intervals" in json.loads(out)["error"]["message"]
+    code, _, err = run(capsys, "chain", "plan", scene_file("beam"), "--margin", "nan")
+    assert code == 2 and "--margin" in err

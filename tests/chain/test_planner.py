@@ -1,0 +1,119 @@
+"""Planning the shipped scenarios, and the documented failure statuses."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from manipla.chain import ClosedChainProblem, load_scene, plan_closed_chain
+from manipla.chain.checker import PathChecker
+from manipla.chain.timing import time_scale
+
+SCENARIOS = ["beam", "beam_over_box", "beam_6dof"]
+
+
+@pytest.fixture(scope="module", params=SCENARIOS)
+def planned(request, scene_file):
+    problem, options, _ = load_scene(scene_file(request.param))
+    return problem, plan_closed_chain(problem, options)
+
+
+def test_scenarios_plan_and_pass_the_independent_check(planned):
+    problem, result = planned
+    assert result.status == "success", result.reason
+    Q = result.path(np.linspace(0.0, 1.0, 1000))
+    report = PathChecker(problem.mechanism).check(Q, problem.q_start, problem.q_goal)
+    assert report.max_closure_residual <= 1e-9  # everywhere, not only at the knots
+    assert report.min_clearance >= 0.0
+    assert report.max_limit_violation == 0.0
+    assert report.start_error < 1e-9 and report.goal_error < 1e-9
+    assert result.stats.dense_residual <= 1e-12
+    assert result.stats.knot_residual <= 1e-8
+
+
+def test_spline_itself_is_not_closed_between_knots_but_the_executed_path_is(planned):
+    _, result = planned
+    assert result.stats.spline_residual > 1e-7  # why the projection exists
+    assert result.stats.max_correction < 1e-2   # and it stays a small correction
+
+
+def test_time_scaled_trajectory_respects_the_joint_limits(planned):
+    problem, result = planned
+    m = problem.mechanism
+    trajectory = time_scale(result.path)
+    t = np.linspace(0.0, trajectory.duration, 2001)
+    Q, V, A = trajectory.sample(t)
+    assert trajectory.duration > 0
+    assert np.all(np.abs(V) <= m.velocity_limit * (1 + 1e-9))
+    assert np.all(np.abs(A) <= m.acceleration_limit * (1 + 1e-9))
+    assert np.abs(V[[0, -1]]).max() < 1e-9  # starts and ends at rest
+    assert np.abs(Q[0] - problem.q_start).max() < 1e-9
+    assert np.abs(Q[-1] - problem.q_goal).max() < 1e-9
+    assert np.linalg.norm(np.asarray(m.closure_fn.map(t.size)(Q.T)), axis=0).max() < 1e-9
+
+
+def test_the_detour_goes_over_the_box(box_scene):
+    problem, options, _ = box_scene
+    result = plan_closed_chain(problem, options)
+    heights = [problem.mechanism.object_pose(q)[2, 3] for q in result.Q]
+    assert max(heights) > 0.5 + 0.04  # box top plus the beam's sphere radius
+
+
+def test_start_that_does_not_close_the_chain(box_scene):
+    problem, options, _ = box_scene
+    broken = replace(problem, q_start=problem.q_start + 1e-2)
+    result = plan_closed_chain(broken, options)
+    assert result.status == "invalid_start" and "does not close" in result.reason
+    assert result.path is None
+
+
+def test_goal_outside_the_joint_limits_or_malformed(box_scene):
+    problem, options, _ = box_scene
+    result = plan_closed_chain(replace(problem, q_goal=problem.q_goal[:4]), options)
+    assert result.status == "invalid_goal" and "10 finite" in result.reason
+    result = plan_closed_chain(replace(problem, q_goal=np.full(10, np.nan)), options)
+    assert result.status == "invalid_goal"
+
+
+def test_goal_in_collision(scene_file):
+    problem, options, _ = load_scene(scene_file("beam_over_box"))
+    # Drop the beam at the goal into a new box standing where the goal is.
+    from manipla.chain import Box, Mechanism
+
+    m = problem.mechanism
+    goal_xyz = m.object_pose(problem.q_goal)[:3, 3]
+    blocked = Mechanism(m.arms, m.object_spheres, m.obstacles + [Box(goal_xyz, np.array([0.1, 0.1, 0.1]))])
+    result = plan_closed_chain(ClosedChainProblem(blocked, problem.q_start, problem.q_goal), options)
+    assert result.status == "invalid_goal" and "collision" in result.reason
+
+
+def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
+    problem, options, _ = load_scene(scene_file("beam_over_box"))
+    from manipla.chain import Box, Mechanism
+
+    m = problem.mechanism
+    wall = Box(np.array([1.0, 0.0, 1.5]), np.array([0.7, 0.05, 1.5]))  # between the arms, to 3 m
+    walled = Mechanism(m.arms, m.object_spheres, [wall, *m.obstacles])
+    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal), options)
+    assert result.status == "no_initial_path"
+    assert "no collision-free initial path" in result.reason
+    assert result.path is not None and result.Q.shape[0] > 0
+    assert any(v.kind == "collision" for v in result.violations)
+    assert not result.success
+
+
+def test_solver_stopped_early_is_reported_not_hidden(box_scene):
+    problem, options, _ = box_scene
+    result = plan_closed_chain(problem, replace(options, max_iter=2))
+    assert result.status == "solver_failed"
+    assert "Maximum_Iterations_Exceeded" in result.reason
+    assert result.path is not None  # the best path found is returned
+    assert result.stats.iterations == 2
+
+
+def test_result_serialises(box_scene):
+    problem, options, _ = box_scene
+    data = plan_closed_chain(problem, options).to_dict()
+    assert data["status"] == "success"
+    assert len(data["control_points"]) == options.intervals + 3
+    assert data["stats"]["iterations"] > 0
