@@ -76,23 +76,32 @@ class ClosureConstraint(ob.Constraint):
 
 
 def validity_checker(mechanism):
-    """Valid iff within the joint limits and every sphere clears every obstacle.
+    """q ↦ within the joint limits and every sphere clears every obstacle.
 
     The limits are checked here too because a projection may leave the box
     that the ambient space's bounds describe.
     """
-    n, lower, upper = mechanism.nq, mechanism.lower, mechanism.upper
-    min_clearance = Buffered(n, lambda q: [ca.mmin(mechanism.clearances_fn(q))])
-    q = np.zeros(n)
+    lower, upper = mechanism.lower, mechanism.upper
+    min_clearance = Buffered(mechanism.nq, lambda q: [ca.mmin(mechanism.clearances_fn(q))])
 
-    def valid(state) -> bool:
-        for i in range(n):  # the bindings index a state; there is no buffer view
-            q[i] = state[i]
+    def valid(q: np.ndarray) -> bool:
         if np.any(q < lower) or np.any(q > upper):
             return False
         return bool(min_clearance(q)[0][0] >= 0.0)
 
     return valid
+
+
+def state_checker(valid, n: int):
+    """The validity checker on OMPL states (the bindings index a state; no buffer view)."""
+    q = np.zeros(n)
+
+    def check(state) -> bool:
+        for i in range(n):
+            q[i] = state[i]
+        return valid(q)
+
+    return check
 
 
 def ambient_space(mechanism) -> ob.RealVectorStateSpace:
@@ -112,7 +121,7 @@ def make_state(space, q: np.ndarray):
     return state
 
 
-def simple_setup(problem, method: str) -> og.SimpleSetup:
+def simple_setup(problem, method: str, valid) -> og.SimpleSetup:
     """Constrained space, start, goal and planner, set up.
 
     BKPIECE1 uses the default projection that the constrained space wraps
@@ -126,7 +135,7 @@ def simple_setup(problem, method: str) -> og.SimpleSetup:
     si = ob.ConstrainedSpaceInformation(space)
     si.setStateValidityCheckingResolution(RESOLUTION)
     ss = og.SimpleSetup(si)
-    ss.setStateValidityChecker(validity_checker(m))
+    ss.setStateValidityChecker(state_checker(valid, m.nq))
     start, goal = make_state(space, problem.q_start), make_state(space, problem.q_goal)
     if isinstance(space, ob.AtlasStateSpace):
         # As in OMPL's demos: charts at both ends, so the atlas covers them.
@@ -138,15 +147,34 @@ def simple_setup(problem, method: str) -> og.SimpleSetup:
     return ss
 
 
-def path_matrix(path: og.PathGeometric, n: int) -> np.ndarray:
-    """Waypoints as rows, without the zero-length steps OMPL's interpolation leaves.
+def values(state, n: int) -> list[float]:
+    return [state[i] for i in range(n)]
 
-    Interpolating on a constrained space repeats each vertex where two
-    geodesics meet; the repeat moves nothing, so it is dropped.
+
+def executed_path(si, path: og.PathGeometric, n: int) -> tuple[np.ndarray, int]:
+    """The path as executed: every segment along the geodesic OMPL validated.
+
+    A geodesic on a constrained space depends on its direction, and BKPIECE1
+    checks the motions of its goal tree outwards from the goal, against the
+    path's direction, so interpolating them forwards (as path.interpolate()
+    does) can run through an obstacle. A segment whose forward geodesic is
+    invalid is traversed backwards along the reverse one instead. Returns
+    the waypoints and the number of such segments. Interpolation repeats the
+    vertex where two geodesics meet; the repeat moves nothing, so it is
+    dropped.
     """
-    Q = np.array([[s[i] for i in range(n)] for s in path.getStates()]).reshape(-1, n)
-    keep = np.r_[True, np.any(Q[1:] != Q[:-1], axis=1)]
-    return Q[keep]
+    rows, reversed_segments = [], 0
+    states = path.getStates()
+    for a, b in zip(states[:-1], states[1:]):
+        forward = si.checkMotion(a, b)
+        segment = og.PathGeometric(si, a, b) if forward else og.PathGeometric(si, b, a)
+        segment.interpolate()  # geodesic states ≤ delta apart
+        if not forward:
+            segment.reverse()
+            reversed_segments += 1
+        rows += [values(s, n) for s in segment.getStates()]
+    Q = np.array(rows).reshape(-1, n)
+    return Q[np.r_[True, np.any(Q[1:] != Q[:-1], axis=1)]], reversed_segments
 
 
 def plan_here(problem, method: str, seed: int, time_limit: float, simplify: bool) -> dict:
@@ -157,18 +185,22 @@ def plan_here(problem, method: str, seed: int, time_limit: float, simplify: bool
         raise RuntimeError("OMPL's seed is already fixed in this process")
     n = problem.mechanism.nq
     t0 = time.process_time()
-    ss = simple_setup(problem, method)
+    valid = validity_checker(problem.mechanism)
+    ss = simple_setup(problem, method, valid)
     status = ss.solve(time_limit)
     success = status == ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION
     Q = np.zeros((0, n))
+    text = status.asString()
     if success:
         if simplify:
             ss.simplifySolution()  # no duration: simplify until nothing improves
-        path = ss.getSolutionPath()
-        path.interpolate()  # geodesic states ≤ delta apart, as executed
-        Q = path_matrix(path, n)
+        Q, reversed_segments = executed_path(ss.getSpaceInformation(), ss.getSolutionPath(), n)
+        if reversed_segments:
+            text += f" ({reversed_segments} segment(s) run along the reverse geodesic)"
+        if not all(valid(q) for q in Q):
+            success, text = False, text + "; the interpolated path is invalid"
     cpu_time = time.process_time() - t0
-    return {"success": bool(success), "Q": Q, "cpu_time": cpu_time, "status": status.asString()}
+    return {"success": bool(success), "Q": Q, "cpu_time": cpu_time, "status": text}
 
 
 def _child(conn, *args) -> None:
@@ -186,8 +218,9 @@ def plan_ompl(problem, method: str, seed: int, time_limit: float = 10.0, simplif
     the same path whatever ran before. cpu_time is the child's process time
     for everything per query: spaces, setup, solve, simplification and
     interpolation. Q holds the simplified path interpolated along the
-    constrained space's geodesics (consecutive states ≤ delta apart); it is
-    empty unless OMPL found an exact solution.
+    constrained space's geodesics (consecutive states ≤ delta apart), empty
+    unless OMPL found an exact solution; success also needs every waypoint
+    valid. OMPL is seeded with seed + 1, as it rejects 0.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; one of {sorted(METHODS)}")
