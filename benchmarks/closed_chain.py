@@ -15,6 +15,7 @@ one-time solver set-up is reported separately.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from dataclasses import replace
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # CPU time: no idle BLAS/MUMPS threads on either side
 sys.path.insert(0, str(Path(__file__).parent))
 from ompl_closed_chain import METHODS, plan_ompl  # noqa: E402
 
@@ -63,17 +65,19 @@ def run_scenario(name: str, runs: int, time_limit: float, methods: list[str]) ->
     checker = PathChecker(problem.mechanism)
     rng = np.random.default_rng(2026)
     problems = [problem] + [perturbed(problem, rng) for _ in range(runs - 1)]
-    rows = []
     t0 = time.perf_counter()
-    plan_closed_chain(problems[0], options)  # builds the solver once
-    setup = problem.mechanism.solver_cache and sum(n.setup_time for n in problem.mechanism.solver_cache.values())
-    results = {"manipla": []}
-    for p in problems:
-        r = plan_closed_chain(p, options)
-        entry = {"success": r.success, "cpu": r.stats.cpu_time}
-        if r.success:
-            entry.update(score(p, r.path(np.linspace(0, 1, 1000)), checker))
-        results["manipla"].append(entry)
+    results, setups = {}, {}
+    for label, compiled in (("manipla compiled", True), ("manipla interpreted", False)):
+        opts = replace(options, compiled=compiled)
+        first = plan_closed_chain(problems[0], opts)  # builds (or loads) the solver once
+        setups[label] = (first.stats.setup_time, first.stats.solver)
+        results[label] = []
+        for p in problems:
+            r = plan_closed_chain(p, opts)
+            entry = {"success": r.success, "cpu": r.stats.cpu_time}
+            if r.success:
+                entry.update(score(p, r.path(np.linspace(0, 1, 1000)), checker))
+            results[label].append(entry)
     for method in methods:
         results[method] = []
         for seed, p in enumerate(problems):
@@ -83,9 +87,10 @@ def run_scenario(name: str, runs: int, time_limit: float, methods: list[str]) ->
                 entry.update(score(p, resample(r["Q"], 1000), checker))
             results[method].append(entry)
             print(f"  {name} {method} run {seed}: {r['status']} {r['cpu_time']:.2f} s", file=sys.stderr)
-    for method, entries in results.items():
-        rows.append(summarise(name, method, entries))
-    rows[0]["setup"] = setup
+    rows = [summarise(name, method, entries) for method, entries in results.items()]
+    for row in rows:
+        if row["method"] in setups:
+            row["setup"], row["solver"] = setups[row["method"]]
     print(f"  {name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     return rows
 
@@ -114,11 +119,11 @@ def table(rows: list[dict]) -> str:
 
 
 def ratios(rows: list[dict]) -> str:
-    lines = ["| scenario | vs method | CPU median ratio (manipla/OMPL) | S2 ratio | acc proxy ratio | J ratio |",
+    lines = ["| scenario | vs method | CPU median ratio (manipla compiled / OMPL) | S2 ratio | acc proxy ratio | J ratio |",
              "|---|---|---|---|---|---|"]
-    ours = {r["scenario"]: r for r in rows if r["method"] == "manipla"}
+    ours = {r["scenario"]: r for r in rows if r["method"] == "manipla compiled"}
     for r in rows:
-        if r["method"] == "manipla":
+        if r["method"].startswith("manipla"):
             continue
         m = ours[r["scenario"]]
         lines.append(f"| {r['scenario']} | {r['method']} | {m['cpu_median'] / r['cpu_median']:.3f} | "

@@ -14,6 +14,8 @@ def add_parser(sub) -> None:
     p.add_argument("scene", help="scene file, e.g. examples/chain/beam_over_box.yaml")
     p.add_argument("--intervals", type=int, default=None, help="B-spline intervals N (default: the scene's, else 25)")
     p.add_argument("--margin", type=float, default=None, help="clearance margin in metres (default 0.005)")
+    p.add_argument("--compiled", action="store_true",
+                   help="compile the NLP functions to C (about 30 s once per scene shape, then cached; ~3x faster)")
     p.add_argument("--plot", metavar="FILE", help="write a picture of the plan (PNG or SVG)")
     p.add_argument("--trajectory", metavar="FILE", help="time-scale the path and write q(t) samples as JSON")
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -36,11 +38,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if not np.isfinite(args.margin) or args.margin < 0:
             raise ValueError(f"--margin must be a non-negative number, got {args.margin}")
         options = replace(options, margin=args.margin)
+    if args.compiled:
+        options = replace(options, compiled=True)
     result = plan_closed_chain(problem, options)
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
     lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
              f"  IPOPT {result.stats.ipopt_status or '-'}, {result.stats.iterations} iterations, "
-             f"{result.stats.cpu_time:.3f} s CPU (+{result.stats.setup_time:.3f} s set-up)",
+             f"{result.stats.cpu_time:.3f} s CPU (+{result.stats.setup_time:.3f} s set-up; {result.stats.solver})",
              f"  closure residual: knots {result.stats.knot_residual:.1e}, spline between knots "
              f"{result.stats.spline_residual:.1e}, executed {result.stats.dense_residual:.1e} "
              f"(projection moved joints by ≤ {result.stats.max_correction:.1e} rad)",

@@ -20,9 +20,8 @@ import casadi as ca
 import numpy as np
 
 from .bspline import basis_matrix
+from .compiled import CompileError, compiled_solver
 from .mechanism import Mechanism
-import os
-JIT = {}
 
 
 @dataclass(frozen=True)
@@ -35,6 +34,7 @@ class Transcription:
     smoothness_weight: float = 6e-5
     max_iter: int = 500
     tol: float = 1e-9
+    compiled: bool = False
 
 
 @dataclass
@@ -113,9 +113,16 @@ class RitzNLP:
         x = ca.vertcat(c, ca.vec(qp))
         options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                    "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
-                   "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive",
-                   **JIT}
+                   "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive"}
         self.solver = ca.nlpsol("ritz", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}, options)
+        self.compiled, self.compile_note = False, ""
+        if shape.compiled:
+            try:
+                self.solver, library, cached = compiled_solver(self.solver, options)
+                self.compiled = True
+                self.compile_note = f"{'cached' if cached else 'compiled'} {library.name}"
+            except CompileError as exc:
+                self.compile_note = f"interpreted: {exc}"
         self.setup_time = time.perf_counter() - started
 
     def solve(self, C0: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray,

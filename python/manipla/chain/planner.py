@@ -69,6 +69,7 @@ class PlanStats:
     max_correction: float = float("nan")
     min_clearance: float = float("nan")
     detour: list | None = None
+    solver: str = ""  # how the NLP functions ran: interpreted, or the compiled library
 
 
 @dataclass
@@ -103,12 +104,13 @@ class ClosedChainResult:
 @dataclass(frozen=True)
 class PlannerOptions:
     intervals: int = 25
-    quadrature: int = 3
+    quadrature: int = 2
     margin: float = 0.005
     smoothness_weight: float = 6e-5
     dense_per_interval: int = 40
     max_refinements: int = 3
     max_iter: int = 500
+    compiled: bool = False  # C-compile the NLP functions (cached; ~30 s the first time)
 
 
 def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = PlannerOptions()) -> ClosedChainResult:
@@ -142,7 +144,7 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     margin = min(options.margin, end_clear)
     while True:
         shape = Transcription(options.intervals, options.quadrature, extra,
-                              options.smoothness_weight, options.max_iter)
+                              options.smoothness_weight, options.max_iter, compiled=options.compiled)
         nlp = _solver(m, shape, stats)
         desired = [problem.desired_pose(si) for si in nlp.quad_s]
         sol = nlp.solve(C, q_start, q_goal, desired, W, margin)
@@ -174,6 +176,7 @@ def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:
     if shape not in cache:
         cache[shape] = RitzNLP(m, shape)
         stats.setup_time += cache[shape].setup_time
+    stats.solver = cache[shape].compile_note or "interpreted"
     return cache[shape]
 
 

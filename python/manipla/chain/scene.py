@@ -70,7 +70,8 @@ SCHEMA = {
             "margin": {"type": "number", "minimum": 0},
             "smoothness_weight": {"type": "number", "minimum": 0},
             "dense_per_interval": {"type": "integer", "minimum": 2},
-            "max_refinements": {"type": "integer", "minimum": 0}}},
+            "max_refinements": {"type": "integer", "minimum": 0},
+            "compiled": {"type": "boolean"}}},
     },
 }
 
