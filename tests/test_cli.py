@@ -67,16 +67,21 @@ def test_source_must_be_unique(capsys):
         main(["cube", "show", SOLVED, "--moves", "R"])
 
 
-@pytest.mark.parametrize("argv", [[], ["cube"], ["cube", "solve"], ["cube", "tables"], ["demo"]])
+@pytest.mark.parametrize("argv", [[], ["cube"], ["cube", "solve"], ["cube", "tables"], ["demo"],
+                                  ["chain"], ["chain", "plan"]])
 def test_help_everywhere(argv):
     result = subprocess.run([sys.executable, "-m", "manipla.cli", *argv, "--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "usage: manipla" in result.stdout
 
 
-def test_demo_json(capsys, tables_dir):
+def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the demo draws its picture into ./demo-out
     code, out, _ = run(capsys, "demo", "--seed", "1", "--json")
     data = json.loads(out)
     assert code == 0 and data["target_met"] and data["length"] <= 20
+    chain = data["closed_chain"]
+    assert chain["status"] == "success" and chain["dense_residual"] < 1e-9 and chain["dense_clearance"] >= 0
+    assert (tmp_path / chain["picture"]).stat().st_size > 10_000
 
 
 @pytest.mark.parametrize("argv", [["cube", "random", "--seed", "-1"], ["cube", "solve", "--random", "1", "--threads", "0"]])

@@ -15,9 +15,9 @@ from .planner import ClosedChainProblem, ClosedChainResult  # noqa: E402
 
 
 def plot_plan(problem: ClosedChainProblem, result: ClosedChainResult, out: str | Path, title: str = "") -> Path:
-    """Write a 2×2 figure (PNG or SVG by the file's suffix)."""
+    """Write a 2×3 figure (PNG or SVG by the file's suffix)."""
     m, s, Q = problem.mechanism, result.s, result.Q
-    fig, ax = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig, ax = plt.subplots(2, 3, figsize=(17, 8), constrained_layout=True)
     for k, sl in enumerate(m.arm_slices):
         for j in range(sl.start, sl.stop):
             ax[0, 0].plot(s, Q[:, j], ("-" if k == 0 else "--"), lw=1.2,
@@ -47,8 +47,32 @@ def plot_plan(problem: ClosedChainProblem, result: ClosedChainResult, out: str |
         ax[1, 1].plot(s, min_clearance(m, Q), lw=1.4)
         ax[1, 1].axhline(0.0, color="red", lw=0.8)
     ax[1, 1].set(title="smallest clearance (m)", xlabel="s", ylabel="m")
+    _views(problem, Q, actual, wanted, ax[0, 2], ax[1, 2])
     fig.suptitle(title or f"closed-chain plan: {result.status}")
     out = Path(out)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _views(problem, Q, actual, wanted, side, top):
+    """Side (y–z) and top (x–y) views: obstacles, object path, arm snapshots."""
+    from matplotlib.patches import Rectangle
+
+    from .mechanism import Box
+
+    m = problem.mechanism
+    for axis, (i, j), name in ((side, (1, 2), "side view (y–z)"), (top, (0, 1), "top view (x–y)")):
+        for ob in m.obstacles:
+            if isinstance(ob, Box):
+                lo = ob.centre - ob.half_extents
+                axis.add_patch(Rectangle((lo[i], lo[j]), 2 * ob.half_extents[i], 2 * ob.half_extents[j],
+                                         color="0.75", zorder=0))
+        for k in np.linspace(0, len(Q) - 1, 6).astype(int):
+            centres = np.asarray(m.sphere_centres_fn(Q[k])).T
+            axis.scatter(centres[:, i], centres[:, j], s=4, color="tab:blue", alpha=0.35, lw=0)
+        axis.plot(wanted[:, i], wanted[:, j], ":", color="k", label="desired object path")
+        axis.plot(actual[:, i], actual[:, j], color="tab:red", lw=2, label="planned object path")
+        axis.set(title=name + ": spheres at 6 instants", xlabel="xyz"[i] + " (m)", ylabel="xyz"[j] + " (m)")
+        axis.set_aspect("equal", adjustable="datalim")
+        axis.legend(fontsize=7)
