@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' \) 2>/dev/null)
 
-.PHONY: demo test setup bench bench-optimal clean
+.PHONY: demo test setup bench bench-optimal bench-chain clean
 
 demo: $(STAMP)
 	$(VENV)/bin/manipla demo
@@ -31,6 +31,10 @@ bench: $(STAMP)
 
 bench-optimal: $(STAMP)
 	$(PY) benchmarks/cube_optimal.py --preset large
+
+bench-chain: $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,bench]'
+	$(PY) benchmarks/closed_chain.py --runs 20
 
 clean:
 	rm -rf $(VENV) target

@@ -18,7 +18,7 @@ from ..robots import casadi_fk
 from ..robots.model import RobotModel
 from ..robots.transforms import inverse
 
-SOFTMIN_SHARPNESS = 1000.0  # 1/m; the soft minimum under-reports by ≤ ln(n)/1000 m
+SOFTMIN_SHARPNESS = 2000.0  # 1/m; the soft minimum under-reports by ≤ ln(n)/2000 m
 
 
 @dataclass(frozen=True)
