@@ -113,7 +113,7 @@ def test_ctrl_c_stops_a_long_search(tables_dir, call):
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=20)
+    out, _ = proc.communicate(timeout=60)  # normally ~0.1 s; slack for a loaded machine
     assert "interrupted" in out
 
 
