@@ -168,6 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
     from manipla.chain.command import add_parser as add_chain_plan
 
     add_chain_plan(chsub)
+
+    fixture = sub.add_parser("fixture", help="reconfigurable fixture planning (supporting heads)")
+    fsub = fixture.add_subparsers(dest="fixture_command", required=True)
+    from manipla.fixture.command import add_parser as add_fixture_commands
+
+    add_fixture_commands(fsub)
     return parser
 
 
