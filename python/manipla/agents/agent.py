@@ -1,0 +1,155 @@
+"""The agent shell: lifecycle, ports, the behaviour loop, faults, logging.
+
+The shell is the same for every agent (the seed's invariant part); the
+kernel is the list of behaviours and an optional reaction to lost peers.
+Incoming messages are decoded and checked here — unknown type, malformed
+payload, a topic not subscribed, or a sequence number not above the last one
+from that sender are rejected with a logged reason and never reach a
+behaviour. A behaviour that raises is a fault: logged, the agent is
+deactivated, and a Report tells the others.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Callable
+
+from .behaviour import DONE, Behaviour, Context
+from .lifecycle import State, next_state
+from .messages import Heartbeat, Message, MessageError, Report, decode, encode
+from .runlog import RunLog
+from .transport import matches
+
+
+class Role(str, Enum):
+    UI = "UI"
+    MP = "MP"
+    ECP = "ECP"
+    EDP = "EDP"
+    VSP = "VSP"
+
+
+@dataclass
+class Kernel:
+    """The replaceable part: behaviours (the first runs first) and reactions."""
+
+    behaviours: list[Behaviour]
+    subscriptions: list[str] = field(default_factory=list)
+    watch: dict[str, float] = field(default_factory=dict)  # peer ↦ heartbeat deadline (s)
+    on_peer_lost: Callable[[Context, str], str | None] | None = None
+
+
+class Agent:
+    def __init__(self, name: str, role: Role, kernel: Kernel, period: float = 0.001,
+                 heartbeat_period: float = 0.05):
+        names = [b.name for b in kernel.behaviours]
+        if not names or len(set(names)) != len(names):
+            raise ValueError(f"agent {name}: behaviours need unique names, got {names}")
+        self.name, self.role, self.kernel = name, role, kernel
+        self.period, self.heartbeat_period = period, heartbeat_period
+        self.state = State.UNCONFIGURED
+        self.ctx = Context(agent=name, period=period)
+        self.current: Behaviour | None = None
+        self._by_name = {b.name: b for b in kernel.behaviours}
+        self._seq = 0
+        self._last_seq: dict[tuple[str, str], int] = {}
+        self._last_heartbeat = -float("inf")
+        self._lost: set[str] = set()
+        self.transport = None
+        self.log = RunLog()
+
+    # --- lifecycle -------------------------------------------------------
+    def attach(self, transport, log: RunLog) -> None:
+        self.transport, self.log = transport, log
+        for pattern in self.kernel.subscriptions + [f"heartbeat/{p}" for p in self.kernel.watch]:
+            transport.subscribe(pattern, self.receive)
+
+    def transition(self, name: str) -> State:
+        new = next_state(self.state, name)
+        self.log.write("lifecycle", self.ctx.now, agent=self.name, transition=name,
+                       before=self.state.value, after=new.value)
+        self.state = new
+        if new is State.ACTIVE and self.current is None:
+            self._switch(self.kernel.behaviours[0].name)
+        return new
+
+    # --- input -----------------------------------------------------------
+    def receive(self, data: bytes) -> bool:
+        try:
+            envelope, body = decode(data)
+        except MessageError as exc:
+            self.log.write("rejected", self.ctx.now, agent=self.name, reason=str(exc))
+            return False
+        key = (envelope.sender, envelope.topic)
+        reason = None
+        if not any(matches(p, envelope.topic) for p in self.kernel.subscriptions) \
+                and not envelope.topic.startswith("heartbeat/"):
+            reason = f"not subscribed to {envelope.topic}"
+        elif envelope.seq <= self._last_seq.get(key, -1):
+            reason = f"stale sequence number {envelope.seq} from {envelope.sender} on {envelope.topic}"
+        if reason:
+            self.log.write("rejected", self.ctx.now, agent=self.name, reason=reason)
+            return False
+        self._last_seq[key] = envelope.seq
+        self.ctx.inputs[envelope.topic] = (envelope, body)
+        return True
+
+    # --- the loop ----------------------------------------------------------
+    def tick(self, now: float) -> None:
+        self.ctx.now = now
+        if self.state is not State.ACTIVE:
+            return
+        if now - self._last_heartbeat >= self.heartbeat_period - 1e-12:
+            self.publish(f"heartbeat/{self.name}", Heartbeat(self.state.value))
+            self._last_heartbeat = now
+        self._check_peers()
+        if self.current is None:
+            return
+        try:
+            for topic, message in self.current.step(self.ctx):
+                self.publish(topic, message)
+            following = self.current.terminal(self.ctx)
+        except Exception as exc:  # a kernel bug must not take the shell down
+            self._fault(f"{type(exc).__name__} in {self.current.name}: {exc}")
+            return
+        if following is not None:
+            self._switch(following)
+
+    def publish(self, topic: str, message: Message) -> None:
+        self._seq += 1
+        self.transport.publish(topic, encode(self.name, topic, self._seq, self.ctx.now, message))
+        self.log.write("message", self.ctx.now, sender=self.name, topic=topic, seq=self._seq,
+                       type=type(message).__name__)
+
+    def _switch(self, name: str) -> None:
+        before = None if self.current is None else self.current.name
+        if name == DONE:
+            self.current = None
+        elif name not in self._by_name:
+            self._fault(f"behaviour {before} named an unknown successor {name!r}")
+            return
+        else:
+            self.current = self._by_name[name]
+            self.current.initialise(self.ctx)
+        self.log.write("switch", self.ctx.now, agent=self.name, before=before, after=name)
+
+    def _check_peers(self) -> None:
+        for peer, deadline in self.kernel.watch.items():
+            if peer in self._lost or self.ctx.age(f"heartbeat/{peer}") <= deadline:
+                continue
+            if self.ctx.now < deadline:  # peers get one deadline to appear
+                continue
+            self._lost.add(peer)
+            self.log.write("fault", self.ctx.now, agent=self.name, peer=peer,
+                           reason=f"no heartbeat from {peer} within {deadline * 1000:.0f} ms")
+            if self.kernel.on_peer_lost is not None:
+                following = self.kernel.on_peer_lost(self.ctx, peer)
+                if following is not None:
+                    self._switch(following)
+
+    def _fault(self, reason: str) -> None:
+        self.log.write("fault", self.ctx.now, agent=self.name, reason=reason)
+        self.publish(f"report/{self.name}", Report(self.current.name if self.current else "-",
+                                                   "failed", reason))
+        self.transition("deactivate")

@@ -1,0 +1,48 @@
+"""Behaviours as transition functions.
+
+A behaviour reads its inputs (the latest message on each subscribed topic,
+in `ctx.inputs`), returns the messages to send this period, and says when
+it is done by naming the behaviour that follows (the transition). The
+framework owns the loop; a step never blocks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from .messages import Envelope, Message
+
+DONE = "done"  # the name a terminal condition returns to end the agent's work
+
+
+@dataclass
+class Context:
+    """What a behaviour sees: time, inputs, its agent's memory."""
+
+    agent: str
+    now: float = 0.0
+    period: float = 0.001
+    inputs: dict[str, tuple[Envelope, Message]] = field(default_factory=dict)
+    memory: dict = field(default_factory=dict)
+
+    def latest(self, topic: str) -> Message | None:
+        got = self.inputs.get(topic)
+        return None if got is None else got[1]
+
+    def age(self, topic: str) -> float:
+        """Seconds since the latest message on topic was stamped (inf if none)."""
+        got = self.inputs.get(topic)
+        return float("inf") if got is None else self.now - got[0].stamp
+
+
+class Behaviour(Protocol):
+    name: str
+
+    def initialise(self, ctx: Context) -> None: ...
+
+    def step(self, ctx: Context) -> list[tuple[str, Message]]:
+        """(topic, message) pairs to publish this period."""
+
+    def terminal(self, ctx: Context) -> str | None:
+        """None to keep going, else the name of the next behaviour (or DONE)."""

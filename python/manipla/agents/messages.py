@@ -1,0 +1,108 @@
+"""Typed messages and their one codec (MessagePack through msgspec).
+
+Every message travels in an Envelope that carries the sender, the topic, a
+per-sender sequence number and a timestamp; the body is one of the
+registered message types, tagged by class name, so a receiver decodes it to
+the right type or rejects it with a reason (never a crash).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Union
+
+import msgspec
+
+
+class Message(msgspec.Struct, tag=True, frozen=True):
+    """Base of every message body; subclasses register themselves."""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        _REGISTRY[cls.__name__] = cls
+        _decoder.cache_clear()
+
+
+class Envelope(msgspec.Struct, frozen=True):
+    sender: str
+    topic: str
+    seq: int
+    stamp: float  # seconds of the system clock (simulation time in-process)
+    body: msgspec.Raw
+
+
+class MessageError(ValueError):
+    """A message that cannot be accepted: malformed, unknown type, stale."""
+
+
+_REGISTRY: dict[str, type[Message]] = {}
+_envelope_decoder = msgspec.msgpack.Decoder(Envelope)
+_encoder = msgspec.msgpack.Encoder()
+
+
+@lru_cache(maxsize=1)
+def _decoder() -> msgspec.msgpack.Decoder:
+    """A decoder for the union of every registered type (rebuilt on registration)."""
+    types = tuple(_REGISTRY.values())
+    return msgspec.msgpack.Decoder(Union[types] if len(types) > 1 else types[0])
+
+
+def encode(sender: str, topic: str, seq: int, stamp: float, body: Message) -> bytes:
+    raw = msgspec.Raw(_encoder.encode(body))
+    return _encoder.encode(Envelope(sender, topic, seq, stamp, raw))
+
+
+def decode(data: bytes) -> tuple[Envelope, Message]:
+    """(envelope, body), or MessageError naming what is wrong."""
+    try:
+        envelope = _envelope_decoder.decode(data)
+    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
+        raise MessageError(f"malformed envelope: {exc}") from None
+    try:
+        body = _decoder().decode(envelope.body)
+    except msgspec.ValidationError as exc:
+        raise MessageError(f"bad body from {envelope.sender} on {envelope.topic}: {exc}") from None
+    except msgspec.DecodeError as exc:
+        raise MessageError(f"malformed body from {envelope.sender} on {envelope.topic}: {exc}") from None
+    return envelope, body
+
+
+# --- the messages the roles exchange ----------------------------------------
+
+class Heartbeat(Message):
+    state: str
+
+
+class JointTarget(Message):
+    """ECP → EDP: desired joint positions (rad) for the next period."""
+
+    q: list[float]
+
+
+class JointState(Message):
+    """EDP → ECP/MP: measured joint positions and velocities."""
+
+    q: list[float]
+    qd: list[float]
+
+
+class Wrench(Message):
+    """VSP → ECP: force (N) and torque (N·m) in the tool frame."""
+
+    force: list[float]
+    torque: list[float]
+
+
+class Command(Message):
+    """MP → ECP, UI → MP: start a named task with arguments."""
+
+    name: str
+    args: dict[str, float] = {}
+
+
+class Report(Message):
+    """Anyone → MP/UI: a task finished, failed or was interrupted."""
+
+    name: str
+    status: str
+    detail: str = ""

@@ -1,0 +1,68 @@
+"""A system of agents run in one process, lock-stepped with simulation time.
+
+Each cycle every active agent whose period has come ticks (in the order
+given), then the bus delivers what they published. Nothing depends on the
+wall clock, so the same system run twice writes the same log.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .agent import Agent
+from .lifecycle import State
+from .runlog import RunLog
+from .transport import InProcessBus
+
+
+class System:
+    def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None):
+        names = [a.name for a in agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"agent names must be unique, got {names}")
+        for a in agents:
+            ratio = a.period / cycle
+            if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+                raise ValueError(f"agent {a.name}: period {a.period} s is not a multiple of the cycle {cycle} s")
+        self.agents = {a.name: a for a in agents}
+        self.cycle = cycle
+        self.bus = InProcessBus()
+        self.log = RunLog(log_path)
+        self.now = 0.0
+        self._cycles = 0
+        self._stopped: set[str] = set()
+        for a in agents:
+            a.attach(self.bus, self.log)
+
+    def start(self) -> None:
+        for a in self.agents.values():
+            a.transition("configure")
+        for a in self.agents.values():
+            a.transition("activate")
+
+    def stop(self) -> None:
+        for a in self.agents.values():
+            if a.state is not State.FINALIZED:
+                a.transition("shutdown")
+        self.log.close()
+
+    def kill(self, name: str) -> None:
+        """Stop an agent dead: no more ticks, no heartbeats, no goodbye."""
+        self._stopped.add(name)
+        self.log.write("killed", self.now, agent=name)
+
+    def run(self, duration: float, until=None) -> float:
+        """Advance by duration (or until until(system) is true); returns the time."""
+        end = self._cycles + int(round(duration / self.cycle))
+        while self._cycles < end:
+            self.now = self._cycles * self.cycle
+            for name, agent in self.agents.items():
+                every = int(round(agent.period / self.cycle))
+                if name not in self._stopped and self._cycles % every == 0:
+                    agent.tick(self.now)
+            self.bus.deliver()
+            self._cycles += 1
+            if until is not None and until(self):
+                break
+        self.now = self._cycles * self.cycle
+        return self.now
