@@ -56,6 +56,7 @@ class Agent:
         self._last_seq: dict[tuple[str, str], int] = {}
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
+        self.started = 0.0
         self.transport = None
         self.log = RunLog()
 
@@ -70,7 +71,10 @@ class Agent:
         self.log.write("lifecycle", self.ctx.now, agent=self.name, transition=name,
                        before=self.state.value, after=new.value)
         self.state = new
+        if new is State.FINALIZED and self.transport is not None:
+            self.publish(f"heartbeat/{self.name}", Heartbeat(new.value))  # leaving, not lost
         if new is State.ACTIVE and self.current is None:
+            self.started = self.ctx.now
             self._switch(self.kernel.behaviours[0].name)
         return new
 
@@ -93,6 +97,10 @@ class Agent:
             return False
         self._last_seq[key] = envelope.seq
         self.ctx.inputs[envelope.topic] = (envelope, body)
+        if isinstance(body, Heartbeat) and body.state == State.FINALIZED.value \
+                and envelope.sender in self.kernel.watch and envelope.sender not in self._lost:
+            self._lost.add(envelope.sender)  # an orderly departure is not a fault
+            self.log.write("departed", self.ctx.now, agent=self.name, peer=envelope.sender)
         return True
 
     # --- the loop ----------------------------------------------------------
@@ -138,15 +146,20 @@ class Agent:
         for peer, deadline in self.kernel.watch.items():
             if peer in self._lost or self.ctx.age(f"heartbeat/{peer}") <= deadline:
                 continue
-            if self.ctx.now < deadline:  # peers get one deadline to appear
+            if self.ctx.now - self.started < deadline:  # peers get one deadline to appear
                 continue
-            self._lost.add(peer)
-            self.log.write("fault", self.ctx.now, agent=self.name, peer=peer,
-                           reason=f"no heartbeat from {peer} within {deadline * 1000:.0f} ms")
-            if self.kernel.on_peer_lost is not None:
-                following = self.kernel.on_peer_lost(self.ctx, peer)
-                if following is not None:
-                    self._switch(following)
+            self.peer_lost(peer, f"no heartbeat from {peer} within {deadline * 1000:.0f} ms")
+
+    def peer_lost(self, peer: str, reason: str) -> None:
+        """A watched peer is gone (deadline missed, or its liveliness token dropped)."""
+        if peer in self._lost or peer not in self.kernel.watch:
+            return
+        self._lost.add(peer)
+        self.log.write("fault", self.ctx.now, agent=self.name, peer=peer, reason=reason)
+        if self.kernel.on_peer_lost is not None and self.state is State.ACTIVE:
+            following = self.kernel.on_peer_lost(self.ctx, peer)
+            if following is not None:
+                self._switch(following)
 
     def _fault(self, reason: str) -> None:
         self.log.write("fault", self.ctx.now, agent=self.name, reason=reason)

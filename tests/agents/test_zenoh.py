@@ -1,0 +1,78 @@
+"""Agents in separate processes over Zenoh on loopback: messages flow, deaths are seen."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from manipla.agents.launcher import free_port, load_system, run_in_process, run_zenoh
+from manipla.agents.zenoh_transport import ZenohTransport, session_config
+
+ROOT = Path(__file__).resolve().parents[2]
+SYSTEM = """
+cycle: 0.002
+agents:
+  - {name: mp, role: MP, kernel: "manipla.agents.kernels:supervisor", args: {watch: [edp1, ecp1], deadline: 0.3}, period: 0.002}
+  - {name: ecp1, role: ECP, kernel: "manipla.agents.kernels:joint_mover", args: {edp: edp1, goal: [0.2, 0.1, 0.0, 0.0, 0.0], speed: 0.5}, period: 0.002}
+  - {name: edp1, role: EDP, kernel: "tests.agents.kinematic:kinematic_edp", args: {name: edp1}, period: 0.002}
+"""
+
+
+@pytest.fixture()
+def system_file(tmp_path):
+    path = tmp_path / "system.yaml"
+    path.write_text(SYSTEM)
+    return path
+
+
+def entries(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    system = run_in_process(load_system(system_file), duration=1.0)
+    switches = [(e["agent"], e["after"]) for e in system.log.of_kind("switch")]
+    assert ("ecp1", "hold") in switches
+    assert not system.log.of_kind("fault")
+
+
+def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    codes = run_zenoh(system_file, duration=2.0, log_dir=tmp_path / "logs", status=lambda _: None)
+    assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
+    ecp = entries(tmp_path / "logs" / "ecp1.jsonl")
+    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)  # saw the EDP reach the goal
+    assert sum(e["kind"] == "message" and e["topic"] == "edp1/target" for e in ecp) > 50
+    assert not [e for e in entries(tmp_path / "logs" / "mp.jsonl") if e["kind"] == "fault"]
+
+
+def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    hub = ZenohTransport(session_config(listen=[endpoint]))
+    logs = {n: tmp_path / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
+    procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), n,
+                                  "--connect", endpoint, "--duration", "6", "--log", str(logs[n])])
+             for n in logs}
+    try:
+        time.sleep(2.5)
+        killed_at = time.time()
+        procs["edp1"].send_signal(signal.SIGKILL)  # no goodbye: the process just dies
+        for n in ("mp", "ecp1"):
+            assert procs[n].wait(timeout=30) == 0
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        hub.close()
+    mp = entries(logs["mp"])
+    faults = [e for e in mp if e["kind"] == "fault" and e.get("peer") == "edp1"]
+    assert faults, "the MP never noticed the EDP's death"
+    assert faults[0]["t"] - killed_at < 0.5  # the issue's target: a dead agent seen within 500 ms
+    assert any(e["kind"] == "switch" and e["after"] == "safe" for e in mp)
+    assert any(e["kind"] == "message" and e["topic"] == "ecp/command" for e in mp)
