@@ -1,0 +1,173 @@
+"""Effector driver (the EDP's kernel) for one simulated arm.
+
+Two modes, switched by the order last given:
+
+* **position** — computed torque: ``τ = M(q)(q̈ᵣ + Kd ėq + Kp eq) + c(q, q̇)``
+  with MuJoCo's mass matrix and bias forces (gravity, Coriolis) evaluated
+  every physics step. Chosen over the MJCF's ``<position>`` servos because
+  those have no damping and no gravity compensation: following a 2 s quintic
+  on irp6_6dof they err by up to 0.23 rad and still by 0.21 rad 1 s after it
+  ends (oscillation and sag), whereas this law decouples the joints, gives
+  each the same critically damped error dynamics of ``bandwidth`` rad/s and
+  tracks the same move within 3e-5 rad.
+* **task** — hybrid position/force control in a task frame
+  (:mod:`manipla.sim.task_frame`), operational-space style: the per-axis
+  accelerations shaped by the task-space inertia, plus the force axes' push,
+  through the Jacobian transpose, plus gravity/Coriolis compensation.
+
+Orders are set-points; the servo runs at the physics rate inside
+``DualArmScene.step``. Between orders the joint reference is extrapolated
+with the ordered velocity and acceleration, so an ECP running at a slower
+period still yields a smooth reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import checks
+from .scene import DualArmScene
+from .sensors import wrist_wrench
+from .task_frame import HybridGains, HybridLaw, TaskFrameCommand, to_task, to_world
+
+POSITION_MODE, TASK_MODE = "position", "task"
+
+
+@dataclass(frozen=True)
+class ArmState:
+    """What the EDP publishes: joint state, tool pose (world) and wrist wrench."""
+
+    time: float
+    mode: str
+    q: np.ndarray
+    qd: np.ndarray
+    tool_pose: np.ndarray
+    wrench: np.ndarray  # [F; τ] the tool exerts, tool-frame axes (see sensors)
+
+
+@dataclass(frozen=True)
+class _JointOrder:
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = t - self.time
+        return (self.q + self.qd * tau + 0.5 * self.qdd * tau**2,
+                self.qd + self.qdd * tau, self.qdd)
+
+
+def tool_pose(data: mujoco.MjData, site: int) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, :3] = data.site_xmat[site].reshape(3, 3)
+    pose[:3, 3] = data.site_xpos[site]
+    return pose
+
+
+class EffectorDriver:
+    """Drives one arm of a scene; registers its servo with the scene."""
+
+    def __init__(self, scene: DualArmScene, arm: str, bandwidth: float = 40.0,
+                 gains: HybridGains | None = None):
+        self.scene = scene
+        self.arm = scene.arm(arm)
+        self.kp = checks.positive(bandwidth, "bandwidth") ** 2
+        self.kd = 2.0 * bandwidth  # critical damping
+        self.gains = gains or HybridGains()
+        model = scene.model
+        self._lower = model.jnt_range[self._joint_ids(), 0]
+        self._upper = model.jnt_range[self._joint_ids(), 1]
+        self._accel = np.zeros(model.nv)
+        self._mass_accel = np.zeros(model.nv)
+        self._jac = np.zeros((6, model.nv))
+        self.hold()
+        scene.add_servo(self._servo)
+
+    def _joint_ids(self) -> np.ndarray:
+        return np.array([self.scene.model.dof_jntid[d] for d in self.arm.dof])
+
+    @property
+    def mode(self) -> str:
+        return POSITION_MODE if self._law is None else TASK_MODE
+
+    def move_joints(self, q, qd=None, qdd=None) -> None:
+        """Position order: reach ``q`` (with feed-forward ``qd``, ``qdd`` if given)."""
+        n, name = self.arm.nq, self.arm.name
+        q = checks.vector(q, n, f"{name} joint target")
+        outside = (q < self._lower) | (q > self._upper)
+        if outside.any():
+            bad = [self.arm.joint_names[i] for i in np.flatnonzero(outside)]
+            raise ValueError(f"{name} joint target outside the joint range for {bad}")
+        qd = np.zeros(n) if qd is None else checks.vector(qd, n, f"{name} joint velocity")
+        qdd = np.zeros(n) if qdd is None else checks.vector(qdd, n, f"{name} joint acceleration")
+        self._order = _JointOrder(self.scene.time, q, qd, qdd)
+        self._law = None
+
+    def hold(self) -> None:
+        """Position order: stay where the arm is now (the safe state)."""
+        q = self.scene.data.qpos[self.arm.qpos].copy()
+        n = self.arm.nq
+        self._order = _JointOrder(self.scene.time, q, np.zeros(n), np.zeros(n))
+        self._law = None
+
+    def task(self, command: TaskFrameCommand) -> None:
+        """Position–force order in a task frame; the force integral starts at zero."""
+        if not isinstance(command, TaskFrameCommand):
+            raise ValueError(f"expected a TaskFrameCommand, got {type(command).__name__}")
+        self._law = HybridLaw(command, self.gains)
+
+    def state(self) -> ArmState:
+        model, data, arm = self.scene.model, self.scene.data, self.arm
+        return ArmState(time=self.scene.time, mode=self.mode,
+                        q=data.qpos[arm.qpos].copy(), qd=data.qvel[arm.dof].copy(),
+                        tool_pose=tool_pose(data, arm.tool_site),
+                        wrench=wrist_wrench(model, data, arm))
+
+    def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        torque = self._task_torque(model, data) if self._law else self._joint_torque(model, data)
+        data.ctrl[self.arm.actuators] = torque + data.qfrc_bias[self.arm.dof]
+
+    def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        dof = self.arm.dof
+        q_ref, qd_ref, qdd_ref = self._order.reference(data.time)
+        error = q_ref - data.qpos[self.arm.qpos]
+        rate_error = qd_ref - data.qvel[dof]
+        self._accel[:] = 0.0
+        self._accel[dof] = qdd_ref + self.kd * rate_error + self.kp * error
+        # The arm's rows of M couple only its own dofs, so M·a over the full
+        # state restricted to them is the arm's inertial torque.
+        mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
+        return self._mass_accel[dof]
+
+    def _task_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """Operational-space hybrid control: τ = Jᵀ R (Λ_T a_T + f_T).
+
+        Λ, the task-space inertia, makes the commanded accelerations come out
+        as ordered on every axis whatever the arm's posture, so one set of
+        gains is stable for the heavy shoulder and the light wrist alike. On
+        the 5-DOF arm Λ is a pseudo-inverse: the one direction it cannot move
+        in gets no command.
+        """
+        arm, dof, law = self.arm, self.arm.dof, self._law
+        mujoco.mj_jacSite(model, data, self._jac[:3], self._jac[3:], arm.tool_site)
+        jac = self._jac[:, dof]
+        rot = law.command.frame[:3, :3]
+        pose = tool_pose(data, arm.tool_site)
+        tool_wrench = wrist_wrench(model, data, arm)
+        measured = to_task(rot, to_world(pose[:3, :3], tool_wrench))
+        accel, push = law.step(pose, jac @ data.qvel[dof], measured, model.opt.timestep)
+        inertia = self._task_inertia(model, data, jac)
+        return jac.T @ (inertia @ to_world(rot, accel) + to_world(rot, push))
+
+    def _task_inertia(self, model: mujoco.MjModel, data: mujoco.MjData,
+                      jac: np.ndarray) -> np.ndarray:
+        """Λ = (J M⁻¹ Jᵀ)⁺ in world axes, from the arm's block of M."""
+        full = np.zeros((6, model.nv))
+        full[:, self.arm.dof] = jac
+        solved = np.zeros_like(full)
+        mujoco.mj_solveM(model, data, solved, full)
+        return np.linalg.pinv(full @ solved.T, rcond=1e-8, hermitian=True)

@@ -1,0 +1,114 @@
+"""Task Frame Formalism (Mason; Bruyninckx & De Schutter) for hybrid control.
+
+A task frame's six axes — translations x, y, z and rotations about x, y, z —
+are each either *position*-controlled (a spring–damper to a target pose) or
+*force*-controlled (a PI loop on the wrist sensor to a target wrench). The
+axes are the task frame's; linear motion is that of the tool point and
+torques are about the tool point. The law here says what each axis wants;
+the driver turns that into joint torques with the arm's dynamics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import checks
+
+POSITION, FORCE = "position", "force"
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+@dataclass(frozen=True)
+class TaskFrameCommand:
+    """One hybrid order: which axes push, where the others go, how hard to push.
+
+    ``frame``: task frame pose (4×4, world); only its axes are used.
+    ``selection``: six of ``"position"``/``"force"`` for ``AXES``.
+    ``target_pose``: tool pose (4×4, world) the position axes servo to.
+    ``target_wrench``: [F; τ] in task-frame axes for the force axes (the
+    tool's push on the environment); entries on position axes are ignored.
+    """
+
+    frame: np.ndarray
+    selection: tuple[str, ...]
+    target_pose: np.ndarray
+    target_wrench: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "frame", checks.pose(self.frame, "task frame"))
+        object.__setattr__(self, "target_pose", checks.pose(self.target_pose, "target pose"))
+        object.__setattr__(self, "target_wrench",
+                           checks.vector(self.target_wrench, 6, "target wrench"))
+        selection = tuple(self.selection)
+        if len(selection) != 6 or any(s not in (POSITION, FORCE) for s in selection):
+            raise ValueError(f"selection: expected 6 of {POSITION!r}/{FORCE!r} "
+                             f"for axes {AXES}, got {selection}")
+        object.__setattr__(self, "selection", selection)
+
+    @property
+    def force_axes(self) -> np.ndarray:
+        return np.array([s == FORCE for s in self.selection])
+
+
+@dataclass(frozen=True)
+class HybridGains:
+    """Gains per task-frame axis; defaults suit the IRp-6-like arms at 1 kHz.
+
+    Position axes get critically damped error dynamics of ``bandwidth`` rad/s
+    (the driver shapes them with the task-space inertia). Force axes keep a
+    velocity damping ``force_damping`` (1/s): it bounds the approach speed
+    before contact and damps the force loop once in contact.
+    """
+
+    bandwidth: np.ndarray = field(default_factory=lambda: np.full(6, 30.0))
+    force_damping: float = 40.0
+    force_kp: float = 0.5
+    force_ki: float = 20.0
+    integral_limit: float = 50.0  # anti-windup bound on the integral term (N or N·m)
+
+
+def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """[Δp; Δθ] in world axes taking ``pose`` to ``target`` (Δθ a rotation vector)."""
+    rotation = Rotation.from_matrix(target[:3, :3] @ pose[:3, :3].T).as_rotvec()
+    return np.concatenate([target[:3, 3] - pose[:3, 3], rotation])
+
+
+def to_task(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
+    """A [linear; angular] 6-vector from world axes into the axes of ``rot``."""
+    return np.concatenate([rot.T @ six[:3], rot.T @ six[3:]])
+
+
+def to_world(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
+    return np.concatenate([rot @ six[:3], rot @ six[3:]])
+
+
+@dataclass
+class HybridLaw:
+    """The per-axis law with the force loop's integral state.
+
+    ``step`` returns, in task-frame axes, the acceleration wanted on every
+    axis (a spring–damper on position axes, pure damping on force axes) and
+    the wrench to add on the force axes (target + PI on the force error).
+    """
+
+    command: TaskFrameCommand
+    gains: HybridGains
+    integral: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    def step(self, pose: np.ndarray, twist: np.ndarray, measured: np.ndarray,
+             dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes."""
+        cmd, g = self.command, self.gains
+        rot, force_axes = cmd.frame[:3, :3], cmd.force_axes
+        error = to_task(rot, pose_error(cmd.target_pose, pose))
+        velocity = to_task(rot, twist)
+        spring = g.bandwidth**2 * error - 2.0 * g.bandwidth * velocity
+        accel = np.where(force_axes, -g.force_damping * velocity, spring)
+        force_error = np.where(force_axes, cmd.target_wrench - measured, 0.0)
+        self.integral = np.clip(self.integral + g.force_ki * force_error * dt,
+                                -g.integral_limit, g.integral_limit)
+        push = cmd.target_wrench + g.force_kp * force_error + self.integral
+        return accel, np.where(force_axes, push, 0.0)
