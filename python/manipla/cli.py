@@ -174,6 +174,12 @@ def build_parser() -> argparse.ArgumentParser:
     from manipla.fixture.command import add_parser as add_fixture_commands
 
     add_fixture_commands(fsub)
+
+    agents = sub.add_parser("agents", help="the agent-based control framework (UI, MP, ECP, EDP, VSP)")
+    asub = agents.add_subparsers(dest="agents_command", required=True)
+    from manipla.agents.command import add_parser as add_agents_commands
+
+    add_agents_commands(asub)
     return parser
 
 

@@ -13,20 +13,12 @@ from manipla.agents.launcher import free_port, load_system, run_in_process, run_
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
 
 ROOT = Path(__file__).resolve().parents[2]
-SYSTEM = """
-cycle: 0.002
-agents:
-  - {name: mp, role: MP, kernel: "manipla.agents.kernels:supervisor", args: {watch: [edp1, ecp1], deadline: 0.3}, period: 0.002}
-  - {name: ecp1, role: ECP, kernel: "manipla.agents.kernels:joint_mover", args: {edp: edp1, goal: [0.2, 0.1, 0.0, 0.0, 0.0], speed: 0.5}, period: 0.002}
-  - {name: edp1, role: EDP, kernel: "tests.agents.kinematic:kinematic_edp", args: {name: edp1}, period: 0.002}
-"""
+EXAMPLE = ROOT / "examples" / "agents" / "supervised_arm.yaml"  # MuJoCo EDP, ramping ECP, supervising MP
 
 
 @pytest.fixture()
-def system_file(tmp_path):
-    path = tmp_path / "system.yaml"
-    path.write_text(SYSTEM)
-    return path
+def system_file():
+    return EXAMPLE
 
 
 def entries(path: Path) -> list[dict]:
@@ -35,7 +27,7 @@ def entries(path: Path) -> list[dict]:
 
 def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeypatch):
     monkeypatch.chdir(ROOT)
-    system = run_in_process(load_system(system_file), duration=1.0)
+    system = run_in_process(load_system(system_file), duration=1.5)
     switches = [(e["agent"], e["after"]) for e in system.log.of_kind("switch")]
     assert ("ecp1", "hold") in switches
     assert not system.log.of_kind("fault")
@@ -43,7 +35,7 @@ def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeyp
 
 def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    codes = run_zenoh(system_file, duration=2.0, log_dir=tmp_path / "logs", status=lambda _: None)
+    codes = run_zenoh(system_file, duration=4.0, log_dir=tmp_path / "logs", status=lambda _: None)
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
     ecp = entries(tmp_path / "logs" / "ecp1.jsonl")
     assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)  # saw the EDP reach the goal
@@ -57,10 +49,14 @@ def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, t
     hub = ZenohTransport(session_config(listen=[endpoint]))
     logs = {n: tmp_path / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
     procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), n,
-                                  "--connect", endpoint, "--duration", "6", "--log", str(logs[n])])
+                                  "--connect", endpoint, "--duration", "8", "--log", str(logs[n])])
              for n in logs}
     try:
-        time.sleep(2.5)
+        started = time.time()
+        while not any(e["kind"] == "message" for e in entries(logs["edp1"])):  # the EDP is running
+            assert time.time() - started < 30, "the EDP process did not start"
+            time.sleep(0.1)
+        time.sleep(0.5)
         killed_at = time.time()
         procs["edp1"].send_signal(signal.SIGKILL)  # no goodbye: the process just dies
         for n in ("mp", "ecp1"):
@@ -76,3 +72,15 @@ def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, t
     assert faults[0]["t"] - killed_at < 0.5  # the issue's target: a dead agent seen within 500 ms
     assert any(e["kind"] == "switch" and e["after"] == "safe" for e in mp)
     assert any(e["kind"] == "message" and e["topic"] == "ecp/command" for e in mp)
+
+
+def test_agents_run_command(capsys, tmp_path, monkeypatch):
+    from manipla.cli import main
+
+    monkeypatch.chdir(ROOT)
+    code = main(["agents", "run", str(EXAMPLE), "--duration", "1.5", "--log-dir", str(tmp_path), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and summary["faults"] == [] and set(summary["agents"]) == {"mp", "ecp1", "edp1"}
+    assert (tmp_path / "run.jsonl").stat().st_size > 0
+    assert main(["agents", "run", str(tmp_path / "missing.yaml")]) == 2
+    assert "not found" in capsys.readouterr().err

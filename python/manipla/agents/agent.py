@@ -37,6 +37,7 @@ class Kernel:
     behaviours: list[Behaviour]
     subscriptions: list[str] = field(default_factory=list)
     watch: dict[str, float] = field(default_factory=dict)  # peer ↦ heartbeat deadline (s)
+    startup: float = 5.0  # how long a watched peer may take to send its first heartbeat
     on_peer_lost: Callable[[Context, str], str | None] | None = None
 
 
@@ -144,9 +145,12 @@ class Agent:
 
     def _check_peers(self) -> None:
         for peer, deadline in self.kernel.watch.items():
-            if peer in self._lost or self.ctx.age(f"heartbeat/{peer}") <= deadline:
+            age = self.ctx.age(f"heartbeat/{peer}")
+            if peer in self._lost or age <= deadline:
                 continue
-            if self.ctx.now - self.started < deadline:  # peers get one deadline to appear
+            if age == float("inf"):  # never heard from: it may still be starting
+                if self.ctx.now - self.started > self.kernel.startup:
+                    self.peer_lost(peer, f"{peer} did not start within {self.kernel.startup:.1f} s")
                 continue
             self.peer_lost(peer, f"no heartbeat from {peer} within {deadline * 1000:.0f} ms")
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .agent import Kernel
 from .behaviour import Context
-from .messages import Command, JointTarget, Report
+from .messages import Command, JointState, JointTarget, Report, Wrench
 
 
 @dataclass
@@ -107,3 +107,45 @@ class HoldStill:
 
 def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
     return Kernel([Ramp(edp, goal, speed), HoldStill()], subscriptions=[f"{edp}/state", "ecp/command"])
+
+
+@dataclass
+class Servo:
+    """EDP behaviour: each period, take the newest order, advance the arm, report."""
+
+    name_: str
+    driver: object
+    period: float
+    name: str = "servo"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["order_seq"] = -1
+
+    def step(self, ctx: Context):
+        got = ctx.inputs.get(f"{self.name_}/target")
+        if got is not None and got[0].seq != ctx.memory["order_seq"]:
+            ctx.memory["order_seq"] = got[0].seq
+            self.driver.move_joints(got[1].q)
+        command = ctx.latest("ecp/command")
+        if isinstance(command, Command) and command.name == "hold" and not ctx.memory.get("holding"):
+            ctx.memory["holding"] = True
+            self.driver.hold()
+        self.driver.scene.step(self.period)
+        state = self.driver.state()
+        return [(f"{self.name_}/state", JointState(state.q.tolist(), state.qd.tolist())),
+                (f"{self.name_}/wrench", Wrench(state.wrench[:3].tolist(), state.wrench[3:].tolist()))]
+
+    def terminal(self, ctx: Context):
+        return None
+
+
+def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
+               period: float = 0.002) -> Kernel:
+    """An EDP driving one simulated arm in MuJoCo (its own single-arm world)."""
+    from ..sim import DualArmScene, EffectorDriver
+
+    scene = DualArmScene.build(arms=[(robot, np.eye(4), name)])
+    if q0 is not None:
+        scene.set_joints(name, q0)
+    driver = EffectorDriver(scene, name)
+    return Kernel([Servo(name, driver, period)], subscriptions=[f"{name}/target", "ecp/command"])

@@ -13,7 +13,7 @@ from pathlib import Path
 class RunLog:
     def __init__(self, path: str | Path | None = None):
         self.entries: list[dict] = []
-        self._file = open(path, "a", encoding="utf-8") if path is not None else None
+        self._file = open(path, "w", encoding="utf-8") if path is not None else None
 
     def write(self, kind: str, t: float, **fields) -> None:
         entry = {"t": round(t, 9), "kind": kind, **fields}
