@@ -1,0 +1,181 @@
+"""The agent framework's transports and loops, measured.
+
+    python benchmarks/agents.py
+
+Prints: round-trip latency MP → ECP → EDP → MP through the in-process bus and
+through Zenoh on loopback (three processes, each relaying in its subscriber
+callback); the period jitter of an EDP on MuJoCo run by the wall-clock
+runner at 500 Hz and 1 kHz; messages per second sustained (encode, send,
+receive, decode); and the time from killing an EDP process to the MP's
+fault. Every message is a real encoded Envelope.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import zenoh
+
+from manipla.agents import Agent, Command, Role, decode, encode
+from manipla.agents.kernels import mujoco_edp
+from manipla.agents.launcher import free_port
+from manipla.agents.realtime import RealtimeRunner
+from manipla.agents.transport import InProcessBus
+from manipla.agents.zenoh_transport import ZenohTransport, session_config
+
+ROOT = Path(__file__).resolve().parents[1]
+RELAY = """
+import sys, time
+from manipla.agents.zenoh_transport import ZenohTransport, session_config
+source, target, endpoint = sys.argv[1:4]
+t = ZenohTransport(session_config(connect=[endpoint]))
+t.session.declare_subscriber(t.key(source), lambda s: t.publish(target, bytes(s.payload.to_bytes())))
+t.announce(source.replace("/", "_"))
+print("ready", flush=True)
+time.sleep(float(sys.argv[4]))
+"""
+
+
+def stats(samples_s) -> str:
+    a = np.asarray(samples_s) * 1e3
+    return f"median {np.median(a):.3f} ms, p99 {np.percentile(a, 99):.3f} ms, max {a.max():.3f} ms (n={a.size})"
+
+
+def in_process_round_trip(n: int = 5000) -> list[float]:
+    bus, out = InProcessBus(), []
+    bus.subscribe("ecp/in", lambda d: bus.publish("edp/in", d))
+    bus.subscribe("edp/in", lambda d: bus.publish("mp/in", d))
+    bus.subscribe("mp/in", lambda d: out.append(time.perf_counter() - decode(d)[1].args["t"]))
+    for i in range(n):
+        bus.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})))
+        while bus.deliver():
+            pass
+    return out
+
+
+def zenoh_round_trip(n: int = 2000) -> list[float]:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    hub = ZenohTransport(session_config(listen=[endpoint]))
+    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, endpoint, "60"], stdout=subprocess.PIPE,
+                               text=True, cwd=ROOT) for src, dst in (("ecp/in", "edp/in"), ("edp/in", "mp/in"))]
+    for r in relays:
+        r.stdout.readline()
+    out = []
+    hub.session.declare_subscriber(hub.key("mp/in"),
+                                   lambda s: out.append(time.perf_counter() - decode(bytes(s.payload.to_bytes()))[1].args["t"]))
+    time.sleep(0.5)
+    for i in range(n):
+        hub.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})))
+        time.sleep(0.001)
+    time.sleep(0.3)
+    for r in relays:
+        r.kill()
+    hub.close()
+    return out
+
+
+def loop_jitter(rate: float, seconds: float = 3.0) -> dict:
+    period = 1.0 / rate
+    agent = Agent("edp1", Role.EDP, mujoco_edp("edp1", period=period), period=period)
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=period)
+    runner.start()
+    runner.run(seconds)
+    return runner.jitter()
+
+
+def throughput(count: int = 20000) -> tuple[float, float]:
+    """Messages per second through the in-process bus, and to a Zenoh subscriber process.
+
+    Zenoh's publisher blocks when the subscriber falls behind (congestion
+    control BLOCK), so nothing is dropped: the rate is count over the time
+    until the other process has received and decoded the last message.
+    """
+    bus, received = InProcessBus(), [0]
+    bus.subscribe("x", lambda d: (decode(d), received.__setitem__(0, received[0] + 1)))
+    message = Command("tick", {"v": 1.0})
+    t0 = time.perf_counter()
+    for i in range(count):
+        bus.publish("x", encode("a", "x", i, 0.0, message))
+        if i % 1000 == 999:
+            bus.deliver()
+    bus.deliver()
+    in_process = received[0] / (time.perf_counter() - t0)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    hub = ZenohTransport(session_config(listen=[endpoint]))
+    counter = subprocess.Popen([sys.executable, "-c", COUNTER, endpoint, str(count)], stdout=subprocess.PIPE,
+                               text=True, cwd=ROOT)
+    counter.stdout.readline()
+    time.sleep(0.3)
+    key = hub.key("x")
+    t0 = time.perf_counter()
+    for i in range(count):
+        hub.session.put(key, encode("a", "x", i, 0.0, message), congestion_control=zenoh.CongestionControl.BLOCK)
+    got = int(counter.stdout.readline())
+    elapsed = time.perf_counter() - t0
+    hub.close()
+    return in_process, got / elapsed
+
+
+COUNTER = """
+import sys, threading
+from manipla.agents import decode
+from manipla.agents.zenoh_transport import ZenohTransport, session_config
+t = ZenohTransport(session_config(connect=[sys.argv[1]]))
+total, n, done = int(sys.argv[2]), [0], threading.Event()
+def on(sample):
+    decode(bytes(sample.payload.to_bytes()))
+    n[0] += 1
+    if n[0] == total:
+        done.set()
+t.session.declare_subscriber(t.key("x"), on)
+print("ready", flush=True)
+done.wait(timeout=60)
+print(n[0], flush=True)
+"""
+
+
+def detection_times(runs: int = 5) -> list[float]:
+    system = ROOT / "examples" / "agents" / "supervised_arm.yaml"
+    out = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            endpoint = f"tcp/127.0.0.1:{free_port()}"
+            hub = ZenohTransport(session_config(listen=[endpoint]))
+            logs = {n: Path(tmp) / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
+            procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system), n, "--connect",
+                                          endpoint, "--duration", "6", "--log", str(logs[n])], cwd=ROOT) for n in logs}
+            while not (logs["edp1"].exists() and '"message"' in logs["edp1"].read_text()):
+                time.sleep(0.05)
+            time.sleep(0.5)
+            killed = time.time()
+            procs["edp1"].send_signal(signal.SIGKILL)
+            procs["mp"].wait(timeout=30)
+            procs["ecp1"].wait(timeout=30)
+            faults = [json.loads(x) for x in logs["mp"].read_text().splitlines() if '"fault"' in x]
+            out.append(faults[0]["t"] - killed if faults else float("nan"))
+            hub.close()
+    return out
+
+
+def main() -> None:
+    sys.stdout.reconfigure(line_buffering=True)
+    print(f"in-process round trip MP→ECP→EDP→MP: {stats(in_process_round_trip())}")
+    print(f"Zenoh loopback round trip (3 processes): {stats(zenoh_round_trip())}")
+    for rate in (500, 1000):
+        j = loop_jitter(rate)
+        print(f"EDP on MuJoCo at {rate} Hz (wall-clock runner): lateness p99 {j['p99_ms']:.3f} ms, "
+              f"max {j['max_ms']:.3f} ms over {j['cycles']} cycles")
+    local, remote = throughput()
+    print(f"messages per second: in-process {local:,.0f}; Zenoh to another process {remote:,.0f}")
+    print(f"dead EDP process seen by the MP after: {stats(detection_times())}")
+
+
+if __name__ == "__main__":
+    main()
