@@ -109,11 +109,24 @@ def test_ctrl_c_stops_a_long_search(tables_dir, call):
         "except KeyboardInterrupt:\n"
         "    print('interrupted', flush=True)\n"
     )
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    def default_sigint():
+        # A child inherits ignored signals and the signal mask; start it as a
+        # terminal would, whatever an earlier test left in this process.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)  # normally ~0.1 s; slack for a loaded machine
+    try:
+        out, _ = proc.communicate(timeout=60)  # normally ~0.1 s; slack for a loaded machine
+    except subprocess.TimeoutExpired:
+        status = open(f"/proc/{proc.pid}/status").read()
+        proc.kill()
+        pytest.fail("Ctrl-C did not stop the search; child signal state:\n"
+                    + "\n".join(line for line in status.splitlines() if line.startswith("Sig")))
     assert "interrupted" in out
 
 
