@@ -84,3 +84,16 @@ def test_agents_run_command(capsys, tmp_path, monkeypatch):
     assert (tmp_path / "run.jsonl").stat().st_size > 0
     assert main(["agents", "run", str(tmp_path / "missing.yaml")]) == 2
     assert "not found" in capsys.readouterr().err
+
+
+def test_dual_arm_demo_reaches_together_then_pushes_with_force_feedback(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    system = run_in_process(load_system(ROOT / "examples" / "agents" / "dual_arm_push.yaml"), duration=3.0)
+    switch_at = {(e["agent"], e["after"]): e["t"] for e in system.log.of_kind("switch")}
+    assert ("mp", "finished") in switch_at, "the MP did not finish the task"
+    # Synchronised: the MP orders the push only after both arms reported reaching.
+    assert switch_at[("ecp1", "report_reach")] <= switch_at[("mp", "push")]
+    assert switch_at[("ecp2", "report_reach")] <= switch_at[("mp", "push")]
+    ecp2 = system.agents["ecp2"]
+    assert abs(ecp2.ctx.latest("edp2/wrench").force[2] - 20.0) < 1.0  # the wrist sensor, as fed back
+    assert not system.log.of_kind("fault")

@@ -8,6 +8,9 @@ import sys
 from pathlib import Path
 
 
+DEMO = Path(__file__).resolve().parents[3] / "examples" / "agents" / "dual_arm_push.yaml"
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run a system of agents described in a YAML file")
     p.add_argument("system", help="system file, e.g. examples/agents/arm_with_supervisor.yaml")
@@ -17,6 +20,29 @@ def add_parser(sub) -> None:
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
+    p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess")
+    p.add_argument("--duration", type=float, default=3.0, help="seconds to run")
+    p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.set_defaults(func=cmd_demo)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The run command on the shipped dual-arm system, with its timeline."""
+    if not DEMO.is_file():
+        raise ValueError(f"the demo system file is missing: {DEMO}")
+    args.system = str(DEMO)
+    code = cmd_run(args)
+    if not args.json:
+        logs = sorted(Path(args.log_dir).glob("*.jsonl"))
+        switches = [e for path in logs for e in map(json.loads, path.read_text().splitlines())
+                    if e["kind"] == "switch" and e["agent"] in ("mp", "ecp2")]
+        t0 = min((e["t"] for e in switches), default=0.0)
+        for e in sorted(switches, key=lambda e: e["t"]):
+            print(f"  {e['t'] - t0:7.3f} s  {e['agent']}: {e['before']} → {e['after']}")
+    return code
 
 
 def cmd_run(args: argparse.Namespace) -> int:

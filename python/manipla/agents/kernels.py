@@ -15,7 +15,7 @@ import numpy as np
 
 from .agent import Kernel
 from .behaviour import Context
-from .messages import Command, JointState, JointTarget, Report, Wrench
+from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 
 
 @dataclass
@@ -130,6 +130,10 @@ class Servo:
         if isinstance(command, Command) and command.name == "hold" and not ctx.memory.get("holding"):
             ctx.memory["holding"] = True
             self.driver.hold()
+        task = ctx.inputs.get(f"{self.name_}/force_task")
+        if task is not None and task[0].seq != ctx.memory.get("task_seq"):
+            ctx.memory["task_seq"] = task[0].seq
+            self.driver.task(_push_order(self.driver.state().tool_pose, task[1]))
         self.driver.scene.step(self.period)
         state = self.driver.state()
         return [(f"{self.name_}/state", JointState(state.q.tolist(), state.qd.tolist())),
@@ -139,13 +143,178 @@ class Servo:
         return None
 
 
-def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
-               period: float = 0.002) -> Kernel:
-    """An EDP driving one simulated arm in MuJoCo (its own single-arm world)."""
-    from ..sim import DualArmScene, EffectorDriver
+def _push_order(pose: np.ndarray, task: ForceTask):
+    """Task-frame order: force on one axis of the current tool frame, the rest held."""
+    from ..sim import FORCE, POSITION, TaskFrameCommand
 
-    scene = DualArmScene.build(arms=[(robot, np.eye(4), name)])
+    if task.axis not in range(6):
+        raise ValueError(f"force task axis must be 0..5, got {task.axis}")
+    selection = tuple(FORCE if i == task.axis else POSITION for i in range(6))
+    wrench = np.zeros(6)
+    wrench[task.axis] = task.force
+    return TaskFrameCommand(frame=pose, selection=selection, target_pose=pose, target_wrench=wrench)
+
+
+def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
+               period: float = 0.002, block: dict | None = None) -> Kernel:
+    """An EDP driving one simulated arm in MuJoCo (its own single-arm world).
+
+    block: an optional fixed box {centre: [x, y, z], half_extents: [a, b, c]}
+    in the arm's world, to push against.
+    """
+    from ..sim import Box, DualArmScene, EffectorDriver
+
+    blocks = []
+    if block is not None:
+        pose = np.eye(4)
+        pose[:3, 3] = block["centre"]
+        blocks.append(Box("block", list(block["half_extents"]), pose))
+    scene = DualArmScene.build(arms=[(robot, np.eye(4), name)], blocks=blocks)
     if q0 is not None:
         scene.set_joints(name, q0)
     driver = EffectorDriver(scene, name)
-    return Kernel([Servo(name, driver, period)], subscriptions=[f"{name}/target", "ecp/command"])
+    return Kernel([Servo(name, driver, period)],
+                  subscriptions=[f"{name}/target", f"{name}/force_task", "ecp/command"])
+
+
+@dataclass
+class Await:
+    """Wait for a named Command from the MP on this ECP's command topic."""
+
+    topic: str
+    command: str
+    following: str
+    name: str
+
+    def initialise(self, ctx: Context) -> None:
+        pass
+
+    def step(self, ctx: Context):
+        return []
+
+    def terminal(self, ctx: Context):
+        got = ctx.latest(self.topic)
+        return self.following if isinstance(got, Command) and got.name == self.command else None
+
+
+@dataclass
+class Reach(Ramp):
+    """Ramp to the goal, then report to the MP."""
+
+    me: str = ""
+    name: str = "reach"
+
+    def terminal(self, ctx: Context):
+        following = super().terminal(ctx)
+        if following is None:
+            return None
+        ctx.memory["report"] = Report("reach", "done")
+        return "report_reach"
+
+
+@dataclass
+class Tell:
+    """Send the report prepared by the previous behaviour, then go on."""
+
+    me: str
+    following: str
+    name: str
+
+    def initialise(self, ctx: Context) -> None:
+        pass
+
+    def step(self, ctx: Context):
+        return [(f"report/{self.me}", ctx.memory["report"])]
+
+    def terminal(self, ctx: Context):
+        return self.following
+
+
+@dataclass
+class Push:
+    """Order the push, then watch the wrist force (feedback) until it has held."""
+
+    edp: str
+    axis: int
+    force: float
+    tolerance: float = 1.0
+    hold_time: float = 0.3
+    name: str = "push"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["sent"], ctx.memory["within_since"] = False, None
+
+    def step(self, ctx: Context):
+        if ctx.memory["sent"]:
+            return []
+        ctx.memory["sent"] = True
+        return [(f"{self.edp}/force_task", ForceTask(self.axis, self.force))]
+
+    def terminal(self, ctx: Context):
+        wrench = ctx.latest(f"{self.edp}/wrench")
+        value = None if wrench is None else [*wrench.force, *wrench.torque][self.axis]
+        if value is None or abs(value - self.force) > self.tolerance:
+            ctx.memory["within_since"] = None
+            return None
+        ctx.memory["within_since"] = ctx.memory["within_since"] or ctx.now
+        if ctx.now - ctx.memory["within_since"] < self.hold_time:
+            return None
+        ctx.memory["report"] = Report("push", "done", f"{value:.2f} N held for {self.hold_time} s")
+        return "report_push"
+
+
+def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
+                   push_axis: int = 2, push_force: float | None = None) -> Kernel:
+    """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report."""
+    topic = f"{me}/command"
+    behaviours = [Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
+                  Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
+    if push_force is not None:
+        behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, push_axis, push_force),
+                       Tell(me, "idle", "report_push")]
+    return Kernel(behaviours, subscriptions=[topic, f"{edp}/state", f"{edp}/wrench", "ecp/command"])
+
+
+@dataclass
+class Stage:
+    """MP behaviour: command every ECP of this stage, wait for all their reports.
+
+    The command is repeated every `repeat` seconds until every ECP has
+    reported: over Zenoh an ECP that is still starting would miss a single
+    message (publish/subscribe keeps no history), and a repeat is harmless
+    to an ECP that has moved on."""
+
+    ecps: list[str]
+    command: str
+    following: str
+    name: str
+    repeat: float = 0.1
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["task"], ctx.memory["last_sent"] = self.command, -float("inf")
+
+    def step(self, ctx: Context):
+        if ctx.now - ctx.memory["last_sent"] < self.repeat:
+            return []
+        ctx.memory["last_sent"] = ctx.now
+        return [(f"{e}/command", Command(self.command)) for e in self.ecps
+                if not _reported(ctx, e, self.command)]
+
+    def terminal(self, ctx: Context):
+        return self.following if all(_reported(ctx, e, self.command) for e in self.ecps) else None
+
+
+def _reported(ctx: Context, ecp: str, task: str) -> bool:
+    report = ctx.latest(f"report/{ecp}")
+    return isinstance(report, Report) and report.name == task and report.status == "done"
+
+
+def coordinator(ecps: list[str], pusher: str, watch: list[str], deadline: float = 0.2) -> Kernel:
+    """MP: both arms reach together, then one pushes; safe state if a peer is lost."""
+    def lost(ctx: Context, peer: str) -> str:
+        ctx.memory["lost"] = peer
+        return "safe"
+
+    return Kernel([Stage(ecps, "reach", "push", "reach"), Stage([pusher], "push", "finished", "push"),
+                   HoldStill("finished"), Safe()],
+                  subscriptions=["report/*"], watch={p: deadline for p in watch}, on_peer_lost=lost)

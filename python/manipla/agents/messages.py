@@ -106,3 +106,11 @@ class Report(Message):
     name: str
     status: str
     detail: str = ""
+
+
+class ForceTask(Message):
+    """ECP → EDP: push along one task-frame axis of the current tool pose with a force (N);
+    the other five axes hold the pose."""
+
+    axis: int
+    force: float
