@@ -82,7 +82,11 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print) -
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = ZenohTransport(session_config(listen=[endpoint]))
     states: dict[str, str] = {}
-    hub.subscribe("heartbeat/*", lambda raw: states.__setitem__(decode(raw)[0].sender, decode(raw)[1].state))
+    def on_heartbeat(raw: bytes) -> None:
+        envelope, beat = decode(raw)
+        states[envelope.sender] = beat.state
+
+    hub.subscribe("heartbeat/*", on_heartbeat)
     log_dir.mkdir(parents=True, exist_ok=True)
     children = {s["name"]: subprocess.Popen(
         [sys.executable, "-m", "manipla.agents.process", str(system_file), s["name"],
