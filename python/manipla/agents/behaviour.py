@@ -46,3 +46,16 @@ class Behaviour(Protocol):
 
     def terminal(self, ctx: Context) -> str | None:
         """None to keep going, else the name of the next behaviour (or DONE)."""
+
+
+class Quiet:
+    """Defaults for behaviours that need them: nothing to set up, nothing to send, never done."""
+
+    def initialise(self, ctx: Context) -> None:
+        pass
+
+    def step(self, ctx: Context) -> list[tuple[str, Message]]:
+        return []
+
+    def terminal(self, ctx: Context) -> str | None:
+        return None

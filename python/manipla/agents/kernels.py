@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .agent import Kernel
-from .behaviour import Context
+from .behaviour import Context, Quiet
 from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 
 
@@ -92,17 +92,8 @@ class Ramp:
 
 
 @dataclass
-class HoldStill:
+class HoldStill(Quiet):
     name: str = "hold"
-
-    def initialise(self, ctx: Context) -> None:
-        pass
-
-    def step(self, ctx: Context):
-        return []
-
-    def terminal(self, ctx: Context):
-        return None
 
 
 def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
@@ -178,19 +169,13 @@ def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = Non
 
 
 @dataclass
-class Await:
+class Await(Quiet):
     """Wait for a named Command from the MP on this ECP's command topic."""
 
     topic: str
     command: str
     following: str
     name: str
-
-    def initialise(self, ctx: Context) -> None:
-        pass
-
-    def step(self, ctx: Context):
-        return []
 
     def terminal(self, ctx: Context):
         got = ctx.latest(self.topic)
@@ -213,15 +198,12 @@ class Reach(Ramp):
 
 
 @dataclass
-class Tell:
+class Tell(Quiet):
     """Send the report prepared by the previous behaviour, then go on."""
 
     me: str
     following: str
     name: str
-
-    def initialise(self, ctx: Context) -> None:
-        pass
 
     def step(self, ctx: Context):
         return [(f"report/{self.me}", ctx.memory["report"])]
