@@ -19,18 +19,12 @@ from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrenc
 
 
 @dataclass
-class Supervise:
+class Supervise(Quiet):
     task: str
     name: str = "supervise"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["task"] = self.task
-
-    def step(self, ctx: Context):
-        return []
-
-    def terminal(self, ctx: Context):
-        return None
 
 
 @dataclass
