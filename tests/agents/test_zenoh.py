@@ -95,5 +95,5 @@ def test_dual_arm_demo_reaches_together_then_pushes_with_force_feedback(tmp_path
     assert switch_at[("ecp1", "report_reach")] <= switch_at[("mp", "push")]
     assert switch_at[("ecp2", "report_reach")] <= switch_at[("mp", "push")]
     ecp2 = system.agents["ecp2"]
-    assert abs(ecp2.ctx.latest("edp2/wrench").force[2] - 20.0) < 1.0  # the wrist sensor, as fed back
+    assert abs(ecp2.ctx.latest("force2/wrench").force[2] - 20.0) < 1.0  # the wrist sensor, through the VSP
     assert not system.log.of_kind("fault")

@@ -8,11 +8,11 @@ system is lock-stepped with simulation time and deterministic.
 from .agent import Agent, Kernel, Role
 from .behaviour import DONE, Behaviour, Context
 from .lifecycle import IllegalTransition, State
-from .messages import (Command, Heartbeat, JointState, JointTarget, Message, MessageError, Report,
-                       Wrench, decode, encode)
+from .messages import (Command, Heartbeat, Image, JointState, JointTarget, Message, MessageError,
+                       Report, Wrench, decode, encode)
 from .runlog import RunLog
 from .system import System
 
 __all__ = ["Agent", "Kernel", "Role", "DONE", "Behaviour", "Context", "IllegalTransition", "State",
-           "Command", "Heartbeat", "JointState", "JointTarget", "Message", "MessageError", "Report",
+           "Command", "Heartbeat", "Image", "JointState", "JointTarget", "Message", "MessageError", "Report",
            "Wrench", "decode", "encode", "RunLog", "System"]

@@ -6,7 +6,9 @@ Incoming messages are decoded and checked here — unknown type, malformed
 payload, a topic not subscribed, or a sequence number not above the last one
 from that sender are rejected with a logged reason and never reach a
 behaviour. A behaviour that raises is a fault: logged, the agent is
-deactivated, and a Report tells the others.
+deactivated, and a Report tells the others. Heartbeats carry the lifecycle
+state and the current behaviour (what the UI shows); snapshot() is what a
+state query answers; a behaviour's notes go to the log and to on_note.
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ class Agent:
         self.started = 0.0
         self.transport = None
         self.log = RunLog()
+        self.on_note: Callable[[str], None] | None = None  # where notes are shown besides the log
 
     # --- lifecycle -------------------------------------------------------
     def attach(self, transport, log: RunLog) -> None:
@@ -110,11 +113,18 @@ class Agent:
         if self.state is not State.ACTIVE:
             return
         if now - self._last_heartbeat >= self.heartbeat_period - 1e-12:
-            self.publish(f"heartbeat/{self.name}", Heartbeat(self.state.value))
+            self.publish(f"heartbeat/{self.name}", Heartbeat(self.state.value, self.behaviour))
             self._last_heartbeat = now
         self._check_peers()
-        if self.current is None:
-            return
+        if self.current is not None:
+            self._step()
+        self._show_notes()
+
+    @property
+    def behaviour(self) -> str:
+        return "" if self.current is None else self.current.name
+
+    def _step(self) -> None:
         try:
             for topic, message in self.current.step(self.ctx):
                 self.publish(topic, message)
@@ -125,11 +135,28 @@ class Agent:
         if following is not None:
             self._switch(following)
 
+    def _show_notes(self) -> None:
+        for text in self.ctx.notes:
+            self.log.write("note", self.ctx.now, agent=self.name, text=text)
+            if self.on_note is not None:
+                self.on_note(text)
+        self.ctx.notes.clear()
+
+    def snapshot(self) -> dict:
+        """What a state query answers: lifecycle, behaviour, the last sequence numbers.
+
+        Built from plain copies (the Zenoh transport calls it from the agent's
+        own loop, between ticks), so it is consistent for one instant."""
+        return {"agent": self.name, "role": self.role.value, "state": self.state.value,
+                "behaviour": self.behaviour, "time": self.ctx.now, "sent_seq": self._seq,
+                "received_seq": {f"{sender} {topic}": seq for (sender, topic), seq in self._last_seq.items()},
+                "lost": sorted(self._lost)}
+
     def publish(self, topic: str, message: Message) -> None:
         self._seq += 1
-        self.transport.publish(topic, encode(self.name, topic, self._seq, self.ctx.now, message))
-        self.log.write("message", self.ctx.now, sender=self.name, topic=topic, seq=self._seq,
-                       type=type(message).__name__)
+        data = encode(self.name, topic, self._seq, self.ctx.now, message)
+        self.transport.publish(topic, data)
+        self.log.message(self.ctx.now, self.name, topic, self._seq, type(message).__name__, data)
 
     def _switch(self, name: str) -> None:
         before = None if self.current is None else self.current.name

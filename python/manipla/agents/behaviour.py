@@ -25,6 +25,12 @@ class Context:
     period: float = 0.001
     inputs: dict[str, tuple[Envelope, Message]] = field(default_factory=dict)
     memory: dict = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def note(self, text: str) -> None:
+        """Say something for the operator (the UI's lines): the shell logs it, and prints it
+        where the agent runs in a terminal of its own; it is not a message to other agents."""
+        self.notes.append(text)
 
     def latest(self, topic: str) -> Message | None:
         got = self.inputs.get(topic)

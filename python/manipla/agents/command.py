@@ -1,4 +1,5 @@
-"""`manipla agents run SYSTEM.yaml`: start a described system of agents."""
+"""`manipla agents run|demo|status|stop|replay`: start a described system of agents, ask a
+running one for its agents' states or to stop, read a run log back."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run a system of agents described in a YAML file")
     p.add_argument("system", help="system file, e.g. examples/agents/arm_with_supervisor.yaml")
     p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
-                   help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent on loopback")
+                   help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)")
     p.add_argument("--duration", type=float, default=2.0, help="seconds to run (simulated in-process, wall clock on Zenoh)")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
@@ -28,6 +29,79 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=cmd_demo)
 
+    p = sub.add_parser("status", help="query every agent of a running Zenoh system for its state")
+    _reach_options(p)
+    p.add_argument("--json", action="store_true", help="the snapshots as JSON")
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser("stop", help="ask the UI agent of a running Zenoh system to stop the task")
+    _reach_options(p)
+    p.add_argument("--ui", default="ui", help="the UI agent's name")
+    p.set_defaults(func=cmd_stop)
+
+    p = sub.add_parser("replay", help="print a run log's timeline; --check AGENT re-feeds its inputs to a fresh kernel")
+    p.add_argument("log", help="a run log (JSON lines), e.g. agents-log/run.jsonl")
+    p.add_argument("--agent", help="only this agent's events")
+    p.add_argument("--messages", action="store_true", help="every message too, not only their counts")
+    p.add_argument("--check", metavar="AGENT", help="replay AGENT (MP, ECP or UI of an in-process run) and "
+                                                    "compare its outputs with the logged ones")
+    p.add_argument("--system", help="the system file, if the log does not start with it")
+    p.set_defaults(func=cmd_replay)
+
+
+def _reach_options(p) -> None:
+    p.add_argument("--log-dir", default="agents-log", help="the running system's log folder (it records how to reach it)")
+    p.add_argument("--connect", action="append", help="an endpoint to reach the system at instead, e.g. tcp/127.0.0.1:7447")
+    p.add_argument("--mode", choices=["peer", "client"], default="peer", help="with --connect: this session's mode")
+    p.add_argument("--prefix", default="manipla", help="with --connect: the system's key prefix")
+    p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for answers")
+
+
+def _settings(args: argparse.Namespace):
+    from .status import load_settings
+    from .zenoh_settings import ZenohSettings
+
+    if args.connect:
+        return ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+    return load_settings(Path(args.log_dir))
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    from .status import query_states, table
+
+    states = query_states(_settings(args), timeout=args.timeout)
+    print(json.dumps(states, indent=2) if args.json else (table(states) if states else "no agent answered"))
+    return 0 if states else 1
+
+
+def cmd_stop(args: argparse.Namespace) -> int:
+    from .messages import Command
+    from .status import request
+
+    answer = request(_settings(args), args.ui, Command("stop"), timeout=args.timeout)
+    print(f"{args.ui}: {answer}")
+    return 0 if answer == "accepted" else 1
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from .launcher import load_system
+    from .replay import replay, timeline
+    from .runlog import read
+
+    log = read(args.log)
+    for line in timeline(log, agent=args.agent, messages=args.messages):
+        print(line)
+    if not args.check:
+        return 0
+    result = replay(log, args.check, load_system(args.system) if args.system else None)
+    if result.identical:
+        print(f"replay of {args.check}: {result.compared} outputs, identical to the log")
+        return 0
+    for missing in result.unlogged_inputs[:3]:
+        print(f"replay of {args.check}: input not in the log (too big): {missing}")
+    print(f"replay of {args.check}: {result.mismatch or 'incomplete inputs'} ({result.compared} matched before)")
+    return 1
+
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """The run command on the shipped dual-arm system, with its timeline."""
@@ -35,13 +109,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise ValueError(f"the demo system file is missing: {DEMO}")
     args.system = str(DEMO)
     code = cmd_run(args)
-    if not args.json:
-        logs = sorted(Path(args.log_dir).glob("*.jsonl"))
-        switches = [e for path in logs for e in map(json.loads, path.read_text().splitlines())
-                    if e["kind"] == "switch" and e["agent"] in ("mp", "ecp2")]
-        t0 = min((e["t"] for e in switches), default=0.0)
-        for e in sorted(switches, key=lambda e: e["t"]):
-            print(f"  {e['t'] - t0:7.3f} s  {e['agent']}: {e['before']} → {e['after']}")
+    if not args.json and args.transport == "inprocess":  # over Zenoh the UI's process printed them
+        for e in map(json.loads, (Path(args.log_dir) / "run.jsonl").read_text().splitlines()):
+            if e["kind"] == "note":
+                print(e["text"])
     return code
 
 

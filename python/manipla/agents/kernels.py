@@ -1,10 +1,14 @@
-"""Kernels that system files name: a supervising MP and a joint-moving ECP.
+"""Kernels that system files name: MPs, ECPs and the MuJoCo EDP.
 
 supervisor: the MP watches its peers (heartbeat deadline and, on Zenoh,
 liveliness); when one is lost it enters "safe": it tells every ECP to hold
 and records the task in progress as interrupted.
 joint_mover: an ECP that ramps one EDP's joint targets towards a goal at a
 bounded speed and finishes when the EDP reports it is there.
+mujoco_edp: drives one simulated arm, in the system's shared world or in a
+one-arm world of its own.
+reach_and_push / coordinator: the dual-arm demo (see its system file).
+The VSPs are in vsp.py, the UI in ui.py.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import numpy as np
 
 from .agent import Kernel
 from .behaviour import Context, Quiet
-from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
+from .messages import Command, ForceTask, JointState, JointTarget, Report
 
 
 @dataclass
@@ -29,6 +33,9 @@ class Supervise(Quiet):
 
 @dataclass
 class Safe:
+    """MP behaviour: tell every ECP to hold, once, and report the task interrupted (and why)."""
+
+    me: str = "mp"
     name: str = "safe"
 
     def initialise(self, ctx: Context) -> None:
@@ -39,8 +46,7 @@ class Safe:
             return []
         ctx.memory["sent_hold"] = True
         return [("ecp/command", Command("hold")),
-                ("report/mp", Report(ctx.memory.get("task", "-"), "interrupted",
-                                     f"peer lost: {ctx.memory.get('lost', '?')}"))]
+                (f"report/{self.me}", Report(ctx.memory.get("task", "-"), "interrupted", ctx.memory.get("why", "?")))]
 
     def terminal(self, ctx: Context):
         return None
@@ -48,7 +54,7 @@ class Safe:
 
 def supervisor(watch: list[str], deadline: float = 0.1, task: str = "motion") -> Kernel:
     def lost(ctx: Context, peer: str) -> str:
-        ctx.memory["lost"] = peer
+        ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
     return Kernel([Supervise(task), Safe()], subscriptions=["report/*"],
@@ -96,11 +102,17 @@ def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
 
 @dataclass
 class Servo:
-    """EDP behaviour: each period, take the newest order, advance the arm, report."""
+    """EDP behaviour: each period, take the newest order, report the joints.
+
+    In a world of its own the EDP advances the physics itself (after the
+    order, before the report); a shared world is advanced by the loop, once
+    per cycle for all its arms. The wrist wrench is not reported here: force
+    feedback is the force VSP's (vsp.py)."""
 
     name_: str
     driver: object
     period: float
+    steps_world: bool = False
     name: str = "servo"
 
     def initialise(self, ctx: Context) -> None:
@@ -119,10 +131,10 @@ class Servo:
         if task is not None and task[0].seq != ctx.memory.get("task_seq"):
             ctx.memory["task_seq"] = task[0].seq
             self.driver.task(_push_order(self.driver.state().tool_pose, task[1]))
-        self.driver.scene.step(self.period)
-        state = self.driver.state()
-        return [(f"{self.name_}/state", JointState(state.q.tolist(), state.qd.tolist())),
-                (f"{self.name_}/wrench", Wrench(state.wrench[:3].tolist(), state.wrench[3:].tolist()))]
+        if self.steps_world:
+            self.driver.scene.step(self.period)
+        q, qd = self.driver.joints()
+        return [(f"{self.name_}/state", JointState(q.tolist(), qd.tolist()))]
 
     def terminal(self, ctx: Context):
         return None
@@ -141,24 +153,22 @@ def _push_order(pose: np.ndarray, task: ForceTask):
 
 
 def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
-               period: float = 0.002, block: dict | None = None) -> Kernel:
-    """An EDP driving one simulated arm in MuJoCo (its own single-arm world).
+               period: float = 0.002, block: dict | None = None, world=None) -> Kernel:
+    """An EDP driving the simulated arm named after it.
 
-    block: an optional fixed box {centre: [x, y, z], half_extents: [a, b, c]}
-    in the arm's world, to push against.
+    With the system's world (the launcher passes it when the system file has
+    a `world` section) the arm is that world's, set up there; without one
+    the EDP builds a one-arm world of its own from robot, q0 and block (an
+    optional fixed box {centre: [x, y, z], half_extents: [a, b, c]}).
     """
-    from ..sim import Box, DualArmScene, EffectorDriver
+    own = world is None
+    if own:
+        from ..sim import World
 
-    blocks = []
-    if block is not None:
-        pose = np.eye(4)
-        pose[:3, 3] = block["centre"]
-        blocks.append(Box("block", list(block["half_extents"]), pose))
-    scene = DualArmScene.build(arms=[(robot, np.eye(4), name)], blocks=blocks)
-    if q0 is not None:
-        scene.set_joints(name, q0)
-    driver = EffectorDriver(scene, name)
-    return Kernel([Servo(name, driver, period)],
+        blocks = [] if block is None else [{"name": "block", **block}]
+        world = World.from_spec({"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}],
+                                 "blocks": blocks})
+    return Kernel([Servo(name, world.driver(name), period, steps_world=own)],
                   subscriptions=[f"{name}/target", f"{name}/force_task", "ecp/command"])
 
 
@@ -174,6 +184,18 @@ class Await(Quiet):
     def terminal(self, ctx: Context):
         got = ctx.latest(self.topic)
         return self.following if isinstance(got, Command) and got.name == self.command else None
+
+
+@dataclass
+class AwaitReady(Await):
+    """Wait for the command, and for a first heartbeat of every peer: a task started before
+    the arms' processes are up would have the MP count them lost at once."""
+
+    peers: tuple[str, ...] = ()
+
+    def terminal(self, ctx: Context):
+        ready = all(ctx.age(f"heartbeat/{p}") < float("inf") for p in self.peers)
+        return super().terminal(ctx) if ready else None
 
 
 @dataclass
@@ -208,9 +230,10 @@ class Tell(Quiet):
 
 @dataclass
 class Push:
-    """Order the push, then watch the wrist force (feedback) until it has held."""
+    """Order the push, then watch the wrist force (the force VSP's topic) until it has held."""
 
     edp: str
+    force_topic: str
     axis: int
     force: float
     tolerance: float = 1.0
@@ -227,7 +250,7 @@ class Push:
         return [(f"{self.edp}/force_task", ForceTask(self.axis, self.force))]
 
     def terminal(self, ctx: Context):
-        wrench = ctx.latest(f"{self.edp}/wrench")
+        wrench = ctx.latest(self.force_topic)
         value = None if wrench is None else [*wrench.force, *wrench.torque][self.axis]
         if value is None or abs(value - self.force) > self.tolerance:
             ctx.memory["within_since"] = None
@@ -240,15 +263,21 @@ class Push:
 
 
 def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
-                   push_axis: int = 2, push_force: float | None = None) -> Kernel:
-    """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report."""
+                   push_axis: int = 2, push_force: float | None = None, force_topic: str | None = None) -> Kernel:
+    """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report.
+
+    force_topic: where the force VSP publishes this arm's wrist wrench (the feedback)."""
     topic = f"{me}/command"
     behaviours = [Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
                   Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
+    subscriptions = [topic, f"{edp}/state", "ecp/command"]
     if push_force is not None:
-        behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, push_axis, push_force),
+        if not force_topic:
+            raise ValueError(f"ECP {me}: a push needs force feedback; name the force VSP's topic (force_topic)")
+        behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, force_topic, push_axis, push_force),
                        Tell(me, "idle", "report_push")]
-    return Kernel(behaviours, subscriptions=[topic, f"{edp}/state", f"{edp}/wrench", "ecp/command"])
+        subscriptions.append(force_topic)
+    return Kernel(behaviours, subscriptions=subscriptions)
 
 
 @dataclass
@@ -265,6 +294,7 @@ class Stage:
     following: str
     name: str
     repeat: float = 0.1
+    control: str = ""  # the MP's own command topic: a "stop" there ends the stage in "safe"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["task"], ctx.memory["last_sent"] = self.command, -float("inf")
@@ -277,7 +307,26 @@ class Stage:
                 if not _reported(ctx, e, self.command)]
 
     def terminal(self, ctx: Context):
+        order = ctx.latest(self.control) if self.control else None
+        if isinstance(order, Command) and order.name == "stop":
+            ctx.memory["why"] = f"stop requested by {ctx.inputs[self.control][0].sender}"
+            return "safe"
         return self.following if all(_reported(ctx, e, self.command) for e in self.ecps) else None
+
+
+@dataclass
+class Conclude(Quiet):
+    """MP behaviour: report the whole task done (the UI waits for it), then go on."""
+
+    me: str
+    following: str
+    name: str = "conclude"
+
+    def step(self, ctx: Context):
+        return [(f"report/{self.me}", Report("task", "done"))]
+
+    def terminal(self, ctx: Context):
+        return self.following
 
 
 def _reported(ctx: Context, ecp: str, task: str) -> bool:
@@ -285,12 +334,22 @@ def _reported(ctx: Context, ecp: str, task: str) -> bool:
     return isinstance(report, Report) and report.name == task and report.status == "done"
 
 
-def coordinator(ecps: list[str], pusher: str, watch: list[str], deadline: float = 0.2) -> Kernel:
-    """MP: both arms reach together, then one pushes; safe state if a peer is lost."""
+def coordinator(ecps: list[str], pusher: str | list[str], watch: list[str], deadline: float = 0.2,
+                start_on: str | None = None, me: str = "mp") -> Kernel:
+    """MP: the arms reach together, then the pusher (or pushers) push; safe state if a peer is lost.
+
+    start_on: a command to wait for on `<me>/command` (the UI's start) before
+    the first stage; a "stop" there during a stage ends the task in "safe"."""
     def lost(ctx: Context, peer: str) -> str:
-        ctx.memory["lost"] = peer
+        ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    return Kernel([Stage(ecps, "reach", "push", "reach"), Stage([pusher], "push", "finished", "push"),
-                   HoldStill("finished"), Safe()],
-                  subscriptions=["report/*"], watch={p: deadline for p in watch}, on_peer_lost=lost)
+    control = f"{me}/command"
+    pushers = [pusher] if isinstance(pusher, str) else list(pusher)
+    behaviours = [Stage(ecps, "reach", "push", "reach", control=control),
+                  Stage(pushers, "push", "conclude", "push", control=control),
+                  Conclude(me, "finished"), HoldStill("finished"), Safe(me)]
+    if start_on is not None:
+        behaviours.insert(0, AwaitReady(control, start_on, "reach", "wait_start", peers=tuple(watch)))
+    return Kernel(behaviours, subscriptions=["report/*", control], watch={p: deadline for p in watch},
+                  on_peer_lost=lost)

@@ -1,16 +1,28 @@
 """System files and the launcher: which agents, which kernels, which transport.
 
 A system file (YAML) lists agents with a role, a kernel factory
-("module:function") and its arguments. In-process, the launcher builds a
-System and runs it lock-stepped. With Zenoh, it opens a peer session on a
-loopback port and starts one process per agent (`python -m
-manipla.agents.process`), shows their states from their heartbeats, and on
-Ctrl-C (or at the end) stops them cleanly; each writes its own run log.
+("module:function") and its arguments; optionally a `world` (the simulated
+cell, see manipla.sim.world) and `zenoh` settings (see zenoh_settings). A
+factory that takes a `world` argument is given the world of the process it
+runs in.
+
+In-process, the launcher builds one System with one shared world for every
+agent and runs it lock-stepped (until the UI, if there is one, has seen the
+task end). With Zenoh it starts one process per `process` group (an agent
+is its own group unless it names one) — `python -m manipla.agents.process`
+— each with a world of the arms whose EDPs it hosts. So EDPs in separate
+processes each own a one-arm world (the arms cannot touch), and a VSP runs
+in the process of the arm it senses, reading the same world as its EDP;
+put every EDP and VSP in one group for one shared world over Zenoh too. The
+launcher shows the agents' states from their heartbeats and on Ctrl-C (or
+at the end, or when the UI's process ends) stops them cleanly; each process
+writes its own run log.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import signal
 import socket
 import subprocess
@@ -23,6 +35,7 @@ import yaml
 from .agent import Agent, Kernel, Role
 from .messages import decode
 from .system import System
+from .zenoh_settings import ZenohSettings, ZenohSettingsError
 
 
 class SystemFileError(ValueError):
@@ -44,26 +57,74 @@ def load_system(path: str | Path) -> dict:
         if spec["role"] not in Role.__members__:
             raise SystemFileError(f"{path.name}: agents[{i}].role {spec['role']!r} is not one of "
                                   f"{', '.join(Role.__members__)}")
+        if not isinstance(spec.get("process", ""), str):
+            raise SystemFileError(f"{path.name}: agents[{i}].process must be a name")
+    if "world" in data and not isinstance(data["world"], dict):
+        raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
+    try:
+        ZenohSettings.parse(data.get("zenoh"))
+    except ZenohSettingsError as exc:
+        raise SystemFileError(f"{path.name}: {exc}") from None
     return data
 
 
-def build_agent(spec: dict) -> Agent:
+def groups(data: dict) -> dict[str, list[dict]]:
+    """Process group ↦ its agents' specs, in file order."""
+    out: dict[str, list[dict]] = {}
+    for spec in data["agents"]:
+        out.setdefault(spec.get("process", spec["name"]), []).append(spec)
+    return out
+
+
+def build_world(data: dict, arms=None):
+    """The system's world (all arms, or only `arms`), or None if it describes none."""
+    if "world" not in data:
+        return None
+    from ..sim import World
+
+    return World.from_spec(data["world"], arms)
+
+
+def build_agent(spec: dict, world=None) -> Agent:
     module, _, function = spec["kernel"].partition(":")
     try:
         factory = getattr(importlib.import_module(module), function)
     except (ImportError, AttributeError) as exc:
         raise SystemFileError(f"agent {spec['name']}: kernel {spec['kernel']!r} not found ({exc})") from None
-    kernel = factory(**spec.get("args", {}))
+    args = dict(spec.get("args", {}))
+    signature = inspect.signature(factory)
+    if world is not None and "world" in signature.parameters:
+        args["world"] = world
+    try:
+        signature.bind(**args)
+    except TypeError as exc:
+        raise SystemFileError(f"agent {spec['name']}: bad arguments for {spec['kernel']}: {exc}") from None
+    kernel = factory(**args)
     if not isinstance(kernel, Kernel):
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
     return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period", 0.001)))
 
 
+def build_system(data: dict, log_path: Path | None = None) -> System:
+    """Every agent in one System, sharing one world; the log starts with the system itself
+    (what replay needs to build an agent again)."""
+    world = build_world(data)
+    system = System([build_agent(s, world) for s in data["agents"]], cycle=float(data.get("cycle", 0.001)),
+                    log_path=log_path, worlds=[] if world is None else [world])
+    system.log.write("system", 0.0, spec=data)
+    return system
+
+
+def ui_done(system: System) -> bool:
+    """True once every UI agent of the system has finished its work (and there is one)."""
+    uis = [a for a in system.agents.values() if a.role is Role.UI]
+    return bool(uis) and all(a.current is None for a in uis)
+
+
 def run_in_process(data: dict, duration: float, log_path: Path | None = None) -> System:
-    system = System([build_agent(s) for s in data["agents"]], cycle=float(data.get("cycle", 0.001)),
-                    log_path=log_path)
+    system = build_system(data, log_path)
     system.start()
-    system.run(duration)
+    system.run(duration, until=ui_done)
     system.stop()
     return system
 
@@ -74,40 +135,58 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def _spawn(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path) -> subprocess.Popen:
+    connect = [arg for endpoint in settings.connect for arg in ("--connect", endpoint)]
+    return subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), group, *connect,
+                             "--mode", settings.mode, "--prefix", settings.prefix,
+                             "--duration", str(duration), "--log", str(log)])
+
+
+def _stop(children: dict[str, subprocess.Popen]) -> None:
+    for child in children.values():
+        if child.poll() is None:
+            child.send_signal(signal.SIGTERM)
+    for child in children.values():
+        try:
+            child.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+
+
 def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print) -> dict[str, int]:
-    """One process per agent on loopback; returns each process's exit code."""
-    from .zenoh_transport import ZenohTransport, session_config
+    """One process per group; returns each process's exit code."""
+    from .status import SETTINGS_FILE, save_settings
+    from .zenoh_transport import ZenohTransport, settings_config
 
     data = load_system(system_file)
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    hub = ZenohTransport(session_config(listen=[endpoint]))
+    hub_settings, agent_settings = ZenohSettings.parse(data.get("zenoh")).sessions(free_port)
+    hub = ZenohTransport(settings_config(hub_settings), prefix=hub_settings.prefix)
     states: dict[str, str] = {}
+
     def on_heartbeat(raw: bytes) -> None:
         envelope, beat = decode(raw)
         states[envelope.sender] = beat.state
 
     hub.subscribe("heartbeat/*", on_heartbeat)
     log_dir.mkdir(parents=True, exist_ok=True)
-    children = {s["name"]: subprocess.Popen(
-        [sys.executable, "-m", "manipla.agents.process", str(system_file), s["name"],
-         "--connect", endpoint, "--duration", str(duration), "--log", str(log_dir / f"{s['name']}.jsonl")])
-        for s in data["agents"]}
+    save_settings(agent_settings, log_dir)
+    plan = groups(data)
+    ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
+    children = {g: _spawn(system_file, g, agent_settings, duration, log_dir / f"{g}.jsonl") for g in plan}
+    names = [s["name"] for s in data["agents"]]
     try:
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)
             hub.deliver()
-            status("  ".join(f"{n}: {states.get(n, 'starting')}" for n in children))
+            status("  ".join(f"{n}: {states.get(n, 'starting')}" for n in names))
+            if ui_groups and all(children[g].poll() is not None for g in ui_groups):
+                break  # the UI has seen the task end: the session is over
     except KeyboardInterrupt:
         status("stopping agents…")
     finally:
-        for child in children.values():
-            if child.poll() is None:
-                child.send_signal(signal.SIGTERM)
-        for child in children.values():
-            try:
-                child.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                child.kill()
+        _stop(children)
         hub.close()
-    return {n: c.returncode for n, c in children.items()}
+        (log_dir / SETTINGS_FILE).unlink(missing_ok=True)
+    return {g: c.returncode for g, c in children.items()}

@@ -70,7 +70,10 @@ def decode(data: bytes) -> tuple[Envelope, Message]:
 # --- the messages the roles exchange ----------------------------------------
 
 class Heartbeat(Message):
+    """Anyone → watchers and the UI: alive, in this lifecycle state, running this behaviour."""
+
     state: str
+    behaviour: str = ""
 
 
 class JointTarget(Message):
@@ -91,6 +94,22 @@ class Wrench(Message):
 
     force: list[float]
     torque: list[float]
+
+
+class Image(Message):
+    """Camera VSP → anyone: one frame, rows top to bottom, ``encoding`` "rgb8" (3 bytes a pixel).
+
+    The pixels travel in the message, not as a path to a file: a file would
+    tie the reader to the VSP's host and race with the writer, while a frame
+    is at most the offscreen buffer (640×480×3 = 0.9 MB), which Zenoh
+    fragments on its own and the in-process bus passes by reference. The run
+    log keeps only the size of such large bodies (see RunLog)."""
+
+    width: int
+    height: int
+    encoding: str
+    data: bytes
+    camera: str = ""
 
 
 class Command(Message):

@@ -1,6 +1,11 @@
-"""One agent in its own process on the Zenoh transport (started by the launcher).
+"""One process of a distributed system on the Zenoh transport (started by the launcher).
 
-    python -m manipla.agents.process SYSTEM.yaml NAME --connect tcp/127.0.0.1:PORT
+    python -m manipla.agents.process SYSTEM.yaml GROUP --connect tcp/127.0.0.1:PORT
+
+GROUP is a `process` name of the system file, or an agent's name (an agent
+is its own group unless it names one). The group's agents share one
+wall-clock loop and the world of the arms their EDPs drive; each answers
+state queries and requests; a UI's lines are printed here.
 """
 
 from __future__ import annotations
@@ -9,31 +14,48 @@ import argparse
 import signal
 import time
 
-from .launcher import build_agent, load_system
+from .agent import Role
+from .launcher import build_agent, build_world, groups, load_system
 from .realtime import RealtimeRunner
 from .runlog import RunLog
-from .zenoh_transport import ZenohTransport, session_config
+from .zenoh_settings import MODES, ZenohSettings
+from .zenoh_transport import ZenohTransport, settings_config
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("system")
-    parser.add_argument("name")
-    parser.add_argument("--connect", required=True)
+    parser.add_argument("group")
+    parser.add_argument("--connect", action="append", required=True)
+    parser.add_argument("--mode", choices=MODES, default="peer")
+    parser.add_argument("--prefix", default="manipla")
     parser.add_argument("--duration", type=float, default=5.0)
     parser.add_argument("--log", default=None)
     args = parser.parse_args()
     data = load_system(args.system)
-    spec = next(s for s in data["agents"] if s["name"] == args.name)
-    agent = build_agent(spec)
-    transport = ZenohTransport(session_config(connect=[args.connect]))
-    runner = RealtimeRunner([agent], transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log))
-    transport.announce(agent.name)
-    transport.watch(list(agent.kernel.watch), lambda peer: agent.peer_lost(peer, f"{peer}'s liveliness token vanished"))
+    specs = groups(data).get(args.group)
+    if specs is None:
+        parser.error(f"no process group or agent {args.group!r} in {args.system}")
+    arms = [s["name"] for s in specs if s["role"] == "EDP"]
+    world = build_world(data, arms) if arms else None
+    agents = [build_agent(s, world) for s in specs]
+    settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+    transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
+    runner = RealtimeRunner(agents, transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log),
+                            worlds=[] if world is None else [world])
+    for agent in agents:
+        transport.announce(agent.name)
+        transport.serve(agent)
+        transport.watch(list(agent.kernel.watch),
+                        lambda peer, agent=agent: agent.peer_lost(peer, f"{peer}'s liveliness token vanished"))
+        if agent.role is Role.UI:
+            agent.on_note = lambda text: print(text, flush=True)
     signal.signal(signal.SIGTERM, lambda *_: runner.stop())
     runner.start()
-    runner.run(args.duration)
-    agent.transition("shutdown")  # says goodbye on its heartbeat topic
+    uis = [a for a in agents if a.role is Role.UI]
+    runner.run(args.duration, until=lambda _: bool(uis) and all(a.current is None for a in uis))
+    for agent in agents:
+        agent.transition("shutdown")  # says goodbye on its heartbeat topic
     time.sleep(0.05)  # let the goodbye leave before the liveliness token does
     runner.log.close()
     transport.close()

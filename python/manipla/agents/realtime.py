@@ -1,14 +1,22 @@
 """Running agents against the wall clock (one process of a distributed system).
 
 The loop: deliver what arrived, tick each agent whose period has come,
-sleep to the next cycle. Agents see the host's clock (time.time()), so
-stamps from different processes compare. Lateness of every cycle is recorded, so the loop's
-jitter can be reported.
+advance the process's simulated world (if any) by one cycle, wait for the
+next cycle. Agents see the host's clock (time.time()), so stamps from
+different processes compare. Lateness of every cycle is recorded, so the
+loop's jitter can be reported.
+
+The wait sleeps until SPIN before the due time and spins (yielding) from
+there: a sleep overshoots by tens to hundreds of microseconds, a spin does
+not. The objects built before the loop are frozen out of the garbage
+collector, so a collection in the loop scans only what the loop allocated.
 """
 
 from __future__ import annotations
 
+import gc
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -16,9 +24,14 @@ from .agent import Agent
 from .runlog import RunLog
 
 
+SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
+
+
 class RealtimeRunner:
-    def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None):
+    def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
+                 worlds: Sequence = ()):
         self.agents, self.transport, self.cycle = agents, transport, cycle
+        self.worlds = list(worlds)
         self.log = log or RunLog()
         self.lateness: list[float] = []
         self._stop = False
@@ -34,20 +47,28 @@ class RealtimeRunner:
     def stop(self) -> None:
         self._stop = True
 
-    def run(self, duration: float) -> None:
+    def run(self, duration: float, until=None) -> None:
+        """Run for duration seconds, or until until(runner) is true, or stop()."""
+        gc.collect()
+        gc.freeze()
         t0 = time.perf_counter()
         n = 0
         while not self._stop and n * self.cycle < duration:
             due = t0 + n * self.cycle
             while (wait := due - time.perf_counter()) > 0:
-                time.sleep(min(wait, 0.0005) if wait > 0.0002 else 0)
+                time.sleep(wait - SPIN if wait > SPIN else 0)
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
             now = time.time()  # one clock for every process on the host
             for a in self.agents:
                 if n % max(1, int(round(a.period / self.cycle))) == 0:
                     a.tick(now)
+            for world in self.worlds:
+                world.step(self.cycle)
             n += 1
+            if until is not None and until(self):
+                break
+        gc.unfreeze()
 
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)

@@ -1,12 +1,14 @@
 """A system of agents run in one process, lock-stepped with simulation time.
 
 Each cycle every active agent whose period has come ticks (in the order
-given), then the bus delivers what they published. Nothing depends on the
-wall clock, so the same system run twice writes the same log.
+given), then the bus delivers what they published, then the simulated worlds
+(if any) advance by one cycle. Nothing depends on the wall clock, so the
+same system run twice writes the same log.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from .agent import Agent
@@ -16,7 +18,8 @@ from .transport import InProcessBus
 
 
 class System:
-    def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None):
+    def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None,
+                 worlds: Sequence = ()):
         names = [a.name for a in agents]
         if len(set(names)) != len(names):
             raise ValueError(f"agent names must be unique, got {names}")
@@ -26,6 +29,7 @@ class System:
                 raise ValueError(f"agent {a.name}: period {a.period} s is not a multiple of the cycle {cycle} s")
         self.agents = {a.name: a for a in agents}
         self.cycle = cycle
+        self.worlds = list(worlds)  # anything with step(dt): the agents' shared simulation
         self.bus = InProcessBus()
         self.log = RunLog(log_path)
         self.now = 0.0
@@ -51,6 +55,10 @@ class System:
         self._stopped.add(name)
         self.log.write("killed", self.now, agent=name)
 
+    def snapshot(self) -> dict[str, dict]:
+        """Every agent's state snapshot: in-process, the state query is a direct call."""
+        return {name: agent.snapshot() for name, agent in self.agents.items()}
+
     def run(self, duration: float, until=None) -> float:
         """Advance by duration (or until until(system) is true); returns the time."""
         end = self._cycles + int(round(duration / self.cycle))
@@ -61,6 +69,8 @@ class System:
                 if name not in self._stopped and self._cycles % every == 0:
                     agent.tick(self.now)
             self.bus.deliver()
+            for world in self.worlds:
+                world.step(self.cycle)
             self._cycles += 1
             if until is not None and until(self):
                 break

@@ -6,29 +6,48 @@ watches peers subscribes to theirs, so a dead process is seen at once (its
 token vanishes with its session), not only when a heartbeat deadline passes.
 Zenoh calls back on its own threads; messages and liveliness events are
 queued and handed to the agents by deliver(), in the agents' loop, so agent
-code stays single-threaded as in-process.
+code stays single-threaded as in-process. Queries are answered there too:
+each served agent has a queryable "<prefix>/agent/<name>/state" (a JSON
+snapshot: lifecycle state, behaviour, last sequence numbers) and
+".../request" (an encoded message handed to the agent as if published). The
+"agent/" level keeps them apart from the topics: "<prefix>/edp1/state" is
+already the EDP's joint state.
+
+Each topic gets a declared publisher, made once, with express delivery
+(sent at once, not batched with what follows): the messages are small
+and latency matters more than throughput here.
 """
 
 from __future__ import annotations
 
+import json
 import queue
 from collections.abc import Sequence
 
 import zenoh
 
 from .transport import Handler
+from .zenoh_settings import ZenohSettings
 
 
-def session_config(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> zenoh.Config:
-    """Peer mode on explicit endpoints (no router, no multicast needed on one host)."""
+def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
+    """A session on explicit endpoints (no multicast scouting), peer or client."""
     config = zenoh.Config()
-    config.insert_json5("mode", '"peer"')
-    config.insert_json5("scouting/multicast/enabled", "false")
-    if listen:
-        config.insert_json5("listen/endpoints", str(list(listen)).replace("'", '"'))
-    if connect:
-        config.insert_json5("connect/endpoints", str(list(connect)).replace("'", '"'))
+    try:
+        config.insert_json5("mode", json.dumps(mode))
+        config.insert_json5("scouting/multicast/enabled", "false")
+        if listen:
+            config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+        if connect:
+            config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    except zenoh.ZError as exc:
+        raise ValueError(f"zenoh rejects the session settings (mode {mode}, listen {list(listen)}, "
+                         f"connect {list(connect)}): {exc}") from None
     return config
+
+
+def settings_config(settings: ZenohSettings) -> zenoh.Config:
+    return session_config(settings.listen, settings.connect, settings.mode)
 
 
 class ZenohTransport:
@@ -38,12 +57,17 @@ class ZenohTransport:
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._handles: list = []
         self._tokens: dict[str, object] = {}
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._queryables: list[tuple[object, str, object]] = []  # (queryable, reply key, answer)
 
     def key(self, topic: str) -> str:
         return f"{self.prefix}/{topic[:-2] + '/**' if topic.endswith('/*') else topic}"
 
     def publish(self, topic: str, data: bytes) -> None:
-        self.session.put(self.key(topic), data)
+        publisher = self._publishers.get(topic)
+        if publisher is None:
+            publisher = self._publishers[topic] = self.session.declare_publisher(self.key(topic), express=True)
+        publisher.put(data)
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
         def on_sample(sample, handler=handler):
@@ -67,8 +91,23 @@ class ZenohTransport:
         self._handles.append(self.session.liveliness().declare_subscriber(
             f"{self.prefix}/alive/*", on_change, history=True))
 
+    def serve(self, agent) -> None:
+        """Answer `agent`'s state queries and requests (from deliver, in the agent's loop)."""
+        base = f"{self.prefix}/agent/{agent.name}"
+
+        def state(query) -> bytes:
+            return json.dumps(agent.snapshot()).encode()
+
+        def request(query) -> bytes:
+            payload = None if query.payload is None else query.payload.to_bytes()
+            accepted = payload is not None and agent.receive(payload)
+            return b"accepted" if accepted else b"rejected (the agent's run log says why)"
+
+        for key, answer in ((f"{base}/state", state), (f"{base}/request", request)):
+            self._queryables.append((self.session.declare_queryable(key), key, answer))
+
     def deliver(self) -> int:
-        count = 0
+        count = self._answer()
         while True:
             try:
                 handler, item = self._inbox.get_nowait()
@@ -77,9 +116,18 @@ class ZenohTransport:
             handler(item)
             count += 1
 
+    def _answer(self) -> int:
+        count = 0
+        for queryable, key, answer in self._queryables:
+            while (query := queryable.try_recv()) is not None:
+                with query:
+                    query.reply(key, answer(query))
+                count += 1
+        return count
+
     def close(self) -> None:
         for token in self._tokens.values():
             token.undeclare()
-        for handle in self._handles:
+        for handle in [*self._handles, *self._publishers.values(), *(q for q, _, _ in self._queryables)]:
             handle.undeclare()
         self.session.close()

@@ -120,6 +120,11 @@ class EffectorDriver:
             raise ValueError(f"expected a TaskFrameCommand, got {type(command).__name__}")
         self._law = HybridLaw(command, self.gains)
 
+    def joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, q̇) only: what an EDP publishes every period, without the pose and wrench."""
+        data, arm = self.scene.data, self.arm
+        return data.qpos[arm.qpos].copy(), data.qvel[arm.dof].copy()
+
     def state(self) -> ArmState:
         model, data, arm = self.scene.model, self.scene.data, self.arm
         return ArmState(time=self.scene.time, mode=self.mode,

@@ -1,0 +1,93 @@
+"""Virtual sensor kernels (role VSP): the wrist force/torque sensor and a camera.
+
+A VSP turns what a sensor of the simulated cell reads into messages on its
+own topic, so whoever needs the reading (the pushing ECP, a recorder)
+subscribes to the sensor, not to the EDP that happens to drive the arm.
+Both read the world they are given: in-process the system's one shared
+world; on Zenoh the world of their process, so a VSP runs in the process of
+the arm it senses (`process:` in the system file; see launcher).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .agent import Kernel
+from .behaviour import DONE, Context, Quiet
+from .messages import Image, Report, Wrench
+
+
+def _needs(world, me: str, what: str):
+    if world is None:
+        raise ValueError(f"VSP {me}: {what} needs the system's simulated world "
+                         "(a 'world' section in the system file)")
+    return world
+
+
+@dataclass
+class SenseWrench(Quiet):
+    """Publish the arm's wrist wrench (tool frame, gravity compensated: sim.sensors) each period."""
+
+    topic: str
+    world: object
+    arm: str
+    name: str = "sense"
+
+    def step(self, ctx: Context):
+        from ..sim import wrist_wrench
+
+        scene = self.world.scene
+        wrench = wrist_wrench(scene.model, scene.data, scene.arm(self.arm))
+        return [(self.topic, Wrench(wrench[:3].tolist(), wrench[3:].tolist()))]
+
+
+def force_vsp(me: str, arm: str, world=None) -> Kernel:
+    """The F/T sensor at `arm`'s wrist, published on `<me>/wrench`."""
+    world = _needs(world, me, "a wrist force sensor")
+    world.driver(arm)  # fails here, at start-up, if the arm is not in this world
+    return Kernel([SenseWrench(f"{me}/wrench", world, arm)])
+
+
+@dataclass
+class Snap(Quiet):
+    """Render one frame each period (the VSP's period is the frame rate) and publish it."""
+
+    topic: str
+    world: object
+    camera: object
+    name: str = "snap"
+
+    def step(self, ctx: Context):
+        frame = self.camera.render(self.world.scene.data)
+        height, width, _ = frame.shape
+        return [(self.topic, Image(width, height, "rgb8", frame.tobytes(), self.camera.camera))]
+
+
+@dataclass
+class Unavailable(Quiet):
+    """No offscreen GL on this host: report it once and stop; a missing sensor is a
+    condition of the host, not a fault of the kernel, so the rest of the system goes on."""
+
+    me: str
+    reason: str
+    name: str = "unavailable"
+
+    def step(self, ctx: Context):
+        ctx.note(f"{self.me}: camera unavailable: {self.reason}")
+        return [(f"report/{self.me}", Report("camera", "unavailable", self.reason))]
+
+    def terminal(self, ctx: Context):
+        return DONE
+
+
+def camera_vsp(me: str, world=None, width: int = 160, height: int = 120, camera: str = "overview") -> Kernel:
+    """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`."""
+    from ..sim import Camera, RenderingUnavailable
+
+    world = _needs(world, me, "a camera")
+    try:
+        renderer = Camera(world.scene.model, width=width, height=height, camera=camera)
+    except RenderingUnavailable as exc:
+        return Kernel([Unavailable(me, str(exc))])
+    renderer.render(world.scene.data)  # the first frame costs several (GL set-up): pay it before the loop runs
+    return Kernel([Snap(f"{me}/image", world, renderer)])
