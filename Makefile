@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' \) 2>/dev/null)
 
-.PHONY: demo test setup bench bench-optimal bench-chain clean
+.PHONY: demo test setup bench bench-optimal bench-chain bench-fixture clean
 
 demo: $(STAMP)
 	$(VENV)/bin/manipla demo
@@ -35,6 +35,10 @@ bench-optimal: $(STAMP)
 bench-chain: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[test,bench]'
 	$(PY) benchmarks/closed_chain.py --runs 20
+
+bench-fixture: $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,bench]'
+	$(PY) benchmarks/fixture.py --cpsat-time 60
 
 clean:
 	rm -rf $(VENV) target
