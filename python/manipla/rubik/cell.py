@@ -1,0 +1,157 @@
+"""The work cell: two arms, a cube, a table, a camera, from one YAML/JSON file.
+
+Users bring their own arms (a shipped model name or an MJCF/URDF path,
+relative to the file) and cube size; every error names the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import yaml
+
+from manipla.robots import RobotModel, RobotModelError
+from manipla.robots.transforms import inverse, pose, rpy_matrix
+
+SHIPPED = Path(__file__).parent / "cells" / "irp6_dual.yaml"
+
+_VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+_POSE = {"type": "object", "additionalProperties": False, "required": ["xyz"],
+         "properties": {"xyz": _VEC3, "rpy_deg": _VEC3}}
+_POSITIVE = {"type": "number", "exclusiveMinimum": 0}
+SCHEMA = {
+    "type": "object", "additionalProperties": False,
+    "required": ["arms", "cube", "table", "gripper"],
+    "properties": {
+        "name": {"type": "string"},
+        "arms": {"type": "array", "minItems": 2, "maxItems": 2, "items": {
+            "type": "object", "additionalProperties": False, "required": ["name", "robot", "base"],
+            "properties": {"name": {"type": "string", "minLength": 1}, "robot": {"type": "string"},
+                           "tool_frame": {"type": "string"}, "base": _POSE,
+                           "home_deg": {"type": "array", "items": {"type": "number"}}}}},
+        "cube": {"type": "object", "additionalProperties": False,
+                 "required": ["size", "handling_point", "stand"],
+                 "properties": {"size": {"type": "number", "minimum": 0.01, "maximum": 0.5},
+                                "handling_point": _VEC3, "stand": _VEC3}},
+        "table": {"type": "object", "additionalProperties": False, "required": ["centre", "half_extents"],
+                  "properties": {"centre": _VEC3, "half_extents": {
+                      "type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3}}},
+        "camera": {"type": "object", "additionalProperties": False, "required": ["xyz", "look_at"],
+                   "properties": {"xyz": _VEC3, "look_at": _VEC3}},
+        "gripper": {"type": "object", "additionalProperties": False,
+                    "required": ["jaw_width", "finger_length", "finger_radius", "palm_radius",
+                                 "pregrasp_distance"],
+                    "properties": {k: _POSITIVE for k in ("jaw_width", "finger_length", "finger_radius",
+                                                          "palm_radius", "pregrasp_distance", "tip_gap")}},
+        "clearance": {"type": "number", "minimum": 0},
+    },
+}
+
+
+class CellError(ValueError):
+    """A cell file that cannot describe a working cell; the message names the field."""
+
+
+@dataclass(frozen=True)
+class Gripper:
+    jaw_width: float
+    finger_length: float
+    finger_radius: float
+    palm_radius: float
+    pregrasp_distance: float
+    tip_gap: float = 0.003
+
+
+@dataclass(frozen=True, eq=False)
+class CellArm:
+    name: str
+    robot: RobotModel
+    base: np.ndarray          # ^wT_b
+    home: np.ndarray
+
+    def to_base(self, T_world: np.ndarray) -> np.ndarray:
+        return inverse(self.base) @ T_world
+
+
+@dataclass(frozen=True, eq=False)
+class Cell:
+    name: str
+    arms: tuple[CellArm, CellArm]
+    cube_size: float
+    handling_point: np.ndarray
+    stand: np.ndarray
+    table_centre: np.ndarray
+    table_half: np.ndarray
+    camera: np.ndarray        # ^wT_c
+    gripper: Gripper
+    clearance: float
+    source: dict = field(default_factory=dict)
+
+    def cube_pose(self, R: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
+        """^wT_o for a cube orientation R held at a point (default: the handling point)."""
+        return pose(self.handling_point if at is None else at, R)
+
+
+def load_cell(path: str | Path | None = None) -> Cell:
+    """Read a cell file (default: the shipped IRp-6 cell)."""
+    path = Path(path) if path is not None else SHIPPED
+    if not path.is_file():
+        raise CellError(f"cell file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise CellError(f"{path.name}: not valid YAML/JSON: {exc}") from None
+    return cell_from_dict(data, path.parent)
+
+
+def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
+    try:
+        jsonschema.validate(data, SCHEMA)
+    except jsonschema.ValidationError as exc:
+        where = "/".join(map(str, exc.absolute_path)) or "(top level)"
+        raise CellError(f"cell is invalid at {where}: {exc.message}") from None
+    arms = tuple(_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))
+    if arms[0].name == arms[1].name:
+        raise CellError(f"arms: both arms are named {arms[0].name!r}")
+    cube = data["cube"]
+    camera = data.get("camera", {"xyz": [0, 0, 2], "look_at": cube["handling_point"]})
+    return Cell(name=data.get("name", "cell"), arms=arms, cube_size=float(cube["size"]),
+                handling_point=np.array(cube["handling_point"], float), stand=np.array(cube["stand"], float),
+                table_centre=np.array(data["table"]["centre"], float),
+                table_half=np.array(data["table"]["half_extents"], float),
+                camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
+                gripper=Gripper(**data["gripper"]), clearance=float(data.get("clearance", 0.005)),
+                source=data)
+
+
+def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
+    where = f"arms/{index} ({spec['name']})"
+    name = spec["robot"]
+    try:
+        candidate = base_dir / name
+        robot = (RobotModel.from_file(candidate, spec.get("tool_frame", "tool")) if candidate.suffix
+                 else RobotModel.shipped(name))
+    except (RobotModelError, OSError, ValueError) as exc:
+        raise CellError(f"{where}: robot {name!r}: {exc}") from None
+    if robot.nq != 6:
+        raise CellError(f"{where}: the Rubik planner needs 6-DOF arms (wrist roll last); "
+                        f"{name} has {robot.nq} joints")
+    home = np.radians(spec.get("home_deg", np.degrees((robot.limits.lower + robot.limits.upper) / 2)))
+    if home.shape != (robot.nq,) or not robot.within_limits(home):
+        raise CellError(f"{where}: home_deg must be {robot.nq} angles within the joint limits")
+    base = pose(spec["base"]["xyz"], rpy_matrix(*np.radians(spec["base"].get("rpy_deg", [0, 0, 0]))))
+    return CellArm(spec["name"], robot, base, home)
+
+
+def _look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Camera pose with z along the line of sight (the optical axis)."""
+    z = target - eye
+    if np.linalg.norm(z) < 1e-9:
+        raise CellError("camera: xyz and look_at coincide")
+    z /= np.linalg.norm(z)
+    x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    return pose(eye, np.column_stack([x, np.cross(z, x), z]))

@@ -1,0 +1,152 @@
+"""From a chosen turn sequence on the grasp graph to a timed skill plan.
+
+Every symbolic step gets its joint waypoints (from the posture table), and
+every motion becomes a collision-free path (motion.py); durations come from
+the same cost model the search used, applied to the realised paths.
+Steps run one after another, except that during each Turn the other arm's
+Hold runs in parallel: it holds the two layers under position–force control
+and yields to the turning gripper (the compensating motions of the seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from manipla.skills import SkillPlan, SkillStep, position, position_force
+
+from .graph import Edge, GraspGraph
+from .motion import MotionPlanner, Scene
+from .orientation import ROTATIONS
+from .sequencer import Sequence
+from .stand import StandPose
+
+
+@dataclass
+class Expansion:
+    graph: GraspGraph
+    motions: MotionPlanner
+    realise: bool = True
+    plan: SkillPlan = field(default_factory=SkillPlan)
+    q: list = field(default_factory=list)       # current joints per arm
+    clock: float = 0.0
+
+    def __post_init__(self):
+        self.q = [a.home.copy() for a in self.graph.table.cell.arms]
+
+    # -- step helpers --------------------------------------------------------
+    def _add(self, skill, arm, params, control, duration, path=None, note="", parallel=False):
+        start = self.plan.steps[-1].start if parallel else self.clock
+        self.plan.steps.append(SkillStep(skill, arm, params, control, start, duration, path, note))
+        self.clock = max(self.clock, start + duration)
+
+    def _move(self, skill, arm, params, waypoints, scene: Scene, note=""):
+        path = self.motions.connect(scene, waypoints) if self.realise else np.array(waypoints)
+        lim = self.graph.table.cell.arms[arm].robot.limits
+        self._add(skill, arm, params, position(), self.graph.costs.path_time(path, lim.velocity, lim.acceleration),
+                  path, note)
+        self.q[arm] = np.array(path[-1])
+
+    def _grasp(self, arm, grasp):
+        self._add("Grasp", arm, {"grasp": _g(grasp)}, position_force("gripper", x=("force", 20.0)),
+                  self.graph.costs.grasp_s)
+
+    def _release(self, arm):
+        self._add("Release", arm, {}, position(), self.graph.costs.release_s)
+
+    # -- phases --------------------------------------------------------------
+    def pick(self, pick: StandPose, node: int):
+        g, cell = self.graph, self.graph.table.cell
+        r, a, b = g.nodes[node]
+        X, Y = pick.arm, 1 - pick.arm
+        pX, pY = g.table.postures[(a, b)[X]], g.table.postures[(a, b)[Y]]
+        grasp = pick.grasp()
+        self._add("Localize", None, {"camera": "fixed"}, position(), g.costs.localize_s,
+                  note="cube pose from the fixed camera")
+        self._move("Reach", X, {"grasp": _g(grasp)}, [self.q[X], pick.pregrasp, pick.q],
+                   Scene(X, self.q[Y], cell.stand, None, False))
+        self._grasp(X, grasp)
+        self._move("Transfer", X, {"orientation": r, "place": "hands"}, [pick.q, pick.pregrasp, pX.q],
+                   Scene(X, self.q[Y], None, pick.q, True), note="to the handling point")
+        gY = pY.grasp(ROTATIONS[r])
+        self._move("Reach", Y, {"grasp": _g(gY)}, [self.q[Y], pY.pregrasp, pY.q],
+                   Scene(Y, self.q[X], cell.handling_point, None, False))
+        self._grasp(Y, gY)
+
+    def regrasp(self, edge: Edge):
+        g, cell = self.graph, self.graph.table.cell
+        P = g.table.postures
+        X, Y = edge.mover, 1 - edge.mover
+        r2, a2, b2 = g.nodes[edge.target]
+        pX1 = P[(g.nodes[edge.source][1], g.nodes[edge.source][2])[X]]
+        pX2, pY2 = P[(a2, b2)[X]], P[(a2, b2)[Y]]
+        grasp = pX2.grasp(ROTATIONS[r2])
+        self._release(X)
+        if edge.reorient:
+            home = cell.arms[X].home
+            self._move("Reach", X, {"grasp": None}, [self.q[X], pX1.pregrasp, home],
+                       Scene(X, self.q[Y], cell.handling_point, None, False), note="out of the way")
+            self._move("Transfer", Y, {"orientation": r2, "place": "hands"}, [self.q[Y], pY2.q],
+                       Scene(Y, self.q[X], None, self.q[Y], True), note="turn the cube in the hand")
+            waypoints = [self.q[X], pX2.pregrasp, pX2.q]
+        else:
+            waypoints = [self.q[X], pX1.pregrasp, pX2.pregrasp, pX2.q]
+        self._move("Reach", X, {"grasp": _g(grasp)}, waypoints,
+                   Scene(X, self.q[Y], cell.handling_point, None, False))
+        self._grasp(X, grasp)
+
+    def turn(self, step, face: str):
+        g = self.graph
+        turner, holder = step.turner, 1 - step.turner
+        q0 = self.q[turner]
+        q1 = q0.copy()
+        q1[-1] += step.dq6
+        lim = g.table.cell.arms[turner].robot.limits
+        seconds = float(g.costs.move_time(np.array([[step.dq6]]), lim.velocity[-1:], lim.acceleration[-1:])[0]) \
+            + g.costs.turn_settle_s
+        n = max(2, int(np.ceil(abs(step.dq6) / 0.05)) + 1)
+        path = q0 + np.linspace(0, 1, n)[:, None] * (q1 - q0)
+        self._add("Turn", turner, {"face": face, "quarters": step.quarters, "move": step.move},
+                  position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
+                  seconds, path, note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°")
+        self._add("Hold", holder, {"face": face}, position_force("cube", x=("force", 0.0), y=("force", 0.0),
+                                                                 rz=("force", 0.0)),
+                  seconds, None, note="holds the two layers, compliant", parallel=True)
+        self.q[turner] = q1
+
+    def place(self, node: int, put_back: list):
+        """Release one arm; the other puts the cube on its stand, lets go, goes home."""
+        if not put_back:
+            return False
+        placer, pose, r_end = put_back[0]
+        g, cell = self.graph, self.graph.table.cell
+        other = 1 - placer
+        self._release(other)
+        r, a, b = g.nodes[node]
+        p_other = g.table.postures[(a, b)[other]]
+        self._move("Reach", other, {"grasp": None}, [self.q[other], p_other.pregrasp, cell.arms[other].home],
+                   Scene(other, self.q[placer], cell.handling_point, None, False), note="home")
+        self._move("Transfer", placer, {"orientation": r_end, "place": "stand"},
+                   [self.q[placer], pose.pregrasp, pose.q],
+                   Scene(placer, self.q[other], None, self.q[placer], True), note="back on the stand")
+        self._release(placer)
+        self._move("Reach", placer, {"grasp": None}, [self.q[placer], pose.pregrasp, cell.arms[placer].home],
+                   Scene(placer, self.q[other], cell.stand, None, False), note="home")
+        return True
+
+    def run(self, sequence: Sequence, pick: StandPose, put_back: list) -> SkillPlan:
+        from .orientation import parse_move
+
+        self.pick(pick, sequence.start)
+        for step in sequence.steps:
+            for edge in self.graph.path(step.regrasp_from, step.node_before):
+                self.regrasp(edge)
+            self.turn(step, parse_move(step.move)[0])
+        last = sequence.steps[-1].node_after if sequence.steps else sequence.start
+        self.place(last, put_back)
+        return self.plan
+
+
+def _g(grasp) -> dict | None:
+    return None if grasp is None else {"face": grasp.face, "roll": grasp.roll, "depth": grasp.depth}

@@ -1,0 +1,216 @@
+"""The grasp-state graph: how the two-handed hold can change between turns.
+
+A node is a cube orientation R (24) with both arms holding it in two
+coexisting postures. An edge is one regrasp: arm X releases and retreats;
+the other arm, still holding the cube, may reorient it (a quarter or half
+turn about a world axis, X waiting at home meanwhile); X approaches and
+grasps again. Its cost is the execution time of that motion (costs.py).
+Each transit is checked for collisions along the straight joint-space line
+(by the motion planner's own dense test),
+then through the arm's home; an edge for which neither is free keeps a
+flag and an estimated detour time, and its path is planned with OMPL when
+the plan is realised.
+
+All-pairs cheapest regrasp sequences (Dijkstra from every node, scipy) make
+the per-solution search a small dynamic programme (sequencer.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from .motion import MotionPlanner, Scene
+from .costs import CostModel
+from .orientation import NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
+from .postures import AXES, PostureTable
+
+DETOUR_S = 2.0   # estimated extra time of a transit that must be planned around an obstacle
+REORIENTATIONS = [np.eye(3, dtype=int)] + [quarter_rotation(AXES[a], k) for a in (0, 2, 4) for k in (1, 2, 3)]
+
+
+@dataclass(frozen=True)
+class Edge:
+    source: int
+    target: int
+    mover: int          # the arm that lets go and grasps again
+    reorient: bool      # the holding arm turns the cube meanwhile
+    cost: float
+    straight: bool      # every transit of it is collision-free as a straight joint line
+
+
+class GraspGraph:
+    """Nodes (r, posture of arm 0, posture of arm 1), regrasp edges, all-pairs costs."""
+
+    def __init__(self, table: PostureTable, costs: CostModel):
+        self.table = table
+        self.costs = costs
+        cell = table.cell
+        pairs = [(i, k) for i in range(len(table.postures)) for k in range(len(table.postures))
+                 if table.pair_ok[i, k] and table.postures[i].arm == 0]
+        self.nodes = [(r, a, b) for r in range(len(ROTATIONS)) for a, b in pairs]
+        self.index = {n: i for i, n in enumerate(self.nodes)}
+        self._transit_cache: dict = {}
+        self.motions = MotionPlanner(cell)
+        self._times = self._time_matrix()
+        self.edges = self._build_edges()
+        self.edge_at = {(e.source, e.target): e for e in self.edges}
+        self.dist, self.pred = self._all_pairs()
+
+    # -- nodes -------------------------------------------------------------
+    def grasps(self, node: int):
+        r, a, b = self.nodes[node]
+        R = ROTATIONS[r]
+        return self.table.postures[a].grasp(R), self.table.postures[b].grasp(R)
+
+    def ready_for(self, node: int, face: str) -> int | None:
+        """The arm holding `face` one layer deep if the other holds the
+        opposite face two layers deep (the only hold that turns `face`)."""
+        ga, gb = self.grasps(node)
+        for arm, (g, h) in enumerate(((ga, gb), (gb, ga))):
+            if g.face == face and g.depth == 1 and h.face == OPPOSITE[face] and h.depth == 2:
+                return arm
+        return None
+
+    def turn(self, node: int, face: str, quarters: int, turner: int):
+        """Node after turning `face` by quarters·90° (about its outward normal,
+        relative to the rest) with arm `turner`'s wrist roll, and the roll
+        motion (Δq6); None when the wrist roll's limits forbid it."""
+        r, a, b = self.nodes[node]
+        R = ROTATIONS[r]
+        postures = self.table.postures
+        p = postures[(a, b)[turner]]
+        theta = quarters * np.pi / 2
+        dq6 = -theta * self.table.roll_sign[turner]
+        jaw = np.rint(quarter_rotation(AXES[p.approach], -quarters) @ AXES[p.jaw]).astype(int)
+        target = None
+        for pid in self.table.by_key.get((p.arm, p.approach, _axis(jaw), p.depth), []):
+            q = postures[pid]
+            if q.branch == p.branch and abs(q.q[-1] - p.q[-1] - dq6) < 1e-6:
+                target = pid
+        if target is None:
+            return None
+        if turner == self.ready_for(node, face):
+            R_new = R
+        else:
+            R_new = quarter_rotation(R @ NORMALS[face], -quarters) @ R
+        new = (rotation_index(R_new), target if turner == 0 else a, target if turner == 1 else b)
+        return (self.index[new], dq6) if new in self.index else None
+
+    # -- edges -------------------------------------------------------------
+    def _build_edges(self) -> list[Edge]:
+        edges = []
+        for u, (r, a, b) in enumerate(self.nodes):
+            R = ROTATIONS[r]
+            for mover in (0, 1):
+                holder_pid = (b, a)[mover]
+                holder_grasp = self.table.postures[holder_pid].grasp(R)
+                for turn_R in REORIENTATIONS:
+                    R2 = turn_R @ R
+                    r2 = rotation_index(R2)
+                    for h2 in self.table.lookup(1 - mover, R2, holder_grasp):
+                        if r2 == r and h2 != holder_pid:
+                            continue
+                        for m2 in self._partners(h2, mover):
+                            v = self.index.get((r2, m2, h2) if mover == 0 else (r2, h2, m2))
+                            if v is None or v == u:
+                                continue
+                            edges.append(self._edge(u, v, mover, (a, b)[mover], m2, holder_pid, h2))
+        return edges
+
+    def _partners(self, holder: int, mover: int) -> list[int]:
+        ok = self.table.pair_ok[holder]
+        return [i for i in np.flatnonzero(ok) if self.table.postures[i].arm == mover]
+
+    def _edge(self, u, v, mover, m1, m2, h1, h2) -> Edge:
+        P = self.table.postures
+        c = self.costs
+        T = self._times
+        Q, PRE, HOME = 2 * m1, 2 * m1 + 1, 2 * len(P) + mover
+        Q2, PRE2 = 2 * m2, 2 * m2 + 1
+        fixed = c.release_s + c.grasp_s + T[Q, PRE] + T[PRE2, Q2]
+        if h1 == h2:
+            move = T[PRE, PRE2]
+            straight = self._transit_free(mover, P[m1].pregrasp, P[m2].pregrasp, h1)
+            if not straight:      # the way the motion planner tries next: through home
+                home = self.table.cell.arms[mover].home
+                move = T[PRE, HOME] + T[HOME, PRE2]
+                straight = (self._transit_free(mover, P[m1].pregrasp, home, h1)
+                            and self._transit_free(mover, home, P[m2].pregrasp, h1))
+        else:
+            home = self.table.cell.arms[mover].home
+            move = T[PRE, HOME] + T[2 * h1, 2 * h2] + T[HOME, PRE2]
+            straight = (self._transit_free(mover, P[m1].pregrasp, home, h1)
+                        and self._transit_free(mover, home, P[m2].pregrasp, h2)
+                        and self._carry_free(1 - mover, P[h1].q, P[h2].q))
+        return Edge(u, v, mover, h1 != h2, float(fixed + move + (0.0 if straight else DETOUR_S)), straight)
+
+    def _time_matrix(self) -> np.ndarray:
+        """Move times between every posture's grasp and pre-grasp joint vectors
+        and each arm's home (rows/columns 2·pid, 2·pid+1, then the homes)."""
+        P = self.table.postures
+        arms = self.table.cell.arms
+        points = [x for p in P for x in (p.q, p.pregrasp)] + [a.home for a in arms]
+        owner = [p.arm for p in P for _ in (0, 1)] + [0, 1]
+        X, own = np.array(points), np.array(owner)
+        T = np.full((len(points), len(points)), np.inf)
+        for k, arm in enumerate(arms):
+            idx = np.flatnonzero(own == k)
+            lim = arm.robot.limits
+            dq = X[idx][:, None, :] - X[idx][None, :, :]
+            times = self.costs.move_time(dq.reshape(-1, X.shape[1]), lim.velocity, lim.acceleration)
+            T[np.ix_(idx, idx)] = times.reshape(len(idx), len(idx))
+        return T
+
+    def _transit_free(self, mover: int, q0, q1, holder_pid: int) -> bool:
+        """Straight joint line of the free arm, clear of the holding arm, cube and table."""
+        holder = self.table.postures[holder_pid].q
+        scene = Scene(mover, holder, self.table.cell.handling_point, None, False)
+        return self._segment(scene, q0, q1)
+
+    def _carry_free(self, holder: int, q0, q1) -> bool:
+        """The holding arm turning the cube in the hand, the other arm at home."""
+        return self._segment(Scene(holder, None, None, q0, True), q0, q1)
+
+    def _segment(self, scene: Scene, q0, q1) -> bool:
+        key = (scene.mover, None if scene.other_q is None else scene.other_q.tobytes(),
+               scene.carried_from is not None, q0.tobytes(), q1.tobytes())
+        if key not in self._transit_cache:
+            self._transit_cache[key] = self.motions.segment_valid(scene, q0, q1)
+        return self._transit_cache[key]
+
+    # -- all pairs ---------------------------------------------------------
+    def _all_pairs(self):
+        n = len(self.nodes)
+        best: dict[tuple[int, int], float] = {}
+        for e in self.edges:
+            if e.cost < best.get((e.source, e.target), np.inf):
+                best[(e.source, e.target)] = e.cost
+        self.edge_at = {(e.source, e.target): e for e in self.edges if e.cost == best[(e.source, e.target)]}
+        src, dst = zip(*best) if best else ((), ())
+        M = csr_matrix((list(best.values()), (src, dst)), shape=(n, n))
+        dist, pred = dijkstra(M, directed=True, return_predecessors=True)
+        return dist.astype(np.float32), pred.astype(np.int32)
+
+    def path(self, u: int, v: int) -> list[Edge]:
+        """The cheapest regrasp sequence from node u to node v."""
+        if u == v:
+            return []
+        if not np.isfinite(self.dist[u, v]):
+            raise ValueError(f"node {v} cannot be reached from node {u}")
+        out = []
+        while v != u:
+            w = int(self.pred[u, v])
+            out.append(self.edge_at[(w, v)])
+            v = w
+        return out[::-1]
+
+
+def _axis(v: np.ndarray) -> int:
+    for i, a in enumerate(AXES):
+        if np.array_equal(a, v):
+            return i
+    raise ValueError(v)

@@ -1,0 +1,81 @@
+"""Inverse kinematics of one arm for many target poses at once.
+
+Damped Gauss–Newton on the pose error (position difference and the smooth
+rotation error of ``robots.transforms``), vectorised over targets × seeds
+with one mapped CasADi function, so a whole reachability table (every cube
+orientation × every grasp) is solved in one batch. Solutions are wrapped
+into the joint limits where a 2π shift of a revolute joint allows it, then
+deduplicated; every returned configuration meets the pose to ``tol``.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from manipla.robots import RobotModel
+from manipla.robots.casadi_fk import tool_pose_function
+
+SEEDS = 12
+ITERATIONS = 60
+DAMPING = 1e-4
+
+
+@lru_cache(maxsize=None)
+def _step_function(robot: RobotModel) -> ca.Function:
+    """(q, R_target, p_target) ↦ (error 6, Gauss–Newton step nq)."""
+    fk = tool_pose_function(robot)
+    q = ca.SX.sym("q", robot.nq)
+    Rt = ca.SX.sym("Rt", 3, 3)
+    pt = ca.SX.sym("pt", 3)
+    R, p = fk(q)
+    M = ca.mtimes(R.T, Rt)
+    vee = ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+    rot = ca.mtimes(R, 2 * vee / (1 + ca.trace(M)))
+    err = ca.vertcat(pt - p, rot)
+    J = ca.jacobian(err, q)
+    step = -ca.solve(ca.mtimes(J.T, J) + DAMPING * ca.SX.eye(robot.nq), ca.mtimes(J.T, err))
+    return ca.Function("ik_step", [q, Rt, pt], [err, step])
+
+
+def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: float = 1e-7,
+             rng: np.random.Generator | None = None) -> list[list[np.ndarray]]:
+    """All distinct within-limit configurations found for each 4×4 target
+    (given in the robot's base frame); an empty list means unreachable."""
+    targets = np.asarray(targets, dtype=float).reshape(-1, 4, 4)
+    rng = np.random.default_rng(0) if rng is None else rng
+    lo, hi = robot.limits.lower, robot.limits.upper
+    n = len(targets) * seeds
+    Q = rng.uniform(lo, hi, size=(n, robot.nq))
+    R_t = np.repeat(targets[:, :3, :3], seeds, axis=0)
+    p_t = np.repeat(targets[:, :3, 3], seeds, axis=0)
+    f = _step_function(robot).map(n)
+    R_flat = np.hstack(list(R_t)) if n else np.zeros((3, 0))
+    for _ in range(ITERATIONS):
+        err, step = f(Q.T, R_flat, p_t.T)
+        step = np.array(step).T
+        scale = np.minimum(1.0, 0.5 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+        Q = Q + scale * step
+    err = np.array(f(Q.T, R_flat, p_t.T)[0]).T
+    ok = np.linalg.norm(err, axis=1) < tol
+    Q = _wrap_into_limits(Q, lo, hi)
+    ok &= np.all((Q >= lo - 1e-9) & (Q <= hi + 1e-9), axis=1)
+    return [_distinct(Q[i * seeds:(i + 1) * seeds][ok[i * seeds:(i + 1) * seeds]])
+            for i in range(len(targets))]
+
+
+def _wrap_into_limits(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Shift each joint by a multiple of 2π into [lo, hi] when one exists."""
+    k = np.ceil((lo - Q) / (2 * np.pi))
+    shifted = Q + 2 * np.pi * k
+    return np.where(shifted <= hi, shifted, Q)
+
+
+def _distinct(Q: np.ndarray, tol: float = 1e-4) -> list[np.ndarray]:
+    kept: list[np.ndarray] = []
+    for q in Q:
+        if all(np.abs(q - k).max() > tol for k in kept):
+            kept.append(q)
+    return kept

@@ -1,0 +1,206 @@
+"""plan_rubik: from a scrambled cube to a checked, timed skill plan.
+
+Stages: the cell's posture table and grasp graph (built once per cell and
+cost model, then reused); candidate solutions (two-phase, many views of the
+cube); the execution-time DP for each candidate (sequencer.py) and, for the
+report, the fixed policy on the first solution; expansion of the cheapest
+into skills with collision-free paths; the symbolic replay as a check.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from manipla.cube import Cube, solve
+from manipla.skills import PlanViolation, SkillPlan, replay
+
+from .candidates import candidate_solutions
+from .cell import Cell, load_cell
+from .costs import CostModel
+from .domain import SKILLS, CubeWorld
+from .expand import Expansion
+from .graph import GraspGraph
+from .motion import MotionError, MotionPlanner
+from .orientation import NORMALS, ROTATIONS
+from .postures import build_posture_table
+from .sequencer import Sequence, Sequencer
+from .stand import StandPose, stand_poses, start_costs
+
+POLICIES = ("execution-aware", "fixed")
+
+
+@dataclass(frozen=True)
+class RubikOptions:
+    policy: str = "execution-aware"   # or "fixed": first solution, fixed roles (the baseline)
+    length_budget: int = 1            # moves over the shortest solution found that may be chosen
+    solver_time: float = 1.0          # seconds for the shortest-solution search
+    variants: int = 16                # views of the cube solved for candidates
+    realise: bool = True              # plan collision-free paths (else straight waypoints)
+    costs: CostModel = field(default_factory=CostModel)
+
+    def __post_init__(self):
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy must be one of {', '.join(POLICIES)}, not {self.policy!r}")
+        if not (isinstance(self.length_budget, int) and 0 <= self.length_budget <= 4):
+            raise ValueError(f"length_budget must be an int in 0..4, got {self.length_budget!r}")
+        if not self.solver_time > 0:
+            raise ValueError(f"solver_time must be > 0, got {self.solver_time!r}")
+        if not (isinstance(self.variants, int) and 1 <= self.variants <= 48):
+            raise ValueError(f"variants must be an int in 1..48, got {self.variants!r}")
+
+
+@dataclass
+class Estimate:
+    moves: tuple[str, ...]
+    seconds: float
+    regrasps: int
+
+    def to_dict(self) -> dict:
+        return {"moves": " ".join(self.moves), "length": len(self.moves),
+                "seconds": round(self.seconds, 3), "regrasps": self.regrasps}
+
+
+@dataclass
+class RubikPlan:
+    status: str                       # success | solved_already | infeasible | motion_failed
+    reason: str
+    facelets: str
+    cell: str
+    chosen: Estimate | None
+    shortest: Estimate | None
+    fixed_policy: Estimate | None
+    skills: SkillPlan
+    stats: dict
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("success", "solved_already")
+
+
+_GRAPHS: dict = {}
+
+
+def cell_graph(cell: Cell, costs: CostModel) -> tuple[GraspGraph, Sequencer]:
+    """The grasp graph of a cell and cost model, built on first use."""
+    key = (id(cell), costs)
+    if key not in _GRAPHS:
+        table = build_posture_table(cell)
+        graph = GraspGraph(table, costs)
+        _GRAPHS[key] = (cell, graph, Sequencer(graph))
+    return _GRAPHS[key][1:]
+
+
+def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None) -> RubikPlan:
+    """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell)."""
+    if not isinstance(cube, Cube):
+        raise TypeError(f"cube must be a manipla.cube.Cube, not {type(cube).__name__}")
+    options = options or RubikOptions()
+    cell = cell or _default_cell()
+    stats: dict = {"seconds": {}}
+    clock = time.perf_counter()
+
+    def lap(name):
+        nonlocal clock
+        now = time.perf_counter()
+        stats["seconds"][name] = round(now - clock, 4)
+        clock = now
+
+    graph, sequencer = cell_graph(cell, options.costs)
+    picks = stand_poses(cell, ROTATIONS[0])
+    start, pick_of = start_costs(graph, picks)
+    stats["graph"] = {"postures": len(graph.table.postures), "states": len(graph.nodes),
+                      "regrasp_edges": len(graph.edges)}
+    lap("cell")
+    if not np.isfinite(start).any():
+        return _failed("infeasible", "no arm can take the cube from its stand to a two-handed hold",
+                       cube, cell, stats)
+    first = _first_solution(cube)
+    candidates = [first] if options.policy == "fixed" else \
+        _candidates(cube, first, options)
+    stats["candidates"] = len(candidates)
+    lap("solve")
+    fixed = sequencer.fixed_policy(first, start)
+    if options.policy == "fixed":
+        chosen = fixed
+        shortest = fixed
+    else:
+        evaluated = [s for s in (sequencer.best(m, start) for m in candidates) if s is not None]
+        chosen = min(evaluated, key=lambda s: s.cost, default=None)
+        shortest = min(evaluated, key=lambda s: (len(s.moves), s.cost), default=None)
+    lap("sequence")
+    if chosen is None:
+        return _failed("infeasible", "no candidate solution can be executed in this cell", cube, cell, stats)
+    motions = MotionPlanner(cell)
+    expansion = Expansion(graph, motions, realise=options.realise)
+    try:
+        skills = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
+    except MotionError as exc:
+        return _failed("motion_failed", str(exc), cube, cell, stats, partial=expansion.plan)
+    stats["motions"] = dict(motions.stats)
+    lap("motion")
+    final = _replay(cube, cell, skills)
+    lap("check")
+    stats["seconds"]["total"] = round(sum(stats["seconds"].values()), 4)
+    status = "success" if final.cube.is_solved else "infeasible"
+    reason = "" if final.cube.is_solved else "the replayed plan does not solve the cube"
+    return RubikPlan(status, reason, cube.facelets, cell.name, _estimate(graph, chosen),
+                     _estimate(graph, shortest), _estimate(graph, fixed), skills, stats)
+
+
+def _default_cell() -> Cell:
+    if "default" not in _GRAPHS:
+        _GRAPHS["default"] = load_cell()
+    return _GRAPHS["default"]
+
+
+def _first_solution(cube: Cube) -> tuple[str, ...]:
+    return tuple(solve(cube, max_length=None, timeout=None, threads=1).moves)
+
+
+def _candidates(cube: Cube, first, options: RubikOptions) -> list[tuple[str, ...]]:
+    """The shortest solutions the time allows, many views of each length."""
+    best = solve(cube, max_length=18, timeout=options.solver_time / 2, threads=None).moves
+    limit = len(best) + options.length_budget
+    found = {tuple(best): None}
+    per_view = options.solver_time / 4 / options.variants
+    for length in (len(best), limit):
+        for moves in candidate_solutions(cube, max_length=length, timeout=per_view, variants=options.variants):
+            found.setdefault(moves)
+    found.setdefault(tuple(first))
+    return [m for m in found if len(m) <= limit] or [tuple(first)]
+
+
+def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
+    """(placer, stand pose, final orientation) options for ending on the stand."""
+    node = sequence.steps[-1].node_after if sequence.steps else sequence.start
+    r, a, b = graph.nodes[node]
+    R = ROTATIONS[r]
+    out = []
+    for placer in (0, 1):
+        g = graph.table.postures[(a, b)[placer]].grasp(R)
+        for r_end, R_end in enumerate(ROTATIONS):
+            if not np.array_equal(R_end @ NORMALS[g.face], [0, 0, 1]):
+                continue
+            for pose in stand_poses(cell, R_end, depths=(g.depth,)):
+                if pose.arm == placer and pose.grasp() == g:
+                    out.append((placer, pose, r_end))
+    return out
+
+
+def _replay(cube: Cube, cell: Cell, skills: SkillPlan) -> CubeWorld:
+    world = CubeWorld(cube.facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width)
+    return replay(skills.steps, SKILLS, world)
+
+
+def _estimate(graph: GraspGraph, s: Sequence | None) -> Estimate | None:
+    return None if s is None else Estimate(s.moves, s.cost, s.regrasps(graph))
+
+
+def _failed(status, reason, cube, cell, stats, partial: SkillPlan | None = None) -> RubikPlan:
+    return RubikPlan(status, reason, cube.facelets, cell.name, None, None, None, partial or SkillPlan(), stats)
+
+
+__all__ = ["PlanViolation", "RubikOptions", "RubikPlan", "plan_rubik", "StandPose"]
