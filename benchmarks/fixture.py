@@ -1,10 +1,11 @@
 """The fixture planner measured on every shipped example, and its head count against CP-SAT's minimum.
 
-    python benchmarks/fixture.py [--cpsat-time 60]
+    python benchmarks/fixture.py [--cpsat-time 60] [--no-cpsat]
 
 Per example: the time of each stage (Head-CSP alone, Base-CSP + PKM-CSP,
 timing, the whole hierarchy, the validator), nodes and backtracks per CSP
-level, heads, base moves, the length of the machining-support timeline, and
+level, heads, base moves, the length of the machining-support timeline and
+the tool's total wait in it, and
 the NLP head placement started from the Head-CSP's heads (variables,
 constraints, solve time, largest head–tool-line distance).
 
@@ -74,7 +75,9 @@ def measure(name: str) -> dict:
             "t_heads": t_heads, "t_motion": t_motion, "t_timing": t_timing, "t_all": t_all, "t_check": t_check,
             "levels": [_level(fp.heads.stats), _level(fp.base.stats), _level(fp.pkm.stats if fp.pkm else None)],
             "moves": sum(bool(s["b"]["pivots"]) for s in steps), "violations": len(violations),
-            "timeline": data["motion"].get("tool", {}).get("end", float("nan")), "nlp": nlp, "plan": fp.heads}
+            "timeline": data["motion"].get("tool", {}).get("end", float("nan")),
+            "wait": sum(x["duration"] for x in data["motion"].get("tool", {}).get("waits", [])),
+            "nlp": nlp, "plan": fp.heads}
 
 
 def _level(stats) -> str:
@@ -227,14 +230,14 @@ def cpsat_fewest_heads(plan, time_limit: float) -> dict:
 
 # -- report ------------------------------------------------------------------------------------
 def table(rows: list[dict]) -> str:
-    head = ("| example | plan | heads | base moves | timeline s | Head-CSP s | Base+PKM s | timing s | all s "
+    head = ("| example | plan | heads | base moves | timeline s | wait s | Head-CSP s | Base+PKM s | timing s | all s "
             "| check s | nodes/backtracks head · base · pkm | NLP vars / nonlin / lin | NLP iters | NLP build + solve s "
             "| NLP max d mm |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         n = r["nlp"]
         out.append(f"| {r['name']} | {r['status']} ({r['violations']} violations) | {r['heads']} | {r['moves']} "
-                   f"| {r['timeline']:.1f} | {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
+                   f"| {r['timeline']:.1f} | {r['wait']:.1f} | {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
                    f"| {r['t_all']:.2f} | {r['t_check']:.2f} | {' · '.join(r['levels'])} "
                    f"| {n.variables} / {n.nonlinear} / {n.linear} | {n.iterations} "
                    f"| {n.build_s:.2f} + {n.solve_s:.2f} | {n.max_distance:.2f}"
@@ -245,12 +248,15 @@ def table(rows: list[dict]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cpsat-time", type=float, default=60.0, help="CP-SAT time limit, s (default 60)")
+    ap.add_argument("--no-cpsat", action="store_true", help="skip the CP-SAT reference (while iterating)")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {platform.processor() or platform.system()}, "
           f"{__import__('os').cpu_count()} cores (shared); Python {platform.python_version()}\n")
     rows = [measure(name) for name in EXAMPLES]
     print(table(rows))
     stab = rows[0]
+    if args.no_cpsat:
+        return
     ref = cpsat_fewest_heads(stab["plan"], args.cpsat_time)
     print(f"\nCP-SAT, stabiliser, fewest heads on the Head-CSP's domain: {ref['status']}, {ref['heads']} heads "
           f"(bound {ref['bound']}; the validator finds {ref['violations']} violations in its heads); "
