@@ -175,6 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_fixture_commands(fsub)
 
+    rubik = sub.add_parser("rubik", help="dual-arm Rubik's cube task planning (skills, grasps, regrasps)")
+    rsub = rubik.add_subparsers(dest="rubik_command", required=True)
+    from manipla.rubik.command import add_parser as add_rubik_commands
+
+    add_rubik_commands(rsub)
+
     agents = sub.add_parser("agents", help="the agent-based control framework (UI, MP, ECP, EDP, VSP)")
     asub = agents.add_subparsers(dest="agents_command", required=True)
     from manipla.agents.command import add_parser as add_agents_commands

@@ -11,8 +11,9 @@ then through the arm's home; an edge for which neither is free keeps a
 flag and an estimated detour time, and its path is planned with OMPL when
 the plan is realised.
 
-All-pairs cheapest regrasp sequences (Dijkstra from every node, scipy) make
-the per-solution search a small dynamic programme (sequencer.py).
+The cheapest regrasp sequences from every hold to every turn-ready hold
+(Dijkstra, scipy) make the per-solution search a small dynamic programme
+(sequencer.py).
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ class Edge:
 class GraspGraph:
     """Nodes (r, posture of arm 0, posture of arm 1), regrasp edges, all-pairs costs."""
 
-    def __init__(self, table: PostureTable, costs: CostModel):
+    def __init__(self, table: PostureTable, costs: CostModel, edges: list[Edge] | None = None,
+                 progress: bool = False, cached_costs=None):
         self.table = table
         self.costs = costs
         cell = table.cell
@@ -54,17 +56,26 @@ class GraspGraph:
         self.nodes = [(r, a, b) for r in range(len(ROTATIONS)) for a, b in pairs]
         self.index = {n: i for i, n in enumerate(self.nodes)}
         self._transit_cache: dict = {}
+        self._grasps: dict = {}
+        self._posture_grasps: dict = {}
         self.motions = MotionPlanner(cell)
         self._times = self._time_matrix()
-        self.edges = self._build_edges()
-        self.edge_at = {(e.source, e.target): e for e in self.edges}
-        self.dist, self.pred = self._all_pairs()
+        self.edges = self._build_edges(progress) if edges is None else edges
+        self.dist_to, self.succ = self._to_targets(cached_costs)
 
     # -- nodes -------------------------------------------------------------
     def grasps(self, node: int):
-        r, a, b = self.nodes[node]
-        R = ROTATIONS[r]
-        return self.table.postures[a].grasp(R), self.table.postures[b].grasp(R)
+        """The two arms' grasps (cube frame) in a node."""
+        if node not in self._grasps:
+            r, a, b = self.nodes[node]
+            self._grasps[node] = (self._grasp_of(a, r), self._grasp_of(b, r))
+        return self._grasps[node]
+
+    def _grasp_of(self, pid: int, r: int):
+        key = (pid, r)
+        if key not in self._posture_grasps:
+            self._posture_grasps[key] = self.table.postures[pid].grasp(ROTATIONS[r])
+        return self._posture_grasps[key]
 
     def ready_for(self, node: int, face: str) -> int | None:
         """The arm holding `face` one layer deep if the other holds the
@@ -101,9 +112,12 @@ class GraspGraph:
         return (self.index[new], dq6) if new in self.index else None
 
     # -- edges -------------------------------------------------------------
-    def _build_edges(self) -> list[Edge]:
+    def _build_edges(self, progress: bool) -> list[Edge]:
+        from tqdm import tqdm
+
         edges = []
-        for u, (r, a, b) in enumerate(self.nodes):
+        for u, (r, a, b) in enumerate(tqdm(self.nodes, desc="grasp graph", unit="state", disable=not progress,
+                                           leave=False)):
             R = ROTATIONS[r]
             for mover in (0, 1):
                 holder_pid = (b, a)[mover]
@@ -182,31 +196,44 @@ class GraspGraph:
             self._transit_cache[key] = self.motions.segment_valid(scene, q0, q1)
         return self._transit_cache[key]
 
-    # -- all pairs ---------------------------------------------------------
-    def _all_pairs(self):
+    # -- cheapest regrasps to every turn-ready hold ------------------------
+    def _to_targets(self, cached=None):
+        """Cheapest regrasp cost from every node to every turn-ready node
+        (Dijkstra on the reversed graph from each of them) and the next node
+        on the way; `cached` = (dist, succ) read from disk."""
         n = len(self.nodes)
         best: dict[tuple[int, int], float] = {}
         for e in self.edges:
             if e.cost < best.get((e.source, e.target), np.inf):
                 best[(e.source, e.target)] = e.cost
         self.edge_at = {(e.source, e.target): e for e in self.edges if e.cost == best[(e.source, e.target)]}
+        self.targets = np.array(sorted({n_ for n_ in range(n) for f in "URFDLB"
+                                        if self.ready_for(n_, f) is not None}), dtype=int)
+        self.target_slot = {int(t): k for k, t in enumerate(self.targets)}
+        if cached is not None:
+            return cached
         src, dst = zip(*best) if best else ((), ())
-        M = csr_matrix((list(best.values()), (src, dst)), shape=(n, n))
-        dist, pred = dijkstra(M, directed=True, return_predecessors=True)
-        return dist.astype(np.float32), pred.astype(np.int32)
+        reverse = csr_matrix((list(best.values()), (dst, src)), shape=(n, n))
+        dist, succ = dijkstra(reverse, directed=True, indices=self.targets, return_predecessors=True)
+        return dist.astype(np.float32), succ.astype(np.int32)
+
+    def cost_to(self, targets: np.ndarray) -> np.ndarray:
+        """nodes × len(targets): cheapest regrasp seconds from each node to each target."""
+        return self.dist_to[[self.target_slot[int(t)] for t in targets]].T
 
     def path(self, u: int, v: int) -> list[Edge]:
-        """The cheapest regrasp sequence from node u to node v."""
+        """The cheapest regrasp sequence from node u to the turn-ready node v."""
         if u == v:
             return []
-        if not np.isfinite(self.dist[u, v]):
+        k = self.target_slot[v]
+        if not np.isfinite(self.dist_to[k, u]):
             raise ValueError(f"node {v} cannot be reached from node {u}")
         out = []
-        while v != u:
-            w = int(self.pred[u, v])
-            out.append(self.edge_at[(w, v)])
-            v = w
-        return out[::-1]
+        while u != v:
+            w = int(self.succ[k, u])
+            out.append(self.edge_at[(u, w)])
+            u = w
+        return out
 
 
 def _axis(v: np.ndarray) -> int:

@@ -41,11 +41,27 @@ def _step_function(robot: RobotModel) -> ca.Function:
 
 
 def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: float = 1e-7,
-             rng: np.random.Generator | None = None) -> list[list[np.ndarray]]:
+             rng: np.random.Generator | None = None, retries: int = 2) -> list[list[np.ndarray]]:
     """All distinct within-limit configurations found for each 4×4 target
-    (given in the robot's base frame); an empty list means unreachable."""
+    (given in the robot's base frame); an empty list means none was found
+    (targets with none are retried with four times the seeds and three times
+the iterations, `retries` times: convergence is slow near the wrist
+singularity)."""
     targets = np.asarray(targets, dtype=float).reshape(-1, 4, 4)
     rng = np.random.default_rng(0) if rng is None else rng
+    found = _solve(robot, targets, seeds, tol, rng, ITERATIONS)
+    iterations = ITERATIONS
+    for _ in range(retries if isinstance(rng, np.random.Generator) else 0):
+        missing = [i for i, f in enumerate(found) if not f]
+        if not missing:
+            break
+        seeds, iterations = seeds * 4, iterations * 3
+        for i, f in zip(missing, _solve(robot, targets[missing], seeds, tol, rng, iterations)):
+            found[i] = f
+    return found
+
+
+def _solve(robot, targets, seeds, tol, rng, iterations) -> list[list[np.ndarray]]:
     lo, hi = robot.limits.lower, robot.limits.upper
     n = len(targets) * seeds
     Q = rng.uniform(lo, hi, size=(n, robot.nq))
@@ -53,7 +69,7 @@ def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: fl
     p_t = np.repeat(targets[:, :3, 3], seeds, axis=0)
     f = _step_function(robot).map(n)
     R_flat = np.hstack(list(R_t)) if n else np.zeros((3, 0))
-    for _ in range(ITERATIONS):
+    for _ in range(iterations):
         err, step = f(Q.T, R_flat, p_t.T)
         step = np.array(step).T
         scale = np.minimum(1.0, 0.5 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))

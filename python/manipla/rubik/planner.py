@@ -15,17 +15,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from manipla.cube import Cube, solve
-from manipla.skills import PlanViolation, SkillPlan, replay
+from manipla.skills import PlanViolation, SkillPlan, SkillStep, position, replay
 
 from .candidates import candidate_solutions
 from .cell import Cell, load_cell
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
 from .expand import Expansion
+from .cache import load_graph
 from .graph import GraspGraph
 from .motion import MotionError, MotionPlanner
 from .orientation import NORMALS, ROTATIONS
-from .postures import build_posture_table
 from .sequencer import Sequence, Sequencer
 from .stand import StandPose, stand_poses, start_costs
 
@@ -83,23 +83,29 @@ class RubikPlan:
 _GRAPHS: dict = {}
 
 
-def cell_graph(cell: Cell, costs: CostModel) -> tuple[GraspGraph, Sequencer]:
-    """The grasp graph of a cell and cost model, built on first use."""
+def cell_graph(cell: Cell, costs: CostModel, cache=None, progress: bool = False) -> tuple[GraspGraph, Sequencer]:
+    """The grasp graph of a cell and cost model: from memory, the disk cache, or built."""
     key = (id(cell), costs)
     if key not in _GRAPHS:
-        table = build_posture_table(cell)
-        graph = GraspGraph(table, costs)
+        graph, _ = load_graph(cell, costs, cache, progress)
         _GRAPHS[key] = (cell, graph, Sequencer(graph))
     return _GRAPHS[key][1:]
 
 
-def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None) -> RubikPlan:
-    """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell)."""
+def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None,
+               cache=None, progress: bool = False) -> RubikPlan:
+    """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell).
+    `cache`: folder of the cell's graph cache (default: the user cache)."""
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a manipla.cube.Cube, not {type(cube).__name__}")
     options = options or RubikOptions()
     cell = cell or _default_cell()
     stats: dict = {"seconds": {}}
+    if cube.is_solved:
+        look = SkillPlan([SkillStep("Localize", None, {"camera": "fixed"}, position(), 0.0, options.costs.localize_s,
+                                    note="the cube is already solved")])
+        none = Estimate((), options.costs.localize_s, 0)
+        return RubikPlan("solved_already", "", cube.facelets, cell.name, none, none, none, look, stats)
     clock = time.perf_counter()
 
     def lap(name):
@@ -108,7 +114,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         stats["seconds"][name] = round(now - clock, 4)
         clock = now
 
-    graph, sequencer = cell_graph(cell, options.costs)
+    graph, sequencer = cell_graph(cell, options.costs, cache, progress)
     picks = stand_poses(cell, ROTATIONS[0])
     start, pick_of = start_costs(graph, picks)
     stats["graph"] = {"postures": len(graph.table.postures), "states": len(graph.nodes),

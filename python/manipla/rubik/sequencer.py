@@ -84,7 +84,7 @@ class Sequencer:
             self._turns[("arrays", move)] = (
                 ready, np.array([slot[o[0]] for o in opts], dtype=int),
                 np.array([o[3] for o in opts], dtype=int), np.array([o[5] for o in opts]),
-                np.ascontiguousarray(self.graph.dist[:, ready], dtype=np.float64))
+                np.ascontiguousarray(self.graph.cost_to(ready), dtype=np.float64))
         return self._turns[("arrays", move)]
 
     def best(self, moves: tuple[str, ...], start_cost: np.ndarray) -> Sequence | None:
@@ -131,10 +131,12 @@ class Sequencer:
                        if o[2] == quarters and o[1] == turner == g.ready_for(o[0], face)]
             if not options:
                 return None
-            m, _, q, v, dq6, t = min(options, key=lambda o: g.dist[node, o[0]] + o[5])
-            if not np.isfinite(g.dist[node, m]):
+            regrasp = g.cost_to(np.array([o[0] for o in options]))[node]
+            k = int(np.argmin(regrasp + np.array([o[5] for o in options])))
+            m, _, q, v, dq6, t = options[k]
+            if not np.isfinite(regrasp[k]):
                 return None
-            total += float(g.dist[node, m]) + t
+            total += float(regrasp[k]) + t
             steps.append(TurnStep(move, m, v, turner, q, dq6, node))
             node = v
         return Sequence(tuple(moves), total, tuple(steps), start)

@@ -1,0 +1,218 @@
+"""Re-check a Rubik plan from its file alone, with code the planner does not use.
+
+Symbolic: the plan's steps are replayed on the domain's state (every
+precondition, the cube solved at the end). Geometric: each joint path is
+sampled densely (max joint step `resolution`); at every sample the arm's
+forward kinematics come from Pinocchio and the distances from coal (GJK/EPA)
+between the moving arm's capsules and fingers, the other arm, the table and
+the cube — which stands still, or is carried by the arm that holds it alone,
+or, during a turn, keeps its pose relative to the arm holding its two
+layers. Also checked: joint limits, continuity between steps, that a turn
+moves only the wrist roll about an axis through the cube's centre, and that
+every grasp puts the gripper at its grasp frame on the cube.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+
+from manipla.cube import Cube
+from manipla.robots.transforms import inverse, pose
+from manipla.skills import PlanViolation, replay
+
+from .cell import Cell
+from .domain import SKILLS, CubeWorld
+from .grasps import Grasp, grasp_frame
+from .planfile import skills_from_dict
+
+FINGER_GAP = 0.008
+
+
+@dataclass
+class CheckReport:
+    violations: list[str] = field(default_factory=list)
+    min_clearance: float = np.inf
+    max_limit_excess: float = 0.0
+    samples: int = 0
+    solved: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations and self.solved
+
+    def to_dict(self) -> dict:
+        return {"ok": self.ok, "violations": self.violations, "min_clearance": self.min_clearance,
+                "max_limit_excess": self.max_limit_excess, "samples": self.samples, "solved": self.solved}
+
+
+class _Geometry:
+    """coal shapes of the cell, posed by Pinocchio forward kinematics."""
+
+    def __init__(self, cell: Cell):
+        self.cell = cell
+        self.req = coal.DistanceRequest()
+        half = cell.cube_size / 2
+        self.cube = coal.Box(*([2 * half] * 3))
+        self.table = coal.Box(*(2 * cell.table_half))
+        self.table_tf = _tf(pose(cell.table_centre))
+
+    def arm_parts(self, arm_index: int, q) -> list[tuple[coal.CollisionGeometry, coal.Transform3s, bool]]:
+        """(shape, placement, is_gripper) of each link capsule and finger."""
+        arm = self.cell.arms[arm_index]
+        robot = arm.robot
+        T_tool = arm.base @ robot.tool_pose(q)
+        parts = []
+        for c in robot.capsules:
+            T = arm.base @ robot.data.oMf[robot.frame_id(c.body)].homogeneous
+            a, b = T[:3, :3] @ c.a + T[:3, 3], T[:3, :3] @ c.b + T[:3, 3]
+            palm = np.linalg.norm(b - T_tool[:3, 3]) < 1e-9
+            if palm:
+                b = b - c.radius * (b - a) / np.linalg.norm(b - a)
+            parts.append((*_capsule(a, b, c.radius), palm))
+        g = self.cell.gripper
+        offset = self.cell.cube_size / 2 + g.finger_radius + FINGER_GAP
+        z = T_tool[:3, 2]
+        for side in (1, -1):
+            base = T_tool[:3, 3] + side * offset * T_tool[:3, 0]
+            parts.append((*_capsule(base + g.finger_radius * z, base + (g.finger_length - g.finger_radius) * z,
+                                    g.finger_radius), True))
+        return parts
+
+    def distance(self, a, ta, b, tb) -> float:
+        return float(coal.distance(a, ta, b, tb, self.req, coal.DistanceResult()))
+
+
+def _tf(T: np.ndarray) -> coal.Transform3s:
+    tf = coal.Transform3s()
+    tf.setRotation(T[:3, :3])
+    tf.setTranslation(T[:3, 3])
+    return tf
+
+
+def _capsule(a, b, radius):
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    z = axis / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(z, [1.0, 0, 0] if abs(z[0]) < 0.9 else [0, 1.0, 0])
+    x /= np.linalg.norm(x)
+    return coal.Capsule(radius, length), _tf(pose((a + b) / 2, np.column_stack([x, np.cross(z, x), z])))
+
+
+def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
+    """Every violation found in the plan (an empty list: it is valid)."""
+    report = CheckReport()
+    skills = skills_from_dict(data)
+    try:
+        world = replay(skills.steps, SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets,
+                                                         cube_size=cell.cube_size,
+                                                         jaw_width=cell.gripper.jaw_width))
+        report.solved = world.cube.is_solved
+        if not report.solved:
+            report.violations.append("the replayed plan leaves the cube unsolved")
+    except PlanViolation as exc:
+        report.violations.append(f"symbolic: {exc}")
+        return report
+    _check_geometry(skills.steps, cell, resolution, report)
+    return report
+
+
+def _check_geometry(steps, cell: Cell, resolution: float, report: CheckReport) -> None:
+    geo = _Geometry(cell)
+    q = [arm.home.copy() for arm in cell.arms]
+    T_cube = pose(cell.stand)
+    holds: list = [None, None]
+    for i, step in enumerate(steps):
+        arm = step.arm
+        if step.skill == "Grasp":
+            holds[arm] = Grasp(**step.params["grasp"])
+            _check_grasp(i, cell, arm, q[arm], T_cube, holds[arm], report)
+        elif step.skill == "Release":
+            holds[arm] = None
+        if step.path is None:
+            continue
+        path = np.asarray(step.path)
+        if np.abs(path[0] - q[arm]).max() > 1e-6:
+            report.violations.append(f"step {i} ({step.skill}): the path starts away from where arm {arm} is")
+        carrier = None
+        if step.skill == "Transfer":
+            carrier = arm
+        elif step.skill == "Turn":
+            carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
+            _check_turn(i, cell, arm, path, T_cube, report)
+        T_rel = inverse(cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q[carrier])) @ T_cube \
+            if carrier is not None else None
+        for qs in _samples(path, resolution):
+            report.samples += 1
+            _check_limits(i, cell, arm, qs, report)
+            q_now = list(q)
+            q_now[arm] = qs
+            if carrier is not None:
+                T_cube = cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q_now[carrier]) @ T_rel
+            _check_sample(i, step.skill, geo, arm, q_now, T_cube, holds, report)
+        q[arm] = path[-1].copy()
+
+
+def _samples(path: np.ndarray, resolution: float):
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.abs(b - a).max() / resolution)))
+        for s in np.arange(n) / n:
+            yield a + s * (b - a)
+    yield path[-1]
+
+
+def _check_limits(i, cell, arm, qs, report):
+    lim = cell.arms[arm].robot.limits
+    excess = float(max(np.max(qs - lim.upper), np.max(lim.lower - qs), 0.0))
+    report.max_limit_excess = max(report.max_limit_excess, excess)
+    if excess > 1e-9 and not any(v.startswith(f"step {i} ") and "limit" in v for v in report.violations):
+        report.violations.append(f"step {i}: arm {arm} beyond its joint limits by {excess:.2e} rad")
+
+
+def _check_sample(i, skill, geo: _Geometry, arm, q_now, T_cube, holds, report):
+    """Distances of the moving arm (and the cube) at one sample; contact is
+    allowed only between a gripper and the cube it holds, and between the
+    cube and the stand's table top it rests on."""
+    mine = geo.arm_parts(arm, q_now[arm])
+    other = geo.arm_parts(1 - arm, q_now[1 - arm])
+    cube_tf = _tf(T_cube)
+    worst = np.inf
+    for shape, tf, gripper in mine:
+        worst = min(worst, geo.distance(shape, tf, geo.table, geo.table_tf))
+        if not (gripper and holds[arm] is not None):
+            worst = min(worst, geo.distance(shape, tf, geo.cube, cube_tf))
+        for oshape, otf, ogripper in other:
+            if gripper and ogripper and holds[arm] is not None and holds[1 - arm] is not None:
+                continue   # two grippers at one cube: checked against the cube, not each other
+            worst = min(worst, geo.distance(shape, tf, oshape, otf))
+    for oshape, otf, ogripper in other:
+        if not (ogripper and holds[1 - arm] is not None):
+            worst = min(worst, geo.distance(geo.cube, cube_tf, oshape, otf))
+    table_gap = geo.distance(geo.cube, cube_tf, geo.table, geo.table_tf)
+    report.min_clearance = min(report.min_clearance, worst)
+    if worst < 0 or table_gap < -1e-6:
+        what = "the cube goes into the table" if table_gap < -1e-6 else f"penetration {worst * 1000:.1f} mm"
+        if not any(v.startswith(f"step {i} ") and "collision" in v for v in report.violations):
+            report.violations.append(f"step {i} ({skill}): collision of arm {arm}: {what}")
+
+
+def _check_turn(i, cell, arm, path, T_cube, report):
+    if np.abs(path[:, :-1] - path[0, :-1]).max() > 1e-9:
+        report.violations.append(f"step {i} (Turn): joints other than the wrist roll move")
+    T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(path[0])
+    off_axis = np.linalg.norm(np.cross(T[:3, 2], T_cube[:3, 3] - T[:3, 3]))
+    if off_axis > 1e-6:
+        report.violations.append(f"step {i} (Turn): the wrist axis misses the cube centre by {off_axis:.2e} m")
+
+
+def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report):
+    """The tool at the grasp frame, backed off so the fingertips stop short
+    of the gripped layers (tip gap)."""
+    g, s = cell.gripper, cell.cube_size
+    expected = T_cube @ grasp_frame(grasp, s) @ pose([0, 0, -(g.finger_length - grasp.depth * s / 6 + g.tip_gap)])
+    T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(q)
+    err = max(np.abs(T[:3, 3] - expected[:3, 3]).max(), np.abs(T[:3, :3] - expected[:3, :3]).max())
+    if err > 1e-6:
+        report.violations.append(f"step {i} (Grasp): arm {arm} is {err:.2e} away from grasp {grasp.name}")

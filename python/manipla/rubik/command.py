@@ -1,0 +1,161 @@
+"""`manipla rubik plan|show|check|grasps`: plan a dual-arm solve, read it, re-check it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plan", help="plan the dual-arm solution of a cube (skills, grasps, paths)")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--facelets", metavar="S", help="54-character facelet string (URFDLB order)")
+    source.add_argument("--scramble", metavar="MOVES", help='scramble from solved, e.g. "R U R\' U\'"')
+    source.add_argument("--random", metavar="SEED", type=int, help="a uniformly random cube from this seed")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the plan (JSON)")
+    p.add_argument("--cell", metavar="FILE", help="cell file (YAML/JSON; default: the shipped IRp-6 cell)")
+    p.add_argument("--policy", choices=("execution-aware", "fixed"), default="execution-aware",
+                   help="execution-aware choice among many solutions (default), or the fixed baseline")
+    p.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
+    p.add_argument("--timeline", metavar="FILE", help="write the timeline picture (SVG)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.set_defaults(func=cmd_plan)
+
+    s = sub.add_parser("show", help="print a plan's timeline and draw it")
+    s.add_argument("plan", help="plan file written by 'manipla rubik plan -o'")
+    s.add_argument("--svg", metavar="FILE", help="write the timeline picture (SVG)")
+    s.add_argument("--steps", type=int, default=None, metavar="N", help="print only the first N steps")
+    s.add_argument("--json", action="store_true", help="machine-readable summary")
+    s.set_defaults(func=cmd_show)
+
+    c = sub.add_parser("check", help="re-check a plan independently (symbolic replay, Pinocchio + coal)")
+    c.add_argument("plan", help="plan file")
+    c.add_argument("--cell", metavar="FILE", help="cell file (default: the one the plan names, else the shipped one)")
+    c.add_argument("--resolution", type=float, default=0.02, metavar="RAD", help="largest joint step between samples")
+    c.add_argument("--json", action="store_true", help="machine-readable report")
+    c.set_defaults(func=cmd_check)
+
+    g = sub.add_parser("grasps", help="draw the 48 grasp configurations (SVG)")
+    g.add_argument("-o", "--output", metavar="FILE", required=True, help="SVG file")
+    g.set_defaults(func=cmd_grasps)
+
+
+def _cube(args):
+    from manipla.cube import Cube
+
+    if args.facelets is not None:
+        return Cube.from_facelets(args.facelets)
+    if args.scramble is not None:
+        return Cube.from_moves(args.scramble)
+    return Cube.random(args.random)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from manipla.cube import tables
+
+    from .cell import load_cell
+    from .planfile import plan_to_dict, write_plan
+    from .planner import RubikOptions, plan_rubik
+    from .show import timeline_svg
+
+    cube = _cube(args)
+    if not args.solver_time > 0:
+        raise ValueError(f"--solver-time must be > 0, got {args.solver_time}")
+    cell = load_cell(args.cell)
+    tables.load(progress=not args.json)
+    plan = plan_rubik(cube, cell, RubikOptions(policy=args.policy, solver_time=args.solver_time),
+                      progress=not args.json and sys.stderr.isatty())
+    data = plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
+    if args.output:
+        write_plan(plan, args.output, data["cell_file"])
+    if args.timeline:
+        Path(args.timeline).write_text(timeline_svg(data, [a.name for a in cell.arms]))
+    summary = _summary(data)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(_summary_text(summary, args.output))
+    return 0 if plan.ok else 1
+
+
+def _summary(data: dict) -> dict:
+    skills: dict[str, int] = {}
+    for s in data["steps"]:
+        skills[s["skill"]] = skills.get(s["skill"], 0) + 1
+    return {k: data[k] for k in ("status", "reason", "cell", "facelets", "estimates", "duration")} | \
+        {"skills": skills, "steps": len(data["steps"]), "planning_seconds": data["stats"].get("seconds", {}),
+         "motions": data["stats"].get("motions", {})}
+
+
+def _summary_text(s: dict, output: str | None) -> str:
+    lines = [f"{s['cell']}: {s['status']}" + (f" — {s['reason']}" if s["reason"] else "")]
+    for key, label in (("chosen", "chosen (execution-aware)"), ("shortest", "shortest found"),
+                       ("fixed_policy", "first solution, fixed policy")):
+        e = s["estimates"].get(key)
+        if e:
+            lines.append(f"  {label:<30} {e['length']:2d} moves, {e['regrasps']:2d} regrasps, "
+                         f"~{e['seconds']:.0f} s: {e['moves']}")
+    if s["status"] in ("success", "solved_already"):
+        lines.append(f"  plan: {s['steps']} skill steps ({', '.join(f'{k} {v}' for k, v in s['skills'].items())}), "
+                     f"{s['duration']:.1f} s of robot time")
+    t = s["planning_seconds"]
+    if t:
+        lines.append("  planning: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()))
+    m = s["motions"]
+    if m:
+        lines.append(f"  motions: {m.get('straight', 0)} straight, {m.get('via_home', 0)} through home, "
+                     f"{m.get('planned', 0)} planned by RRTConnect")
+    if output:
+        lines.append(f"  plan → {output}  (manipla rubik show {output}; manipla rubik check {output})")
+    return "\n".join(lines)
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from .cell import load_cell
+    from .planfile import read_plan
+    from .show import timeline_svg, timeline_text
+
+    data = read_plan(args.plan)
+    if args.steps is not None and args.steps < 0:
+        raise ValueError(f"--steps must be ≥ 0, got {args.steps}")
+    arms = [a.name for a in load_cell(data.get("cell_file")).arms] if data.get("cell_file") else ["left", "right"]
+    if args.svg:
+        Path(args.svg).write_text(timeline_svg(data, arms))
+    if args.json:
+        print(json.dumps(_summary(data), indent=2))
+    else:
+        print(_summary_text(_summary(data), None))
+        print(timeline_text(data, arms, args.steps))
+        if args.svg:
+            print(f"timeline picture → {args.svg}")
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .cell import load_cell
+    from .check import check_plan
+    from .planfile import read_plan
+
+    if not 0 < args.resolution <= 0.2:
+        raise ValueError(f"--resolution must be in (0, 0.2] rad, got {args.resolution}")
+    data = read_plan(args.plan)
+    cell = load_cell(args.cell or data.get("cell_file"))
+    report = check_plan(data, cell, args.resolution)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    else:
+        print(f"{args.plan}: {'valid' if report.ok else 'INVALID'} — {report.samples} samples, "
+              f"smallest clearance {report.min_clearance * 1000:.1f} mm, solved: {report.solved}")
+        for v in report.violations:
+            print(f"  {v}")
+    return 0 if report.ok else 1
+
+
+def cmd_grasps(args: argparse.Namespace) -> int:
+    from .show import grasps_svg
+
+    Path(args.output).write_text(grasps_svg())
+    print(f"48 grasps → {args.output}")
+    return 0

@@ -1,0 +1,46 @@
+import copy
+
+import pytest
+import yaml
+
+from manipla.rubik.cell import SHIPPED, CellError, cell_from_dict, load_cell
+
+
+def _data():
+    return yaml.safe_load(SHIPPED.read_text())
+
+
+def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
+    assert [a.name for a in cell.arms] == ["left", "right"]
+    assert cell.cube_size == pytest.approx(0.057)
+    assert cell.camera.shape == (4, 4)
+    for arm in cell.arms:
+        assert arm.robot.nq == 6 and arm.robot.within_limits(arm.home)
+
+
+@pytest.mark.parametrize("edit, where", [
+    (lambda d: d.pop("cube"), "cube"),
+    (lambda d: d["cube"].__setitem__("size", -1), "cube/size"),
+    (lambda d: d["arms"].pop(), "arms"),
+    (lambda d: d["arms"][0].__setitem__("robot", "no_such_robot"), "robot 'no_such_robot'"),
+    (lambda d: d["arms"][0].__setitem__("robot", "irp6_5dof"), "6-DOF"),
+    (lambda d: d["arms"][1].__setitem__("name", "left"), "both arms are named"),
+    (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), "home_deg"),
+    (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
+    (lambda d: d.__setitem__("colour", "red"), "colour"),
+    (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
+])
+def test_bad_cells_name_the_field(edit, where):
+    data = copy.deepcopy(_data())
+    edit(data)
+    with pytest.raises(CellError, match=where):
+        cell_from_dict(data)
+
+
+def test_missing_and_malformed_files(tmp_path):
+    with pytest.raises(CellError, match="not found"):
+        load_cell(tmp_path / "none.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("arms: [\n")
+    with pytest.raises(CellError, match="not valid YAML"):
+        load_cell(bad)

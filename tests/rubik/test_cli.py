@@ -1,0 +1,62 @@
+import json
+
+import pytest
+
+from manipla.cli import main
+
+
+@pytest.fixture(scope="module")
+def plan_file(tmp_path_factory, graph, tables_dir):
+    path = tmp_path_factory.mktemp("rubik") / "plan.json"
+    assert main(["rubik", "plan", "--scramble", "R U F' L2 D B", "-o", str(path), "--json"]) == 0
+    return path
+
+
+def test_plan_writes_a_plan_and_a_json_summary(plan_file, capsys):
+    data = json.loads(plan_file.read_text())
+    assert data["status"] == "success" and data["format"] == "manipla-rubik-plan"
+    assert {s["skill"] for s in data["steps"]} >= {"Localize", "Reach", "Grasp", "Turn", "Release", "Hold"}
+
+
+def test_show_prints_a_timeline_and_draws_it(plan_file, tmp_path, capsys):
+    svg = tmp_path / "t.svg"
+    assert main(["rubik", "show", str(plan_file), "--steps", "5", "--svg", str(svg)]) == 0
+    out = capsys.readouterr().out
+    assert "Localize" in out and "more steps" in out
+    assert svg.read_text().startswith("<svg") and "Turn" in svg.read_text()
+
+
+def test_check_validates_the_plan(plan_file, capsys):
+    assert main(["rubik", "check", str(plan_file), "--json", "--resolution", "0.05"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["solved"]
+
+
+def test_grasps_picture(tmp_path, capsys):
+    out = tmp_path / "g.svg"
+    assert main(["rubik", "grasps", "-o", str(out)]) == 0
+    assert out.read_text().count("°/") == 8
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["rubik", "plan", "--facelets", "UUUUUUUUURRRRRRRRRFFFFFFFFFDDDDDDDDDLLLLLLLLLBBBBBBBBR"], "colour"),
+    (["rubik", "plan", "--scramble", "R U X"], "move"),
+    (["rubik", "plan", "--random", "1", "--solver-time", "0"], "solver-time"),
+    (["rubik", "plan", "--random", "1", "--cell", "no/such/cell.yaml"], "cell file not found"),
+    (["rubik", "show", "no/such/plan.json"], "plan file not found"),
+    (["rubik", "check", "no/such/plan.json"], "plan file not found"),
+])
+def test_bad_input_gets_a_clear_error(argv, message, capsys):
+    assert main(argv + ["--json"]) == 2
+    err = json.loads(capsys.readouterr().out)["error"]["message"]
+    assert message in err.lower() or message in err
+
+
+def test_a_file_that_is_not_a_plan_is_refused(tmp_path, capsys):
+    other = tmp_path / "x.json"
+    other.write_text(json.dumps({"format": "something-else"}))
+    assert main(["rubik", "show", str(other)]) == 2
+    assert "not a Rubik plan" in capsys.readouterr().err
+    other.write_text("{ not json")
+    assert main(["rubik", "check", str(other)]) == 2
+    assert "not JSON" in capsys.readouterr().err

@@ -1,0 +1,76 @@
+"""The symbolic checker: it accepts a real plan and rejects hand-broken ones."""
+
+import copy
+
+import pytest
+
+from manipla.cube import Cube
+from manipla.skills import PlanViolation, SkillStep, position, replay
+from manipla.rubik.domain import SKILLS, CubeWorld
+from manipla.rubik.grasps import Grasp
+
+
+def _step(skill, arm, **params):
+    for k, v in params.items():
+        if isinstance(v, Grasp):
+            params[k] = {"face": v.face, "roll": v.roll, "depth": v.depth}
+    return SkillStep(skill, arm, params, position())
+
+
+def _two_hand_hold():
+    """Localize, pick by the U face (arm 1), move to the hands, arm 0 grips D one layer deep."""
+    return [_step("Localize", None), _step("Reach", 1, grasp=Grasp("U", 0, 2)), _step("Grasp", 1, grasp=Grasp("U", 0, 2)),
+            _step("Transfer", 1, orientation=0, place="hands"),
+            _step("Reach", 0, grasp=Grasp("D", 1, 1)), _step("Grasp", 0, grasp=Grasp("D", 1, 1))]
+
+
+def _world(facelets=Cube().facelets):
+    return CubeWorld(facelets)
+
+
+def test_a_hand_made_valid_plan_replays_and_turns_the_cube():
+    steps = _two_hand_hold() + [_step("Turn", 0, face="D", quarters=-1), _step("Hold", 1, face="D")]
+    final = replay(steps, SKILLS, _world())
+    assert final.facelets == Cube().apply("D").facelets
+    assert final.holds[0] == Grasp("D", 1, 1).rolled(-1)
+
+
+def test_turning_with_the_two_layer_arm_turns_the_same_face_and_rotates_the_cube():
+    steps = _two_hand_hold() + [_step("Turn", 1, face="D", quarters=-1)]
+    final = replay(steps, SKILLS, _world())
+    assert final.facelets == Cube().apply("D").facelets
+    assert final.orientation != 0
+
+
+@pytest.mark.parametrize("broken, reason", [
+    (lambda s: s[:4] + [_step("Turn", 1, face="U", quarters=1)], "both arms holding"),
+    (lambda s: s + [_step("Release", 0), _step("Release", 1)], "drop the cube"),
+    (lambda s: s + [_step("Turn", 0, face="U", quarters=1)], "wrong layer count"),
+    (lambda s: s[:4] + [_step("Grasp", 0, grasp=Grasp("D", 1, 1))], "has not reached"),
+    (lambda s: s[:4] + [_step("Reach", 0, grasp=Grasp("U", 1, 1))], "does not fit"),
+    (lambda s: s[:1] + [_step("Reach", 1, grasp=Grasp("F", 0, 2))], "only the top face"),
+    (lambda s: s[1:], "not been localised"),
+    (lambda s: s + [_step("Transfer", 0, orientation=0, place="hands")], "both arms hold"),
+    (lambda s: s + [_step("Teleport", 0)], "unknown skill"),
+    (lambda s: s + [_step("Turn", 0, face="D")], "missing parameter"),
+])
+def test_broken_plans_fail_loudly_at_the_broken_step(broken, reason):
+    steps = broken(_two_hand_hold())
+    with pytest.raises(PlanViolation, match=reason) as info:
+        replay(steps, SKILLS, _world())
+    assert info.value.index < len(steps)
+
+
+def test_every_produced_plan_replays_and_solves(plans):
+    for plan in plans.values():
+        final = replay(plan.skills.steps, SKILLS, CubeWorld(plan.facelets))
+        assert final.cube.is_solved and final.place == "stand" and final.holds == (None, None)
+
+
+def test_removing_a_regrasp_from_a_produced_plan_is_caught(plans):
+    steps = copy.deepcopy(next(iter(plans.values())).skills.steps)
+    first_release = next(i for i, s in enumerate(steps) if s.skill == "Release")
+    del steps[first_release:first_release + 3]          # Release, Reach, … gone
+    with pytest.raises(PlanViolation):
+        final = replay(steps, SKILLS, CubeWorld(next(iter(plans.values())).facelets))
+        assert final.cube.is_solved

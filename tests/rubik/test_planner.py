@@ -1,0 +1,115 @@
+import copy
+
+import numpy as np
+import pytest
+
+from manipla.cube import Cube
+from manipla.rubik.cell import cell_from_dict, SHIPPED
+from manipla.rubik.check import check_plan
+from manipla.rubik.planfile import plan_to_dict
+from manipla.rubik.planner import RubikOptions, plan_rubik
+
+
+def test_plans_succeed_and_their_turns_solve_the_cube(plans):
+    for seed, plan in plans.items():
+        assert plan.status == "success", plan.reason
+        turns = [s.params["move"] for s in plan.skills.steps if s.skill == "Turn"]
+        assert tuple(turns) == plan.chosen.moves
+        assert Cube.random(seed).apply(turns).is_solved
+
+
+def test_the_execution_aware_choice_is_no_worse_than_the_fixed_policy(plans):
+    for plan in plans.values():
+        assert plan.chosen.seconds <= plan.fixed_policy.seconds + 1e-9
+        assert len(plan.chosen.moves) <= len(plan.shortest.moves) + 1
+
+
+def test_realised_durations_follow_the_estimate(plans):
+    """The realised plan is timed by the same model on the planned paths: it
+    differs from the estimate only by detours and the put-back at the end."""
+    for plan in plans.values():
+        assert plan.chosen.seconds <= plan.skills.duration <= plan.chosen.seconds + 40
+
+
+def test_turns_stay_within_the_wrist_roll_limits_and_hold_runs_in_parallel(plans, cell):
+    plan = next(iter(plans.values()))
+    for i, step in enumerate(plan.skills.steps):
+        if step.skill == "Turn":
+            lim = cell.arms[step.arm].robot.limits
+            assert np.all(step.path[:, -1] >= lim.lower[-1] - 1e-9) and np.all(step.path[:, -1] <= lim.upper[-1] + 1e-9)
+            partner = plan.skills.steps[i + 1]
+            assert partner.skill == "Hold" and partner.arm != step.arm and partner.start == step.start
+    assert len(plan.skills.branches()) == sum(s.skill == "Turn" for s in plan.skills.steps)
+
+
+def test_a_plan_passes_the_independent_dense_check(plans, cell):
+    data = plan_to_dict(plans[11])
+    report = check_plan(data, cell, resolution=0.02)
+    assert report.ok, report.violations[:5]
+    assert report.min_clearance >= 0 and report.samples > 1000
+
+
+def test_the_checker_catches_a_path_into_the_table(plans, cell):
+    data = copy.deepcopy(plan_to_dict(plans[12]))
+    step = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None and len(s["path"]) > 2)
+    step["path"][1] = [0.0, 0.6, -0.7, 0.0, 0.0, 0.0]          # shoulder and elbow folded down towards the table
+    report = check_plan(data, cell, resolution=0.05)
+    assert any("collision" in v or "starts away" in v for v in report.violations)
+
+
+def test_the_checker_catches_joint_limit_and_turn_violations(plans, cell):
+    data = copy.deepcopy(plan_to_dict(plans[12]))
+    turn = next(s for s in data["steps"] if s["skill"] == "Turn")
+    turn["path"][-1][0] += 0.3                                 # a turn that also swings the waist
+    report = check_plan(data, cell, resolution=0.05)
+    assert any("other than the wrist roll" in v for v in report.violations)
+    data = copy.deepcopy(plan_to_dict(plans[12]))
+    reach = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None)
+    reach["path"][-1][1] = 3.0                                 # shoulder beyond 150°
+    report = check_plan(data, cell, resolution=0.05)
+    assert any("joint limits" in v for v in report.violations)
+
+
+def test_a_solved_cube_needs_only_a_look(cell):
+    plan = plan_rubik(Cube(), cell)
+    assert plan.status == "solved_already" and [s.skill for s in plan.skills.steps] == ["Localize"]
+
+
+def test_the_fixed_policy_option_plans_the_first_solution(cell, tables_dir):
+    plan = plan_rubik(Cube.random(5), cell, RubikOptions(policy="fixed"))
+    assert plan.status == "success" and plan.chosen == plan.fixed_policy
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(policy="fastest"), "policy"), (dict(length_budget=9), "length_budget"),
+    (dict(solver_time=0), "solver_time"), (dict(variants=0), "variants"),
+])
+def test_bad_options_are_rejected(options, message):
+    with pytest.raises(ValueError, match=message):
+        RubikOptions(**options)
+
+
+def test_a_non_cube_is_rejected(cell):
+    with pytest.raises(TypeError, match="Cube"):
+        plan_rubik("UUU", cell)
+
+
+def _edited_cell(edit, tmp_path):
+    import yaml
+
+    data = yaml.safe_load(SHIPPED.read_text())
+    edit(data)
+    return cell_from_dict(data)
+
+
+def test_a_cube_out_of_reach_is_reported_with_the_cause(tmp_path, tables_dir):
+    cell = _edited_cell(lambda d: d["cube"].__setitem__("stand", [0, -2.5, 0.5285]), tmp_path)
+    plan = plan_rubik(Cube.random(1), cell, cache=tmp_path)
+    assert plan.status == "infeasible" and "stand" in plan.reason
+
+
+def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_dir):
+    def apart(d):
+        d["arms"][0]["base"]["xyz"] = [-3.0, 0, 0]
+    plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
+    assert plan.status == "infeasible" and "hold" in plan.reason
