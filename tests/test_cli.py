@@ -68,7 +68,7 @@ def test_source_must_be_unique(capsys):
 
 
 @pytest.mark.parametrize("argv", [[], ["cube"], ["cube", "solve"], ["cube", "tables"], ["demo"],
-                                  ["chain"], ["chain", "plan"]])
+                                  ["chain"], ["chain", "plan"], ["rubik"], ["rubik", "plan"], ["rubik", "check"]])
 def test_help_everywhere(argv):
     result = subprocess.run([sys.executable, "-m", "manipla.cli", *argv, "--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "usage: manipla" in result.stdout
@@ -78,7 +78,12 @@ def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the demo draws its picture into ./demo-out
     code, out, _ = run(capsys, "demo", "--seed", "1", "--json")
     data = json.loads(out)
-    assert code == 0 and data["target_met"] and data["length"] <= 20
+    rubik = data["rubik"]
+    assert code == 0 and rubik["status"] == "success"
+    from manipla.cube import Cube
+
+    assert Cube.from_facelets(data["facelets"]).apply(rubik["summary"]["estimates"]["chosen"]["moves"]).is_solved
+    assert (tmp_path / rubik["files"]["cell"]).stat().st_size > 10_000
     chain = data["closed_chain"]
     assert chain["status"] == "success" and chain["dense_residual"] < 1e-9 and chain["dense_clearance"] >= 0
     assert (tmp_path / chain["picture"]).stat().st_size > 10_000

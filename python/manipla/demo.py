@@ -1,46 +1,46 @@
-"""The main demonstration: solve a random cube, then carry a beam over a box.
+"""The main demonstration: two arms solve a random cube; then carry a beam over a box.
 
-The cube is solved by the two-phase solver and shown before and after; the
-closed chain is the reference scenario beam_over_box (two 5-DOF arms carry a
-1 m beam over a box), planned, checked independently, and drawn.
+The Rubik planner (manipla.rubik) turns a random cube into a checked skill
+plan for the shipped two-arm cell — solutions, grasps, regrasps, paths — and
+prints the summary and the start of the timeline; the plan, its timeline
+picture and snapshots of the cell go to demo-out/. The closed chain is the
+reference scenario beam_over_box (two 5-DOF arms carry a 1 m beam over a
+box), planned, checked independently, and drawn.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 import time
 
 from pathlib import Path
 
-from manipla.cube import Cube, solve
+from manipla.cube import Cube
 from manipla.cube import tables as cube_tables
 from manipla.cube.net import text_net
+
+OUT = Path("demo-out")
 
 
 def main(seed: int | None = None, as_json: bool = False) -> int:
     seed = time.time_ns() % 2**32 if seed is None else seed
-    t0 = time.perf_counter()
-    folder = cube_tables.load(progress=not as_json)
-    load_s = time.perf_counter() - t0
+    cube_tables.load(progress=not as_json)
     cube = Cube.random(seed)
-    solution = solve(cube, max_length=20, timeout=10.0, threads=1)
-    solved = cube.apply(solution.moves or ())
+    rubik = rubik_demo(cube, progress=not as_json and sys.stderr.isatty())
     chain = closed_chain_demo()
-    ok = solved.is_solved and chain.get("status") in ("success", "skipped")
+    ok = rubik["status"] == "success" and chain.get("status") in ("success", "skipped")
     if as_json:
-        print(json.dumps({"seed": seed, "facelets": cube.facelets, "tables": str(folder), "load_s": load_s,
-                          **solution.to_dict(), "closed_chain": chain}, indent=2))
+        print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "closed_chain": chain}, indent=2))
         return 0 if ok else 1
     print(f"random cube (seed {seed}):  {cube.facelets}\n")
     print(text_net(cube))
-    print(f"\nsolution ({solution.length} moves HTM, {solution.qtm} QTM): {solution}")
-    print(f"tables ready in {load_s * 1000:.0f} ms ({folder}); search {solution.time_s * 1000:.2f} ms, {solution.nodes} nodes, one thread\n")
-    print("after the solution:\n")
-    print(text_net(solved))
-    print(f"\nsolved: {solved.is_solved}")
+    print(f"\ndual-arm solve (manipla.rubik, shipped cell): {rubik['text']}")
     print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
     if chain["status"] == "skipped":
         print(f"  skipped: {chain['reason']}")
+    elif chain["status"] != "success":
+        print(f"  {chain['status']}: {chain.get('reason', '')}")
     else:
         print(f"  {chain['status']}: IPOPT {chain['iterations']} iterations, {chain['cpu_time']:.2f} s CPU; "
               f"executed path closed to {chain['dense_residual']:.1e}, clearance ≥ "
@@ -50,7 +50,34 @@ def main(seed: int | None = None, as_json: bool = False) -> int:
     return 0 if ok else 1
 
 
-def closed_chain_demo(out_dir: Path = Path("demo-out")) -> dict:
+def rubik_demo(cube: Cube, progress: bool = False) -> dict:
+    """Plan the cube's dual-arm solution; write the plan and its pictures."""
+    from manipla.rubik.cell import load_cell
+    from manipla.rubik.command import _summary, _summary_text
+    from manipla.rubik.draw import draw_moments
+    from manipla.rubik.planfile import plan_to_dict, write_plan
+    from manipla.rubik.planner import plan_rubik
+    from manipla.rubik.show import timeline_svg, timeline_text
+
+    cell = load_cell()
+    plan = plan_rubik(cube, cell, progress=progress)
+    data = plan_to_dict(plan)
+    OUT.mkdir(exist_ok=True)
+    files = {"plan": OUT / "rubik-plan.json", "timeline": OUT / "rubik-timeline.svg", "cell": OUT / "rubik-cell.png"}
+    write_plan(plan, files["plan"])
+    arms = [a.name for a in cell.arms]
+    if plan.status == "success":
+        files["timeline"].write_text(timeline_svg(data, arms))
+        draw_moments(data, cell, str(files["cell"]))
+    summary = _summary(data)
+    text = _summary_text(summary, str(files["plan"])) + "\n\n" + timeline_text(data, arms, 12)
+    if plan.status == "success":
+        text += f"\n  pictures: {files['timeline']}, {files['cell']}"
+    return {"status": plan.status, "summary": summary, "files": {k: str(v) for k, v in files.items()},
+            "text": text}
+
+
+def closed_chain_demo(out_dir: Path = OUT) -> dict:
     """Plan, check, time-scale and draw the reference closed-chain scenario."""
     scene = Path(__file__).resolve().parents[2] / "examples" / "chain" / "beam_over_box.yaml"
     if not scene.is_file():

@@ -102,7 +102,7 @@ class MotionPlanner:
                 path.extend(self._plan(scene, q0, q1)[1:])
         return np.array(path)
 
-    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray) -> list[np.ndarray]:
+    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray, depth: int = 0) -> list[np.ndarray]:
         import ompl.base as ob
         import ompl.geometric as og
         import ompl.util as ou
@@ -119,7 +119,9 @@ class MotionPlanner:
         ss = og.SimpleSetup(space)
         ss.setStateValidityChecker(lambda s: bool(self.valid(scene, np.array([[s[i] for i in range(n)]]))[0]))
         si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(RESOLUTION / (lim.upper - lim.lower).max())
+        # OMPL's resolution is a fraction of the space's extent, its steps are
+        # measured in L2: this makes its checks at least as dense as ours (L∞).
+        si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
         start, goal = space.allocState(), space.allocState()
         for i in range(n):
             start[i], goal[i] = float(q0[i]), float(q1[i])
@@ -132,9 +134,14 @@ class MotionPlanner:
                               f"({solved.asString()})")
         ss.simplifySolution(SIMPLIFY_TIME)
         states = ss.getSolutionPath().getStates()
-        path = [np.array([s[i] for i in range(n)]) for s in states]
-        for a, b in zip(path[:-1], path[1:]):
-            if not self.segment_valid(scene, a, b):
+        vertices = [np.array([s[i] for i in range(n)]) for s in states]
+        path = [vertices[0]]
+        for a, b in zip(vertices[:-1], vertices[1:]):
+            if self.segment_valid(scene, a, b):
+                path.append(b)
+            elif depth < 2:      # a shortcut that grazes an obstacle between OMPL's samples: plan it again
+                path.extend(self._plan(scene, a, b, depth + 1)[1:])
+            else:
                 self.stats["failed"] += 1
                 raise MotionError(f"arm {scene.mover}: the planned path fails the dense check")
         self.stats["planned"] += 1
