@@ -44,3 +44,15 @@ def test_missing_and_malformed_files(tmp_path):
     bad.write_text("arms: [\n")
     with pytest.raises(CellError, match="not valid YAML"):
         load_cell(bad)
+
+
+@pytest.mark.parametrize("edit, where", [
+    (lambda d: d["gripper"].__setitem__("tip_gap", 0.03), "tip_gap"),
+    (lambda d: d["gripper"].__setitem__("finger_length", 0.02), "finger_length"),
+    (lambda d: d["arms"][0].__setitem__("tool_frame", "no_such_frame"), "no_such_frame"),
+])
+def test_gripper_geometry_and_tool_frames_are_checked(edit, where):
+    data = copy.deepcopy(_data())
+    edit(data)
+    with pytest.raises(CellError, match=where):
+        cell_from_dict(data)

@@ -32,14 +32,19 @@ def test_a_hand_made_valid_plan_replays_and_turns_the_cube():
     steps = _two_hand_hold() + [_step("Turn", 0, face="D", quarters=-1), _step("Hold", 1, face="D")]
     final = replay(steps, SKILLS, _world())
     assert final.facelets == Cube().apply("D").facelets
-    assert final.holds[0] == Grasp("D", 1, 1).rolled(-1)
+    assert final.holds[0] == Grasp("D", 2, 1)     # the gripper turned a quarter with the layer
+    assert final.orientation == 0                 # the face's own gripper turned: the cube stays put
 
 
 def test_turning_with_the_two_layer_arm_turns_the_same_face_and_rotates_the_cube():
     steps = _two_hand_hold() + [_step("Turn", 1, face="D", quarters=-1)]
     final = replay(steps, SKILLS, _world())
     assert final.facelets == Cube().apply("D").facelets
-    assert final.orientation != 0
+    # The body turned a quarter the other way about D's normal (−z): counter-clockwise seen from below.
+    import numpy as np
+    from manipla.rubik.orientation import ROTATIONS, quarter_rotation
+    assert np.array_equal(ROTATIONS[final.orientation], quarter_rotation(np.array([0, 0, -1]), 1))
+    assert final.holds == (Grasp("D", 2, 1), Grasp("U", 0, 2))
 
 
 @pytest.mark.parametrize("broken, reason", [
@@ -70,7 +75,6 @@ def test_every_produced_plan_replays_and_solves(plans):
 def test_removing_a_regrasp_from_a_produced_plan_is_caught(plans):
     steps = copy.deepcopy(next(iter(plans.values())).skills.steps)
     first_release = next(i for i, s in enumerate(steps) if s.skill == "Release")
-    del steps[first_release:first_release + 3]          # Release, Reach, … gone
+    del steps[first_release:first_release + 3]          # Release, Reach, Grasp of one regrasp gone
     with pytest.raises(PlanViolation):
-        final = replay(steps, SKILLS, CubeWorld(next(iter(plans.values())).facelets))
-        assert final.cube.is_solved
+        replay(steps, SKILLS, CubeWorld(next(iter(plans.values())).facelets))

@@ -54,7 +54,42 @@ def test_the_checker_catches_a_path_into_the_table(plans, cell):
     step = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None and len(s["path"]) > 2)
     step["path"][1] = [0.0, 0.6, -0.7, 0.0, 0.0, 0.0]          # shoulder and elbow folded down towards the table
     report = check_plan(data, cell, resolution=0.05)
-    assert any("collision" in v or "starts away" in v for v in report.violations)
+    assert any("collision" in v for v in report.violations)
+
+
+def test_the_checker_catches_a_turn_the_wrong_way(plans, cell):
+    data = copy.deepcopy(plan_to_dict(plans[13]))
+    k, turn = next((k, s) for k, s in enumerate(data["steps"]) if s["skill"] == "Turn" and "2" not in s["params"]["move"])
+    start = turn["path"][0][-1]
+    for q in turn["path"]:
+        q[-1] = 2 * start - q[-1]           # the wrist rolls the other way
+    report = check_plan(data, cell, resolution=0.05)
+    assert any(v.startswith(f"step {k} (Turn)") and "away from grasp" in v for v in report.violations)
+
+
+def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
+    """The planner's turn bookkeeping (graph.turn) against the domain's rules."""
+    from manipla.rubik.domain import SKILLS, CubeWorld
+    from manipla.rubik.orientation import ROTATIONS
+    from manipla.skills import SkillStep, position
+
+    g, _ = graph
+    for node in range(0, len(g.nodes), 7):
+        for face in "URFDLB":
+            holder = g.ready_for(node, face)
+            if holder is None:
+                continue
+            for turner in (0, 1):
+                for quarters in (-1, 1, 2):
+                    result = g.turn(node, face, quarters, turner)
+                    if result is None:
+                        continue
+                    r, a, b = g.nodes[node]
+                    world = CubeWorld(Cube().facelets, orientation=r, place="hands", holds=g.grasps(node))
+                    after = SKILLS["Turn"].apply(world, turner, {"face": face, "quarters": quarters})
+                    r2 = g.nodes[result[0]][0]
+                    assert np.array_equal(ROTATIONS[after.orientation], ROTATIONS[r2])
+                    assert after.holds == g.grasps(result[0])
 
 
 def test_the_checker_catches_joint_limit_and_turn_violations(plans, cell):
@@ -75,9 +110,15 @@ def test_a_solved_cube_needs_only_a_look(cell):
     assert plan.status == "solved_already" and [s.skill for s in plan.skills.steps] == ["Localize"]
 
 
-def test_the_fixed_policy_option_plans_the_first_solution(cell, tables_dir):
+def test_the_fixed_policy_keeps_its_roles_and_the_first_solution(cell, tables_dir):
+    from manipla.cube import solve
+
     plan = plan_rubik(Cube.random(5), cell, RubikOptions(policy="fixed"))
-    assert plan.status == "success" and plan.chosen == plan.fixed_policy
+    assert plan.status == "success"
+    assert plan.chosen.moves == tuple(solve(Cube.random(5), max_length=None, threads=1).moves)
+    turns = [s for s in plan.skills.steps if s.skill == "Turn"]
+    assert {s.arm for s in turns} == {1}
+    assert all(s.params["quarters"] == -2 for s in turns if s.params["move"].endswith("2"))
 
 
 @pytest.mark.parametrize("options, message", [
@@ -104,12 +145,12 @@ def _edited_cell(edit, tmp_path):
 
 def test_a_cube_out_of_reach_is_reported_with_the_cause(tmp_path, tables_dir):
     cell = _edited_cell(lambda d: d["cube"].__setitem__("stand", [0, -2.5, 0.5285]), tmp_path)
-    plan = plan_rubik(Cube.random(1), cell, cache=tmp_path)
-    assert plan.status == "infeasible" and "stand" in plan.reason
+    plan = plan_rubik(Cube.random(1), cell)          # the stand is not part of the cached graph
+    assert plan.status == "infeasible" and "reach the cube on its stand" in plan.reason
 
 
 def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_dir):
     def apart(d):
         d["arms"][0]["base"]["xyz"] = [-3.0, 0, 0]
     plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
-    assert plan.status == "infeasible" and "hold" in plan.reason
+    assert plan.status == "infeasible" and "cannot hold the cube together" in plan.reason

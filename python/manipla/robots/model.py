@@ -8,6 +8,7 @@ the capsules of the collision model.
 
 from __future__ import annotations
 
+import hashlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,6 +62,7 @@ class RobotModel:
         self.limits = limits
         self.capsules = capsules
         self.name = name
+        self.source_digest: str | None = None   # SHA-256 of the file it was read from
 
     @classmethod
     def from_file(cls, path: str | Path, tool_frame: str = "tool") -> RobotModel:
@@ -78,16 +80,18 @@ class RobotModel:
         velocity, acceleration, capsules = _read_extras(path, model.nq)
         limits = JointLimits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(),
                              velocity, acceleration)
-        return cls(model, tool_frame, limits, capsules, path.stem)
+        robot = cls(model, tool_frame, limits, capsules, path.stem)
+        robot.source_digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        return robot
 
     @classmethod
-    def shipped(cls, name: str) -> RobotModel:
+    def shipped(cls, name: str, tool_frame: str = "tool") -> RobotModel:
         """A robot shipped with manipla, e.g. ``irp6_5dof`` or ``irp6_6dof``."""
         path = MODELS_DIR / f"{name}.xml"
         if not path.is_file():
             known = sorted(p.stem for p in MODELS_DIR.glob("*.xml"))
             raise RobotModelError(f"no shipped robot {name!r}; known: {', '.join(known)}")
-        return cls.from_file(path)
+        return cls.from_file(path, tool_frame)
 
     def frame_id(self, name: str) -> int:
         """Id of a frame by name, preferring the body frame when a joint shares it."""

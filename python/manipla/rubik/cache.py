@@ -28,19 +28,38 @@ from .postures import Posture, PostureTable, build_posture_table
 VERSION = 2
 
 
+# The modules whose code decides what the cached tables contain.
+_CODE = ("cell.py", "collision.py", "costs.py", "graph.py", "grasps.py", "ik.py", "motion.py", "postures.py",
+         "orientation.py")
+
+
 def fingerprint(cell: Cell, costs: CostModel) -> str:
+    """Everything the posture table and the graph depend on: the cell's
+    arms, cube size and handling point, table, gripper and clearance, the
+    robot files and models (every frame and joint), the cost model, and the
+    code that builds them."""
     h = hashlib.sha256()
-    h.update(json.dumps({"version": VERSION, "cell": cell.source, "costs": dataclasses.asdict(costs)},
+    relevant = {"arms": cell.source.get("arms"), "size": cell.cube_size, "handling": cell.handling_point.tolist(),
+                "table": [cell.table_centre.tolist(), cell.table_half.tolist()],
+                "gripper": dataclasses.asdict(cell.gripper), "clearance": cell.clearance}
+    h.update(json.dumps({"version": VERSION, "cell": relevant, "costs": dataclasses.asdict(costs)},
                         sort_keys=True, default=str).encode())
     for arm in cell.arms:
-        m = arm.robot.model
+        robot, m = arm.robot, arm.robot.model
+        h.update(str(robot.source_digest).encode())
+        h.update(f"{robot.tool_frame}{[j.shortname() for j in m.joints]}".encode())
+        for frame in m.frames:
+            h.update(f"{frame.name}{frame.parentJoint}".encode() + np.round(frame.placement.homogeneous, 12).tobytes())
         for placement in m.jointPlacements:
             h.update(np.round(placement.homogeneous, 12).tobytes())
-        for values in (m.lowerPositionLimit, m.upperPositionLimit, arm.robot.limits.velocity,
-                       arm.robot.limits.acceleration, arm.base, arm.home):
+        for values in (m.lowerPositionLimit, m.upperPositionLimit, robot.limits.velocity,
+                       robot.limits.acceleration, arm.base, arm.home):
             h.update(np.asarray(values, float).round(12).tobytes())
-        for c in arm.robot.capsules:
+        for c in robot.capsules:
             h.update(f"{c.body}{np.round(c.a, 12)}{np.round(c.b, 12)}{c.radius}".encode())
+    here = Path(__file__).parent
+    for name in _CODE:
+        h.update((here / name).read_bytes())
     return h.hexdigest()[:24]
 
 

@@ -45,7 +45,8 @@ SCHEMA = {
                     "required": ["jaw_width", "finger_length", "finger_radius", "palm_radius",
                                  "pregrasp_distance"],
                     "properties": {k: _POSITIVE for k in ("jaw_width", "finger_length", "finger_radius",
-                                                          "palm_radius", "pregrasp_distance", "tip_gap")}},
+                                                          "palm_radius", "pregrasp_distance", "tip_gap",
+                                                          "finger_opening")}},
         "clearance": {"type": "number", "minimum": 0},
     },
 }
@@ -63,6 +64,7 @@ class Gripper:
     palm_radius: float
     pregrasp_distance: float
     tip_gap: float = 0.003
+    finger_opening: float = 0.008    # gap between an open finger and the cube face
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,10 +92,6 @@ class Cell:
     clearance: float
     source: dict = field(default_factory=dict)
 
-    def cube_pose(self, R: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
-        """^wT_o for a cube orientation R held at a point (default: the handling point)."""
-        return pose(self.handling_point if at is None else at, R)
-
 
 def load_cell(path: str | Path | None = None) -> Cell:
     """Read a cell file (default: the shipped IRp-6 cell)."""
@@ -114,6 +112,8 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
         where = "/".join(map(str, exc.absolute_path)) or "(top level)"
         raise CellError(f"cell is invalid at {where}: {exc.message}") from None
     arms = tuple(_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))
+    gripper = Gripper(**data["gripper"])
+    _check_gripper(gripper, float(data["cube"]["size"]))
     if arms[0].name == arms[1].name:
         raise CellError(f"arms: both arms are named {arms[0].name!r}")
     cube = data["cube"]
@@ -123,8 +123,17 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
                 table_centre=np.array(data["table"]["centre"], float),
                 table_half=np.array(data["table"]["half_extents"], float),
                 camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
-                gripper=Gripper(**data["gripper"]), clearance=float(data.get("clearance", 0.005)),
+                gripper=gripper, clearance=float(data.get("clearance", 0.005)),
                 source=data)
+
+
+def _check_gripper(g: Gripper, size: float) -> None:
+    """The fingers must reach two layers deep with the palm still outside the cube."""
+    if not g.tip_gap < size / 3:
+        raise CellError(f"gripper/tip_gap must be below a layer's thickness ({size / 3:.4f} m), got {g.tip_gap}")
+    if not g.finger_length > 2 * size / 3 - g.tip_gap:
+        raise CellError(f"gripper/finger_length must exceed two layers less the tip gap "
+                        f"({2 * size / 3 - g.tip_gap:.4f} m), got {g.finger_length}")
 
 
 def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
@@ -132,8 +141,8 @@ def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
     name = spec["robot"]
     try:
         candidate = base_dir / name
-        robot = (RobotModel.from_file(candidate, spec.get("tool_frame", "tool")) if candidate.suffix
-                 else RobotModel.shipped(name))
+        tool = spec.get("tool_frame", "tool")
+        robot = RobotModel.from_file(candidate, tool) if candidate.suffix else RobotModel.shipped(name, tool)
     except (RobotModelError, OSError, ValueError) as exc:
         raise CellError(f"{where}: robot {name!r}: {exc}") from None
     if robot.nq != 6:

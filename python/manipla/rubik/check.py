@@ -26,10 +26,8 @@ from manipla.skills import PlanViolation, replay
 from .cell import Cell
 from .domain import SKILLS, CubeWorld
 from .grasps import Grasp, grasp_frame
+from .orientation import ROTATIONS
 from .planfile import skills_from_dict
-
-FINGER_GAP = 0.008
-
 
 @dataclass
 class CheckReport:
@@ -73,7 +71,7 @@ class _Geometry:
                 b = b - c.radius * (b - a) / np.linalg.norm(b - a)
             parts.append((*_capsule(a, b, c.radius), palm))
         g = self.cell.gripper
-        offset = self.cell.cube_size / 2 + g.finger_radius + FINGER_GAP
+        offset = self.cell.cube_size / 2 + g.finger_radius + g.finger_opening
         z = T_tool[:3, 2]
         for side in (1, -1):
             base = T_tool[:3, 3] + side * offset * T_tool[:3, 0]
@@ -105,54 +103,78 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
     """Every violation found in the plan (an empty list: it is valid)."""
     report = CheckReport()
     skills = skills_from_dict(data)
+    world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
+                      jaw_width=cell.gripper.jaw_width)
+    states = []
     try:
-        world = replay(skills.steps, SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets,
-                                                         cube_size=cell.cube_size,
-                                                         jaw_width=cell.gripper.jaw_width))
-        report.solved = world.cube.is_solved
-        if not report.solved:
-            report.violations.append("the replayed plan leaves the cube unsolved")
+        for step in skills.steps:
+            world = replay([step], SKILLS, world)
+            states.append(world)
     except PlanViolation as exc:
-        report.violations.append(f"symbolic: {exc}")
+        report.violations.append(f"symbolic: step {len(states)} ({exc.skill}): {exc.reason}")
         return report
-    _check_geometry(skills.steps, cell, resolution, report)
+    report.solved = world.cube.is_solved
+    if not report.solved:
+        report.violations.append("the replayed plan leaves the cube unsolved")
+    _check_geometry(skills.steps, states, cell, resolution, report)
     return report
 
 
-def _check_geometry(steps, cell: Cell, resolution: float, report: CheckReport) -> None:
+def _check_geometry(steps, states, cell: Cell, resolution: float, report: CheckReport) -> None:
+    """Paths against the world; after every step that moves or grips the cube,
+    the geometry must agree with the symbolic state (place, orientation, grasps)."""
     geo = _Geometry(cell)
     q = [arm.home.copy() for arm in cell.arms]
     T_cube = pose(cell.stand)
     holds: list = [None, None]
-    for i, step in enumerate(steps):
-        arm = step.arm
-        if step.skill == "Grasp":
-            holds[arm] = Grasp(**step.params["grasp"])
-            _check_grasp(i, cell, arm, q[arm], T_cube, holds[arm], report)
-        elif step.skill == "Release":
-            holds[arm] = None
-        if step.path is None:
-            continue
-        path = np.asarray(step.path)
-        if np.abs(path[0] - q[arm]).max() > 1e-6:
-            report.violations.append(f"step {i} ({step.skill}): the path starts away from where arm {arm} is")
-        carrier = None
-        if step.skill == "Transfer":
-            carrier = arm
-        elif step.skill == "Turn":
-            carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
-            _check_turn(i, cell, arm, path, T_cube, report)
-        T_rel = inverse(cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q[carrier])) @ T_cube \
-            if carrier is not None else None
-        for qs in _samples(path, resolution):
-            report.samples += 1
-            _check_limits(i, cell, arm, qs, report)
-            q_now = list(q)
-            q_now[arm] = qs
-            if carrier is not None:
-                T_cube = cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q_now[carrier]) @ T_rel
-            _check_sample(i, step.skill, geo, arm, q_now, T_cube, holds, report)
-        q[arm] = path[-1].copy()
+    for i, (step, world) in enumerate(zip(steps, states)):
+        if step.skill == "Release":
+            holds[step.arm] = None
+        if step.path is not None:
+            T_cube = _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report)
+        if step.skill in ("Grasp", "Turn", "Transfer"):
+            holds = list(world.holds)
+            _check_agreement(i, step.skill, cell, q, T_cube, world, report)
+
+
+def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.ndarray:
+    """Sample one step's path (moving q[arm] to its end); returns the cube's pose at the end."""
+    arm = step.arm
+    path = np.asarray(step.path)
+    if np.abs(path[0] - q[arm]).max() > 1e-6:
+        report.violations.append(f"step {i} ({step.skill}): the path starts away from where arm {arm} is")
+    carrier = None
+    if step.skill == "Transfer":
+        carrier = arm
+    elif step.skill == "Turn":
+        carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
+        _check_turn(i, cell, arm, path, T_cube, report)
+    T_rel = inverse(cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q[carrier])) @ T_cube \
+        if carrier is not None else None
+    for qs in _samples(path, resolution):
+        report.samples += 1
+        _check_limits(i, cell, arm, qs, report)
+        q_now = list(q)
+        q_now[arm] = qs
+        if carrier is not None:
+            T_cube = cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q_now[carrier]) @ T_rel
+        _check_sample(i, step.skill, geo, arm, q_now, T_cube, holds, report)
+    q[arm] = path[-1].copy()
+    return T_cube
+
+
+def _check_agreement(i, skill, cell, q, T_cube, world: CubeWorld, report):
+    """The cube where the symbolic state says, turned as it says, each gripper
+    at the grasp frame of the grasp it is said to hold."""
+    place = cell.handling_point if world.place == "hands" else cell.stand
+    if np.abs(T_cube[:3, 3] - place).max() > 1e-6:
+        report.violations.append(f"step {i} ({skill}): the cube is {np.abs(T_cube[:3, 3] - place).max():.2e} m "
+                                 f"from the {world.place} position")
+    if np.abs(T_cube[:3, :3] - ROTATIONS[world.orientation]).max() > 1e-6:
+        report.violations.append(f"step {i} ({skill}): the cube's orientation differs from the symbolic one")
+    for arm, grasp in enumerate(world.holds):
+        if grasp is not None:
+            _check_grasp(i, cell, arm, q[arm], T_cube, grasp, report, skill)
 
 
 def _samples(path: np.ndarray, resolution: float):
@@ -207,7 +229,7 @@ def _check_turn(i, cell, arm, path, T_cube, report):
         report.violations.append(f"step {i} (Turn): the wrist axis misses the cube centre by {off_axis:.2e} m")
 
 
-def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report):
+def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report, skill="Grasp"):
     """The tool at the grasp frame, backed off so the fingertips stop short
     of the gripped layers (tip gap)."""
     g, s = cell.gripper, cell.cube_size
@@ -215,4 +237,4 @@ def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report):
     T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(q)
     err = max(np.abs(T[:3, 3] - expected[:3, 3]).max(), np.abs(T[:3, :3] - expected[:3, :3]).max())
     if err > 1e-6:
-        report.violations.append(f"step {i} (Grasp): arm {arm} is {err:.2e} away from grasp {grasp.name}")
+        report.violations.append(f"step {i} ({skill}): arm {arm} is {err:.2e} away from grasp {grasp.name}")

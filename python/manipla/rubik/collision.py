@@ -17,7 +17,6 @@ import numpy as np
 
 from .cell import Cell, CellArm
 
-FINGER_OPENING = 0.008
 
 
 @dataclass(frozen=True)
@@ -47,11 +46,6 @@ def _link_capsules(arm: CellArm):
     return ids, np.array(A), np.array(B), np.array(r), np.array(palm)
 
 
-def stack(many: list[Capsules]) -> Capsules:
-    """Capsules of several configurations as one set (for one vectorised test)."""
-    return Capsules(*(np.concatenate([getattr(c, f) for c in many]) for f in ("a", "b", "radius", "finger")))
-
-
 def arm_capsules(cell: Cell, arm: CellArm, q: np.ndarray) -> Capsules:
     """The arm's capsules in the world at configuration q (fingers open)."""
     import pinocchio as pin
@@ -66,7 +60,7 @@ def arm_capsules(cell: Cell, arm: CellArm, q: np.ndarray) -> Capsules:
         out_b.append(T[:3, :3] @ b + T[:3, 3])
     tool = arm.base @ robot.data.oMf[robot.tool_id].homogeneous
     g = cell.gripper
-    offset = cell.cube_size / 2 + g.finger_radius + FINGER_OPENING
+    offset = cell.cube_size / 2 + g.finger_radius + g.finger_opening
     for side in (1, -1):
         base = tool[:3, 3] + side * offset * tool[:3, 0]
         out_a.append(base + g.finger_radius * tool[:3, 2])
@@ -95,7 +89,7 @@ def arm_capsules_batch(cell: Cell, arm: CellArm, Q: np.ndarray):
     links_b = np.einsum("nkij,kj->nki", R, B) + p
     tool = T[:, -1]
     g = cell.gripper
-    offset = cell.cube_size / 2 + g.finger_radius + FINGER_OPENING
+    offset = cell.cube_size / 2 + g.finger_radius + g.finger_opening
     fa, fb = [], []
     for side in (1, -1):
         base = tool[:, :3, 3] + side * offset * tool[:, :3, 0]

@@ -31,7 +31,8 @@ def _state_at(data: dict, cell: Cell, index: int):
     for s in steps[:index]:
         if s.path is not None:
             q[s.arm] = np.asarray(s.path[-1])
-    world = replay(steps[:index], SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets))
+    world = replay(steps[:index], SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets,
+                                                   cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width))
     return q, world
 
 

@@ -17,8 +17,8 @@ import numpy as np
 from manipla.skills import SkillPlan, SkillStep, position, position_force
 
 from .graph import Edge, GraspGraph
-from .motion import MotionPlanner, Scene
-from .orientation import ROTATIONS
+from .motion import MotionError, MotionPlanner, Scene
+from .orientation import ROTATIONS, parse_move
 from .sequencer import Sequence
 from .stand import StandPose
 
@@ -115,11 +115,20 @@ class Expansion:
                   seconds, None, note="holds the two layers, compliant", parallel=True)
         self.q[turner] = q1
 
-    def place(self, node: int, put_back: list):
-        """Release one arm; the other puts the cube on its stand, lets go, goes home."""
-        if not put_back:
-            return False
-        placer, pose, r_end = put_back[0]
+    def place(self, node: int, put_back: list) -> bool:
+        """Release one arm; the other puts the cube on its stand, lets go, goes
+        home. Each option is tried in turn; False if none has a free path."""
+        for option in put_back:
+            saved = (len(self.plan.steps), [q.copy() for q in self.q], self.clock)
+            try:
+                self._place(node, *option)
+                return True
+            except MotionError:
+                del self.plan.steps[saved[0]:]
+                self.q, self.clock = saved[1], saved[2]
+        return False
+
+    def _place(self, node: int, placer: int, pose: StandPose, r_end: int) -> None:
         g, cell = self.graph, self.graph.table.cell
         other = 1 - placer
         self._release(other)
@@ -133,19 +142,16 @@ class Expansion:
         self._release(placer)
         self._move("Reach", placer, {"grasp": None}, [self.q[placer], pose.pregrasp, cell.arms[placer].home],
                    Scene(placer, self.q[other], cell.stand, None, False), note="home")
-        return True
 
-    def run(self, sequence: Sequence, pick: StandPose, put_back: list) -> SkillPlan:
-        from .orientation import parse_move
-
+    def run(self, sequence: Sequence, pick: StandPose, put_back: list) -> tuple[SkillPlan, bool]:
+        """The whole plan, and whether the cube was put back on its stand."""
         self.pick(pick, sequence.start)
         for step in sequence.steps:
             for edge in self.graph.path(step.regrasp_from, step.node_before):
                 self.regrasp(edge)
             self.turn(step, parse_move(step.move)[0])
         last = sequence.steps[-1].node_after if sequence.steps else sequence.start
-        self.place(last, put_back)
-        return self.plan
+        return self.plan, self.place(last, put_back)
 
 
 def _g(grasp) -> dict | None:

@@ -26,7 +26,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from .motion import MotionPlanner, Scene
 from .costs import CostModel
-from .orientation import NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
+from .orientation import FACES, NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
 from .postures import AXES, PostureTable
 
 DETOUR_S = 2.0   # estimated extra time of a transit that must be planned around an obstacle
@@ -40,7 +40,7 @@ class Edge:
     mover: int          # the arm that lets go and grasps again
     reorient: bool      # the holding arm turns the cube meanwhile
     cost: float
-    straight: bool      # every transit of it is collision-free as a straight joint line
+    straight: bool      # its transits are collision-free along the fixed routes (straight, or through home)
 
 
 class GraspGraph:
@@ -207,7 +207,7 @@ class GraspGraph:
             if e.cost < best.get((e.source, e.target), np.inf):
                 best[(e.source, e.target)] = e.cost
         self.edge_at = {(e.source, e.target): e for e in self.edges if e.cost == best[(e.source, e.target)]}
-        self.targets = np.array(sorted({n_ for n_ in range(n) for f in "URFDLB"
+        self.targets = np.array(sorted({n_ for n_ in range(n) for f in FACES
                                         if self.ready_for(n_, f) is not None}), dtype=int)
         self.target_slot = {int(t): k for k, t in enumerate(self.targets)}
         if cached is not None:

@@ -86,9 +86,8 @@ def compatible(a: Grasp, b: Grasp, size: float, jaw_width: float) -> bool:
         return False
     if np.array_equal(na, -nb):
         return True
-    if not abs(ja @ jb):
-        return True
-    # Both jaws on the same two side faces: strips cross near the face centre.
+    # Adjacent faces: both jaws close along the third axis, on the same two
+    # side faces, and their strips cross near those faces' centres.
     reach_a = size / 2 - a.depth * size / 3   # strip of a spans normal_a coordinate ≥ reach_a
     reach_b = size / 2 - b.depth * size / 3
     half = jaw_width / 2

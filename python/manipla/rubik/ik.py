@@ -21,6 +21,7 @@ from manipla.robots.casadi_fk import tool_pose_function
 SEEDS = 12
 ITERATIONS = 60
 DAMPING = 1e-4
+NEARLY = 0.05     # residual below which a missed target is worth a retry
 
 
 @lru_cache(maxsize=None)
@@ -44,24 +45,26 @@ def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: fl
              rng: np.random.Generator | None = None, retries: int = 2) -> list[list[np.ndarray]]:
     """All distinct within-limit configurations found for each 4×4 target
     (given in the robot's base frame); an empty list means none was found
-    (targets with none are retried with four times the seeds and three times
-the iterations, `retries` times: convergence is slow near the wrist
-singularity)."""
+    (a target with none whose best seed came close — convergence is slow near
+    the wrist singularity — is retried with four times the seeds and three
+    times the iterations, `retries` times; one far out of reach is not)."""
     targets = np.asarray(targets, dtype=float).reshape(-1, 4, 4)
     rng = np.random.default_rng(0) if rng is None else rng
-    found = _solve(robot, targets, seeds, tol, rng, ITERATIONS)
+    found, closest = _solve(robot, targets, seeds, tol, rng, ITERATIONS)
     iterations = ITERATIONS
     for _ in range(retries if isinstance(rng, np.random.Generator) else 0):
-        missing = [i for i, f in enumerate(found) if not f]
+        missing = [i for i, f in enumerate(found) if not f and closest[i] < NEARLY]
         if not missing:
             break
         seeds, iterations = seeds * 4, iterations * 3
-        for i, f in zip(missing, _solve(robot, targets[missing], seeds, tol, rng, iterations)):
-            found[i] = f
+        again, near = _solve(robot, targets[missing], seeds, tol, rng, iterations)
+        for i, f, e in zip(missing, again, near):
+            found[i], closest[i] = f, e
     return found
 
 
-def _solve(robot, targets, seeds, tol, rng, iterations) -> list[list[np.ndarray]]:
+def _solve(robot, targets, seeds, tol, rng, iterations):
+    """(solutions per target, smallest residual of any seed per target)."""
     lo, hi = robot.limits.lower, robot.limits.upper
     n = len(targets) * seeds
     Q = rng.uniform(lo, hi, size=(n, robot.nq))
@@ -74,12 +77,13 @@ def _solve(robot, targets, seeds, tol, rng, iterations) -> list[list[np.ndarray]
         step = np.array(step).T
         scale = np.minimum(1.0, 0.5 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
         Q = Q + scale * step
-    err = np.array(f(Q.T, R_flat, p_t.T)[0]).T
-    ok = np.linalg.norm(err, axis=1) < tol
+    err = np.linalg.norm(np.array(f(Q.T, R_flat, p_t.T)[0]).T, axis=1)
+    ok = err < tol
     Q = _wrap_into_limits(Q, lo, hi)
     ok &= np.all((Q >= lo - 1e-9) & (Q <= hi + 1e-9), axis=1)
+    closest = err.reshape(len(targets), seeds).min(axis=1) if n else np.zeros(0)
     return [_distinct(Q[i * seeds:(i + 1) * seeds][ok[i * seeds:(i + 1) * seeds]])
-            for i in range(len(targets))]
+            for i in range(len(targets))], list(closest)
 
 
 def _wrap_into_limits(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -5,8 +5,9 @@ if that collides, OMPL's RRTConnect plans around the obstacle in the arm's
 joint box and the path is shortcut (OMPL's PathSimplifier), then checked
 densely again by the same test. The world seen by the moving arm: the table,
 the other arm at its configuration, and the cube — either standing still at
-its place, or carried by the moving arm (then its circumscribed sphere moves
-with the gripper and must keep clear of the table and the other arm).
+its place, or carried by the moving arm (then it moves with the gripper:
+its corners must not go below the table top, and its circumscribed sphere
+must keep clear of the other arm).
 """
 
 from __future__ import annotations

@@ -8,12 +8,44 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 
 from manipla.skills import ControlMode, SkillPlan, SkillStep
 
 FORMAT = "manipla-rubik-plan"
 VERSION = 1
+
+
+_GRASP = {"type": "object", "additionalProperties": False, "required": ["face", "roll", "depth"],
+          "properties": {"face": {"enum": list("URFDLB")}, "roll": {"enum": [0, 1, 2, 3]}, "depth": {"enum": [1, 2]}}}
+_PARAMS = {
+    "Reach": {"required": ["grasp"], "properties": {"grasp": {"anyOf": [{"type": "null"}, _GRASP]}}},
+    "Grasp": {"required": ["grasp"], "properties": {"grasp": _GRASP}},
+    "Turn": {"required": ["face", "quarters"], "properties": {
+        "face": {"enum": list("URFDLB")}, "quarters": {"enum": [-2, -1, 1, 2]}, "move": {"type": "string"}}},
+    "Hold": {"required": ["face"], "properties": {"face": {"enum": list("URFDLB")}}},
+    "Transfer": {"required": ["orientation", "place"], "properties": {
+        "orientation": {"type": "integer", "minimum": 0, "maximum": 23}, "place": {"enum": ["stand", "hands"]}}},
+}
+_STEP = {
+    "type": "object", "required": ["skill", "arm", "params", "control", "start", "duration"],
+    "properties": {
+        "skill": {"type": "string"}, "arm": {"enum": [None, 0, 1]}, "params": {"type": "object"},
+        "control": {"type": "object", "required": ["kind"]},
+        "start": {"type": "number", "minimum": 0}, "duration": {"type": "number", "minimum": 0},
+        "path": {"anyOf": [{"type": "null"}, {"type": "array", "minItems": 1, "items": {
+            "type": "array", "minItems": 1, "items": {"type": "number"}}}]},
+        "note": {"type": "string"}},
+    "allOf": [{"if": {"properties": {"skill": {"const": k}}}, "then": {"properties": {"params": v}}}
+              for k, v in _PARAMS.items()]
+    + [{"if": {"properties": {"skill": {"not": {"const": "Localize"}}}},
+        "then": {"properties": {"arm": {"enum": [0, 1]}}}}],
+}
+SCHEMA = {"type": "object", "required": ["format", "version", "status", "facelets", "steps", "estimates"],
+          "properties": {"facelets": {"type": "string"}, "steps": {"type": "array", "items": _STEP},
+                         "estimates": {"type": "object"}, "stats": {"type": "object"},
+                         "cell_file": {"type": ["string", "null"]}}}
 
 
 class PlanFileError(ValueError):
@@ -48,10 +80,11 @@ def read_plan(path: str | Path) -> dict:
         raise PlanFileError(f"{path.name}: not a Rubik plan (format must be {FORMAT!r})")
     if data.get("version") != VERSION:
         raise PlanFileError(f"{path.name}: plan format version {data.get('version')!r}, this manipla reads {VERSION}")
-    for i, step in enumerate(data.get("steps", [])):
-        for key in ("skill", "arm", "params", "control", "start", "duration"):
-            if key not in step:
-                raise PlanFileError(f"{path.name}: step {i} has no {key!r}")
+    try:
+        jsonschema.validate(data, SCHEMA)
+    except jsonschema.ValidationError as exc:
+        where = "/".join(map(str, exc.absolute_path)) or "(top level)"
+        raise PlanFileError(f"{path.name}: invalid at {where}: {exc.message}") from None
     return data
 
 

@@ -120,8 +120,13 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     stats["graph"] = {"postures": len(graph.table.postures), "states": len(graph.nodes),
                       "regrasp_edges": len(graph.edges)}
     lap("cell")
+    if not graph.nodes:
+        return _failed("infeasible", "the two arms cannot hold the cube together at the handling point "
+                       "(no pair of grasps is reachable and collision-free)", cube, cell, stats)
+    if not picks:
+        return _failed("infeasible", "no arm can reach the cube on its stand from above", cube, cell, stats)
     if not np.isfinite(start).any():
-        return _failed("infeasible", "no arm can take the cube from its stand to a two-handed hold",
+        return _failed("infeasible", "no arm can carry the cube from its stand into a two-handed hold",
                        cube, cell, stats)
     first = _first_solution(cube)
     candidates = [first] if options.policy == "fixed" else \
@@ -142,7 +147,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     motions = MotionPlanner(cell)
     expansion = Expansion(graph, motions, realise=options.realise)
     try:
-        skills = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
+        skills, placed = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
     except MotionError as exc:
         return _failed("motion_failed", str(exc), cube, cell, stats, partial=expansion.plan)
     stats["motions"] = dict(motions.stats)
@@ -152,6 +157,8 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     stats["seconds"]["total"] = round(sum(stats["seconds"].values()), 4)
     status = "success" if final.cube.is_solved else "infeasible"
     reason = "" if final.cube.is_solved else "the replayed plan does not solve the cube"
+    if status == "success" and not placed:
+        reason = "the cube is solved but stays in the hands: no arm can put it back on its stand"
     return RubikPlan(status, reason, cube.facelets, cell.name, _estimate(graph, chosen),
                      _estimate(graph, shortest), _estimate(graph, fixed), skills, stats)
 
@@ -163,16 +170,17 @@ def _default_cell() -> Cell:
 
 
 def _first_solution(cube: Cube) -> tuple[str, ...]:
+    """The two-phase solver's first solution (found in well under a millisecond)."""
     return tuple(solve(cube, max_length=None, timeout=None, threads=1).moves)
 
 
 def _candidates(cube: Cube, first, options: RubikOptions) -> list[tuple[str, ...]]:
     """The shortest solutions the time allows, many views of each length."""
-    best = solve(cube, max_length=18, timeout=options.solver_time / 2, threads=None).moves
+    best = solve(cube, max_length=18, timeout=options.solver_time / 2, threads=None).moves or first
     limit = len(best) + options.length_budget
     found = {tuple(best): None}
     per_view = options.solver_time / 4 / options.variants
-    for length in (len(best), limit):
+    for length in sorted({len(best), limit}):
         for moves in candidate_solutions(cube, max_length=length, timeout=per_view, variants=options.variants):
             found.setdefault(moves)
     found.setdefault(tuple(first))

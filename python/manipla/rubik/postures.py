@@ -20,7 +20,7 @@ import numpy as np
 
 from .cell import Cell, CellArm, CellError
 from .collision import arm_capsules, arm_clearance, holding_pair_clearance
-from .grasps import Grasp
+from .grasps import Grasp, compatible
 from .ik import solve_ik
 from .orientation import NORMALS, face_towards
 
@@ -161,8 +161,6 @@ def _pairs(cell: Cell, postures: list[Posture]) -> np.ndarray:
 
 def _jaws_fit(p: Posture, r: Posture, cell: Cell) -> bool:
     """Grasp compatibility in world terms (the same test as grasps.compatible)."""
-    from .grasps import compatible
-
     I = np.eye(3, dtype=int)
     return compatible(p.grasp(I), r.grasp(I), cell.cube_size, cell.gripper.jaw_width)
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .graph import GraspGraph
-from .orientation import parse_move, turn_quarters
+from .orientation import FACES, parse_move, turn_quarters
 
 QUARTER_OPTIONS = {1: (-1,), 3: (1,), 2: (-2, 2)}
 
@@ -41,7 +41,7 @@ class TurnStep:
 @dataclass(frozen=True)
 class Sequence:
     moves: tuple[str, ...]
-    cost: float           # estimated seconds, start hold to last turn
+    cost: float           # estimated seconds, from both arms at home (pick included) to the last turn
     steps: tuple[TurnStep, ...]
     start: int
 
@@ -55,7 +55,7 @@ class Sequencer:
     def __init__(self, graph: GraspGraph):
         self.graph = graph
         self.ready = {f: np.array([n for n in range(len(graph.nodes)) if graph.ready_for(n, f) is not None])
-                      for f in "URFDLB"}
+                      for f in FACES}
         self._turns: dict = {}
         lim = [a.robot.limits for a in graph.table.cell.arms]
         self._roll = [(l.velocity[-1:], l.acceleration[-1:]) for l in lim]
@@ -97,6 +97,8 @@ class Sequencer:
                 return None
             ready, slot, target, seconds, to_ready = self._turn_arrays(move)
             live = np.flatnonzero(np.isfinite(V))
+            if not live.size:
+                return None
             through = V[live, None] + to_ready[live]
             best_row = through.argmin(axis=0)
             arrive = live[best_row]

@@ -17,7 +17,7 @@ DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 class ControlMode:
     kind: str                                   # "position" or "position-force"
     task_frame: str | None = None
-    axes: tuple[tuple[str, str, float], ...] = ()   # (direction, "position"|"force", set-point)
+    axes: tuple[tuple[str, str, float], ...] = ()   # (direction, "position"|"velocity"|"force", set-point)
 
     def __post_init__(self):
         if self.kind not in ("position", "position-force"):
@@ -37,5 +37,8 @@ def position() -> ControlMode:
 def position_force(task_frame: str, **axes: tuple[str, float]) -> ControlMode:
     """A TFF specification, e.g. position_force("cube", z=("force", 0.0), rz=("velocity", 1.0));
     directions not named are held in position."""
+    unknown = set(axes) - set(DIRECTIONS)
+    if unknown:
+        raise ValueError(f"unknown task-frame direction(s) {sorted(unknown)}; use {', '.join(DIRECTIONS)}")
     spec = tuple((d, *axes.get(d, ("position", 0.0))) for d in DIRECTIONS)
     return ControlMode("position-force", task_frame, spec)
