@@ -120,6 +120,11 @@ def throughput(count: int = 20000) -> tuple[float, float]:
     got = int(counter.stdout.readline())
     elapsed = time.perf_counter() - t0
     hub.close()
+    try:
+        counter.wait(timeout=5)
+    except subprocess.TimeoutExpired:   # a Zenoh session can keep the interpreter from exiting
+        counter.kill()
+        counter.wait()
     return in_process, got / elapsed
 
 

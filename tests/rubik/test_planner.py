@@ -47,6 +47,7 @@ def test_a_plan_passes_the_independent_dense_check(plans, cell):
     report = check_plan(data, cell, resolution=0.02)
     assert report.ok, report.violations[:5]
     assert report.min_clearance >= 0 and report.samples > 1000
+    assert report.max_turn_closure < 1e-8       # every turn, as a closed chain with the layer as a passive joint
 
 
 def test_the_checker_catches_a_path_into_the_table(plans, cell):
@@ -65,6 +66,7 @@ def test_the_checker_catches_a_turn_the_wrong_way(plans, cell):
         q[-1] = 2 * start - q[-1]           # the wrist rolls the other way
     report = check_plan(data, cell, resolution=0.05)
     assert any(v.startswith(f"step {k} (Turn)") and "away from grasp" in v for v in report.violations)
+    assert any(v.startswith(f"step {k} (Turn)") and "closed chain opens" in v for v in report.violations)
 
 
 def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):

@@ -8,8 +8,11 @@ between the moving arm's capsules and fingers, the other arm, the table and
 the cube — which stands still, or is carried by the arm that holds it alone,
 or, during a turn, keeps its pose relative to the arm holding its two
 layers. Also checked: joint limits, continuity between steps, that a turn
-moves only the wrist roll about an axis through the cube's centre, and that
-every grasp puts the gripper at its grasp frame on the cube.
+moves only the wrist roll about an axis through the cube's centre and keeps
+the closed chain closed (the closed-chain planner's mechanism, the layer a
+passive joint), that the geometry agrees with the symbolic state after each
+grasp, turn and transfer, and that every grasp puts the gripper at its
+grasp frame on the cube.
 """
 
 from __future__ import annotations
@@ -26,8 +29,11 @@ from manipla.skills import PlanViolation, replay
 from .cell import Cell
 from .domain import SKILLS, CubeWorld
 from .grasps import Grasp, grasp_frame
-from .orientation import ROTATIONS
+from .orientation import NORMALS, ROTATIONS
 from .planfile import skills_from_dict
+
+CLOSURE_TOL = 1e-8   # the plan file keeps joint values to 1e-12 rad
+
 
 @dataclass
 class CheckReport:
@@ -36,6 +42,7 @@ class CheckReport:
     max_limit_excess: float = 0.0
     samples: int = 0
     solved: bool = False
+    max_turn_closure: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -43,7 +50,8 @@ class CheckReport:
 
     def to_dict(self) -> dict:
         return {"ok": self.ok, "violations": self.violations, "min_clearance": self.min_clearance,
-                "max_limit_excess": self.max_limit_excess, "samples": self.samples, "solved": self.solved}
+                "max_limit_excess": self.max_limit_excess, "samples": self.samples, "solved": self.solved,
+                "max_turn_closure": self.max_turn_closure}
 
 
 class _Geometry:
@@ -149,6 +157,7 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
     elif step.skill == "Turn":
         carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
         _check_turn(i, cell, arm, path, T_cube, report)
+        _check_turn_closure(i, cell, step, q, T_cube, 1 - carrier, report)
     T_rel = inverse(cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q[carrier])) @ T_cube \
         if carrier is not None else None
     for qs in _samples(path, resolution):
@@ -227,6 +236,31 @@ def _check_turn(i, cell, arm, path, T_cube, report):
     off_axis = np.linalg.norm(np.cross(T[:3, 2], T_cube[:3, 3] - T[:3, 3]))
     if off_axis > 1e-6:
         report.violations.append(f"step {i} (Turn): the wrist axis misses the cube centre by {off_axis:.2e} m")
+
+
+def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
+    """The turn as the closed chain it is: both arms, the cube, and its
+    turning layer as a passive revolute joint about the face's normal
+    (manipla.chain's mechanism model); the closure residual must vanish
+    along the whole turn, with the layer angle following the wrist roll."""
+    from manipla.chain.mechanism import Arm, Mechanism, PassiveJoint
+
+    face, quarters = step.params["face"], int(step.params["quarters"])
+    layer = PassiveJoint("layer", NORMALS[face].astype(float), np.zeros(3), -np.pi, np.pi)
+    arms = [Arm(a.robot, a.base, inverse(T_cube) @ a.base @ a.robot.tool_pose(q[k]),
+                layer if k == layer_holder else None) for k, a in enumerate(cell.arms)]
+    chain = Mechanism(arms, [], [])
+    path = np.asarray(step.path)
+    sweep = path[-1, -1] - path[0, -1]
+    worst = 0.0
+    for qs in path:
+        joints = list(q)
+        joints[step.arm] = qs
+        theta = quarters * np.pi / 2 * (qs[-1] - path[0, -1]) / sweep
+        worst = max(worst, float(np.abs(chain.closure(np.concatenate([joints[0], joints[1], [theta]]))).max()))
+    report.max_turn_closure = max(report.max_turn_closure, worst)
+    if worst > CLOSURE_TOL:
+        report.violations.append(f"step {i} (Turn): the closed chain opens by {worst:.1e}")
 
 
 def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report, skill="Grasp"):

@@ -147,7 +147,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(json.dumps(report.to_dict(), indent=2))
     else:
         print(f"{args.plan}: {'valid' if report.ok else 'INVALID'} — {report.samples} samples, "
-              f"smallest clearance {report.min_clearance * 1000:.1f} mm, solved: {report.solved}")
+              f"smallest clearance {report.min_clearance * 1000:.1f} mm, turns closed to "
+              f"{report.max_turn_closure:.1e}, solved: {report.solved}")
         for v in report.violations:
             print(f"  {v}")
     return 0 if report.ok else 1

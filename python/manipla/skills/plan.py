@@ -28,7 +28,7 @@ class SkillStep:
         out = {"skill": self.skill, "arm": self.arm, "params": self.params, "control": self.control.to_dict(),
                "start": round(self.start, 6), "duration": round(self.duration, 6)}
         if self.path is not None:
-            out["path"] = np.round(self.path, 9).tolist()
+            out["path"] = np.round(self.path, 12).tolist()
         if self.note:
             out["note"] = self.note
         return out
