@@ -81,13 +81,13 @@ def zenoh_round_trip(n: int = 2000) -> list[float]:
     return out
 
 
-def loop_jitter(rate: float, seconds: float = 3.0) -> dict:
+def loop_jitter(rate: float, seconds: float = 3.0, realtime_priority: bool = False) -> dict:
     period = 1.0 / rate
     agent = Agent("edp1", Role.EDP, mujoco_edp("edp1", period=period), period=period)
-    runner = RealtimeRunner([agent], InProcessBus(), cycle=period)
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=period, realtime_priority=realtime_priority)
     runner.start()
     runner.run(seconds)
-    return runner.jitter()
+    return runner.jitter() | {"scheduling": runner.scheduling}
 
 
 def throughput(count: int = 20000) -> tuple[float, float]:
@@ -173,10 +173,11 @@ def main() -> None:
     sys.stdout.reconfigure(line_buffering=True)
     print(f"in-process round trip MP→ECP→EDP→MP: {stats(in_process_round_trip())}")
     print(f"Zenoh loopback round trip (3 processes): {stats(zenoh_round_trip())}")
-    for rate in (500, 1000):
-        j = loop_jitter(rate)
-        print(f"EDP on MuJoCo at {rate} Hz (wall-clock runner): lateness p99 {j['p99_ms']:.3f} ms, "
-              f"max {j['max_ms']:.3f} ms over {j['cycles']} cycles")
+    for realtime in (False, True):
+        for rate in (500, 1000):
+            j = loop_jitter(rate, realtime_priority=realtime)
+            print(f"EDP on MuJoCo at {rate} Hz (wall-clock runner, {j['scheduling']}): lateness p99 "
+                  f"{j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms over {j['cycles']} cycles")
     local, remote = throughput()
     print(f"messages per second: in-process {local:,.0f}; Zenoh to another process {remote:,.0f}")
     print(f"dead EDP process seen by the MP after: {stats(detection_times())}")

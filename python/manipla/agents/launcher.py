@@ -59,6 +59,8 @@ def load_system(path: str | Path) -> dict:
                                   f"{', '.join(Role.__members__)}")
         if not isinstance(spec.get("process", ""), str):
             raise SystemFileError(f"{path.name}: agents[{i}].process must be a name")
+    if not isinstance(data.get("realtime_priority", False), bool):
+        raise SystemFileError(f"{path.name}: 'realtime_priority' must be true or false")
     if "world" in data and not isinstance(data["world"], dict):
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
     try:

@@ -42,7 +42,8 @@ def main() -> int:
     settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
     transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
     runner = RealtimeRunner(agents, transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log),
-                            worlds=[] if world is None else [world])
+                            worlds=[] if world is None else [world],
+                            realtime_priority=bool(data.get("realtime_priority", False)))
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)

@@ -10,11 +10,16 @@ The wait sleeps until SPIN before the due time and spins (yielding) from
 there: a sleep overshoots by tens to hundreds of microseconds, a spin does
 not. The objects built before the loop are frozen out of the garbage
 collector, so a collection in the loop scans only what the loop allocated.
+With ``realtime_priority`` the loop asks the kernel for a real-time
+scheduling class (SCHED_FIFO) and locks its memory, as real-time robot
+controllers do; where that is not permitted it says so and runs as before.
 """
 
 from __future__ import annotations
 
 import gc
+import os
+import sys
 import time
 from collections.abc import Sequence
 
@@ -29,8 +34,10 @@ SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 
 class RealtimeRunner:
     def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
-                 worlds: Sequence = ()):
+                 worlds: Sequence = (), realtime_priority: bool = False):
         self.agents, self.transport, self.cycle = agents, transport, cycle
+        self.realtime_priority = realtime_priority
+        self.scheduling = "normal"
         self.worlds = list(worlds)
         self.log = log or RunLog()
         self.lateness: list[float] = []
@@ -49,6 +56,7 @@ class RealtimeRunner:
 
     def run(self, duration: float, until=None) -> None:
         """Run for duration seconds, or until until(runner) is true, or stop()."""
+        previous = self._raise_priority() if self.realtime_priority else None
         gc.collect()
         gc.freeze()
         t0 = time.perf_counter()
@@ -69,6 +77,27 @@ class RealtimeRunner:
             if until is not None and until(self):
                 break
         gc.unfreeze()
+        if previous is not None:
+            os.sched_setscheduler(0, *previous)
+
+    def _raise_priority(self):
+        """SCHED_FIFO at priority 50 and locked memory; the previous policy, or
+        None where the kernel refuses (no permission, not Linux)."""
+        try:
+            previous = (os.sched_getscheduler(0), os.sched_getparam(0))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+        except (AttributeError, PermissionError, OSError) as exc:
+            self.scheduling = f"normal (real-time scheduling refused: {exc})"
+            print(f"realtime: {self.scheduling}", file=sys.stderr)
+            return None
+        self.scheduling = "SCHED_FIFO 50"
+        try:
+            import ctypes
+
+            ctypes.CDLL(None).mlockall(3)   # MCL_CURRENT | MCL_FUTURE: no page faults in the loop
+        except (OSError, AttributeError):
+            pass
+        return previous
 
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)
