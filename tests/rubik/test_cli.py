@@ -60,3 +60,13 @@ def test_a_file_that_is_not_a_plan_is_refused(tmp_path, capsys):
     other.write_text("{ not json")
     assert main(["rubik", "check", str(other)]) == 2
     assert "not JSON" in capsys.readouterr().err
+
+
+def test_show_animates_a_stretch_of_the_plan(plan_file, tmp_path, capsys):
+    from PIL import Image
+
+    gif = tmp_path / "a.gif"
+    assert main(["rubik", "show", str(plan_file), "--steps", "0", "--gif", str(gif), "--window", "9", "11"]) == 0
+    frames = Image.open(gif)
+    assert frames.n_frames == 16          # 2 s at 8 frames per second
+    assert main(["rubik", "show", str(plan_file), "--gif", str(gif), "--window", "5", "2", "--json"]) == 2

@@ -27,6 +27,10 @@ def add_parser(sub) -> None:
     s.add_argument("plan", help="plan file written by 'manipla rubik plan -o'")
     s.add_argument("--svg", metavar="FILE", help="write the timeline picture (SVG)")
     s.add_argument("--steps", type=int, default=None, metavar="N", help="print only the first N steps")
+    s.add_argument("--gif", metavar="FILE", help="write an animation of the plan (GIF)")
+    s.add_argument("--window", type=float, nargs=2, default=(7.0, 37.0), metavar=("FROM", "TO"),
+                   help="seconds of the plan the animation shows (default 7 37)")
+    s.add_argument("--picture", metavar="FILE", help="write snapshots of the cell at four moments (PNG)")
     s.add_argument("--json", action="store_true", help="machine-readable summary")
     s.set_defaults(func=cmd_show)
 
@@ -123,14 +127,33 @@ def cmd_show(args: argparse.Namespace) -> int:
     arms = [a.name for a in load_cell(data.get("cell_file")).arms] if data.get("cell_file") else ["left", "right"]
     if args.svg:
         Path(args.svg).write_text(timeline_svg(data, arms))
+    if args.gif or args.picture:
+        _pictures(args, data)
     if args.json:
         print(json.dumps(_summary(data), indent=2))
     else:
         print(_summary_text(_summary(data), None))
         print(timeline_text(data, arms, args.steps))
-        if args.svg:
-            print(f"timeline picture → {args.svg}")
+        for name in ("svg", "gif", "picture"):
+            if getattr(args, name):
+                print(f"{name} → {getattr(args, name)}")
     return 0
+
+
+def _pictures(args, data: dict) -> None:
+    from .cell import load_cell
+    from .draw import draw_animation, draw_moments
+
+    if data["status"] != "success":
+        raise ValueError(f"the plan's status is {data['status']}: nothing to draw")
+    start, end = args.window
+    if not 0 <= start < end:
+        raise ValueError(f"--window needs 0 ≤ FROM < TO, got {start} {end}")
+    cell = load_cell(data.get("cell_file"))
+    if args.gif:
+        draw_animation(data, cell, args.gif, start, end)
+    if args.picture:
+        draw_moments(data, cell, args.picture)
 
 
 def cmd_check(args: argparse.Namespace) -> int:

@@ -4,7 +4,8 @@
 chosen moments of a plan (each moment = the start of one skill step), the
 arms' joints and the cube's state replayed from the plan file itself.
 ``draw_grasps``: the 8 grasp configurations of every face, as the SVG of
-show.py but rendered by matplotlib, for the docs.
+show.py but rendered by matplotlib, for the docs. ``draw_animation``: an
+animated GIF of a stretch of the plan, layers turning in the grippers.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from manipla.skills import replay
 from .cell import Cell
 from .collision import arm_capsules
 from .domain import SKILLS, CubeWorld
-from .orientation import _POSITIONS, _STICKER_NORMALS, ROTATIONS
+from .orientation import _POSITIONS, _STICKER_NORMALS, NORMALS as NORMALS_GRID, ROTATIONS
 from .planfile import skills_from_dict
 
 STICKER = {"U": "#f5f5f5", "R": "#c62828", "F": "#2e7d32", "D": "#fdd835", "L": "#ef6c00", "B": "#1565c0"}
@@ -154,3 +155,114 @@ def draw_grasps(path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def _steps_with_states(data: dict, cell: Cell):
+    """Per moving step: (step, joints of both arms before it, world before, world after)."""
+    steps = skills_from_dict(data).steps
+    q = [a.home.copy() for a in cell.arms]
+    world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
+                      jaw_width=cell.gripper.jaw_width)
+    out = []
+    for s in steps:
+        after = replay([s], SKILLS, world)
+        if s.skill != "Hold":
+            out.append((s, [x.copy() for x in q], world, after))
+        if s.path is not None:
+            q[s.arm] = np.asarray(s.path[-1])
+        world = after
+    return out
+
+
+def _along(path: np.ndarray, f: float) -> np.ndarray:
+    """The point a fraction f along a piecewise-linear joint path (by joint distance)."""
+    if len(path) == 1:
+        return path[0]
+    lengths = np.abs(np.diff(path, axis=0)).max(axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    s = f * cum[-1]
+    k = min(int(np.searchsorted(cum, s, side="right")) - 1, len(lengths) - 1)
+    return path[k] + (s - cum[k]) / max(lengths[k], 1e-12) * (path[k + 1] - path[k])
+
+
+def _sticker_quads(cell: Cell, world: CubeWorld, T_body: np.ndarray, T_layer=None, face=None):
+    """Quads and colours of the 54 stickers; those of `face`'s layer posed by T_layer."""
+    third = cell.cube_size / 3
+    letters = world.cube.coloured_facelets
+    n_face = None if face is None else NORMALS_GRID[face]
+    quads, colours = [], []
+    for p, n, letter in zip(_POSITIONS, _STICKER_NORMALS, letters):
+        u = np.array([1, 0, 0]) if abs(n[0]) == 0 else np.array([0, 1, 0])
+        v = np.cross(n, u)
+        c = p * third + n * third * 0.5
+        corners = [c + 0.45 * third * (su * u + sv * v) for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        T = T_layer if n_face is not None and p @ n_face == 1 else T_body
+        quads.append([T[:3, :3] @ x + T[:3, 3] for x in corners])
+        colours.append(STICKER.get(letter, "#999"))
+    return quads, colours
+
+
+def _frame_pose(cell: Cell, arm: int, q, q0, T_cube0) -> np.ndarray:
+    """Pose of something held by `arm` (posed T_cube0 when the arm was at q0) with the arm at q."""
+    from manipla.robots.transforms import inverse
+
+    a = cell.arms[arm]
+    return a.base @ a.robot.tool_pose(q) @ inverse(a.base @ a.robot.tool_pose(q0)) @ T_cube0
+
+
+def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: float = 40.0,
+                   fps: int = 8) -> int:
+    """An animated GIF of the plan between two times: arms, and the cube with
+    its layers turning (each part carried by the gripper that holds it).
+    Returns the number of frames."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from PIL import Image
+
+    from manipla.robots.transforms import pose
+
+    timeline = _steps_with_states(data, cell)
+    end = min(end, max(s.end for s, *_ in timeline))
+    frames = []
+    for t in np.arange(start, end, 1.0 / fps):
+        step, q0, before, after = next((x for x in reversed(timeline) if x[0].start <= t), timeline[0])
+        f = min(1.0, (t - step.start) / step.duration) if step.duration > 0 else 1.0
+        q = list(q0)
+        if step.path is not None:
+            q[step.arm] = _along(np.asarray(step.path), f)
+        place = cell.handling_point if before.place == "hands" else cell.stand
+        T0 = pose(place, ROTATIONS[before.orientation])
+        T_body, T_layer, face = T0, None, None
+        if step.skill == "Transfer":
+            T_body = _frame_pose(cell, step.arm, q[step.arm], q0[step.arm], T0)
+        elif step.skill == "Turn":
+            face = step.params["face"]
+            layer_arm = next(k for k in (0, 1) if before.holds[k] and before.holds[k].face == face)
+            T_body = _frame_pose(cell, 1 - layer_arm, q[1 - layer_arm], q0[1 - layer_arm], T0)
+            T_layer = _frame_pose(cell, layer_arm, q[layer_arm], q0[layer_arm], T0)
+        fig = plt.figure(figsize=(4.6, 4.2))
+        ax = fig.add_subplot(projection="3d")
+        for k in (0, 1):
+            _draw_arm(ax, cell, k, q[k], scale=500)
+        quads, colours = _sticker_quads(cell, before, T_body, T_layer, face)
+        ax.add_collection3d(Poly3DCollection(quads, facecolors=colours, edgecolors="k", linewidths=0.3))
+        c, span = cell.handling_point, 0.16
+        ax.set_xlim(c[0] - span, c[0] + span)
+        ax.set_ylim(c[1] - span, c[1] + span)
+        ax.set_zlim(c[2] - span, c[2] + span)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=20, azim=-60)
+        ax.set_axis_off()
+        what = step.params.get("move") or step.note or ""
+        ax.set_title(f"{t:5.1f} s  {step.skill} {what}".rstrip(), fontsize=9, family="monospace")
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=84)
+        plt.close(fig)
+        frames.append(Image.open(buffer).convert("P", palette=Image.ADAPTIVE))
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
+    return len(frames)
