@@ -79,18 +79,23 @@ def _solve(robot, targets, seeds, tol, rng, iterations):
         Q = Q + scale * step
     err = np.linalg.norm(np.array(f(Q.T, R_flat, p_t.T)[0]).T, axis=1)
     ok = err < tol
-    Q = _wrap_into_limits(Q, lo, hi)
-    ok &= np.all((Q >= lo - 1e-9) & (Q <= hi + 1e-9), axis=1)
     closest = err.reshape(len(targets), seeds).min(axis=1) if n else np.zeros(0)
-    return [_distinct(Q[i * seeds:(i + 1) * seeds][ok[i * seeds:(i + 1) * seeds]])
+    return [_distinct([w for q in Q[i * seeds:(i + 1) * seeds][ok[i * seeds:(i + 1) * seeds]]
+                       for w in _within_limits(q, lo, hi)])
             for i in range(len(targets))], list(closest)
 
 
-def _wrap_into_limits(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Shift each joint by a multiple of 2π into [lo, hi] when one exists."""
-    k = np.ceil((lo - Q) / (2 * np.pi))
-    shifted = Q + 2 * np.pi * k
-    return np.where(shifted <= hi, shifted, Q)
+def _within_limits(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
+    """Every 2π-shift of q's joints that lies within [lo, hi] (a wrist with a
+    range over 2π has two equivalent angles for each pose: both are kept)."""
+    options = []
+    for x, a, b in zip(q, lo, hi):
+        first = x + 2 * np.pi * np.ceil((a - 1e-9 - x) / (2 * np.pi))
+        options.append([v for v in np.arange(first, b + 1e-9, 2 * np.pi)] if np.isfinite(b - a) else [x])
+        if not options[-1]:
+            return []
+    grids = np.meshgrid(*options, indexing="ij")
+    return [np.array(v) for v in zip(*(g.ravel() for g in grids))]
 
 
 def _distinct(Q: np.ndarray, tol: float = 1e-4) -> list[np.ndarray]:
