@@ -40,19 +40,11 @@ def _state_at(data: dict, cell: Cell, index: int):
 def _draw_cube(ax, cell: Cell, world: CubeWorld):
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    R = ROTATIONS[world.orientation]
+    from manipla.robots.transforms import pose
+
     centre = cell.handling_point if world.place == "hands" else cell.stand
-    third = cell.cube_size / 3
-    letters = world.cube.coloured_facelets
-    polys, colours = [], []
-    for p, n, letter in zip(_POSITIONS, _STICKER_NORMALS, letters):
-        u = np.array([1, 0, 0]) if abs(n[0]) == 0 else np.array([0, 1, 0])
-        v = np.cross(n, u)
-        c = p * third + n * third * 0.5           # face-centre of this sticker (cube frame)
-        corners = [c + 0.45 * third * (su * u + sv * v) for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-        polys.append([centre + R @ x for x in corners])
-        colours.append(STICKER.get(letter, "#999"))
-    ax.add_collection3d(Poly3DCollection(polys, facecolors=colours, edgecolors="k", linewidths=0.3))
+    quads, colours = _sticker_quads(cell, world, pose(centre, ROTATIONS[world.orientation]))
+    ax.add_collection3d(Poly3DCollection(quads, facecolors=colours, edgecolors="k", linewidths=0.3))
 
 
 def _draw_arm(ax, cell: Cell, k: int, q, scale: float = 90):
