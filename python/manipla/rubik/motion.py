@@ -28,6 +28,10 @@ class MotionError(RuntimeError):
     """No collision-free path was found for a motion; the message says which."""
 
 
+class _Graze(Exception):
+    """A planned path grazed an obstacle between OMPL's samples: plan it again, finer."""
+
+
 @dataclass(frozen=True)
 class Scene:
     """What a moving arm must avoid."""
@@ -100,10 +104,23 @@ class MotionPlanner:
                 self.stats["via_home"] += 1
                 path.extend([home.copy(), np.asarray(q1, float)])
             else:
-                path.extend(self._plan(scene, q0, q1)[1:])
+                path.extend(self._planned(scene, q0, q1)[1:])
         return np.array(path)
 
-    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray, depth: int = 0) -> list[np.ndarray]:
+    def _planned(self, scene: Scene, q0: np.ndarray, q1: np.ndarray) -> list[np.ndarray]:
+        for attempt in (0, 1):
+            try:
+                return self._plan(scene, q0, q1, attempt=attempt)
+            except _Graze:
+                pass
+        return self._plan(scene, q0, q1, attempt=2)   # grazing again raises MotionError
+
+    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray, depth: int = 0,
+              attempt: int = 0) -> list[np.ndarray]:
+        """RRTConnect from q0 to q1. A planned edge that fails our dense test
+        (it grazes the clearance between OMPL's samples) is planned again, up
+        to two levels deep; if that still fails, the whole leg is planned
+        again with OMPL checking twice as densely, up to two more times."""
         import ompl.base as ob
         import ompl.geometric as og
         import ompl.util as ou
@@ -122,7 +139,7 @@ class MotionPlanner:
         si = ss.getSpaceInformation()
         # OMPL's resolution is a fraction of the space's extent, its steps are
         # measured in L2: this makes its checks at least as dense as ours (L∞).
-        si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
+        si.setStateValidityCheckingResolution(RESOLUTION / 2 ** attempt / space.getMaximumExtent())
         start, goal = space.allocState(), space.allocState()
         for i in range(n):
             start[i], goal[i] = float(q0[i]), float(q1[i])
@@ -140,8 +157,10 @@ class MotionPlanner:
         for a, b in zip(vertices[:-1], vertices[1:]):
             if self.segment_valid(scene, a, b):
                 path.append(b)
-            elif depth < 2:      # a shortcut that grazes an obstacle between OMPL's samples: plan it again
-                path.extend(self._plan(scene, a, b, depth + 1)[1:])
+            elif depth < 2:
+                path.extend(self._plan(scene, a, b, depth + 1, attempt)[1:])
+            elif attempt < 2:
+                raise _Graze()
             else:
                 self.stats["failed"] += 1
                 raise MotionError(f"arm {scene.mover}: the planned path fails the dense check")
