@@ -70,3 +70,16 @@ def test_show_animates_a_stretch_of_the_plan(plan_file, tmp_path, capsys):
     frames = Image.open(gif)
     assert frames.n_frames == 16          # 2 s at 8 frames per second
     assert main(["rubik", "show", str(plan_file), "--gif", str(gif), "--window", "5", "2", "--json"]) == 2
+
+
+def test_the_package_exports_its_api_lazily():
+    import subprocess
+    import sys
+
+    import manipla.rubik as rubik
+
+    assert rubik.plan_rubik.__module__ == "manipla.rubik.planner" and "Grasp" in rubik.__all__
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        rubik.nothing
+    probe = "import sys, manipla.cli; print('casadi' in sys.modules or 'pinocchio' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True).stdout.strip() == "False"

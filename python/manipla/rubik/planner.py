@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from manipla.cube import Cube, solve
-from manipla.skills import PlanViolation, SkillPlan, SkillStep, position, replay
+from manipla.skills import SkillPlan, SkillStep, position, replay
 
 from .candidates import candidate_solutions
 from .cell import Cell, load_cell
@@ -27,7 +27,7 @@ from .graph import GraspGraph
 from .motion import MotionError, MotionPlanner
 from .orientation import NORMALS, ROTATIONS
 from .sequencer import Sequence, Sequencer
-from .stand import StandPose, stand_poses, start_costs
+from .stand import stand_poses, start_costs
 
 POLICIES = ("execution-aware", "fixed")
 
@@ -217,4 +217,3 @@ def _failed(status, reason, cube, cell, stats, partial: SkillPlan | None = None)
     return RubikPlan(status, reason, cube.facelets, cell.name, None, None, None, partial or SkillPlan(), stats)
 
 
-__all__ = ["PlanViolation", "RubikOptions", "RubikPlan", "plan_rubik", "StandPose"]
