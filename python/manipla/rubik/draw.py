@@ -53,6 +53,15 @@ def _draw_arm(ax, cell: Cell, k: int, q, scale: float = 90):
         ax.plot(*zip(a, b), color=ARM_COLOURS[k], linewidth=max(1.0, r * scale), solid_capstyle="round")
 
 
+def _frame_view(ax, centre, span: float, elev: float) -> None:
+    """A cube-shaped view of half-width span around centre, axes hidden."""
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        setter(c - span, c + span)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=elev, azim=-60)
+    ax.set_axis_off()
+
+
 def _draw_table(ax, cell: Cell):
     c, h = cell.table_centre, cell.table_half
     x, y = np.meshgrid([c[0] - h[0], c[0] + h[0]], [c[1] - h[1], c[1] + h[1]])
@@ -79,13 +88,7 @@ def draw_moments(data: dict, cell: Cell, path: str, moments: list[int] | None = 
             for k in (0, 1):
                 _draw_arm(ax, cell, k, q[k], scale=90 if row == 0 else 700)
             _draw_cube(ax, cell, world)
-            c = cell.handling_point if world.place == "hands" else cell.stand
-            ax.set_xlim(c[0] - span, c[0] + span)
-            ax.set_ylim(c[1] - span, c[1] + span)
-            ax.set_zlim(c[2] - span, c[2] + span)
-            ax.set_box_aspect((1, 1, 1))
-            ax.view_init(elev=22, azim=-60)
-            ax.set_axis_off()
+            _frame_view(ax, cell.handling_point if world.place == "hands" else cell.stand, span, elev=22)
             if row == 0:
                 s = steps[index]
                 what = s["params"].get("move") or s.get("note") or ""
@@ -243,13 +246,7 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
             _draw_arm(ax, cell, k, q[k], scale=500)
         quads, colours = _sticker_quads(cell, before, T_body, T_layer, face)
         ax.add_collection3d(Poly3DCollection(quads, facecolors=colours, edgecolors="k", linewidths=0.3))
-        c, span = cell.handling_point, 0.16
-        ax.set_xlim(c[0] - span, c[0] + span)
-        ax.set_ylim(c[1] - span, c[1] + span)
-        ax.set_zlim(c[2] - span, c[2] + span)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=20, azim=-60)
-        ax.set_axis_off()
+        _frame_view(ax, cell.handling_point, 0.16, elev=20)
         what = step.params.get("move") or step.note or ""
         ax.set_title(f"{t:5.1f} s  {step.skill} {what}".rstrip(), fontsize=9, family="monospace")
         buffer = io.BytesIO()
