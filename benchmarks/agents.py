@@ -7,11 +7,17 @@ through Zenoh on loopback (three processes, each relaying in its subscriber
 callback); the period jitter of an EDP on MuJoCo run by the wall-clock
 runner at 500 Hz and 1 kHz; messages per second sustained (encode, send,
 receive, decode); and the time from killing an EDP process to the MP's
-fault. Every message is a real encoded Envelope.
+fault. Every message is a real encoded Envelope. The round trip and the
+loops are measured under normal scheduling and SCHED_FIFO for every thread
+(`realtime_priority: true` in a system file), each with the CPUs' wake-up
+latency as it is and held at 0 µs (`wake_latency_us: 0`); both need
+permission (root or CAP_SYS_NICE / write access to /dev/cpu_dma_latency),
+and each line says when it was refused.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import signal
 import subprocess
@@ -27,19 +33,23 @@ from manipla.agents import Agent, Command, Role, decode, encode
 from manipla.agents.kernels import mujoco_edp
 from manipla.agents.launcher import free_port
 from manipla.agents.realtime import RealtimeRunner
+from manipla.agents.scheduling import RealtimeScheduling
 from manipla.agents.transport import InProcessBus
+from manipla.agents.wake_latency import WakeLatency
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
 
 ROOT = Path(__file__).resolve().parents[1]
 RELAY = """
-import sys, time
+import contextlib, sys, time
+from manipla.agents.scheduling import RealtimeScheduling
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
-source, target, endpoint = sys.argv[1:4]
+source, target, endpoint, seconds, realtime = sys.argv[1:6]
 t = ZenohTransport(session_config(connect=[endpoint]))
 t.session.declare_subscriber(t.key(source), lambda s: t.publish(target, bytes(s.payload.to_bytes())))
 t.announce(source.replace("/", "_"))
-print("ready", flush=True)
-time.sleep(float(sys.argv[4]))
+with RealtimeScheduling() if realtime == "1" else contextlib.nullcontext():
+    print("ready", flush=True)
+    time.sleep(float(seconds))
 """
 
 
@@ -60,10 +70,22 @@ def in_process_round_trip(n: int = 5000) -> list[float]:
     return out
 
 
-def zenoh_round_trip(n: int = 2000) -> list[float]:
+def zenoh_round_trip(n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None
+                     ) -> tuple[list[float], str]:
+    """Round trips, and how the processes ran (scheduling of all three, wake latency)."""
+    scheduling = RealtimeScheduling() if realtime else None
+    wake = None if wake_latency_us is None else WakeLatency(wake_latency_us)
+    with wake or contextlib.nullcontext():
+        samples = _zenoh_round_trip(n, scheduling)
+    return samples, (f"{'normal' if scheduling is None else scheduling.status}, "
+                     f"wake latency {'default' if wake is None else wake.status}")
+
+
+def _zenoh_round_trip(n: int, scheduling) -> list[float]:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = ZenohTransport(session_config(listen=[endpoint]))
-    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, endpoint, "60"], stdout=subprocess.PIPE,
+    flag = "0" if scheduling is None else "1"
+    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, endpoint, "60", flag], stdout=subprocess.PIPE,
                                text=True, cwd=ROOT) for src, dst in (("ecp/in", "edp/in"), ("edp/in", "mp/in"))]
     for r in relays:
         r.stdout.readline()
@@ -71,23 +93,27 @@ def zenoh_round_trip(n: int = 2000) -> list[float]:
     hub.session.declare_subscriber(hub.key("mp/in"),
                                    lambda s: out.append(time.perf_counter() - decode(bytes(s.payload.to_bytes()))[1].args["t"]))
     time.sleep(0.5)
-    for i in range(n):
-        hub.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})))
-        time.sleep(0.001)
-    time.sleep(0.3)
+    with scheduling or contextlib.nullcontext():
+        for i in range(n):
+            hub.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})))
+            time.sleep(0.001)
+        time.sleep(0.3)
     for r in relays:
         r.kill()
     hub.close()
     return out
 
 
-def loop_jitter(rate: float, seconds: float = 3.0, realtime_priority: bool = False) -> dict:
+def loop_jitter(rate: float, seconds: float = 3.0, realtime_priority: bool = False,
+                wake_latency_us: int | None = None) -> dict:
     period = 1.0 / rate
     agent = Agent("edp1", Role.EDP, mujoco_edp("edp1", period=period), period=period)
-    runner = RealtimeRunner([agent], InProcessBus(), cycle=period, realtime_priority=realtime_priority)
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=period, realtime_priority=realtime_priority,
+                            wake_latency_us=wake_latency_us)
     runner.start()
     runner.run(seconds)
-    return runner.jitter() | {"scheduling": runner.scheduling}
+    wake = "default" if runner.wake_latency is None else runner.wake_latency.status
+    return runner.jitter() | {"scheduling": f"{runner.scheduling}, wake latency {wake}"}
 
 
 def throughput(count: int = 20000) -> tuple[float, float]:
@@ -172,10 +198,13 @@ def detection_times(runs: int = 5) -> list[float]:
 def main() -> None:
     sys.stdout.reconfigure(line_buffering=True)
     print(f"in-process round trip MP→ECP→EDP→MP: {stats(in_process_round_trip())}")
-    print(f"Zenoh loopback round trip (3 processes): {stats(zenoh_round_trip())}")
-    for realtime in (False, True):
+    settings = ((False, None), (True, None), (False, 0), (True, 0))
+    for realtime, wake in settings:
+        samples, how = zenoh_round_trip(realtime=realtime, wake_latency_us=wake)
+        print(f"Zenoh loopback round trip (3 processes, {how}): {stats(samples)}")
+    for realtime, wake in settings:
         for rate in (500, 1000):
-            j = loop_jitter(rate, realtime_priority=realtime)
+            j = loop_jitter(rate, realtime_priority=realtime, wake_latency_us=wake)
             print(f"EDP on MuJoCo at {rate} Hz (wall-clock runner, {j['scheduling']}): lateness p99 "
                   f"{j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms over {j['cycles']} cycles")
     local, remote = throughput()

@@ -1,4 +1,5 @@
 import os
+import threading
 
 import pytest
 
@@ -7,7 +8,11 @@ from manipla.agents.agent import Agent
 from manipla.agents.kernels import joint_mover
 from manipla.agents.launcher import SystemFileError, load_system
 from manipla.agents.realtime import RealtimeRunner
+from manipla.agents.scheduling import RealtimeScheduling, thread_ids
 from manipla.agents.transport import InProcessBus
+from manipla.agents.wake_latency import WakeLatency, current
+
+REFUSED = "normal (real-time scheduling refused"
 
 
 def test_the_runner_asks_for_real_time_scheduling_and_restores_the_old_policy():
@@ -16,13 +21,95 @@ def test_the_runner_asks_for_real_time_scheduling_and_restores_the_old_policy():
     runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, realtime_priority=True)
     runner.start()
     runner.run(0.05)
-    assert runner.scheduling == "SCHED_FIFO 50" or runner.scheduling.startswith("normal (real-time scheduling refused")
+    assert runner.scheduling == "SCHED_FIFO 50" or runner.scheduling.startswith(REFUSED)
     assert len(runner.lateness) == 25
     assert os.sched_getscheduler(0) == before
 
 
-def test_a_bad_realtime_setting_is_rejected(tmp_path):
+def test_every_thread_of_the_process_runs_fifo_inside_and_goes_back_after():
+    stop = threading.Event()
+    started_before = threading.Thread(target=stop.wait)
+    started_before.start()
+    started_inside: list[threading.Thread] = []
+    try:
+        before = {tid: os.sched_getscheduler(tid) for tid in thread_ids()}
+        with RealtimeScheduling() as realtime:
+            inside = {tid: os.sched_getscheduler(tid) for tid in thread_ids()}
+            started_inside.append(threading.Thread(target=stop.wait))
+            started_inside[0].start()
+            late = started_inside[0].native_id
+            late_policy = os.sched_getscheduler(late)
+        if realtime.status.startswith(REFUSED):
+            assert inside == before
+        else:
+            assert realtime.status == "SCHED_FIFO 50"
+            assert set(inside.values()) == {os.SCHED_FIFO} and len(inside) >= 2
+            assert late_policy == os.SCHED_FIFO   # inherited from the thread that started it
+        after = {tid: os.sched_getscheduler(tid) for tid in before}
+        assert after == before
+        assert os.sched_getscheduler(late) == before[os.getpid()]
+    finally:
+        stop.set()
+        for t in [started_before, *started_inside]:
+            t.join()
+
+
+def test_the_wake_latency_is_held_while_the_context_lasts_and_released_after():
+    before = current()
+    with WakeLatency(7) as hold:
+        during = current()
+    if hold.status.startswith("not held"):
+        assert during == before
+    else:
+        assert hold.status == "held at 7 µs"
+        assert during is not None and during <= 7
+    assert current() == before
+    assert not hold.held
+
+
+def test_a_wake_latency_that_cannot_be_held_says_why_and_changes_nothing(tmp_path, capsys):
+    with WakeLatency(0, device=tmp_path / "no-such-device") as hold:
+        assert not hold.held
+    assert hold.status.startswith("not held") and "No such file" in hold.status
+    assert "wake latency: not held" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "0"])
+def test_a_bad_wake_latency_is_rejected(bad):
+    with pytest.raises(ValueError, match="whole number of microseconds"):
+        WakeLatency(bad)
+
+
+def test_the_runner_holds_the_wake_latency_only_while_it_runs():
+    before = current()
+    seen = []
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.002)
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, wake_latency_us=0)
+    runner.start()
+    runner.run(0.02, until=lambda r: seen.append(current()) is not None)
+    assert seen
+    if runner.wake_latency.status == "held at 0 µs":
+        assert seen[0] == 0
+    else:
+        assert seen[0] == before
+    assert current() == before
+
+
+@pytest.mark.parametrize("text, field", [
+    ("realtime_priority: maybe", "realtime_priority"),
+    ("wake_latency_us: -5", "wake_latency_us"),
+    ("wake_latency_us: fast", "wake_latency_us"),
+    ("wake_latency_us: true", "wake_latency_us"),
+    ("wake_latency_us: 2.5", "wake_latency_us"),
+])
+def test_a_bad_realtime_setting_is_rejected(tmp_path, text, field):
     bad = tmp_path / "s.yaml"
-    bad.write_text("realtime_priority: maybe\nagents: [{name: a, role: ECP, kernel: joint_mover}]\n")
-    with pytest.raises(SystemFileError, match="realtime_priority"):
+    bad.write_text(f"{text}\nagents: [{{name: a, role: ECP, kernel: joint_mover}}]\n")
+    with pytest.raises(SystemFileError, match=field):
         load_system(bad)
+
+
+def test_a_good_wake_latency_setting_is_accepted(tmp_path):
+    good = tmp_path / "s.yaml"
+    good.write_text("wake_latency_us: 0\nrealtime_priority: true\nagents: [{name: a, role: ECP, kernel: joint_mover}]\n")
+    assert load_system(good)["wake_latency_us"] == 0

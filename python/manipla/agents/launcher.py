@@ -61,6 +61,10 @@ def load_system(path: str | Path) -> dict:
             raise SystemFileError(f"{path.name}: agents[{i}].process must be a name")
     if not isinstance(data.get("realtime_priority", False), bool):
         raise SystemFileError(f"{path.name}: 'realtime_priority' must be true or false")
+    wake = data.get("wake_latency_us")
+    if wake is not None and (isinstance(wake, bool) or not isinstance(wake, int) or wake < 0):
+        raise SystemFileError(f"{path.name}: 'wake_latency_us' must be a whole number of microseconds >= 0, "
+                              f"got {wake!r}")
     if "world" in data and not isinstance(data["world"], dict):
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
     try:

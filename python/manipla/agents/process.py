@@ -43,7 +43,8 @@ def main() -> int:
     transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
     runner = RealtimeRunner(agents, transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log),
                             worlds=[] if world is None else [world],
-                            realtime_priority=bool(data.get("realtime_priority", False)))
+                            realtime_priority=bool(data.get("realtime_priority", False)),
+                            wake_latency_us=data.get("wake_latency_us"))
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)

@@ -10,16 +10,17 @@ The wait sleeps until SPIN before the due time and spins (yielding) from
 there: a sleep overshoots by tens to hundreds of microseconds, a spin does
 not. The objects built before the loop are frozen out of the garbage
 collector, so a collection in the loop scans only what the loop allocated.
-With ``realtime_priority`` the loop asks the kernel for a real-time
-scheduling class (SCHED_FIFO) and locks its memory, as real-time robot
-controllers do; where that is not permitted it says so and runs as before.
+With ``realtime_priority`` the process runs under SCHED_FIFO with its
+memory locked while the loop runs (see scheduling); with ``wake_latency_us``
+the CPUs' wake-up latency is held down (see wake_latency), so messages from
+other processes wake it at once. Where the kernel refuses either, the
+runner says so and runs as before.
 """
 
 from __future__ import annotations
 
+import contextlib
 import gc
-import os
-import sys
 import time
 from collections.abc import Sequence
 
@@ -27,6 +28,8 @@ import numpy as np
 
 from .agent import Agent
 from .runlog import RunLog
+from .scheduling import RealtimeScheduling
+from .wake_latency import WakeLatency
 
 
 SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
@@ -34,10 +37,10 @@ SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 
 class RealtimeRunner:
     def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
-                 worlds: Sequence = (), realtime_priority: bool = False):
+                 worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None):
         self.agents, self.transport, self.cycle = agents, transport, cycle
-        self.realtime_priority = realtime_priority
-        self.scheduling = "normal"
+        self.realtime = RealtimeScheduling() if realtime_priority else None
+        self.wake_latency = None if wake_latency_us is None else WakeLatency(wake_latency_us)
         self.worlds = list(worlds)
         self.log = log or RunLog()
         self.lateness: list[float] = []
@@ -56,7 +59,14 @@ class RealtimeRunner:
 
     def run(self, duration: float, until=None) -> None:
         """Run for duration seconds, or until until(runner) is true, or stop()."""
-        previous = self._raise_priority() if self.realtime_priority else None
+        with self.realtime or contextlib.nullcontext(), self.wake_latency or contextlib.nullcontext():
+            self._loop(duration, until)
+
+    @property
+    def scheduling(self) -> str:
+        return "normal" if self.realtime is None else self.realtime.status
+
+    def _loop(self, duration: float, until) -> None:
         gc.collect()
         gc.freeze()
         t0 = time.perf_counter()
@@ -77,27 +87,6 @@ class RealtimeRunner:
             if until is not None and until(self):
                 break
         gc.unfreeze()
-        if previous is not None:
-            os.sched_setscheduler(0, *previous)
-
-    def _raise_priority(self):
-        """SCHED_FIFO at priority 50 and locked memory; the previous policy, or
-        None where the kernel refuses (no permission, not Linux)."""
-        try:
-            previous = (os.sched_getscheduler(0), os.sched_getparam(0))
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
-        except (AttributeError, PermissionError, OSError) as exc:
-            self.scheduling = f"normal (real-time scheduling refused: {exc})"
-            print(f"realtime: {self.scheduling}", file=sys.stderr)
-            return None
-        self.scheduling = "SCHED_FIFO 50"
-        try:
-            import ctypes
-
-            ctypes.CDLL(None).mlockall(3)   # MCL_CURRENT | MCL_FUTURE: no page faults in the loop
-        except (OSError, AttributeError):
-            pass
-        return previous
 
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)

@@ -15,7 +15,10 @@ already the EDP's joint state.
 
 Each topic gets a declared publisher, made once, with express delivery
 (sent at once, not batched with what follows): the messages are small
-and latency matters more than throughput here.
+and latency matters more than throughput here. Congestion control is
+BLOCK: when Zenoh's send queue is momentarily full (its sending thread
+held off the CPU for a millisecond) a publish waits rather than dropping
+the message — nothing sent is lost.
 """
 
 from __future__ import annotations
@@ -66,7 +69,8 @@ class ZenohTransport:
     def publish(self, topic: str, data: bytes) -> None:
         publisher = self._publishers.get(topic)
         if publisher is None:
-            publisher = self._publishers[topic] = self.session.declare_publisher(self.key(topic), express=True)
+            publisher = self._publishers[topic] = self.session.declare_publisher(
+                self.key(topic), express=True, congestion_control=zenoh.CongestionControl.BLOCK)
         publisher.put(data)
 
     def subscribe(self, pattern: str, handler: Handler) -> None:

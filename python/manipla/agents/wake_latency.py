@@ -1,0 +1,67 @@
+"""Keeping idle CPUs quick to wake while a system runs.
+
+An idle CPU drops into a power-saving state, and leaving it when a message
+arrives costs tens to hundreds of microseconds (more in a virtual machine,
+where the halt goes through the hypervisor). Every hop of a message between
+processes pays that wake-up, so it dominates a loopback round trip. Linux's
+PM QoS interface lets a process ask that no CPU use a state slower to leave
+than N µs, for as long as it keeps /dev/cpu_dma_latency open with N written
+to it — what cyclictest and real-time controllers do. The request is
+system-wide and ends when the file is closed (or the process dies); the
+price is power, since idle CPUs then poll instead of halting.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import sys
+from pathlib import Path
+
+DEVICE = Path("/dev/cpu_dma_latency")
+
+
+class WakeLatency:
+    """A context that holds the CPUs' wake-up latency at most `microseconds`.
+
+    `status` says what happened: held, or why not (no permission, no such
+    interface); where the kernel refuses, the system runs as before.
+    """
+
+    def __init__(self, microseconds: int = 0, device: Path = DEVICE):
+        if isinstance(microseconds, bool) or not isinstance(microseconds, int) or microseconds < 0:
+            raise ValueError(f"wake latency must be a whole number of microseconds >= 0, got {microseconds!r}")
+        self.microseconds, self.device = microseconds, Path(device)
+        self.status = "not held"
+        self._fd: int | None = None
+
+    def __enter__(self) -> WakeLatency:
+        try:
+            self._fd = os.open(self.device, os.O_WRONLY)
+            os.write(self._fd, struct.pack("i", self.microseconds))
+        except OSError as exc:
+            if self._fd is not None:
+                os.close(self._fd)
+                self._fd = None
+            self.status = f"not held ({self.device}: {exc.strerror or exc})"
+            print(f"wake latency: {self.status}", file=sys.stderr)
+            return self
+        self.status = f"held at {self.microseconds} µs"
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    @property
+    def held(self) -> bool:
+        return self._fd is not None
+
+
+def current(device: Path = DEVICE) -> int | None:
+    """The kernel's effective wake-latency limit in µs, or None where it cannot be read."""
+    try:
+        return struct.unpack("i", Path(device).read_bytes()[:4])[0]
+    except (OSError, struct.error):
+        return None
