@@ -33,14 +33,25 @@ def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeyp
     assert not system.log.of_kind("fault")
 
 
-def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypatch):
+@pytest.mark.parametrize("realtime", [False, True], ids=["normal", "realtime"])
+def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypatch, realtime):
     monkeypatch.chdir(ROOT)
-    codes = run_zenoh(system_file, duration=4.0, log_dir=tmp_path / "logs", status=lambda _: None)
+    overrides = {"realtime_priority": True, "wake_latency_us": 0} if realtime else {}
+    codes = run_zenoh(system_file, duration=4.0, log_dir=tmp_path / "logs", status=lambda _: None,
+                      overrides=overrides)
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
     ecp = entries(tmp_path / "logs" / "ecp1.jsonl")
     assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)  # saw the EDP reach the goal
     assert sum(e["kind"] == "message" and e["topic"] == "edp1/target" for e in ecp) > 50
     assert not [e for e in entries(tmp_path / "logs" / "mp.jsonl") if e["kind"] == "fault"]
+    for name in codes:   # each process says how its loop ran
+        (runner,) = [e for e in entries(tmp_path / "logs" / f"{name}.jsonl") if e["kind"] == "runner"]
+        assert runner["agents"] == [name]
+        if realtime:
+            assert runner["scheduling"] == "SCHED_FIFO 50" or runner["scheduling"].startswith("normal (")
+            assert runner["wake_latency"] == "held at 0 µs" or runner["wake_latency"].startswith("not held")
+        else:
+            assert (runner["scheduling"], runner["wake_latency"]) == ("normal", "default")
 
 
 def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch):
@@ -84,6 +95,20 @@ def test_agents_run_command(capsys, tmp_path, monkeypatch):
     assert (tmp_path / "run.jsonl").stat().st_size > 0
     assert main(["agents", "run", str(tmp_path / "missing.yaml")]) == 2
     assert "not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flags, says", [
+    (["--realtime"], "apply to --transport zenoh only"),
+    (["--wake-latency-us", "0"], "apply to --transport zenoh only"),
+    (["--transport", "zenoh", "--wake-latency-us", "-3"], "--wake-latency-us must be >= 0"),
+])
+def test_real_time_flags_are_checked_before_anything_runs(capsys, tmp_path, monkeypatch, flags, says):
+    from manipla.cli import main
+
+    monkeypatch.chdir(ROOT)
+    assert main(["agents", "run", str(EXAMPLE), "--log-dir", str(tmp_path / "logs"), *flags]) == 2
+    assert says in capsys.readouterr().err
+    assert not (tmp_path / "logs").exists()
 
 
 def test_dual_arm_demo_reaches_together_then_pushes_with_force_feedback(tmp_path, monkeypatch):

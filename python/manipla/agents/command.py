@@ -20,6 +20,7 @@ def add_parser(sub) -> None:
     p.add_argument("--duration", type=float, default=2.0, help="seconds to run (simulated in-process, wall clock on Zenoh)")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    _realtime_options(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
@@ -27,6 +28,7 @@ def add_parser(sub) -> None:
     p.add_argument("--duration", type=float, default=3.0, help="seconds to run")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    _realtime_options(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("status", help="query every agent of a running Zenoh system for its state")
@@ -47,6 +49,27 @@ def add_parser(sub) -> None:
                                                     "compare its outputs with the logged ones")
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
+
+
+def _realtime_options(p) -> None:
+    p.add_argument("--realtime", action="store_true",
+                   help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
+    p.add_argument("--wake-latency-us", type=int, metavar="US",
+                   help="with zenoh: hold the CPUs' wake-up latency at most US µs (as wake_latency_us)")
+
+
+def _realtime_overrides(args: argparse.Namespace) -> dict:
+    overrides = {}
+    if args.realtime:
+        overrides["realtime_priority"] = True
+    if args.wake_latency_us is not None:
+        if args.wake_latency_us < 0:
+            raise ValueError(f"--wake-latency-us must be >= 0, got {args.wake_latency_us}")
+        overrides["wake_latency_us"] = args.wake_latency_us
+    if overrides and args.transport == "inprocess":
+        raise ValueError("--realtime and --wake-latency-us apply to --transport zenoh only: in-process, "
+                         "agents run lock-stepped with simulated time, not against the wall clock")
+    return overrides
 
 
 def _reach_options(p) -> None:
@@ -122,6 +145,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.duration > 0:
         raise ValueError(f"--duration must be positive, got {args.duration}")
     log_dir = Path(args.log_dir)
+    overrides = _realtime_overrides(args)
     data = load_system(args.system)
     if args.transport == "inprocess":
         log_dir.mkdir(parents=True, exist_ok=True)
@@ -134,7 +158,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             if not args.json:
                 print(f"\r{line}", end="", file=sys.stderr, flush=True)
 
-        codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status)
+        codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides)
         if not args.json:
             print(file=sys.stderr)
         faults = []

@@ -141,11 +141,14 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _spawn(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path) -> subprocess.Popen:
+def _spawn(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path,
+           realtime: dict) -> subprocess.Popen:
     connect = [arg for endpoint in settings.connect for arg in ("--connect", endpoint)]
+    flags = [*(["--realtime"] if realtime.get("realtime_priority") else []),
+             *([] if realtime.get("wake_latency_us") is None else ["--wake-latency-us", str(realtime["wake_latency_us"])])]
     return subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), group, *connect,
                              "--mode", settings.mode, "--prefix", settings.prefix,
-                             "--duration", str(duration), "--log", str(log)])
+                             "--duration", str(duration), "--log", str(log), *flags])
 
 
 def _stop(children: dict[str, subprocess.Popen]) -> None:
@@ -160,8 +163,10 @@ def _stop(children: dict[str, subprocess.Popen]) -> None:
             child.wait()
 
 
-def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print) -> dict[str, int]:
-    """One process per group; returns each process's exit code."""
+def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
+              overrides: dict | None = None) -> dict[str, int]:
+    """One process per group; returns each process's exit code. `overrides` (realtime_priority,
+    wake_latency_us) take the place of the system file's."""
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 
@@ -179,7 +184,8 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print) -
     save_settings(agent_settings, log_dir)
     plan = groups(data)
     ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
-    children = {g: _spawn(system_file, g, agent_settings, duration, log_dir / f"{g}.jsonl") for g in plan}
+    children = {g: _spawn(system_file, g, agent_settings, duration, log_dir / f"{g}.jsonl", overrides or {})
+                for g in plan}
     names = [s["name"] for s in data["agents"]]
     try:
         deadline = time.time() + duration + 10

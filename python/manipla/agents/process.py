@@ -31,6 +31,8 @@ def main() -> int:
     parser.add_argument("--prefix", default="manipla")
     parser.add_argument("--duration", type=float, default=5.0)
     parser.add_argument("--log", default=None)
+    parser.add_argument("--realtime", action="store_true", help="SCHED_FIFO whatever the system file says")
+    parser.add_argument("--wake-latency-us", type=int, help="instead of the system file's wake_latency_us")
     args = parser.parse_args()
     data = load_system(args.system)
     specs = groups(data).get(args.group)
@@ -43,8 +45,9 @@ def main() -> int:
     transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
     runner = RealtimeRunner(agents, transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log),
                             worlds=[] if world is None else [world],
-                            realtime_priority=bool(data.get("realtime_priority", False)),
-                            wake_latency_us=data.get("wake_latency_us"))
+                            realtime_priority=args.realtime or bool(data.get("realtime_priority", False)),
+                            wake_latency_us=data.get("wake_latency_us") if args.wake_latency_us is None
+                            else args.wake_latency_us)
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)

@@ -60,6 +60,8 @@ class RealtimeRunner:
     def run(self, duration: float, until=None) -> None:
         """Run for duration seconds, or until until(runner) is true, or stop()."""
         with self.realtime or contextlib.nullcontext(), self.wake_latency or contextlib.nullcontext():
+            self.log.write("runner", time.time(), agents=[a.name for a in self.agents], scheduling=self.scheduling,
+                           wake_latency="default" if self.wake_latency is None else self.wake_latency.status)
             self._loop(duration, until)
 
     @property
