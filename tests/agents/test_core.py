@@ -195,3 +195,20 @@ def test_configuration_errors():
         System([Agent("a", Role.ECP, Kernel([Hold()]), period=0.0015)], cycle=0.001)
     with pytest.raises(ValueError, match="unique"):
         System([Agent("a", Role.ECP, Kernel([Hold()])), Agent("a", Role.EDP, Kernel([Hold()]))])
+
+
+def test_a_message_of_the_wrong_type_for_its_topic_is_rejected_and_the_agent_carries_on():
+    from manipla.agents import Heartbeat
+    from manipla.agents.kernels import joint_mover
+
+    ecp = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0]), period=0.001)
+    system = System([ecp])
+    system.start()
+    assert not ecp.receive(encode("evil", "edp1/state", 1, 0.0, Heartbeat("active")))
+    assert not ecp.receive(encode("evil", "heartbeat/edp1", 1, 0.0, JointState([0.0], [0.0])))
+    assert ecp.receive(encode("edp1", "edp1/state", 1, 0.0, JointState([0.0], [0.0])))
+    reasons = [e["reason"] for e in system.log.of_kind("rejected")]
+    assert "Heartbeat from evil on edp1/state, which carries JointState" in reasons
+    assert "JointState from evil on heartbeat/edp1, which carries Heartbeat" in reasons
+    system.run(0.05)
+    assert ecp.state is State.ACTIVE and not system.log.of_kind("fault")

@@ -10,7 +10,7 @@ from manipla.agents.launcher import SystemFileError, load_system
 from manipla.agents.realtime import RealtimeRunner
 from manipla.agents.scheduling import RealtimeScheduling, thread_ids
 from manipla.agents.transport import InProcessBus
-from manipla.agents.wake_latency import WakeLatency, current
+from manipla.agents.wake_latency import DEVICE, WakeLatency, current
 
 REFUSED = "normal (real-time scheduling refused"
 
@@ -54,15 +54,18 @@ def test_every_thread_of_the_process_runs_fifo_inside_and_goes_back_after():
             t.join()
 
 
+PERMITTED = os.access(DEVICE, os.W_OK)   # where it is not, the hold must say so
+
+
 def test_the_wake_latency_is_held_while_the_context_lasts_and_released_after():
     before = current()
     with WakeLatency(7) as hold:
         during = current()
-    if hold.status.startswith("not held"):
-        assert during == before
-    else:
+    if PERMITTED:
         assert hold.status == "held at 7 µs"
-        assert during is not None and during <= 7
+        assert during is not None and during <= 7 and before is not None and before > 7
+    else:
+        assert hold.status.startswith("not held") and during == before
     assert current() == before
     assert not hold.held
 
@@ -74,7 +77,7 @@ def test_a_wake_latency_that_cannot_be_held_says_why_and_changes_nothing(tmp_pat
     assert "wake latency: not held" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("bad", [-1, 1.5, True, "0"])
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "0", 2**31])
 def test_a_bad_wake_latency_is_rejected(bad):
     with pytest.raises(ValueError, match="whole number of microseconds"):
         WakeLatency(bad)
@@ -88,10 +91,11 @@ def test_the_runner_holds_the_wake_latency_only_while_it_runs():
     runner.start()
     runner.run(0.02, until=lambda r: seen.append(current()) is not None)
     assert seen
-    if runner.wake_latency.status == "held at 0 µs":
-        assert seen[0] == 0
+    if PERMITTED:
+        assert runner.wake_latency.status == "held at 0 µs"
     else:
-        assert seen[0] == before
+        assert runner.wake_latency.status.startswith("not held")
+    assert seen[0] == (0 if PERMITTED else before)
     assert current() == before
 
 
@@ -101,15 +105,16 @@ def test_the_runner_holds_the_wake_latency_only_while_it_runs():
     ("wake_latency_us: fast", "wake_latency_us"),
     ("wake_latency_us: true", "wake_latency_us"),
     ("wake_latency_us: 2.5", "wake_latency_us"),
+    ("wake_latency_us: 3000000000", "from 0 to 2147483647"),
 ])
 def test_a_bad_realtime_setting_is_rejected(tmp_path, text, field):
     bad = tmp_path / "s.yaml"
-    bad.write_text(f"{text}\nagents: [{{name: a, role: ECP, kernel: joint_mover}}]\n")
+    bad.write_text(f"{text}\nagents: [{{name: a, role: ECP, kernel: 'm:f'}}]\n")
     with pytest.raises(SystemFileError, match=field):
         load_system(bad)
 
 
 def test_a_good_wake_latency_setting_is_accepted(tmp_path):
     good = tmp_path / "s.yaml"
-    good.write_text("wake_latency_us: 0\nrealtime_priority: true\nagents: [{name: a, role: ECP, kernel: joint_mover}]\n")
+    good.write_text("wake_latency_us: 0\nrealtime_priority: true\nagents: [{name: a, role: ECP, kernel: 'm:f'}]\n")
     assert load_system(good)["wake_latency_us"] == 0

@@ -80,7 +80,7 @@ def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, t
     mp = entries(logs["mp"])
     faults = [e for e in mp if e["kind"] == "fault" and e.get("peer") == "edp1"]
     assert faults, "the MP never noticed the EDP's death"
-    assert faults[0]["t"] - killed_at < 0.5  # the target: a dead agent seen within 500 ms
+    assert 0 <= faults[0]["t"] - killed_at < 0.5  # the target: a dead agent seen within 500 ms
     assert any(e["kind"] == "switch" and e["after"] == "safe" for e in mp)
     assert any(e["kind"] == "message" and e["topic"] == "ecp/command" for e in mp)
 
@@ -100,7 +100,8 @@ def test_agents_run_command(capsys, tmp_path, monkeypatch):
 @pytest.mark.parametrize("flags, says", [
     (["--realtime"], "apply to --transport zenoh only"),
     (["--wake-latency-us", "0"], "apply to --transport zenoh only"),
-    (["--transport", "zenoh", "--wake-latency-us", "-3"], "--wake-latency-us must be >= 0"),
+    (["--transport", "zenoh", "--wake-latency-us", "-3"], "--wake-latency-us: wake latency must be"),
+    (["--transport", "zenoh", "--wake-latency-us", "3000000000"], "from 0 to 2147483647"),
 ])
 def test_real_time_flags_are_checked_before_anything_runs(capsys, tmp_path, monkeypatch, flags, says):
     from manipla.cli import main
@@ -122,3 +123,68 @@ def test_dual_arm_demo_reaches_together_then_pushes_with_force_feedback(tmp_path
     ecp2 = system.agents["ecp2"]
     assert abs(ecp2.ctx.latest("force2/wrench").force[2] - 20.0) < 1.0  # the wrist sensor, through the VSP
     assert not system.log.of_kind("fault")
+
+
+def test_a_process_that_cannot_start_fails_the_run_and_an_old_log_is_not_read(capsys, tmp_path, monkeypatch):
+    from manipla.cli import main
+
+    monkeypatch.chdir(ROOT)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(EXAMPLE.read_text().replace("robot: irp6_5dof", "robot: no_such_robot"))
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "edp1.jsonl").write_text('{"t": 1.0, "kind": "fault", "agent": "edp1", "reason": "an old run"}\n')
+    code = main(["agents", "run", str(bad), "--transport", "zenoh", "--duration", "1.5", "--log-dir", str(logs),
+                 "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 1
+    assert summary["exit_codes"]["edp1"] == 2 and summary["exit_codes"]["mp"] == 0
+    assert "process edp1 exited with code 2" in summary["problems"]
+    assert not [f for f in summary["faults"] if f["reason"] == "an old run"]
+
+
+def test_the_launcher_ignores_what_is_not_a_heartbeat_on_a_heartbeat_topic():
+    from manipla.agents import Heartbeat, JointState, encode
+    from manipla.agents.launcher import _note_heartbeat
+
+    states: dict[str, str] = {}
+    _note_heartbeat(b"not msgpack", states)
+    _note_heartbeat(encode("evil", "heartbeat/evil", 1, 0.0, JointState([0.0], [0.0])), states)
+    assert states == {}
+    _note_heartbeat(encode("edp1", "heartbeat/edp1", 1, 0.0, Heartbeat("active")), states)
+    assert states == {"edp1": "active"}
+
+
+def test_a_process_given_a_group_it_does_not_have_says_so_and_exits():
+    done = subprocess.run([sys.executable, "-m", "manipla.agents.process", str(EXAMPLE), "nobody",
+                           "--connect", f"tcp/127.0.0.1:{free_port()}"], capture_output=True, text=True, timeout=60,
+                          cwd=ROOT)
+    assert done.returncode == 2
+    assert "process nobody: no process group or agent 'nobody'" in done.stderr
+
+
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_ctrl_c_or_sigterm_stops_every_process_in_order(tmp_path, how):
+    import os
+
+    launcher = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(EXAMPLE), "--transport",
+                                 "zenoh", "--duration", "60", "--log-dir", str(tmp_path), "--json"],
+                                stdout=subprocess.PIPE, text=True, cwd=ROOT, start_new_session=True)
+    try:
+        started = time.time()
+        while not any(e["kind"] == "message" for e in entries(tmp_path / "edp1.jsonl")):
+            assert time.time() - started < 30, "the EDP process did not start"
+            time.sleep(0.1)
+        if how == "ctrl-c":
+            os.killpg(launcher.pid, signal.SIGINT)   # a terminal's Ctrl-C reaches the whole group
+        else:
+            launcher.send_signal(signal.SIGTERM)     # only the launcher
+        out, _ = launcher.communicate(timeout=30)
+    finally:
+        if launcher.poll() is None:
+            os.killpg(launcher.pid, signal.SIGKILL)
+    summary = json.loads(out)
+    assert summary["exit_codes"] == {"mp": 0, "ecp1": 0, "edp1": 0} and summary["problems"] == []
+    for name in ("mp", "ecp1", "edp1"):   # each left through the lifecycle, not by being killed
+        assert any(e["kind"] == "lifecycle" and e["transition"] == "shutdown" for e in entries(tmp_path / f"{name}.jsonl"))
+    assert not summary["faults"]   # a peer that says goodbye has departed, not failed

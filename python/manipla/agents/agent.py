@@ -37,10 +37,26 @@ class Kernel:
     """The replaceable part: behaviours (the first runs first) and reactions."""
 
     behaviours: list[Behaviour]
-    subscriptions: list[str] = field(default_factory=list)
+    # topic patterns; as a mapping, pattern ↦ the message type(s) accepted there (others are rejected)
+    subscriptions: list[str] | dict[str, type | tuple[type, ...]] = field(default_factory=list)
     watch: dict[str, float] = field(default_factory=dict)  # peer ↦ heartbeat deadline (s)
     startup: float = 5.0  # how long a watched peer may take to send its first heartbeat
     on_peer_lost: Callable[[Context, str], str | None] | None = None
+
+    @property
+    def patterns(self) -> list[str]:
+        """Every topic pattern the agent listens to: its subscriptions and its peers' heartbeats."""
+        return list(self.subscriptions) + [f"heartbeat/{p}" for p in self.watch]
+
+    def expected(self, topic: str) -> tuple[type, ...] | None:
+        """The message types accepted on topic (None: any)."""
+        if topic.startswith("heartbeat/"):
+            return (Heartbeat,)
+        if isinstance(self.subscriptions, dict):
+            for pattern, types in self.subscriptions.items():
+                if matches(pattern, topic):
+                    return types if isinstance(types, tuple) else (types,)
+        return None
 
 
 class Agent:
@@ -67,7 +83,7 @@ class Agent:
     # --- lifecycle -------------------------------------------------------
     def attach(self, transport, log: RunLog) -> None:
         self.transport, self.log = transport, log
-        for pattern in self.kernel.subscriptions + [f"heartbeat/{p}" for p in self.kernel.watch]:
+        for pattern in self.kernel.patterns:
             transport.subscribe(pattern, self.receive)
 
     def transition(self, name: str) -> State:
@@ -96,6 +112,9 @@ class Agent:
             reason = f"not subscribed to {envelope.topic}"
         elif envelope.seq <= self._last_seq.get(key, -1):
             reason = f"stale sequence number {envelope.seq} from {envelope.sender} on {envelope.topic}"
+        elif (expected := self.kernel.expected(envelope.topic)) and not isinstance(body, expected):
+            reason = (f"{type(body).__name__} from {envelope.sender} on {envelope.topic}, which carries "
+                      + " or ".join(t.__name__ for t in expected))
         if reason:
             self.log.write("rejected", self.ctx.now, agent=self.name, reason=reason)
             return False

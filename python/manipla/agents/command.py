@@ -63,9 +63,12 @@ def _realtime_overrides(args: argparse.Namespace) -> dict:
     if args.realtime:
         overrides["realtime_priority"] = True
     if args.wake_latency_us is not None:
-        if args.wake_latency_us < 0:
-            raise ValueError(f"--wake-latency-us must be >= 0, got {args.wake_latency_us}")
-        overrides["wake_latency_us"] = args.wake_latency_us
+        from .wake_latency import check
+
+        try:
+            overrides["wake_latency_us"] = check(args.wake_latency_us)
+        except ValueError as exc:
+            raise ValueError(f"--wake-latency-us: {exc}") from None
     if overrides and args.transport == "inprocess":
         raise ValueError("--realtime and --wake-latency-us apply to --transport zenoh only: in-process, "
                          "agents run lock-stepped with simulated time, not against the wall clock")
@@ -141,9 +144,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .launcher import load_system, run_in_process, run_zenoh
+    from .runlog import read as read_log
 
-    if not args.duration > 0:
-        raise ValueError(f"--duration must be positive, got {args.duration}")
+    if not 0 < args.duration < float("inf"):
+        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration}")
     log_dir = Path(args.log_dir)
     overrides = _realtime_overrides(args)
     data = load_system(args.system)
@@ -161,12 +165,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides)
         if not args.json:
             print(file=sys.stderr)
-        faults = []
-        for name in codes:
+        faults, problems = [], []
+        for name, code in codes.items():
             path = log_dir / f"{name}.jsonl"
             if path.exists():
-                faults += [e for e in map(json.loads, path.read_text().splitlines()) if e["kind"] == "fault"]
-        summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "log": str(log_dir)}
+                log = read_log(path)
+                faults += [e for e in log.entries if e["kind"] == "fault"]
+                problems += log.problems
+            if code != 0:
+                problems.append(f"process {name} exited with code {code}")
+        summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "problems": problems,
+                   "log": str(log_dir)}
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -174,4 +183,6 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"{len(summary['faults'])} fault(s); logs in {summary['log']}")
         for fault in summary["faults"]:
             print(f"  fault at t={fault['t']:.3f}: {fault.get('agent')}: {fault['reason']}")
-    return 0 if not summary["faults"] else 1
+        for problem in summary.get("problems", []):
+            print(f"  {problem}")
+    return 0 if not summary["faults"] and not summary.get("problems") else 1

@@ -19,7 +19,7 @@ import numpy as np
 
 from .agent import Kernel
 from .behaviour import Context, Quiet
-from .messages import Command, ForceTask, JointState, JointTarget, Report
+from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 
 
 @dataclass
@@ -57,7 +57,7 @@ def supervisor(watch: list[str], deadline: float = 0.1, task: str = "motion") ->
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    return Kernel([Supervise(task), Safe()], subscriptions=["report/*"],
+    return Kernel([Supervise(task), Safe()], subscriptions={"report/*": Report},
                   watch={p: deadline for p in watch}, on_peer_lost=lost)
 
 
@@ -97,7 +97,8 @@ class HoldStill(Quiet):
 
 
 def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
-    return Kernel([Ramp(edp, goal, speed), HoldStill()], subscriptions=[f"{edp}/state", "ecp/command"])
+    return Kernel([Ramp(edp, goal, speed), HoldStill()],
+                  subscriptions={f"{edp}/state": JointState, "ecp/command": Command})
 
 
 @dataclass
@@ -169,7 +170,8 @@ def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = Non
         world = World.from_spec({"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}],
                                  "blocks": blocks})
     return Kernel([Servo(name, world.driver(name), period, steps_world=own)],
-                  subscriptions=[f"{name}/target", f"{name}/force_task", "ecp/command"])
+                  subscriptions={f"{name}/target": JointTarget, f"{name}/force_task": ForceTask,
+                                 "ecp/command": Command})
 
 
 @dataclass
@@ -270,13 +272,13 @@ def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
     topic = f"{me}/command"
     behaviours = [Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
                   Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
-    subscriptions = [topic, f"{edp}/state", "ecp/command"]
+    subscriptions = {topic: Command, f"{edp}/state": JointState, "ecp/command": Command}
     if push_force is not None:
         if not force_topic:
             raise ValueError(f"ECP {me}: a push needs force feedback; name the force VSP's topic (force_topic)")
         behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, force_topic, push_axis, push_force),
                        Tell(me, "idle", "report_push")]
-        subscriptions.append(force_topic)
+        subscriptions[force_topic] = Wrench
     return Kernel(behaviours, subscriptions=subscriptions)
 
 
@@ -351,5 +353,6 @@ def coordinator(ecps: list[str], pusher: str | list[str], watch: list[str], dead
                   Conclude(me, "finished"), HoldStill("finished"), Safe(me)]
     if start_on is not None:
         behaviours.insert(0, AwaitReady(control, start_on, "reach", "wait_start", peers=tuple(watch)))
-    return Kernel(behaviours, subscriptions=["report/*", control], watch={p: deadline for p in watch},
+    return Kernel(behaviours, subscriptions={"report/*": Report, control: Command},
+                  watch={p: deadline for p in watch},
                   on_peer_lost=lost)

@@ -23,19 +23,26 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
+import re
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import yaml
 
 from .agent import Agent, Kernel, Role
-from .messages import decode
+from .messages import Heartbeat, MessageError, decode
 from .system import System
+from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
+
+
+NAME = re.compile(r"[A-Za-z0-9_-]+")
 
 
 class SystemFileError(ValueError):
@@ -46,25 +53,28 @@ def load_system(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise SystemFileError(f"system file not found: {path}")
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise SystemFileError(f"{path.name}: not valid YAML ({exc})") from None
+    if not isinstance(data, dict):
+        raise SystemFileError(f"{path.name}: a system file is a mapping (agents, cycle, world, zenoh, ...)")
+    cycle = _positive_seconds(data.get("cycle", 0.001), f"{path.name}: 'cycle'")
     agents = data.get("agents")
     if not isinstance(agents, list) or not agents:
         raise SystemFileError(f"{path.name}: 'agents' must be a non-empty list")
     for i, spec in enumerate(agents):
-        for key in ("name", "role", "kernel"):
-            if key not in spec:
-                raise SystemFileError(f"{path.name}: agents[{i}] has no {key!r}")
-        if spec["role"] not in Role.__members__:
-            raise SystemFileError(f"{path.name}: agents[{i}].role {spec['role']!r} is not one of "
-                                  f"{', '.join(Role.__members__)}")
-        if not isinstance(spec.get("process", ""), str):
-            raise SystemFileError(f"{path.name}: agents[{i}].process must be a name")
+        _check_agent(spec, f"{path.name}: agents[{i}]", cycle)
+    names = [spec["name"] for spec in agents]
+    if len(set(names)) != len(names):
+        raise SystemFileError(f"{path.name}: agent names must be unique, got {names}")
     if not isinstance(data.get("realtime_priority", False), bool):
         raise SystemFileError(f"{path.name}: 'realtime_priority' must be true or false")
-    wake = data.get("wake_latency_us")
-    if wake is not None and (isinstance(wake, bool) or not isinstance(wake, int) or wake < 0):
-        raise SystemFileError(f"{path.name}: 'wake_latency_us' must be a whole number of microseconds >= 0, "
-                              f"got {wake!r}")
+    if data.get("wake_latency_us") is not None:
+        try:
+            check_wake_latency(data["wake_latency_us"])
+        except ValueError as exc:
+            raise SystemFileError(f"{path.name}: 'wake_latency_us': {exc}") from None
     if "world" in data and not isinstance(data["world"], dict):
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
     try:
@@ -72,6 +82,36 @@ def load_system(path: str | Path) -> dict:
     except ZenohSettingsError as exc:
         raise SystemFileError(f"{path.name}: {exc}") from None
     return data
+
+
+def _positive_seconds(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+        raise SystemFileError(f"{where} must be a positive number of seconds, got {value!r}")
+    return float(value)
+
+
+def _check_agent(spec, where: str, cycle: float) -> None:
+    if not isinstance(spec, dict):
+        raise SystemFileError(f"{where} must be a mapping (name, role, kernel, args, period, process)")
+    for key in ("name", "role", "kernel"):
+        if key not in spec:
+            raise SystemFileError(f"{where} has no {key!r}")
+    if not isinstance(spec["name"], str) or not NAME.fullmatch(spec["name"]):
+        raise SystemFileError(f"{where}.name must be letters, digits, '_' or '-' (it names topics), "
+                              f"got {spec['name']!r}")
+    if spec["role"] not in Role.__members__:
+        raise SystemFileError(f"{where}.role {spec['role']!r} is not one of {', '.join(Role.__members__)}")
+    kernel = spec["kernel"]
+    if not isinstance(kernel, str) or kernel.count(":") != 1 or not all(kernel.split(":")):
+        raise SystemFileError(f"{where}.kernel must be 'module:function', got {kernel!r}")
+    if not isinstance(spec.get("args", {}), dict):
+        raise SystemFileError(f"{where}.args must be a mapping of the kernel's arguments")
+    if not isinstance(spec.get("process", ""), str):
+        raise SystemFileError(f"{where}.process must be a name")
+    period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
+    ratio = period / cycle
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+        raise SystemFileError(f"{where}.period {period} s is not a whole multiple of the cycle {cycle} s")
 
 
 def groups(data: dict) -> dict[str, list[dict]]:
@@ -166,28 +206,33 @@ def _stop(children: dict[str, subprocess.Popen]) -> None:
 def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
               overrides: dict | None = None) -> dict[str, int]:
     """One process per group; returns each process's exit code. `overrides` (realtime_priority,
-    wake_latency_us) take the place of the system file's."""
+    wake_latency_us) take the place of the system file's. Ctrl-C or SIGTERM stops the agents in order."""
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 
     data = load_system(system_file)
     hub_settings, agent_settings = ZenohSettings.parse(data.get("zenoh")).sessions(free_port)
-    hub = ZenohTransport(settings_config(hub_settings), prefix=hub_settings.prefix)
-    states: dict[str, str] = {}
-
-    def on_heartbeat(raw: bytes) -> None:
-        envelope, beat = decode(raw)
-        states[envelope.sender] = beat.state
-
-    hub.subscribe("heartbeat/*", on_heartbeat)
-    log_dir.mkdir(parents=True, exist_ok=True)
-    save_settings(agent_settings, log_dir)
     plan = groups(data)
-    ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
-    children = {g: _spawn(system_file, g, agent_settings, duration, log_dir / f"{g}.jsonl", overrides or {})
-                for g in plan}
-    names = [s["name"] for s in data["agents"]]
+    logs = {g: log_dir / f"{g}.jsonl" for g in plan}
     try:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        for path in logs.values():
+            path.unlink(missing_ok=True)   # a summary must not read an earlier run's log
+        save_settings(agent_settings, log_dir)
+    except OSError as exc:
+        raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
+    states: dict[str, str] = {}
+    names = [s["name"] for s in data["agents"]]
+    ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
+    children: dict[str, subprocess.Popen] = {}
+    main_thread = threading.current_thread() is threading.main_thread()   # only it may set handlers
+    previous_term = signal.signal(signal.SIGTERM, _interrupt) if main_thread else None
+    hub = None
+    try:
+        hub = ZenohTransport(settings_config(hub_settings), prefix=hub_settings.prefix)
+        hub.subscribe("heartbeat/*", lambda raw: _note_heartbeat(raw, states))
+        for g in plan:
+            children[g] = _spawn(system_file, g, agent_settings, duration, logs[g], overrides or {})
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)
@@ -198,7 +243,27 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     except KeyboardInterrupt:
         status("stopping agents…")
     finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous_term)
+            previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C waits for the stop
         _stop(children)
-        hub.close()
+        if main_thread:
+            signal.signal(signal.SIGINT, previous_int)
+        if hub is not None:
+            hub.close()
         (log_dir / SETTINGS_FILE).unlink(missing_ok=True)
     return {g: c.returncode for g, c in children.items()}
+
+
+def _interrupt(*_) -> None:
+    raise KeyboardInterrupt   # SIGTERM stops the launcher the way Ctrl-C does
+
+
+def _note_heartbeat(raw: bytes, states: dict[str, str]) -> None:
+    """Record a heartbeat's state; anything else on a heartbeat topic is ignored."""
+    try:
+        envelope, beat = decode(raw)
+    except MessageError:
+        return
+    if isinstance(beat, Heartbeat):
+        states[envelope.sender] = beat.state

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import time
 
 from .agent import Role
-from .launcher import build_agent, build_world, groups, load_system
+from .launcher import SystemFileError, build_agent, build_world, groups, load_system
+from .lifecycle import State
 from .realtime import RealtimeRunner
 from .runlog import RunLog
 from .zenoh_settings import MODES, ZenohSettings
@@ -34,20 +36,31 @@ def main() -> int:
     parser.add_argument("--realtime", action="store_true", help="SCHED_FIFO whatever the system file says")
     parser.add_argument("--wake-latency-us", type=int, help="instead of the system file's wake_latency_us")
     args = parser.parse_args()
-    data = load_system(args.system)
-    specs = groups(data).get(args.group)
-    if specs is None:
-        parser.error(f"no process group or agent {args.group!r} in {args.system}")
-    arms = [s["name"] for s in specs if s["role"] == "EDP"]
-    world = build_world(data, arms) if arms else None
-    agents = [build_agent(s, world) for s in specs]
-    settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+    try:
+        data = load_system(args.system)
+        specs = groups(data).get(args.group)
+        if specs is None:
+            raise SystemFileError(f"no process group or agent {args.group!r} in {args.system}")
+        arms = [s["name"] for s in specs if s["role"] == "EDP"]
+        world = build_world(data, arms) if arms else None
+        agents = [build_agent(s, world) for s in specs]
+        settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+        runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
+                          "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
+                          "wake_latency_us": data.get("wake_latency_us") if args.wake_latency_us is None
+                          else args.wake_latency_us}
+    except (ValueError, OSError) as exc:   # SystemFileError, a world or kernel that cannot be built
+        print(f"process {args.group}: {exc}", file=sys.stderr)
+        return 2
     transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
-    runner = RealtimeRunner(agents, transport, cycle=float(data.get("cycle", 0.001)), log=RunLog(args.log),
-                            worlds=[] if world is None else [world],
-                            realtime_priority=args.realtime or bool(data.get("realtime_priority", False)),
-                            wake_latency_us=data.get("wake_latency_us") if args.wake_latency_us is None
-                            else args.wake_latency_us)
+    try:   # a session left open keeps the interpreter alive: close it whatever happens
+        return _run(agents, transport, RunLog(args.log), args.duration, runner_options)
+    finally:
+        transport.close()
+
+
+def _run(agents, transport, log: RunLog, duration: float, runner_options: dict) -> int:
+    runner = RealtimeRunner(agents, transport, log=log, **runner_options)
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)
@@ -55,15 +68,20 @@ def main() -> int:
                         lambda peer, agent=agent: agent.peer_lost(peer, f"{peer}'s liveliness token vanished"))
         if agent.role is Role.UI:
             agent.on_note = lambda text: print(text, flush=True)
+    # SIGTERM from the launcher, SIGINT from a Ctrl-C at the terminal (it reaches every process of the
+    # group): both end the loop, and the agents then leave in order.
     signal.signal(signal.SIGTERM, lambda *_: runner.stop())
-    runner.start()
-    uis = [a for a in agents if a.role is Role.UI]
-    runner.run(args.duration, until=lambda _: bool(uis) and all(a.current is None for a in uis))
-    for agent in agents:
-        agent.transition("shutdown")  # says goodbye on its heartbeat topic
-    time.sleep(0.05)  # let the goodbye leave before the liveliness token does
-    runner.log.close()
-    transport.close()
+    signal.signal(signal.SIGINT, lambda *_: runner.stop())
+    try:
+        runner.start()
+        uis = [a for a in agents if a.role is Role.UI]
+        runner.run(duration, until=lambda _: bool(uis) and all(a.current is None for a in uis))
+        for agent in agents:
+            if agent.state is not State.FINALIZED:
+                agent.transition("shutdown")  # says goodbye on its heartbeat topic
+        time.sleep(0.05)  # let the goodbye leave before the liveliness token does
+    finally:
+        log.close()
     return 0
 
 

@@ -38,6 +38,12 @@ SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 class RealtimeRunner:
     def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
                  worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None):
+        if not 0 < cycle < float("inf"):
+            raise ValueError(f"the cycle must be a positive number of seconds, got {cycle}")
+        for a in agents:
+            ratio = a.period / cycle
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+                raise ValueError(f"agent {a.name}: period {a.period} s is not a multiple of the cycle {cycle} s")
         self.agents, self.transport, self.cycle = agents, transport, cycle
         self.realtime = RealtimeScheduling() if realtime_priority else None
         self.wake_latency = None if wake_latency_us is None else WakeLatency(wake_latency_us)
@@ -71,6 +77,12 @@ class RealtimeRunner:
     def _loop(self, duration: float, until) -> None:
         gc.collect()
         gc.freeze()
+        try:
+            self._cycles(duration, until)
+        finally:
+            gc.unfreeze()
+
+    def _cycles(self, duration: float, until) -> None:
         t0 = time.perf_counter()
         n = 0
         while not self._stop and n * self.cycle < duration:
@@ -88,7 +100,6 @@ class RealtimeRunner:
             n += 1
             if until is not None and until(self):
                 break
-        gc.unfreeze()
 
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)

@@ -116,7 +116,7 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     agent = build_agent(spec)
     bus = _ReplayBus()
     agent.attach(bus, RunLog())
-    patterns = agent.kernel.subscriptions + [f"heartbeat/{p}" for p in agent.kernel.watch]
+    patterns = agent.kernel.patterns
     by_cycle: dict[int, list[dict]] = defaultdict(list)
     for e in log.entries:
         if e["kind"] == "message":

@@ -49,7 +49,11 @@ class RealtimeScheduling:
             print(f"realtime: {self.status}", file=sys.stderr)
             return self
         self.status = f"SCHED_FIFO {self.priority}"
-        self._locked = ctypes.CDLL(None).mlockall(MCL_CURRENT_AND_FUTURE) == 0
+        libc = ctypes.CDLL(None, use_errno=True)
+        self._locked = libc.mlockall(MCL_CURRENT_AND_FUTURE) == 0
+        if not self._locked:
+            self.status += f" (memory not locked: {os.strerror(ctypes.get_errno())})"
+            print(f"realtime: {self.status}", file=sys.stderr)
         return self
 
     def __exit__(self, *exc_info) -> None:

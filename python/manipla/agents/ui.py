@@ -108,4 +108,4 @@ class Stopping(Every):
 def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1) -> Kernel:
     """Start the MP's task, show progress, stop it after stop_after s (if given) or on request."""
     return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat)],
-                  subscriptions=["heartbeat/*", "report/*", f"{me}/request"])
+                  subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command})

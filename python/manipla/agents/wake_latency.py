@@ -19,6 +19,15 @@ import sys
 from pathlib import Path
 
 DEVICE = Path("/dev/cpu_dma_latency")
+MAX_US = 2**31 - 1   # the kernel reads a signed 32-bit value
+
+
+def check(microseconds) -> int:
+    """The value if it can be requested; else a ValueError that says what can."""
+    if isinstance(microseconds, bool) or not isinstance(microseconds, int) or not 0 <= microseconds <= MAX_US:
+        raise ValueError(f"wake latency must be a whole number of microseconds from 0 to {MAX_US}, "
+                         f"got {microseconds!r}")
+    return microseconds
 
 
 class WakeLatency:
@@ -29,16 +38,15 @@ class WakeLatency:
     """
 
     def __init__(self, microseconds: int = 0, device: Path = DEVICE):
-        if isinstance(microseconds, bool) or not isinstance(microseconds, int) or microseconds < 0:
-            raise ValueError(f"wake latency must be a whole number of microseconds >= 0, got {microseconds!r}")
-        self.microseconds, self.device = microseconds, Path(device)
+        self.microseconds, self.device = check(microseconds), Path(device)
         self.status = "not held"
         self._fd: int | None = None
 
     def __enter__(self) -> WakeLatency:
+        request = struct.pack("i", self.microseconds)
         try:
             self._fd = os.open(self.device, os.O_WRONLY)
-            os.write(self._fd, struct.pack("i", self.microseconds))
+            os.write(self._fd, request)
         except OSError as exc:
             if self._fd is not None:
                 os.close(self._fd)

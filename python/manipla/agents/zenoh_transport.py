@@ -18,7 +18,11 @@ Each topic gets a declared publisher, made once, with express delivery
 and latency matters more than throughput here. Congestion control is
 BLOCK: when Zenoh's send queue is momentarily full (its sending thread
 held off the CPU for a millisecond) a publish waits rather than dropping
-the message — nothing sent is lost.
+the message — nothing sent is lost. It waits at most BLOCK_AT_MOST, not
+Zenoh's default five seconds: a peer that takes nothing for that long
+(frozen, or its host gone) has its link closed, and its watchers have by
+then seen it miss its heartbeat deadline, so the publisher's loop is held
+up for a quarter of a second once, not stalled.
 """
 
 from __future__ import annotations
@@ -33,12 +37,17 @@ from .transport import Handler
 from .zenoh_settings import ZenohSettings
 
 
+BLOCK_AT_MOST = 0.25  # s a publish may wait for a peer's link (half the dead-agent deadline of 0.5 s)
+
+
 def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
     """A session on explicit endpoints (no multicast scouting), peer or client."""
     config = zenoh.Config()
     try:
         config.insert_json5("mode", json.dumps(mode))
         config.insert_json5("scouting/multicast/enabled", "false")
+        config.insert_json5("transport/link/tx/queue/congestion_control/block/wait_before_close",
+                            str(int(BLOCK_AT_MOST * 1e6)))
         if listen:
             config.insert_json5("listen/endpoints", json.dumps(list(listen)))
         if connect:

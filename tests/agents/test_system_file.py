@@ -1,0 +1,62 @@
+"""Bad system files and run options: each refused with a message naming the field."""
+
+import pytest
+
+from manipla.agents import Role
+from manipla.agents.agent import Agent
+from manipla.agents.kernels import joint_mover
+from manipla.agents.launcher import SystemFileError, load_system
+from manipla.agents.realtime import RealtimeRunner
+from manipla.agents.transport import InProcessBus
+
+GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}"
+
+
+@pytest.mark.parametrize("text, says", [
+    ("- just\n- a list\n", "a system file is a mapping"),
+    ("agents: [\n", "not valid YAML"),
+    ("agents: [1]\n", "agents[0] must be a mapping"),
+    ("agents: [{name: a, role: ECP}]\n", "agents[0] has no 'kernel'"),
+    ("agents: [{name: a, role: ECP, kernel: 5}]\n", "agents[0].kernel must be 'module:function'"),
+    ("agents: [{name: a, role: ECP, kernel: nocolon}]\n", "agents[0].kernel must be 'module:function'"),
+    ("agents: [{name: a, role: BOSS, kernel: 'm:f'}]\n", "agents[0].role 'BOSS' is not one of"),
+    ("agents: [{name: 'a/b', role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
+    ("agents: [{name: 7, role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', args: [1]}]\n", "agents[0].args must be a mapping"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 0}]\n", "agents[0].period must be a positive"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 0.0015}]\n", "not a whole multiple of the cycle"),
+    ("cycle: 0\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
+    ("cycle: -0.001\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
+    ("cycle: fast\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
+    ("cycle: .inf\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
+    ("agents: [" + GOOD_AGENT + ", " + GOOD_AGENT + "]\n", "agent names must be unique"),
+])
+def test_a_bad_system_file_is_refused_with_the_field_named(tmp_path, text, says):
+    path = tmp_path / "system.yaml"
+    path.write_text(text)
+    with pytest.raises(SystemFileError, match=says.replace("[", r"\[").replace("(", r"\(")):
+        load_system(path)
+
+
+def test_a_good_system_file_with_a_slower_agent_loads(tmp_path):
+    path = tmp_path / "system.yaml"
+    path.write_text("cycle: 0.002\nagents: [{name: a, role: ECP, kernel: 'm:f', period: 0.01}]\n")
+    assert load_system(path)["agents"][0]["period"] == 0.01
+
+
+@pytest.mark.parametrize("cycle, period, says", [(0.002, 0.003, "not a multiple"), (0.0, 0.001, "positive"),
+                                                 (-0.001, 0.001, "positive")])
+def test_the_wall_clock_runner_refuses_what_the_lock_stepped_system_refuses(cycle, period, says):
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=period)
+    with pytest.raises(ValueError, match=says):
+        RealtimeRunner([agent], InProcessBus(), cycle=cycle)
+
+
+@pytest.mark.parametrize("duration", ["0", "-1", "inf", "nan"])
+def test_a_bad_duration_is_refused(capsys, tmp_path, duration):
+    from manipla.cli import main
+
+    path = tmp_path / "system.yaml"
+    path.write_text("agents: [" + GOOD_AGENT + "]\n")
+    assert main(["agents", "run", str(path), "--duration", duration, "--log-dir", str(tmp_path / "l")]) == 2
+    assert "--duration must be a positive number of seconds" in capsys.readouterr().err
