@@ -72,7 +72,8 @@ def in_process_round_trip(n: int = 5000) -> list[float]:
 
 def zenoh_round_trip(n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None
                      ) -> tuple[list[float], str]:
-    """Round trips, and how the processes ran (scheduling of all three, wake latency)."""
+    """Round trips, and how they ran: the hub's scheduling (each relay asks for the same) and the
+    system-wide wake latency."""
     scheduling = RealtimeScheduling() if realtime else None
     wake = None if wake_latency_us is None else WakeLatency(wake_latency_us)
     with wake or contextlib.nullcontext():

@@ -63,7 +63,7 @@ def test_the_wake_latency_is_held_while_the_context_lasts_and_released_after():
         during = current()
     if PERMITTED:
         assert hold.status == "held at 7 µs"
-        assert during is not None and during <= 7 and before is not None and before > 7
+        assert during is not None and before is not None and during <= min(7, before)
     else:
         assert hold.status.startswith("not held") and during == before
     assert current() == before

@@ -30,6 +30,9 @@ GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}
     ("cycle: fast\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
     ("cycle: .inf\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
     ("agents: [" + GOOD_AGENT + ", " + GOOD_AGENT + "]\n", "agent names must be unique"),
+    ("agents: [{name: '-x', role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', process: '../escape'}]\n", "agents[0].process must be letters"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', process: ''}]\n", "agents[0].process must be letters"),
 ])
 def test_a_bad_system_file_is_refused_with_the_field_named(tmp_path, text, says):
     path = tmp_path / "system.yaml"
@@ -42,6 +45,22 @@ def test_a_good_system_file_with_a_slower_agent_loads(tmp_path):
     path = tmp_path / "system.yaml"
     path.write_text("cycle: 0.002\nagents: [{name: a, role: ECP, kernel: 'm:f', period: 0.01}]\n")
     assert load_system(path)["agents"][0]["period"] == 0.01
+
+
+def test_seconds_written_without_a_dot_are_numbers_too(tmp_path):
+    path = tmp_path / "system.yaml"   # YAML reads 2e-3 as a string
+    path.write_text("cycle: 2e-3\nagents: [{name: a, role: ECP, kernel: 'm:f', period: 1e-2, process: cell-1}]\n")
+    assert load_system(path)["cycle"] == "2e-3"
+
+
+def test_a_kernel_names_message_classes_for_its_topics():
+    from manipla.agents import Command, JointState, Kernel
+
+    kernel = Kernel([], subscriptions={"a": JointState, "b": [Command, JointState]})
+    assert kernel.expected("a") == (JointState,) and kernel.expected("b") == (Command, JointState)
+    assert kernel.expected("heartbeat/x") is not None and kernel.expected("c") is None
+    with pytest.raises(TypeError, match="subscription 'a': give the Message class"):
+        Kernel([], subscriptions={"a": "JointState"})
 
 
 @pytest.mark.parametrize("cycle, period, says", [(0.002, 0.003, "not a multiple"), (0.0, 0.001, "positive"),

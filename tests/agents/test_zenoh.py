@@ -155,12 +155,17 @@ def test_the_launcher_ignores_what_is_not_a_heartbeat_on_a_heartbeat_topic():
     assert states == {"edp1": "active"}
 
 
-def test_a_process_given_a_group_it_does_not_have_says_so_and_exits():
-    done = subprocess.run([sys.executable, "-m", "manipla.agents.process", str(EXAMPLE), "nobody",
-                           "--connect", f"tcp/127.0.0.1:{free_port()}"], capture_output=True, text=True, timeout=60,
-                          cwd=ROOT)
+@pytest.mark.parametrize("group, flags, says", [
+    ("nobody", [], "process nobody: no process group or agent 'nobody'"),
+    ("ecp1", ["--wake-latency-us", "-1"], "process ecp1: wake latency must be a whole number"),
+    ("ecp1", ["--log", "/proc/no/such/dir/log.jsonl"], "process ecp1: "),
+])
+def test_a_process_that_cannot_start_says_why_and_exits(group, flags, says):
+    done = subprocess.run([sys.executable, "-m", "manipla.agents.process", str(EXAMPLE), group,
+                           "--connect", f"tcp/127.0.0.1:{free_port()}", *flags], capture_output=True, text=True,
+                          timeout=60, cwd=ROOT)
     assert done.returncode == 2
-    assert "process nobody: no process group or agent 'nobody'" in done.stderr
+    assert says in done.stderr and "Traceback" not in done.stderr
 
 
 @pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])

@@ -43,6 +43,11 @@ class Kernel:
     startup: float = 5.0  # how long a watched peer may take to send its first heartbeat
     on_peer_lost: Callable[[Context, str], str | None] | None = None
 
+    def __post_init__(self):
+        if isinstance(self.subscriptions, dict):
+            self.subscriptions = {pattern: _message_types(pattern, types)
+                                  for pattern, types in self.subscriptions.items()}
+
     @property
     def patterns(self) -> list[str]:
         """Every topic pattern the agent listens to: its subscriptions and its peers' heartbeats."""
@@ -55,8 +60,15 @@ class Kernel:
         if isinstance(self.subscriptions, dict):
             for pattern, types in self.subscriptions.items():
                 if matches(pattern, topic):
-                    return types if isinstance(types, tuple) else (types,)
+                    return types
         return None
+
+
+def _message_types(pattern: str, types) -> tuple[type, ...]:
+    listed = tuple(types) if isinstance(types, (tuple, list, set, frozenset)) else (types,)
+    if not listed or not all(isinstance(t, type) and issubclass(t, Message) for t in listed):
+        raise TypeError(f"subscription {pattern!r}: give the Message class(es) carried there, got {types!r}")
+    return listed
 
 
 class Agent:

@@ -42,7 +42,7 @@ from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
 
 
-NAME = re.compile(r"[A-Za-z0-9_-]+")
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
 
 
 class SystemFileError(ValueError):
@@ -85,9 +85,14 @@ def load_system(path: str | Path) -> dict:
 
 
 def _positive_seconds(value, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+    """A positive, finite number; YAML reads 2e-3 (no dot) as a string, so numeric strings count too."""
+    try:
+        seconds = float(value) if isinstance(value, (int, float, str)) and not isinstance(value, bool) else math.nan
+    except ValueError:
+        seconds = math.nan
+    if not 0 < seconds < math.inf:
         raise SystemFileError(f"{where} must be a positive number of seconds, got {value!r}")
-    return float(value)
+    return seconds
 
 
 def _check_agent(spec, where: str, cycle: float) -> None:
@@ -106,8 +111,9 @@ def _check_agent(spec, where: str, cycle: float) -> None:
         raise SystemFileError(f"{where}.kernel must be 'module:function', got {kernel!r}")
     if not isinstance(spec.get("args", {}), dict):
         raise SystemFileError(f"{where}.args must be a mapping of the kernel's arguments")
-    if not isinstance(spec.get("process", ""), str):
-        raise SystemFileError(f"{where}.process must be a name")
+    if "process" in spec and not (isinstance(spec["process"], str) and NAME.fullmatch(spec["process"])):
+        raise SystemFileError(f"{where}.process must be letters, digits, '_' or '-' (it names a log file), "
+                              f"got {spec['process']!r}")
     period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
     ratio = period / cycle
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
@@ -205,8 +211,9 @@ def _stop(children: dict[str, subprocess.Popen]) -> None:
 
 def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
               overrides: dict | None = None) -> dict[str, int]:
-    """One process per group; returns each process's exit code. `overrides` (realtime_priority,
-    wake_latency_us) take the place of the system file's. Ctrl-C or SIGTERM stops the agents in order."""
+    """One process per group; returns each process's exit code. `overrides` switch on
+    realtime_priority or set wake_latency_us whatever the system file says. Ctrl-C or SIGTERM stops
+    the agents in order."""
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 

@@ -20,6 +20,7 @@ from .launcher import SystemFileError, build_agent, build_world, groups, load_sy
 from .lifecycle import State
 from .realtime import RealtimeRunner
 from .runlog import RunLog
+from .wake_latency import check as check_wake_latency
 from .zenoh_settings import MODES, ZenohSettings
 from .zenoh_transport import ZenohTransport, settings_config
 
@@ -45,16 +46,20 @@ def main() -> int:
         world = build_world(data, arms) if arms else None
         agents = [build_agent(s, world) for s in specs]
         settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+        wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
         runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
                           "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
-                          "wake_latency_us": data.get("wake_latency_us") if args.wake_latency_us is None
-                          else args.wake_latency_us}
-    except (ValueError, OSError) as exc:   # SystemFileError, a world or kernel that cannot be built
+                          "wake_latency_us": None if wake is None else check_wake_latency(wake)}
+        log = RunLog(args.log)
+    except (ValueError, OSError) as exc:   # SystemFileError, a world, kernel or log that cannot be made
         print(f"process {args.group}: {exc}", file=sys.stderr)
         return 2
     transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
     try:   # a session left open keeps the interpreter alive: close it whatever happens
-        return _run(agents, transport, RunLog(args.log), args.duration, runner_options)
+        return _run(agents, transport, log, args.duration, runner_options)
+    except ValueError as exc:
+        print(f"process {args.group}: {exc}", file=sys.stderr)
+        return 2
     finally:
         transport.close()
 

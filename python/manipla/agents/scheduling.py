@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import resource
 import sys
 
 PRIORITY = 50   # mid-range: above normal tasks, below the kernel's own real-time threads
@@ -44,29 +45,41 @@ class RealtimeScheduling:
                     continue
                 self._previous[tid] = previous
         except (AttributeError, OSError) as exc:
-            self._restore()
+            self._restore(started_inside=False)
             self.status = f"normal (real-time scheduling refused: {exc})"
             print(f"realtime: {self.status}", file=sys.stderr)
             return self
         self.status = f"SCHED_FIFO {self.priority}"
-        libc = ctypes.CDLL(None, use_errno=True)
-        self._locked = libc.mlockall(MCL_CURRENT_AND_FUTURE) == 0
-        if not self._locked:
-            self.status += f" (memory not locked: {os.strerror(ctypes.get_errno())})"
+        why_not = self._lock_memory()
+        if why_not:
+            self.status += f" (memory not locked: {why_not})"
             print(f"realtime: {self.status}", file=sys.stderr)
         return self
 
+    def _lock_memory(self) -> str | None:
+        """Lock present and future pages; None if locked, else why not. Only where the lock is
+        unbounded (root, or no RLIMIT_MEMLOCK): under a finite limit, future allocations past it
+        would fail in the middle of the loop."""
+        soft, _ = resource.getrlimit(resource.RLIMIT_MEMLOCK)
+        if os.geteuid() != 0 and soft != resource.RLIM_INFINITY:
+            return f"RLIMIT_MEMLOCK is {soft} bytes"
+        libc = ctypes.CDLL(None, use_errno=True)
+        self._locked = libc.mlockall(MCL_CURRENT_AND_FUTURE) == 0
+        return None if self._locked else os.strerror(ctypes.get_errno())
+
     def __exit__(self, *exc_info) -> None:
-        self._restore()
+        self._restore(started_inside=True)
         if self._locked:
             ctypes.CDLL(None).munlockall()
             self._locked = False
 
-    def _restore(self) -> None:
+    def _restore(self, started_inside: bool) -> None:
+        """Every changed thread back to its policy; with started_inside, threads started in the
+        context (which inherited SCHED_FIFO) to the policy the process had."""
         if not self._previous:
             return
         default = self._previous.get(os.getpid(), next(iter(self._previous.values())))
-        for tid in set(thread_ids()) | set(self._previous):
+        for tid in (set(thread_ids()) if started_inside else set()) | set(self._previous):
             policy, param = self._previous.get(tid, default)
             try:
                 os.sched_setscheduler(tid, policy, param)

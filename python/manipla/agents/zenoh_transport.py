@@ -20,9 +20,11 @@ BLOCK: when Zenoh's send queue is momentarily full (its sending thread
 held off the CPU for a millisecond) a publish waits rather than dropping
 the message — nothing sent is lost. It waits at most BLOCK_AT_MOST, not
 Zenoh's default five seconds: a peer that takes nothing for that long
-(frozen, or its host gone) has its link closed, and its watchers have by
-then seen it miss its heartbeat deadline, so the publisher's loop is held
-up for a quarter of a second once, not stalled.
+(frozen, or its host gone) has its link closed. The bound is below the
+shortest heartbeat deadline the shipped systems use (0.1 s), so a
+publisher held up by a frozen peer still beats in time for its own
+watchers; a link slow enough to need longer for one message (a camera
+frame over a congested network) would be closed too.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from .transport import Handler
 from .zenoh_settings import ZenohSettings
 
 
-BLOCK_AT_MOST = 0.25  # s a publish may wait for a peer's link (half the dead-agent deadline of 0.5 s)
+BLOCK_AT_MOST = 0.05  # s a publish may wait for room on a peer's link
 
 
 def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
