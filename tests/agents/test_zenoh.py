@@ -193,3 +193,16 @@ def test_ctrl_c_or_sigterm_stops_every_process_in_order(tmp_path, how):
     for name in ("mp", "ecp1", "edp1"):   # each left through the lifecycle, not by being killed
         assert any(e["kind"] == "lifecycle" and e["transition"] == "shutdown" for e in entries(tmp_path / f"{name}.jsonl"))
     assert not summary["faults"]   # a peer that says goodbye has departed, not failed
+
+
+def test_the_dual_arm_demo_runs_over_zenoh_too(capsys, tmp_path, monkeypatch):
+    from manipla.cli import main
+
+    monkeypatch.chdir(ROOT)
+    code = main(["agents", "demo", "--transport", "zenoh", "--duration", "8", "--log-dir", str(tmp_path), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and set(summary["exit_codes"].values()) == {0} and not summary["faults"]
+    notes = [e["text"] for e in entries(tmp_path / "ui.jsonl") if e["kind"] == "note"]
+    assert any("ecp1 reports reach done" in n for n in notes) and any("ecp2 reports reach done" in n for n in notes)
+    assert any("ecp2 reports push done" in n for n in notes)   # the force held with the VSP's feedback
+    assert any("mp reports task done" in n for n in notes)
