@@ -54,13 +54,15 @@ def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypat
             assert (runner["scheduling"], runner["wake_latency"]) == ("normal", "default")
 
 
-def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch):
+@pytest.mark.parametrize("mode", ["peer", "client"])
+def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch, mode):
     monkeypatch.chdir(ROOT)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    hub = ZenohTransport(session_config(listen=[endpoint]))
+    # peer: the agents connect to a peer session; client: to a router, as across hosts
+    hub = ZenohTransport(session_config(listen=[endpoint], mode="peer" if mode == "peer" else "router"))
     logs = {n: tmp_path / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
     procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), n,
-                                  "--connect", endpoint, "--duration", "8", "--log", str(logs[n])])
+                                  "--connect", endpoint, "--mode", mode, "--duration", "8", "--log", str(logs[n])])
              for n in logs}
     try:
         started = time.time()
