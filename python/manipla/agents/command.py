@@ -14,21 +14,12 @@ DEMO = Path(__file__).resolve().parents[3] / "examples" / "agents" / "dual_arm_p
 
 def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run a system of agents described in a YAML file")
-    p.add_argument("system", help="system file, e.g. examples/agents/arm_with_supervisor.yaml")
-    p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
-                   help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)")
-    p.add_argument("--duration", type=float, default=2.0, help="seconds to run (simulated in-process, wall clock on Zenoh)")
-    p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
-    p.add_argument("--json", action="store_true", help="machine-readable summary")
-    _realtime_options(p)
+    p.add_argument("system", help="system file, e.g. examples/agents/supervised_arm.yaml")
+    _run_options(p, duration=2.0)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
-    p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess")
-    p.add_argument("--duration", type=float, default=3.0, help="seconds to run")
-    p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
-    p.add_argument("--json", action="store_true", help="machine-readable summary")
-    _realtime_options(p)
+    _run_options(p, duration=3.0)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("status", help="query every agent of a running Zenoh system for its state")
@@ -51,7 +42,13 @@ def add_parser(sub) -> None:
     p.set_defaults(func=cmd_replay)
 
 
-def _realtime_options(p) -> None:
+def _run_options(p, duration: float) -> None:
+    p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
+                   help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)")
+    p.add_argument("--duration", type=float, default=duration,
+                   help="seconds to run (simulated in-process, wall clock on Zenoh)")
+    p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.add_argument("--realtime", action="store_true",
                    help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
     p.add_argument("--wake-latency-us", type=int, metavar="US",
