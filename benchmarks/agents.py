@@ -31,20 +31,21 @@ import zenoh
 
 from manipla.agents import Agent, Command, Role, decode, encode
 from manipla.agents.kernels import mujoco_edp
-from manipla.agents.launcher import free_port
+from manipla.agents.launcher import free_port, process_argv
 from manipla.agents.realtime import RealtimeRunner
 from manipla.agents.scheduling import RealtimeScheduling
 from manipla.agents.transport import InProcessBus
 from manipla.agents.wake_latency import WakeLatency
-from manipla.agents.zenoh_transport import ZenohTransport, session_config
+from manipla.agents.zenoh_settings import ZenohSettings
+from manipla.agents.zenoh_transport import ZenohTransport, session_config, settings_config
 
 ROOT = Path(__file__).resolve().parents[1]
 RELAY = """
 import contextlib, sys, time
 from manipla.agents.scheduling import RealtimeScheduling
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
-source, target, endpoint, seconds, realtime = sys.argv[1:6]
-t = ZenohTransport(session_config(connect=[endpoint]))
+source, target, listen, connect, seconds, realtime = sys.argv[1:7]
+t = ZenohTransport(session_config(listen=[listen], connect=connect.split(",")))  # a mesh: no scouting
 t.session.declare_subscriber(t.key(source), lambda s: t.publish(target, bytes(s.payload.to_bytes())))
 t.announce(source.replace("/", "_"))
 with RealtimeScheduling() if realtime == "1" else contextlib.nullcontext():
@@ -86,8 +87,11 @@ def _zenoh_round_trip(n: int, scheduling) -> list[float]:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = ZenohTransport(session_config(listen=[endpoint]))
     flag = "0" if scheduling is None else "1"
-    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, endpoint, "60", flag], stdout=subprocess.PIPE,
-                               text=True, cwd=ROOT) for src, dst in (("ecp/in", "edp/in"), ("edp/in", "mp/in"))]
+    first, second = (f"tcp/127.0.0.1:{free_port()}" for _ in range(2))
+    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, listen, connect, "60", flag],
+                               stdout=subprocess.PIPE, text=True, cwd=ROOT)
+              for src, dst, listen, connect in (("ecp/in", "edp/in", first, endpoint),
+                                                ("edp/in", "mp/in", second, f"{endpoint},{first}"))]
     for r in relays:
         r.stdout.readline()
     out = []
@@ -178,11 +182,11 @@ def detection_times(runs: int = 5) -> list[float]:
     out = []
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
-            endpoint = f"tcp/127.0.0.1:{free_port()}"
-            hub = ZenohTransport(session_config(listen=[endpoint]))
             logs = {n: Path(tmp) / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
-            procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system), n, "--connect",
-                                          endpoint, "--duration", "6", "--log", str(logs[n])], cwd=ROOT) for n in logs}
+            sessions = ZenohSettings().sessions(free_port, list(logs))
+            hub = ZenohTransport(settings_config(sessions.launcher))
+            procs = {n: subprocess.Popen(process_argv(system, n, sessions.groups[n], 6, logs[n]), cwd=ROOT)
+                     for n in logs}
             while not (logs["edp1"].exists() and '"message"' in logs["edp1"].read_text()):
                 time.sleep(0.05)
             time.sleep(0.5)

@@ -36,13 +36,21 @@ def test_bad_zenoh_settings_are_refused_with_a_clear_error(tmp_path, zenoh, mess
 def test_good_settings_become_the_launcher_and_agent_sessions(tmp_path):
     data = load_system(system_file(tmp_path, {"mode": "peer", "listen": ["tcp/0.0.0.0:7447"],
                                               "connect": ["tcp/10.0.0.5:7447"]}))
-    hub, agents = ZenohSettings.parse(data["zenoh"]).sessions(lambda: 1)
-    assert hub.listen == ("tcp/0.0.0.0:7447",) and hub.connect == ("tcp/10.0.0.5:7447",)
-    assert agents.listen == () and agents.connect == ("tcp/127.0.0.1:7447", "tcp/10.0.0.5:7447")
+    ports = iter(range(8001, 8100))
+    sessions = ZenohSettings.parse(data["zenoh"]).sessions(lambda: next(ports), ["a", "b"])
+    assert sessions.launcher.listen == ("tcp/0.0.0.0:7447",) and sessions.launcher.connect == ("tcp/10.0.0.5:7447",)
+    a, b = sessions.groups["a"], sessions.groups["b"]
+    assert a.listen == ("tcp/127.0.0.1:8001",) and b.listen == ("tcp/127.0.0.1:8002",)   # groups: loopback only
+    assert a.connect == ("tcp/127.0.0.1:7447", "tcp/127.0.0.1:8002", "tcp/10.0.0.5:7447")  # a mesh
+    assert b.connect == ("tcp/127.0.0.1:7447", "tcp/127.0.0.1:8001", "tcp/10.0.0.5:7447")
+    assert sessions.operator.listen == () and set(sessions.operator.connect) >= {*a.listen, *b.listen}
     client = ZenohSettings.parse({"mode": "client", "connect": ["tcp/router.lan:7447"]})
-    assert client.sessions(lambda: 1) == (client, client)  # everyone through the router
-    hub, agents = ZenohSettings().sessions(lambda: 7999)  # nothing said: loopback on a free port
-    assert hub.listen == ("tcp/127.0.0.1:7999",) and agents.connect == ("tcp/127.0.0.1:7999",)
+    together = client.sessions(lambda: 1, ["a"])
+    assert together.launcher == together.groups["a"] == together.operator == client  # everyone through the router
+    assert together.listening() == []
+    nothing_said = ZenohSettings().sessions(lambda: next(ports), ["a"])   # loopback on free ports
+    assert nothing_said.listening() == ["tcp/127.0.0.1:8003", "tcp/127.0.0.1:8004"]
+    assert nothing_said.groups["a"].connect == ("tcp/127.0.0.1:8003",)
 
 
 def test_settings_reach_zenoh_config():
@@ -51,3 +59,6 @@ def test_settings_reach_zenoh_config():
     config = settings_config(ZenohSettings.parse({"mode": "client", "connect": ["tcp/127.0.0.1:7447"]}))
     assert json.loads(config.get_json("mode")) == "client"
     assert json.loads(config.get_json("connect/endpoints")) == ["tcp/127.0.0.1:7447"]
+    assert json.loads(config.get_json("listen/endpoints")) == []   # not Zenoh's default: every interface
+    assert json.loads(config.get_json("scouting/multicast/enabled")) is False
+    assert json.loads(config.get_json("scouting/gossip/enabled")) is False

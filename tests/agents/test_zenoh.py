@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from manipla.agents.launcher import free_port, load_system, run_in_process, run_zenoh
+from manipla.agents.launcher import free_port, load_system, process_argv, run_in_process, run_zenoh
+from manipla.agents.zenoh_settings import ZenohSettings
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,13 +58,15 @@ def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypat
 @pytest.mark.parametrize("mode", ["peer", "client"])
 def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch, mode):
     monkeypatch.chdir(ROOT)
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    # peer: the agents connect to a peer session; client: to a router, as across hosts
-    hub = ZenohTransport(session_config(listen=[endpoint], mode="peer" if mode == "peer" else "router"))
     logs = {n: tmp_path / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
-    procs = {n: subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), n,
-                                  "--connect", endpoint, "--mode", mode, "--duration", "8", "--log", str(logs[n])])
-             for n in logs}
+    # peer: a mesh of loopback peers, as the launcher makes; client: every agent a client of a router,
+    # as across hosts
+    router = f"tcp/127.0.0.1:{free_port()}"
+    settings = ZenohSettings() if mode == "peer" else ZenohSettings("client", (), (router,))
+    sessions = settings.sessions(free_port, list(logs))
+    hub = ZenohTransport(session_config(listen=sessions.launcher.listen or [router],
+                                        mode="peer" if mode == "peer" else "router"))
+    procs = {n: subprocess.Popen(process_argv(system_file, n, sessions.groups[n], 8, logs[n])) for n in logs}
     try:
         started = time.time()
         while not any(e["kind"] == "message" for e in entries(logs["edp1"])):  # the EDP is running

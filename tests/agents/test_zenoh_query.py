@@ -1,12 +1,11 @@
 """State queries and requests over Zenoh, against agents in their own processes."""
 
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 from manipla.agents import Command
-from manipla.agents.launcher import free_port
+from manipla.agents.launcher import free_port, process_argv
 from manipla.agents.status import query_states, request
 from manipla.agents.zenoh_settings import ZenohSettings
 from manipla.agents.zenoh_transport import ZenohTransport, settings_config
@@ -17,11 +16,10 @@ SYSTEM = ROOT / "examples" / "agents" / "supervised_arm.yaml"  # mp, ecp1, edp1
 
 def test_every_agent_answers_a_state_query(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    hub_settings, agents = ZenohSettings().sessions(free_port)
-    hub = ZenohTransport(settings_config(hub_settings))
-    connect = [a for e in agents.connect for a in ("--connect", e)]
-    procs = [subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(SYSTEM), name, *connect,
-                               "--duration", "20", "--log", str(tmp_path / f"{name}.jsonl")])
+    sessions = ZenohSettings().sessions(free_port, ["mp", "ecp1", "edp1"])
+    hub = ZenohTransport(settings_config(sessions.launcher))
+    agents = sessions.operator
+    procs = [subprocess.Popen(process_argv(SYSTEM, name, sessions.groups[name], 20, tmp_path / f"{name}.jsonl"))
              for name in ("mp", "ecp1", "edp1")]
     try:
         states, deadline = {}, time.time() + 40

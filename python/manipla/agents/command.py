@@ -159,7 +159,16 @@ def cmd_run(args: argparse.Namespace) -> int:
             if not args.json:
                 print(f"\r{line}", end="", file=sys.stderr, flush=True)
 
-        codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides)
+        listening: list[str] = []
+
+        def on_listen(endpoints: list[str]) -> None:
+            listening.extend(endpoints)
+            if not args.json:
+                print(f"listening on {', '.join(endpoints) or 'nothing (clients of a router)'}",
+                      file=sys.stderr, flush=True)
+
+        codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides,
+                          on_listen=on_listen)
         if not args.json:
             print(file=sys.stderr)
         faults, problems = [], []
@@ -172,7 +181,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             if code != 0:
                 problems.append(f"process {name} exited with code {code}")
         summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "problems": problems,
-                   "log": str(log_dir)}
+                   "listening": listening, "log": str(log_dir)}
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

@@ -187,14 +187,17 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _spawn(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path,
-           realtime: dict) -> subprocess.Popen:
-    connect = [arg for endpoint in settings.connect for arg in ("--connect", endpoint)]
+def process_argv(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path,
+                 realtime: dict | None = None) -> list[str]:
+    """The command line of one group's process on these session settings."""
+    realtime = realtime or {}
+    endpoints = [*(a for e in settings.listen for a in ("--listen", e)),
+                 *(a for e in settings.connect for a in ("--connect", e))]
     flags = [*(["--realtime"] if realtime.get("realtime_priority") else []),
              *([] if realtime.get("wake_latency_us") is None else ["--wake-latency-us", str(realtime["wake_latency_us"])])]
-    return subprocess.Popen([sys.executable, "-m", "manipla.agents.process", str(system_file), group, *connect,
-                             "--mode", settings.mode, "--prefix", settings.prefix,
-                             "--duration", str(duration), "--log", str(log), *flags])
+    return [sys.executable, "-m", "manipla.agents.process", str(system_file), group, *endpoints,
+            "--mode", settings.mode, "--prefix", settings.prefix, "--duration", str(duration), "--log", str(log),
+            *flags]
 
 
 def _stop(children: dict[str, subprocess.Popen]) -> None:
@@ -210,22 +213,23 @@ def _stop(children: dict[str, subprocess.Popen]) -> None:
 
 
 def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
-              overrides: dict | None = None) -> dict[str, int]:
+              overrides: dict | None = None, on_listen=None) -> dict[str, int]:
     """One process per group; returns each process's exit code. `overrides` switch on
-    realtime_priority or set wake_latency_us whatever the system file says. Ctrl-C or SIGTERM stops
+    realtime_priority or set wake_latency_us whatever the system file says; `on_listen` is told
+    every endpoint the run's sessions listen on before any starts. Ctrl-C or SIGTERM stops
     the agents in order."""
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 
     data = load_system(system_file)
-    hub_settings, agent_settings = ZenohSettings.parse(data.get("zenoh")).sessions(free_port)
     plan = groups(data)
+    sessions = ZenohSettings.parse(data.get("zenoh")).sessions(free_port, list(plan))
     logs = {g: log_dir / f"{g}.jsonl" for g in plan}
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
         for path in logs.values():
             path.unlink(missing_ok=True)   # a summary must not read an earlier run's log
-        save_settings(agent_settings, log_dir)
+        save_settings(sessions.operator, log_dir)
     except OSError as exc:
         raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
     states: dict[str, str] = {}
@@ -235,11 +239,14 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     main_thread = threading.current_thread() is threading.main_thread()   # only it may set handlers
     previous_term = signal.signal(signal.SIGTERM, _interrupt) if main_thread else None
     hub = None
+    if on_listen is not None:
+        on_listen(sessions.listening())
     try:
-        hub = ZenohTransport(settings_config(hub_settings), prefix=hub_settings.prefix)
+        hub = ZenohTransport(settings_config(sessions.launcher), prefix=sessions.launcher.prefix)
         hub.subscribe("heartbeat/*", lambda raw: _note_heartbeat(raw, states))
         for g in plan:
-            children[g] = _spawn(system_file, g, agent_settings, duration, logs[g], overrides or {})
+            children[g] = subprocess.Popen(process_argv(system_file, g, sessions.groups[g], duration, logs[g],
+                                                      overrides))
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)

@@ -1,6 +1,6 @@
 """One process of a distributed system on the Zenoh transport (started by the launcher).
 
-    python -m manipla.agents.process SYSTEM.yaml GROUP --connect tcp/127.0.0.1:PORT
+    python -m manipla.agents.process SYSTEM.yaml GROUP [--listen tcp/127.0.0.1:PORT] --connect tcp/127.0.0.1:PORT
 
 GROUP is a `process` name of the system file, or an agent's name (an agent
 is its own group unless it names one). The group's agents share one
@@ -29,6 +29,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("system")
     parser.add_argument("group")
+    parser.add_argument("--listen", action="append", default=[],
+                        help="where this process's session listens (nowhere unless given)")
     parser.add_argument("--connect", action="append", required=True)
     parser.add_argument("--mode", choices=MODES, default="peer")
     parser.add_argument("--prefix", default="manipla")
@@ -45,7 +47,8 @@ def main() -> int:
         arms = [s["name"] for s in specs if s["role"] == "EDP"]
         world = build_world(data, arms) if arms else None
         agents = [build_agent(s, world) for s in specs]
-        settings = ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+        settings = ZenohSettings.parse({"mode": args.mode, "listen": args.listen, "connect": args.connect,
+                                       "prefix": args.prefix})
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
         runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
                           "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),

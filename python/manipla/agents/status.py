@@ -35,7 +35,7 @@ def _open(settings: ZenohSettings):
     from .zenoh_transport import ZenohTransport, settings_config
 
     return ZenohTransport(settings_config(ZenohSettings(settings.mode, (), settings.connect, settings.prefix)),
-                          prefix=settings.prefix)
+                          prefix=settings.prefix)   # an operator listens nowhere
 
 
 def query_states(settings: ZenohSettings, timeout: float = 2.0, expect=(), settle: float = 0.3) -> dict[str, dict]:

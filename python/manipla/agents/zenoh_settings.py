@@ -6,17 +6,22 @@
       connect: [tcp/10.0.0.5:7447]    # routers or peers every session connects to
       prefix: manipla                 # key-expression prefix of every topic and query
 
-One host needs none of it: the launcher listens on a free loopback port and
-its agents connect there. Across hosts, run a Zenoh router (zenohd) and give
-the system `mode: client` with `connect: [tcp/ROUTER:7447]`, or keep peers
-and `listen` on an address the other hosts reach. Multicast scouting stays
-off either way, so a session talks only to the endpoints named here.
+Nothing listens or connects beyond loopback unless this section says so.
+With no section, the launcher listens on a free loopback port, every agent
+process on a loopback port of its own, and each process connects to the
+launcher and to every other process (a full mesh on 127.0.0.1): Zenoh's
+scouting — multicast and gossip — is off in every session, so a session
+talks only to the endpoints named here and learns of no other address.
+Across hosts, run a Zenoh router (zenohd) and give the system
+`mode: client` with `connect: [tcp/ROUTER:7447]`: clients listen nowhere.
+A `listen` on another address is the one way to open the launcher to
+other hosts (for a viewer or an operator's queries there).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 MODES = ("peer", "client")
@@ -84,17 +89,37 @@ class ZenohSettings:
                                      "without wildcards or leading/trailing '/'")
         return cls(mode, listen, connect, prefix)
 
-    def sessions(self, free_port: Callable[[], int]) -> tuple[ZenohSettings, ZenohSettings]:
-        """(the launcher's session, each agent process's session).
+    def sessions(self, free_port: Callable[[], int], groups: Sequence[str] = ()) -> Sessions:
+        """Every session of a run: the launcher's, each process group's and an operator's.
 
-        A client reaches everything through its routers. A peer launcher
-        listens (on a free loopback port unless told where) and the agents
-        connect to it, reaching a listen-on-any address through loopback."""
+        A client reaches everything through its routers and listens nowhere.
+        Peers form an explicit mesh on loopback: the launcher listens where
+        told (a free loopback port unless told), each group on a free
+        loopback port, and each connects to the launcher (a listen-on-any
+        address reached through loopback) and to every other group. An
+        operator's session (state queries, requests) listens nowhere and
+        connects to all of them."""
         if self.mode == "client":
-            return self, self
-        listen = self.listen or (f"tcp/127.0.0.1:{free_port()}",)
-        local = tuple(_local(e) for e in listen)
-        return replace(self, listen=listen), replace(self, listen=(), connect=local + self.connect)
+            return Sessions(self, {g: self for g in groups}, self)
+        launcher = self.listen or (f"tcp/127.0.0.1:{free_port()}",)
+        own = {g: f"tcp/127.0.0.1:{free_port()}" for g in groups}
+        hub = tuple(_local(e) for e in launcher)
+        members = {g: replace(self, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g)
+                              + self.connect) for g in groups}
+        operator = replace(self, listen=(), connect=hub + tuple(own.values()) + self.connect)
+        return Sessions(replace(self, listen=launcher), members, operator)
+
+
+@dataclass(frozen=True)
+class Sessions:
+    """The sessions of one run: where each listens and whom it connects to."""
+    launcher: ZenohSettings
+    groups: dict[str, ZenohSettings]
+    operator: ZenohSettings
+
+    def listening(self) -> list[str]:
+        """Every endpoint a session of this run listens on, the launcher's first."""
+        return [*self.launcher.listen, *(e for g in self.groups.values() for e in g.listen)]
 
 
 def _local(endpoint: str) -> str:

@@ -43,17 +43,21 @@ BLOCK_AT_MOST = 0.05  # s a publish may wait for room on a peer's link
 
 
 def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
-    """A session on explicit endpoints (no multicast scouting), peer or client."""
+    """A session on explicit endpoints only, peer, client or router.
+
+    It listens exactly on `listen` — none given, nowhere (Zenoh's own
+    default for a peer is every interface) — and connects exactly to
+    `connect`: multicast and gossip scouting are off, so it neither
+    announces itself nor learns other addresses to connect to."""
     config = zenoh.Config()
     try:
         config.insert_json5("mode", json.dumps(mode))
         config.insert_json5("scouting/multicast/enabled", "false")
+        config.insert_json5("scouting/gossip/enabled", "false")
         config.insert_json5("transport/link/tx/queue/congestion_control/block/wait_before_close",
                             str(int(BLOCK_AT_MOST * 1e6)))
-        if listen:
-            config.insert_json5("listen/endpoints", json.dumps(list(listen)))
-        if connect:
-            config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+        config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     except zenoh.ZError as exc:
         raise ValueError(f"zenoh rejects the session settings (mode {mode}, listen {list(listen)}, "
                          f"connect {list(connect)}): {exc}") from None
