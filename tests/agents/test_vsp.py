@@ -85,3 +85,42 @@ def test_the_camera_vsp_publishes_frames_at_its_rate():
     assert (image.width, image.height, image.encoding) == (80, 60, "rgb8") and len(image.data) == 80 * 60 * 3
     pixels = np.frombuffer(image.data, np.uint8).reshape(60, 80, 3)
     assert pixels.std() > 5  # a picture of the cell, not a blank frame
+
+
+def test_a_camera_on_its_own_thread_draws_the_state_it_was_handed_and_holds_no_one_up():
+    import time
+
+    import mujoco
+
+    from manipla.sim import RenderingUnavailable
+    from manipla.sim.render_thread import InlineRender, RenderThread
+
+    world = build_world(demo())
+    try:
+        threaded = RenderThread(world.scene.model, 80, 60, "overview")
+    except RenderingUnavailable as exc:
+        pytest.skip(f"offscreen rendering unavailable: {exc}")
+    inline = InlineRender(world.scene.model, 80, 60, "overview")
+    data = world.scene.data
+    data.qpos[:5] += 0.4
+    mujoco.mj_forward(world.scene.model, data)
+    handed = mujoco.MjData(world.scene.model)
+    mujoco.mj_copyData(handed, world.scene.model, data)
+    started = time.perf_counter()
+    assert threaded.submit(data)
+    handing_over = time.perf_counter() - started
+    data.qpos[:5] -= 0.8          # the loop goes on changing the world while the frame is drawn
+    mujoco.mj_forward(world.scene.model, data)
+    frame, deadline = None, time.time() + 30
+    while frame is None and time.time() < deadline:
+        frame = threaded.take()
+        time.sleep(0.005)
+    started = time.perf_counter()
+    inline.submit(handed)
+    drawing = time.perf_counter() - started
+    expected = inline.take()
+    assert frame is not None and np.array_equal(frame, expected)   # the state handed over, not the later one
+    assert threaded.take() is None                                  # each frame is taken once
+    assert handing_over < drawing / 5   # the caller waits for a copy of the state, not for a frame
+    threaded.close()
+    inline.close()

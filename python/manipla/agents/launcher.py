@@ -137,7 +137,9 @@ def build_world(data: dict, arms=None):
     return World.from_spec(data["world"], arms)
 
 
-def build_agent(spec: dict, world=None) -> Agent:
+def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
+    """The agent a spec describes. A factory that takes `world` is given the process's world, and
+    one that takes `wall_clock` is told whether the loop runs on the wall clock (over Zenoh)."""
     module, _, function = spec["kernel"].partition(":")
     try:
         factory = getattr(importlib.import_module(module), function)
@@ -147,6 +149,8 @@ def build_agent(spec: dict, world=None) -> Agent:
     signature = inspect.signature(factory)
     if world is not None and "world" in signature.parameters:
         args["world"] = world
+    if "wall_clock" in signature.parameters:
+        args["wall_clock"] = wall_clock
     try:
         signature.bind(**args)
     except TypeError as exc:

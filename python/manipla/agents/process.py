@@ -46,7 +46,7 @@ def main() -> int:
             raise SystemFileError(f"no process group or agent {args.group!r} in {args.system}")
         arms = [s["name"] for s in specs if s["role"] == "EDP"]
         world = build_world(data, arms) if arms else None
-        agents = [build_agent(s, world) for s in specs]
+        agents = [build_agent(s, world, wall_clock=True) for s in specs]
         settings = ZenohSettings.parse({"mode": args.mode, "listen": args.listen, "connect": args.connect,
                                        "prefix": args.prefix})
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us

@@ -50,17 +50,24 @@ def force_vsp(me: str, arm: str, world=None) -> Kernel:
 
 @dataclass
 class Snap(Quiet):
-    """Render one frame each period (the VSP's period is the frame rate) and publish it."""
+    """Each period, hand the cell's state to the renderer and publish the frame it has finished.
+
+    On the wall clock the renderer draws on its own thread (sim.render_thread),
+    so a frame that takes longer than a period is published on a later one
+    and the loop never waits for it; on simulated time it draws at once."""
 
     topic: str
     world: object
-    camera: object
+    renderer: object
     name: str = "snap"
 
     def step(self, ctx: Context):
-        frame = self.camera.render(self.world.scene.data)
+        self.renderer.submit(self.world.scene.data)
+        frame = self.renderer.take()
+        if frame is None:
+            return []
         height, width, _ = frame.shape
-        return [(self.topic, Image(width, height, "rgb8", frame.tobytes(), self.camera.camera))]
+        return [(self.topic, Image(width, height, "rgb8", frame.tobytes(), self.renderer.camera))]
 
 
 @dataclass
@@ -80,14 +87,16 @@ class Unavailable(Quiet):
         return DONE
 
 
-def camera_vsp(me: str, world=None, width: int = 160, height: int = 120, camera: str = "overview") -> Kernel:
-    """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`."""
-    from ..sim import Camera, RenderingUnavailable
+def camera_vsp(me: str, world=None, width: int = 160, height: int = 120, camera: str = "overview",
+               wall_clock: bool = False) -> Kernel:
+    """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`; drawn on a
+    thread of their own when the loop runs on the wall clock (the launcher says so)."""
+    from ..sim import RenderingUnavailable
+    from ..sim.render_thread import InlineRender, RenderThread
 
     world = _needs(world, me, "a camera")
     try:
-        renderer = Camera(world.scene.model, width=width, height=height, camera=camera)
+        renderer = (RenderThread if wall_clock else InlineRender)(world.scene.model, width, height, camera)
     except RenderingUnavailable as exc:
         return Kernel([Unavailable(me, str(exc))])
-    renderer.render(world.scene.data)  # the first frame costs several (GL set-up): pay it before the loop runs
     return Kernel([Snap(f"{me}/image", world, renderer)])
