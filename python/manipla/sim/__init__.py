@@ -1,7 +1,7 @@
 """MuJoCo simulation layer: scenes of the project's arms, effector drivers
 (position and task-frame position/force modes), wrist F/T and camera sensors,
-weld grasps, and the shared world a system file describes. Plain Python;
-the agent framework drives it."""
+weld grasps, a physical 3×3×3 cube (puzzle_cube), and the shared world a
+system file describes. Plain Python; the agent framework drives it."""
 
 from .edp import ArmState, EffectorDriver
 from .grasp import grasp, is_grasped, release
