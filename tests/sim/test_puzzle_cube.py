@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from manipla.cube import Cube
 from manipla.sim import puzzle_cube as pc
 
-from .cube_rig import QUARTER, fixed_cube, layer, settle, turn
+from .cube_rig import QUARTER, fixed_cube, settle, turn
 
 SOLVED = Cube.from_moves("").facelets
 
@@ -42,17 +42,16 @@ def test_a_scramble_turned_by_contact_reads_as_the_cube_engine_says():
 
 
 def twist_layer(model, data, cube, face: str, degrees: float) -> None:
-    """Set the layer's cubies `degrees` about the face axis (a state, not a motion)."""
-    axis = np.asarray(pc.AXES[face], float)
-    for cubie in layer(data, cube, face):
-        address = model.jnt_qposadr[cubie.joint]
-        if model.jnt_type[cubie.joint] == mujoco.mjtJoint.mjJNT_HINGE:
-            data.qpos[address] += np.radians(degrees) * (axis @ np.asarray(cubie.home))
-        else:
-            quat = np.zeros(4)
-            mujoco.mju_axisAngle2Quat(quat, axis, np.radians(degrees))
-            mujoco.mju_mulQuat(data.qpos[address:address + 4], quat, data.qpos[address:address + 4].copy())
+    pc.set_layer_turned(model, data, cube, face, np.radians(degrees))
     mujoco.mj_forward(model, data)
+
+
+def test_setting_layers_turned_reads_as_the_moves_they_make():
+    model, data, cube = fixed_cube()
+    moves = ["R", "U'", "F2", "B", "L2", "D'"]
+    for move in moves:
+        pc.set_layer_turned(model, data, cube, move[0], QUARTER[move[1:]])
+    assert pc.read_state(model, data, cube).facelets == Cube.from_moves(" ".join(moves)).facelets
 
 
 def test_a_layer_fifteen_degrees_off_is_flagged_and_the_detent_pulls_it_back():

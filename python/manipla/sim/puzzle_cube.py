@@ -46,6 +46,13 @@ DETENT_STIFFNESS = 0.004     # N·m/rad per cubie near a quarter position: a lig
 ARMATURE = 1e-4
 DAMPING = 5e-4               # N·m·s/rad
 FRICTION_LOSS = 5e-5         # N·m
+# Cubie-on-cubie contact as a spring and damper of its own (MuJoCo's solref with negative entries:
+# N/m and N·s/m). The default, a time constant, scales the stiffness with the bodies' masses, which
+# for 3 g cubies is so soft that a 20 N grip pushes them millimetres into each other.
+CUBIE_SOLREF = (-2e4, -50.0)
+# Collision bits: cubies collide with each other (bit 4) and with ordinary geoms (bit 1), but not
+# with fingers, which touch them through explicit contact pairs of their own (sim.gripper).
+CUBIE_CONTYPE, CUBIE_CONAFFINITY = 4, 5
 ALIGNED_DEG = 5.0            # a layer more than this off a quarter position is misaligned
 
 FACES = "URFDLB"
@@ -72,6 +79,11 @@ def facelet_index(face: str, position) -> int:
     column, row = (np.asarray(a) for a in _READING[face])
     p = np.asarray(position)
     return FACES.index(face) * 9 + 3 * int(row @ p + 1) + int(column @ p + 1)
+
+
+def cubie_geoms(name: str = "cube") -> list[str]:
+    """The names of a cube's 26 collision boxes (what fingers are paired with)."""
+    return [f"{name}/{_cubie_name(home)}/box" for home in _grid()]
 
 
 @dataclass(frozen=True)
@@ -212,7 +224,7 @@ def add_to(spec: mujoco.MjSpec, name: str = "cube", pos=(0, 0, 0), quat=(1, 0, 0
             joint.axis = np.asarray(home, float)
         body.add_geom(name=f"{name}/{_cubie_name(home)}/box", type=mujoco.mjtGeom.mjGEOM_MESH,
                       meshname=mesh, mass=cubie_mass, rgba=[*PLASTIC, 1], friction=[FRICTION, 0.005, 0.0001],
-                      condim=4)
+                      condim=4, solref=list(CUBIE_SOLREF), contype=CUBIE_CONTYPE, conaffinity=CUBIE_CONAFFINITY)
         for direction in _outward(home):
             face = _face_of(direction)
             normal = np.asarray(direction, float)
@@ -223,13 +235,31 @@ def add_to(spec: mujoco.MjSpec, name: str = "cube", pos=(0, 0, 0), quat=(1, 0, 0
     return core
 
 
+def set_layer_turned(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube, face: str,
+                     angle: float) -> None:
+    """Turn `face`'s layer by `angle` (rad, about its outward axis) by setting its cubies' joints:
+    a state, not a motion (setting up a scrambled cube, or a layer knocked out of line)."""
+    axis = np.asarray(AXES[face], float)
+    for cubie, rotation in zip(cube.cubies, cube.relative_rotations(data)):
+        if (rotation @ np.asarray(cubie.home)) @ axis < 0.5:
+            continue
+        address = model.jnt_qposadr[cubie.joint]
+        if model.jnt_type[cubie.joint] == mujoco.mjtJoint.mjJNT_HINGE:
+            data.qpos[address] += angle * (axis @ np.asarray(cubie.home))
+        else:
+            turn = np.zeros(4)
+            mujoco.mju_axisAngle2Quat(turn, axis, angle)
+            mujoco.mju_mulQuat(data.qpos[address:address + 4], turn, data.qpos[address:address + 4].copy())
+    mujoco.mj_kinematics(model, data)
+
+
 @dataclass(frozen=True)
 class CubeReading:
     """What the cubies' poses say: the facelets (each cubie snapped to its nearest quarter
     position), how far each face layer is from a quarter position, and the worst cubie."""
 
     facelets: str
-    layer_deg: dict[str, float]     # signed, about each face's outward axis
+    layer_deg: dict[str, float]     # signed, about each face's outward axis, its farthest cubie's
     worst_cubie_deg: float          # the largest rotation of any cubie from its nearest quarter pose
     tolerance_deg: float
 
@@ -279,7 +309,8 @@ def read_state(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube,
     layer_deg = {}
     for face in FACES:
         axis = np.asarray(AXES[face], float)
-        members = [vector for vector, position in residuals.values() if position @ axis > 0.5]
-        layer_deg[face] = float(np.degrees(np.mean([v @ axis for v in members])))
+        turns = [float(vector @ axis) for vector, position in residuals.values() if position @ axis > 0.5]
+        layer_deg[face] = float(np.degrees(max(turns, key=abs)))   # the farthest cubie: a layer at 45° has
+                                                                 # cubies at ±45°, which would average to 0
     worst = max(float(np.degrees(np.linalg.norm(v))) for v, _ in residuals.values())
     return CubeReading("".join(facelets), layer_deg, worst, tolerance_deg)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -69,8 +70,9 @@ def _quat(rot: np.ndarray) -> np.ndarray:
 
 
 def _robot_spec(robot: str) -> mujoco.MjSpec:
-    """The shipped arm with its F/T sensor pair and torque motors."""
-    path = MODELS_DIR / f"{robot}.xml"
+    """The arm (a shipped model's name, or an MJCF file's path) with its F/T sensor pair and
+    torque motors."""
+    path = Path(robot) if robot.endswith(".xml") else MODELS_DIR / f"{robot}.xml"
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in MODELS_DIR.glob("*.xml")))
         raise ValueError(f"unknown robot {robot!r}; known: {known}")
@@ -121,6 +123,8 @@ def _add_box(spec: mujoco.MjSpec, box: Box) -> None:
 def _add_camera(spec: mujoco.MjSpec, eye: np.ndarray, target: np.ndarray) -> None:
     forward = (target - eye) / np.linalg.norm(target - eye)
     right = np.cross(forward, [0.0, 0.0, 1.0])
+    if np.linalg.norm(right) < 1e-6:   # looking straight down or up: the image's up is world +y
+        right = np.cross(forward, [0.0, 1.0, 0.0]) * -np.sign(forward[2])
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
     # A MuJoCo camera looks along its -z axis, with +y up in the image.
@@ -160,8 +164,10 @@ class DualArmScene:
     @classmethod
     def build(cls, arms, objects: Sequence[Box] = (), blocks: Sequence[Box] = (),
               timestep: float = 1e-3, camera_eye=(3.0, -3.0, 2.5),
-              camera_target=(0.0, 0.0, 0.6)) -> DualArmScene:
-        """Compile a scene: ``arms`` is a list of ``(robot, base_pose[, name])``."""
+              camera_target=(0.0, 0.0, 0.6), customise: Callable[[mujoco.MjSpec], None] | None = None
+              ) -> DualArmScene:
+        """Compile a scene: ``arms`` is a list of ``(robot, base_pose[, name])``; ``customise``
+        adds what a task needs (fingers, a puzzle cube) to the spec before it compiles."""
         entries = _arm_entries(arms)
         if not entries:
             raise ValueError("a scene needs at least one arm")
@@ -172,9 +178,12 @@ class DualArmScene:
         spec.worldbody.add_light(pos=[0, 0, 4], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
         spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 size=[5, 5, 0.1], rgba=[0.3, 0.35, 0.3, 1])
+        joints = {}
         for robot, base, name in entries:
             frame = spec.worldbody.add_frame(pos=base[:3, 3], quat=_quat(base[:3, :3]))
-            spec.attach(_robot_spec(robot), prefix=f"{name}/", frame=frame)
+            robot_spec = _robot_spec(robot)
+            joints[name] = [j.name for j in robot_spec.joints]   # the arm's own, not what customise adds
+            spec.attach(robot_spec, prefix=f"{name}/", frame=frame)
         boxes = [*objects, *blocks]
         for box in objects:
             if box.mass is None:
@@ -188,13 +197,15 @@ class DualArmScene:
             for box in objects:
                 _add_grasp(spec, arm, box.name)
         _add_camera(spec, np.asarray(camera_eye, float), np.asarray(camera_target, float))
+        if customise is not None:
+            customise(spec)
         try:
             model = spec.compile()
         except ValueError as exc:  # MuJoCo reports name clashes and the like this way
             raise ValueError(f"scene does not compile: {exc}") from exc
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
-        arm_maps = {name: _arm_map(model, robot, base, name) for robot, base, name in entries}
+        arm_maps = {name: _arm_map(model, robot, base, name, joints[name]) for robot, base, name in entries}
         return cls(model, data, arm_maps, [b.name for b in objects], [b.name for b in blocks])
 
     @property
@@ -248,9 +259,9 @@ def _add_grasp(spec: mujoco.MjSpec, arm: str, obj: str) -> None:
     spec.add_exclude(bodyname1=gripper, bodyname2=obj)
 
 
-def _arm_map(model: mujoco.MjModel, robot: str, base: np.ndarray, name: str) -> Arm:
+def _arm_map(model: mujoco.MjModel, robot: str, base: np.ndarray, name: str, joint_names: list[str]) -> Arm:
     prefix = f"{name}/"
-    joints = [j for j in range(model.njnt) if model.joint(j).name.startswith(prefix)]
+    joints = [model.joint(prefix + j).id for j in joint_names]
     actuators = [model.actuator_trnid[a, 0] for a in range(model.nu)]
     by_joint = {int(j): a for a, j in enumerate(actuators)}
     force = model.sensor(f"{prefix}wrist_force").id

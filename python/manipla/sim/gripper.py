@@ -1,0 +1,131 @@
+"""A parallel-jaw gripper with actuated fingers that holds by friction, for MuJoCo.
+
+Two fingers slide along the tool's x axis, one each side of the tool's z
+axis, each a box (the cell's jaw width across, its finger length along z,
+twice its finger radius thick) on a slide joint driven by a force motor: a
+grip is a force, not a position, as on a real electric gripper with current
+control. Each finger has a position sensor (its slide, 0 = fully open) and
+the motor's force is read back (actuatorfrc), so a controller sees the gap
+between the fingers and the force it grips with, and notices a grip that
+closes on nothing (gap at its minimum) or one that slips.
+
+The geometry is the planner's (rubik.check): fingers run from the tool
+origin along +z for `finger_length`; open, a finger's inner face is
+`open_half_gap` from the tool axis.
+
+Grip contact: MuJoCo's friction is soft — under a steady load a grasped
+object creeps at a speed set by the contact's damping, and with the
+default damping a 90 g cube hung from one layer slid out of a 20 N grip in
+two seconds. So a finger touches what it grips through explicit contact
+pairs (`grip`) with a damping of their own, PAD_SOLREF, which brings that
+creep under a millimetre per second while the rest of the scene keeps its
+contact model. (Elliptic friction cones with a high impratio, MuJoCo's
+usual cure, also stop the creep, but made every contact in the cube stick
+and the layers jam.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+SIDES = (1, -1)
+PAD_SOLREF = (-2e4, -2000.0)     # N/m, N·s/m: a stiff, heavily damped pad (see above)
+STOP_SOLREF = (-1e5, -1000.0)    # N/m, N·s/m: the fingers' end stops (the default, mass-scaled, let a
+                                 # 20 N grip overrun them by 7 mm)
+# Collision bits: fingers collide with ordinary geoms (bit 1) and each other (bit 2); what they grip
+# has its own bits and meets them only through `grip` pairs.
+FINGER_CONTYPE, FINGER_CONAFFINITY = 2, 3
+
+
+@dataclass(frozen=True)
+class Fingers:
+    """Finger geometry and limits (m, N)."""
+
+    jaw_width: float = 0.015
+    finger_length: float = 0.045
+    finger_radius: float = 0.005
+    open_half_gap: float = 0.0365      # inner face of an open finger from the tool axis (cube half + opening)
+    stroke: float = 0.02               # how far each finger can close from open
+    max_force: float = 40.0            # per finger
+    friction: float = 1.0              # rubber pad on plastic
+    mass: float = 0.05                 # per finger
+
+    def __post_init__(self):
+        for name in ("jaw_width", "finger_length", "finger_radius", "open_half_gap", "stroke", "max_force",
+                     "friction", "mass"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0 < value < np.inf):
+                raise ValueError(f"fingers.{name}: must be a positive number, got {value!r}")
+        if self.stroke > self.open_half_gap:
+            raise ValueError(f"fingers.stroke: {self.stroke} m would close past the tool axis "
+                             f"(open half-gap {self.open_half_gap} m)")
+
+
+def add_fingers(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str, tool_pos=(0.0, 0.0, 0.0),
+                tool_quat=(1.0, 0.0, 0.0, 0.0), fingers: Fingers = Fingers()) -> None:
+    """Fingers on `body` at its tool frame (pos, quat in the body's frame), with motors and sensors
+    named `<prefix>finger+` and `<prefix>finger-`."""
+    tool = body.add_body(name=f"{prefix}fingers", pos=list(tool_pos), quat=list(tool_quat))
+    for side in SIDES:
+        name = f"{prefix}finger{'+' if side > 0 else '-'}"
+        finger = tool.add_body(name=name, pos=[side * (fingers.open_half_gap + fingers.finger_radius), 0, 0])
+        finger.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[-side, 0, 0],
+                         range=[0, fingers.stroke], damping=20.0, armature=0.01, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                         solref_limit=list(STOP_SOLREF))
+        finger.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
+                        size=[fingers.finger_radius, fingers.jaw_width / 2, fingers.finger_length / 2],
+                        pos=[0, 0, fingers.finger_length / 2], mass=fingers.mass, condim=4,
+                        friction=[fingers.friction, 0.005, 0.0001], rgba=[0.2, 0.2, 0.25, 1],
+                        contype=FINGER_CONTYPE, conaffinity=FINGER_CONAFFINITY)
+        spec.add_actuator(name=name, trntype=mujoco.mjtTrn.mjTRN_JOINT, target=name,
+                          ctrlrange=[-fingers.max_force, fingers.max_force], ctrllimited=True)
+        spec.add_sensor(name=f"{name}/position", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=name)
+        spec.add_sensor(name=f"{name}/force", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=name)
+
+
+def grip(spec: mujoco.MjSpec, prefix: str, geoms: list[str], fingers: Fingers = Fingers()) -> None:
+    """Let the fingers `<prefix>finger±` touch `geoms` (which must not collide with fingers by their
+    bits) through contact pairs with the pad's damping and friction."""
+    for side in SIDES:
+        finger = f"{prefix}finger{'+' if side > 0 else '-'}"
+        for geom in geoms:
+            spec.add_pair(geomname1=finger, geomname2=geom, condim=4, solref=list(PAD_SOLREF),
+                          friction=[fingers.friction, fingers.friction, 0.005, 0.0001, 0.0001])
+
+
+@dataclass(frozen=True)
+class GripperState:
+    gap: float          # m between the fingers' inner faces
+    force: float        # N, the mean closing force of the two motors
+    closed_on_nothing: bool
+
+
+class Gripper:
+    """Commands and readings of one gripper's fingers in a compiled model."""
+
+    def __init__(self, model: mujoco.MjModel, prefix: str, fingers: Fingers = Fingers()):
+        self.fingers = fingers
+        names = [f"{prefix}finger{'+' if s > 0 else '-'}" for s in SIDES]
+        self._actuators = [model.actuator(n).id for n in names]
+        self._position = [int(model.sensor_adr[model.sensor(f"{n}/position").id]) for n in names]
+        self._force = [int(model.sensor_adr[model.sensor(f"{n}/force").id]) for n in names]
+
+    def close(self, data: mujoco.MjData, force: float) -> None:
+        """Squeeze with `force` N per finger (up to the limit)."""
+        if not 0 < force <= self.fingers.max_force:
+            raise ValueError(f"grip force: {force} N is not in (0, {self.fingers.max_force}] N")
+        data.ctrl[self._actuators] = force
+
+    def open(self, data: mujoco.MjData, force: float = 5.0) -> None:
+        data.ctrl[self._actuators] = -force
+
+    def read(self, data: mujoco.MjData) -> GripperState:
+        closed = [float(data.sensordata[a]) for a in self._position]
+        gap = 2 * self.fingers.open_half_gap - sum(closed)
+        force = float(np.mean([data.sensordata[a] for a in self._force]))
+        return GripperState(gap, force, all(c > self.fingers.stroke - 1e-4 for c in closed))
