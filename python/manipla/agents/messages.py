@@ -77,9 +77,12 @@ class Heartbeat(Message):
 
 
 class JointTarget(Message):
-    """ECP → EDP: desired joint positions (rad) for the next period."""
+    """ECP → EDP: desired joint positions (rad) for the next period, with the reference's velocity
+    (rad/s) and acceleration (rad/s²) as feed-forward when the ECP follows a trajectory."""
 
     q: list[float]
+    qd: list[float] = []
+    qdd: list[float] = []
 
 
 class JointState(Message):
@@ -133,3 +136,43 @@ class ForceTask(Message):
 
     axis: int
     force: float
+
+
+class SkillOrder(Message):
+    """MP → ECP: carry out step `step` of a skill plan, with what that skill needs.
+
+    path: joint waypoints (rad) for a motion (Reach, Transfer, Turn);
+    grip_force: N per finger to close with (Grasp); compliant: the task-frame
+    axes (of x, y, z, rx, ry, rz; the tool frame) that yield with zero force
+    while the others hold (Hold); timeout: s before the ECP gives up."""
+
+    step: int
+    skill: str
+    path: list[list[float]] = []
+    grip_force: float = 0.0
+    compliant: list[str] = []
+    timeout: float = 10.0
+
+
+class GripOrder(Message):
+    """ECP → EDP: close the fingers with `force` N each (positive), or open them (negative)."""
+
+    force: float
+
+
+class ComplianceOrder(Message):
+    """ECP → EDP: from the current tool pose, yield with zero force along `axes` (of x, y, z, rx,
+    ry, rz, tool frame) and hold the others; no axes: hold the current joints (position control)."""
+
+    axes: list[str] = []
+
+
+class EffectorState(Message):
+    """EDP → ECP: joints (rad, rad/s) and the gripper: the gap between the fingers (m), their
+    closing force (N), and whether they closed on nothing."""
+
+    q: list[float]
+    qd: list[float]
+    gap: float
+    grip_force: float
+    closed_on_nothing: bool

@@ -110,9 +110,12 @@ class Expansion:
         self._add("Turn", turner, {"face": face, "quarters": step.quarters, "move": step.move},
                   position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
                   seconds, path, note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°")
-        self._add("Hold", holder, {"face": face}, position_force("cube", x=("force", 0.0), y=("force", 0.0),
-                                                                 rz=("force", 0.0)),
-                  seconds, None, note="holds the two layers, compliant", parallel=True)
+        # The holder takes the turning torque: stiff about the turning axis (rz) and along it (z), compliant
+        # (zero force) in translation across it and in tilt, so the two arms do not fight through the cube.
+        self._add("Hold", holder, {"face": face}, position_force("gripper", x=("force", 0.0), y=("force", 0.0),
+                                                                 rx=("force", 0.0), ry=("force", 0.0)),
+                  seconds, None, note="holds the two layers: stiff about the turning axis, compliant across it",
+                  parallel=True)
         self.q[turner] = q1
 
     def place(self, node: int, put_back: list) -> bool:

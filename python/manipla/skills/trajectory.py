@@ -1,9 +1,9 @@
-"""Joint references in time for a planned path, under the planner's limits.
+"""Joint references in time for a planned path, within each joint's velocity and acceleration.
 
-The planner times a piecewise-linear joint path as one synchronised
+Planners here time a piecewise-linear joint path as one synchronised
 trapezoidal move per segment, stopping at each vertex, under a fraction of
-each joint's velocity and acceleration limits (rubik.costs.CostModel), and
-takes a segment's time to be its slowest joint's. The executor moves every
+each joint's limits (the Rubik planner: rubik.costs.CostModel), taking a
+segment's time to be its slowest joint's. The executor moves every
 joint of a segment along one normalised trapezoid s(τ) (so the arm follows
 the straight line the planner checked for collisions) that keeps every
 joint within both limits: peak speed 1/u and ramp time t_a = T − u with
@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..costs import CostModel
 
 
 @dataclass(frozen=True)
@@ -55,12 +54,15 @@ class JointPath:
     end: np.ndarray
 
     @classmethod
-    def through(cls, waypoints, velocity: np.ndarray, acceleration: np.ndarray,
-                costs: CostModel = CostModel()) -> JointPath:
+    def through(cls, waypoints, velocity, acceleration) -> JointPath:
+        """Along `waypoints` (n × dof) at most `velocity` (rad/s) and `acceleration` (rad/s²) per joint."""
         points = np.atleast_2d(np.asarray(waypoints, float))
+        v, a = np.asarray(velocity, float), np.asarray(acceleration, float)
         if not np.isfinite(points).all():
             raise ValueError("path: waypoints must be finite numbers")
-        v, a = velocity * costs.speed, acceleration * costs.acceleration
+        if v.shape != points.shape[1:] or a.shape != v.shape or not ((v > 0) & (a > 0)).all():
+            raise ValueError(f"path: need a positive velocity and acceleration limit for each of "
+                             f"{points.shape[1]} joints")
         segments, clock = [], 0.0
         for q0, q1 in zip(points[:-1], points[1:]):
             dq = q1 - q0

@@ -1,0 +1,231 @@
+"""The stock skill ECP: one arm's skills as behaviours, each a transition function.
+
+It waits for a SkillOrder from the MP on `<me>/skill`, runs the behaviour
+of that skill against its EDP, and reports the step done or failed on
+`report/<me>` (Report name "step N"), then waits again. What each skill
+does, and how it knows it is done (it senses; no step just waits a time):
+
+* **move** (Reach, Transfer, Turn): follows the order's joint path in time
+  (skills.trajectory) with velocity and acceleration feed-forward; done when
+  the reference has ended and the measured joints are within
+  `arrive_tolerance` of the last waypoint; failed if they are not within
+  `settle_time` after it.
+* **grasp**: closes the fingers with the order's force; done when the
+  fingers have stopped (the gap still for `still_time`) on something;
+  failed if they close on nothing.
+* **release**: opens; done when the gap is back to the open gap.
+* **hold**: yields along the order's compliant axes (the rest held) and is
+  done at once: the compliance lasts until the arm's next order, which
+  (whatever it is) first returns the arm to holding its joints.
+
+Every behaviour fails on the order's timeout, and a "hold" Command on
+`ecp/command` (the MP's safe state) ends it as interrupted: an interrupted
+skill never reports done.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..skills.trajectory import JointPath
+from .agent import Kernel
+from .behaviour import Context, Quiet
+from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointTarget, Report, SkillOrder
+
+MOVES = {"Reach", "Transfer", "Turn"}
+BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
+
+
+@dataclass(frozen=True)
+class ArmLimits:
+    velocity: np.ndarray       # rad/s per joint, what paths are timed with
+    acceleration: np.ndarray   # rad/s²
+    open_gap: float            # m between the fingers when open
+
+
+@dataclass
+class AwaitOrder(Quiet):
+    me: str
+    name: str = "idle"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory.setdefault("done_steps", set())
+
+    def terminal(self, ctx: Context):
+        got = ctx.inputs.get(f"{self.me}/skill")
+        if got is None:
+            return None
+        order = got[1]
+        if order.step in ctx.memory["done_steps"] or order.step == ctx.memory.get("step"):
+            return None                            # a repeat of an order already carried out
+        if order.skill not in BEHAVIOUR:
+            ctx.memory["step"], ctx.memory["report"] = order.step, Report(
+                f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}")
+            return "tell"
+        ctx.memory.update(step=order.step, order=order, started=ctx.now)
+        return BEHAVIOUR[order.skill]
+
+
+@dataclass
+class Tell(Quiet):
+    me: str
+    name: str = "tell"
+
+    def step(self, ctx: Context):
+        report = ctx.memory["report"]
+        if report.status == "done":
+            ctx.memory["done_steps"].add(ctx.memory["step"])
+        return [(f"report/{self.me}", report)]
+
+    def terminal(self, ctx: Context):
+        return "idle"
+
+
+class SkillBehaviour(Quiet):
+    """What every skill behaviour shares: the EDP's state, the timeout, the safe-state interrupt."""
+
+    me: str
+    edp: str
+
+    def state(self, ctx: Context) -> EffectorState | None:
+        return ctx.latest(f"{self.edp}/state")
+
+    def finish(self, ctx: Context, status: str, detail: str) -> str:
+        ctx.memory["report"] = Report(f"step {ctx.memory['step']}", status, detail)
+        return "tell"
+
+    def interrupted(self, ctx: Context) -> str | None:
+        command = ctx.inputs.get("ecp/command")
+        order = ctx.memory["order"]
+        if command is not None and command[1].name == "hold" and command[0].stamp >= ctx.memory["started"]:
+            return self.finish(ctx, "interrupted", f"{order.skill} stopped by the MP's hold")
+        if ctx.now - ctx.memory["started"] > order.timeout:
+            return self.finish(ctx, "failed", f"{order.skill}: no result within {order.timeout:.1f} s")
+        return None
+
+
+@dataclass
+class Move(SkillBehaviour):
+    me: str
+    edp: str
+    limits: ArmLimits
+    arrive_tolerance: float = 0.01      # rad
+    settle_time: float = 1.0            # s after the reference ends
+    name: str = "move"
+
+    def initialise(self, ctx: Context) -> None:
+        order = ctx.memory["order"]
+        ctx.memory["path"] = JointPath.through(order.path, self.limits.velocity, self.limits.acceleration)
+        ctx.memory["stiff_sent"] = False
+
+    def step(self, ctx: Context):
+        path: JointPath = ctx.memory["path"]
+        q, qd, qdd = path.at(ctx.now - ctx.memory["started"])
+        out = [] if ctx.memory["stiff_sent"] else [(f"{self.edp}/compliance", ComplianceOrder([]))]
+        ctx.memory["stiff_sent"] = True
+        return out + [(f"{self.edp}/target", JointTarget(q.tolist(), qd.tolist(), qdd.tolist()))]
+
+    def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        path: JointPath = ctx.memory["path"]
+        elapsed = ctx.now - ctx.memory["started"]
+        state = self.state(ctx)
+        if elapsed < path.duration or state is None:
+            return None
+        error = float(np.abs(np.asarray(state.q) - path.end).max())
+        if error <= self.arrive_tolerance:
+            return self.finish(ctx, "done", f"arrived {error:.4f} rad from the goal in {elapsed:.2f} s "
+                                            f"(reference {path.duration:.2f} s)")
+        if elapsed > path.duration + self.settle_time:
+            return self.finish(ctx, "failed", f"{error:.4f} rad from the goal {self.settle_time:.1f} s "
+                                              "after the reference ended")
+        return None
+
+
+@dataclass
+class Grasp(SkillBehaviour):
+    me: str
+    edp: str
+    still_time: float = 0.05    # s the gap must stay within still_gap
+    still_gap: float = 1e-4     # m
+    name: str = "grasp"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["sent"], ctx.memory["still"] = False, None
+
+    def step(self, ctx: Context):
+        if ctx.memory["sent"]:
+            return []
+        ctx.memory["sent"] = True
+        return [(f"{self.edp}/compliance", ComplianceOrder([])),
+                (f"{self.edp}/grip", GripOrder(ctx.memory["order"].grip_force))]
+
+    def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        state = self.state(ctx)
+        if state is None or ctx.now - ctx.memory["started"] < 0.02:
+            return None
+        if state.closed_on_nothing:
+            return self.finish(ctx, "failed", f"closed on nothing (gap {state.gap * 1e3:.1f} mm)")
+        still = ctx.memory["still"]
+        if still is None or abs(state.gap - still[0]) > self.still_gap:
+            ctx.memory["still"] = (state.gap, ctx.now)
+            return None
+        if ctx.now - still[1] >= self.still_time and state.grip_force >= 0.9 * ctx.memory["order"].grip_force:
+            return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N")
+        return None
+
+
+@dataclass
+class Release(SkillBehaviour):
+    me: str
+    edp: str
+    limits: ArmLimits
+    name: str = "release"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["sent"] = False
+
+    def step(self, ctx: Context):
+        if ctx.memory["sent"]:
+            return []
+        ctx.memory["sent"] = True
+        return [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-5.0))]
+
+    def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        state = self.state(ctx)
+        if state is not None and state.gap >= self.limits.open_gap - 1e-3:
+            return self.finish(ctx, "done", f"open at {state.gap * 1e3:.1f} mm")
+        return None
+
+
+@dataclass
+class Hold(SkillBehaviour):
+    me: str
+    edp: str
+    name: str = "hold"
+
+    def step(self, ctx: Context):
+        return [(f"{self.edp}/compliance", ComplianceOrder(list(ctx.memory["order"].compliant)))]
+
+    def terminal(self, ctx: Context):
+        axes = " ".join(ctx.memory["order"].compliant) or "none"
+        return self.finish(ctx, "done", f"holding, compliant along {axes}")
+
+
+def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float) -> Kernel:
+    """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths."""
+    limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
+    behaviours = [AwaitOrder(me), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
+                  Tell(me)]
+    return Kernel(behaviours, subscriptions={f"{me}/skill": SkillOrder, f"{edp}/state": EffectorState,
+                                             "ecp/command": Command})

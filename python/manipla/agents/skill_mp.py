@@ -1,0 +1,157 @@
+"""The stock MP: sequences any skill plan through the arms' ECPs, respecting its parallel branches.
+
+The plan's steps are taken in order, in groups: a step joins the group
+before it when it starts before that group's first step ends and its arm
+is not already in the group (Turn ∥ Hold; Transfer ∥ Reach). The MP sends
+every step of a group to its arm's ECP at once (a SkillOrder, repeated
+until the ECP reports, since over Zenoh an order can reach an ECP that is
+not yet listening), waits until each has reported, and then goes on: a
+step never starts before the steps before it have finished, whatever the
+plan's clock says. A step with no arm (Localize) is the MP's own.
+
+A report other than done ends the task: the MP tells every ECP to hold
+(the safe state), reports the task failed with the step and the reason,
+and keeps the record of every step. A lost peer does the same.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .agent import Kernel
+from .behaviour import Context, Quiet
+from .kernels import HoldStill
+from .messages import Command, Report, SkillOrder
+
+
+@dataclass
+class AwaitPeers(Quiet):
+    """Start only once every watched peer has sent a heartbeat (over Zenoh they start one by one)."""
+
+    peers: tuple[str, ...]
+    following: str
+    name: str = "wait_ready"
+
+    def terminal(self, ctx: Context):
+        return self.following if all(ctx.age(f"heartbeat/{p}") < float("inf") for p in self.peers) else None
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """What the MP needs of a plan step: the order to send, its arm and its planned times."""
+
+    order: SkillOrder
+    arm: int | None
+    start: float
+    duration: float
+
+
+def groups(steps: list[PlanStep]) -> list[list[int]]:
+    """Step indices in groups that run at once."""
+    out: list[list[int]] = []
+    for i, step in enumerate(steps):
+        if out:
+            group = out[-1]
+            first = steps[group[0]]
+            arms = {steps[j].arm for j in group}
+            if step.start < first.start + first.duration - 1e-9 and step.arm not in arms and step.arm is not None:
+                group.append(i)
+                continue
+        out.append([i])
+    return out
+
+
+@dataclass
+class Sequence:
+    steps: list[PlanStep]
+    ecps: dict[int, str]
+    me: str = "mp"
+    repeat: float = 0.1
+    name: str = "sequence"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory.update(task="plan", groups=groups(self.steps), group=0, sent={}, results={},
+                          group_started=ctx.now)
+
+    def step(self, ctx: Context):
+        memory = ctx.memory
+        if memory["group"] >= len(memory["groups"]):
+            return []
+        out = []
+        for i in memory["groups"][memory["group"]]:
+            if i in memory["results"]:
+                continue
+            step = self.steps[i]
+            if step.arm is None:          # the MP's own step
+                memory["results"][i] = (ctx.now, ctx.now, "done", "cube pose from the cell file (the camera "
+                                                                   "is not read yet)")
+                continue
+            if ctx.now - memory["sent"].get(i, -float("inf")) >= self.repeat:
+                memory["sent"].setdefault(("first", i), ctx.now)
+                memory["sent"][i] = ctx.now
+                out.append((f"{self.ecps[step.arm]}/skill", step.order))
+        return out
+
+    def terminal(self, ctx: Context):
+        memory = ctx.memory
+        if memory["group"] >= len(memory["groups"]):
+            return "conclude"
+        group = memory["groups"][memory["group"]]
+        for i in group:
+            step = self.steps[i]
+            if i in memory["results"] or step.arm is None:
+                continue
+            report = ctx.latest(f"report/{self.ecps[step.arm]}")
+            if isinstance(report, Report) and report.name == f"step {i}":
+                memory["results"][i] = (memory["sent"][("first", i)], ctx.now, report.status, report.detail)
+        failed = [(i, memory["results"][i]) for i in group if i in memory["results"]
+                  and memory["results"][i][2] != "done"]
+        if failed:
+            i, (_, _, status, detail) = failed[0]
+            memory["why"] = f"step {i} ({self.steps[i].order.skill}) {status}: {detail}"
+            return "safe"
+        if all(i in memory["results"] for i in group):
+            memory["group"] += 1
+        return None
+
+
+@dataclass
+class Conclude(Quiet):
+    me: str
+    name: str = "conclude"
+
+    def step(self, ctx: Context):
+        return [(f"report/{self.me}", Report("task", "done", f"{len(ctx.memory['results'])} steps"))]
+
+    def terminal(self, ctx: Context):
+        return "finished"
+
+
+@dataclass
+class Safe(Quiet):
+    """Every ECP holds; the task is reported failed with why (once)."""
+
+    me: str
+    name: str = "safe"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["told"] = False
+
+    def step(self, ctx: Context):
+        if ctx.memory["told"]:
+            return []
+        ctx.memory["told"] = True
+        return [("ecp/command", Command("hold")), (f"report/{self.me}", Report("task", "failed", ctx.memory["why"]))]
+
+
+def plan_sequencer(steps: list[PlanStep], ecps: dict[int, str], watch: list[str], deadline: float = 0.2,
+                   me: str = "mp") -> Kernel:
+    """The MP for a skill plan; `ecps` names the ECP of each arm index."""
+    def lost(ctx: Context, peer: str) -> str:
+        ctx.memory["why"] = f"peer lost: {peer}"
+        return "safe"
+
+    behaviours = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me),
+                  Conclude(me), HoldStill("finished"), Safe(me)]
+    return Kernel(behaviours, subscriptions={"report/*": Report}, watch={p: deadline for p in watch},
+                  on_peer_lost=lost)

@@ -1,0 +1,85 @@
+"""The EDP of one arm of the simulated Rubik cell: joints, fingers and compliance on MuJoCo.
+
+Each period it takes the newest orders — a joint target with feed-forward
+(position control), a grip (close with a force, or open), a compliance
+order (yield with zero force along some axes of the tool frame, hold the
+others, in the task-frame hybrid law; or back to holding the joints) — and
+publishes the arm's joints and its gripper's gap and force. An order it
+cannot carry out (a target outside the joint range, a grip beyond the
+fingers' force) is logged and ignored: the arm keeps its last good order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...agents.agent import Kernel
+from ...agents.behaviour import Context
+from ...agents.messages import ComplianceOrder, EffectorState, GripOrder, JointTarget
+from ...sim import AXES, FORCE, POSITION, HybridGains, TaskFrameCommand
+
+# The compliant hold: the law's position axes at 30 rad/s, but the turning axis (rz) stiffer, since
+# it takes the turning torque through the arm's light wrist.
+HOLD_GAINS = HybridGains(bandwidth=np.array([30.0, 30.0, 30.0, 30.0, 30.0, 120.0]))
+
+
+@dataclass
+class Drive:
+    name_: str
+    driver: object
+    gripper: object
+    data: object
+    name: str = "drive"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["seen"] = {}
+
+    def _new(self, ctx: Context, topic: str):
+        got = ctx.inputs.get(f"{self.name_}/{topic}")
+        if got is None or ctx.memory["seen"].get(topic) == got[0].seq:
+            return None
+        ctx.memory["seen"][topic] = got[0].seq
+        return got[1]
+
+    def step(self, ctx: Context):
+        compliance = self._new(ctx, "compliance")
+        if compliance is not None:
+            self._comply(compliance.axes)
+        target = self._new(ctx, "target")
+        if target is not None:
+            try:
+                self.driver.move_joints(target.q, target.qd or None, target.qdd or None)
+            except ValueError as exc:
+                ctx.note(f"{self.name_}: target refused: {exc}")
+        grip = self._new(ctx, "grip")
+        if grip is not None:
+            try:
+                self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
+            except ValueError as exc:
+                ctx.note(f"{self.name_}: grip refused: {exc}")
+        q, qd = self.driver.joints()
+        fingers = self.gripper.read(self.data)
+        return [(f"{self.name_}/state", EffectorState(q.tolist(), qd.tolist(), fingers.gap, fingers.force,
+                                                      fingers.closed_on_nothing))]
+
+    def _comply(self, axes: list[str]) -> None:
+        if not axes:
+            self.driver.gains = HybridGains()
+            self.driver.hold()
+            return
+        pose = self.driver.state().tool_pose
+        selection = tuple(FORCE if axis in axes else POSITION for axis in AXES)
+        self.driver.gains = HOLD_GAINS
+        self.driver.task(TaskFrameCommand(pose, selection, pose, np.zeros(6)))
+
+    def terminal(self, ctx: Context):
+        return None
+
+
+def cell_edp(name: str, arm: int, world) -> Kernel:
+    """The EDP of arm `arm` (0 or 1) of a CellWorld."""
+    return Kernel([Drive(name, world.drivers[arm], world.grippers[arm], world.scene.data)],
+                  subscriptions={f"{name}/target": JointTarget, f"{name}/grip": GripOrder,
+                                 f"{name}/compliance": ComplianceOrder})

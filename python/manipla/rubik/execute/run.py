@@ -1,0 +1,160 @@
+"""Run a Rubik plan in the simulated cell through the agents, and say what came of it.
+
+The system (in one process, lock-stepped with simulation time, so a run is
+repeatable): the stock MP sequencing the plan (agents.skill_mp), one stock
+skill ECP per arm (agents.skill_ecp), one EDP per arm on the cell's MuJoCo
+world (execute.edp). The plan's steps become SkillOrders carrying what each
+skill needs: its joint path, the grip force of its position–force
+specification, the compliant axes of a Hold. After the run the cube's
+state is read from the simulated cubies (ground truth the controller never
+sees) and compared with solved.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from enum import Enum
+
+from ...agents import Agent, Role, System
+from ...agents.messages import SkillOrder
+from ...agents.skill_ecp import skill_ecp
+from ...agents.skill_mp import PlanStep, plan_sequencer
+from ...cube import Cube
+from ..cell import Cell
+from ..costs import CostModel
+from .edp import cell_edp
+from .world import CellWorld
+
+CYCLE = 0.002          # s: every agent's period and the world's step
+
+
+class RunStatus(str, Enum):
+    SOLVED = "solved"              # every step done, the simulated cube reads solved
+    UNSOLVED = "unsolved"          # every step done, but the cube is not solved
+    FAILED = "failed"              # a step failed or was interrupted; the arms hold
+    TIMED_OUT = "timed_out"        # the plan did not finish in the time allowed
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    index: int
+    skill: str
+    arm: int | None
+    planned_start: float
+    planned_duration: float
+    started: float | None          # s of simulated time, when the MP first sent it
+    ended: float | None            # when its report arrived
+    status: str                    # done, failed, interrupted, or "not run"
+    detail: str
+
+    @property
+    def executed_duration(self) -> float | None:
+        return None if self.started is None or self.ended is None else self.ended - self.started
+
+
+@dataclass(frozen=True)
+class RunResult:
+    status: RunStatus
+    reason: str
+    steps: tuple[StepRecord, ...]
+    initial_facelets: str
+    final_facelets: str            # read from the simulated cubies after the run
+    aligned: bool
+    planned_duration: float
+    sim_time: float
+    wall_time: float
+
+    @property
+    def solved(self) -> bool:
+        return self.status is RunStatus.SOLVED
+
+    def to_dict(self) -> dict:
+        return {"status": self.status.value, "reason": self.reason, "solved": self.solved,
+                "initial_facelets": self.initial_facelets, "final_facelets": self.final_facelets,
+                "aligned": self.aligned, "planned_duration_s": round(self.planned_duration, 3),
+                "executed_duration_s": round(self.sim_time, 3), "wall_time_s": round(self.wall_time, 3),
+                "steps": [{"index": s.index, "skill": s.skill, "arm": s.arm,
+                           "planned_start_s": round(s.planned_start, 3),
+                           "planned_duration_s": round(s.planned_duration, 3),
+                           "started_s": None if s.started is None else round(s.started, 3),
+                           "executed_duration_s": None if s.executed_duration is None else round(s.executed_duration, 3),
+                           "status": s.status, "detail": s.detail} for s in self.steps]}
+
+
+def orders(plan: dict) -> list[PlanStep]:
+    """The plan's steps as the MP's PlanSteps."""
+    out = []
+    for i, step in enumerate(plan["steps"]):
+        path = step.get("path") or []
+        if step["skill"] == "Turn" and path:
+            path = [path[0], path[-1]]     # one straight wrist-roll move, as the planner timed it
+        axes = step["control"].get("axes") or []
+        grip = next((value for axis, mode, value in axes if axis == "x" and mode == "force"), 0.0)
+        compliant = [axis for axis, mode, _ in axes if mode == "force"] if step["skill"] == "Hold" else []
+        timeout = 2.0 * step["duration"] + 2.0
+        order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout)
+        out.append(PlanStep(order, step["arm"], float(step["start"]), float(step["duration"])))
+    return out
+
+
+def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel()) -> tuple[System, CellWorld]:
+    world = CellWorld.build(cell, plan["facelets"])
+    names = [arm.name for arm in cell.arms]
+    ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
+    edps = {i: f"edp_{n}" for i, n in enumerate(names)}
+    open_gap = 2 * world.grippers[0].fingers.open_half_gap
+    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan), ecps, [*ecps.values(), *edps.values()]), period=CYCLE)]
+    for i, arm in enumerate(cell.arms):
+        limits = arm.robot.limits
+        agents.append(Agent(ecps[i], Role.ECP, skill_ecp(ecps[i], edps[i], (limits.velocity * costs.speed).tolist(),
+                                                         (limits.acceleration * costs.acceleration).tolist(), open_gap),
+                            period=CYCLE))
+    agents += [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world), period=CYCLE) for i in range(len(names))]
+    return System(agents, cycle=CYCLE, worlds=[world]), world
+
+
+def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None) -> RunResult:
+    """Run the plan to its end (or its first failure, or the time limit: 1.5× the planned time plus
+    10 s unless given); `progress(sim_time, step_index)` is called about every simulated second."""
+    started = time.perf_counter()
+    system, world = build_system(plan, cell)
+    steps = orders(plan)
+    planned = max((s.start + s.duration for s in steps), default=0.0)
+    limit = 1.5 * planned + 10.0 if time_limit is None else time_limit
+    system.start()
+    mp = system.agents["mp"]
+
+    def finished(_) -> bool:
+        return mp.current is not None and mp.current.name in ("finished", "safe")
+
+    while system.now < limit and not finished(system):
+        system.run(1.0, until=finished)
+        if progress is not None:
+            progress(system.now, mp.ctx.memory.get("group", 0))
+    system.stop()
+    return _result(plan, steps, mp, world, finished(system), planned, system.now, time.perf_counter() - started)
+
+
+def _result(plan, steps, mp, world, finished, planned, sim_time, wall) -> RunResult:
+    results = mp.ctx.memory.get("results", {})
+    records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration,
+                               *(results[i] if i in results else (None, None, "not run", "")))
+                    for i, s in enumerate(steps))
+    reading = world.read_cube()
+    solved = reading.facelets == Cube.from_moves("").facelets and reading.aligned
+    if not finished:
+        status, reason = RunStatus.TIMED_OUT, f"the plan did not finish in {sim_time:.1f} s of simulated time"
+    elif mp.current.name == "safe":
+        status, reason = RunStatus.FAILED, mp.ctx.memory.get("why", "?")
+    elif solved:
+        status, reason = RunStatus.SOLVED, "every step done; the simulated cube reads solved"
+    else:
+        status, reason = RunStatus.UNSOLVED, ("every step done, but the simulated cube reads "
+                                              f"{reading.facelets}" + ("" if reading.aligned else
+                                                                       f" (layers {reading.misaligned_layers} out of line)"))
+    return RunResult(status, reason, records, plan["facelets"], reading.facelets, reading.aligned, planned,
+                     sim_time, wall)
+
+
+__all__ = ["RunResult", "RunStatus", "StepRecord", "build_system", "execute", "orders"]
