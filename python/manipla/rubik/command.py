@@ -1,4 +1,4 @@
-"""`manipla rubik plan|show|check|grasps`: plan a dual-arm solve, read it, re-check it."""
+"""`manipla rubik plan|show|check|run|grasps`: plan a dual-arm solve, read it, re-check it, execute it."""
 
 from __future__ import annotations
 
@@ -40,6 +40,17 @@ def add_parser(sub) -> None:
     c.add_argument("--resolution", type=float, default=0.02, metavar="RAD", help="largest joint step between samples")
     c.add_argument("--json", action="store_true", help="machine-readable report")
     c.set_defaults(func=cmd_check)
+
+    r = sub.add_parser("run", help="execute a plan in the simulated cell (MuJoCo) through the agents")
+    source = r.add_mutually_exclusive_group(required=True)
+    source.add_argument("--plan", metavar="FILE", help="a plan file written by 'manipla rubik plan -o'")
+    source.add_argument("--facelets", metavar="S", help="plan for this cube first (54 facelets)")
+    source.add_argument("--scramble", metavar="MOVES", help="plan for this scramble first")
+    source.add_argument("--random", metavar="SEED", type=int, help="plan for a random cube first")
+    r.add_argument("--cell", metavar="FILE", help="cell file (default: the plan's, else the shipped one)")
+    r.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
+    r.add_argument("--json", action="store_true", help="one JSON object: steps, final_facelets, solved")
+    r.set_defaults(func=cmd_run)
 
     g = sub.add_parser("grasps", help="draw the 48 grasp configurations (SVG)")
     g.add_argument("-o", "--output", metavar="FILE", required=True, help="SVG file")
@@ -175,6 +186,54 @@ def cmd_check(args: argparse.Namespace) -> int:
         for v in report.violations:
             print(f"  {v}")
     return 0 if report.ok else 1
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .cell import load_cell
+    from .execute.run import execute
+    from .planfile import plan_to_dict, read_plan
+
+    if args.plan is not None:
+        data = read_plan(args.plan)
+    else:
+        from manipla.cube import tables
+
+        from .planner import RubikOptions, plan_rubik
+
+        if not args.solver_time > 0:
+            raise ValueError(f"--solver-time must be > 0, got {args.solver_time}")
+        tables.load(progress=not args.json)
+        plan = plan_rubik(_cube(args), load_cell(args.cell), RubikOptions(solver_time=args.solver_time),
+                          progress=not args.json and sys.stderr.isatty())
+        data = plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
+    if data["status"] not in ("success", "solved_already"):
+        raise ValueError(f"plan: status {data['status']} ({data.get('reason') or 'no reason given'}): nothing to run")
+    cell = load_cell(args.cell or data.get("cell_file"))
+
+    def progress(now: float, group: int) -> None:
+        if not args.json and sys.stderr.isatty():
+            print(f"\r  simulated {now:5.1f} s of {data['duration']:.1f} s planned", end="", file=sys.stderr, flush=True)
+
+    result = execute(data, cell, progress=progress)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        if sys.stderr.isatty():
+            print(file=sys.stderr)
+        print(_run_text(result, [a.name for a in cell.arms]))
+    return 0 if result.solved else 1
+
+
+def _run_text(result, arms: list[str]) -> str:
+    lines = [f"{'step':>4}  {'skill':<9} {'arm':<6} {'planned':>8} {'executed':>8}  result"]
+    for s in result.steps:
+        executed = "-" if s.executed_duration is None else f"{s.executed_duration:7.2f}s"
+        lines.append(f"{s.index:>4}  {s.skill:<9} {arms[s.arm] if s.arm is not None else '-':<6} "
+                     f"{s.planned_duration:7.2f}s {executed:>8}  {s.status}: {s.detail}")
+    lines.append(f"{result.status.value}: {result.reason}")
+    lines.append(f"  executed {result.sim_time:.1f} s of simulated time for {result.planned_duration:.1f} s planned "
+                 f"({result.wall_time:.0f} s of wall time); final cube {result.final_facelets}")
+    return "\n".join(lines)
 
 
 def cmd_grasps(args: argparse.Namespace) -> int:
