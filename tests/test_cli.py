@@ -84,6 +84,8 @@ def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
 
     assert Cube.from_facelets(data["facelets"]).apply(rubik["summary"]["estimates"]["chosen"]["moves"]).is_solved
     assert (tmp_path / rubik["files"]["cell"]).stat().st_size > 10_000
+    run_ = data["run"]      # the one-move scramble executed in MuJoCo, its cube read from the simulation
+    assert run_["solved"] and run_["final_facelets"] == Cube.from_moves("").facelets
     chain = data["closed_chain"]
     assert chain["status"] == "success" and chain["dense_residual"] < 1e-9 and chain["dense_clearance"] >= 0
     assert (tmp_path / chain["picture"]).stat().st_size > 10_000

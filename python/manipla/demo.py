@@ -3,7 +3,10 @@
 The Rubik planner (manipla.rubik) turns a random cube into a checked skill
 plan for the shipped two-arm cell — solutions, grasps, regrasps, paths — and
 prints the summary and the start of the timeline; the plan, its timeline
-picture and snapshots of the cell go to demo-out/. The closed chain is the
+picture and snapshots of the cell go to demo-out/. Then a one-move
+scramble is planned and executed in the simulated cell (MuJoCo: a physical
+cube, fingers that hold by friction) through the agents, and the cube's
+final state is read from the simulation. The closed chain is the
 reference scenario beam_over_box (two 5-DOF arms carry a 1 m beam over a
 box), planned, checked independently, and drawn.
 """
@@ -28,14 +31,19 @@ def main(seed: int | None = None, as_json: bool = False) -> int:
     cube_tables.load(progress=not as_json)
     cube = Cube.random(seed)
     rubik = rubik_demo(cube, progress=not as_json and sys.stderr.isatty())
+    run = run_demo("U")
     chain = closed_chain_demo()
-    ok = rubik["status"] == "success" and chain.get("status") in ("success", "skipped")
+    ok = rubik["status"] == "success" and run["solved"] and chain.get("status") in ("success", "skipped")
     if as_json:
-        print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "closed_chain": chain}, indent=2))
+        print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "run": run,
+                          "closed_chain": chain}, indent=2))
         return 0 if ok else 1
     print(f"random cube (seed {seed}):  {cube.facelets}\n")
     print(text_net(cube))
     print(f"\ndual-arm solve (manipla.rubik, shipped cell): {rubik['text']}")
+    print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): {run['status']} — "
+          f"{run['reason']}; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s "
+          f"planned, {run['wall_time_s']:.0f} s of wall time")
     print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
     if chain["status"] == "skipped":
         print(f"  skipped: {chain['reason']}")
@@ -75,6 +83,21 @@ def rubik_demo(cube: Cube, progress: bool = False) -> dict:
         text += f"\n  pictures: {files['timeline']}, {files['cell']}"
     return {"status": plan.status, "summary": summary, "files": {k: str(v) for k, v in files.items()},
             "text": text}
+
+
+def run_demo(scramble: str) -> dict:
+    """Plan the scramble's solution and execute it in the simulated cell through the agents."""
+    from manipla.rubik.cell import load_cell
+    from manipla.rubik.execute.run import execute
+    from manipla.rubik.planfile import plan_to_dict
+    from manipla.rubik.planner import plan_rubik
+
+    cell = load_cell()
+    plan = plan_rubik(Cube.from_moves(scramble), cell)
+    result = execute(plan_to_dict(plan), cell).to_dict()
+    return {"scramble": scramble, **{k: result[k] for k in ("status", "reason", "solved", "final_facelets",
+                                                            "executed_duration_s", "planned_duration_s",
+                                                            "wall_time_s")}}
 
 
 def closed_chain_demo(out_dir: Path = OUT) -> dict:

@@ -1,5 +1,7 @@
 """Bad system files and run options: each refused with a message naming the field."""
 
+import re
+
 import pytest
 
 from manipla.agents import Role
@@ -33,11 +35,20 @@ GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}
     ("agents: [{name: '-x', role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', process: '../escape'}]\n", "agents[0].process must be letters"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', process: ''}]\n", "agents[0].process must be letters"),
+    ("agents: [" + GOOD_AGENT + "]\nagents: [" + GOOD_AGENT + "]\n", "the key 'agents' is given twice (line 2)"),
+    ("agents: [" + GOOD_AGENT + "]\nagent_count: 1\n", "unknown field(s) ['agent_count']"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', colour: red}]\n", "agents[0]: unknown field(s) ['colour']"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 1e300}]\n", "agents[0].period 1e+300 s is longer than 10.0 s"),
+    ("cycle: 1e-9\nagents: [" + GOOD_AGENT + "]\n", "'cycle' 1e-09 s is outside 1e-05..1.0 s"),
+    ("agents: &a [*a]\n", "not valid YAML (an alias refers to the list or mapping it is in)"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', args: &a {x: *a}}]\n", "an alias refers to the list or mapping"),
+    ("x: &x [1, 2]\nagents: [{name: a, role: ECP, kernel: 'm:f', args: {v: [" + ", ".join(["*x"] * 70) + "]}}]\n",
+     "more than 64 aliases"),
 ])
 def test_a_bad_system_file_is_refused_with_the_field_named(tmp_path, text, says):
     path = tmp_path / "system.yaml"
     path.write_text(text)
-    with pytest.raises(SystemFileError, match=says.replace("[", r"\[").replace("(", r"\(")):
+    with pytest.raises(SystemFileError, match=re.escape(says)):
         load_system(path)
 
 
@@ -79,3 +90,17 @@ def test_a_bad_duration_is_refused(capsys, tmp_path, duration):
     path.write_text("agents: [" + GOOD_AGENT + "]\n")
     assert main(["agents", "run", str(path), "--duration", duration, "--log-dir", str(tmp_path / "l")]) == 2
     assert "--duration must be a positive number of seconds" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kernel, args, says", [
+    ("subprocess:run", {}, "'subprocess:run' is not a kernel factory"),
+    ("..kernels:x", {}, "is not 'package.module:function'"),
+    ("manipla.agents.kernels:supervisor", {"watch": ["x"], "deadline": "soon"}, "args.deadline must be a finite number"),
+    ("manipla.agents.kernels:joint_mover", {"edp": "e", "goal": [0.0], "speed": float("nan")},
+     "args.speed must be a finite number"),
+])
+def test_only_registered_kernel_factories_with_sound_arguments_are_built(kernel, args, says):
+    from manipla.agents.launcher import build_agent
+
+    with pytest.raises(SystemFileError, match=re.escape(says)):
+        build_agent({"name": "a", "role": "MP", "kernel": kernel, "args": args})

@@ -20,6 +20,7 @@ import numpy as np
 from .agent import Kernel
 from .behaviour import Context, Quiet
 from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
+from .registry import kernel_factory
 
 
 @dataclass
@@ -52,6 +53,7 @@ class Safe:
         return None
 
 
+@kernel_factory
 def supervisor(watch: list[str], deadline: float = 0.1, task: str = "motion") -> Kernel:
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"peer lost: {peer}"
@@ -96,6 +98,7 @@ class HoldStill(Quiet):
     name: str = "hold"
 
 
+@kernel_factory
 def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
     return Kernel([Ramp(edp, goal, speed), HoldStill()],
                   subscriptions={f"{edp}/state": JointState, "ecp/command": Command})
@@ -153,6 +156,7 @@ def _push_order(pose: np.ndarray, task: ForceTask):
     return TaskFrameCommand(frame=pose, selection=selection, target_pose=pose, target_wrench=wrench)
 
 
+@kernel_factory
 def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
                period: float = 0.002, block: dict | None = None, world=None) -> Kernel:
     """An EDP driving the simulated arm named after it.
@@ -264,6 +268,7 @@ class Push:
         return "report_push"
 
 
+@kernel_factory
 def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
                    push_axis: int = 2, push_force: float | None = None, force_topic: str | None = None) -> Kernel:
     """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report.
@@ -336,6 +341,7 @@ def _reported(ctx: Context, ecp: str, task: str) -> bool:
     return isinstance(report, Report) and report.name == task and report.status == "done"
 
 
+@kernel_factory
 def coordinator(ecps: list[str], pusher: str | list[str], watch: list[str], deadline: float = 0.2,
                 start_on: str | None = None, me: str = "mp") -> Kernel:
     """MP: the arms reach together, then the pusher (or pushers) push; safe state if a peer is lost.

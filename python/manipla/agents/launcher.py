@@ -37,16 +37,67 @@ import yaml
 
 from .agent import Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
+from .registry import is_kernel_factory
 from .system import System
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
 
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
+TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us"}
+AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process"}
+CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
+PERIOD_MAX = 10.0                # s
+MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias bomb expands exponentially)
 
 
 class SystemFileError(ValueError):
     """A system file that cannot be used: the message names the agent and field."""
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """Safe YAML that refuses a key given twice in one mapping and more than MAX_ALIASES aliases."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self.aliases = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self.aliases += 1
+            if self.aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (an alias bomb?)")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.YAMLError(f"the key {key!r} is given twice (line {key_node.start_mark.line + 1})")
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+def _read_yaml(path: Path):
+    loader = _StrictLoader(path.read_text())
+    try:
+        data = loader.get_single_data()
+    finally:
+        loader.dispose()
+    _refuse_cycles(data, [])
+    return data
+
+
+def _refuse_cycles(value, inside: list) -> None:
+    """YAML lets an alias name the list or mapping it is in; nothing downstream could use that."""
+    if isinstance(value, (dict, list)):
+        if any(value is outer for outer in inside):
+            raise yaml.YAMLError("an alias refers to the list or mapping it is in")
+        inside.append(value)
+        for item in (value.values() if isinstance(value, dict) else value):
+            _refuse_cycles(item, inside)
+        inside.pop()
 
 
 def load_system(path: str | Path) -> dict:
@@ -54,12 +105,19 @@ def load_system(path: str | Path) -> dict:
     if not path.is_file():
         raise SystemFileError(f"system file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = _read_yaml(path) or {}
     except yaml.YAMLError as exc:
         raise SystemFileError(f"{path.name}: not valid YAML ({exc})") from None
+    except RecursionError:
+        raise SystemFileError(f"{path.name}: not valid YAML (an alias refers to itself)") from None
     if not isinstance(data, dict):
         raise SystemFileError(f"{path.name}: a system file is a mapping (agents, cycle, world, zenoh, ...)")
+    unknown = sorted(set(map(str, data)) - TOP_KEYS)
+    if unknown:
+        raise SystemFileError(f"{path.name}: unknown field(s) {unknown}; allowed: {sorted(TOP_KEYS)}")
     cycle = _positive_seconds(data.get("cycle", 0.001), f"{path.name}: 'cycle'")
+    if not CYCLE_RANGE[0] <= cycle <= CYCLE_RANGE[1]:
+        raise SystemFileError(f"{path.name}: 'cycle' {cycle} s is outside {CYCLE_RANGE[0]}..{CYCLE_RANGE[1]} s")
     agents = data.get("agents")
     if not isinstance(agents, list) or not agents:
         raise SystemFileError(f"{path.name}: 'agents' must be a non-empty list")
@@ -101,6 +159,9 @@ def _check_agent(spec, where: str, cycle: float) -> None:
     for key in ("name", "role", "kernel"):
         if key not in spec:
             raise SystemFileError(f"{where} has no {key!r}")
+    unknown = sorted(set(map(str, spec)) - AGENT_KEYS)
+    if unknown:
+        raise SystemFileError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(AGENT_KEYS)}")
     if not isinstance(spec["name"], str) or not NAME.fullmatch(spec["name"]):
         raise SystemFileError(f"{where}.name must be letters, digits, '_' or '-' (it names topics), "
                               f"got {spec['name']!r}")
@@ -115,6 +176,8 @@ def _check_agent(spec, where: str, cycle: float) -> None:
         raise SystemFileError(f"{where}.process must be letters, digits, '_' or '-' (it names a log file), "
                               f"got {spec['process']!r}")
     period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
+    if period > PERIOD_MAX:
+        raise SystemFileError(f"{where}.period {period} s is longer than {PERIOD_MAX} s")
     ratio = period / cycle
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
         raise SystemFileError(f"{where}.period {period} s is not a whole multiple of the cycle {cycle} s")
@@ -141,10 +204,15 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
     """The agent a spec describes. A factory that takes `world` is given the process's world, and
     one that takes `wall_clock` is told whether the loop runs on the wall clock (over Zenoh)."""
     module, _, function = spec["kernel"].partition(":")
+    if any(not part.isidentifier() for part in module.split(".")) or not function.isidentifier():
+        raise SystemFileError(f"agent {spec['name']}: kernel {spec['kernel']!r} is not 'package.module:function'")
     try:
         factory = getattr(importlib.import_module(module), function)
     except (ImportError, AttributeError) as exc:
         raise SystemFileError(f"agent {spec['name']}: kernel {spec['kernel']!r} not found ({exc})") from None
+    if not is_kernel_factory(factory):
+        raise SystemFileError(f"agent {spec['name']}: {spec['kernel']!r} is not a kernel factory (a function "
+                              "declared with manipla.agents.registry.kernel_factory)")
     args = dict(spec.get("args", {}))
     signature = inspect.signature(factory)
     if world is not None and "world" in signature.parameters:
@@ -155,10 +223,26 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
         signature.bind(**args)
     except TypeError as exc:
         raise SystemFileError(f"agent {spec['name']}: bad arguments for {spec['kernel']}: {exc}") from None
-    kernel = factory(**args)
+    _check_numbers(spec, signature, args)
+    try:
+        kernel = factory(**args)
+    except (TypeError, ValueError) as exc:
+        raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} refused its arguments: {exc}") from None
     if not isinstance(kernel, Kernel):
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
     return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period", 0.001)))
+
+
+def _check_numbers(spec: dict, signature: inspect.Signature, args: dict) -> None:
+    """Arguments the factory declares as numbers must be finite numbers (a YAML `deadline: soon`
+    would otherwise fail deep inside a running agent)."""
+    for name, value in args.items():
+        parameter = signature.parameters.get(name)
+        annotation = str(parameter.annotation) if parameter is not None else ""
+        if annotation in ("float", "int", "<class 'float'>", "<class 'int'>"):
+            number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            if not number:
+                raise SystemFileError(f"agent {spec['name']}: args.{name} must be a finite number, got {value!r}")
 
 
 def build_system(data: dict, log_path: Path | None = None) -> System:

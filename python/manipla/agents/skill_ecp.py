@@ -33,6 +33,7 @@ from ..skills.trajectory import JointPath
 from .agent import Kernel
 from .behaviour import Context, Quiet
 from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointTarget, Report, SkillOrder
+from .registry import kernel_factory
 
 MOVES = {"Reach", "Transfer", "Turn"}
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
@@ -222,6 +223,7 @@ class Hold(SkillBehaviour):
         return self.finish(ctx, "done", f"holding, compliant along {axes}")
 
 
+@kernel_factory
 def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float) -> Kernel:
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))

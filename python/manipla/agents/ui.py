@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from .agent import Kernel
 from .behaviour import DONE, Context, Quiet
 from .messages import Command, Heartbeat, Report
+from .registry import kernel_factory
 
 
 def _line(envelope, body) -> str | None:
@@ -105,6 +106,7 @@ class Stopping(Every):
         return DONE if _outcome(ctx, self.mp) else None
 
 
+@kernel_factory
 def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1) -> Kernel:
     """Start the MP's task, show progress, stop it after stop_after s (if given) or on request."""
     return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat)],

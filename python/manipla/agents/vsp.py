@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from .agent import Kernel
 from .behaviour import DONE, Context, Quiet
 from .messages import Image, Report, Wrench
+from .registry import kernel_factory
 
 
 def _needs(world, me: str, what: str):
@@ -41,6 +42,7 @@ class SenseWrench(Quiet):
         return [(self.topic, Wrench(wrench[:3].tolist(), wrench[3:].tolist()))]
 
 
+@kernel_factory
 def force_vsp(me: str, arm: str, world=None) -> Kernel:
     """The F/T sensor at `arm`'s wrist, published on `<me>/wrench`."""
     world = _needs(world, me, "a wrist force sensor")
@@ -87,6 +89,7 @@ class Unavailable(Quiet):
         return DONE
 
 
+@kernel_factory
 def camera_vsp(me: str, world=None, width: int = 160, height: int = 120, camera: str = "overview",
                wall_clock: bool = False) -> Kernel:
     """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`; drawn on a

@@ -19,6 +19,7 @@ from ...agents.agent import Kernel
 from ...agents.behaviour import Context
 from ...agents.messages import ComplianceOrder, EffectorState, GripOrder, JointTarget
 from ...sim import AXES, FORCE, POSITION, HybridGains, TaskFrameCommand
+from ...agents.registry import kernel_factory
 
 # The compliant hold: the law's position axes at 30 rad/s, but the turning axis (rz) stiffer, since
 # it takes the turning torque through the arm's light wrist.
@@ -78,6 +79,7 @@ class Drive:
         return None
 
 
+@kernel_factory
 def cell_edp(name: str, arm: int, world) -> Kernel:
     """The EDP of arm `arm` (0 or 1) of a CellWorld."""
     return Kernel([Drive(name, world.drivers[arm], world.grippers[arm], world.scene.data)],
