@@ -76,7 +76,8 @@ def test_help_everywhere(argv):
 
 def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the demo draws its picture into ./demo-out
-    code, out, _ = run(capsys, "demo", "--seed", "1", "--json")
+    # execution is tested on its own (tests/rubik/execute); here the demo plans only
+    code, out, _ = run(capsys, "demo", "--seed", "1", "--json", "--no-execute")
     data = json.loads(out)
     rubik = data["rubik"]
     assert code == 0 and rubik["status"] == "success"
@@ -84,8 +85,7 @@ def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
 
     assert Cube.from_facelets(data["facelets"]).apply(rubik["summary"]["estimates"]["chosen"]["moves"]).is_solved
     assert (tmp_path / rubik["files"]["cell"]).stat().st_size > 10_000
-    run_ = data["run"]      # the one-move scramble executed in MuJoCo, its cube read from the simulation
-    assert run_["solved"] and run_["final_facelets"] == Cube.from_moves("").facelets
+    assert data["run"] == {"status": "skipped", "solved": None}
     chain = data["closed_chain"]
     assert chain["status"] == "success" and chain["dense_residual"] < 1e-9 and chain["dense_clearance"] >= 0
     assert (tmp_path / chain["picture"]).stat().st_size > 10_000

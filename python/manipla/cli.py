@@ -114,7 +114,7 @@ def cmd_tables(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from manipla.demo import main as demo_main
 
-    return demo_main(seed=args.seed, as_json=args.json)
+    return demo_main(seed=args.seed, as_json=args.json, execute=not args.no_execute)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -124,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run the main demonstration")
     demo.add_argument("--seed", type=int, default=None, help="seed of the random cube (default: from the clock)")
     demo.add_argument("--json", action="store_true", help="machine-readable output")
+    demo.add_argument("--no-execute", action="store_true",
+                      help="plan only: skip executing a scramble in the simulated cell (about a minute)")
     demo.set_defaults(func=cmd_demo)
 
     cube = sub.add_parser("cube", help="Rubik's cube model and solvers")

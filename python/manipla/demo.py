@@ -26,14 +26,14 @@ from manipla.cube.net import text_net
 OUT = Path("demo-out")
 
 
-def main(seed: int | None = None, as_json: bool = False) -> int:
+def main(seed: int | None = None, as_json: bool = False, execute: bool = True) -> int:
     seed = time.time_ns() % 2**32 if seed is None else seed
     cube_tables.load(progress=not as_json)
     cube = Cube.random(seed)
     rubik = rubik_demo(cube, progress=not as_json and sys.stderr.isatty())
-    run = run_demo("U")
+    run = run_demo("U") if execute else {"status": "skipped", "solved": None}
     chain = closed_chain_demo()
-    ok = rubik["status"] == "success" and run["solved"] and chain.get("status") in ("success", "skipped")
+    ok = rubik["status"] == "success" and run["solved"] is not False and chain.get("status") in ("success", "skipped")
     if as_json:
         print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "run": run,
                           "closed_chain": chain}, indent=2))
@@ -41,9 +41,10 @@ def main(seed: int | None = None, as_json: bool = False) -> int:
     print(f"random cube (seed {seed}):  {cube.facelets}\n")
     print(text_net(cube))
     print(f"\ndual-arm solve (manipla.rubik, shipped cell): {rubik['text']}")
-    print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): {run['status']} — "
-          f"{run['reason']}; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s "
-          f"planned, {run['wall_time_s']:.0f} s of wall time")
+    if execute:
+        print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): {run['status']} — "
+              f"{run['reason']}; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s "
+              f"planned, {run['wall_time_s']:.0f} s of wall time")
     print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
     if chain["status"] == "skipped":
         print(f"  skipped: {chain['reason']}")
