@@ -61,3 +61,13 @@ def test_the_state_snapshot_in_process():
     assert edp["sent_seq"] == system.agents["edp2"]._seq > 100
     assert edp["received_seq"]["ecp2 edp2/target"] > 0
     assert snapshot["mp"]["behaviour"] == "reach"
+
+
+def test_a_run_whose_task_did_not_finish_fails_and_says_so(capsys, tmp_path, monkeypatch):
+    from manipla.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["agents", "demo", "--duration", "1", "--log-dir", str(tmp_path / "short")]) == 1   # reach only
+    assert "the task did not finish: the UI never saw the MP report it done" in capsys.readouterr().out
+    assert main(["agents", "demo", "--log-dir", str(tmp_path / "whole")]) == 0     # ends with the task
+    assert "mp reports task done" in capsys.readouterr().out

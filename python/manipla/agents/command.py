@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -19,7 +20,7 @@ def add_parser(sub) -> None:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
-    _run_options(p, duration=3.0)
+    _run_options(p, duration=30.0)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("status", help="query every agent of a running Zenoh system for its state")
@@ -46,7 +47,8 @@ def _run_options(p, duration: float) -> None:
     p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
                    help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)")
     p.add_argument("--duration", type=float, default=duration,
-                   help="seconds to run (simulated in-process, wall clock on Zenoh)")
+                   help="seconds to run at most (simulated in-process, wall clock on Zenoh); a system with a UI "
+                        "ends when its task does, and a task not done by then fails the run")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.add_argument("--realtime", action="store_true",
@@ -126,6 +128,27 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 1
 
 
+TASK_DONE = re.compile(r"\breports task done\b")
+
+
+def _unfinished_task(data: dict, log_dir: Path, transport: str) -> str | None:
+    """For a system with a UI: why its task did not end done (the UI notes the MP's final report),
+    or None when it did. A system without a UI has no task to finish."""
+    from .runlog import read as read_log
+
+    uis = [s["name"] for s in data["agents"] if s["role"] == "UI"]
+    if not uis:
+        return None
+    logs = [log_dir / "run.jsonl"] if transport == "inprocess" else \
+        [log_dir / f"{s.get('process', s['name'])}.jsonl" for s in data["agents"] if s["role"] == "UI"]
+    notes = [e["text"] for path in logs if path.exists() for e in read_log(path).entries
+             if e["kind"] == "note" and e.get("agent") in uis]
+    if any(TASK_DONE.search(text) for text in notes):
+        return None
+    last = notes[-1].strip() if notes else "nothing"
+    return f"the task did not finish: the UI never saw the MP report it done (its last line: {last})"
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The run command on the shipped dual-arm system, with its timeline."""
     if not DEMO.is_file():
@@ -182,6 +205,9 @@ def cmd_run(args: argparse.Namespace) -> int:
                 problems.append(f"process {name} exited with code {code}")
         summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "problems": problems,
                    "listening": listening, "log": str(log_dir)}
+    unfinished = _unfinished_task(data, log_dir, args.transport)
+    if unfinished:
+        summary.setdefault("problems", []).append(unfinished)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
