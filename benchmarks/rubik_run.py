@@ -1,0 +1,64 @@
+"""Rubik plans executed in the simulated cell: how many cubes end solved, and at what cost.
+
+    python benchmarks/rubik_run.py [--cubes 20] [--first-seed 1] [--scramble "U R"]
+
+For each seeded random cube (or the scrambles given): plan with the shipped
+cell, execute the plan in MuJoCo through the agents (manipla.rubik.execute),
+and read the final cube from the simulated cubies. Prints a row per cube —
+solved or what went wrong, executed against planned time, the steps that
+did not end done, wall time per simulated second — and the totals. The
+issue's targets: at least 19 of 20 solved, executed time within 10 % of
+planned, at least real time on one core (wall per simulated second ≤ 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from manipla.cube import Cube
+from manipla.cube import tables
+from manipla.rubik.cell import load_cell
+from manipla.rubik.execute.run import execute
+from manipla.rubik.planfile import plan_to_dict
+from manipla.rubik.planner import plan_rubik
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cubes", type=int, default=20)
+    parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--scramble", action="append", help="a scramble instead of random cubes (repeatable)")
+    args = parser.parse_args()
+    sys.stdout.reconfigure(line_buffering=True)
+    tables.load(progress=False)
+    cell = load_cell()
+    cubes = ([(s, Cube.from_moves(s)) for s in args.scramble] if args.scramble else
+             [(f"seed {k}", Cube.random(k)) for k in range(args.first_seed, args.first_seed + args.cubes)])
+    rows = []
+    print(f"{'cube':<12} {'moves':>5} {'result':<10} {'executed/planned':>17} {'wall/sim':>8}  not done")
+    for name, cube in cubes:
+        plan = plan_rubik(cube, cell)
+        if not plan.ok:
+            print(f"{name:<12} {'-':>5} {'no plan':<10} {plan.reason}")
+            continue
+        data = plan_to_dict(plan)
+        result = execute(data, cell)
+        moves = data["estimates"]["chosen"]["length"] if data["estimates"]["chosen"] else 0
+        bad = [f"{s.index} {s.skill} {s.status}" for s in result.steps if s.status != "done"]
+        ratio = result.wall_time / max(result.sim_time, 1e-9)
+        rows.append((result.solved, result.sim_time / max(result.planned_duration, 1e-9), ratio))
+        print(f"{name:<12} {moves:>5} {result.status.value:<10} {result.sim_time:7.1f}/{result.planned_duration:5.1f} s "
+              f"{ratio:8.2f}  {', '.join(bad[:2]) or '-'}")
+    if rows:
+        solved = sum(r[0] for r in rows)
+        times = np.array([r[1] for r in rows])
+        walls = np.array([r[2] for r in rows])
+        print(f"solved {solved} of {len(rows)}; executed/planned time median {np.median(times):.3f} "
+              f"(max {times.max():.3f}); wall per simulated second median {np.median(walls):.2f}")
+
+
+if __name__ == "__main__":
+    main()
