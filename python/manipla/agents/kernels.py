@@ -126,7 +126,7 @@ class Servo:
         got = ctx.inputs.get(f"{self.name_}/target")
         if got is not None and got[0].seq != ctx.memory["order_seq"]:
             ctx.memory["order_seq"] = got[0].seq
-            self.driver.move_joints(got[1].q)
+            self._obey(ctx, got[0].sender, lambda: self.driver.move_joints(got[1].q))
         command = ctx.latest("ecp/command")
         if isinstance(command, Command) and command.name == "hold" and not ctx.memory.get("holding"):
             ctx.memory["holding"] = True
@@ -134,11 +134,23 @@ class Servo:
         task = ctx.inputs.get(f"{self.name_}/force_task")
         if task is not None and task[0].seq != ctx.memory.get("task_seq"):
             ctx.memory["task_seq"] = task[0].seq
-            self.driver.task(_push_order(self.driver.state().tool_pose, task[1]))
+            self._obey(ctx, task[0].sender, lambda: self.driver.task(_push_order(self.driver.state().tool_pose, task[1])))
         if self.steps_world:
             self.driver.scene.step(self.period)
         q, qd = self.driver.joints()
         return [(f"{self.name_}/state", JointState(q.tolist(), qd.tolist()))]
+
+    def _obey(self, ctx: Context, sender: str, order) -> None:
+        """Carry out an order, or refuse it: a non-finite, wrong-shape or out-of-range order is
+        logged (at most once a second, with how many since) and the arm keeps its last good order
+        — bad data must not take the EDP out of service."""
+        try:
+            order()
+        except ValueError as exc:
+            refused = ctx.memory["refused"] = ctx.memory.get("refused", 0) + 1
+            if ctx.now - ctx.memory.get("refusal_noted", -float("inf")) >= 1.0:
+                ctx.memory["refusal_noted"] = ctx.now
+                ctx.note(f"{self.name_}: order from {sender} refused ({refused} so far): {exc}")
 
     def terminal(self, ctx: Context):
         return None
