@@ -11,11 +11,15 @@ queued, so the camera's rate falls to what the machine can draw and the
 loop keeps its period.
 
 The GL context belongs to the thread that made it, so the worker makes the
-renderer itself and is the only thread that touches it.
+renderer itself and is the only thread that touches it — and frees it: a
+renderer left to the interpreter's exit is destroyed from another thread
+and crashes the process (a process of the Zenoh demo died of SIGSEGV at
+every exit), so `close` is also registered to run at exit.
 """
 
 from __future__ import annotations
 
+import atexit
 import threading
 
 import mujoco
@@ -41,6 +45,7 @@ class RenderThread:
         self._thread = threading.Thread(target=self._work, args=(width, height), name=f"render-{camera}",
                                         daemon=True)
         self._thread.start()
+        atexit.register(self.close)
         self._ready.wait()
         if self._failure is not None:
             raise self._failure
@@ -62,10 +67,12 @@ class RenderThread:
         return frame
 
     def close(self) -> None:
+        """Stop the worker, which frees its renderer in its own thread; safe to call twice."""
         with self._lock:
             self._closed = True
         self._wake.set()
-        self._thread.join(timeout=5)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5)
 
     def _work(self, width: int, height: int) -> None:
         try:
