@@ -10,11 +10,10 @@ from manipla.sim.gripper import Fingers, Gripper, add_fingers, grip
 FINGERS = Fingers()
 CENTRE = np.array([0.0, 0.0, 1.0])
 EDGE = 0.057
-# How far a cube hung from a two-layer grip may move in 2 s. Not zero: the cube's cubies give a
-# little under the squeeze (ball-jointed, with play), and MuJoCo's friction is soft. Measured 4.4 mm
-# (upwards: the squeezed edges tilt and ratchet) with the shipped contact parameters; a grip that
-# failed would drop the cube by centimetres.
-HANG_CREEP = 6e-3
+# How far a cube hung from a two-layer grip may move in 2 s. Not zero: the cubies give a little
+# under the squeeze (ball-jointed, with play), and MuJoCo's friction is soft. Measured 0.05 mm with the
+# shipped pad contact (a soft pad let it climb 4.4 mm); a grip that failed would drop it by centimetres.
+HANG_CREEP = 0.5e-3
 
 
 def hand_over_cube(depth: int = 2, cube: bool = True):
@@ -44,8 +43,12 @@ def run(model, data, cube, seconds: float) -> None:
 
 def test_a_grip_closes_to_the_cube_and_holds_it_hanging():
     model, data, cube, gripper = hand_over_cube(depth=2)
+    gravity = model.opt.gravity.copy()
+    model.opt.gravity[:] = 0                 # the cube floats in the open hand while the fingers close
     gripper.close(data, 20.0)
-    run(model, data, cube, 0.4)
+    run(model, data, cube, 0.5)
+    model.opt.gravity[:] = gravity
+    run(model, data, cube, 0.1)
     held = gripper.read(data)
     assert abs(held.gap - EDGE) < 1.5e-3 and not held.closed_on_nothing   # fingers on the cube's sides
     assert held.force == pytest.approx(20.0)
@@ -60,7 +63,7 @@ def test_a_grip_closes_to_the_cube_and_holds_it_hanging():
 def test_closing_on_nothing_is_sensed():
     model, data, _, gripper = hand_over_cube(cube=False)
     gripper.close(data, 20.0)
-    run(model, data, None, 0.5)
+    run(model, data, None, 1.0)              # the full stroke at the fingers' speed (27 mm/s at 20 N)
     state = gripper.read(data)
     # the end stops give a little (1e5 N/m: 0.2 mm a finger under 20 N), hence 1 mm
     assert state.closed_on_nothing and state.gap == pytest.approx(2 * (FINGERS.open_half_gap - FINGERS.stroke), abs=1e-3)

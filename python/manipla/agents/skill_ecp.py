@@ -14,9 +14,11 @@ does, and how it knows it is done (it senses; no step just waits a time):
   fingers have stopped (the gap still for `still_time`) on something;
   failed if they close on nothing.
 * **release**: opens; done when the gap is back to the open gap.
-* **hold**: yields along the order's compliant axes (the rest held) and is
-  done at once: the compliance lasts until the arm's next order, which
-  (whatever it is) first returns the arm to holding its joints.
+* **hold**: yields along the order's compliant axes (the rest held) for as
+  long as the partner's skill runs: it ends when the MP says the steps it
+  runs beside are over (Command "end_hold" on `<me>/command`), and the arm
+  is then stiff again where it stands (a compliant arm left to itself
+  would drift).
 
 Every behaviour fails on the order's timeout, and a "hold" Command on
 `ecp/command` (the MP's safe state) ends it as interrupted: an interrupted
@@ -36,6 +38,7 @@ from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointT
 from .registry import kernel_factory
 
 MOVES = {"Reach", "Transfer", "Turn"}
+OPEN_FORCE = 20.0      # N per finger when releasing
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
 
 
@@ -71,14 +74,19 @@ class AwaitOrder(Quiet):
 
 @dataclass
 class Tell(Quiet):
+    """Reports the step; after a Hold, however it ended, the arm is made stiff again."""
+
     me: str
+    edp: str
     name: str = "tell"
 
     def step(self, ctx: Context):
         report = ctx.memory["report"]
         if report.status == "done":
             ctx.memory["done_steps"].add(ctx.memory["step"])
-        return [(f"report/{self.me}", report)]
+        order = ctx.memory.get("order")
+        stiffen = [(f"{self.edp}/compliance", ComplianceOrder([]))] if order and order.skill == "Hold" else []
+        return stiffen + [(f"report/{self.me}", report)]
 
     def terminal(self, ctx: Context):
         return "idle"
@@ -197,7 +205,7 @@ class Release(SkillBehaviour):
         if ctx.memory["sent"]:
             return []
         ctx.memory["sent"] = True
-        return [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-5.0))]
+        return [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-OPEN_FORCE))]
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -215,12 +223,25 @@ class Hold(SkillBehaviour):
     edp: str
     name: str = "hold"
 
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["sent"] = False
+
     def step(self, ctx: Context):
+        if ctx.memory["sent"]:
+            return []
+        ctx.memory["sent"] = True
         return [(f"{self.edp}/compliance", ComplianceOrder(list(ctx.memory["order"].compliant)))]
 
     def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        command = ctx.inputs.get(f"{self.me}/command")
+        if command is None or command[1].name != "end_hold" or command[0].stamp < ctx.memory["started"]:
+            return None
         axes = " ".join(ctx.memory["order"].compliant) or "none"
-        return self.finish(ctx, "done", f"holding, compliant along {axes}")
+        return self.finish(ctx, "done", f"held, compliant along {axes}, for "
+                                        f"{ctx.now - ctx.memory['started']:.2f} s; stiff again")
 
 
 @kernel_factory
@@ -228,6 +249,6 @@ def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
     behaviours = [AwaitOrder(me), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
-                  Tell(me)]
+                  Tell(me, edp)]
     return Kernel(behaviours, subscriptions={f"{me}/skill": SkillOrder, f"{edp}/state": EffectorState,
-                                             "ecp/command": Command})
+                                             "ecp/command": Command, f"{me}/command": Command})

@@ -9,6 +9,10 @@ not yet listening), waits until each has reported, and then goes on: a
 step never starts before the steps before it have finished, whatever the
 plan's clock says. A step with no arm (Localize) is the MP's own.
 
+A Hold runs beside the steps of its group (the partner's Turn): when they
+have all reported done, the MP tells the holding arm's ECP the hold is
+over ("end_hold"), and the Hold reports in its turn.
+
 A report other than done ends the task: the MP tells every ECP to hold
 (the safe state), reports the task failed with the step and the reason,
 and keeps the record of every step. A lost peer does the same.
@@ -90,7 +94,19 @@ class Sequence:
                 memory["sent"].setdefault(("first", i), ctx.now)
                 memory["sent"][i] = ctx.now
                 out.append((f"{self.ecps[step.arm]}/skill", step.order))
-        return out
+        return out + self._end_holds(ctx)
+
+    def _end_holds(self, ctx: Context) -> list:
+        """A Hold lasts while the steps beside it run: once they are all done, tell its arm."""
+        memory = ctx.memory
+        group = memory["groups"][memory["group"]]
+        holds = [i for i in group if self.steps[i].order.skill == "Hold" and i not in memory["results"]]
+        if not holds or any(i not in memory["results"] for i in group if i not in holds):
+            return []
+        if ctx.now - memory["sent"].get(("end", group[0]), -float("inf")) < self.repeat:
+            return []
+        memory["sent"][("end", group[0])] = ctx.now
+        return [(f"{self.ecps[self.steps[i].arm]}/command", Command("end_hold")) for i in holds]
 
     def terminal(self, ctx: Context):
         memory = ctx.memory

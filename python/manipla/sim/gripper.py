@@ -14,14 +14,17 @@ origin along +z for `finger_length`; open, a finger's inner face is
 `open_half_gap` from the tool axis.
 
 Grip contact: MuJoCo's friction is soft — under a steady load a grasped
-object creeps at a speed set by the contact's damping, and with the
-default damping a 90 g cube hung from one layer slid out of a 20 N grip in
-two seconds. So a finger touches what it grips through explicit contact
-pairs (`grip`) with a damping of their own, PAD_SOLREF, which brings that
-creep under a millimetre per second while the rest of the scene keeps its
-contact model. (Elliptic friction cones with a high impratio, MuJoCo's
-usual cure, also stop the creep, but made every contact in the cube stick
-and the layers jam.)
+object creeps at a speed set by the contact's damping and impedance. With
+the default contact a 90 g cube hung from one layer slid out of a 20 N grip
+in two seconds; with a damped but soft pad it climbed into the hand by
+4 mm in two seconds, gravity or not (a discretisation effect: it goes at a
+quarter of the time step). So a finger touches what it grips through
+explicit contact pairs (`grip`) of their own: heavily damped (PAD_SOLREF)
+and hard (PAD_SOLIMP, impedance 0.99–0.999), which holds a hanging cube to
+0.05 mm in two seconds while the rest of the scene keeps its contact model.
+(Elliptic friction cones with a high impratio, MuJoCo's usual cure, also
+stop the creep, but made every contact in the cube stick and the layers
+jam.)
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np
 
 SIDES = (1, -1)
 PAD_SOLREF = (-2e4, -2000.0)     # N/m, N·s/m: a stiff, heavily damped pad (see above)
+PAD_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)   # a hard pad (see above)
 STOP_SOLREF = (-1e5, -1000.0)    # N/m, N·s/m: the fingers' end stops (the default, mass-scaled, let a
                                  # 20 N grip overrun them by 7 mm)
 # Collision bits: fingers collide with ordinary geoms (bit 1) and each other (bit 2); what they grip
@@ -52,10 +56,12 @@ class Fingers:
     max_force: float = 40.0            # per finger
     friction: float = 1.0              # rubber pad on plastic
     mass: float = 0.05                 # per finger
+    damping: float = 750.0             # N·s/m per finger: what sets its speed, 27 mm/s at 20 N (electric
+                                       # parallel grippers close at 20–150 mm/s)
 
     def __post_init__(self):
         for name in ("jaw_width", "finger_length", "finger_radius", "open_half_gap", "stroke", "max_force",
-                     "friction", "mass"):
+                     "friction", "mass", "damping"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < np.inf):
                 raise ValueError(f"fingers.{name}: must be a positive number, got {value!r}")
@@ -73,7 +79,7 @@ def add_fingers(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str, tool_pos
         name = f"{prefix}finger{'+' if side > 0 else '-'}"
         finger = tool.add_body(name=name, pos=[side * (fingers.open_half_gap + fingers.finger_radius), 0, 0])
         finger.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[-side, 0, 0],
-                         range=[0, fingers.stroke], damping=20.0, armature=0.01, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                         range=[0, fingers.stroke], damping=fingers.damping, armature=0.01, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
                          solref_limit=list(STOP_SOLREF))
         finger.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
                         size=[fingers.finger_radius, fingers.jaw_width / 2, fingers.finger_length / 2],
@@ -86,6 +92,11 @@ def add_fingers(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str, tool_pos
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=name)
         spec.add_sensor(name=f"{name}/force", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
                         objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=name)
+    # The two fingers are geared together (rack and pinion, as on most parallel grippers): they close
+    # symmetrically about the tool axis, so a grip centres what it holds.
+    spec.add_equality(name=f"{prefix}fingers/coupling", type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=f"{prefix}finger+",
+                      name2=f"{prefix}finger-", data=[0, 1] + [0] * 10,
+                      solref=list(STOP_SOLREF))
 
 
 def grip(spec: mujoco.MjSpec, prefix: str, geoms: list[str], fingers: Fingers = Fingers()) -> None:
@@ -94,7 +105,7 @@ def grip(spec: mujoco.MjSpec, prefix: str, geoms: list[str], fingers: Fingers = 
     for side in SIDES:
         finger = f"{prefix}finger{'+' if side > 0 else '-'}"
         for geom in geoms:
-            spec.add_pair(geomname1=finger, geomname2=geom, condim=4, solref=list(PAD_SOLREF),
+            spec.add_pair(geomname1=finger, geomname2=geom, condim=4, solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP),
                           friction=[fingers.friction, fingers.friction, 0.005, 0.0001, 0.0001])
 
 
