@@ -123,11 +123,13 @@ class Command(Message):
 
 
 class Report(Message):
-    """Anyone → MP/UI: a task finished, failed or was interrupted."""
+    """Anyone → MP/UI: a task finished, failed or was interrupted; `values` carries what it
+    measured (named with their units, e.g. "peak_force_N")."""
 
     name: str
     status: str
     detail: str = ""
+    values: dict[str, float] = {}
 
 
 class ForceTask(Message):
@@ -168,11 +170,14 @@ class ComplianceOrder(Message):
 
 
 class EffectorState(Message):
-    """EDP → ECP: joints (rad, rad/s) and the gripper: the gap between the fingers (m), their
-    closing force (N), and whether they closed on nothing."""
+    """EDP → ECP: joints (rad, rad/s), the wrist wrench ([F; τ], N and N·m, tool frame; see
+    sim.sensors) and the gripper: the gap between the fingers (m), their closing force (N),
+    whether they closed on nothing, and the jaws' tactile slip since the grip took hold (m)."""
 
     q: list[float]
     qd: list[float]
     gap: float
     grip_force: float
     closed_on_nothing: bool
+    slip: float = 0.0
+    wrench: list[float] = []

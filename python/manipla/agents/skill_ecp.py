@@ -20,6 +20,13 @@ does, and how it knows it is done (it senses; no step just waits a time):
   is then stiff again where it stands (a compliant arm left to itself
   would drift).
 
+While the arm holds something (from a Grasp done to its Release), every
+period checks the grip, in a step or between steps: the jaws' tactile slip
+over SLIP_LIMIT, or the fingers closing LOST_GAP past the gap they grasped
+at, fails the step (or, between steps, sends a "monitor" report) naming the
+grasp. Each report carries the step's peak wrist force and torque and
+tactile slip.
+
 Every behaviour fails on the order's timeout, and a "hold" Command on
 `ecp/command` (the MP's safe state) ends it as interrupted: an interrupted
 skill never reports done.
@@ -39,6 +46,8 @@ from .registry import kernel_factory
 
 MOVES = {"Reach", "Transfer", "Turn"}
 OPEN_FORCE = 20.0      # N per finger when releasing
+SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
+LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
 
 
@@ -52,12 +61,18 @@ class ArmLimits:
 @dataclass
 class AwaitOrder(Quiet):
     me: str
+    edp: str
     name: str = "idle"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory.setdefault("done_steps", set())
 
     def terminal(self, ctx: Context):
+        fault = grip_fault(ctx.memory, ctx.latest(f"{self.edp}/state"))
+        if fault is not None:                      # between steps, the grasp is still watched
+            ctx.memory.pop("held")
+            ctx.memory["report"] = Report("monitor", "failed", fault)
+            return "tell"
         got = ctx.inputs.get(f"{self.me}/skill")
         if got is None:
             return None
@@ -68,7 +83,7 @@ class AwaitOrder(Quiet):
             ctx.memory["step"], ctx.memory["report"] = order.step, Report(
                 f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}")
             return "tell"
-        ctx.memory.update(step=order.step, order=order, started=ctx.now)
+        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={})
         return BEHAVIOUR[order.skill]
 
 
@@ -92,8 +107,33 @@ class Tell(Quiet):
         return "idle"
 
 
+def grip_fault(memory: dict, state: EffectorState | None) -> str | None:
+    """Why the grasp this arm holds is failing (the jaws' tactile slip, or the fingers closing
+    on less than they grasped), or None: checked every period while the arm holds something."""
+    held = memory.get("held")
+    if held is None or state is None:
+        return None
+    if state.slip > SLIP_LIMIT:
+        return (f"the grasp of step {held['step']} slipped {state.slip * 1e3:.1f} mm along the jaws "
+                f"(limit {SLIP_LIMIT * 1e3:.0f} mm)")
+    if state.closed_on_nothing or state.gap < held["gap"] - LOST_GAP:
+        return (f"the cube left the grasp of step {held['step']}: gap {state.gap * 1e3:.1f} mm, "
+                f"{held['gap'] * 1e3:.1f} mm when grasped")
+    return None
+
+
+def _track_peaks(memory: dict, state: EffectorState | None) -> None:
+    if state is None or len(state.wrench) != 6:
+        return
+    peaks = memory.setdefault("peaks", {})
+    for key, value in (("peak_force_N", np.linalg.norm(state.wrench[:3])),
+                       ("peak_torque_Nm", np.linalg.norm(state.wrench[3:])), ("peak_slip_mm", state.slip * 1e3)):
+        peaks[key] = max(peaks.get(key, 0.0), float(value))
+
+
 class SkillBehaviour(Quiet):
-    """What every skill behaviour shares: the EDP's state, the timeout, the safe-state interrupt."""
+    """What every skill behaviour shares: the EDP's state, the timeout, the safe-state interrupt,
+    the grip monitor, and the peaks a step reports."""
 
     me: str
     edp: str
@@ -102,16 +142,22 @@ class SkillBehaviour(Quiet):
         return ctx.latest(f"{self.edp}/state")
 
     def finish(self, ctx: Context, status: str, detail: str) -> str:
-        ctx.memory["report"] = Report(f"step {ctx.memory['step']}", status, detail)
+        values = {k: round(v, 4) for k, v in ctx.memory.get("peaks", {}).items()}
+        ctx.memory["report"] = Report(f"step {ctx.memory['step']}", status, detail, values)
         return "tell"
 
     def interrupted(self, ctx: Context) -> str | None:
         command = ctx.inputs.get("ecp/command")
         order = ctx.memory["order"]
+        state = self.state(ctx)
+        _track_peaks(ctx.memory, state)
         if command is not None and command[1].name == "hold" and command[0].stamp >= ctx.memory["started"]:
             return self.finish(ctx, "interrupted", f"{order.skill} stopped by the MP's hold")
         if ctx.now - ctx.memory["started"] > order.timeout:
             return self.finish(ctx, "failed", f"{order.skill}: no result within {order.timeout:.1f} s")
+        fault = grip_fault(ctx.memory, state)
+        if fault is not None:
+            return self.finish(ctx, "failed", fault)
         return None
 
 
@@ -187,6 +233,7 @@ class Grasp(SkillBehaviour):
             ctx.memory["still"] = (state.gap, ctx.now)
             return None
         if ctx.now - still[1] >= self.still_time and state.grip_force >= 0.9 * ctx.memory["order"].grip_force:
+            ctx.memory["held"] = {"gap": state.gap, "step": ctx.memory["step"]}
             return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N")
         return None
 
@@ -200,6 +247,7 @@ class Release(SkillBehaviour):
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["sent"] = False
+        ctx.memory.pop("held", None)             # letting go on purpose is not losing the cube
 
     def step(self, ctx: Context):
         if ctx.memory["sent"]:
@@ -248,7 +296,7 @@ class Hold(SkillBehaviour):
 def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float) -> Kernel:
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
-    behaviours = [AwaitOrder(me), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
+    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
                   Tell(me, edp)]
     return Kernel(behaviours, subscriptions={f"{me}/skill": SkillOrder, f"{edp}/state": EffectorState,
                                              "ecp/command": Command, f"{me}/command": Command})

@@ -13,7 +13,8 @@ A Hold runs beside the steps of its group (the partner's Turn): when they
 have all reported done, the MP tells the holding arm's ECP the hold is
 over ("end_hold"), and the Hold reports in its turn.
 
-A report other than done ends the task: the MP tells every ECP to hold
+A report other than done ends the task (so does an ECP's "monitor" report:
+a grasp that slips or loses the cube between steps): the MP tells every ECP to hold
 (the safe state), reports the task failed with the step and the reason,
 and keeps the record of every step. A lost peer does the same.
 """
@@ -120,6 +121,12 @@ class Sequence:
             report = ctx.latest(f"report/{self.ecps[step.arm]}")
             if isinstance(report, Report) and report.name == f"step {i}":
                 memory["results"][i] = (memory["sent"][("first", i)], ctx.now, report.status, report.detail)
+                memory.setdefault("values", {})[i] = dict(report.values)
+        for arm, ecp in self.ecps.items():
+            report = ctx.latest(f"report/{ecp}")
+            if isinstance(report, Report) and report.name == "monitor" and report.status != "done":
+                memory["why"] = f"{ecp}'s monitor, during step {group[0]}: {report.detail}"
+                return "safe"
         failed = [(i, memory["results"][i]) for i in group if i in memory["results"]
                   and memory["results"][i][2] != "done"]
         if failed:

@@ -225,11 +225,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run_text(result, arms: list[str]) -> str:
-    lines = [f"{'step':>4}  {'skill':<9} {'arm':<6} {'planned':>8} {'executed':>8}  result"]
+    lines = [f"{'step':>4}  {'skill':<9} {'arm':<6} {'planned':>8} {'executed':>8} {'peak F':>7} {'peak τ':>7}  result"]
     for s in result.steps:
         executed = "-" if s.executed_duration is None else f"{s.executed_duration:7.2f}s"
+        force = f"{s.values['peak_force_N']:6.1f}N" if "peak_force_N" in s.values else "-"
+        torque = f"{s.values['peak_torque_Nm']:5.2f}Nm" if "peak_torque_Nm" in s.values else "-"
         lines.append(f"{s.index:>4}  {s.skill:<9} {arms[s.arm] if s.arm is not None else '-':<6} "
-                     f"{s.planned_duration:7.2f}s {executed:>8}  {s.status}: {s.detail}")
+                     f"{s.planned_duration:7.2f}s {executed:>8} {force:>7} {torque:>7}  {s.status}: {s.detail}")
     lines.append(f"{result.status.value}: {result.reason}")
     lines.append(f"  executed {result.sim_time:.1f} s of simulated time for {result.planned_duration:.1f} s planned "
                  f"({result.wall_time:.0f} s of wall time); final cube {result.final_facelets}")

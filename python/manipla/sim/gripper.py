@@ -114,10 +114,20 @@ class GripperState:
     gap: float          # m between the fingers' inner faces
     force: float        # N, the mean closing force of the two motors
     closed_on_nothing: bool
+    slip: float = 0.0   # m the gripped surface has moved along the jaws since the grip took hold
 
 
 class Gripper:
-    """Commands and readings of one gripper's fingers in a compiled model."""
+    """Commands and readings of one gripper's fingers in a compiled model.
+
+    Besides the gap and force, each jaw has a tactile pad (the seed's robot
+    has tactile sensors in its jaws), modelled by what such a pad reports
+    about slip: how far the surface it touches has moved across it. When a
+    grip takes hold (both jaws touching), the pad notes where the bodies it
+    touches sit in its frame; `slip` is then the largest displacement of
+    those bodies across the pad (the squeeze direction left out, since
+    squeezing is not slipping), until the fingers open or close anew.
+    """
 
     def __init__(self, model: mujoco.MjModel, prefix: str, fingers: Fingers = Fingers()):
         self.fingers = fingers
@@ -125,18 +135,52 @@ class Gripper:
         self._actuators = [model.actuator(n).id for n in names]
         self._position = [int(model.sensor_adr[model.sensor(f"{n}/position").id]) for n in names]
         self._force = [int(model.sensor_adr[model.sensor(f"{n}/force").id]) for n in names]
+        self._geoms = np.array([model.geom(n).id for n in names])
+        self._bodies = [int(model.geom_bodyid[g]) for g in self._geoms]
+        self._body_of_geom = np.asarray(model.geom_bodyid)
+        self._anchor: list[tuple[int, int, np.ndarray]] | None = None   # (finger, body, position in finger frame)
+        self._closing = False
 
     def close(self, data: mujoco.MjData, force: float) -> None:
         """Squeeze with `force` N per finger (up to the limit)."""
         if not 0 < force <= self.fingers.max_force:
             raise ValueError(f"grip force: {force} N is not in (0, {self.fingers.max_force}] N")
         data.ctrl[self._actuators] = force
+        self._anchor, self._closing = None, True
 
     def open(self, data: mujoco.MjData, force: float = 5.0) -> None:
         data.ctrl[self._actuators] = -force
+        self._anchor, self._closing = None, False
 
     def read(self, data: mujoco.MjData) -> GripperState:
         closed = [float(data.sensordata[a]) for a in self._position]
         gap = 2 * self.fingers.open_half_gap - sum(closed)
         force = float(np.mean([data.sensordata[a] for a in self._force]))
-        return GripperState(gap, force, all(c > self.fingers.stroke - 1e-4 for c in closed))
+        return GripperState(gap, force, all(c > self.fingers.stroke - 1e-4 for c in closed), self._slip(data))
+
+    def _slip(self, data: mujoco.MjData) -> float:
+        if not self._closing:
+            return 0.0
+        if self._anchor is None:
+            touched = self._touched(data)
+            if not all(touched):
+                return 0.0
+            self._anchor = [(k, body, self._in_finger(data, k, body)) for k, bodies in enumerate(touched)
+                            for body in bodies]
+        moved = [np.linalg.norm((self._in_finger(data, k, body) - where)[1:]) for k, body, where in self._anchor]
+        return float(max(moved, default=0.0))
+
+    def _touched(self, data: mujoco.MjData) -> list[set[int]]:
+        """Per finger, the bodies its jaw touches now."""
+        n = data.ncon
+        pairs = np.stack([data.contact.geom1[:n], data.contact.geom2[:n]], axis=1) if n else np.zeros((0, 2), int)
+        out = []
+        for geom in self._geoms:
+            rows = pairs[(pairs == geom).any(axis=1)]
+            other = np.where(rows[:, 0] == geom, rows[:, 1], rows[:, 0])
+            out.append({int(self._body_of_geom[g]) for g in other})
+        return out
+
+    def _in_finger(self, data: mujoco.MjData, finger: int, body: int) -> np.ndarray:
+        frame = self._bodies[finger]
+        return data.xmat[frame].reshape(3, 3).T @ (data.xpos[body] - data.xpos[frame])

@@ -6,12 +6,15 @@ read by the test and by the run's report, never by the controller.
 
 import json
 
+import numpy as np
 import pytest
 
 from manipla.agents.messages import SkillOrder
 from manipla.agents.skill_mp import PlanStep, groups
 from manipla.cube import Cube
+from manipla.sim import puzzle_cube as pc
 from manipla.rubik.execute.run import RunStatus, execute
+from manipla.rubik.execute.world import CellWorld
 from manipla.rubik.planfile import plan_to_dict
 from manipla.rubik.planner import plan_rubik
 
@@ -25,17 +28,84 @@ def one_move_plan(cell, graph, tables_dir):
     return plan_to_dict(plan)
 
 
-def test_one_quarter_turn_executed_in_the_simulation_solves_the_cube(one_move_plan, cell):
-    result = execute(one_move_plan, cell)
+@pytest.fixture(scope="module")
+def four_move_plan(cell, graph, tables_dir):
+    plan = plan_rubik(Cube.from_moves("R U R' U'"), cell)
+    assert plan.ok
+    return plan_to_dict(plan)
+
+
+class TurnWatch:
+    """The test's own view of the simulation (ground truth, which the controller never sees),
+    every 5th physics step: each tool's rotation, and the rotation of the cubie nearest to each
+    arm's finger (the layer that arm holds)."""
+
+    def __init__(self):
+        self.times, self.tools, self.held, self._steps = [], [], [], 0
+
+    def __call__(self, world):
+        self._steps += 1
+        if self._steps % 5:
+            return
+        data, model = world.scene.data, world.scene.model
+        bodies = np.array([c.body for c in world.cube.cubies])
+        self.times.append(world.scene.time)
+        self.tools.append([data.site_xmat[world.scene.arm(a.name).tool_site].reshape(3, 3).copy()
+                           for a in world.cell.arms])
+        held = []
+        for arm in world.cell.arms:
+            finger = data.xpos[model.body(f"{arm.name}/finger+").id]
+            nearest = bodies[np.argmin(np.linalg.norm(data.xpos[bodies] - finger, axis=1))]
+            held.append(data.xmat[nearest].reshape(3, 3).copy())
+        self.held.append(held)
+
+    def spin_about(self, series, axis_of, start, end) -> float:
+        """The largest rotation (deg) about `axis_of(first rotation)` over [start, end] of a series."""
+        times = np.asarray(self.times)
+        window = np.flatnonzero((times >= start) & (times <= end))
+        first = series[window[0]]
+        axis = axis_of(first)
+        worst = 0.0
+        for k in window:
+            relative = series[k] @ first.T
+            angle = np.degrees(np.arctan2(0.5 * (relative[2, 1] - relative[1, 2]) * axis[0]
+                                          + 0.5 * (relative[0, 2] - relative[2, 0]) * axis[1]
+                                          + 0.5 * (relative[1, 0] - relative[0, 1]) * axis[2],
+                                          0.5 * (np.trace(relative) - 1)))
+            worst = max(worst, abs(angle))
+        return worst
+
+
+# Bounds on the holding side during a turn (deg), about the turning axis: the holding arm is stiff
+# there (rz at 120 rad/s) and takes the turning torque (about 0.2 N·m). The held layer is the
+# one that must not spin (the core may: turning two layers against one carries it along, as in a
+# real cube). Measured on this plan: at most 0.10° for the holding tool and 0.22° for the held
+# layer; a cube that spun with the turning layer would turn 90°.
+HOLD_SPIN_DEG = 2.0
+
+
+def test_a_four_move_scramble_executed_in_the_simulation_solves_the_cube(four_move_plan, cell):
+    watch = TurnWatch()
+    result = execute(four_move_plan, cell, observe=watch)
     assert result.final_facelets == SOLVED and result.aligned, result.reason
     assert result.status is RunStatus.SOLVED
     assert all(s.status == "done" for s in result.steps)
-    assert [s.skill for s in result.steps] == [s["skill"] for s in one_move_plan["steps"]]
+    assert [s.skill for s in result.steps] == [s["skill"] for s in four_move_plan["steps"]]
     assert abs(result.sim_time - result.planned_duration) <= 0.1 * result.planned_duration   # the issue's 10 %
     for step in result.steps:
         if step.skill == "Grasp":      # a grasp reports what it felt: fingers on the cube's sides
             gap = float(step.detail.split("holding at ")[1].split(" mm")[0])
             assert abs(gap - cell.cube_size * 1e3) < 3.0
+        if step.arm is not None:       # and every step what the wrist and the jaws felt
+            assert {"peak_force_N", "peak_torque_Nm", "peak_slip_mm"} <= set(step.values)
+    holds = [s for s in result.steps if s.skill == "Hold"]
+    assert len(holds) == 4
+    for hold in holds:
+        tool = [rotations[hold.arm] for rotations in watch.tools]
+        axis = tool[int(np.searchsorted(watch.times, hold.started))][:, 2]    # the turning axis, as held
+        assert watch.spin_about(tool, lambda _: axis, hold.started, hold.ended) < HOLD_SPIN_DEG
+        held = [rotations[hold.arm] for rotations in watch.held]
+        assert watch.spin_about(held, lambda _: axis, hold.started, hold.ended) < HOLD_SPIN_DEG
 
 
 def test_a_grasp_that_closes_on_nothing_stops_the_run_and_names_the_step(one_move_plan, cell):
@@ -47,6 +117,27 @@ def test_a_grasp_that_closes_on_nothing_stops_the_run_and_names_the_step(one_mov
     assert [s.status for s in result.steps[:2]] == ["done", "failed"]
     assert all(s.status == "not run" for s in result.steps[2:])      # nothing after a failure moves
     assert result.final_facelets == one_move_plan["facelets"]        # the cube still on its stand, as it was
+
+
+def test_a_grasp_with_too_little_friction_is_felt_slipping_and_the_run_stops_naming_it(one_move_plan, cell):
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    world.scene.model.pair_friction[:, :2] = 0.02       # jaws on the cube: μ 1.0 → 0.02 (40 N of grip
+                                                        # hold 0.8 N of a 0.9 N cube)
+    result = execute(one_move_plan, cell, world=world)
+    assert result.status is RunStatus.FAILED
+    assert result.reason.startswith("step 3 (Transfer) failed: the grasp of step 2 slipped")
+    assert result.steps[3].values["peak_slip_mm"] >= 3.0
+    assert all(s.status == "not run" for s in result.steps[4:])
+
+
+def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp_and_the_cube_solved(
+        one_move_plan, cell):
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    gripped = one_move_plan["steps"][2]["params"]["grasp"]["face"]          # the first grasp's face layer
+    pc.set_layer_turned(world.scene.model, world.scene.data, world.cube, gripped, np.radians(15.0))
+    assert world.read_cube().misaligned_layers == [gripped]
+    result = execute(one_move_plan, cell, world=world)
+    assert result.status is RunStatus.SOLVED and result.aligned, result.reason
 
 
 def _step(arm, start, duration, skill="Reach"):

@@ -4,7 +4,8 @@ Each period it takes the newest orders — a joint target with feed-forward
 (position control), a grip (close with a force, or open), a compliance
 order (yield with zero force along some axes of the tool frame, hold the
 others, in the task-frame hybrid law; or back to holding the joints) — and
-publishes the arm's joints and its gripper's gap and force. An order it
+publishes the arm's joints, its wrist wrench and its gripper's gap, force and
+tactile slip. An order it
 cannot carry out (a target outside the joint range, a grip beyond the
 fingers' force) is logged and ignored: the arm keeps its last good order.
 """
@@ -60,10 +61,11 @@ class Drive:
                 self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
             except ValueError as exc:
                 ctx.note(f"{self.name_}: grip refused: {exc}")
-        q, qd = self.driver.joints()
+        arm = self.driver.state()
         fingers = self.gripper.read(self.data)
-        return [(f"{self.name_}/state", EffectorState(q.tolist(), qd.tolist(), fingers.gap, fingers.force,
-                                                      fingers.closed_on_nothing))]
+        return [(f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
+                                                      fingers.closed_on_nothing, fingers.slip,
+                                                      arm.wrench.tolist()))]
 
     def _comply(self, axes: list[str]) -> None:
         if not axes:

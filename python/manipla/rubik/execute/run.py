@@ -13,7 +13,7 @@ sees) and compared with solved.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 from ...agents import Agent, Role, System
@@ -47,6 +47,8 @@ class StepRecord:
     ended: float | None            # when its report arrived
     status: str                    # done, failed, interrupted, or "not run"
     detail: str
+    values: dict = field(default_factory=dict)   # what the ECP measured: peak wrist force (N), torque
+                                                 # (N·m), tactile slip (mm)
 
     @property
     def executed_duration(self) -> float | None:
@@ -79,7 +81,7 @@ class RunResult:
                            "planned_duration_s": round(s.planned_duration, 3),
                            "started_s": None if s.started is None else round(s.started, 3),
                            "executed_duration_s": None if s.executed_duration is None else round(s.executed_duration, 3),
-                           "status": s.status, "detail": s.detail} for s in self.steps]}
+                           "status": s.status, "detail": s.detail, **s.values} for s in self.steps]}
 
 
 def orders(plan: dict) -> list[PlanStep]:
@@ -98,8 +100,10 @@ def orders(plan: dict) -> list[PlanStep]:
     return out
 
 
-def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel()) -> tuple[System, CellWorld]:
-    world = CellWorld.build(cell, plan["facelets"])
+def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
+                 world: CellWorld | None = None) -> tuple[System, CellWorld]:
+    """The agents on `world` (by default a fresh cell with the cube in the plan's state)."""
+    world = world or CellWorld.build(cell, plan["facelets"])
     names = [arm.name for arm in cell.arms]
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
@@ -114,11 +118,16 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel()) -> tupl
     return System(agents, cycle=CYCLE, worlds=[world]), world
 
 
-def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None) -> RunResult:
+def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None,
+            world: CellWorld | None = None, observe=None) -> RunResult:
     """Run the plan to its end (or its first failure, or the time limit: 1.5× the planned time plus
-    10 s unless given); `progress(sim_time, step_index)` is called about every simulated second."""
+    10 s unless given) on `world` (a fresh cell unless given: one may bring a cube knocked out
+    of line, say); `progress(sim_time, step_index)` is called about every simulated second, and
+    `observe(world)` (a test's or a recorder's view of the simulation) every physics step."""
     started = time.perf_counter()
-    system, world = build_system(plan, cell)
+    system, world = build_system(plan, cell, world=world)
+    if observe is not None:
+        world.scene.add_servo(lambda model, data: observe(world))
     steps = orders(plan)
     planned = max((s.start + s.duration for s in steps), default=0.0)
     limit = 1.5 * planned + 10.0 if time_limit is None else time_limit
@@ -137,9 +146,9 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
 
 
 def _result(plan, steps, mp, world, finished, planned, sim_time, wall) -> RunResult:
-    results = mp.ctx.memory.get("results", {})
+    results, values = mp.ctx.memory.get("results", {}), mp.ctx.memory.get("values", {})
     records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration,
-                               *(results[i] if i in results else (None, None, "not run", "")))
+                               *(results[i] if i in results else (None, None, "not run", "")), values.get(i, {}))
                     for i, s in enumerate(steps))
     reading = world.read_cube()
     solved = reading.facelets == Cube.from_moves("").facelets and reading.aligned
