@@ -48,6 +48,7 @@ MOVES = {"Reach", "Transfer", "Turn"}
 OPEN_FORCE = 20.0      # N per finger when releasing
 SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
 LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
+TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with ~0.2, a jammed one is stopped
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
 
 
@@ -89,7 +90,8 @@ class AwaitOrder(Quiet):
 
 @dataclass
 class Tell(Quiet):
-    """Reports the step; after a Hold, however it ended, the arm is made stiff again."""
+    """Reports the step; after a Hold, and after any step that did not end done, the arm holds
+    where it stands (joint position control at its measured joints)."""
 
     me: str
     edp: str
@@ -100,7 +102,8 @@ class Tell(Quiet):
         if report.status == "done":
             ctx.memory["done_steps"].add(ctx.memory["step"])
         order = ctx.memory.get("order")
-        stiffen = [(f"{self.edp}/compliance", ComplianceOrder([]))] if order and order.skill == "Hold" else []
+        stop = report.status != "done" or (order is not None and order.skill == "Hold")
+        stiffen = [(f"{self.edp}/compliance", ComplianceOrder([]))] if stop else []
         return stiffen + [(f"report/{self.me}", report)]
 
     def terminal(self, ctx: Context):
@@ -189,6 +192,10 @@ class Move(SkillBehaviour):
         path: JointPath = ctx.memory["path"]
         elapsed = ctx.now - ctx.memory["started"]
         state = self.state(ctx)
+        if ctx.memory["order"].skill == "Turn" and state is not None and len(state.wrench) == 6 \
+                and abs(state.wrench[5]) > TURN_TORQUE_LIMIT:
+            return self.finish(ctx, "failed", f"the layer jammed: {abs(state.wrench[5]):.2f} N·m about the turning "
+                                              f"axis (limit {TURN_TORQUE_LIMIT} N·m) after {elapsed:.2f} s")
         if elapsed < path.duration or state is None:
             return None
         error = float(np.abs(np.asarray(state.q) - path.end).max())

@@ -6,6 +6,7 @@ read by the test and by the run's report, never by the controller.
 
 import json
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -138,6 +139,24 @@ def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp_an
     assert world.read_cube().misaligned_layers == [gripped]
     result = execute(one_move_plan, cell, world=world)
     assert result.status is RunStatus.SOLVED and result.aligned, result.reason
+
+
+def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_cube_held(one_move_plan, cell):
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    model = world.scene.model
+    dofs = [model.jnt_dofadr[c.joint] + k for c in world.cube.cubies
+            for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)]
+    model.dof_frictionloss[dofs] = 0.25          # N·m a cubie: a layer of 8 needs 2 N·m, twice the limit
+    result = execute(one_move_plan, cell, world=world)
+    turn = next(s for s in result.steps if s.skill == "Turn")
+    assert result.status is RunStatus.FAILED
+    assert result.reason.startswith(f"step {turn.index} (Turn) failed: the layer jammed")
+    assert turn.values["peak_torque_Nm"] >= 1.0
+    partner = next(s for s in result.steps if s.skill == "Hold")
+    assert partner.status == "interrupted"
+    assert all(s.status == "not run" for s in result.steps[partner.index + 1:])
+    states = [world.grippers[k].read(world.scene.data) for k in range(2)]
+    assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
 
 
 def _step(arm, start, duration, skill="Reach"):

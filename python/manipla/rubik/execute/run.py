@@ -146,9 +146,16 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
 
 
 def _result(plan, steps, mp, world, finished, planned, sim_time, wall) -> RunResult:
-    results, values = mp.ctx.memory.get("results", {}), mp.ctx.memory.get("values", {})
-    records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration,
-                               *(results[i] if i in results else (None, None, "not run", "")), values.get(i, {}))
+    memory = mp.ctx.memory
+    results, values, sent = memory.get("results", {}), memory.get("values", {}), memory.get("sent", {})
+    unfinished = (None, "interrupted", "sent, but the run stopped before it reported")
+
+    def outcome(i: int) -> tuple:
+        if i in results:
+            return results[i]
+        return (sent[("first", i)], *unfinished) if ("first", i) in sent else (None, None, "not run", "")
+
+    records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration, *outcome(i), values.get(i, {}))
                     for i, s in enumerate(steps))
     reading = world.read_cube()
     solved = reading.facelets == Cube.from_moves("").facelets and reading.aligned
