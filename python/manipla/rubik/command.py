@@ -49,6 +49,7 @@ def add_parser(sub) -> None:
     source.add_argument("--random", metavar="SEED", type=int, help="plan for a random cube first")
     r.add_argument("--cell", metavar="FILE", help="cell file (default: the plan's, else the shipped one)")
     r.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
+    r.add_argument("--video", metavar="FILE", help="record the run from the offscreen renderer (.mp4 or .gif)")
     r.add_argument("--json", action="store_true", help="one JSON object: steps, final_facelets, solved")
     r.set_defaults(func=cmd_run)
 
@@ -193,6 +194,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .execute.run import execute
     from .planfile import plan_to_dict, read_plan
 
+    if args.video is not None:
+        from ..sim.video import check_video_path
+
+        check_video_path(args.video)
     if args.plan is not None:
         data = read_plan(args.plan)
     else:
@@ -214,7 +219,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.json and sys.stderr.isatty():
             print(f"\r  simulated {now:5.1f} s of {data['duration']:.1f} s planned", end="", file=sys.stderr, flush=True)
 
-    result = execute(data, cell, progress=progress)
+    if args.video is None:
+        result = execute(data, cell, progress=progress)
+    else:
+        result = _run_recorded(data, cell, progress, args.video)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
@@ -222,6 +230,23 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(file=sys.stderr)
         print(_run_text(result, [a.name for a in cell.arms]))
     return 0 if result.solved else 1
+
+
+def _run_recorded(data: dict, cell, progress, path: str):
+    """Execute with a video recorder watching the cell from beside the handling point."""
+    from ..sim.video import Viewpoint, VideoRecorder
+    from .execute.run import execute
+    from .execute.world import CellWorld
+
+    world = CellWorld.build(cell, data["facelets"])
+    fps = 10.0 if path.lower().endswith(".gif") else 20.0
+    recorder = VideoRecorder(path, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=fps)
+    try:
+        return execute(data, cell, progress=progress, world=world,
+                       observe=lambda w: recorder(w.scene.time, w.scene.data))
+    finally:
+        written = recorder.close()
+        print(f"video: {recorder.frames} frames → {written}", file=sys.stderr)
 
 
 def _run_text(result, arms: list[str]) -> str:
