@@ -27,6 +27,9 @@ at, fails the step (or, between steps, sends a "monitor" report) naming the
 grasp. Each report carries the step's peak wrist force and torque and
 tactile slip.
 
+The ECP watches the MP's heartbeat: when it is lost the arm holds where it
+stands by itself and the ECP takes no more orders.
+
 Every behaviour fails on the order's timeout, and a "hold" Command on
 `ecp/command` (the MP's safe state) ends it as interrupted: an interrupted
 skill never reports done.
@@ -299,11 +302,39 @@ class Hold(SkillBehaviour):
                                         f"{ctx.now - ctx.memory['started']:.2f} s; stiff again")
 
 
+@dataclass
+class Orphaned(Quiet):
+    """The MP is gone: hold where the arm stands, say so, and take no more orders (a restart
+    of the task is a new system)."""
+
+    me: str
+    edp: str
+    name: str = "orphaned"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["sent"] = False
+
+    def step(self, ctx: Context):
+        if ctx.memory["sent"]:
+            return []
+        ctx.memory["sent"] = True
+        ctx.note(f"{self.me}: {ctx.memory['why']}; holding where the arm stands")
+        return [(f"{self.edp}/compliance", ComplianceOrder([]))]
+
+
 @kernel_factory
-def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float) -> Kernel:
-    """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths."""
+def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float,
+              mp: str = "mp", deadline: float = 0.2) -> Kernel:
+    """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths; it watches
+    `mp` (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
     behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
-                  Tell(me, edp)]
+                  Tell(me, edp), Orphaned(me, edp)]
+
+    def lost(ctx: Context, peer: str) -> str:
+        ctx.memory["why"] = f"lost the MP ({peer})"
+        return "orphaned"
+
     return Kernel(behaviours, subscriptions={f"{me}/skill": SkillOrder, f"{edp}/state": EffectorState,
-                                             "ecp/command": Command, f"{me}/command": Command})
+                                             "ecp/command": Command, f"{me}/command": Command},
+                  watch={mp: deadline}, on_peer_lost=lost)

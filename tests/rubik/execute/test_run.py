@@ -14,7 +14,7 @@ from manipla.agents.messages import SkillOrder
 from manipla.agents.skill_mp import PlanStep, groups
 from manipla.cube import Cube
 from manipla.sim import puzzle_cube as pc
-from manipla.rubik.execute.run import RunStatus, execute
+from manipla.rubik.execute.run import RunStatus, build_system, execute
 from manipla.rubik.execute.world import CellWorld
 from manipla.rubik.planfile import plan_to_dict
 from manipla.rubik.planner import plan_rubik
@@ -157,6 +157,36 @@ def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_c
     assert all(s.status == "not run" for s in result.steps[partner.index + 1:])
     states = [world.grippers[k].read(world.scene.data) for k in range(2)]
     assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
+
+
+def _reaching_system(plan, cell):
+    """The system 3 s into the plan: its first Reach under way (1 s Localize, then 3.2 s of Reach)."""
+    system, world = build_system(plan, cell)
+    system.start()
+    system.run(3.0)
+    arm = plan["steps"][1]["arm"]
+    assert system.agents[f"ecp_{cell.arms[arm].name}"].current.name == "move"
+    return system, world, arm
+
+
+def _joints(world, cell, arm):
+    return world.scene.data.qpos[world.scene.arm(cell.arms[arm].name).qpos].copy()
+
+
+@pytest.mark.parametrize("killed, watcher, safe", [("mp", "ecp", "orphaned"), ("ecp", "edp", "stopped")])
+def test_an_arm_whose_mp_or_ecp_dies_mid_reach_holds_where_it_stands_by_itself(one_move_plan, cell, killed,
+                                                                              watcher, safe):
+    system, world, arm = _reaching_system(one_move_plan, cell)
+    name = cell.arms[arm].name
+    moving = _joints(world, cell, arm)
+    system.kill("mp" if killed == "mp" else f"ecp_{name}")
+    system.run(0.3)                                            # the watch deadline is 0.2 s
+    assert system.agents[f"{watcher}_{name}"].current.name == safe
+    held = _joints(world, cell, arm)
+    assert np.abs(held - moving).max() > 1e-3                  # it was moving when its peer died
+    system.run(1.0)
+    assert np.abs(_joints(world, cell, arm) - held).max() < 1e-3   # and now it holds
+    system.stop()
 
 
 def _step(arm, start, duration, skill="Reach"):

@@ -8,6 +8,8 @@ publishes the arm's joints, its wrist wrench and its gripper's gap, force and
 tactile slip. An order it
 cannot carry out (a target outside the joint range, a grip beyond the
 fingers' force) is logged and ignored: the arm keeps its last good order.
+It watches its ECP: when the ECP is lost the arm holds where it stands by
+itself and takes no more orders.
 """
 
 from __future__ import annotations
@@ -61,11 +63,13 @@ class Drive:
                 self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
             except ValueError as exc:
                 ctx.note(f"{self.name_}: grip refused: {exc}")
+        return [self.state_message()]
+
+    def state_message(self):
         arm = self.driver.state()
         fingers = self.gripper.read(self.data)
-        return [(f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
-                                                      fingers.closed_on_nothing, fingers.slip,
-                                                      arm.wrench.tolist()))]
+        return (f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
+                                                     fingers.closed_on_nothing, fingers.slip, arm.wrench.tolist()))
 
     def _comply(self, axes: list[str]) -> None:
         if not axes:
@@ -81,9 +85,37 @@ class Drive:
         return None
 
 
+@dataclass
+class Stopped:
+    """The ECP is gone: the arm holds where it stands (position control at its measured joints),
+    the fingers keep their grip, orders are ignored; the state is still published."""
+
+    drive: Drive
+    name: str = "stopped"
+
+    def initialise(self, ctx: Context) -> None:
+        self.drive.driver.gains = HybridGains()
+        self.drive.driver.hold()
+        ctx.note(f"{self.drive.name_}: {ctx.memory['why']}; holding where the arm stands")
+
+    def step(self, ctx: Context):
+        return [self.drive.state_message()]
+
+    def terminal(self, ctx: Context):
+        return None
+
+
 @kernel_factory
-def cell_edp(name: str, arm: int, world) -> Kernel:
-    """The EDP of arm `arm` (0 or 1) of a CellWorld."""
-    return Kernel([Drive(name, world.drivers[arm], world.grippers[arm], world.scene.data)],
+def cell_edp(name: str, arm: int, world, ecp: str | None = None, deadline: float = 0.2) -> Kernel:
+    """The EDP of arm `arm` (0 or 1) of a CellWorld; with `ecp`, it watches that ECP (heartbeat
+    `deadline`, s) and holds by itself when the ECP is lost."""
+    drive = Drive(name, world.drivers[arm], world.grippers[arm], world.scene.data)
+
+    def lost(ctx: Context, peer: str) -> str:
+        ctx.memory["why"] = f"lost its ECP ({peer})"
+        return "stopped"
+
+    return Kernel([drive, Stopped(drive)],
                   subscriptions={f"{name}/target": JointTarget, f"{name}/grip": GripOrder,
-                                 f"{name}/compliance": ComplianceOrder})
+                                 f"{name}/compliance": ComplianceOrder},
+                  watch={ecp: deadline} if ecp else {}, on_peer_lost=lost if ecp else None)

@@ -114,7 +114,8 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
         agents.append(Agent(ecps[i], Role.ECP, skill_ecp(ecps[i], edps[i], (limits.velocity * costs.speed).tolist(),
                                                          (limits.acceleration * costs.acceleration).tolist(), open_gap),
                             period=CYCLE))
-    agents += [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world), period=CYCLE) for i in range(len(names))]
+    agents += [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i]), period=CYCLE)
+               for i in range(len(names))]
     return System(agents, cycle=CYCLE, worlds=[world]), world
 
 
