@@ -1,6 +1,6 @@
 """Rubik plans executed in the simulated cell: how many cubes end solved, and at what cost.
 
-    python benchmarks/rubik_run.py [--cubes 20] [--first-seed 1] [--scramble "U R"]
+    python benchmarks/rubik_run.py [--cubes 20] [--first-seed 1] [--scramble "U R"] [--plans DIR]
 
 For each seeded random cube (or the scrambles given): plan with the shipped
 cell, execute the plan in MuJoCo through the agents (manipla.rubik.execute),
@@ -10,12 +10,16 @@ did not end done, wall time per simulated second, the peak wrist torque of
 its turns and the largest tactile slip — and the totals. The
 issue's targets: at least 19 of 20 solved, executed time within 10 % of
 planned, at least real time on one core (wall per simulated second ≤ 1).
+Plans are searched for a fixed time, so the same seed can give another plan
+on a busier machine: `--plans DIR` keeps them, to re-run one as it was.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +36,7 @@ def main() -> None:
     parser.add_argument("--cubes", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=1)
     parser.add_argument("--scramble", action="append", help="a scramble instead of random cubes (repeatable)")
+    parser.add_argument("--plans", metavar="DIR", help="save each plan here (re-run one with manipla rubik run --plan)")
     args = parser.parse_args()
     sys.stdout.reconfigure(line_buffering=True)
     tables.load(progress=False)
@@ -47,6 +52,9 @@ def main() -> None:
             print(f"{name:<12} {'-':>5} {'no plan':<10} {plan.reason}")
             continue
         data = plan_to_dict(plan)
+        if args.plans:
+            Path(args.plans).mkdir(parents=True, exist_ok=True)
+            (Path(args.plans) / f"{name.replace(' ', '_')}.json").write_text(json.dumps(data))
         result = execute(data, cell)
         moves = data["estimates"]["chosen"]["length"] if data["estimates"]["chosen"] else 0
         bad = [f"{s.index} {s.skill} {s.status}" for s in result.steps if s.status != "done"]

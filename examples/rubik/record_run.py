@@ -28,8 +28,8 @@ def main() -> None:
     cell = load_cell()
     plan = plan_to_dict(plan_rubik(Cube.from_moves(args.scramble), cell))
     world = CellWorld.build(cell, plan["facelets"])
-    recorder = VideoRecorder(args.output, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=5.0,
-                             width=320, height=240)
+    recorder = VideoRecorder(args.output, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=4.0,
+                             width=256, height=192)
     result = execute(plan, cell, world=world, observe=lambda w: recorder(w.scene.time, w.scene.data))
     recorder.close()
     print(f"{result.status.value}: {result.reason}; {recorder.frames} frames → {args.output}")

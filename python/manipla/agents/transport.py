@@ -22,21 +22,29 @@ class InProcessBus:
     def __init__(self):
         self._subscribers: dict[str, list[Handler]] = defaultdict(list)
         self._pending: list[tuple[str, bytes]] = []
+        self._routes: dict[str, list[Handler]] = {}     # topic ↦ its handlers, in subscription order
         self.delivered = 0
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
         self._subscribers[pattern].append(handler)
+        self._routes.clear()
 
     def publish(self, topic: str, data: bytes) -> None:
         self._pending.append((topic, data))
+
+    def _handlers(self, topic: str) -> list[Handler]:
+        route = self._routes.get(topic)
+        if route is None:
+            route = [h for pattern, handlers in self._subscribers.items() if matches(pattern, topic)
+                     for h in handlers]
+            self._routes[topic] = route
+        return route
 
     def deliver(self) -> int:
         """Hand every queued message to its subscribers; returns how many went."""
         pending, self._pending = self._pending, []
         for topic, data in pending:
-            for pattern, handlers in self._subscribers.items():
-                if matches(pattern, topic):
-                    for handler in handlers:
-                        handler(data)
-                        self.delivered += 1
+            for handler in self._handlers(topic):
+                handler(data)
+                self.delivered += 1
         return len(pending)

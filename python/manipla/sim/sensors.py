@@ -21,6 +21,11 @@ from .gl import RenderingUnavailable, ensure_backend
 from .scene import CAMERA, Arm
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for 3-vectors (numpy's cross costs ~15 µs, and an EDP reads the wrench every period)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, arm: Arm) -> np.ndarray:
     """6-vector [F; τ]: the tool's wrench on the environment, tool frame, gravity compensated."""
     site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
@@ -32,9 +37,9 @@ def wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, arm: Arm) -> np.nda
     # Statics of the gripper: wrist + weight + environment = 0, so the tool's
     # push on the environment is (wrist force + weight), likewise for torques.
     force = force + weight
-    torque = torque + np.cross(lever, weight)
+    torque = torque + _cross(lever, weight)
     tool = data.site_xpos[arm.tool_site]
-    torque = torque + np.cross(sensor - tool, force)
+    torque = torque + _cross(sensor - tool, force)
     tool_rot = data.site_xmat[arm.tool_site].reshape(3, 3)
     return np.concatenate([tool_rot.T @ force, tool_rot.T @ torque])
 

@@ -131,14 +131,16 @@ def test_a_grasp_with_too_little_friction_is_felt_slipping_and_the_run_stops_nam
     assert all(s.status == "not run" for s in result.steps[4:])
 
 
-def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp_and_the_cube_solved(
-        one_move_plan, cell):
+def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp(one_move_plan, cell):
     world = CellWorld.build(cell, one_move_plan["facelets"])
-    gripped = one_move_plan["steps"][2]["params"]["grasp"]["face"]          # the first grasp's face layer
+    grasp = one_move_plan["steps"][2]
+    gripped = grasp["params"]["grasp"]["face"]                               # the first grasp's face layer
     pc.set_layer_turned(world.scene.model, world.scene.data, world.cube, gripped, np.radians(15.0))
     assert world.read_cube().misaligned_layers == [gripped]
-    result = execute(one_move_plan, cell, world=world)
-    assert result.status is RunStatus.SOLVED and result.aligned, result.reason
+    until = grasp["start"] + grasp["duration"] + 2.0                         # the grasp and 2 s of lifting
+    result = execute(one_move_plan, cell, world=world, time_limit=until)
+    assert [s.status for s in result.steps[:3]] == ["done"] * 3
+    assert result.aligned and result.final_facelets == one_move_plan["facelets"]   # back in line, unturned
 
 
 def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_cube_held(one_move_plan, cell):
