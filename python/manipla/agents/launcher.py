@@ -21,9 +21,11 @@ writes its own run log.
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import inspect
 import math
+import os
 import re
 import signal
 import socket
@@ -38,6 +40,8 @@ import yaml
 from .agent import Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
 from .registry import is_kernel_factory
+
+PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 from .system import System
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
@@ -288,6 +292,21 @@ def process_argv(system_file: Path, group: str, settings: ZenohSettings, duratio
             *flags]
 
 
+def _die_with_parent(parent: int):
+    """A preexec function: the child is sent SIGTERM (its orderly stop) when the launcher dies,
+    however it dies (Linux's parent-death signal); a launcher already gone stops it at once."""
+    # prctl is looked up here, in the launcher: between fork and exec the child (of a process with
+    # Zenoh's threads running) only calls it, never the dynamic loader.
+    prctl = ctypes.CDLL(None, use_errno=True).prctl if sys.platform.startswith("linux") else None
+
+    def arm() -> None:
+        if prctl is not None:
+            prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        if os.getppid() != parent:
+            os._exit(1)
+    return arm
+
+
 def _stop(children: dict[str, subprocess.Popen]) -> None:
     for child in children.values():
         if child.poll() is None:
@@ -334,7 +353,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
         hub.subscribe("heartbeat/*", lambda raw: _note_heartbeat(raw, states))
         for g in plan:
             children[g] = subprocess.Popen(process_argv(system_file, g, sessions.groups[g], duration, logs[g],
-                                                      overrides))
+                                                      overrides), preexec_fn=_die_with_parent(os.getpid()))
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)

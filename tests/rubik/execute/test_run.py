@@ -31,7 +31,7 @@ def one_move_plan(cell, graph, tables_dir):
 
 @pytest.fixture(scope="module")
 def four_move_plan(cell, graph, tables_dir):
-    plan = plan_rubik(Cube.from_moves("R U R' U'"), cell)
+    plan = plan_rubik(Cube.from_moves("F B U D"), cell)      # four turns, 49.8 s planned (R U R' U': 66.8 s)
     assert plan.ok
     return plan_to_dict(plan)
 
@@ -80,7 +80,7 @@ class TurnWatch:
 # Bounds on the holding side during a turn (deg), about the turning axis: the holding arm is stiff
 # there (rz at 120 rad/s) and takes the turning torque (about 0.2 N·m). The held layer is the
 # one that must not spin (the core may: turning two layers against one carries it along, as in a
-# real cube). Measured on this plan: at most 0.10° for the holding tool and 0.22° for the held
+# real cube). Measured on R U R' U': at most 0.10° for the holding tool and 0.22° for the held
 # layer; a cube that spun with the turning layer would turn 90°.
 HOLD_SPIN_DEG = 2.0
 
