@@ -36,6 +36,9 @@ def test_the_ui_stops_the_task_after_its_time():
     assert report.status == "interrupted" and report.name == "reach" and "stop requested by ui" in report.detail
     assert system.agents["ecp1"].ctx.latest("ecp/command").name == "hold"
     assert any("mp reports reach interrupted" in line for line in notes(system))
+    for ecp in ("ecp1", "ecp2"):                  # held on the way, an ECP never says "reach done"
+        own = mp.ctx.latest(f"report/{ecp}")
+        assert own.name == "reach" and own.status == "interrupted" and "rad from the goal" in own.detail
     assert system.agents["ui"].current is None and system.now < 1.0
 
 

@@ -10,6 +10,15 @@ from manipla.rubik.planfile import plan_to_dict
 from manipla.rubik.planner import RubikOptions, plan_rubik
 
 
+@pytest.fixture(scope="module")
+def short_plan(cell, graph, tables_dir):
+    """A three-move plan for the checker's mutation tests: the checker's work grows with the plan,
+    and each mutation needs only one step of a kind (the full plans pass the dense check above)."""
+    plan = plan_rubik(Cube.from_moves("R U F'"), cell)
+    assert plan.ok
+    return plan_to_dict(plan)
+
+
 def test_plans_succeed_and_their_turns_solve_the_cube(plans):
     for seed, plan in plans.items():
         assert plan.status == "success", plan.reason
@@ -50,16 +59,16 @@ def test_a_plan_passes_the_independent_dense_check(plans, cell):
     assert report.max_turn_closure < 1e-8       # every turn, as a closed chain with the layer as a passive joint
 
 
-def test_the_checker_catches_a_path_into_the_table(plans, cell):
-    data = copy.deepcopy(plan_to_dict(plans[12]))
+def test_the_checker_catches_a_path_into_the_table(short_plan, cell):
+    data = copy.deepcopy(short_plan)
     step = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None and len(s["path"]) > 2)
     step["path"][1] = [0.0, 0.6, -0.7, 0.0, 0.0, 0.0]          # shoulder and elbow folded down towards the table
     report = check_plan(data, cell, resolution=0.05)
     assert any("collision" in v for v in report.violations)
 
 
-def test_the_checker_catches_a_turn_the_wrong_way(plans, cell):
-    data = copy.deepcopy(plan_to_dict(plans[13]))
+def test_the_checker_catches_a_turn_the_wrong_way(short_plan, cell):
+    data = copy.deepcopy(short_plan)
     k, turn = next((k, s) for k, s in enumerate(data["steps"]) if s["skill"] == "Turn" and "2" not in s["params"]["move"])
     start = turn["path"][0][-1]
     for q in turn["path"]:
@@ -94,13 +103,13 @@ def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
                     assert after.holds == g.grasps(result[0])
 
 
-def test_the_checker_catches_joint_limit_and_turn_violations(plans, cell):
-    data = copy.deepcopy(plan_to_dict(plans[12]))
+def test_the_checker_catches_joint_limit_and_turn_violations(short_plan, cell):
+    data = copy.deepcopy(short_plan)
     turn = next(s for s in data["steps"] if s["skill"] == "Turn")
     turn["path"][-1][0] += 0.3                                 # a turn that also swings the waist
     report = check_plan(data, cell, resolution=0.05)
     assert any("other than the wrist roll" in v for v in report.violations)
-    data = copy.deepcopy(plan_to_dict(plans[12]))
+    data = copy.deepcopy(short_plan)
     reach = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None)
     reach["path"][-1][1] = 3.0                                 # shoulder beyond 150°
     report = check_plan(data, cell, resolution=0.05)

@@ -85,7 +85,9 @@ class Ramp:
         return [(f"{self.edp}/target", JointTarget(ctx.memory["target"].tolist()))]
 
     def terminal(self, ctx: Context):
+        ctx.memory["held_by_mp"] = False
         if isinstance(ctx.latest("ecp/command"), Command) and ctx.latest("ecp/command").name == "hold":
+            ctx.memory["held_by_mp"] = True
             return "hold"
         state = ctx.latest(f"{self.edp}/state")
         if state is not None and np.abs(np.asarray(state.q) - self.goal).max() < 1e-3:
@@ -218,7 +220,8 @@ class AwaitReady(Await):
 
 @dataclass
 class Reach(Ramp):
-    """Ramp to the goal, then report to the MP."""
+    """Ramp to the goal, then report to the MP: done on arrival, interrupted (with how far from the
+    goal) when the MP's hold stopped it on the way."""
 
     me: str = ""
     name: str = "reach"
@@ -227,7 +230,12 @@ class Reach(Ramp):
         following = super().terminal(ctx)
         if following is None:
             return None
-        ctx.memory["report"] = Report("reach", "done")
+        if ctx.memory["held_by_mp"]:           # stopped on the way: never "done"
+            state = ctx.latest(f"{self.edp}/state")
+            away = "" if state is None else f" {np.abs(np.asarray(state.q) - self.goal).max():.3f} rad from the goal"
+            ctx.memory["report"] = Report("reach", "interrupted", f"stopped by the MP's hold{away}")
+        else:
+            ctx.memory["report"] = Report("reach", "done")
         return "report_reach"
 
 
