@@ -19,9 +19,13 @@ PAYLOAD_LIMIT = 16 * 1024
 
 
 class RunLog:
-    def __init__(self, path: str | Path | None = None, payload_limit: int = PAYLOAD_LIMIT):
+    """`messages=False` leaves messages out of the in-memory entries (a long simulated run sends
+    thousands a second; the file, if any, still has them all)."""
+
+    def __init__(self, path: str | Path | None = None, payload_limit: int = PAYLOAD_LIMIT, messages: bool = True):
         self.entries: list[dict] = []
         self.payload_limit = payload_limit
+        self.keep_messages = messages
         self._file = open(path, "w", encoding="utf-8") if path is not None else None
 
     def write(self, kind: str, t: float, **fields) -> None:
@@ -32,9 +36,17 @@ class RunLog:
             self._file.flush()
 
     def message(self, t: float, sender: str, topic: str, seq: int, type_: str, data: bytes) -> None:
+        if not self.keep_messages and self._file is None:
+            return
         body = ({"data": base64.b64encode(data).decode("ascii")} if len(data) <= self.payload_limit
                 else {"size": len(data)})
-        self.write("message", t, sender=sender, topic=topic, seq=seq, type=type_, **body)
+        entry = {"t": round(t, 9), "kind": "message", "sender": sender, "topic": topic, "seq": seq, "type": type_,
+                 **body}
+        if self.keep_messages:
+            self.entries.append(entry)
+        if self._file is not None:
+            self._file.write(json.dumps(entry, sort_keys=True) + "\n")
+            self._file.flush()
 
     def of_kind(self, kind: str) -> list[dict]:
         return [e for e in self.entries if e["kind"] == kind]

@@ -19,7 +19,7 @@ from .transport import InProcessBus
 
 class System:
     def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None,
-                 worlds: Sequence = ()):
+                 worlds: Sequence = (), log_messages: bool = True):
         names = [a.name for a in agents]
         if len(set(names)) != len(names):
             raise ValueError(f"agent names must be unique, got {names}")
@@ -31,7 +31,7 @@ class System:
         self.cycle = cycle
         self.worlds = list(worlds)  # anything with step(dt): the agents' shared simulation
         self.bus = InProcessBus()
-        self.log = RunLog(log_path)
+        self.log = RunLog(log_path, messages=log_messages)
         self.now = 0.0
         self._cycles = 0
         self._stopped: set[str] = set()

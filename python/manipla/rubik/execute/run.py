@@ -116,7 +116,8 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
                             period=CYCLE))
     agents += [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i]), period=CYCLE)
                for i in range(len(names))]
-    return System(agents, cycle=CYCLE, worlds=[world]), world
+    # the run's result comes from the MP's record and the simulation; the log keeps switches and faults
+    return System(agents, cycle=CYCLE, worlds=[world], log_messages=False), world
 
 
 def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None,

@@ -31,6 +31,7 @@ from ..cell import Cell
 
 CUBE = "cube"
 GRIP_STROKE_PAST_FACE = 0.006   # m a finger can close beyond the cube face (what the grip can squeeze)
+DETENT_PERIOD = 0.002           # s between updates of the cube's detent torques
 
 
 def fingers_of(cell: Cell) -> Fingers:
@@ -77,7 +78,6 @@ class CellWorld:
         for gripper in grippers:
             gripper.open(scene.data)
         cube = pc.PuzzleCube.find(scene.model, CUBE)
-        scene.add_servo(cube.detent)
         world = cls(cell, scene, drivers, grippers, cube)   # type: ignore[arg-type]
         if facelets is not None:
             world.scramble_to(facelets)
@@ -108,7 +108,14 @@ class CellWorld:
         return pose
 
     def step(self, dt: float) -> None:
-        self.scene.step(dt)
+        """Advance `dt` s; the cube's detent torques are set every DETENT_PERIOD (held in between:
+        a 6 rad/s spring on a cubie, so a 2 ms hold changes nothing and halves their cost)."""
+        chunks = dt / DETENT_PERIOD
+        chunk = DETENT_PERIOD if abs(chunks - round(chunks)) < 1e-9 and round(chunks) >= 1 else self.scene.timestep
+        model, data = self.scene.model, self.scene.data
+        for _ in range(round(dt / chunk)):
+            self.cube.detent(model, data)
+            self.scene.step(chunk)
 
 
 def _translation(xyz) -> np.ndarray:
