@@ -113,6 +113,15 @@ class Tell(Quiet):
         return "idle"
 
 
+def once(ctx: Context, messages: list) -> list:
+    """`messages` in a behaviour's first period, nothing after: orders the EDP keeps until the next
+    (the behaviour's `initialise` clears memory["sent"])."""
+    if ctx.memory["sent"]:
+        return []
+    ctx.memory["sent"] = True
+    return messages
+
+
 def grip_fault(memory: dict, state: EffectorState | None) -> str | None:
     """Why the grasp this arm holds is failing (the jaws' tactile slip, or the fingers closing
     on less than they grasped), or None: checked every period while the arm holds something."""
@@ -223,11 +232,8 @@ class Grasp(SkillBehaviour):
         ctx.memory["sent"], ctx.memory["still"] = False, None
 
     def step(self, ctx: Context):
-        if ctx.memory["sent"]:
-            return []
-        ctx.memory["sent"] = True
-        return [(f"{self.edp}/compliance", ComplianceOrder([])),
-                (f"{self.edp}/grip", GripOrder(ctx.memory["order"].grip_force))]
+        return once(ctx, [(f"{self.edp}/compliance", ComplianceOrder([])),
+                          (f"{self.edp}/grip", GripOrder(ctx.memory["order"].grip_force))])
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -260,10 +266,7 @@ class Release(SkillBehaviour):
         ctx.memory.pop("held", None)             # letting go on purpose is not losing the cube
 
     def step(self, ctx: Context):
-        if ctx.memory["sent"]:
-            return []
-        ctx.memory["sent"] = True
-        return [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-OPEN_FORCE))]
+        return once(ctx, [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-OPEN_FORCE))])
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -285,10 +288,7 @@ class Hold(SkillBehaviour):
         ctx.memory["sent"] = False
 
     def step(self, ctx: Context):
-        if ctx.memory["sent"]:
-            return []
-        ctx.memory["sent"] = True
-        return [(f"{self.edp}/compliance", ComplianceOrder(list(ctx.memory["order"].compliant)))]
+        return once(ctx, [(f"{self.edp}/compliance", ComplianceOrder(list(ctx.memory["order"].compliant)))])
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -315,11 +315,10 @@ class Orphaned(Quiet):
         ctx.memory["sent"] = False
 
     def step(self, ctx: Context):
-        if ctx.memory["sent"]:
-            return []
-        ctx.memory["sent"] = True
-        ctx.note(f"{self.me}: {ctx.memory['why']}; holding where the arm stands")
-        return [(f"{self.edp}/compliance", ComplianceOrder([]))]
+        out = once(ctx, [(f"{self.edp}/compliance", ComplianceOrder([]))])
+        if out:
+            ctx.note(f"{self.me}: {ctx.memory['why']}; holding where the arm stands")
+        return out
 
 
 @kernel_factory
