@@ -35,9 +35,11 @@ import mujoco
 import numpy as np
 
 SIDES = (1, -1)
-PAD_SOLREF = (-2e4, -2000.0)     # N/m, N·s/m: a stiff, heavily damped pad (see above)
+# solref with negative entries: stiffness (1/s²) and damping (1/s) of the reference acceleration −b·v − k·r;
+# b·dt must stay below about 2 (it is 2 at the 1 ms step, which is why a 2 ms step is unstable)
+PAD_SOLREF = (-2e4, -2000.0)     # a stiff, heavily damped pad (see above)
 PAD_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)   # a hard pad (see above)
-STOP_SOLREF = (-1e5, -1000.0)    # N/m, N·s/m: the fingers' end stops (the default, mass-scaled, let a
+STOP_SOLREF = (-1e5, -1000.0)    # the fingers' end stops and coupling (the default let a
                                  # 20 N grip overrun them by 7 mm)
 # Collision bits: fingers collide with ordinary geoms (bit 1) and each other (bit 2); what they grip
 # has its own bits and meets them only through `grip` pairs.

@@ -47,8 +47,9 @@ ARMATURE = 1e-4
 DAMPING = 5e-4               # N·m·s/rad
 FRICTION_LOSS = 5e-5         # N·m
 # Cubie-on-cubie contact as a spring and damper of its own (MuJoCo's solref with negative entries:
-# N/m and N·s/m). The default, a time constant, scales the stiffness with the bodies' masses, which
-# for 3 g cubies is so soft that a 20 N grip pushes them millimetres into each other.
+# stiffness 1/s² and damping 1/s of the reference acceleration −b·v − k·r, in the constraint's own
+# mass-normalised units). The default, a time constant, was so soft for 3 g cubies that a 20 N
+# grip pushed them millimetres into each other.
 CUBIE_SOLREF = (-2e4, -50.0)
 # Collision bits: cubies collide with each other (bit 4) and with ordinary geoms (bit 1), but not
 # with fingers, which touch them through explicit contact pairs of their own (sim.gripper).
