@@ -6,8 +6,9 @@ For each seeded random cube (or the scrambles given): plan with the shipped
 cell, execute the plan in MuJoCo through the agents (manipla.rubik.execute),
 and read the final cube from the simulated cubies. Prints a row per cube —
 solved or what went wrong, executed against planned time, the steps that
-did not end done, wall time per simulated second, the peak wrist torque of
-its turns and the largest tactile slip — and the totals. The
+did not end done, wall time per simulated second, the peak wrist torque
+about the turning axis in its turns, the largest tactile slip and the
+re-grasps (a grasp felt at the wrong depth, done again) — and the totals. The
 issue's targets: at least 19 of 20 solved, executed time within 10 % of
 planned, at least real time on one core (wall per simulated second ≤ 1).
 Plans are searched for a fixed time, so the same seed can give another plan
@@ -45,7 +46,7 @@ def main() -> None:
              [(f"seed {k}", Cube.random(k)) for k in range(args.first_seed, args.first_seed + args.cubes)])
     rows = []
     print(f"{'cube':<12} {'moves':>5} {'result':<10} {'executed/planned':>17} {'wall/sim':>8} {'turn τ':>7} "
-          f"{'slip':>6}  not done")
+          f"{'slip':>6} {'regr':>4}  not done")
     for name, cube in cubes:
         plan = plan_rubik(cube, cell)
         if not plan.ok:
@@ -59,19 +60,21 @@ def main() -> None:
         moves = data["estimates"]["chosen"]["length"] if data["estimates"]["chosen"] else 0
         bad = [f"{s.index} {s.skill} {s.status}" for s in result.steps if s.status != "done"]
         ratio = result.wall_time / max(result.sim_time, 1e-9)
-        torque = max((s.values.get("peak_torque_Nm", 0.0) for s in result.steps if s.skill == "Turn"), default=0.0)
+        torque = max((s.values.get("peak_axis_torque_Nm", 0.0) for s in result.steps if s.skill == "Turn"), default=0.0)
         slip = max((s.values.get("peak_slip_mm", 0.0) for s in result.steps), default=0.0)
-        rows.append((result.solved, result.sim_time / max(result.planned_duration, 1e-9), ratio, torque))
+        regrasps = int(sum(s.values.get("regrasps", 0.0) for s in result.steps))
+        rows.append((result.solved, result.sim_time / max(result.planned_duration, 1e-9), ratio, torque, regrasps))
         print(f"{name:<12} {moves:>5} {result.status.value:<10} {result.sim_time:7.1f}/{result.planned_duration:5.1f} s "
-              f"{ratio:8.2f} {torque:5.2f}Nm {slip:4.1f}mm  {'; '.join(bad[:1]) or '-'}"
+              f"{ratio:8.2f} {torque:5.2f}Nm {slip:4.1f}mm {regrasps:4d}  {'; '.join(bad[:1]) or '-'}"
               + (f" ({result.reason})" if result.status.value == "failed" else ""))
     if rows:
-        solved = sum(r[0] for r in rows)
-        times = np.array([r[1] for r in rows])
+        solved = [r for r in rows if r[0]]
         walls = np.array([r[2] for r in rows])
-        print(f"solved {solved} of {len(rows)} (retries: none, the executive stops on a fault); executed/planned "
-              f"time median {np.median(times):.3f} (max {times.max():.3f}); wall per simulated second median "
-              f"{np.median(walls):.2f}; peak turning torque {max(r[3] for r in rows):.2f} N·m")
+        times = (f"executed/planned time of the solved median {np.median([r[1] for r in solved]):.3f} "
+                 f"(max {max(r[1] for r in solved):.3f})" if solved else "no cube solved")
+        print(f"solved {len(solved)} of {len(rows)}; {times}; re-grasps per cube median "
+              f"{np.median([r[4] for r in rows]):.0f}; wall per simulated second median {np.median(walls):.2f}; "
+              f"peak torque about a turning axis {max(r[3] for r in rows):.2f} N·m")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from manipla.sim import puzzle_cube as pc
-from manipla.sim.gripper import Fingers, Gripper, add_fingers, grip
+from manipla.sim.gripper import TAXEL_PITCH, Fingers, Gripper, TactileFrame, add_fingers, grip
 
 FINGERS = Fingers()
 CENTRE = np.array([0.0, 0.0, 1.0])
@@ -16,14 +16,15 @@ EDGE = 0.057
 HANG_CREEP = 0.5e-3
 
 
-def hand_over_cube(depth: int = 2, cube: bool = True):
-    """A free cube at CENTRE and a gripper fixed above it, fingertips `depth` layers down the sides."""
+def hand_over_cube(depth: int = 2, cube: bool = True, lift: float = 0.0):
+    """A free cube at CENTRE and a gripper fixed above it, fingertips `depth` layers down the sides
+    (less 3 mm, and less `lift` m)."""
     spec = mujoco.MjSpec()
     spec.option.timestep = 1e-3
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     if cube:
         pc.add_to(spec, pos=CENTRE)
-    tip = CENTRE[2] + EDGE / 2 - (depth * EDGE / 3 - 0.003)
+    tip = CENTRE[2] + EDGE / 2 - (depth * EDGE / 3 - 0.003) + lift
     hand = spec.worldbody.add_body(name="hand", pos=[0, 0, tip + FINGERS.finger_length], quat=[0, 1, 0, 0], mocap=True)
     add_fingers(spec, hand, "hand/", fingers=FINGERS)
     if cube:
@@ -90,3 +91,30 @@ def test_a_grip_force_outside_the_limit_is_refused():
     model, data, _, gripper = hand_over_cube(cube=False)
     with pytest.raises(ValueError, match=r"grip force: 50.0 N is not in \(0, 40.0\] N"):
         gripper.close(data, 50.0)
+
+
+@pytest.mark.parametrize("depth, lift", [(1, 0.0), (2, 0.0), (2, 0.0023), (1, -0.0017)])
+def test_the_pads_feel_where_the_cube_face_begins(depth, lift):
+    model, data, cube, gripper = hand_over_cube(depth=depth, lift=lift)
+    model.opt.gravity[:] = 0
+    with pytest.raises(ValueError, match="no body poses"):
+        gripper.feel(model, data)
+    mujoco.mj_forward(model, data)
+    assert gripper.feel(model, data).edge is None                       # open: the pads touch nothing
+    gripper.close(data, 20.0)
+    run(model, data, cube, 0.5)
+    frame = gripper.feel(model, data)
+    face = FINGERS.finger_length - (depth * EDGE / 3 - 0.003) + lift    # palm to the cube's top face
+    # contact begins where the cubies' flat faces do (a chamfer in from the edge), read to one taxel
+    assert 0.0 <= frame.edge - (face + pc.CHAMFER) <= TAXEL_PITCH
+    assert all(row[-1] for row in frame.pressed)                        # pressed out to the fingertips
+
+
+def test_a_tactile_frame_has_an_edge_only_when_both_pads_touch():
+    row = np.zeros(45, bool)
+    row[12:] = True
+    assert TactileFrame((row, row), 0.001).edge == pytest.approx(0.0125)
+    shifted = np.roll(row, 2)
+    shifted[:14] = False
+    assert TactileFrame((row, shifted), 0.001).edge == pytest.approx(0.0135)    # the pads' mean
+    assert TactileFrame((row, np.zeros(45, bool)), 0.001).edge is None

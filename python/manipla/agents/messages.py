@@ -146,7 +146,9 @@ class SkillOrder(Message):
     path: joint waypoints (rad) for a motion (Reach, Transfer, Turn);
     grip_force: N per finger to close with (Grasp); compliant: the task-frame
     axes (of x, y, z, rx, ry, rz; the tool frame) that yield with zero force
-    while the others hold (Hold); timeout: s before the ECP gives up."""
+    while the others hold (Hold); contact_edge: m from the palm along the tool's z where the
+    pads' tactile contact should begin once the grasp holds, as planned (Grasp; 0: not checked);
+    timeout: s before the ECP gives up."""
 
     step: int
     skill: str
@@ -154,6 +156,7 @@ class SkillOrder(Message):
     grip_force: float = 0.0
     compliant: list[str] = []
     timeout: float = 10.0
+    contact_edge: float = 0.0
 
 
 class GripOrder(Message):
@@ -172,7 +175,9 @@ class ComplianceOrder(Message):
 class EffectorState(Message):
     """EDP → ECP: joints (rad, rad/s), the wrist wrench ([F; τ], N and N·m, tool frame; see
     sim.sensors) and the gripper: the gap between the fingers (m), their closing force (N),
-    whether they closed on nothing, and the jaws' tactile slip since the grip took hold (m)."""
+    whether they closed on nothing, and the jaws' tactile slip since the grip took hold (m);
+    `contact_edge`: m from the palm along the tool's z to where the pads' contact begins, in the
+    tactile frame taken at `tactile_time` (s, the system clock; None and -1 while nothing is held)."""
 
     q: list[float]
     qd: list[float]
@@ -181,3 +186,12 @@ class EffectorState(Message):
     closed_on_nothing: bool
     slip: float = 0.0
     wrench: list[float] = []
+    contact_edge: float | None = None
+    tactile_time: float = -1.0
+
+
+class ToolShift(Message):
+    """ECP → EDP: move the tool by `shift` (m, x y z of the tool frame) and hold it there
+    (task-frame position control on all six axes), as a re-grasp's correction."""
+
+    shift: list[float]

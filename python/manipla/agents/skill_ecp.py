@@ -6,13 +6,24 @@ of that skill against its EDP, and reports the step done or failed on
 does, and how it knows it is done (it senses; no step just waits a time):
 
 * **move** (Reach, Transfer, Turn): follows the order's joint path in time
-  (skills.trajectory) with velocity and acceleration feed-forward; done when
+  (skills.trajectory) with velocity and acceleration feed-forward, from
+  where the arm stands (a Reach or Transfer starts at the measured joints
+  and goes through the planned waypoints; a Turn, made while both hands
+  hold the cube, is the planned wrist motion added to where the grasp put
+  the arm, so a re-grasp's correction is kept); done when
   the reference has ended and the measured joints are within
   `arrive_tolerance` of the last waypoint; failed if they are not within
   `settle_time` after it.
-* **grasp**: closes the fingers with the order's force; done when the
-  fingers have stopped (the gap still for `still_time`) on something;
-  failed if they close on nothing.
+* **grasp**: closes the fingers with the order's force; when the fingers
+  have stopped (the gap still for `still_time`) on something, the pads'
+  tactile frame says how deep the hand holds the cube: where the contact
+  begins against where the plan has it (the order's `contact_edge`). Off by
+  more than DEPTH_TOLERANCE, the ECP re-grasps (**regrasp**: opens a little,
+  shifts the tool along its approach axis by the difference, closes again),
+  at most MAX_REGRASPS times; done when the depth is right; failed if the
+  fingers close on nothing or the depth stays wrong. The cube drifts a
+  millimetre or two in the hands over many handovers; unchecked, fingertips
+  meant for one layer reach into the next and drag it.
 * **release**: opens; done when the gap is back to the open gap.
 * **hold**: yields along the order's compliant axes (the rest held) for as
   long as the partner's skill runs: it ends when the MP says the steps it
@@ -44,7 +55,7 @@ import numpy as np
 from ..skills.trajectory import JointPath
 from .agent import Kernel
 from .behaviour import Context, Quiet
-from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointTarget, Report, SkillOrder
+from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointTarget, Report, SkillOrder, ToolShift
 from .registry import kernel_factory
 
 MOVES = {"Reach", "Transfer", "Turn"}
@@ -52,6 +63,10 @@ OPEN_FORCE = 20.0      # N per finger when releasing
 SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
 LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
 TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with ~0.2, a jammed one is stopped
+DEPTH_TOLERANCE = 0.0015  # m the tactile contact edge may lie off the planned one (the pads read to 1 mm)
+MAX_REGRASPS = 2          # re-grasps per Grasp step before it fails
+REGRASP_OPENING = 0.003   # m the fingers open beyond the grasped gap to shift the hand
+STILL_SPEED = 0.02        # rad/s: below this on every joint the arm stands still
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
 
 
@@ -87,7 +102,7 @@ class AwaitOrder(Quiet):
             ctx.memory["step"], ctx.memory["report"] = order.step, Report(
                 f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}")
             return "tell"
-        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={})
+        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={}, regrasps=0)
         return BEHAVIOUR[order.skill]
 
 
@@ -142,7 +157,9 @@ def _track_peaks(memory: dict, state: EffectorState | None) -> None:
         return
     peaks = memory.setdefault("peaks", {})
     for key, value in (("peak_force_N", np.linalg.norm(state.wrench[:3])),
-                       ("peak_torque_Nm", np.linalg.norm(state.wrench[3:])), ("peak_slip_mm", state.slip * 1e3)):
+                       ("peak_torque_Nm", np.linalg.norm(state.wrench[3:])),
+                       ("peak_axis_torque_Nm", abs(state.wrench[5])),     # about the tool's z: a Turn's axis
+                       ("peak_slip_mm", state.slip * 1e3)):
         peaks[key] = max(peaks.get(key, 0.0), float(value))
 
 
@@ -158,6 +175,8 @@ class SkillBehaviour(Quiet):
 
     def finish(self, ctx: Context, status: str, detail: str) -> str:
         values = {k: round(v, 4) for k, v in ctx.memory.get("peaks", {}).items()}
+        if ctx.memory.get("regrasps"):
+            values["regrasps"] = float(ctx.memory["regrasps"])
         ctx.memory["report"] = Report(f"step {ctx.memory['step']}", status, detail, values)
         return "tell"
 
@@ -176,6 +195,18 @@ class SkillBehaviour(Quiet):
         return None
 
 
+def from_measured(order: SkillOrder, state: EffectorState | None) -> list:
+    """The order's waypoints from where the arm stands: a Turn's planned motion added to the
+    measured joints, a Reach's or Transfer's waypoints after the measured joints."""
+    path = np.asarray(order.path, float)
+    if state is None or len(path) == 0:
+        return path.tolist()
+    q = np.asarray(state.q, float)
+    if order.skill == "Turn":
+        return (path + (q - path[0])).tolist()
+    return [q.tolist(), *(path[1:] if len(path) > 1 else path).tolist()]
+
+
 @dataclass
 class Move(SkillBehaviour):
     me: str
@@ -187,7 +218,8 @@ class Move(SkillBehaviour):
 
     def initialise(self, ctx: Context) -> None:
         order = ctx.memory["order"]
-        ctx.memory["path"] = JointPath.through(order.path, self.limits.velocity, self.limits.acceleration)
+        path = from_measured(order, self.state(ctx))
+        ctx.memory["path"] = JointPath.through(path, self.limits.velocity, self.limits.acceleration)
         ctx.memory["stiff_sent"] = False
 
     def step(self, ctx: Context):
@@ -248,10 +280,64 @@ class Grasp(SkillBehaviour):
         if still is None or abs(state.gap - still[0]) > self.still_gap:
             ctx.memory["still"] = (state.gap, ctx.now)
             return None
-        if ctx.now - still[1] >= self.still_time and state.grip_force >= 0.9 * ctx.memory["order"].grip_force:
-            ctx.memory["held"] = {"gap": state.gap, "step": ctx.memory["step"]}
-            return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N")
-        return None
+        if ctx.now - still[1] < self.still_time or state.grip_force < 0.9 * ctx.memory["order"].grip_force:
+            return None
+        return self._check_depth(ctx, state, still[1])
+
+    def _check_depth(self, ctx: Context, state: EffectorState, still_since: float) -> str | None:
+        """Done if the tactile frame (one taken since the fingers stopped) puts the cube where the
+        plan holds it; else a re-grasp, or failed when the re-grasps are spent."""
+        expected = ctx.memory["order"].contact_edge
+        depth = ""
+        if expected > 0:
+            if state.tactile_time < still_since:
+                return None                       # wait for a frame of the grasp as it is now
+            if state.contact_edge is None:
+                return self.finish(ctx, "failed", "the pads do not both touch what the fingers closed on")
+            error = state.contact_edge - expected
+            if abs(error) > DEPTH_TOLERANCE:
+                if ctx.memory["regrasps"] >= MAX_REGRASPS:
+                    return self.finish(ctx, "failed", f"held {error * 1e3:+.1f} mm off the planned depth after "
+                                                      f"{MAX_REGRASPS} re-grasps")
+                ctx.memory["regrasps"] += 1
+                ctx.memory["shift"] = [0.0, 0.0, error]
+                return "regrasp"
+            depth = f", {error * 1e3:+.1f} mm from the planned depth"
+        ctx.memory["held"] = {"gap": state.gap, "step": ctx.memory["step"]}
+        retries = f" after {ctx.memory['regrasps']} re-grasp(s)" if ctx.memory["regrasps"] else ""
+        return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N"
+                                        f"{depth}{retries}")
+
+
+@dataclass
+class Regrasp(SkillBehaviour):
+    """Opens REGRASP_OPENING beyond the grasped gap, shifts the tool along its approach axis by
+    memory["shift"], and once the arm stands still goes back to grasp (which closes again)."""
+
+    me: str
+    edp: str
+    name: str = "regrasp"
+
+    def initialise(self, ctx: Context) -> None:
+        state = self.state(ctx)
+        ctx.memory.update(sent=False, shifted=None, opened_at=(state.gap if state else 0.0) + REGRASP_OPENING)
+
+    def step(self, ctx: Context):
+        out = once(ctx, [(f"{self.edp}/grip", GripOrder(-OPEN_FORCE))])
+        state = self.state(ctx)
+        if ctx.memory["shifted"] is None and state is not None and state.gap >= ctx.memory["opened_at"]:
+            ctx.memory["shifted"] = ctx.now
+            out.append((f"{self.edp}/shift", ToolShift(ctx.memory["shift"])))
+        return out
+
+    def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        state, shifted = self.state(ctx), ctx.memory["shifted"]
+        if shifted is None or state is None or ctx.now - shifted < 0.05:
+            return None
+        return "grasp" if float(np.abs(state.qd).max()) < STILL_SPEED else None
 
 
 @dataclass
@@ -327,8 +413,8 @@ def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths; it watches
     `mp` (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
-    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), Grasp(me, edp), Release(me, edp, limits), Hold(me, edp),
-                  Tell(me, edp), Orphaned(me, edp)]
+    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
+                  Release(me, edp, limits), Hold(me, edp), Tell(me, edp), Orphaned(me, edp)]
 
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"lost the MP ({peer})"

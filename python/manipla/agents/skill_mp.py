@@ -41,6 +41,11 @@ class AwaitPeers(Quiet):
         return self.following if all(ctx.age(f"heartbeat/{p}") < float("inf") for p in self.peers) else None
 
 
+# s two steps may seem to overlap and still be in sequence: plan files keep times to the microsecond,
+# so a step that starts as the one before ends can read as starting 1 µs before it
+OVERLAP_TOLERANCE = 1e-4
+
+
 @dataclass(frozen=True)
 class PlanStep:
     """What the MP needs of a plan step: the order to send, its arm and its planned times."""
@@ -59,7 +64,8 @@ def groups(steps: list[PlanStep]) -> list[list[int]]:
             group = out[-1]
             first = steps[group[0]]
             arms = {steps[j].arm for j in group}
-            if step.start < first.start + first.duration - 1e-9 and step.arm not in arms and step.arm is not None:
+            overlaps = step.start < first.start + first.duration - OVERLAP_TOLERANCE
+            if overlaps and step.arm not in arms and step.arm is not None:
                 group.append(i)
                 continue
         out.append([i])

@@ -44,6 +44,9 @@ STOP_SOLREF = (-1e5, -1000.0)    # the fingers' end stops and coupling (the defa
 # Collision bits: fingers collide with ordinary geoms (bit 1) and each other (bit 2); what they grip
 # has its own bits and meets them only through `grip` pairs.
 FINGER_CONTYPE, FINGER_CONAFFINITY = 2, 3
+# The tactile array: one row of taxels along each pad's centre line, from the palm to the fingertip.
+TAXEL_PITCH = 0.001    # m between taxels (high-density tactile skins have 1–2 mm)
+TAXEL_REACH = 0.0002   # m: a taxel is pressed where a surface lies within this of the pad (or into it)
 
 
 @dataclass(frozen=True)
@@ -119,12 +122,31 @@ class GripperState:
     slip: float = 0.0   # m the gripped surface has moved along the jaws since the grip took hold
 
 
+@dataclass(frozen=True)
+class TactileFrame:
+    """One reading of the two pads' taxel rows: which taxels are pressed (per finger, palm to tip)."""
+
+    pressed: tuple[np.ndarray, np.ndarray]
+    pitch: float
+
+    @property
+    def edge(self) -> float | None:
+        """m from the palm (along the tool's z) to where the pads' contact begins: the first pressed
+        taxel's centre, the mean of the two pads; None unless both pads touch something."""
+        firsts = [int(np.argmax(row)) for row in self.pressed if row.any()]
+        if len(firsts) < len(self.pressed):
+            return None
+        return float(np.mean([(first + 0.5) * self.pitch for first in firsts]))
+
+
 class Gripper:
     """Commands and readings of one gripper's fingers in a compiled model.
 
     Besides the gap and force, each jaw has a tactile pad (the seed's robot
-    has tactile sensors in its jaws), modelled by what such a pad reports
-    about slip: how far the surface it touches has moved across it. When a
+    has tactile sensors in its jaws): `feel` reads its row of taxels (where
+    the contact begins tells how deep the hand holds what it grips), and
+    `slip` is what such a pad reports about slip: how far the surface it
+    touches has moved across it. When a
     grip takes hold (both jaws touching), the pad notes where the bodies it
     touches sit in its frame; `slip` is then the largest displacement of
     those bodies across the pad (the squeeze direction left out, since
@@ -143,6 +165,11 @@ class Gripper:
         self._anchor: list[tuple[int, int, np.ndarray]] | None = None   # (finger, body, position in finger frame)
         self._closing = False
 
+    @property
+    def closing(self) -> bool:
+        """Whether the last order was to close (the fingers squeeze, or hold, something)."""
+        return self._closing
+
     def close(self, data: mujoco.MjData, force: float) -> None:
         """Squeeze with `force` N per finger (up to the limit)."""
         if not 0 < force <= self.fingers.max_force:
@@ -159,6 +186,27 @@ class Gripper:
         gap = 2 * self.fingers.open_half_gap - sum(closed)
         force = float(np.mean([data.sensordata[a] for a in self._force]))
         return GripperState(gap, force, all(c > self.fingers.stroke - 1e-4 for c in closed), self._slip(data))
+
+    def feel(self, model: mujoco.MjModel, data: mujoco.MjData) -> TactileFrame:
+        """The pads' taxel rows now. A taxel is pressed when a surface lies within TAXEL_REACH of
+        the pad at its place (sensed by a short ray across the pad from inside the finger, so the
+        finger itself is never seen); about 1 ms for both pads, so a controller reads it at a tactile
+        frame rate, not every period."""
+        f = self.fingers
+        heights = np.arange(TAXEL_PITCH / 2, f.finger_length, TAXEL_PITCH)
+        inset = min(0.001, f.finger_radius)
+        geom = np.zeros(1, np.int32)
+        rows = []
+        for k, side in enumerate(SIDES):
+            body = self._bodies[k]
+            rot, origin = data.xmat[body].reshape(3, 3), data.xpos[body]
+            inward = rot @ np.array([-side, 0.0, 0.0])
+            if not np.linalg.norm(inward) > 0.5:     # MuJoCo would end the process on a null ray
+                raise ValueError("feel: the data has no body poses yet (run mj_forward or a step first)")
+            starts = origin + (np.array([-side * (f.finger_radius - inset), 0.0, 0.0]) + np.outer(heights, [0, 0, 1])) @ rot.T
+            rows.append(np.array([0.0 <= mujoco.mj_ray(model, data, start, inward, None, 1, body, geom) <= inset + TAXEL_REACH
+                                  for start in starts]))
+        return TactileFrame((rows[0], rows[1]), TAXEL_PITCH)
 
     def _slip(self, data: mujoco.MjData) -> float:
         if not self._closing:

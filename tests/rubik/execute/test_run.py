@@ -4,6 +4,7 @@ The state at the end is the simulation's ground truth (the cubies' poses),
 read by the test and by the run's report, never by the controller.
 """
 
+import dataclasses
 import json
 
 import mujoco
@@ -143,6 +144,31 @@ def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp(on
     assert result.aligned and result.final_facelets == one_move_plan["facelets"]   # back in line, unturned
 
 
+def _cube_in_tool(world, arm: int) -> np.ndarray:
+    """Ground truth: the cube's centre in the tool frame of `arm`."""
+    data, site = world.scene.data, world.scene.arm(world.cell.arms[arm].name).tool_site
+    return data.site_xmat[site].reshape(3, 3).T @ (data.xpos[world.cube.core] - data.site_xpos[site])
+
+
+def test_a_cube_standing_higher_than_planned_is_felt_by_the_grasp_and_regrasped_to_the_planned_depth(
+        one_move_plan, cell):
+    raised = np.array([0.0, 0.0, 0.003])          # stand and table 3 mm higher than the plan's cell
+    world = CellWorld.build(dataclasses.replace(cell, stand=cell.stand + raised,
+                                                table_centre=cell.table_centre + raised), one_move_plan["facelets"])
+    grasp = one_move_plan["steps"][2]
+    until = grasp["start"] + grasp["duration"] + 1.5                        # the grasp, and the lift begun
+    result = execute(one_move_plan, cell, world=world, time_limit=until)
+    step = result.steps[2]
+    assert step.skill == "Grasp" and step.status == "done"
+    assert step.values["regrasps"] >= 1                                      # the first close felt it wrong
+    layers = grasp["params"]["grasp"]["depth"]
+    planned = cell.gripper.finger_length - layers * cell.cube_size / 3 + cell.gripper.tip_gap + cell.cube_size / 2
+    assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3     # held where the plan holds it
+    # on the planned stand no re-grasp is needed
+    result = execute(one_move_plan, cell, time_limit=until)
+    assert result.steps[2].status == "done" and "regrasps" not in result.steps[2].values
+
+
 def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_cube_held(one_move_plan, cell):
     world = CellWorld.build(cell, one_move_plan["facelets"])
     model = world.scene.model
@@ -198,8 +224,9 @@ def _step(arm, start, duration, skill="Reach"):
 def test_the_mp_runs_overlapping_steps_of_different_arms_together_and_the_rest_in_order():
     steps = [_step(None, 0, 1, "Localize"), _step(1, 1, 3), _step(1, 4, 0.4, "Grasp"),
              _step(1, 4.4, 1.8, "Turn"), _step(0, 4.4, 1.8, "Hold"), _step(0, 6.2, 0.3, "Release"),
-             _step(1, 6.2, 2.0), _step(0, 6.5, 1.0)]
-    assert groups(steps) == [[0], [1], [2], [3, 4], [5, 6], [7]]
+             _step(1, 6.2, 2.0), _step(0, 6.5, 1.0),
+             _step(0, 7.5, 1.82), _step(1, 9.319999, 2.4)]     # meet, as times rounded to the µs say
+    assert groups(steps) == [[0], [1], [2], [3, 4], [5, 6], [7], [8], [9]]
 
 
 def test_the_run_command_prints_one_json_object_and_fails_when_the_cube_is_not_solved(one_move_plan, tmp_path, capsys):

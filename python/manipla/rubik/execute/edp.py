@@ -5,7 +5,10 @@ Each period it takes the newest orders — a joint target with feed-forward
 order (yield with zero force along some axes of the tool frame, hold the
 others, in the task-frame hybrid law; or back to holding the joints) — and
 publishes the arm's joints, its wrist wrench and its gripper's gap, force and
-tactile slip. An order it
+tactile slip, and, while the fingers hold something, where the pads' contact
+begins (a tactile frame every TACTILE_PERIOD). A tool shift (a re-grasp's
+correction) moves the tool by a few millimetres under task-frame position
+control and holds it there. An order it
 cannot carry out (a target outside the joint range, a grip beyond the
 fingers' force) is logged and ignored: the arm keeps its last good order.
 It watches its ECP: when the ECP is lost the arm holds where it stands by
@@ -20,13 +23,15 @@ import numpy as np
 
 from ...agents.agent import Kernel
 from ...agents.behaviour import Context
-from ...agents.messages import ComplianceOrder, EffectorState, GripOrder, JointTarget
+from ...agents.messages import ComplianceOrder, EffectorState, GripOrder, JointTarget, ToolShift
 from ...sim import AXES, FORCE, POSITION, HybridGains, TaskFrameCommand
 from ...agents.registry import kernel_factory
 
 # The compliant hold: the law's position axes at 30 rad/s, but the turning axis (rz) stiffer, since
 # it takes the turning torque through the arm's light wrist.
 HOLD_GAINS = HybridGains(bandwidth=np.array([30.0, 30.0, 30.0, 30.0, 30.0, 120.0]))
+TACTILE_PERIOD = 0.05    # s between tactile frames while the fingers hold something (one costs ~1 ms)
+MAX_SHIFT = 0.01         # m: a re-grasp corrects millimetres; a longer shift is refused
 
 
 @dataclass
@@ -34,11 +39,13 @@ class Drive:
     name_: str
     driver: object
     gripper: object
+    model: object
     data: object
     name: str = "drive"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["seen"] = {}
+        ctx.memory["tactile"] = (None, -1.0)
 
     def _new(self, ctx: Context, topic: str):
         got = ctx.inputs.get(f"{self.name_}/{topic}")
@@ -57,19 +64,43 @@ class Drive:
                 self.driver.move_joints(target.q, target.qd or None, target.qdd or None)
             except ValueError as exc:
                 ctx.note(f"{self.name_}: target refused: {exc}")
+        shift = self._new(ctx, "shift")
+        if shift is not None:
+            self._shift(ctx, shift.shift)
         grip = self._new(ctx, "grip")
         if grip is not None:
             try:
                 self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
             except ValueError as exc:
                 ctx.note(f"{self.name_}: grip refused: {exc}")
-        return [self.state_message()]
+        return [self.state_message(ctx)]
 
-    def state_message(self):
+    def state_message(self, ctx: Context):
         arm = self.driver.state()
         fingers = self.gripper.read(self.data)
+        edge, taken = self._tactile(ctx)
         return (f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
-                                                     fingers.closed_on_nothing, fingers.slip, arm.wrench.tolist()))
+                                                     fingers.closed_on_nothing, fingers.slip, arm.wrench.tolist(),
+                                                     edge, taken))
+
+    def _tactile(self, ctx: Context) -> tuple[float | None, float]:
+        """The latest tactile frame's contact edge and its time (a new frame every TACTILE_PERIOD
+        while the fingers are closed; none while they are open)."""
+        if not self.gripper.closing:
+            ctx.memory["tactile"] = (None, -1.0)
+        elif ctx.now - ctx.memory["tactile"][1] >= TACTILE_PERIOD - 1e-9:
+            ctx.memory["tactile"] = (self.gripper.feel(self.model, self.data).edge, ctx.now)
+        return ctx.memory["tactile"]
+
+    def _shift(self, ctx: Context, shift: list[float]) -> None:
+        if len(shift) != 3 or not np.all(np.isfinite(shift)) or np.linalg.norm(shift) > MAX_SHIFT:
+            ctx.note(f"{self.name_}: tool shift refused: {shift} is not three finite numbers within {MAX_SHIFT} m")
+            return
+        pose = self.driver.state().tool_pose
+        target = pose.copy()
+        target[:3, 3] += pose[:3, :3] @ np.asarray(shift, float)
+        self.driver.gains = HybridGains()
+        self.driver.task(TaskFrameCommand(pose, (POSITION,) * 6, target, np.zeros(6)))
 
     def _comply(self, axes: list[str]) -> None:
         if not axes:
@@ -99,7 +130,7 @@ class Stopped:
         ctx.note(f"{self.drive.name_}: {ctx.memory['why']}; holding where the arm stands")
 
     def step(self, ctx: Context):
-        return [self.drive.state_message()]
+        return [self.drive.state_message(ctx)]
 
     def terminal(self, ctx: Context):
         return None
@@ -109,7 +140,7 @@ class Stopped:
 def cell_edp(name: str, arm: int, world, ecp: str | None = None, deadline: float = 0.2) -> Kernel:
     """The EDP of arm `arm` (0 or 1) of a CellWorld; with `ecp`, it watches that ECP (heartbeat
     `deadline`, s) and holds by itself when the ECP is lost."""
-    drive = Drive(name, world.drivers[arm], world.grippers[arm], world.scene.data)
+    drive = Drive(name, world.drivers[arm], world.grippers[arm], world.scene.model, world.scene.data)
 
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"lost its ECP ({peer})"
@@ -117,5 +148,5 @@ def cell_edp(name: str, arm: int, world, ecp: str | None = None, deadline: float
 
     return Kernel([drive, Stopped(drive)],
                   subscriptions={f"{name}/target": JointTarget, f"{name}/grip": GripOrder,
-                                 f"{name}/compliance": ComplianceOrder},
+                                 f"{name}/compliance": ComplianceOrder, f"{name}/shift": ToolShift},
                   watch={ecp: deadline} if ecp else {}, on_peer_lost=lost if ecp else None)

@@ -21,12 +21,17 @@ from ...agents.messages import SkillOrder
 from ...agents.skill_ecp import skill_ecp
 from ...agents.skill_mp import PlanStep, plan_sequencer
 from ...cube import Cube
+from ...sim import puzzle_cube as pc
+from ...sim.gripper import TAXEL_PITCH
 from ..cell import Cell
 from ..costs import CostModel
 from .edp import cell_edp
 from .world import CellWorld
 
 CYCLE = 0.002          # s: every agent's period and the world's step
+# Where the pads' tactile contact begins past the cube's face: the cubies' chamfer (their flat faces
+# start that far in) and half a taxel (a taxel reads pressed from its centre).
+CONTACT_PAST_FACE = pc.CHAMFER + TAXEL_PITCH / 2
 
 
 class RunStatus(str, Enum):
@@ -84,7 +89,14 @@ class RunResult:
                            "status": s.status, "detail": s.detail, **s.values} for s in self.steps]}
 
 
-def orders(plan: dict) -> list[PlanStep]:
+def contact_edge(cell: Cell, layers: int) -> float:
+    """m from the palm along the tool's z where a grasp holding `layers` layers should feel the cube:
+    the planner puts the fingertips tip_gap short of the gripped layers' boundary (rubik.postures)."""
+    g = cell.gripper
+    return g.finger_length - layers * cell.cube_size / 3 + g.tip_gap + CONTACT_PAST_FACE
+
+
+def orders(plan: dict, cell: Cell) -> list[PlanStep]:
     """The plan's steps as the MP's PlanSteps."""
     out = []
     for i, step in enumerate(plan["steps"]):
@@ -95,7 +107,9 @@ def orders(plan: dict) -> list[PlanStep]:
         grip = next((value for axis, mode, value in axes if axis == "x" and mode == "force"), 0.0)
         compliant = [axis for axis, mode, _ in axes if mode == "force"] if step["skill"] == "Hold" else []
         timeout = 2.0 * step["duration"] + 2.0
-        order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout)
+        grasp = (step.get("params") or {}).get("grasp")
+        edge = contact_edge(cell, int(grasp["depth"])) if step["skill"] == "Grasp" and grasp else 0.0
+        order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout, edge)
         out.append(PlanStep(order, step["arm"], float(step["start"]), float(step["duration"])))
     return out
 
@@ -108,7 +122,7 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
     open_gap = 2 * world.grippers[0].fingers.open_half_gap
-    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan), ecps, [*ecps.values(), *edps.values()]), period=CYCLE)]
+    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan, cell), ecps, [*ecps.values(), *edps.values()]), period=CYCLE)]
     for i, arm in enumerate(cell.arms):
         limits = arm.robot.limits
         agents.append(Agent(ecps[i], Role.ECP, skill_ecp(ecps[i], edps[i], (limits.velocity * costs.speed).tolist(),
@@ -130,7 +144,7 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
     system, world = build_system(plan, cell, world=world)
     if observe is not None:
         world.scene.add_servo(lambda model, data: observe(world))
-    steps = orders(plan)
+    steps = orders(plan, cell)
     planned = max((s.start + s.duration for s in steps), default=0.0)
     limit = 1.5 * planned + 10.0 if time_limit is None else time_limit
     system.start()
