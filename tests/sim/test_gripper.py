@@ -107,6 +107,7 @@ def test_the_pads_feel_where_the_cube_face_begins(depth, lift):
     face = FINGERS.finger_length - (depth * EDGE / 3 - 0.003) + lift    # palm to the cube's top face
     # contact begins where the cubies' flat faces do (a chamfer in from the edge), read to one taxel
     assert 0.0 <= frame.edge - (face + pc.CHAMFER) <= TAXEL_PITCH
+    assert frame.spread <= TAXEL_PITCH                                   # square in the jaws
     assert all(row[-1] for row in frame.pressed)                        # pressed out to the fingertips
 
 
@@ -116,5 +117,8 @@ def test_a_tactile_frame_has_an_edge_only_when_both_pads_touch():
     assert TactileFrame((row, row), 0.001).edge == pytest.approx(0.0125)
     shifted = np.roll(row, 2)
     shifted[:14] = False
-    assert TactileFrame((row, shifted), 0.001).edge == pytest.approx(0.0135)    # the pads' mean
-    assert TactileFrame((row, np.zeros(45, bool)), 0.001).edge is None
+    square, tilted = TactileFrame((row, row), 0.001), TactileFrame((row, shifted), 0.001)
+    assert square.spread == 0.0
+    assert tilted.edge == pytest.approx(0.0125) and tilted.spread == pytest.approx(0.002)   # the nearer pad
+    empty = TactileFrame((row, np.zeros(45, bool)), 0.001)
+    assert empty.edge is None and empty.spread is None

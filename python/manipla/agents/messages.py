@@ -176,8 +176,10 @@ class EffectorState(Message):
     """EDP → ECP: joints (rad, rad/s), the wrist wrench ([F; τ], N and N·m, tool frame; see
     sim.sensors) and the gripper: the gap between the fingers (m), their closing force (N),
     whether they closed on nothing, and the jaws' tactile slip since the grip took hold (m);
-    `contact_edge`: m from the palm along the tool's z to where the pads' contact begins, in the
-    tactile frame taken at `tactile_time` (s, the system clock; None and -1 while nothing is held)."""
+    `contact_edge`: m from the palm along the tool's z to where the pads' contact begins, and
+    `contact_spread`: m between where it begins on the one pad and on the other (a face tilted
+    between the jaws), in the tactile frame taken at `tactile_time` (s, the system clock; None and
+    -1 while nothing is held)."""
 
     q: list[float]
     qd: list[float]
@@ -187,6 +189,7 @@ class EffectorState(Message):
     slip: float = 0.0
     wrench: list[float] = []
     contact_edge: float | None = None
+    contact_spread: float | None = None
     tactile_time: float = -1.0
 
 

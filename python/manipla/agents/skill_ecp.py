@@ -64,6 +64,8 @@ SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a so
 LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
 TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with ~0.2, a jammed one is stopped
 DEPTH_TOLERANCE = 0.0015  # m the tactile contact edge may lie off the planned one (the pads read to 1 mm)
+TILT_SPREAD = 0.004       # m between the pads' contact edges beyond which the face sits tilted in the jaws
+                          # (square grasps read within 1 mm); a shift along the approach cannot fix a tilt
 MAX_REGRASPS = 2          # re-grasps per Grasp step before it fails
 REGRASP_OPENING = 0.003   # m the fingers open beyond the grasped gap to shift the hand
 STILL_SPEED = 0.02        # rad/s: below this on every joint the arm stands still
@@ -295,14 +297,19 @@ class Grasp(SkillBehaviour):
             if state.contact_edge is None:
                 return self.finish(ctx, "failed", "the pads do not both touch what the fingers closed on")
             error = state.contact_edge - expected
-            if abs(error) > DEPTH_TOLERANCE:
+            spread = state.contact_spread or 0.0
+            if spread > TILT_SPREAD:
+                depth = (f", tilted between the jaws (the pads' contact begins {spread * 1e3:.0f} mm apart): "
+                         "depth not corrected")
+            elif abs(error) > DEPTH_TOLERANCE:
                 if ctx.memory["regrasps"] >= MAX_REGRASPS:
                     return self.finish(ctx, "failed", f"held {error * 1e3:+.1f} mm off the planned depth after "
                                                       f"{MAX_REGRASPS} re-grasps")
                 ctx.memory["regrasps"] += 1
                 ctx.memory["shift"] = [0.0, 0.0, error]
                 return "regrasp"
-            depth = f", {error * 1e3:+.1f} mm from the planned depth"
+            else:
+                depth = f", {error * 1e3:+.1f} mm from the planned depth"
         ctx.memory["held"] = {"gap": state.gap, "step": ctx.memory["step"]}
         retries = f" after {ctx.memory['regrasps']} re-grasp(s)" if ctx.memory["regrasps"] else ""
         return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N"

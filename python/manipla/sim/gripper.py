@@ -129,14 +129,27 @@ class TactileFrame:
     pressed: tuple[np.ndarray, np.ndarray]
     pitch: float
 
+    def _firsts(self) -> list[float] | None:
+        """Per pad, m from the palm to its first pressed taxel's centre; None unless both touch."""
+        if not all(row.any() for row in self.pressed):
+            return None
+        return [(int(np.argmax(row)) + 0.5) * self.pitch for row in self.pressed]
+
     @property
     def edge(self) -> float | None:
-        """m from the palm (along the tool's z) to where the pads' contact begins: the first pressed
-        taxel's centre, the mean of the two pads; None unless both pads touch something."""
-        firsts = [int(np.argmax(row)) for row in self.pressed if row.any()]
-        if len(firsts) < len(self.pressed):
-            return None
-        return float(np.mean([(first + 0.5) * self.pitch for first in firsts]))
+        """m from the palm (along the tool's z) to where the contact begins on the pad that feels it
+        first: where the gripped face begins, even when the face sits tilted between the jaws (then
+        one pad feels it from near the palm, the other only towards the tip); None unless both pads
+        touch something."""
+        firsts = self._firsts()
+        return None if firsts is None else min(firsts)
+
+    @property
+    def spread(self) -> float | None:
+        """m between where the two pads' contact begins: near 0 for a face square in the jaws,
+        centimetres for one tilted between them; None unless both pads touch something."""
+        firsts = self._firsts()
+        return None if firsts is None else max(firsts) - min(firsts)
 
 
 class Gripper:

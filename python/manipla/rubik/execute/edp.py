@@ -45,7 +45,7 @@ class Drive:
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["seen"] = {}
-        ctx.memory["tactile"] = (None, -1.0)
+        ctx.memory["tactile"] = (None, None, -1.0)
 
     def _new(self, ctx: Context, topic: str):
         got = ctx.inputs.get(f"{self.name_}/{topic}")
@@ -78,18 +78,19 @@ class Drive:
     def state_message(self, ctx: Context):
         arm = self.driver.state()
         fingers = self.gripper.read(self.data)
-        edge, taken = self._tactile(ctx)
+        edge, spread, taken = self._tactile(ctx)
         return (f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
                                                      fingers.closed_on_nothing, fingers.slip, arm.wrench.tolist(),
-                                                     edge, taken))
+                                                     edge, spread, taken))
 
-    def _tactile(self, ctx: Context) -> tuple[float | None, float]:
-        """The latest tactile frame's contact edge and its time (a new frame every TACTILE_PERIOD
-        while the fingers are closed; none while they are open)."""
+    def _tactile(self, ctx: Context) -> tuple[float | None, float | None, float]:
+        """The latest tactile frame's contact edge and spread and its time (a new frame every
+        TACTILE_PERIOD while the fingers are closed; none while they are open)."""
         if not self.gripper.closing:
-            ctx.memory["tactile"] = (None, -1.0)
-        elif ctx.now - ctx.memory["tactile"][1] >= TACTILE_PERIOD - 1e-9:
-            ctx.memory["tactile"] = (self.gripper.feel(self.model, self.data).edge, ctx.now)
+            ctx.memory["tactile"] = (None, None, -1.0)
+        elif ctx.now - ctx.memory["tactile"][2] >= TACTILE_PERIOD - 1e-9:
+            frame = self.gripper.feel(self.model, self.data)
+            ctx.memory["tactile"] = (frame.edge, frame.spread, ctx.now)
         return ctx.memory["tactile"]
 
     def _shift(self, ctx: Context, shift: list[float]) -> None:
