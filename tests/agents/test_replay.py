@@ -75,6 +75,18 @@ def test_world_readers_are_not_replayed(run_log):
         replay(read(run_log), "edp2")
 
 
+def test_a_wall_clock_log_is_refused_at_once(run_log, tmp_path, capsys):
+    from manipla.cli import main
+
+    zenoh_log = tmp_path / "zenoh.jsonl"        # what a Zenoh process writes first: its wall-clock loop
+    zenoh_log.write_text(json.dumps({"t": 1.8e9, "kind": "runner", "agents": ["mp"], "scheduling": "normal",
+                                     "wake_latency": "default"}) + "\n" + run_log.read_text())
+    with pytest.raises(ValueError, match="wall clock"):
+        replay(read(zenoh_log), "mp")
+    assert main(["agents", "replay", str(zenoh_log), "--check", "mp"]) == 2
+    assert "error:" in capsys.readouterr().err
+
+
 def test_the_replay_command(run_log, tmp_path, capsys):
     from manipla.cli import main
 

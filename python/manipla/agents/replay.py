@@ -7,7 +7,9 @@ run was built from. So an agent whose only inputs are messages — an MP, an
 ECP, a UI — can be built again and fed exactly what it received, cycle by
 cycle; if its kernel is deterministic it publishes the same bytes. EDPs and
 VSPs read the simulated world as well, which the log does not hold: they
-are not replayed.
+are not replayed. Nor are the logs of a run over Zenoh: each process there
+runs on the wall clock and messages arrive between its cycles, so no log
+holds the order an agent saw them in (such a log is refused at once).
 
 The last logged cycle is left out of the comparison: a log cut short by a
 crash may hold only part of it.
@@ -105,6 +107,10 @@ def _system(log: LogFile, data: dict | None) -> dict:
 
 def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     """Feed agent `name` of the logged run its logged inputs again; compare what it publishes."""
+    if any(e["kind"] == "runner" for e in log.entries):
+        raise ValueError("this log was written by a process on the wall clock (a run over Zenoh): its messages "
+                         "arrived between cycles, in an order no log of one process holds; replay --check needs "
+                         "the log of an in-process run, which is lock-stepped")
     data = _system(log, data)
     spec = next((s for s in data["agents"] if s["name"] == name), None)
     if spec is None:
