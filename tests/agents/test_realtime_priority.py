@@ -1,5 +1,6 @@
 import os
 import threading
+import time
 
 import pytest
 
@@ -8,6 +9,7 @@ from manipla.agents.agent import Agent
 from manipla.agents.kernels import joint_mover
 from manipla.agents.launcher import SystemFileError, load_system
 from manipla.agents.realtime import RealtimeRunner
+from manipla.agents.runlog import RunLog
 from manipla.agents.scheduling import RealtimeScheduling, thread_ids
 from manipla.agents.transport import InProcessBus
 from manipla.agents.wake_latency import DEVICE, WakeLatency, current
@@ -22,7 +24,7 @@ def test_the_runner_asks_for_real_time_scheduling_and_restores_the_old_policy():
     runner.start()
     runner.run(0.05)
     assert runner.scheduling == "SCHED_FIFO 50" or runner.scheduling.startswith(REFUSED)
-    assert len(runner.lateness) == 25
+    assert len(runner.lateness) + runner.skipped == 25      # every cycle run, or skipped after an overrun
     assert os.sched_getscheduler(0) == before
 
 
@@ -118,3 +120,30 @@ def test_a_good_wake_latency_setting_is_accepted(tmp_path):
     good = tmp_path / "s.yaml"
     good.write_text("wake_latency_us: 0\nrealtime_priority: true\nagents: [{name: a, role: ECP, kernel: 'm:f'}]\n")
     assert load_system(good)["wake_latency_us"] == 0
+
+
+class SlowWorld:
+    """A world whose every 10th step takes 5 ms: the loop's 2 ms cycle overruns."""
+
+    def __init__(self):
+        self.steps = 0
+
+    def step(self, dt: float) -> None:
+        self.steps += 1
+        if self.steps % 10 == 0:
+            time.sleep(0.005)
+
+
+def test_a_loop_that_overran_skips_the_periods_it_missed_and_logs_it():
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.002)
+    log = RunLog()
+    world = SlowWorld()
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, worlds=[world], log=log)
+    runner.start()
+    runner.run(0.2)
+    assert runner.skipped >= 9                          # ≥ 2 cycles missed at each of the slow steps
+    assert len(runner.lateness) + runner.skipped == 100
+    assert world.steps == len(runner.lateness)          # skipped cycles are not run late, back to back
+    assert max(runner.lateness) < 0.0025                # so no cycle starts much over a period late
+    overruns = [e for e in log.entries if e["kind"] == "overrun"]
+    assert overruns and overruns[0]["skipped"] >= 1 and overruns[0]["worst_ms"] >= 2.0

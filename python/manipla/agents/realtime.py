@@ -4,7 +4,9 @@ The loop: deliver what arrived, tick each agent whose period has come,
 advance the process's simulated world (if any) by one cycle, wait for the
 next cycle. Agents see the host's clock (time.time()), so stamps from
 different processes compare. Lateness of every cycle is recorded, so the
-loop's jitter can be reported.
+loop's jitter can be reported. A loop that overran (a cycle started a whole
+period or more late) skips the periods it missed rather than running them
+back to back, counts them, and logs the overrun (at most once a second).
 
 The wait sleeps until SPIN before the due time and spins (yielding) from
 there: a sleep overshoots by tens to hundreds of microseconds, a spin does
@@ -33,6 +35,7 @@ from .wake_latency import WakeLatency
 
 
 SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
+OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
 
 
 class RealtimeRunner:
@@ -50,6 +53,9 @@ class RealtimeRunner:
         self.worlds = list(worlds)
         self.log = log or RunLog()
         self.lateness: list[float] = []
+        self.skipped = 0           # cycles skipped after overruns
+        self._unlogged = (0, 0.0)  # skipped cycles and the worst lateness since the last overrun entry
+        self._logged_at = float("-inf")
         self._stop = False
         for a in agents:
             a.attach(transport, self.log)
@@ -89,6 +95,14 @@ class RealtimeRunner:
             due = t0 + n * self.cycle
             while (wait := due - time.perf_counter()) > 0:
                 time.sleep(wait - SPIN if wait > SPIN else 0)
+            late = time.perf_counter() - due
+            if late >= self.cycle:
+                missed = int(late // self.cycle)
+                self._overran(missed, late)
+                n += missed
+                if n * self.cycle >= duration:
+                    break
+                due += missed * self.cycle
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
             now = time.time()  # one clock for every process on the host
@@ -101,7 +115,17 @@ class RealtimeRunner:
             if until is not None and until(self):
                 break
 
+    def _overran(self, missed: int, late: float) -> None:
+        self.skipped += missed
+        count, worst = self._unlogged
+        self._unlogged = (count + missed, max(worst, late))
+        now = time.time()
+        if now - self._logged_at >= OVERRUN_LOG_PERIOD:
+            self.log.write("overrun", now, agents=[a.name for a in self.agents], skipped=self._unlogged[0],
+                           worst_ms=round(self._unlogged[1] * 1e3, 3))
+            self._unlogged, self._logged_at = (0, 0.0), now
+
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)
         return {"cycles": int(late.size), "p99_ms": float(np.percentile(late, 99) * 1e3),
-                "max_ms": float(late.max() * 1e3)} if late.size else {"cycles": 0}
+                "max_ms": float(late.max() * 1e3), "skipped": self.skipped} if late.size else {"cycles": 0}

@@ -45,6 +45,8 @@ def _line(e: dict) -> str | None:
         return f"{e['agent']}: {kind}" + (f" ({e['peer']})" if "peer" in e else "")
     if kind == "message":
         return f"{e['sender']} → {e['topic']} #{e['seq']} {e['type']}"
+    if kind == "overrun":
+        return f"loop of {', '.join(e['agents'])} overran: {e['skipped']} cycle(s) skipped, up to {e['worst_ms']} ms late"
     if kind == "runner":
         return f"wall-clock loop ({', '.join(e['agents'])}): {e['scheduling']}, wake latency {e['wake_latency']}"
     return None
