@@ -167,6 +167,21 @@ def test_bad_messages_are_rejected_with_a_reason_and_nothing_breaks():
     assert edp.state is State.ACTIVE
 
 
+def test_a_flood_of_bad_messages_is_logged_once_a_second_with_counts():
+    system = make_system()
+    system.start()
+    edp = system.agents["edp"]
+    assert edp.receive(encode("replayer", "edp/target", 10**6, 0.0, JointTarget([0.01])))
+    for seq in range(1000):                       # then its old messages again: every one stale
+        assert not edp.receive(encode("replayer", "edp/target", seq, 0.0, JointTarget([0.0])))
+    system.run(1.1)                               # the agents' clock past the log period
+    assert not edp.receive(encode("replayer", "edp/target", 7, 0.0, JointTarget([0.0])))
+    assert not edp.receive(encode("spoof", "edp/unknown", 1, 0.0, JointTarget([0.0])))   # another kind: its own entry
+    stale = [e for e in system.log.of_kind("rejected") if "stale" in e["reason"] and "replayer" in e["reason"]]
+    assert len(stale) == 2 and "repeated" not in stale[0] and stale[1]["repeated"] == 999
+    assert any("not subscribed" in e["reason"] for e in system.log.of_kind("rejected"))
+
+
 def test_a_behaviour_that_raises_is_a_fault_not_a_crash():
     @dataclass
     class Broken:

@@ -5,7 +5,8 @@ kernel is the list of behaviours and an optional reaction to lost peers.
 Incoming messages are decoded and checked here — unknown type, malformed
 payload, a topic not subscribed, or a sequence number not above the last one
 from that sender are rejected with a logged reason and never reach a
-behaviour. A behaviour that raises is a fault: logged, the agent is
+behaviour (the same kind from the same sender on the same topic logged at
+most once a second, with the count of those in between). A behaviour that raises is a fault: logged, the agent is
 deactivated, and a Report tells the others. Heartbeats carry the lifecycle
 state and the current behaviour (what the UI shows); snapshot() is what a
 state query answers; a behaviour's notes go to the log and to on_note.
@@ -22,6 +23,10 @@ from .lifecycle import State, next_state
 from .messages import Heartbeat, Message, MessageError, Report, decode, encode
 from .runlog import RunLog
 from .transport import matches
+
+REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
+                             # logged at most this often; those in between are counted in the next entry
+REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
 
 
 class Role(str, Enum):
@@ -87,6 +92,7 @@ class Agent:
         self._last_seq: dict[tuple[str, str], int] = {}
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
+        self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
         self.started = 0.0
         self.transport = None
         self.log = RunLog()
@@ -115,20 +121,20 @@ class Agent:
         try:
             envelope, body = decode(data)
         except MessageError as exc:
-            self.log.write("rejected", self.ctx.now, agent=self.name, reason=str(exc))
+            self._reject(("", "", str(exc).split(":")[0].split(" from ")[0]), str(exc))
             return False
         key = (envelope.sender, envelope.topic)
-        reason = None
+        reason = kind = None
         if not any(matches(p, envelope.topic) for p in self.kernel.subscriptions) \
                 and not envelope.topic.startswith("heartbeat/"):
-            reason = f"not subscribed to {envelope.topic}"
+            reason, kind = f"not subscribed to {envelope.topic}", "topic"
         elif envelope.seq <= self._last_seq.get(key, -1):
-            reason = f"stale sequence number {envelope.seq} from {envelope.sender} on {envelope.topic}"
+            reason, kind = f"stale sequence number {envelope.seq} from {envelope.sender} on {envelope.topic}", "stale"
         elif (expected := self.kernel.expected(envelope.topic)) and not isinstance(body, expected):
-            reason = (f"{type(body).__name__} from {envelope.sender} on {envelope.topic}, which carries "
-                      + " or ".join(t.__name__ for t in expected))
+            reason, kind = (f"{type(body).__name__} from {envelope.sender} on {envelope.topic}, which carries "
+                            + " or ".join(t.__name__ for t in expected)), "type"
         if reason:
-            self.log.write("rejected", self.ctx.now, agent=self.name, reason=reason)
+            self._reject((*key, kind), reason)
             return False
         self._last_seq[key] = envelope.seq
         self.ctx.inputs[envelope.topic] = (envelope, body)
@@ -137,6 +143,18 @@ class Agent:
             self._lost.add(envelope.sender)  # an orderly departure is not a fault
             self.log.write("departed", self.ctx.now, agent=self.name, peer=envelope.sender)
         return True
+
+    def _reject(self, key: tuple[str, str, str], reason: str) -> None:
+        """Log a rejection, the same kind from the same sender at most once per REJECTION_LOG_PERIOD
+        (a flood of bad messages must not flood the log); the entry counts those left out since."""
+        if key not in self._rejections and len(self._rejections) >= REJECTION_KEYS:
+            key = ("*", "*", "*")
+        logged, since = self._rejections.get(key, (float("-inf"), 0))
+        if self.ctx.now - logged < REJECTION_LOG_PERIOD:
+            self._rejections[key] = (logged, since + 1)
+            return
+        self.log.write("rejected", self.ctx.now, agent=self.name, reason=reason, **({"repeated": since} if since else {}))
+        self._rejections[key] = (self.ctx.now, 0)
 
     # --- the loop ----------------------------------------------------------
     def tick(self, now: float) -> None:

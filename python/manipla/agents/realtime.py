@@ -6,7 +6,9 @@ next cycle. Agents see the host's clock (time.time()), so stamps from
 different processes compare. Lateness of every cycle is recorded, so the
 loop's jitter can be reported. A loop that overran (a cycle started a whole
 period or more late) skips the periods it missed rather than running them
-back to back, counts them, and logs the overrun (at most once a second).
+back to back, counts them, and logs the overrun (at most once a second);
+messages a full inbox let go (a flood; see zenoh_transport) are logged the
+same way.
 
 The wait sleeps until SPIN before the due time and spins (yielding) from
 there: a sleep overshoots by tens to hundreds of microseconds, a spin does
@@ -56,6 +58,7 @@ class RealtimeRunner:
         self.skipped = 0           # cycles skipped after overruns
         self._unlogged = (0, 0.0)  # skipped cycles and the worst lateness since the last overrun entry
         self._logged_at = float("-inf")
+        self._drops_logged, self._drops_at = 0, float("-inf")
         self._stop = False
         for a in agents:
             a.attach(transport, self.log)
@@ -106,6 +109,7 @@ class RealtimeRunner:
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
             now = time.time()  # one clock for every process on the host
+            self._report_drops(now)
             for a in self.agents:
                 if n % max(1, int(round(a.period / self.cycle))) == 0:
                     a.tick(now)
@@ -114,6 +118,14 @@ class RealtimeRunner:
             n += 1
             if until is not None and until(self):
                 break
+
+    def _report_drops(self, now: float) -> None:
+        """Log what a full inbox let go (a flood), at most once a second, with the count."""
+        dropped = getattr(self.transport, "dropped", 0)
+        if dropped > self._drops_logged and now - self._drops_at >= OVERRUN_LOG_PERIOD:
+            self.log.write("dropped", now, agents=[a.name for a in self.agents], messages=dropped - self._drops_logged,
+                           total=dropped)
+            self._drops_logged, self._drops_at = dropped, now
 
     def _overran(self, missed: int, late: float) -> None:
         self.skipped += missed

@@ -38,13 +38,16 @@ def _line(e: dict) -> str | None:
     if kind == "fault":
         return f"FAULT {e['agent']}: " + (f"lost {e['peer']}: " if "peer" in e else "") + e["reason"]
     if kind == "rejected":
-        return f"{e['agent']} rejected a message: {e['reason']}"
+        more = f" (and {e['repeated']} more like it since the last such entry)" if e.get("repeated") else ""
+        return f"{e['agent']} rejected a message: {e['reason']}{more}"
     if kind == "note":
         return f"{e['agent']} says: {e['text'].strip()}"
     if kind in ("killed", "departed"):
         return f"{e['agent']}: {kind}" + (f" ({e['peer']})" if "peer" in e else "")
     if kind == "message":
         return f"{e['sender']} → {e['topic']} #{e['seq']} {e['type']}"
+    if kind == "dropped":
+        return f"inbox of {', '.join(e['agents'])} full: {e['messages']} message(s) dropped ({e['total']} in all)"
     if kind == "overrun":
         return f"loop of {', '.join(e['agents'])} overran: {e['skipped']} cycle(s) skipped, up to {e['worst_ms']} ms late"
     if kind == "runner":

@@ -6,7 +6,12 @@ watches peers subscribes to theirs, so a dead process is seen at once (its
 token vanishes with its session), not only when a heartbeat deadline passes.
 Zenoh calls back on its own threads; messages and liveliness events are
 queued and handed to the agents by deliver(), in the agents' loop, so agent
-code stays single-threaded as in-process. Queries are answered there too:
+code stays single-threaded as in-process. The queue is bounded: per
+subscription and key, the INBOX_PER_KEY newest messages (an agent keeps
+only the latest of each topic anyway), for at most INBOX_KEYS keys per
+subscription; what a flood pushes past that is dropped and counted
+(`dropped`), so memory and the work of one deliver() stay bounded and the
+loop keeps its period. Queries are answered there too:
 each served agent has a queryable "<prefix>/agent/<name>/state" (a JSON
 snapshot: lifecycle state, behaviour, last sequence numbers) and
 ".../request" (an encoded message handed to the agent as if published). The
@@ -31,6 +36,8 @@ from __future__ import annotations
 
 import json
 import queue
+import threading
+from collections import deque
 from collections.abc import Sequence
 
 import zenoh
@@ -40,6 +47,9 @@ from .zenoh_settings import ZenohSettings
 
 
 BLOCK_AT_MOST = 0.05  # s a publish may wait for room on a peer's link
+INBOX_PER_KEY = 16    # newest messages kept per subscription and key until delivered (a legitimate
+                      # sender puts one or two there per cycle)
+INBOX_KEYS = 256      # keys one subscription keeps messages for (a wildcard could match without end)
 
 
 def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
@@ -72,7 +82,11 @@ class ZenohTransport:
     def __init__(self, config: zenoh.Config, prefix: str = "manipla"):
         self.prefix = prefix
         self.session = zenoh.open(config)
-        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()      # liveliness events: few, never flooded
+        self._pending: dict[int, dict[str, deque]] = {}           # subscription → key → newest messages
+        self._handlers: dict[int, Handler] = {}
+        self._lock = threading.Lock()
+        self.dropped = 0                                          # messages a full inbox let go
         self._handles: list = []
         self._tokens: dict[str, object] = {}
         self._publishers: dict[str, zenoh.Publisher] = {}
@@ -89,10 +103,27 @@ class ZenohTransport:
         publisher.put(data)
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
-        def on_sample(sample, handler=handler):
-            self._inbox.put((handler, bytes(sample.payload.to_bytes())))
+        index = len(self._handlers)
+        self._handlers[index] = handler
+        self._pending[index] = {}
+
+        def on_sample(sample, index=index):
+            self._keep(index, str(sample.key_expr), bytes(sample.payload.to_bytes()))
 
         self._handles.append(self.session.declare_subscriber(self.key(pattern), on_sample))
+
+    def _keep(self, index: int, key: str, data: bytes) -> None:
+        with self._lock:
+            by_key = self._pending[index]
+            kept = by_key.get(key)
+            if kept is None:
+                if len(by_key) >= INBOX_KEYS:
+                    self.dropped += 1
+                    return
+                kept = by_key[key] = deque(maxlen=INBOX_PER_KEY)
+            if len(kept) == INBOX_PER_KEY:
+                self.dropped += 1
+            kept.append(data)
 
     def announce(self, name: str) -> None:
         """Declare that agent `name` lives here, for as long as this session does."""
@@ -127,6 +158,16 @@ class ZenohTransport:
 
     def deliver(self) -> int:
         count = self._answer()
+        with self._lock:
+            pending = [(index, by_key) for index, by_key in self._pending.items() if by_key]
+            for index, _ in pending:
+                self._pending[index] = {}
+        for index, by_key in pending:
+            handler = self._handlers[index]
+            for kept in by_key.values():
+                for data in kept:
+                    handler(data)
+                    count += 1
         while True:
             try:
                 handler, item = self._inbox.get_nowait()
