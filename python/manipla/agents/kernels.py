@@ -100,10 +100,46 @@ class HoldStill(Quiet):
     name: str = "hold"
 
 
+@dataclass
+class Orphaned(Quiet):
+    """ECP behaviour once its MP is lost: one order to hold at the measured joints, a note, then
+    nothing (no motion resumes without a new system)."""
+
+    edp: str
+    name: str = "orphaned"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.memory["orphan_sent"] = False
+
+    def step(self, ctx: Context):
+        state = ctx.latest(f"{self.edp}/state")
+        if ctx.memory["orphan_sent"] or state is None:
+            return []
+        ctx.memory["orphan_sent"] = True
+        ctx.note(f"{ctx.memory['why']}; holding where the arm stands")
+        return [(f"{self.edp}/target", JointTarget(list(state.q)))]
+
+
+def _watching(peer: str | None, deadline: float, safe: str, who: str) -> dict:
+    """A kernel's watch and reaction for one supervising or supervised peer (none: nothing)."""
+    if peer is None:
+        return {}
+
+    def lost(ctx: Context, name: str) -> str:
+        ctx.memory["why"] = f"{who}: lost {name}"
+        return safe
+
+    return {"watch": {peer: deadline}, "on_peer_lost": lost}
+
+
 @kernel_factory
-def joint_mover(edp: str, goal: list[float], speed: float = 0.5) -> Kernel:
-    return Kernel([Ramp(edp, goal, speed), HoldStill()],
-                  subscriptions={f"{edp}/state": JointState, "ecp/command": Command})
+def joint_mover(edp: str, goal: list[float], speed: float = 0.5, mp: str | None = None,
+                deadline: float = 0.2) -> Kernel:
+    """ECP: ramp to goal and hold; with `mp`, it watches the MP (heartbeat `deadline`, s) and holds
+    by itself when the MP is lost."""
+    return Kernel([Ramp(edp, goal, speed), HoldStill(), Orphaned(edp)],
+                  subscriptions={f"{edp}/state": JointState, "ecp/command": Command},
+                  **_watching(mp, deadline, "orphaned", f"ECP of {edp}"))
 
 
 @dataclass
@@ -158,6 +194,28 @@ class Servo:
         return None
 
 
+@dataclass
+class Stopped:
+    """EDP behaviour once its ECP is lost: hold at the measured joints, ignore orders, keep
+    publishing the joints (a world of its own still steps)."""
+
+    servo: Servo
+    name: str = "stopped"
+
+    def initialise(self, ctx: Context) -> None:
+        self.servo.driver.hold()
+        ctx.note(f"{ctx.memory['why']}; holding where the arm stands")
+
+    def step(self, ctx: Context):
+        if self.servo.steps_world:
+            self.servo.driver.scene.step(self.servo.period)
+        q, qd = self.servo.driver.joints()
+        return [(f"{self.servo.name_}/state", JointState(q.tolist(), qd.tolist()))]
+
+    def terminal(self, ctx: Context):
+        return None
+
+
 def _push_order(pose: np.ndarray, task: ForceTask):
     """Task-frame order: force on one axis of the current tool frame, the rest held."""
     from ..sim import FORCE, POSITION, TaskFrameCommand
@@ -172,13 +230,16 @@ def _push_order(pose: np.ndarray, task: ForceTask):
 
 @kernel_factory
 def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
-               period: float = 0.002, block: dict | None = None, world=None) -> Kernel:
+               period: float = 0.002, block: dict | None = None, world=None, ecp: str | None = None,
+               deadline: float = 0.2) -> Kernel:
     """An EDP driving the simulated arm named after it.
 
     With the system's world (the launcher passes it when the system file has
     a `world` section) the arm is that world's, set up there; without one
     the EDP builds a one-arm world of its own from robot, q0 and block (an
-    optional fixed box {centre: [x, y, z], half_extents: [a, b, c]}).
+    optional fixed box {centre: [x, y, z], half_extents: [a, b, c]}). With
+    `ecp` it watches that ECP (heartbeat `deadline`, s) and, when it is lost,
+    holds where the arm stands and takes no more orders.
     """
     own = world is None
     if own:
@@ -187,9 +248,11 @@ def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = Non
         blocks = [] if block is None else [{"name": "block", **block}]
         world = World.from_spec({"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}],
                                  "blocks": blocks})
-    return Kernel([Servo(name, world.driver(name), period, steps_world=own)],
+    servo = Servo(name, world.driver(name), period, steps_world=own)
+    return Kernel([servo, Stopped(servo)],
                   subscriptions={f"{name}/target": JointTarget, f"{name}/force_task": ForceTask,
-                                 "ecp/command": Command})
+                                 "ecp/command": Command},
+                  **_watching(ecp, deadline, "stopped", name))
 
 
 @dataclass
@@ -290,10 +353,12 @@ class Push:
 
 @kernel_factory
 def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
-                   push_axis: int = 2, push_force: float | None = None, force_topic: str | None = None) -> Kernel:
+                   push_axis: int = 2, push_force: float | None = None, force_topic: str | None = None,
+                   mp: str | None = None, deadline: float = 0.2) -> Kernel:
     """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report.
 
-    force_topic: where the force VSP publishes this arm's wrist wrench (the feedback)."""
+    force_topic: where the force VSP publishes this arm's wrist wrench (the feedback). With `mp`
+    it watches the MP (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     topic = f"{me}/command"
     behaviours = [Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
                   Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
@@ -304,7 +369,8 @@ def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
         behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, force_topic, push_axis, push_force),
                        Tell(me, "idle", "report_push")]
         subscriptions[force_topic] = Wrench
-    return Kernel(behaviours, subscriptions=subscriptions)
+    behaviours.append(Orphaned(edp))
+    return Kernel(behaviours, subscriptions=subscriptions, **_watching(mp, deadline, "orphaned", me))
 
 
 @dataclass

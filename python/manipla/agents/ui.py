@@ -8,7 +8,8 @@ them, and where the UI has a terminal of its own (its own process on Zenoh)
 they are printed. A stop is asked for after `stop_after` seconds or on a
 "stop" request (`<me>/request`, which `manipla agents stop` sends over
 Zenoh); the UI then tells the MP to stop until the MP reports the task
-interrupted. The UI's work ends with the task, and with it an in-process run.
+interrupted. The UI's work ends with the task, and with it an in-process run;
+watching the MP, it also ends when the MP is lost, saying so.
 """
 
 from __future__ import annotations
@@ -106,8 +107,31 @@ class Stopping(Every):
         return DONE if _outcome(ctx, self.mp) else None
 
 
+@dataclass
+class LostMP(Quiet):
+    """The MP is gone: say so and end the UI's work (the task's end is unknown, so the run fails)."""
+
+    name: str = "mp_lost"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.note(f"{ctx.memory['why']}: the task's end is unknown")
+
+    def terminal(self, ctx: Context):
+        return DONE
+
+
 @kernel_factory
-def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1) -> Kernel:
-    """Start the MP's task, show progress, stop it after stop_after s (if given) or on request."""
-    return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat)],
-                  subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command})
+def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1,
+       deadline: float | None = None) -> Kernel:
+    """Start the MP's task, show progress, stop it after stop_after s (if given) or on request;
+    with `deadline` (s) it watches the MP's heartbeat and ends, saying so, when the MP is lost."""
+
+    def lost(ctx: Context, peer: str) -> str:
+        ctx.memory["why"] = f"{me}: lost the MP ({peer})"
+        return "mp_lost"
+
+    watching = {} if deadline is None else {"watch": {mp: deadline}, "on_peer_lost": lost}
+    return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat),
+                   LostMP()],
+                  subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command},
+                  **watching)

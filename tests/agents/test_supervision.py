@@ -1,0 +1,46 @@
+"""Supervision both ways in the shipped systems: whoever loses its supervisor goes safe by itself."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from manipla.agents.launcher import build_system, load_system
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "agents"
+
+
+def _joints(system, edp: str) -> np.ndarray:
+    return system.agents[edp].kernel.behaviours[0].driver.joints()[0]
+
+
+@pytest.mark.parametrize("killed, watcher, safe", [("mp", "ecp1", "orphaned"), ("ecp1", "edp1", "stopped")])
+def test_an_arm_whose_mp_or_ecp_dies_mid_motion_holds_where_it_stands(killed, watcher, safe):
+    system = build_system(load_system(EXAMPLES / "supervised_arm.yaml"))
+    system.start()
+    system.run(0.5)
+    moving = _joints(system, "edp1")
+    system.kill(killed)
+    system.run(0.3)                                            # the deadline is 0.2 s
+    assert system.agents[watcher].current.name == safe
+    held = _joints(system, "edp1")
+    assert np.abs(held - moving).max() > 1e-3                  # it was moving when its supervisor died
+    system.run(1.0)
+    assert np.abs(_joints(system, "edp1") - held).max() < 2e-3  # and now it holds
+    notes = [e["text"] for e in system.log.of_kind("note")]
+    assert any(f"lost {killed}" in n and "holding where the arm stands" in n for n in notes)
+    system.stop()
+
+
+def test_the_ui_that_loses_the_mp_says_so_and_the_run_ends():
+    system = build_system(load_system(EXAMPLES / "dual_arm_push.yaml"))
+    system.start()
+    system.run(0.5)
+    system.kill("mp")
+    system.run(1.0)
+    ui = system.agents["ui"]
+    assert ui.current is None                                   # its work is over
+    notes = [e["text"] for e in system.log.of_kind("note")]
+    assert any("ui: lost the MP (mp)" in n for n in notes)
+    assert {system.agents[e].current.name for e in ("ecp1", "ecp2")} == {"orphaned"}
+    system.stop()
