@@ -211,3 +211,38 @@ def test_the_dual_arm_demo_runs_over_zenoh_too(capsys, tmp_path, monkeypatch):
     assert any("ecp1 reports reach done" in n for n in notes) and any("ecp2 reports reach done" in n for n in notes)
     assert any("ecp2 reports push done" in n for n in notes)   # the force held with the VSP's feedback
     assert any("mp reports task done" in n for n in notes)
+
+
+def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_path, monkeypatch):
+    """`agents run --groups`: here the MP and the ECP, in a second launcher the EDP, all clients of
+    one router (on loopback; on two hosts only the router's address changes)."""
+    monkeypatch.chdir(ROOT)
+    router = f"tcp/127.0.0.1:{free_port()}"
+    system = tmp_path / "two_hosts.yaml"
+    system.write_text(EXAMPLE.read_text() + f"zenoh: {{mode: client, connect: [{router}]}}\n")
+    hub = ZenohTransport(session_config(listen=[router], mode="router"))
+    other = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(system), "--transport",
+                              "zenoh", "--groups", "edp1", "--duration", "8", "--log-dir", str(tmp_path / "b"),
+                              "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    try:
+        codes = run_zenoh(system, duration=6.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
+        assert other.wait(timeout=60) == 0
+    finally:
+        if other.poll() is None:
+            other.kill()
+        hub.close()
+    assert codes == {"mp": 0, "ecp1": 0}
+    assert not (tmp_path / "a" / "edp1.jsonl").exists()              # the EDP ran in the other launcher
+    ecp = entries(tmp_path / "a" / "ecp1.jsonl")
+    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)   # it saw the far EDP arrive
+    assert not [e for e in entries(tmp_path / "a" / "mp.jsonl") if e["kind"] == "fault"]
+
+
+@pytest.mark.parametrize("groups, says", [("edp9", "no process group 'edp9'"),
+                                          ("edp1", "clients of a router"), (",", "name at least one")])
+def test_a_share_that_cannot_run_is_refused_with_the_reason(groups, says, capsys, tmp_path):
+    from manipla.cli import main
+
+    code = main(["agents", "run", str(EXAMPLE), "--transport", "zenoh", "--groups", groups,
+                 "--log-dir", str(tmp_path)])
+    assert code == 2 and says in capsys.readouterr().err

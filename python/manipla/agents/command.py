@@ -55,6 +55,9 @@ def _run_options(p, duration: float) -> None:
                    help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
     p.add_argument("--wake-latency-us", type=int, metavar="US",
                    help="with zenoh: hold the CPUs' wake-up latency at most US µs (as wake_latency_us)")
+    p.add_argument("--groups", metavar="G1,G2",
+                   help="with zenoh: start only these process groups, this host's share of the system; the "
+                        "others run elsewhere, every group a client of the system file's router")
 
 
 def _realtime_overrides(args: argparse.Namespace) -> dict:
@@ -71,6 +74,8 @@ def _realtime_overrides(args: argparse.Namespace) -> dict:
     if overrides and args.transport == "inprocess":
         raise ValueError("--realtime and --wake-latency-us apply to --transport zenoh only: in-process, "
                          "agents run lock-stepped with simulated time, not against the wall clock")
+    if args.groups is not None and args.transport == "inprocess":
+        raise ValueError("--groups applies to --transport zenoh only: in-process, every agent runs here")
     return overrides
 
 
@@ -131,12 +136,23 @@ def cmd_replay(args: argparse.Namespace) -> int:
 TASK_DONE = re.compile(r"\breports task done\b")
 
 
-def _unfinished_task(data: dict, log_dir: Path, transport: str) -> str | None:
-    """For a system with a UI: why its task did not end done (the UI notes the MP's final report),
-    or None when it did. A system without a UI has no task to finish."""
+def _groups(args: argparse.Namespace) -> list[str] | None:
+    """The process groups of --groups, or None for all."""
+    if getattr(args, "groups", None) is None:
+        return None
+    names = [g.strip() for g in args.groups.split(",") if g.strip()]
+    if not names:
+        raise ValueError("--groups: name at least one process group")
+    return names
+
+
+def _unfinished_task(data: dict, log_dir: Path, transport: str, only: list[str] | None = None) -> str | None:
+    """For a system with a UI run here: why its task did not end done (the UI notes the MP's final
+    report), or None when it did. A system without a UI (here) has no task to finish."""
     from .runlog import read as read_log
 
-    uis = [s["name"] for s in data["agents"] if s["role"] == "UI"]
+    uis = [s["name"] for s in data["agents"] if s["role"] == "UI"
+           and (only is None or s.get("process", s["name"]) in only)]
     if not uis:
         return None
     logs = [log_dir / "run.jsonl"] if transport == "inprocess" else \
@@ -191,7 +207,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                       file=sys.stderr, flush=True)
 
         codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides,
-                          on_listen=on_listen)
+                          on_listen=on_listen, only=_groups(args))
         if not args.json:
             print(file=sys.stderr)
         faults, problems = [], []
@@ -205,7 +221,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 problems.append(f"process {name} exited with code {code}")
         summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "problems": problems,
                    "listening": listening, "log": str(log_dir)}
-    unfinished = _unfinished_task(data, log_dir, args.transport)
+    unfinished = _unfinished_task(data, log_dir, args.transport, _groups(args))
     if unfinished:
         summary.setdefault("problems", []).append(unfinished)
     if args.json:

@@ -33,6 +33,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import yaml
@@ -40,11 +41,11 @@ import yaml
 from .agent import Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
 from .registry import is_kernel_factory
-
-PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 from .system import System
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
+
+PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
@@ -319,17 +320,33 @@ def _stop(children: dict[str, subprocess.Popen]) -> None:
             child.wait()
 
 
+def share(data: dict, only: Sequence[str] | None, where: str) -> dict[str, list[dict]]:
+    """The process groups this host runs: all of them, or `only` (a host's share, which needs
+    the groups to be clients of a router: peers on different hosts do not route for each other)."""
+    plan = groups(data)
+    if only is None:
+        return plan
+    unknown = [g for g in only if g not in plan]
+    if unknown:
+        raise SystemFileError(f"--groups: no process group {unknown[0]!r} in {where}; its groups: {', '.join(plan)}")
+    if set(only) != set(plan) and ZenohSettings.parse(data.get("zenoh")).mode != "client":
+        raise SystemFileError("--groups: a host's share of a system runs as clients of a router (a zenoh section "
+                              "with mode: client and connect: [the router]); peers on different hosts do not "
+                              "route for each other")
+    return {g: plan[g] for g in plan if g in only}
+
+
 def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
-              overrides: dict | None = None, on_listen=None) -> dict[str, int]:
-    """One process per group; returns each process's exit code. `overrides` switch on
-    realtime_priority or set wake_latency_us whatever the system file says; `on_listen` is told
-    every endpoint the run's sessions listen on before any starts. Ctrl-C or SIGTERM stops
-    the agents in order."""
+              overrides: dict | None = None, on_listen=None, only: Sequence[str] | None = None) -> dict[str, int]:
+    """One process per group (of `only`, if given: this host's share); returns each process's exit
+    code. `overrides` switch on realtime_priority or set wake_latency_us whatever the system file
+    says; `on_listen` is told every endpoint the run's sessions listen on before any starts.
+    Ctrl-C or SIGTERM stops the agents in order."""
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 
     data = load_system(system_file)
-    plan = groups(data)
+    plan = share(data, only, str(system_file))
     sessions = ZenohSettings.parse(data.get("zenoh")).sessions(free_port, list(plan))
     logs = {g: log_dir / f"{g}.jsonl" for g in plan}
     try:
@@ -340,7 +357,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     except OSError as exc:
         raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
     states: dict[str, str] = {}
-    names = [s["name"] for s in data["agents"]]
+    names = [s["name"] for specs in plan.values() for s in specs]
     ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
     children: dict[str, subprocess.Popen] = {}
     main_thread = threading.current_thread() is threading.main_thread()   # only it may set handlers
