@@ -222,10 +222,14 @@ def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_pat
     system.write_text(EXAMPLE.read_text() + f"zenoh: {{mode: client, connect: [{router}]}}\n")
     hub = ZenohTransport(session_config(listen=[router], mode="router"))
     other = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(system), "--transport",
-                              "zenoh", "--groups", "edp1", "--duration", "8", "--log-dir", str(tmp_path / "b"),
+                              "zenoh", "--groups", "edp1", "--duration", "15", "--log-dir", str(tmp_path / "b"),
                               "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     try:
-        codes = run_zenoh(system, duration=6.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
+        started = time.time()        # the arms' host first, as on a cell: the MP gives peers 5 s to appear
+        while not any(e["kind"] == "message" for e in entries(tmp_path / "b" / "edp1.jsonl")):
+            assert time.time() - started < 40, "the EDP's launcher did not start"
+            time.sleep(0.1)
+        codes = run_zenoh(system, duration=5.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
         assert other.wait(timeout=60) == 0
     finally:
         if other.poll() is None:
