@@ -39,6 +39,8 @@ GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}
     ("agents: [" + GOOD_AGENT + "]\nagent_count: 1\n", "unknown field(s) ['agent_count']"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', colour: red}]\n", "agents[0]: unknown field(s) ['colour']"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 1e300}]\n", "agents[0].period 1e+300 s is longer than 10.0 s"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', startup: soon}]\n", "agents[0].startup must be a positive"),
+    ("agents: [{name: a, role: ECP, kernel: 'm:f', startup: 1e6}]\n", "agents[0].startup 1e6 s is longer than 600 s"),
     ("cycle: 1e-9\nagents: [" + GOOD_AGENT + "]\n", "'cycle' 1e-09 s is outside 1e-05..1.0 s"),
     ("agents: &a [*a]\n", "not valid YAML (an alias refers to the list or mapping it is in)"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', args: &a {x: *a}}]\n", "an alias refers to the list or mapping"),

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from manipla.agents.launcher import free_port, load_system, process_argv, run_in_process, run_zenoh
 from manipla.agents.zenoh_settings import ZenohSettings
@@ -218,14 +219,18 @@ def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_pat
     one router (on loopback; on two hosts only the router's address changes)."""
     monkeypatch.chdir(ROOT)
     router = f"tcp/127.0.0.1:{free_port()}"
+    data = load_system(EXAMPLE)
+    data["zenoh"] = {"mode": "client", "connect": [router]}
+    for spec in data["agents"]:
+        spec["startup"] = 30.0          # the hosts' shares start one after the other
     system = tmp_path / "two_hosts.yaml"
-    system.write_text(EXAMPLE.read_text() + f"zenoh: {{mode: client, connect: [{router}]}}\n")
+    system.write_text(yaml.safe_dump(data))
     hub = ZenohTransport(session_config(listen=[router], mode="router"))
     other = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(system), "--transport",
                               "zenoh", "--groups", "edp1", "--duration", "15", "--log-dir", str(tmp_path / "b"),
                               "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     try:
-        started = time.time()        # the arms' host first, as on a cell: the MP gives peers 5 s to appear
+        started = time.time()        # the arms' host first
         while not any(e["kind"] == "message" for e in entries(tmp_path / "b" / "edp1.jsonl")):
             assert time.time() - started < 40, "the EDP's launcher did not start"
             time.sleep(0.1)

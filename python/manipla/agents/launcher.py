@@ -50,7 +50,8 @@ PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
 TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us"}
-AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process"}
+AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
+STARTUP_MAX = 600.0     # s: the longest start-up grace an agent may give the peers it watches
 CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
 PERIOD_MAX = 10.0                # s
 MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias bomb expands exponentially)
@@ -180,6 +181,8 @@ def _check_agent(spec, where: str, cycle: float) -> None:
     if "process" in spec and not (isinstance(spec["process"], str) and NAME.fullmatch(spec["process"])):
         raise SystemFileError(f"{where}.process must be letters, digits, '_' or '-' (it names a log file), "
                               f"got {spec['process']!r}")
+    if "startup" in spec and _positive_seconds(spec["startup"], f"{where}.startup") > STARTUP_MAX:
+        raise SystemFileError(f"{where}.startup {spec['startup']} s is longer than {STARTUP_MAX:.0f} s")
     period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
     if period > PERIOD_MAX:
         raise SystemFileError(f"{where}.period {period} s is longer than {PERIOD_MAX} s")
@@ -235,6 +238,8 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} refused its arguments: {exc}") from None
     if not isinstance(kernel, Kernel):
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
+    if "startup" in spec:       # across hosts the peers a process watches may come up much later
+        kernel.startup = float(spec["startup"])
     return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period", 0.001)))
 
 
