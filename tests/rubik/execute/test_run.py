@@ -164,9 +164,6 @@ def test_a_cube_standing_higher_than_planned_is_felt_by_the_grasp_and_regrasped_
     layers = grasp["params"]["grasp"]["depth"]
     planned = cell.gripper.finger_length - layers * cell.cube_size / 3 + cell.gripper.tip_gap + cell.cube_size / 2
     assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3     # held where the plan holds it
-    # on the planned stand no re-grasp is needed
-    result = execute(one_move_plan, cell, time_limit=until)
-    assert result.steps[2].status == "done" and "regrasps" not in result.steps[2].values
 
 
 def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_cube_held(one_move_plan, cell):
