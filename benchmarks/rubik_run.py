@@ -62,7 +62,7 @@ def main() -> None:
         ratio = result.wall_time / max(result.sim_time, 1e-9)
         torque = max((s.values.get("peak_axis_torque_Nm", 0.0) for s in result.steps if s.skill == "Turn"), default=0.0)
         slip = max((s.values.get("peak_slip_mm", 0.0) for s in result.steps), default=0.0)
-        regrasps = int(sum(s.values.get("regrasps", 0.0) for s in result.steps))
+        regrasps = result.regrasps
         rows.append((result.solved, result.sim_time / max(result.planned_duration, 1e-9), ratio, torque, regrasps))
         print(f"{name:<12} {moves:>5} {result.status.value:<10} {result.sim_time:7.1f}/{result.planned_duration:5.1f} s "
               f"{ratio:8.2f} {torque:5.2f}Nm {slip:4.1f}mm {regrasps:4d}  {'; '.join(bad[:1]) or '-'}"

@@ -259,7 +259,8 @@ def _run_text(result, arms: list[str]) -> str:
                      f"{s.planned_duration:7.2f}s {executed:>8} {force:>7} {torque:>7}  {s.status}: {s.detail}")
     lines.append(f"{result.status.value}: {result.reason}")
     lines.append(f"  executed {result.sim_time:.1f} s of simulated time for {result.planned_duration:.1f} s planned "
-                 f"({result.wall_time:.0f} s of wall time); final cube {result.final_facelets}")
+                 f"({result.wall_time:.0f} s of wall time); {result.regrasps} re-grasp(s); "
+                 f"final cube {result.final_facelets}")
     return "\n".join(lines)
 
 

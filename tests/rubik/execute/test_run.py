@@ -160,7 +160,7 @@ def test_a_cube_standing_higher_than_planned_is_felt_by_the_grasp_and_regrasped_
     result = execute(one_move_plan, cell, world=world, time_limit=until)
     step = result.steps[2]
     assert step.skill == "Grasp" and step.status == "done"
-    assert step.values["regrasps"] >= 1                                      # the first close felt it wrong
+    assert step.values["regrasps"] >= 1 and result.regrasps >= 1               # the first close felt it wrong
     layers = grasp["params"]["grasp"]["depth"]
     planned = cell.gripper.finger_length - layers * cell.cube_size / 3 + cell.gripper.tip_gap + cell.cube_size / 2
     assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3     # held where the plan holds it

@@ -76,11 +76,17 @@ class RunResult:
     def solved(self) -> bool:
         return self.status is RunStatus.SOLVED
 
+    @property
+    def regrasps(self) -> int:
+        """Grasps done again because the pads felt the cube at the wrong depth (the run's retries)."""
+        return int(sum(s.values.get("regrasps", 0.0) for s in self.steps))
+
     def to_dict(self) -> dict:
         return {"status": self.status.value, "reason": self.reason, "solved": self.solved,
                 "initial_facelets": self.initial_facelets, "final_facelets": self.final_facelets,
                 "aligned": self.aligned, "planned_duration_s": round(self.planned_duration, 3),
                 "executed_duration_s": round(self.sim_time, 3), "wall_time_s": round(self.wall_time, 3),
+                "regrasps": self.regrasps,
                 "steps": [{"index": s.index, "skill": s.skill, "arm": s.arm,
                            "planned_start_s": round(s.planned_start, 3),
                            "planned_duration_s": round(s.planned_duration, 3),
