@@ -62,7 +62,7 @@ MOVES = {"Reach", "Transfer", "Turn"}
 OPEN_FORCE = 20.0      # N per finger when releasing
 SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
 LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
-TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with ~0.2, a jammed one is stopped
+TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with 0.05–0.07, a jammed one is stopped
 DEPTH_TOLERANCE = 0.0015  # m the tactile contact edge may lie off the planned one (the pads read to 1 mm)
 TILT_SPREAD = 0.004       # m between the pads' contact edges beyond which the face sits tilted in the jaws
                           # (square grasps read within 1 mm); a shift along the approach cannot fix a tilt
