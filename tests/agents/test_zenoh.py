@@ -227,20 +227,21 @@ def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_pat
     system.write_text(yaml.safe_dump(data))
     hub = ZenohTransport(session_config(listen=[router], mode="router"))
     other = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(system), "--transport",
-                              "zenoh", "--groups", "edp1", "--duration", "15", "--log-dir", str(tmp_path / "b"),
-                              "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+                              "zenoh", "--groups", "edp1", "--duration", "60", "--log-dir", str(tmp_path / "b"),
+                              "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         started = time.time()        # the arms' host first
         while not any(e["kind"] == "message" for e in entries(tmp_path / "b" / "edp1.jsonl")):
             assert time.time() - started < 40, "the EDP's launcher did not start"
             time.sleep(0.1)
-        codes = run_zenoh(system, duration=5.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
-        assert other.wait(timeout=60) == 0
+        codes = run_zenoh(system, duration=4.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
+        other.send_signal(signal.SIGTERM)     # its share stops in order too
+        out, _ = other.communicate(timeout=30)
     finally:
         if other.poll() is None:
             other.kill()
         hub.close()
-    assert codes == {"mp": 0, "ecp1": 0}
+    assert codes == {"mp": 0, "ecp1": 0} and json.loads(out)["exit_codes"] == {"edp1": 0}
     assert not (tmp_path / "a" / "edp1.jsonl").exists()              # the EDP ran in the other launcher
     ecp = entries(tmp_path / "a" / "ecp1.jsonl")
     assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)   # it saw the far EDP arrive
