@@ -142,3 +142,14 @@ def test_velocity_limit_with_wrong_count_is_rejected(tmp_path):
                     '</body></worldbody></mujoco>')
     with pytest.raises(RobotModelError, match="velocity_limit has 2 values, expected 1"):
         RobotModel.from_file(path)
+
+
+def test_no_configuration_puts_the_tool_beyond_the_reach_bound(robot):
+    rng = np.random.default_rng(7)
+    bound = robot.reach_bound
+    reached = max(float(np.linalg.norm(robot.tool_pose(rng.uniform(robot.limits.lower, robot.limits.upper))[:3, 3]))
+                  for _ in range(2000))
+    assert reached <= bound
+    # the 5-DOF arm's DH chain laid straight: 0.70 + 0.455 + 0.67 + 0.25 m, the bound is that sum
+    if robot.nq == 5:
+        assert bound == pytest.approx(0.70 + 0.455 + 0.67 + 0.25, abs=1e-6)

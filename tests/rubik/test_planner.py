@@ -165,3 +165,4 @@ def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_
         d["arms"][0]["base"]["xyz"] = [-3.0, 0, 0]
     plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
     assert plan.status == "infeasible" and "cannot hold the cube together" in plan.reason
+    assert "arm 0 (left) reaches at most 2.08 m from its base, and the handling point is 3.13 m away" in plan.reason

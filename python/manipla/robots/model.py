@@ -109,6 +109,18 @@ class RobotModel:
     def joint_names(self) -> list[str]:
         return list(self.model.names[1:])
 
+    @property
+    def reach_bound(self) -> float:
+        """m: no configuration puts the tool origin farther than this from the base origin (every
+        joint's offset from its parent laid end to end, the tool's from its joint, and each
+        prismatic joint's full travel) — a quick proof that a target is out of reach."""
+        model = self.model
+        total = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(1, model.njoints))
+        for joint in model.joints[1:]:
+            if joint.shortname().startswith(("JointModelP", "JointModelPrismatic")):
+                total += max(abs(self.limits.lower[joint.idx_q]), abs(self.limits.upper[joint.idx_q]))
+        return total + float(np.linalg.norm(model.frames[self.tool_id].placement.translation))
+
     def tool_pose(self, q: np.ndarray) -> np.ndarray:
         """4×4 pose of the tool frame in the robot's base frame."""
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))

@@ -92,6 +92,18 @@ def cell_graph(cell: Cell, costs: CostModel, cache=None, progress: bool = False)
     return _GRAPHS[key][1:]
 
 
+def _out_of_reach(cell: Cell) -> str:
+    """Why an arm cannot reach the handling point whatever its posture (its reach bound short of
+    the point by more than a grasp's stand-off from the cube's centre), or ""."""
+    stand_off = cell.cube_size * np.sqrt(3) / 2 + cell.gripper.finger_length
+    for i, arm in enumerate(cell.arms):
+        distance = float(np.linalg.norm((np.linalg.inv(arm.base) @ np.append(cell.handling_point, 1.0))[:3]))
+        if distance > arm.robot.reach_bound + stand_off:
+            return (f"arm {i} ({arm.name}) reaches at most {arm.robot.reach_bound:.2f} m from its base, and the "
+                    f"handling point is {distance:.2f} m away")
+    return ""
+
+
 def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None,
                cache=None, progress: bool = False) -> RubikPlan:
     """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell).
@@ -114,6 +126,10 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         stats["seconds"][name] = round(now - clock, 4)
         clock = now
 
+    far = _out_of_reach(cell)
+    if far:
+        return _failed("infeasible", f"the two arms cannot hold the cube together at the handling point: {far}",
+                       cube, cell, stats)
     graph, sequencer = cell_graph(cell, options.costs, cache, progress)
     picks = stand_poses(cell, ROTATIONS[0])
     start, pick_of = start_costs(graph, picks)
