@@ -6,10 +6,7 @@
 # to its EDP (task-frame position-force control) and watches the wrist force
 # published by the force VSP until it has stayed within 1 N for 0.3 s. The
 # UI shows every state change and ends the session when the MP reports the
-# task done. Supervision goes both ways: the MP watches the arms' agents, each
-# ECP watches the MP, each EDP its ECP, the UI the MP; whoever loses its
-# supervisor goes to its own safe state (the arm held where it stands) and
-# says so.
+# task done.
 #
 # In-process every agent shares the one world. Over Zenoh the agents of a
 # `process` group share a process and its world: here the EDPs and VSPs form
@@ -28,7 +25,7 @@ agents:
   - name: ui
     role: UI
     kernel: "manipla.agents.ui:ui"
-    args: {me: ui, mp: mp, deadline: 0.5}
+    args: {me: ui, mp: mp}
     period: 0.01
   - name: mp
     role: MP
@@ -38,24 +35,24 @@ agents:
   - name: ecp1
     role: ECP
     kernel: "manipla.agents.kernels:reach_and_push"
-    args: {me: ecp1, edp: edp1, goal: [0.0, 1.5707963, -1.5707963, 0.0, 0.0], speed: 0.6, mp: mp}
+    args: {me: ecp1, edp: edp1, goal: [0.0, 1.5707963, -1.5707963, 0.0, 0.0], speed: 0.6}
     period: 0.002
   - name: ecp2
     role: ECP
     kernel: "manipla.agents.kernels:reach_and_push"
     args: {me: ecp2, edp: edp2, goal: [0.0, 1.5707963, -1.5707963, 0.0, 0.0], speed: 0.6,
-           push_axis: 2, push_force: 20.0, force_topic: force2/wrench, mp: mp}
+           push_axis: 2, push_force: 20.0, force_topic: force2/wrench}
     period: 0.002
   - name: edp1
     role: EDP
     kernel: "manipla.agents.kernels:mujoco_edp"
-    args: {name: edp1, period: 0.002, ecp: ecp1}
+    args: {name: edp1, period: 0.002}
     period: 0.002
     process: cell
   - name: edp2
     role: EDP
     kernel: "manipla.agents.kernels:mujoco_edp"
-    args: {name: edp2, period: 0.002, ecp: ecp2}
+    args: {name: edp2, period: 0.002}
     period: 0.002
     process: cell
   - name: force2

@@ -1,4 +1,5 @@
-"""Supervision both ways in the shipped systems: whoever loses its supervisor goes safe by itself."""
+"""Supervision both ways in the shipped systems (with the watch arguments added): whoever loses its
+supervisor goes safe by itself."""
 
 from pathlib import Path
 
@@ -10,13 +11,22 @@ from manipla.agents.launcher import build_system, load_system
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "agents"
 
 
+def _supervised(name: str, watch: dict) -> dict:
+    """A shipped system with supervision both ways: `watch` maps an agent to the arguments that
+    make it watch its supervisor."""
+    data = load_system(EXAMPLES / name)
+    for spec in data["agents"]:
+        spec.setdefault("args", {}).update(watch.get(spec["name"], {}))
+    return data
+
+
 def _joints(system, edp: str) -> np.ndarray:
     return system.agents[edp].kernel.behaviours[0].driver.joints()[0]
 
 
 @pytest.mark.parametrize("killed, watcher, safe", [("mp", "ecp1", "orphaned"), ("ecp1", "edp1", "stopped")])
 def test_an_arm_whose_mp_or_ecp_dies_mid_motion_holds_where_it_stands(killed, watcher, safe):
-    system = build_system(load_system(EXAMPLES / "supervised_arm.yaml"))
+    system = build_system(_supervised("supervised_arm.yaml", {"ecp1": {"mp": "mp"}, "edp1": {"ecp": "ecp1"}}))
     system.start()
     system.run(0.5)
     moving = _joints(system, "edp1")
@@ -33,7 +43,8 @@ def test_an_arm_whose_mp_or_ecp_dies_mid_motion_holds_where_it_stands(killed, wa
 
 
 def test_the_ui_that_loses_the_mp_says_so_and_the_run_ends():
-    system = build_system(load_system(EXAMPLES / "dual_arm_push.yaml"))
+    system = build_system(_supervised("dual_arm_push.yaml", {"ui": {"deadline": 0.5}, "ecp1": {"mp": "mp"},
+                                                             "ecp2": {"mp": "mp"}}))
     system.start()
     system.run(0.5)
     system.kill("mp")
