@@ -27,6 +27,7 @@ def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
     (lambda d: d["arms"][1].__setitem__("name", "left"), "both arms are named"),
     (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), "home_deg"),
     (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
+    (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
     (lambda d: d.__setitem__("colour", "red"), "colour"),
     (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
 ])

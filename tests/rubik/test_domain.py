@@ -68,8 +68,36 @@ def test_broken_plans_fail_loudly_at_the_broken_step(broken, reason):
 
 def test_every_produced_plan_replays_and_solves(plans):
     for plan in plans.values():
-        final = replay(plan.skills.steps, SKILLS, CubeWorld(plan.facelets))
+        final = replay(plan.skills.steps, SKILLS, CubeWorld(plan.facelets, solo_hold_layers=2))
         assert final.cube.is_solved and final.place == "stand" and final.holds == (None, None)
+
+
+@pytest.mark.parametrize("grasp, sideways", [(Grasp("F", 0, 1), True), (Grasp("B", 2, 1), True),
+                                             (Grasp("D", 0, 1), False)])
+def test_a_one_layer_hold_may_carry_the_cube_alone_only_where_the_weight_has_no_moment(grasp, sideways):
+    """F0/1 and B180/1 grip a side layer with the jaws horizontal (the weight
+    turns the cube in the jaws); D0/1 holds it from below, where the weight
+    has no moment about the jaw line."""
+    steps = _two_hand_hold()[:4] + [_step("Reach", 0, grasp=grasp), _step("Grasp", 0, grasp=grasp),
+                                    _step("Release", 1)]
+    assert replay(steps, SKILLS, CubeWorld(Cube().facelets, solo_hold_layers=1)).holds == (grasp, None)
+    if sideways:
+        with pytest.raises(PlanViolation, match="alone sideways by 1 layer") as info:
+            replay(steps, SKILLS, CubeWorld(Cube().facelets, solo_hold_layers=2))
+        assert info.value.index == len(steps) - 1
+    else:
+        assert replay(steps, SKILLS, CubeWorld(Cube().facelets, solo_hold_layers=2)).holds == (grasp, None)
+
+
+def test_turning_the_cube_in_the_hand_into_a_sideways_one_layer_hold_is_caught():
+    """D90/1 from below is fine alone; a quarter turn about its jaw axis lays
+    it on its side with the jaws still horizontal."""
+    from manipla.rubik.orientation import ROTATIONS, quarter_rotation, rotation_index
+
+    turned = rotation_index(quarter_rotation(Grasp("D", 1, 1).jaw_axis(), 1) @ ROTATIONS[0])
+    steps = _two_hand_hold() + [_step("Release", 1), _step("Transfer", 0, orientation=turned, place="hands")]
+    with pytest.raises(PlanViolation, match="transfer would leave arm 0 holding the cube alone sideways"):
+        replay(steps, SKILLS, CubeWorld(Cube().facelets, solo_hold_layers=2))
 
 
 def test_removing_a_regrasp_from_a_produced_plan_is_caught(plans):

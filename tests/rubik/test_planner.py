@@ -35,9 +35,13 @@ def test_the_execution_aware_choice_is_no_worse_than_the_fixed_policy(plans):
 
 def test_realised_durations_follow_the_estimate(plans):
     """The realised plan is timed by the same model on the planned paths: it
-    differs from the estimate only by detours and the put-back at the end."""
+    differs from the estimate only by the put-back at the end and by detours
+    (each estimated at DETOUR_S, then planned with OMPL: shorter or longer)."""
+    from manipla.rubik.graph import DETOUR_S
+
     for plan in plans.values():
-        assert plan.chosen.seconds <= plan.skills.duration <= plan.chosen.seconds + 40
+        detours = plan.stats["motions"]["planned"]
+        assert plan.chosen.seconds - DETOUR_S * detours <= plan.skills.duration <= plan.chosen.seconds + 40
 
 
 def test_turns_stay_within_the_wrist_roll_limits_and_hold_runs_in_parallel(plans, cell):

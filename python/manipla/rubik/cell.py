@@ -46,7 +46,8 @@ SCHEMA = {
                                  "pregrasp_distance"],
                     "properties": {k: _POSITIVE for k in ("jaw_width", "finger_length", "finger_radius",
                                                           "palm_radius", "pregrasp_distance", "tip_gap",
-                                                          "finger_opening")}},
+                                                          "finger_opening")}
+                    | {"solo_hold_layers": {"type": "integer", "minimum": 1, "maximum": 2}}},
         "clearance": {"type": "number", "minimum": 0},
     },
 }
@@ -65,6 +66,13 @@ class Gripper:
     pregrasp_distance: float
     tip_gap: float = 0.003
     finger_opening: float = 0.008    # gap between an open finger and the cube face
+    # Layers an arm must grip to hold the cube alone sideways (approach and
+    # jaws both horizontal, so the cube's weight turns it about the jaw
+    # line). One layer lets the cube pivot in the jaws (each pad touches
+    # one cubie), so the default asks for two; 1 allows either. Held from
+    # above or below, or with the jaws closing vertically, the weight has
+    # no moment about the jaw line and one layer is enough.
+    solo_hold_layers: int = 2
 
 
 @dataclass(frozen=True, eq=False)

@@ -112,7 +112,8 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
     report = CheckReport()
     skills = skills_from_dict(data)
     world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
-                      jaw_width=cell.gripper.jaw_width)
+                      jaw_width=cell.gripper.jaw_width,
+                      solo_hold_layers=cell.gripper.solo_hold_layers)
     states = []
     try:
         for step in skills.steps:

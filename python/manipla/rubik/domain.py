@@ -11,7 +11,8 @@ Reach with no grasp sends the arm home. A Regrasp is Release → Reach → Grasp
 The preconditions are the physical rules, so replaying a plan on this state
 is an independent check of the planner's bookkeeping: a turn needs its face
 gripped one layer deep by one arm and the opposite face two layers deep by
-the other; no release may leave the cube unheld away from the stand; two
+the other; no release may leave the cube unheld away from the stand, or
+held alone sideways by fewer layers than the cell asks (solo_hold_layers); two
 grasps must fit side by side; nothing may grasp without reaching first.
 """
 
@@ -40,6 +41,7 @@ class CubeWorld:
     localized: bool = False
     cube_size: float = 0.057
     jaw_width: float = 0.015
+    solo_hold_layers: int = 1                    # layers an arm must grip to hold the cube alone
 
     @property
     def cube(self) -> Cube:
@@ -96,9 +98,24 @@ def _grasp_violations(s: CubeWorld, arm, p):
 def _release_violations(s: CubeWorld, arm, p):
     if s.holds[arm] is None:
         return [f"arm {arm} holds nothing"]
-    if s.place == "hands" and s.holds[1 - arm] is None:
+    other = s.holds[1 - arm]
+    if s.place == "hands" and other is None:
         return ["releasing would drop the cube (no other grasp holds it)"]
+    if s.place == "hands":
+        return _solo_violations(s, other, s.orientation, f"releasing would leave arm {1 - arm}")
     return []
+
+
+def _solo_violations(s: CubeWorld, grasp: Grasp, orientation: int, who: str) -> list[str]:
+    """A grasp holding the cube alone sideways (approach and jaws horizontal
+    in the world, so the weight turns the cube about the jaw line) must
+    hold solo_hold_layers."""
+    R = ROTATIONS[orientation]
+    approach_z, jaw_z = (R @ NORMALS[grasp.face])[2], (R @ grasp.jaw_axis())[2]
+    if grasp.depth >= s.solo_hold_layers or approach_z or jaw_z:
+        return []
+    return [f"{who} holding the cube alone sideways by {grasp.depth} layer ({grasp.name}); "
+            f"the cell asks for {s.solo_hold_layers}"]
 
 
 def _transfer_violations(s: CubeWorld, arm, p):
@@ -113,6 +130,8 @@ def _transfer_violations(s: CubeWorld, arm, p):
         up = _face_up(replace(s, orientation=int(p["orientation"])))
         if s.holds[arm].face != up:
             out.append(f"placing on the stand needs the held face {s.holds[arm].face} on top (not {up})")
+    if p["place"] == "hands" and s.holds[arm] is not None:
+        out += _solo_violations(s, s.holds[arm], int(p["orientation"]), f"the transfer would leave arm {arm}")
     return out
 
 

@@ -2,7 +2,8 @@
 
 A node is a cube orientation R (24) with both arms holding it in two
 coexisting postures. An edge is one regrasp: arm X releases and retreats;
-the other arm, still holding the cube, may reorient it (a quarter or half
+the other arm, still holding the cube (sideways only with at least the
+cell's solo_hold_layers), may reorient it (a quarter or half
 turn about a world axis, X waiting at home meanwhile); X approaches and
 grasps again. Its cost is the execution time of that motion (costs.py).
 Each transit is checked for collisions along the straight joint-space line
@@ -27,7 +28,7 @@ from scipy.sparse.csgraph import dijkstra
 from .motion import MotionPlanner, Scene
 from .costs import CostModel
 from .orientation import FACES, NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
-from .postures import AXES, PostureTable
+from .postures import AXES, Posture, PostureTable
 
 DETOUR_S = 2.0   # estimated extra time of a transit that must be planned around an obstacle
 REORIENTATIONS = [np.eye(3, dtype=int)] + [quarter_rotation(AXES[a], k) for a in (0, 2, 4) for k in (1, 2, 3)]
@@ -115,18 +116,23 @@ class GraspGraph:
     def _build_edges(self, progress: bool) -> list[Edge]:
         from tqdm import tqdm
 
+        cell = self.table.cell
         edges = []
         for u, (r, a, b) in enumerate(tqdm(self.nodes, desc="grasp graph", unit="state", disable=not progress,
                                            leave=False)):
             R = ROTATIONS[r]
             for mover in (0, 1):
                 holder_pid = (b, a)[mover]
+                if not may_hold_alone(self.table.postures[holder_pid], cell.gripper.solo_hold_layers):
+                    continue
                 holder_grasp = self.table.postures[holder_pid].grasp(R)
                 for turn_R in REORIENTATIONS:
                     R2 = turn_R @ R
                     r2 = rotation_index(R2)
                     for h2 in self.table.lookup(1 - mover, R2, holder_grasp):
                         if r2 == r and h2 != holder_pid:
+                            continue
+                        if not may_hold_alone(self.table.postures[h2], cell.gripper.solo_hold_layers):
                             continue
                         for m2 in self._partners(h2, mover):
                             v = self.index.get((r2, m2, h2) if mover == 0 else (r2, h2, m2))
@@ -234,6 +240,14 @@ class GraspGraph:
             out.append(self.edge_at[(u, w)])
             u = w
         return out
+
+
+def may_hold_alone(p: Posture, solo_hold_layers: int) -> bool:
+    """A sideways hold (approach and jaws horizontal: the weight turns the
+    cube about the jaw line) needs solo_hold_layers; any other hold may
+    carry the cube alone."""
+    sideways = AXES[p.approach][2] == 0 and AXES[p.jaw][2] == 0
+    return p.depth >= solo_hold_layers or not sideways
 
 
 def _axis(v: np.ndarray) -> int:

@@ -23,7 +23,7 @@ from .costs import CostModel
 from .domain import SKILLS, CubeWorld
 from .expand import Expansion
 from .cache import load_graph
-from .graph import GraspGraph
+from .graph import GraspGraph, may_hold_alone
 from .motion import MotionError, MotionPlanner
 from .orientation import NORMALS, ROTATIONS
 from .sequencer import Sequence, Sequencer
@@ -210,7 +210,10 @@ def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
     R = ROTATIONS[r]
     out = []
     for placer in (0, 1):
-        g = graph.table.postures[(a, b)[placer]].grasp(R)
+        posture = graph.table.postures[(a, b)[placer]]
+        if not may_hold_alone(posture, cell.gripper.solo_hold_layers):
+            continue          # it carries the cube alone to the stand
+        g = posture.grasp(R)
         for r_end, R_end in enumerate(ROTATIONS):
             if not np.array_equal(R_end @ NORMALS[g.face], [0, 0, 1]):
                 continue
@@ -221,7 +224,8 @@ def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
 
 
 def _replay(cube: Cube, cell: Cell, skills: SkillPlan) -> CubeWorld:
-    world = CubeWorld(cube.facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width)
+    world = CubeWorld(cube.facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width,
+                      solo_hold_layers=cell.gripper.solo_hold_layers)
     return replay(skills.steps, SKILLS, world)
 
 

@@ -27,4 +27,5 @@ gripper:
   palm_radius: 0.04
   pregrasp_distance: 0.08      # approach and retreat along the face normal
   tip_gap: 0.003               # fingertips stop this short of the gripped layers' boundary
+  solo_hold_layers: 2          # one arm holding the cube alone sideways grips two layers
 clearance: 0.005               # required distance between bodies that do not touch
