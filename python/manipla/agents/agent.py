@@ -3,10 +3,12 @@
 The shell is the same for every agent (the seed's invariant part); the
 kernel is the list of behaviours and an optional reaction to lost peers.
 Incoming messages are decoded and checked here — unknown type, malformed
-payload, a topic not subscribed, or a sequence number not above the last one
-from that sender are rejected with a logged reason and never reach a
-behaviour (the same kind from the same sender on the same topic logged at
-most once a second, with the count of those in between). A behaviour that raises is a fault: logged, the agent is
+payload, a sender other than the one the transport's key names, a topic not
+subscribed, a time stamp more than max_skew ahead of the receiver's clock,
+or a sequence number not above the last one from that sender's session are
+rejected with a logged reason and never reach a behaviour (the same kind
+from the same sender on the same topic logged at most once a second, with
+the count of those in between). A behaviour that raises is a fault: logged, the agent is
 deactivated, and a Report tells the others. Heartbeats carry the lifecycle
 state and the current behaviour (what the UI shows); snapshot() is what a
 state query answers; a behaviour's notes go to the log and to on_note.
@@ -14,6 +16,7 @@ state query answers; a behaviour's notes go to the log and to on_note.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
@@ -22,11 +25,15 @@ from .behaviour import DONE, Behaviour, Context
 from .lifecycle import State, next_state
 from .messages import Heartbeat, Message, MessageError, Report, decode, encode
 from .runlog import RunLog
+from .sequence import Sequences
 from .transport import matches
 
 REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
                              # logged at most this often; those in between are counted in the next entry
 REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
+MAX_CLOCK_SKEW = 1.0         # s a message may be stamped ahead of the receiver's clock (the system file's
+                             # max_clock_skew): a stamp further ahead would make the sender look alive
+                             # (its heartbeat's age negative) for that long after it froze
 
 
 class Role(str, Enum):
@@ -89,7 +96,10 @@ class Agent:
         self.current: Behaviour | None = None
         self._by_name = {b.name: b for b in kernel.behaviours}
         self._seq = 0
-        self._last_seq: dict[tuple[str, str], int] = {}
+        self.session = 0    # the process's session (messages.new_session); 0 in-process
+        self._sequences = Sequences()
+        self.clock: Callable[[], float] = lambda: self.ctx.now   # the receiver's clock, for stamps
+        self.max_skew = MAX_CLOCK_SKEW
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
@@ -99,8 +109,12 @@ class Agent:
         self.on_note: Callable[[str], None] | None = None  # where notes are shown besides the log
 
     # --- lifecycle -------------------------------------------------------
-    def attach(self, transport, log: RunLog) -> None:
+    def attach(self, transport, log: RunLog, clock: Callable[[], float] | None = None) -> None:
+        """Take messages from `transport`; `clock` is the time received stamps are checked against
+        (the system's time at delivery: an agent's own `now` lags by up to its period)."""
         self.transport, self.log = transport, log
+        if clock is not None:
+            self.clock = clock
         for pattern in self.kernel.patterns:
             transport.subscribe(pattern, self.receive)
 
@@ -117,32 +131,44 @@ class Agent:
         return new
 
     # --- input -----------------------------------------------------------
-    def receive(self, data: bytes) -> bool:
+    def receive(self, data: bytes, origin: str | None = None) -> bool:
+        """Check and take one encoded message; `origin` is the sender the transport vouches for
+        (over Zenoh, the one its key names; None in-process)."""
         try:
             envelope, body = decode(data)
         except MessageError as exc:
             self._reject(("", "", str(exc).split(":")[0].split(" from ")[0]), str(exc))
             return False
-        key = (envelope.sender, envelope.topic)
-        reason = kind = None
-        if not any(matches(p, envelope.topic) for p in self.kernel.subscriptions) \
-                and not envelope.topic.startswith("heartbeat/"):
-            reason, kind = f"not subscribed to {envelope.topic}", "topic"
-        elif envelope.seq <= self._last_seq.get(key, -1):
-            reason, kind = f"stale sequence number {envelope.seq} from {envelope.sender} on {envelope.topic}", "stale"
-        elif (expected := self.kernel.expected(envelope.topic)) and not isinstance(body, expected):
-            reason, kind = (f"{type(body).__name__} from {envelope.sender} on {envelope.topic}, which carries "
-                            + " or ".join(t.__name__ for t in expected)), "type"
+        reason, kind = self._refusal(envelope, body, origin)
         if reason:
-            self._reject((*key, kind), reason)
+            self._reject((envelope.sender, envelope.topic, kind), reason)
             return False
-        self._last_seq[key] = envelope.seq
+        self._sequences.accept(envelope.sender, envelope.topic, envelope.session, envelope.seq)
         self.ctx.inputs[envelope.topic] = (envelope, body)
         if isinstance(body, Heartbeat) and body.state == State.FINALIZED.value \
                 and envelope.sender in self.kernel.watch and envelope.sender not in self._lost:
             self._lost.add(envelope.sender)  # an orderly departure is not a fault
             self.log.write("departed", self.ctx.now, agent=self.name, peer=envelope.sender)
         return True
+
+    def _refusal(self, envelope, body: Message, origin: str | None) -> tuple[str | None, str]:
+        """(why the message is refused, the kind of refusal), or (None, "") to take it."""
+        sender, topic = envelope.sender, envelope.topic
+        if origin is not None and origin != sender:
+            return f"envelope from {sender} on {topic} came under {origin}'s name", "identity"
+        if not any(matches(p, topic) for p in self.kernel.subscriptions) and not topic.startswith("heartbeat/"):
+            return f"not subscribed to {topic}", "topic"
+        if not math.isfinite(envelope.stamp):
+            return f"{sender} on {topic} stamped {envelope.stamp}, not a time", "future"
+        if (ahead := envelope.stamp - self.clock()) > self.max_skew:
+            return (f"{sender} on {topic} stamped {ahead:.3f} s ahead of this clock (more than the "
+                    f"{self.max_skew:g} s max_clock_skew)"), "future"
+        if not self._sequences.fresh(sender, topic, envelope.session, envelope.seq):
+            return f"stale sequence number {envelope.seq} from {sender} on {topic}", "stale"
+        if (expected := self.kernel.expected(topic)) and not isinstance(body, expected):
+            return (f"{type(body).__name__} from {sender} on {topic}, which carries "
+                    + " or ".join(t.__name__ for t in expected)), "type"
+        return None, ""
 
     def _reject(self, key: tuple[str, str, str], reason: str) -> None:
         """Log a rejection, the same kind from the same sender at most once per REJECTION_LOG_PERIOD
@@ -197,14 +223,14 @@ class Agent:
         Built from plain copies (the Zenoh transport calls it from the agent's
         own loop, between ticks), so it is consistent for one instant."""
         return {"agent": self.name, "role": self.role.value, "state": self.state.value,
-                "behaviour": self.behaviour, "time": self.ctx.now, "sent_seq": self._seq,
-                "received_seq": {f"{sender} {topic}": seq for (sender, topic), seq in self._last_seq.items()},
+                "behaviour": self.behaviour, "time": self.ctx.now, "session": self.session, "sent_seq": self._seq,
+                "received_seq": {f"{sender} {topic}": seq for (sender, topic), seq in self._sequences.latest().items()},
                 "lost": sorted(self._lost)}
 
     def publish(self, topic: str, message: Message) -> None:
         self._seq += 1
-        data = encode(self.name, topic, self._seq, self.ctx.now, message)
-        self.transport.publish(topic, data)
+        data = encode(self.name, topic, self._seq, self.ctx.now, message, self.session)
+        self.transport.publish(topic, data, self.name)
         self.log.message(self.ctx.now, self.name, topic, self._seq, type(message).__name__, data)
 
     def _switch(self, name: str) -> None:

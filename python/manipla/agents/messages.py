@@ -1,13 +1,22 @@
 """Typed messages and their one codec (MessagePack through msgspec).
 
 Every message travels in an Envelope that carries the sender, the topic, a
-per-sender sequence number and a timestamp; the body is one of the
+sequence number, a timestamp and the sender's session; the body is one of the
 registered message types, tagged by class name, so a receiver decodes it to
 the right type or rejects it with a reason (never a crash).
+
+Sequence numbers count per sender and per session: a session is a random
+number an agent process draws when it starts (new_session), so a restarted
+agent counts from 1 again under a new session and is never taken for a
+replay of its former self. In-process the session is 0 — one System's
+agents and bus start and end together — and an envelope leaves a 0 session
+out, so an in-process run encodes exactly the bytes it did before sessions
+existed (its logs stay byte for byte the same, and old logs replay).
 """
 
 from __future__ import annotations
 
+import secrets
 from functools import lru_cache
 from typing import Union
 
@@ -23,12 +32,13 @@ class Message(msgspec.Struct, tag=True, frozen=True):
         _decoder.cache_clear()
 
 
-class Envelope(msgspec.Struct, frozen=True):
+class Envelope(msgspec.Struct, frozen=True, omit_defaults=True):
     sender: str
     topic: str
     seq: int
     stamp: float  # seconds of the system clock (simulation time in-process)
     body: msgspec.Raw
+    session: int = 0  # the sender process's session (0: in-process)
 
 
 class MessageError(ValueError):
@@ -47,9 +57,14 @@ def _decoder() -> msgspec.msgpack.Decoder:
     return msgspec.msgpack.Decoder(Union[types] if len(types) > 1 else types[0])
 
 
-def encode(sender: str, topic: str, seq: int, stamp: float, body: Message) -> bytes:
+def encode(sender: str, topic: str, seq: int, stamp: float, body: Message, session: int = 0) -> bytes:
     raw = msgspec.Raw(_encoder.encode(body))
-    return _encoder.encode(Envelope(sender, topic, seq, stamp, raw))
+    return _encoder.encode(Envelope(sender, topic, seq, stamp, raw, session))
+
+
+def new_session() -> int:
+    """A process's session: random, never 0 (in-process), within msgpack's signed 64 bits."""
+    return secrets.randbelow(2**63 - 1) + 1
 
 
 def decode(data: bytes) -> tuple[Envelope, Message]:

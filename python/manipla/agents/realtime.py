@@ -61,7 +61,7 @@ class RealtimeRunner:
         self._drops_logged, self._drops_at = 0, float("-inf")
         self._stop = False
         for a in agents:
-            a.attach(transport, self.log)
+            a.attach(transport, self.log, clock=time.time)
 
     def start(self) -> None:
         for a in self.agents:

@@ -82,7 +82,7 @@ class _ReplayBus(InProcessBus):
         super().__init__()
         self.outputs: list[tuple[str, bytes]] = []
 
-    def publish(self, topic: str, data: bytes) -> None:
+    def publish(self, topic: str, data: bytes, sender: str = "") -> None:
         self.outputs.append((topic, data))
 
     def inject(self, topic: str, data: bytes) -> None:
@@ -126,7 +126,8 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     cycle = float(data.get("cycle", 0.001))
     agent = build_agent(spec)
     bus = _ReplayBus()
-    agent.attach(bus, RunLog())
+    now = [0.0]    # the cycle's time, which the run checked stamps against
+    agent.attach(bus, RunLog(), clock=lambda: now[0])
     patterns = agent.kernel.patterns
     by_cycle: dict[int, list[dict]] = defaultdict(list)
     for e in log.entries:
@@ -139,6 +140,7 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     agent.transition("activate")
     produced: list[tuple[float, str, bytes]] = []
     for n in range(last):
+        now[0] = n * cycle
         if n % every == 0:
             agent.tick(n * cycle)
         produced += [(n * cycle, topic, d) for topic, d in bus.outputs]

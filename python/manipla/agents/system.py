@@ -36,7 +36,7 @@ class System:
         self._cycles = 0
         self._stopped: set[str] = set()
         for a in agents:
-            a.attach(self.bus, self.log)
+            a.attach(self.bus, self.log, clock=lambda: self.now)   # what is delivered is checked at the cycle's time
 
     def start(self) -> None:
         for a in self.agents.values():

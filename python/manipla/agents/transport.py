@@ -29,7 +29,8 @@ class InProcessBus:
         self._subscribers[pattern].append(handler)
         self._routes.clear()
 
-    def publish(self, topic: str, data: bytes) -> None:
+    def publish(self, topic: str, data: bytes, sender: str = "") -> None:
+        """Queue for the end of the cycle (the sender is in the envelope; one process trusts itself)."""
         self._pending.append((topic, data))
 
     def _handlers(self, topic: str) -> list[Handler]:
