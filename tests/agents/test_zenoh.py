@@ -149,15 +149,16 @@ def test_a_process_that_cannot_start_fails_the_run_and_an_old_log_is_not_read(ca
     assert not [f for f in summary["faults"] if f["reason"] == "an old run"]
 
 
-def test_the_launcher_ignores_what_is_not_a_heartbeat_on_a_heartbeat_topic():
+def test_the_launcher_ignores_what_is_not_a_heartbeat_on_a_heartbeat_topic_or_not_the_senders():
     from manipla.agents import Heartbeat, JointState, encode
     from manipla.agents.launcher import _note_heartbeat
 
     states: dict[str, str] = {}
-    _note_heartbeat(b"not msgpack", states)
-    _note_heartbeat(encode("evil", "heartbeat/evil", 1, 0.0, JointState([0.0], [0.0])), states)
+    _note_heartbeat(b"not msgpack", states, "evil")
+    _note_heartbeat(encode("evil", "heartbeat/evil", 1, 0.0, JointState([0.0], [0.0])), states, "evil")
+    _note_heartbeat(encode("edp1", "heartbeat/edp1", 1, 0.0, Heartbeat("finalized")), states, "evil")  # not evil's
     assert states == {}
-    _note_heartbeat(encode("edp1", "heartbeat/edp1", 1, 0.0, Heartbeat("active")), states)
+    _note_heartbeat(encode("edp1", "heartbeat/edp1", 1, 0.0, Heartbeat("active")), states, "edp1")
     assert states == {"edp1": "active"}
 
 

@@ -21,7 +21,7 @@ def _wait_until(condition, seconds: float = 10.0) -> None:
 
 def _connected(receiver, sender, topic: str, got: list) -> None:
     """Probe until a message gets through, then let the probes still in flight arrive and go."""
-    _wait_until(lambda: (sender.publish(topic, b"probe"), receiver.deliver())[1] > 0)
+    _wait_until(lambda: (sender.publish(topic, b"probe", "probe"), receiver.deliver())[1] > 0)
     time.sleep(0.5)
     receiver.deliver()
     got.clear()
@@ -30,17 +30,17 @@ def _connected(receiver, sender, topic: str, got: list) -> None:
 def test_a_flood_on_one_topic_keeps_only_the_newest_and_counts_the_rest():
     receiver, sender = _pair()
     got: list[bytes] = []
-    receiver.subscribe("edp1/target", got.append)
+    receiver.subscribe("edp1/target", lambda data, origin: got.append(data))
     try:
         _connected(receiver, sender, "edp1/target", got)
         flood = 5000
         for i in range(flood):
-            sender.publish("edp1/target", i.to_bytes(4, "big"))
+            sender.publish("edp1/target", i.to_bytes(4, "big"), "ecp1")
         _wait_until(lambda: receiver.dropped >= flood - INBOX_PER_KEY)
         assert receiver.deliver() == INBOX_PER_KEY and len(got) == INBOX_PER_KEY
         assert [int.from_bytes(g, "big") for g in got] == list(range(flood - INBOX_PER_KEY, flood))  # the newest
         assert receiver.dropped == flood - INBOX_PER_KEY                                           # the rest counted
-        sender.publish("edp1/target", b"after")
+        sender.publish("edp1/target", b"after", "ecp1")
         _wait_until(lambda: receiver.deliver() > 0)
         assert got[-1] == b"after"                                                 # and it still takes messages
     finally:
@@ -51,12 +51,12 @@ def test_a_flood_on_one_topic_keeps_only_the_newest_and_counts_the_rest():
 def test_a_flood_of_new_keys_under_a_wildcard_is_capped():
     receiver, sender = _pair()
     got: list[bytes] = []
-    receiver.subscribe("heartbeat/*", got.append)
+    receiver.subscribe("heartbeat/*", lambda data, origin: got.append(data))
     try:
         keys = INBOX_KEYS + 100
         _connected(receiver, sender, "heartbeat/probe", got)
         for i in range(keys):
-            sender.publish(f"heartbeat/spoof{i}", b"x")
+            sender.publish(f"heartbeat/spoof{i}", b"x", "spoof")
         _wait_until(lambda: receiver.dropped >= keys - INBOX_KEYS)
         assert receiver.deliver() == INBOX_KEYS and receiver.dropped == keys - INBOX_KEYS
     finally:

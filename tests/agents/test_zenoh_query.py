@@ -6,7 +6,7 @@ from pathlib import Path
 
 from manipla.agents import Command
 from manipla.agents.launcher import free_port, process_argv
-from manipla.agents.status import query_states, request
+from manipla.agents.status import operator, query_states, request
 from manipla.agents.zenoh_settings import ZenohSettings
 from manipla.agents.zenoh_transport import ZenohTransport, settings_config
 
@@ -18,7 +18,7 @@ def test_every_agent_answers_a_state_query(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     sessions = ZenohSettings().sessions(free_port, ["mp", "ecp1", "edp1"])
     hub = ZenohTransport(settings_config(sessions.launcher))
-    agents = sessions.operator
+    agents = operator(sessions.operator)
     procs = [subprocess.Popen(process_argv(SYSTEM, name, sessions.groups[name], 20, tmp_path / f"{name}.jsonl"))
              for name in ("mp", "ecp1", "edp1")]
     try:

@@ -38,23 +38,25 @@ from pathlib import Path
 
 import yaml
 
-from .agent import Agent, Kernel, Role
+from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
 from .registry import is_kernel_factory
 from .system import System
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
+from .zenoh_tls import OPERATOR, ROUTER
 
 PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
-TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us"}
+TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew"}
 AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
 STARTUP_MAX = 600.0     # s: the longest start-up grace an agent may give the peers it watches
 CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
 PERIOD_MAX = 10.0                # s
 MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias bomb expands exponentially)
+SKEW_MAX = 60.0                  # s: the most max_clock_skew may allow
 
 
 class SystemFileError(ValueError):
@@ -141,11 +143,31 @@ def load_system(path: str | Path) -> dict:
             raise SystemFileError(f"{path.name}: 'wake_latency_us': {exc}") from None
     if "world" in data and not isinstance(data["world"], dict):
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
+    if "max_clock_skew" in data and _positive_seconds(data["max_clock_skew"], f"{path.name}: 'max_clock_skew'") > SKEW_MAX:
+        raise SystemFileError(f"{path.name}: 'max_clock_skew' {data['max_clock_skew']} s is more than {SKEW_MAX:.0f} s")
+    _check_zenoh(data, path)
+    return data
+
+
+def _check_zenoh(data: dict, path: Path) -> None:
     try:
-        ZenohSettings.parse(data.get("zenoh"))
+        settings = zenoh_settings(data, path)
     except ZenohSettingsError as exc:
         raise SystemFileError(f"{path.name}: {exc}") from None
-    return data
+    reserved = sorted(set(groups(data)) & {ROUTER, OPERATOR})
+    if settings.tls is not None and reserved:
+        raise SystemFileError(f"{path.name}: process group {reserved[0]!r}: with zenoh.tls the name is the "
+                              f"{reserved[0]}'s identity (its certificate's); name the group otherwise")
+
+
+def zenoh_settings(data: dict, path: Path) -> ZenohSettings:
+    """The `zenoh` section of the system file at `path` (TLS paths are relative to its folder)."""
+    return ZenohSettings.parse(data.get("zenoh"), path.resolve().parent)
+
+
+def clock_skew(data: dict) -> float:
+    """How far ahead of a receiver's clock a message may be stamped (max_clock_skew)."""
+    return float(data.get("max_clock_skew", MAX_CLOCK_SKEW))
 
 
 def _positive_seconds(value, where: str) -> float:
@@ -259,8 +281,11 @@ def build_system(data: dict, log_path: Path | None = None) -> System:
     """Every agent in one System, sharing one world; the log starts with the system itself
     (what replay needs to build an agent again)."""
     world = build_world(data)
-    system = System([build_agent(s, world) for s in data["agents"]], cycle=float(data.get("cycle", 0.001)),
-                    log_path=log_path, worlds=[] if world is None else [world])
+    agents = [build_agent(s, world) for s in data["agents"]]
+    for agent in agents:
+        agent.max_skew = clock_skew(data)
+    system = System(agents, cycle=float(data.get("cycle", 0.001)), log_path=log_path,
+                    worlds=[] if world is None else [world])
     system.log.write("system", 0.0, spec=data)
     return system
 
@@ -334,7 +359,7 @@ def share(data: dict, only: Sequence[str] | None, where: str) -> dict[str, list[
     unknown = [g for g in only if g not in plan]
     if unknown:
         raise SystemFileError(f"--groups: no process group {unknown[0]!r} in {where}; its groups: {', '.join(plan)}")
-    if set(only) != set(plan) and ZenohSettings.parse(data.get("zenoh")).mode != "client":
+    if set(only) != set(plan) and (data.get("zenoh") or {}).get("mode", "peer") != "client":
         raise SystemFileError("--groups: a host's share of a system runs as clients of a router (a zenoh section "
                               "with mode: client and connect: [the router]); peers on different hosts do not "
                               "route for each other")
@@ -347,18 +372,23 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     code. `overrides` switch on realtime_priority or set wake_latency_us whatever the system file
     says; `on_listen` is told every endpoint the run's sessions listen on before any starts.
     Ctrl-C or SIGTERM stops the agents in order."""
+    from .access import of_system
     from .status import SETTINGS_FILE, save_settings
     from .zenoh_transport import ZenohTransport, settings_config
 
     data = load_system(system_file)
     plan = share(data, only, str(system_file))
-    sessions = ZenohSettings.parse(data.get("zenoh")).sessions(free_port, list(plan))
+    sessions = zenoh_settings(data, system_file).sessions(free_port, list(plan))
+    access = None if sessions.launcher.tls is None else of_system(data, sessions.launcher.prefix)
+    for group, settings in sessions.groups.items():    # a missing certificate fails here, before anything starts
+        if settings.tls is not None:
+            settings.tls.check(settings.identity)
     logs = {g: log_dir / f"{g}.jsonl" for g in plan}
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
         for path in logs.values():
             path.unlink(missing_ok=True)   # a summary must not read an earlier run's log
-        save_settings(sessions.operator, log_dir)
+        save_settings(sessions.operator, log_dir, access)
     except OSError as exc:
         raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
     states: dict[str, str] = {}
@@ -371,8 +401,8 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     if on_listen is not None:
         on_listen(sessions.listening())
     try:
-        hub = ZenohTransport(settings_config(sessions.launcher), prefix=sessions.launcher.prefix)
-        hub.subscribe("heartbeat/*", lambda raw: _note_heartbeat(raw, states))
+        hub = ZenohTransport(settings_config(sessions.launcher, access), prefix=sessions.launcher.prefix)
+        hub.subscribe("heartbeat/*", lambda raw, origin: _note_heartbeat(raw, states, origin))
         for g in plan:
             children[g] = subprocess.Popen(process_argv(system_file, g, sessions.groups[g], duration, logs[g],
                                                       overrides), preexec_fn=_die_with_parent(os.getpid()))
@@ -402,11 +432,12 @@ def _interrupt(*_) -> None:
     raise KeyboardInterrupt   # SIGTERM stops the launcher the way Ctrl-C does
 
 
-def _note_heartbeat(raw: bytes, states: dict[str, str]) -> None:
-    """Record a heartbeat's state; anything else on a heartbeat topic is ignored."""
+def _note_heartbeat(raw: bytes, states: dict[str, str], origin: str) -> None:
+    """Record a heartbeat's state; anything else on a heartbeat topic, or an envelope under another
+    sender's name, is ignored."""
     try:
         envelope, beat = decode(raw)
     except MessageError:
         return
-    if isinstance(beat, Heartbeat):
+    if isinstance(beat, Heartbeat) and envelope.sender == origin:
         states[envelope.sender] = beat.state

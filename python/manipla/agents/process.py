@@ -5,7 +5,11 @@
 GROUP is a `process` name of the system file, or an agent's name (an agent
 is its own group unless it names one). The group's agents share one
 wall-clock loop and the world of the arms their EDPs drive; each answers
-state queries and requests; a UI's lines are printed here.
+state queries and requests; a UI's lines are printed here. The process draws
+its session (messages.new_session) as it starts, so its agents' sequence
+numbers start afresh. With the system file's zenoh.tls the session presents
+the group's certificate and enforces the system's access control (see
+access) on what it receives.
 """
 
 from __future__ import annotations
@@ -14,10 +18,14 @@ import argparse
 import signal
 import sys
 import time
+from dataclasses import replace
+from pathlib import Path
 
 from .agent import Role
-from .launcher import SystemFileError, build_agent, build_world, groups, load_system
+from .access import of_system
+from .launcher import SystemFileError, build_agent, build_world, clock_skew, groups, load_system, zenoh_settings
 from .lifecycle import State
+from .messages import new_session
 from .realtime import RealtimeRunner
 from .runlog import RunLog
 from .wake_latency import check as check_wake_latency
@@ -47,8 +55,10 @@ def main() -> int:
         arms = [s["name"] for s in specs if s["role"] == "EDP"]
         world = build_world(data, arms) if arms else None
         agents = [build_agent(s, world, wall_clock=True) for s in specs]
-        settings = ZenohSettings.parse({"mode": args.mode, "listen": args.listen, "connect": args.connect,
-                                       "prefix": args.prefix})
+        session = new_session()
+        for agent in agents:
+            agent.session, agent.max_skew = session, clock_skew(data)
+        settings, access = _settings(args, data)
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
         runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
                           "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
@@ -57,7 +67,7 @@ def main() -> int:
     except (ValueError, OSError) as exc:   # SystemFileError, a world, kernel or log that cannot be made
         print(f"process {args.group}: {exc}", file=sys.stderr)
         return 2
-    transport = ZenohTransport(settings_config(settings), prefix=settings.prefix)
+    transport = ZenohTransport(settings_config(settings, access), prefix=settings.prefix)
     try:   # a session left open keeps the interpreter alive: close it whatever happens
         return _run(agents, transport, log, args.duration, runner_options)
     except ValueError as exc:
@@ -65,6 +75,18 @@ def main() -> int:
         return 2
     finally:
         transport.close()
+
+
+def _settings(args: argparse.Namespace, data: dict) -> tuple[ZenohSettings, dict | None]:
+    """This process's session: the endpoints it was given, and the system file's TLS as its
+    group, with the system's access control."""
+    settings = ZenohSettings.parse({"mode": args.mode, "listen": args.listen, "connect": args.connect,
+                                   "prefix": args.prefix})
+    tls = zenoh_settings(data, Path(args.system)).tls
+    if tls is None:
+        return settings, None
+    tls.check(args.group)
+    return replace(settings, tls=tls, identity=args.group), of_system(data, settings.prefix)
 
 
 def _run(agents, transport, log: RunLog, duration: float, runner_options: dict) -> int:

@@ -1,53 +1,74 @@
 """Asking a running Zenoh system: every agent's state snapshot, or a request to one agent.
 
 The launcher writes how to reach its system to `<log dir>/zenoh.json` (the
-agents' session settings), so `manipla agents status` finds a run by its
-log folder; `--connect` names an endpoint instead. In-process the same
-snapshot is a direct call (System.snapshot).
+agents' session settings, with the TLS files and access control when the
+system has them), so `manipla agents status` finds a run by its log
+folder; `--connect` names an endpoint instead, `--system` a system file
+whose zenoh section says how (another host's system on TLS: the operator's
+session presents the `operator` certificate). In-process the same snapshot
+is a direct call (System.snapshot).
 """
 
 from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .messages import Message, encode
+from .messages import Message, encode, new_session
 from .zenoh_settings import ZenohSettings
+from .zenoh_tls import OPERATOR
 
 SETTINGS_FILE = "zenoh.json"
 
 
-def save_settings(settings: ZenohSettings, log_dir: Path) -> None:
+@dataclass(frozen=True)
+class Reach:
+    """How an operator's session reaches a running system: where, as whom, under which rules."""
+
+    settings: ZenohSettings
+    access: dict | None = None     # the system's access control, with TLS
+
+
+def save_settings(settings: ZenohSettings, log_dir: Path, access: dict | None = None) -> None:
     (log_dir / SETTINGS_FILE).write_text(json.dumps(
-        {"mode": settings.mode, "connect": list(settings.connect), "prefix": settings.prefix}))
+        {**settings.to_json(), **({} if access is None else {"access_control": access})}))
 
 
-def load_settings(log_dir: Path) -> ZenohSettings:
+def load_settings(log_dir: Path) -> Reach:
     path = log_dir / SETTINGS_FILE
     if not path.is_file():
         raise ValueError(f"no running Zenoh system recorded in {log_dir} (no {SETTINGS_FILE}); "
-                         "start one with --transport zenoh, or give --connect")
-    return ZenohSettings.parse(json.loads(path.read_text()))
+                         "start one with --transport zenoh, or give --connect or --system")
+    saved = json.loads(path.read_text())
+    return operator(ZenohSettings.parse({k: v for k, v in saved.items() if k != "access_control"}),
+                    saved.get("access_control"))
 
 
-def _open(settings: ZenohSettings):
+def operator(settings: ZenohSettings, access: dict | None = None) -> Reach:
+    """An operator's reach: it listens nowhere and, with TLS, is the `operator`."""
+    return Reach(replace(settings, listen=(), identity=OPERATOR if settings.tls is not None else ""), access)
+
+
+def _open(reach: Reach):
     from .zenoh_transport import ZenohTransport, settings_config
 
-    return ZenohTransport(settings_config(ZenohSettings(settings.mode, (), settings.connect, settings.prefix)),
-                          prefix=settings.prefix)   # an operator listens nowhere
+    if reach.settings.tls is not None:
+        reach.settings.tls.check(OPERATOR)
+    return ZenohTransport(settings_config(reach.settings, reach.access), prefix=reach.settings.prefix)
 
 
-def query_states(settings: ZenohSettings, timeout: float = 2.0, expect=(), settle: float = 0.3) -> dict[str, dict]:
+def query_states(reach: Reach, timeout: float = 2.0, expect=(), settle: float = 0.3) -> dict[str, dict]:
     """Every agent's snapshot that answers within timeout; with `expect`, ask again (until
     timeout) while one of those is missing — a session just opened may not see every queryable yet."""
-    transport = _open(settings)
+    transport, prefix = _open(reach), reach.settings.prefix
     states: dict[str, dict] = {}
     try:
         time.sleep(settle)  # let the new session learn the routes to the queryables
         deadline = time.time() + timeout
         while True:
-            for reply in transport.session.get(f"{settings.prefix}/agent/*/state", timeout=max(0.1, deadline - time.time())):
+            for reply in transport.session.get(f"{prefix}/agent/*/state", timeout=max(0.1, deadline - time.time())):
                 if reply.ok is not None:
                     snapshot = json.loads(reply.ok.payload.to_bytes())
                     states[snapshot["agent"]] = snapshot
@@ -58,15 +79,16 @@ def query_states(settings: ZenohSettings, timeout: float = 2.0, expect=(), settl
         transport.close()
 
 
-def request(settings: ZenohSettings, agent: str, message: Message, timeout: float = 2.0,
+def request(reach: Reach, agent: str, message: Message, timeout: float = 2.0,
             settle: float = 0.3) -> str:
     """Hand `message` to `agent` on its `<agent>/request` topic; its answer, or why none came."""
-    transport = _open(settings)
+    transport = _open(reach)
     try:
         time.sleep(settle)
         topic = f"{agent}/request"
-        data = encode("operator", topic, time.time_ns(), time.time(), message)  # seq: always the newest
-        for reply in transport.session.get(f"{settings.prefix}/agent/{agent}/request", payload=data, timeout=timeout):
+        data = encode(OPERATOR, topic, 1, time.time(), message, new_session())   # each request a session of its own
+        for reply in transport.session.get(f"{reach.settings.prefix}/agent/{agent}/request", payload=data,
+                                           timeout=timeout):
             if reply.ok is not None:
                 return reply.ok.payload.to_bytes().decode()
         return f"no answer from {agent} within {timeout:.1f} s"

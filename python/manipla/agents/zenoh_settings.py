@@ -5,6 +5,7 @@
       listen: [tcp/0.0.0.0:7447]      # peer only: where the launcher's session listens
       connect: [tcp/10.0.0.5:7447]    # routers or peers every session connects to
       prefix: manipla                 # key-expression prefix of every topic and query
+      tls: {ca: certs/ca.pem, certificate: certs/{group}.pem, key: certs/{group}.key}   # see zenoh_tls
 
 Nothing listens or connects beyond loopback unless this section says so.
 With no section, the launcher listens on a free loopback port, every agent
@@ -15,7 +16,10 @@ talks only to the endpoints named here and learns of no other address.
 Across hosts, run a Zenoh router (zenohd) and give the system
 `mode: client` with `connect: [tcp/ROUTER:7447]`: clients listen nowhere.
 A `listen` on another address is the one way to open the launcher to
-other hosts (for a viewer or an operator's queries there).
+other hosts (for a viewer or an operator's queries there). With `tls`
+every link is mutual TLS — endpoints are tls/..., the loopback mesh too —
+and each session presents the certificate of its identity (its process
+group; see zenoh_tls).
 """
 
 from __future__ import annotations
@@ -23,9 +27,12 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
+
+from .zenoh_tls import OPERATOR, TlsSettings, TlsSettingsError
 
 MODES = ("peer", "client")
-KEYS = {"mode", "listen", "connect", "prefix"}
+KEYS = {"mode", "listen", "connect", "prefix", "tls"}
 _NETWORK = re.compile(r"^(tcp|udp|tls|quic|ws)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d+)$")
 _UNIX = re.compile(r"^unixsock-stream/.+$")
 _ANY_HOST = {"0.0.0.0": "127.0.0.1", "[::]": "[::1]"}
@@ -33,6 +40,13 @@ _ANY_HOST = {"0.0.0.0": "127.0.0.1", "[::]": "[::1]"}
 
 class ZenohSettingsError(ValueError):
     """A `zenoh` section that cannot be used; the message names the field and the fix."""
+
+
+def _over_tls(endpoints: tuple[str, ...], field: str) -> None:
+    for endpoint in endpoints:
+        if not endpoint.startswith("tls/"):
+            raise ZenohSettingsError(f"zenoh.{field}: {endpoint!r} is not a tls/HOST:PORT endpoint: with zenoh.tls "
+                                     "every link is mutual TLS")
 
 
 def _endpoint(value, field: str) -> str:
@@ -63,9 +77,12 @@ class ZenohSettings:
     listen: tuple[str, ...] = ()
     connect: tuple[str, ...] = ()
     prefix: str = "manipla"
+    tls: TlsSettings | None = None
+    identity: str = ""      # whose certificate the session presents (with tls)
 
     @classmethod
-    def parse(cls, section) -> ZenohSettings:
+    def parse(cls, section, base: Path = Path(".")) -> ZenohSettings:
+        """The settings of a `zenoh` section; `base` is the folder TLS paths are relative to."""
         if section is None:
             return cls()
         if not isinstance(section, dict):
@@ -87,7 +104,19 @@ class ZenohSettings:
                 or any(c in prefix for c in "*$?#"):
             raise ZenohSettingsError(f"zenoh.prefix: {prefix!r} must be a non-empty key expression "
                                      "without wildcards or leading/trailing '/'")
-        return cls(mode, listen, connect, prefix)
+        try:
+            tls = TlsSettings.parse(section.get("tls"), base)
+        except TlsSettingsError as exc:
+            raise ZenohSettingsError(str(exc)) from None
+        if tls is not None:
+            _over_tls(listen, "listen")
+            _over_tls(connect, "connect")
+        return cls(mode, listen, connect, prefix, tls)
+
+    def to_json(self) -> dict:
+        """What parse reads back (an operator's session: where to connect, as whom)."""
+        return {"mode": self.mode, "connect": list(self.connect), "prefix": self.prefix,
+                **({} if self.tls is None else {"tls": self.tls.to_json()})}
 
     def sessions(self, free_port: Callable[[], int], groups: Sequence[str] = ()) -> Sessions:
         """Every session of a run: the launcher's, each process group's and an operator's.
@@ -98,16 +127,23 @@ class ZenohSettings:
         loopback port, and each connects to the launcher (a listen-on-any
         address reached through loopback) and to every other group. An
         operator's session (state queries, requests) listens nowhere and
-        connects to all of them."""
+        connects to all of them. With TLS every one of these links is TLS, and
+        each session is its group's identity (the launcher's that of its
+        first group, the operator's `operator`)."""
+        names = {g: g for g in groups} if self.tls is not None else {g: "" for g in groups}
+        first = next(iter(names.values()), "")
+        operator_name = OPERATOR if self.tls is not None else ""
         if self.mode == "client":
-            return Sessions(self, {g: self for g in groups}, self)
-        launcher = self.listen or (f"tcp/127.0.0.1:{free_port()}",)
-        own = {g: f"tcp/127.0.0.1:{free_port()}" for g in groups}
+            return Sessions(replace(self, identity=first), {g: replace(self, identity=n) for g, n in names.items()},
+                            replace(self, identity=operator_name))
+        protocol = "tcp" if self.tls is None else "tls"
+        launcher = self.listen or (f"{protocol}/127.0.0.1:{free_port()}",)
+        own = {g: f"{protocol}/127.0.0.1:{free_port()}" for g in groups}
         hub = tuple(_local(e) for e in launcher)
         members = {g: replace(self, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g)
-                              + self.connect) for g in groups}
-        operator = replace(self, listen=(), connect=hub + tuple(own.values()) + self.connect)
-        return Sessions(replace(self, listen=launcher), members, operator)
+                              + self.connect, identity=names[g]) for g in groups}
+        operator = replace(self, listen=(), connect=hub + tuple(own.values()) + self.connect, identity=operator_name)
+        return Sessions(replace(self, listen=launcher, identity=first), members, operator)
 
 
 @dataclass(frozen=True)

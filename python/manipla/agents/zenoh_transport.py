@@ -1,9 +1,14 @@
 """The Zenoh transport: the same agent code, across processes and hosts.
 
-Topics become key expressions under a prefix ("manipla/<topic>"); each local
-agent declares a liveliness token ("manipla/alive/<name>"), and an agent that
-watches peers subscribes to theirs, so a dead process is seen at once (its
-token vanishes with its session), not only when a heartbeat deadline passes.
+A message from agent S on topic T travels on the key "<prefix>/from/S/T":
+the sender is part of the key, so Zenoh's access control can grant a
+certificate the keys of its own agents only (see access), and a receiver
+hands each message to its handler with the sender the key names (`origin`),
+for the agent to check against the envelope. A subscription to T is one to
+"<prefix>/from/*/T". Each local agent declares a liveliness token
+("<prefix>/alive/<name>"), and an agent that watches peers subscribes to
+theirs, so a dead process is seen at once (its token vanishes with its
+session), not only when a heartbeat deadline passes.
 Zenoh calls back on its own threads; messages and liveliness events are
 queued and handed to the agents by deliver(), in the agents' loop, so agent
 code stays single-threaded as in-process. The queue is bounded: per
@@ -14,9 +19,8 @@ subscription; what a flood pushes past that is dropped and counted
 loop keeps its period. Queries are answered there too:
 each served agent has a queryable "<prefix>/agent/<name>/state" (a JSON
 snapshot: lifecycle state, behaviour, last sequence numbers) and
-".../request" (an encoded message handed to the agent as if published). The
-"agent/" level keeps them apart from the topics: "<prefix>/edp1/state" is
-already the EDP's joint state.
+".../request" (an encoded message handed to the agent as if published by
+the operator).
 
 Each topic gets a declared publisher, made once, with express delivery
 (sent at once, not batched with what follows): the messages are small
@@ -38,12 +42,12 @@ import json
 import queue
 import threading
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import zenoh
 
-from .transport import Handler
 from .zenoh_settings import ZenohSettings
+from .zenoh_tls import OPERATOR, TlsSettings
 
 
 BLOCK_AT_MOST = 0.05  # s a publish may wait for room on a peer's link
@@ -52,30 +56,43 @@ INBOX_PER_KEY = 16    # newest messages kept per subscription and key until deli
 INBOX_KEYS = 256      # keys one subscription keeps messages for (a wildcard could match without end)
 
 
-def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer") -> zenoh.Config:
-    """A session on explicit endpoints only, peer, client or router.
+def session_entries(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer",
+                    tls: TlsSettings | None = None, identity: str = "", access: dict | None = None) -> dict:
+    """A session on explicit endpoints only, peer, client or router, as Zenoh configuration
+    entries (path ↦ value).
 
     It listens exactly on `listen` — none given, nowhere (Zenoh's own
     default for a peer is every interface) — and connects exactly to
     `connect`: multicast and gossip scouting are off, so it neither
-    announces itself nor learns other addresses to connect to."""
+    announces itself nor learns other addresses to connect to. With `tls`
+    it presents `identity`'s certificate on TLS links only, and with
+    `access` Zenoh enforces that access control on what it receives."""
+    entries: dict[str, object] = {
+        "mode": mode, "scouting/multicast/enabled": False, "scouting/gossip/enabled": False,
+        "transport/link/tx/queue/congestion_control/block/wait_before_close": int(BLOCK_AT_MOST * 1e6),
+        "listen/endpoints": list(listen), "connect/endpoints": list(connect)}
+    if tls is not None:
+        entries.update(tls.entries(identity))
+    if access is not None:
+        entries["access_control"] = access
+    return entries
+
+
+def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer",
+                   tls: TlsSettings | None = None, identity: str = "", access: dict | None = None) -> zenoh.Config:
+    """The Zenoh configuration of session_entries."""
     config = zenoh.Config()
     try:
-        config.insert_json5("mode", json.dumps(mode))
-        config.insert_json5("scouting/multicast/enabled", "false")
-        config.insert_json5("scouting/gossip/enabled", "false")
-        config.insert_json5("transport/link/tx/queue/congestion_control/block/wait_before_close",
-                            str(int(BLOCK_AT_MOST * 1e6)))
-        config.insert_json5("listen/endpoints", json.dumps(list(listen)))
-        config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        for path, value in session_entries(listen, connect, mode, tls, identity, access).items():
+            config.insert_json5(path, json.dumps(value))
     except zenoh.ZError as exc:
         raise ValueError(f"zenoh rejects the session settings (mode {mode}, listen {list(listen)}, "
                          f"connect {list(connect)}): {exc}") from None
     return config
 
 
-def settings_config(settings: ZenohSettings) -> zenoh.Config:
-    return session_config(settings.listen, settings.connect, settings.mode)
+def settings_config(settings: ZenohSettings, access: dict | None = None) -> zenoh.Config:
+    return session_config(settings.listen, settings.connect, settings.mode, settings.tls, settings.identity, access)
 
 
 class ZenohTransport:
@@ -84,35 +101,41 @@ class ZenohTransport:
         self.session = zenoh.open(config)
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()      # liveliness events: few, never flooded
         self._pending: dict[int, dict[str, deque]] = {}           # subscription → key → newest messages
-        self._handlers: dict[int, Handler] = {}
+        self._handlers: dict[int, Callable[[bytes, str], object]] = {}
         self._lock = threading.Lock()
         self.dropped = 0                                          # messages a full inbox let go
         self._handles: list = []
         self._tokens: dict[str, object] = {}
-        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._publishers: dict[tuple[str, str], zenoh.Publisher] = {}   # (sender, topic) ↦ its publisher
         self._queryables: list[tuple[object, str, object]] = []  # (queryable, reply key, answer)
 
-    def key(self, topic: str) -> str:
-        return f"{self.prefix}/{topic[:-2] + '/**' if topic.endswith('/*') else topic}"
+    def key(self, topic: str, sender: str = "*") -> str:
+        """The key of `sender`'s messages on `topic` (any sender's, by default); a trailing "/*"
+        matches every topic below."""
+        return f"{self.prefix}/from/{sender}/{topic[:-2] + '/**' if topic.endswith('/*') else topic}"
 
-    def publish(self, topic: str, data: bytes) -> None:
-        publisher = self._publishers.get(topic)
+    def publish(self, topic: str, data: bytes, sender: str) -> None:
+        publisher = self._publishers.get((sender, topic))
         if publisher is None:
-            publisher = self._publishers[topic] = self.session.declare_publisher(
-                self.key(topic), express=True, congestion_control=zenoh.CongestionControl.BLOCK)
+            publisher = self._publishers[(sender, topic)] = self.session.declare_publisher(
+                self.key(topic, sender), express=True, congestion_control=zenoh.CongestionControl.BLOCK)
         publisher.put(data)
 
-    def subscribe(self, pattern: str, handler: Handler) -> None:
+    def subscribe(self, pattern: str, handler: Callable[[bytes, str], object]) -> None:
+        """Call handler(data, origin) from deliver() for each message on a topic `pattern` matches;
+        origin is the sender the message's key names."""
         index = len(self._handlers)
         self._handlers[index] = handler
         self._pending[index] = {}
+        skip = len(self.prefix) + len("/from/")
 
         def on_sample(sample, index=index):
-            self._keep(index, str(sample.key_expr), bytes(sample.payload.to_bytes()))
+            key = str(sample.key_expr)
+            self._keep(index, key, (key[skip:].split("/", 1)[0], bytes(sample.payload.to_bytes())))
 
         self._handles.append(self.session.declare_subscriber(self.key(pattern), on_sample))
 
-    def _keep(self, index: int, key: str, data: bytes) -> None:
+    def _keep(self, index: int, key: str, message: tuple[str, bytes]) -> None:
         with self._lock:
             by_key = self._pending[index]
             kept = by_key.get(key)
@@ -123,7 +146,7 @@ class ZenohTransport:
                 kept = by_key[key] = deque(maxlen=INBOX_PER_KEY)
             if len(kept) == INBOX_PER_KEY:
                 self.dropped += 1
-            kept.append(data)
+            kept.append(message)
 
     def announce(self, name: str) -> None:
         """Declare that agent `name` lives here, for as long as this session does."""
@@ -150,7 +173,7 @@ class ZenohTransport:
 
         def request(query) -> bytes:
             payload = None if query.payload is None else query.payload.to_bytes()
-            accepted = payload is not None and agent.receive(payload)
+            accepted = payload is not None and agent.receive(payload, OPERATOR)
             return b"accepted" if accepted else b"rejected (the agent's run log says why)"
 
         for key, answer in ((f"{base}/state", state), (f"{base}/request", request)):
@@ -165,8 +188,8 @@ class ZenohTransport:
         for index, by_key in pending:
             handler = self._handlers[index]
             for kept in by_key.values():
-                for data in kept:
-                    handler(data)
+                for origin, data in kept:
+                    handler(data, origin)
                     count += 1
         while True:
             try:
