@@ -1,5 +1,6 @@
-"""`manipla agents run|demo|status|stop|replay`: start a described system of agents, ask a
-running one for its agents' states or to stop, read a run log back."""
+"""`manipla agents run|demo|status|stop|replay|certs|router`: start a described system of agents,
+ask a running one for its agents' states or to stop, read a run log back, make the certificates
+for running one across hosts on mutual TLS, and run the router its hosts connect to."""
 
 from __future__ import annotations
 
@@ -41,6 +42,28 @@ def add_parser(sub) -> None:
                                                     "compare its outputs with the logged ones")
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("certs", help="make a CA and a key and certificate per agent group, for Zenoh's mutual TLS")
+    p.add_argument("--out", required=True, metavar="DIR", help="the folder to write them in (ca.pem, ca.key, "
+                                                               "NAME.pem, NAME.key)")
+    p.add_argument("--group", action="append", default=[], metavar="NAME",
+                   help="an identity to certify (repeat): a process group of the system file, or router, operator")
+    p.add_argument("--days", type=int, default=365, help="how long the certificates are valid (the CA: at least "
+                                                         "ten years)")
+    p.add_argument("--new-ca", action="store_true", help="make a new CA even if DIR has one (every certificate "
+                                                         "the old one signed stops being accepted)")
+    p.add_argument("--json", action="store_true", help="what was written, as JSON")
+    p.set_defaults(func=cmd_certs)
+
+    p = sub.add_parser("router", help="run the Zenoh router of a system's hosts, with its TLS and access control")
+    p.add_argument("system", help="the system file (its zenoh section: prefix, tls)")
+    p.add_argument("--listen", action="append", required=True, metavar="ENDPOINT",
+                   help="where the router listens, e.g. tls/0.0.0.0:7447 (repeat for more)")
+    p.add_argument("--print-config", action="store_true",
+                   help="print the router's Zenoh configuration (for zenohd -c FILE) instead of running it")
+    p.add_argument("--json", action="store_true", help="say where it listens as JSON (--print-config always "
+                                                       "prints JSON)")
+    p.set_defaults(func=cmd_router)
 
 
 def _run_options(p, duration: float) -> None:
@@ -84,15 +107,24 @@ def _reach_options(p) -> None:
     p.add_argument("--connect", action="append", help="an endpoint to reach the system at instead, e.g. tcp/127.0.0.1:7447")
     p.add_argument("--mode", choices=["peer", "client"], default="peer", help="with --connect: this session's mode")
     p.add_argument("--prefix", default="manipla", help="with --connect: the system's key prefix")
+    p.add_argument("--system", help="reach the system this file describes (its zenoh section: where, and with "
+                                    "TLS as the operator) instead")
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for answers")
 
 
 def _settings(args: argparse.Namespace):
-    from .status import load_settings
+    from .status import load_settings, operator
     from .zenoh_settings import ZenohSettings
 
+    if args.system:
+        from .access import of_system
+        from .launcher import load_system, zenoh_settings
+
+        data = load_system(args.system)
+        settings = zenoh_settings(data, Path(args.system))
+        return operator(settings, None if settings.tls is None else of_system(data, settings.prefix))
     if args.connect:
-        return ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix})
+        return operator(ZenohSettings.parse({"mode": args.mode, "connect": args.connect, "prefix": args.prefix}))
     return load_settings(Path(args.log_dir))
 
 
@@ -131,6 +163,33 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(f"replay of {args.check}: input not in the log (too big): {missing}")
     print(f"replay of {args.check}: {result.mismatch or 'incomplete inputs'} ({result.compared} matched before)")
     return 1
+
+
+def cmd_certs(args: argparse.Namespace) -> int:
+    from .certs import make
+
+    ca, made, issued = make(Path(args.out), args.group, args.days, new_ca=args.new_ca)
+    rows = [{"name": i.name, "certificate": str(i.certificate), "key": str(i.key), "expires": i.expires.isoformat()}
+            for i in issued]
+    if args.json:
+        print(json.dumps({"ca": {"certificate": str(ca.certificate), "key": str(ca.key), "created": made,
+                                 "expires": ca.expires.isoformat()}, "groups": rows}, indent=2))
+        return 0
+    print(f"CA {'made' if made else 'kept'}: {ca.certificate} (its key {ca.key}), valid until {ca.expires:%Y-%m-%d}")
+    for row, item in zip(rows, issued):
+        print(f"{row['name']}: {row['certificate']}, {row['key']} (0600), valid until {item.expires:%Y-%m-%d}")
+    return 0
+
+
+def cmd_router(args: argparse.Namespace) -> int:
+    from .router import router_entries, run_router
+
+    entries = router_entries(Path(args.system), args.listen)
+    if args.print_config:
+        print(json.dumps(entries, indent=2))
+        return 0
+    announce = (lambda _: print(json.dumps({"listening": args.listen}), flush=True)) if args.json else print
+    return run_router(entries, args.listen, status=announce)
 
 
 TASK_DONE = re.compile(r"\breports task done\b")
