@@ -164,3 +164,33 @@ def test_a_system_on_tls_runs_under_the_launcher_and_answers_the_operator(tmp_pa
     assert not any(e["kind"] in ("fault", "rejected") for n in codes for e in logs[n])
     assert set(states) == {"mp", "ecp1", "edp1"} and states["edp1"]["received_seq"]["ecp1 edp1/target"] > 0
     assert len({s["session"] for s in states.values()}) == 3 and 0 not in {s["session"] for s in states.values()}
+
+
+def test_the_router_command_gives_the_systems_configuration_and_it_opens(tmp_path, capsys):
+    import yaml
+
+    from manipla.cli import main
+
+    make(tmp_path / "certs", ["mp", "router"], 1)
+    spec = {"name": "mp", "role": "MP", "kernel": "manipla.agents.kernels:supervisor", "args": {"watch": []}}
+    tls = {"ca": "certs/ca.pem", "certificate": "certs/{group}.pem", "key": "certs/{group}.key"}
+    system = tmp_path / "system.yaml"
+    system.write_text(yaml.safe_dump({"agents": [spec], "zenoh": {"mode": "client", "connect": ["tls/r:7447"],
+                                                                    "tls": tls}}))
+    endpoint = f"tls/127.0.0.1:{free_port()}"
+    assert main(["agents", "router", str(system), "--listen", endpoint, "--print-config"]) == 0
+    config = json.loads(capsys.readouterr().out)
+    assert config["mode"] == "router" and config["listen"]["endpoints"] == [endpoint]
+    assert config["transport"]["link"]["tls"]["enable_mtls"] is True
+    assert config["transport"]["link"]["tls"]["listen_certificate"] == str(tmp_path / "certs" / "router.pem")
+    assert {"id": "group-mp", "cert_common_names": ["mp"]} in config["access_control"]["subjects"]
+    router = zenoh.open(zenoh.Config.from_json5(json.dumps(config)))
+    try:
+        client = session(TlsSettings(tmp_path / "certs" / "ca.pem", str(tmp_path / "certs" / "{group}.pem"),
+                                     str(tmp_path / "certs" / "{group}.key")), "mp", "client", connect=[endpoint])
+        assert [link.auth_identifier for link in client.session.info.links()] == ["router"]
+        client.close()
+    finally:
+        router.close()
+    assert main(["agents", "router", str(system), "--listen", "tcp/0.0.0.0:7447", "--print-config"]) == 2
+    assert "error: --listen: 'tcp/0.0.0.0:7447' is not a tls/HOST:PORT endpoint" in capsys.readouterr().err
