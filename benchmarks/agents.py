@@ -1,10 +1,11 @@
 """The agent framework's transports and loops, measured.
 
-    python benchmarks/agents.py
+    python benchmarks/agents.py [--only tls]
 
 Prints: round-trip latency MP → ECP → EDP → MP through the in-process bus and
 through Zenoh on loopback (three processes, each relaying in its subscriber
-callback); the period jitter of an EDP on MuJoCo run by the wall-clock
+callback), and that round trip on mutual TLS with the access control
+against plain TCP, as a ratio (`--only tls` measures just that); the period jitter of an EDP on MuJoCo run by the wall-clock
 runner at 500 Hz and 1 kHz; messages per second sustained (encode, send,
 receive, decode); and the time from killing an EDP process to the MP's
 fault. Every message is a real encoded Envelope. The round trip and the
@@ -17,6 +18,7 @@ and each line says when it was refused.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import signal
@@ -30,6 +32,7 @@ import numpy as np
 import zenoh
 
 from manipla.agents import Agent, Command, Role, decode, encode
+from manipla.agents.access import access_control
 from manipla.agents.kernels import mujoco_edp
 from manipla.agents.launcher import free_port, process_argv
 from manipla.agents.realtime import RealtimeRunner
@@ -37,17 +40,24 @@ from manipla.agents.scheduling import RealtimeScheduling
 from manipla.agents.transport import InProcessBus
 from manipla.agents.wake_latency import WakeLatency
 from manipla.agents.zenoh_settings import ZenohSettings
+from manipla.agents.zenoh_tls import TlsSettings
 from manipla.agents.zenoh_transport import ZenohTransport, session_config, settings_config
 
 ROOT = Path(__file__).resolve().parents[1]
+GROUPS = {"mp": ["mp"], "ecp": ["ecp"], "edp": ["edp"]}   # the round trip's agents, each a group of its own
 RELAY = """
-import contextlib, sys, time
+import contextlib, json, sys, time
+from pathlib import Path
+from manipla.agents.access import access_control
 from manipla.agents.scheduling import RealtimeScheduling
+from manipla.agents.zenoh_tls import TlsSettings
 from manipla.agents.zenoh_transport import ZenohTransport, session_config
-source, target, listen, connect, seconds, realtime = sys.argv[1:7]
-t = ZenohTransport(session_config(listen=[listen], connect=connect.split(",")))  # a mesh: no scouting
-t.session.declare_subscriber(t.key(source), lambda s: t.publish(target, bytes(s.payload.to_bytes())))
-t.announce(source.replace("/", "_"))
+source, target, listen, connect, seconds, realtime, name, certs = sys.argv[1:9]
+tls = TlsSettings(Path(certs) / "ca.pem", certs + "/{group}.pem", certs + "/{group}.key") if certs else None
+access = access_control(json.loads(sys.argv[9]), "manipla") if certs else None
+t = ZenohTransport(session_config([listen], connect.split(","), "peer", tls, name, access))  # a mesh: no scouting
+t.session.declare_subscriber(t.key(source), lambda s: t.publish(target, bytes(s.payload.to_bytes()), name))
+t.announce(name)
 with RealtimeScheduling() if realtime == "1" else contextlib.nullcontext():
     print("ready", flush=True)
     time.sleep(float(seconds))
@@ -71,27 +81,33 @@ def in_process_round_trip(n: int = 5000) -> list[float]:
     return out
 
 
-def zenoh_round_trip(n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None
-                     ) -> tuple[list[float], str]:
+def zenoh_round_trip(n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None,
+                     certs: Path | None = None) -> tuple[list[float], str]:
     """Round trips, and how they ran: the hub's scheduling (each relay asks for the same) and the
     system-wide wake latency."""
     scheduling = RealtimeScheduling() if realtime else None
     wake = None if wake_latency_us is None else WakeLatency(wake_latency_us)
     with wake or contextlib.nullcontext():
-        samples = _zenoh_round_trip(n, scheduling)
+        samples = _zenoh_round_trip(n, scheduling, certs)
     return samples, (f"{'normal' if scheduling is None else scheduling.status}, "
                      f"wake latency {'default' if wake is None else wake.status}")
 
 
-def _zenoh_round_trip(n: int, scheduling) -> list[float]:
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    hub = ZenohTransport(session_config(listen=[endpoint]))
+def _zenoh_round_trip(n: int, scheduling, certs: Path | None = None) -> list[float]:
+    """With `certs` (a folder of manipla agents certs for mp, ecp and edp) every link is mutual TLS
+    and every session enforces the access control, as a system with zenoh.tls runs."""
+    protocol = "tcp" if certs is None else "tls"
+    endpoint = f"{protocol}/127.0.0.1:{free_port()}"
+    tls = None if certs is None else TlsSettings(certs / "ca.pem", f"{certs}/{{group}}.pem", f"{certs}/{{group}}.key")
+    access = None if certs is None else access_control(GROUPS, "manipla")
+    hub = ZenohTransport(session_config([endpoint], (), "peer", tls, "mp", access))
     flag = "0" if scheduling is None else "1"
-    first, second = (f"tcp/127.0.0.1:{free_port()}" for _ in range(2))
-    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, listen, connect, "60", flag],
+    first, second = (f"{protocol}/127.0.0.1:{free_port()}" for _ in range(2))
+    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, listen, connect, "60", flag, name,
+                                "" if certs is None else str(certs), json.dumps(GROUPS)],
                                stdout=subprocess.PIPE, text=True, cwd=ROOT)
-              for src, dst, listen, connect in (("ecp/in", "edp/in", first, endpoint),
-                                                ("edp/in", "mp/in", second, f"{endpoint},{first}"))]
+              for src, dst, listen, connect, name in (("ecp/in", "edp/in", first, endpoint, "ecp"),
+                                                      ("edp/in", "mp/in", second, f"{endpoint},{first}", "edp"))]
     for r in relays:
         r.stdout.readline()
     out = []
@@ -100,13 +116,28 @@ def _zenoh_round_trip(n: int, scheduling) -> list[float]:
     time.sleep(0.5)
     with scheduling or contextlib.nullcontext():
         for i in range(n):
-            hub.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})))
+            hub.publish("ecp/in", encode("mp", "ecp/in", i, 0.0, Command("ping", {"t": time.perf_counter()})), "mp")
             time.sleep(0.001)
         time.sleep(0.3)
     for r in relays:
         r.kill()
     hub.close()
     return out
+
+
+def tls_against_tcp(n: int = 2000) -> tuple[list[float], list[float]]:
+    """The Zenoh round trip on plain TCP, then on mutual TLS with the access control."""
+    from manipla.agents.certs import make
+
+    with tempfile.TemporaryDirectory() as folder:
+        make(Path(folder), list(GROUPS), 1)
+        return _zenoh_round_trip(n, None), _zenoh_round_trip(n, None, Path(folder))
+
+
+def tls_ratio(tcp: list[float], tls: list[float]) -> str:
+    p = {name: (np.median(a), np.percentile(a, 99)) for name, a in (("tcp", np.asarray(tcp)), ("tls", np.asarray(tls)))}
+    return (f"TLS/TCP round trip: p50 {p['tls'][0] * 1e3:.3f} / {p['tcp'][0] * 1e3:.3f} ms = {p['tls'][0] / p['tcp'][0]:.2f}×, "
+            f"p99 {p['tls'][1] * 1e3:.3f} / {p['tcp'][1] * 1e3:.3f} ms = {p['tls'][1] / p['tcp'][1]:.2f}×")
 
 
 def loop_jitter(rate: float, seconds: float = 3.0, realtime_priority: bool = False,
@@ -144,7 +175,7 @@ def throughput(count: int = 20000) -> tuple[float, float]:
                                text=True, cwd=ROOT)
     counter.stdout.readline()
     time.sleep(0.3)
-    key = hub.key("x")
+    key = hub.key("x", "a")
     t0 = time.perf_counter()
     for i in range(count):
         hub.session.put(key, encode("a", "x", i, 0.0, message), congestion_control=zenoh.CongestionControl.BLOCK)
@@ -201,7 +232,16 @@ def detection_times(runs: int = 5) -> list[float]:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", choices=["tls"], help="measure only this: tls, the round trip on TLS against TCP")
+    only = parser.parse_args().only
     sys.stdout.reconfigure(line_buffering=True)
+    tcp, tls = tls_against_tcp()
+    print(f"Zenoh loopback round trip, tcp: {stats(tcp)}")
+    print(f"Zenoh loopback round trip, mutual TLS and access control: {stats(tls)}")
+    print(tls_ratio(tcp, tls))
+    if only == "tls":
+        return
     print(f"in-process round trip MP→ECP→EDP→MP: {stats(in_process_round_trip())}")
     settings = ((False, None), (True, None), (False, 0), (True, 0))
     for realtime, wake in settings:
