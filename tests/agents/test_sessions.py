@@ -38,7 +38,7 @@ def test_a_huge_sequence_number_from_a_forged_session_does_not_lock_out_the_genu
 
 
 def test_a_restarted_sender_counts_from_one_again_and_is_accepted():
-    system, edp = edp_alone()
+    _, edp = edp_alone()
     before, after = new_session(), new_session()
     assert edp.receive(target(2**62, before))              # its former self ended on a huge number
     assert edp.receive(target(1, after))                   # restarted: a new session, from 1
@@ -48,7 +48,7 @@ def test_a_restarted_sender_counts_from_one_again_and_is_accepted():
 
 
 def test_only_a_few_sessions_per_sender_are_remembered():
-    system, edp = edp_alone()
+    _, edp = edp_alone()
     sessions = [new_session() for _ in range(SESSIONS_KEPT + 1)]
     for session in sessions:
         assert edp.receive(target(10, session))

@@ -83,7 +83,7 @@ def _save(folder: Path, name: str, key: ec.EllipticCurvePrivateKey, certificate:
 
 def make_ca(folder: Path, days: int) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]:
     key = ec.generate_private_key(ec.SECP256R1())
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     certificate = (x509.CertificateBuilder().subject_name(_name("manipla agents CA")).issuer_name(_name("manipla agents CA"))
                    .public_key(key.public_key()).serial_number(x509.random_serial_number())
                    .not_valid_before(now - BACKDATE).not_valid_after(now + datetime.timedelta(days=max(days, CA_DAYS_MIN)))
@@ -112,7 +112,7 @@ def issue(folder: Path, name: str, days: int, ca_key: ec.EllipticCurvePrivateKey
           ca: x509.Certificate) -> Issued:
     """A key and a certificate for `name`, signed by the CA, valid `days` (never past the CA)."""
     key = ec.generate_private_key(ec.SECP256R1())
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     until = min(now + datetime.timedelta(days=days), ca.not_valid_after_utc)
     certificate = (x509.CertificateBuilder().subject_name(_name(name)).issuer_name(ca.subject)
                    .public_key(key.public_key()).serial_number(x509.random_serial_number())
@@ -157,7 +157,7 @@ def check_identity(ca_path: Path, certificate_path: Path, key_path: Path, name: 
     except (InvalidSignature, ValueError, TypeError) as exc:
         raise ValueError(f"zenoh.tls.certificate: {certificate_path} is not signed by the CA {ca_path} "
                          f"({type(exc).__name__})") from None
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     if not certificate.not_valid_before_utc <= now <= certificate.not_valid_after_utc:
         raise ValueError(f"zenoh.tls.certificate: {certificate_path} is valid from {certificate.not_valid_before_utc:%Y-%m-%d} "
                          f"to {certificate.not_valid_after_utc:%Y-%m-%d}, not now (make a new one: manipla agents certs)")

@@ -380,7 +380,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     plan = share(data, only, str(system_file))
     sessions = zenoh_settings(data, system_file).sessions(free_port, list(plan))
     access = None if sessions.launcher.tls is None else of_system(data, sessions.launcher.prefix)
-    for group, settings in sessions.groups.items():    # a missing certificate fails here, before anything starts
+    for settings in sessions.groups.values():    # a missing certificate fails here, before anything starts
         if settings.tls is not None:
             settings.tls.check(settings.identity)
     logs = {g: log_dir / f"{g}.jsonl" for g in plan}

@@ -130,20 +130,21 @@ class ZenohSettings:
         connects to all of them. With TLS every one of these links is TLS, and
         each session is its group's identity (the launcher's that of its
         first group, the operator's `operator`)."""
-        names = {g: g for g in groups} if self.tls is not None else {g: "" for g in groups}
-        first = next(iter(names.values()), "")
-        operator_name = OPERATOR if self.tls is not None else ""
+        first = groups[0] if groups else ""
         if self.mode == "client":
-            return Sessions(replace(self, identity=first), {g: replace(self, identity=n) for g, n in names.items()},
-                            replace(self, identity=operator_name))
+            return Sessions(self._as(first), {g: self._as(g) for g in groups}, self._as(OPERATOR))
         protocol = "tcp" if self.tls is None else "tls"
         launcher = self.listen or (f"{protocol}/127.0.0.1:{free_port()}",)
         own = {g: f"{protocol}/127.0.0.1:{free_port()}" for g in groups}
         hub = tuple(_local(e) for e in launcher)
-        members = {g: replace(self, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g)
-                              + self.connect, identity=names[g]) for g in groups}
-        operator = replace(self, listen=(), connect=hub + tuple(own.values()) + self.connect, identity=operator_name)
-        return Sessions(replace(self, listen=launcher, identity=first), members, operator)
+        members = {g: self._as(g, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g)
+                               + self.connect) for g in groups}
+        operator = self._as(OPERATOR, listen=(), connect=hub + tuple(own.values()) + self.connect)
+        return Sessions(self._as(first, listen=launcher), members, operator)
+
+    def _as(self, identity: str, **changes) -> ZenohSettings:
+        """These settings for a session of `identity` (which only TLS has)."""
+        return replace(self, identity=identity if self.tls is not None else "", **changes)
 
 
 @dataclass(frozen=True)
