@@ -73,6 +73,12 @@ def until(condition, seconds: float = 5.0) -> bool:
     return False
 
 
+def alive(transport) -> set[str]:
+    """The liveliness tokens `transport` sees."""
+    return {str(r.ok.key_expr) for r in transport.session.liveliness().get("manipla/alive/*", timeout=1.0)
+            if r.ok is not None}
+
+
 @pytest.mark.parametrize("layout", ["peer", "router"])
 def test_only_the_genuine_group_gets_through(certs, layout):
     ours, theirs = certs
@@ -107,6 +113,8 @@ def test_only_the_genuine_group_gets_through(certs, layout):
             rogue.publish("heartbeat/ecp1", encode("ecp1", "heartbeat/ecp1", 2**62, time.time(),
                                                    Heartbeat("finalized"), forged), "ecp1")  # a false goodbye
         intruder.publish("edp1/target", target("ecp1", 2**62, 0.8, forged), "mp")   # its own key, ecp1's envelope
+        intruder.announce("mp")
+        intruder.announce("ecp2")                     # a liveliness token under a name not its own
         time.sleep(0.3)
         genuine.publish("edp1/target", target("ecp1", next(numbers), 0.2, 7), "ecp1")
         assert until(lambda: (receiver.deliver(), agent.ctx.latest("edp1/target").q == [0.2])[1])
@@ -114,6 +122,7 @@ def test_only_the_genuine_group_gets_through(certs, layout):
         forgeries = [(o, m) for o, m in handed if isinstance(m, Heartbeat) or m.q != [0.1] and m.q != [0.2]]
         assert forgeries == [("mp", JointTarget([0.8]))]   # only what the intruder put under its own name
         assert {o for o, _ in handed} == {"ecp1", "mp"} and not agent.log.of_kind("departed")
+        assert alive(receiver) == {"manipla/alive/mp"}
         assert [e["reason"] for e in agent.log.of_kind("rejected")] == \
             ["envelope from ecp1 on edp1/target came under mp's name"]
         linked = {link.auth_identifier for link in receiver.session.info.links()}   # who the receiver talks to
