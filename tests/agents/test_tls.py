@@ -118,11 +118,13 @@ def test_only_the_genuine_group_gets_through(certs, layout):
         time.sleep(0.3)
         genuine.publish("edp1/target", target("ecp1", next(numbers), 0.2, 7), "ecp1")
         assert until(lambda: (receiver.deliver(), agent.ctx.latest("edp1/target").q == [0.2])[1])
-        receiver.deliver()
+        assert until(lambda: (receiver.deliver(), ("mp", JointTarget([0.8])) in handed)[1])   # sent before
         forgeries = [(o, m) for o, m in handed if isinstance(m, Heartbeat) or m.q != [0.1] and m.q != [0.2]]
         assert forgeries == [("mp", JointTarget([0.8]))]   # only what the intruder put under its own name
         assert {o for o, _ in handed} == {"ecp1", "mp"} and not agent.log.of_kind("departed")
-        assert alive(receiver) == {"manipla/alive/mp"}
+        seen: set[str] = set()
+        assert until(lambda: "manipla/alive/mp" in (seen.update(alive(receiver)) or seen))
+        assert seen == {"manipla/alive/mp"}            # its own token; none under a name not its own
         assert [e["reason"] for e in agent.log.of_kind("rejected")] == \
             ["envelope from ecp1 on edp1/target came under mp's name"]
         linked = {link.auth_identifier for link in receiver.session.info.links()}   # who the receiver talks to
@@ -157,9 +159,13 @@ def test_a_system_on_tls_runs_under_the_launcher_and_answers_the_operator(tmp_pa
     system.write_text(yaml.safe_dump(data))
     listening, states = [], {}
 
+    def answered() -> bool:      # every agent, and the EDP has had the ECP's orders
+        states.update(query_states(load_settings(tmp_path / "logs"), timeout=2.0, expect=("mp", "ecp1", "edp1")))
+        return len(states) == 3 and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0
+
     def ask() -> None:
         until(lambda: (tmp_path / "logs" / "zenoh.json").exists(), 20)
-        states.update(query_states(load_settings(tmp_path / "logs"), timeout=6.0, expect=("mp", "ecp1", "edp1")))
+        until(answered, 12)
 
     asker = threading.Thread(target=ask)
     asker.start()
@@ -171,7 +177,7 @@ def test_a_system_on_tls_runs_under_the_launcher_and_answers_the_operator(tmp_pa
     logs = {n: [json.loads(x) for x in (tmp_path / "logs" / f"{n}.jsonl").read_text().splitlines()] for n in codes}
     assert any(e["kind"] == "switch" and e["after"] == "hold" for e in logs["ecp1"])   # the EDP's states arrived
     assert not any(e["kind"] in ("fault", "rejected") for n in codes for e in logs[n])
-    assert set(states) == {"mp", "ecp1", "edp1"} and states["edp1"]["received_seq"]["ecp1 edp1/target"] > 0
+    assert set(states) == {"mp", "ecp1", "edp1"} and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0
     assert len({s["session"] for s in states.values()}) == 3 and 0 not in {s["session"] for s in states.values()}
 
 
