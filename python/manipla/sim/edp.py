@@ -49,16 +49,31 @@ class ArmState:
 
 
 @dataclass(frozen=True)
-class _JointOrder:
-    time: float
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
+class _ServoTerms:
+    """A joint order (q, q̇, q̈ at `time`; the reference qᵣ = q + q̇τ + q̈τ²/2 after τ s) in the
+    form the servo needs: the law's commanded acceleration q̈ᵣ + Kd(q̇ᵣ − q̇) + Kp(qᵣ − q) is
+    c0 + τ(c1 + τ c2) − Kd q̇ − Kp q, with c0, c1, c2 computed once per order (the servo runs at
+    the physics rate, and each small numpy operation there costs about a microsecond)."""
 
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    time: float
+    c0: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+
+    @classmethod
+    def of(cls, time: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, kp: float, kd: float) -> _ServoTerms:
+        return cls(time, qdd + kd * qd + kp * q, kd * qdd + kp * qd, 0.5 * kp * qdd)
+
+    def acceleration(self, t: float, q: np.ndarray, qd: np.ndarray, kp: float, kd: float) -> np.ndarray:
         tau = t - self.time
-        return (self.q + self.qd * tau + 0.5 * self.qdd * tau**2,
-                self.qd + self.qdd * tau, self.qdd)
+        return self.c0 + tau * (self.c1 + tau * self.c2) - kd * qd - kp * q
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """A run of consecutive indices as a slice (a view, several times cheaper than fancy indexing)."""
+    first = int(indices[0])
+    consecutive = np.array_equal(indices, np.arange(first, first + len(indices)))
+    return slice(first, first + len(indices)) if consecutive else indices
 
 
 def tool_pose(data: mujoco.MjData, site: int) -> np.ndarray:
@@ -83,6 +98,8 @@ class EffectorDriver:
         self._upper = model.jnt_range[self._joint_ids(), 1]
         self._accel = np.zeros(model.nv)
         self._mass_accel = np.zeros(model.nv)
+        self._qpos, self._dofs, self._actuators = (_as_slice(self.arm.qpos), _as_slice(self.arm.dof),
+                                                   _as_slice(self.arm.actuators))
         self._jac = np.zeros((6, model.nv))
         self.hold()
         scene.add_servo(self._servo)
@@ -104,14 +121,16 @@ class EffectorDriver:
             raise ValueError(f"{name} joint target outside the joint range for {bad}")
         qd = np.zeros(n) if qd is None else checks.vector(qd, n, f"{name} joint velocity")
         qdd = np.zeros(n) if qdd is None else checks.vector(qdd, n, f"{name} joint acceleration")
-        self._order = _JointOrder(self.scene.time, q, qd, qdd)
-        self._law = None
+        self._set_order(q, qd, qdd)
 
     def hold(self) -> None:
         """Position order: stay where the arm is now (the safe state)."""
         q = self.scene.data.qpos[self.arm.qpos].copy()
         n = self.arm.nq
-        self._order = _JointOrder(self.scene.time, q, np.zeros(n), np.zeros(n))
+        self._set_order(q, np.zeros(n), np.zeros(n))
+
+    def _set_order(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        self._terms = _ServoTerms.of(self.scene.time, q, qd, qdd, self.kp, self.kd)
         self._law = None
 
     def task(self, command: TaskFrameCommand) -> None:
@@ -128,23 +147,20 @@ class EffectorDriver:
     def state(self) -> ArmState:
         model, data, arm = self.scene.model, self.scene.data, self.arm
         return ArmState(time=self.scene.time, mode=self.mode,
-                        q=data.qpos[arm.qpos].copy(), qd=data.qvel[arm.dof].copy(),
+                        q=data.qpos[self._qpos].copy(), qd=data.qvel[self._dofs].copy(),
                         tool_pose=tool_pose(data, arm.tool_site),
                         wrench=wrist_wrench(model, data, arm))
 
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        torque = self._task_torque(model, data) if self._law else self._joint_torque(model, data)
-        data.ctrl[self.arm.actuators] = torque + data.qfrc_bias[self.arm.dof]
+        torque = self._joint_torque(model, data) if self._law is None else self._task_torque(model, data)
+        data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
 
     def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        dof = self.arm.dof
-        q_ref, qd_ref, qdd_ref = self._order.reference(data.time)
-        error = q_ref - data.qpos[self.arm.qpos]
-        rate_error = qd_ref - data.qvel[dof]
-        self._accel[:] = 0.0
-        self._accel[dof] = qdd_ref + self.kd * rate_error + self.kp * error
+        dof = self._dofs
+        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos], data.qvel[dof],
+                                                    self.kp, self.kd)
         # The arm's rows of M couple only its own dofs, so M·a over the full
-        # state restricted to them is the arm's inertial torque.
+        # state (zero outside the arm) restricted to them is the arm's inertial torque.
         mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
         return self._mass_accel[dof]
 

@@ -195,9 +195,10 @@ class Gripper:
         self._anchor, self._closing = None, False
 
     def read(self, data: mujoco.MjData) -> GripperState:
-        closed = [float(data.sensordata[a]) for a in self._position]
+        readings = data.sensordata.tolist()
+        closed = [readings[a] for a in self._position]
         gap = 2 * self.fingers.open_half_gap - sum(closed)
-        force = float(np.mean([data.sensordata[a] for a in self._force]))
+        force = sum(readings[a] for a in self._force) / len(self._force)
         return GripperState(gap, force, all(c > self.fingers.stroke - 1e-4 for c in closed), self._slip(data))
 
     def feel(self, model: mujoco.MjModel, data: mujoco.MjData) -> TactileFrame:

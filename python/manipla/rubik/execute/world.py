@@ -16,7 +16,7 @@ controller.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -31,7 +31,7 @@ from ..cell import Cell
 
 CUBE = "cube"
 GRIP_STROKE_PAST_FACE = 0.006   # m a finger can close beyond the cube face (what the grip can squeeze)
-DETENT_PERIOD = 0.002           # s between updates of the cube's detent torques
+DETENT_PERIOD = 0.004           # s between updates of the cube's detent torques
 
 
 def fingers_of(cell: Cell) -> Fingers:
@@ -50,6 +50,7 @@ class CellWorld:
     drivers: tuple[EffectorDriver, EffectorDriver]
     grippers: tuple[Gripper, Gripper]
     cube: pc.PuzzleCube
+    _detent_at: float = field(default=-np.inf, init=False, repr=False)   # sim time of the last detent update
 
     @classmethod
     def build(cls, cell: Cell, facelets: str | None = None) -> CellWorld:
@@ -108,14 +109,20 @@ class CellWorld:
         return pose
 
     def step(self, dt: float) -> None:
-        """Advance `dt` s; the cube's detent torques are set every DETENT_PERIOD (held in between:
-        a 6 rad/s spring on a cubie, so a 2 ms hold changes nothing and halves their cost)."""
-        chunks = dt / DETENT_PERIOD
-        chunk = DETENT_PERIOD if abs(chunks - round(chunks)) < 1e-9 and round(chunks) >= 1 else self.scene.timestep
-        model, data = self.scene.model, self.scene.data
-        for _ in range(round(dt / chunk)):
-            self.cube.detent(model, data)
-            self.scene.step(chunk)
+        """Advance `dt` s (whole physics steps); the cube's detent torques are set whenever
+        DETENT_PERIOD has passed and held in between (a 6 rad/s spring on a cubie, so a 4 ms hold
+        changes nothing, and they cost as much as one arm's servo and sensors together)."""
+        model, data, timestep = self.scene.model, self.scene.data, self.scene.timestep
+        steps = round(dt / timestep)
+        if steps < 1 or abs(steps * timestep - dt) > 1e-9:
+            raise ValueError(f"dt={dt} is not a multiple of the timestep {timestep}")
+        while steps > 0:
+            if data.time - self._detent_at >= DETENT_PERIOD - timestep / 2:
+                self.cube.detent(model, data)
+                self._detent_at = data.time
+            chunk = min(steps, max(1, round((self._detent_at + DETENT_PERIOD - data.time) / timestep)))
+            self.scene.step(chunk * timestep)
+            steps -= chunk
 
 
 def _translation(xyz) -> np.ndarray:
