@@ -50,7 +50,8 @@ PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
 
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
-TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew"}
+TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew",
+            "time_scale"}
 AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
 STARTUP_MAX = 600.0     # s: the longest start-up grace an agent may give the peers it watches
 CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
@@ -145,8 +146,18 @@ def load_system(path: str | Path) -> dict:
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
     if "max_clock_skew" in data and _positive_seconds(data["max_clock_skew"], f"{path.name}: 'max_clock_skew'") > SKEW_MAX:
         raise SystemFileError(f"{path.name}: 'max_clock_skew' {data['max_clock_skew']} s is more than {SKEW_MAX:.0f} s")
+    if "time_scale" in data:
+        scale = _positive_seconds(data["time_scale"], f"{path.name}: 'time_scale'")
+        if scale > 1:
+            raise SystemFileError(f"{path.name}: 'time_scale' {scale} is more than 1 (the agents' clock may run "
+                                  "slower than the wall clock, for a simulation that cannot keep up, never faster)")
     _check_zenoh(data, path)
     return data
+
+
+def time_scale(data: dict) -> float:
+    """Seconds of the agents' clock per second of the wall clock (time_scale, default 1)."""
+    return float(data.get("time_scale", 1.0))
 
 
 def _check_zenoh(data: dict, path: Path) -> None:
@@ -323,7 +334,7 @@ def process_argv(system_file: Path, group: str, settings: ZenohSettings, duratio
             *flags]
 
 
-def _die_with_parent(parent: int):
+def die_with_parent(parent: int):
     """A preexec function: the child is sent SIGTERM (its orderly stop) when the launcher dies,
     however it dies (Linux's parent-death signal); a launcher already gone stops it at once."""
     # prctl is looked up here, in the launcher: between fork and exec the child (of a process with
@@ -338,7 +349,7 @@ def _die_with_parent(parent: int):
     return arm
 
 
-def _stop(children: dict[str, subprocess.Popen]) -> None:
+def stop_children(children: dict[str, subprocess.Popen]) -> None:
     for child in children.values():
         if child.poll() is None:
             child.send_signal(signal.SIGTERM)
@@ -405,7 +416,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
         hub.subscribe("heartbeat/*", lambda raw, origin: _note_heartbeat(raw, states, origin))
         for g in plan:
             children[g] = subprocess.Popen(process_argv(system_file, g, sessions.groups[g], duration, logs[g],
-                                                      overrides), preexec_fn=_die_with_parent(os.getpid()))
+                                                      overrides), preexec_fn=die_with_parent(os.getpid()))
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)
@@ -419,7 +430,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
         if main_thread:
             signal.signal(signal.SIGTERM, previous_term)
             previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C waits for the stop
-        _stop(children)
+        stop_children(children)
         if main_thread:
             signal.signal(signal.SIGINT, previous_int)
         if hub is not None:

@@ -23,7 +23,8 @@ from pathlib import Path
 
 from .agent import Role
 from .access import of_system
-from .launcher import SystemFileError, build_agent, build_world, clock_skew, groups, load_system, zenoh_settings
+from .launcher import (SystemFileError, build_agent, build_world, clock_skew, groups, load_system, time_scale,
+                       zenoh_settings)
 from .lifecycle import State
 from .messages import new_session
 from .realtime import RealtimeRunner
@@ -61,6 +62,7 @@ def main() -> int:
         settings, access = _settings(args, data)
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
         runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
+                          "time_scale": time_scale(data),
                           "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
                           "wake_latency_us": None if wake is None else check_wake_latency(wake)}
         log = RunLog(args.log)

@@ -19,6 +19,11 @@ memory locked while the loop runs (see scheduling); with ``wake_latency_us``
 the CPUs' wake-up latency is held down (see wake_latency), so messages from
 other processes wake it at once. Where the kernel refuses either, the
 runner says so and runs as before.
+
+With ``time_scale`` s < 1 the agents' clock runs at s times the wall
+clock (their time is s·time.time(), the same in every process of a
+system) and each cycle takes cycle/s of wall time: a simulated world that
+cannot step in real time still advances one cycle per cycle of the agents.
 """
 
 from __future__ import annotations
@@ -42,9 +47,13 @@ OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
 
 class RealtimeRunner:
     def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
-                 worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None):
+                 worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None,
+                 time_scale: float = 1.0):
         if not 0 < cycle < float("inf"):
             raise ValueError(f"the cycle must be a positive number of seconds, got {cycle}")
+        if not 0 < time_scale <= 1:
+            raise ValueError(f"the time scale must be in (0, 1], got {time_scale}")
+        self.time_scale = time_scale
         for a in agents:
             ratio = a.period / cycle
             if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
@@ -63,9 +72,13 @@ class RealtimeRunner:
         for a in agents:
             a.attach(transport, self.log, clock=time.time)
 
+    def clock(self) -> float:
+        """The agents' time: the host's clock (one for every process on the host), scaled."""
+        return self.time_scale * time.time()
+
     def start(self) -> None:
         for a in self.agents:
-            a.ctx.now = time.time()  # start-up grace for watched peers counts from here
+            a.ctx.now = self.clock()  # start-up grace for watched peers counts from here
             a.transition("configure")
             a.transition("activate")
 
@@ -75,7 +88,7 @@ class RealtimeRunner:
     def run(self, duration: float, until=None) -> None:
         """Run for duration seconds, or until until(runner) is true, or stop()."""
         with self.realtime or contextlib.nullcontext(), self.wake_latency or contextlib.nullcontext():
-            self.log.write("runner", time.time(), agents=[a.name for a in self.agents], scheduling=self.scheduling,
+            self.log.write("runner", self.clock(), agents=[a.name for a in self.agents], scheduling=self.scheduling,
                            wake_latency="default" if self.wake_latency is None else self.wake_latency.status)
             self._loop(duration, until)
 
@@ -93,22 +106,23 @@ class RealtimeRunner:
 
     def _cycles(self, duration: float, until) -> None:
         t0 = time.perf_counter()
+        period = self.cycle / self.time_scale     # wall seconds per cycle
         n = 0
         while not self._stop and n * self.cycle < duration:
-            due = t0 + n * self.cycle
+            due = t0 + n * period
             while (wait := due - time.perf_counter()) > 0:
                 time.sleep(wait - SPIN if wait > SPIN else 0)
             late = time.perf_counter() - due
-            if late >= self.cycle:
-                missed = int(late // self.cycle)
+            if late >= period:
+                missed = int(late // period)
                 self._overran(missed, late)
                 n += missed
                 if n * self.cycle >= duration:
                     break
-                due += missed * self.cycle
+                due += missed * period
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
-            now = time.time()  # one clock for every process on the host
+            now = self.clock()
             self._report_drops(now)
             for a in self.agents:
                 if n % max(1, int(round(a.period / self.cycle))) == 0:
@@ -131,7 +145,7 @@ class RealtimeRunner:
         self.skipped += missed
         count, worst = self._unlogged
         self._unlogged = (count + missed, max(worst, late))
-        now = time.time()
+        now = self.clock()
         if now - self._logged_at >= OVERRUN_LOG_PERIOD:
             self.log.write("overrun", now, agents=[a.name for a in self.agents], skipped=self._unlogged[0],
                            worst_ms=round(self._unlogged[1] * 1e3, 3))

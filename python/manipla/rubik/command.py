@@ -50,6 +50,14 @@ def add_parser(sub) -> None:
     r.add_argument("--cell", metavar="FILE", help="cell file (default: the plan's, else the shipped one)")
     r.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
     r.add_argument("--video", metavar="FILE", help="record the run from the offscreen renderer (.mp4 or .gif)")
+    r.add_argument("--transport", choices=("in-process", "zenoh"), default="in-process",
+                   help="in-process (lock-stepped, repeatable; default) or zenoh: each arm's ECP in a process "
+                        "of its own, over Zenoh on loopback")
+    r.add_argument("--time-scale", type=float, default=0.5, metavar="S",
+                   help="with --transport zenoh: the agents' clock runs at S times the wall clock, 0 < S <= 1 "
+                        "(default 0.5: the simulation need not keep real time)")
+    r.add_argument("--log-dir", metavar="DIR", default="rubik-run-logs",
+                   help="with --transport zenoh: where the processes' logs go (default: rubik-run-logs)")
     r.add_argument("--json", action="store_true", help="one JSON object: steps, final_facelets, solved")
     r.set_defaults(func=cmd_run)
 
@@ -198,6 +206,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         from ..sim.video import check_video_path
 
         check_video_path(args.video)
+    if args.transport == "zenoh" and args.video is not None:
+        raise ValueError("--video: a run over Zenoh is not recorded; record an in-process run")
+    if not 0 < args.time_scale <= 1:
+        raise ValueError(f"--time-scale: must be in (0, 1], got {args.time_scale}")
     if args.plan is not None:
         data = read_plan(args.plan)
     else:
@@ -219,7 +231,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.json and sys.stderr.isatty():
             print(f"\r  simulated {now:5.1f} s of {data['duration']:.1f} s planned", end="", file=sys.stderr, flush=True)
 
-    if args.video is None:
+    if args.transport == "zenoh":
+        from .execute.zenoh_run import execute_over_zenoh
+
+        result = execute_over_zenoh(data, cell, Path(args.log_dir), args.time_scale, progress=progress)
+    elif args.video is None:
         result = execute(data, cell, progress=progress)
     else:
         result = _run_recorded(data, cell, progress, args.video)

@@ -242,9 +242,28 @@ def test_the_run_command_prints_one_json_object_and_fails_when_the_cube_is_not_s
 @pytest.mark.parametrize("args, says", [
     (["--plan", "no-such-plan.json"], "error: plan file not found: no-such-plan.json"),
     (["--scramble", "R U X"], "error: move 3 'X' is not a face turn"),
+    (["--scramble", "U", "--transport", "zenoh", "--time-scale", "0"], "error: --time-scale: must be in (0, 1], got 0"),
+    (["--scramble", "U", "--transport", "zenoh", "--video", "run.gif"], "error: --video: a run over Zenoh is not"),
 ])
 def test_bad_run_input_is_refused_with_a_clear_error(args, says, capsys):
     from manipla.cli import main
 
     assert main(["rubik", "run", *args]) == 2
     assert says in capsys.readouterr().err
+
+
+def test_the_same_plan_executed_over_zenoh_with_each_ecp_in_its_own_process_solves_the_cube(
+        one_move_plan, cell, tmp_path):
+    """The MP and the EDPs in this process, each arm's ECP in a child process: every order, report
+    and arm state between them crosses Zenoh on loopback, and the cube ends solved as in-process
+    (test_a_four_move_scramble…; the one-move run in-process: test_the_run_command… and above)."""
+    from manipla.rubik.execute.zenoh_run import execute_over_zenoh
+
+    result = execute_over_zenoh(one_move_plan, cell, tmp_path, time_scale=0.6)
+    assert result.final_facelets == SOLVED and result.aligned, result.reason
+    assert result.status is RunStatus.SOLVED
+    assert [s.skill for s in result.steps] == [s["skill"] for s in one_move_plan["steps"]]
+    assert all(s.status == "done" and s.started is not None and s.started >= 0 for s in result.steps)
+    for arm in cell.arms:        # the ECPs ran in processes of their own, each with its log
+        entries = [json.loads(line) for line in (tmp_path / f"arm_{arm.name}.jsonl").read_text().splitlines()]
+        assert any(e.get("kind") == "runner" and e.get("agents") == [f"ecp_{arm.name}"] for e in entries)

@@ -164,18 +164,25 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
         if progress is not None:
             progress(system.now, mp.ctx.memory.get("group", 0))
     system.stop()
-    return _result(plan, steps, mp, world, finished(system), planned, system.now, time.perf_counter() - started)
+    return finish_result(plan, steps, mp, world, finished(system), planned, system.now,
+                         time.perf_counter() - started)
 
 
-def _result(plan, steps, mp, world, finished, planned, sim_time, wall) -> RunResult:
+def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, origin: float = 0.0) -> RunResult:
+    """The run's result from the MP's record and the simulated cube; `origin` is the MP's clock at
+    the plan's time 0 (0 in-process; over Zenoh the clock is the host's)."""
     memory = mp.ctx.memory
     results, values, sent = memory.get("results", {}), memory.get("values", {}), memory.get("sent", {})
     unfinished = (None, "interrupted", "sent, but the run stopped before it reported")
 
+    def since(t):
+        return None if t is None else t - origin
+
     def outcome(i: int) -> tuple:
         if i in results:
-            return results[i]
-        return (sent[("first", i)], *unfinished) if ("first", i) in sent else (None, None, "not run", "")
+            started, ended, status, detail = results[i]
+            return since(started), since(ended), status, detail
+        return (since(sent[("first", i)]), *unfinished) if ("first", i) in sent else (None, None, "not run", "")
 
     records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration, *outcome(i), values.get(i, {}))
                     for i, s in enumerate(steps))
@@ -195,4 +202,4 @@ def _result(plan, steps, mp, world, finished, planned, sim_time, wall) -> RunRes
                      sim_time, wall)
 
 
-__all__ = ["RunResult", "RunStatus", "StepRecord", "build_system", "execute", "orders"]
+__all__ = ["RunResult", "RunStatus", "StepRecord", "build_system", "execute", "finish_result", "orders"]
