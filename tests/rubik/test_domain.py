@@ -106,3 +106,18 @@ def test_removing_a_regrasp_from_a_produced_plan_is_caught(plans):
     del steps[first_release:first_release + 3]          # Release, Reach, Grasp of one regrasp gone
     with pytest.raises(PlanViolation):
         replay(steps, SKILLS, CubeWorld(next(iter(plans.values())).facelets))
+
+
+def test_each_hold_says_how_many_layers_its_arm_holds(plans):
+    """Either arm may turn, so the holder grips one layer or two; its note says which (the grasp as
+    it was when its partner's turn began: a turn of the other layers turns the cube frame)."""
+    for plan in plans.values():
+        world = before_turn = CubeWorld(plan.facelets, solo_hold_layers=2)
+        for i, step in enumerate(plan.skills.steps):
+            if step.skill == "Turn":
+                before_turn = world
+            if step.skill == "Hold":
+                held = before_turn.holds[step.arm]
+                assert f"({held.name})" in step.note
+                assert ("one layer" in step.note) == (held.depth == 1)
+            world = SKILLS[step.skill].apply(world, step.arm, step.params, i)

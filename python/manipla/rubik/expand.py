@@ -4,8 +4,9 @@ Every symbolic step gets its joint waypoints (from the posture table), and
 every motion becomes a collision-free path (motion.py); durations come from
 the same cost model the search used, applied to the realised paths.
 Steps run one after another, except that during each Turn the other arm's
-Hold runs in parallel: it holds the two layers under position–force control
-and yields to the turning gripper (the compensating motions of the seed).
+Hold runs in parallel: it holds its layers (one, or the two, whichever arm
+turns) under position–force control and yields to the turning gripper (the
+compensating motions of the seed). The notes say which.
 """
 
 from __future__ import annotations
@@ -107,15 +108,17 @@ class Expansion:
             + g.costs.turn_settle_s
         n = max(2, int(np.ceil(abs(step.dq6) / 0.05)) + 1)
         path = q0 + np.linspace(0, 1, n)[:, None] * (q1 - q0)
+        turning, holding = g.grasps(step.node_before)[turner], g.grasps(step.node_before)[holder]
+        what = "" if turning.face == face else f", turning {turning.face}'s two layers (the same as {face} against the rest)"
         self._add("Turn", turner, {"face": face, "quarters": step.quarters, "move": step.move},
                   position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
-                  seconds, path, note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°")
+                  seconds, path, note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°{what}")
         # The holder takes the turning torque: stiff about the turning axis (rz) and along it (z), compliant
         # (zero force) in translation across it and in tilt, so the two arms do not fight through the cube.
         self._add("Hold", holder, {"face": face}, position_force("gripper", x=("force", 0.0), y=("force", 0.0),
                                                                  rx=("force", 0.0), ry=("force", 0.0)),
-                  seconds, None, note="holds the two layers: stiff about the turning axis, compliant across it",
-                  parallel=True)
+                  seconds, None, note=f"holds {_layers(holding.depth)} ({holding.name}): stiff about the turning "
+                                      "axis, compliant across it", parallel=True)
         self.q[turner] = q1
 
     def place(self, node: int, put_back: list) -> bool:
@@ -155,6 +158,10 @@ class Expansion:
             self.turn(step, parse_move(step.move)[0])
         last = sequence.steps[-1].node_after if sequence.steps else sequence.start
         return self.plan, self.place(last, put_back)
+
+
+def _layers(depth: int) -> str:
+    return "one layer" if depth == 1 else "the two layers"
 
 
 def _g(grasp) -> dict | None:
