@@ -259,7 +259,7 @@ def test_the_same_plan_executed_over_zenoh_with_each_ecp_in_its_own_process_solv
     (test_a_four_move_scramble…; the one-move run in-process: test_the_run_command… and above)."""
     from manipla.rubik.execute.zenoh_run import execute_over_zenoh
 
-    result = execute_over_zenoh(one_move_plan, cell, tmp_path, time_scale=0.6)
+    result = execute_over_zenoh(one_move_plan, cell, tmp_path, time_scale=0.75)
     assert result.final_facelets == SOLVED and result.aligned, result.reason
     assert result.status is RunStatus.SOLVED
     assert [s.skill for s in result.steps] == [s["skill"] for s in one_move_plan["steps"]]
