@@ -170,3 +170,35 @@ def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_
     plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
     assert plan.status == "infeasible" and "cannot hold the cube together" in plan.reason
     assert "arm 0 (left) reaches at most 2.08 m from its base, and the handling point is 3.13 m away" in plan.reason
+
+
+def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_candidate(cell, graph, tables_dir,
+                                                                                      monkeypatch):
+    """RRTConnect's time is bounded, so a transit can come back without a path; the planner then
+    realises the next candidate (its regrasps differ) and says how many it tried."""
+    from manipla.rubik import planner
+    from manipla.rubik.motion import MotionError
+
+    real, calls = planner.Expansion.run, []
+
+    def first_fails(self, *args):
+        calls.append(args[0])
+        if len(calls) == 1:
+            raise MotionError("arm 1: no collision-free path found in 1.0 s")
+        return real(self, *args)
+
+    monkeypatch.setattr(planner.Expansion, "run", first_fails)
+    plan = plan_rubik(Cube.random(11), cell)          # a random cube: several candidate solutions
+    assert plan.ok and plan.stats["motion_candidates"] == 2
+    assert calls[0].cost <= calls[1].cost and calls[0] != calls[1]
+    assert plan.chosen.seconds == pytest.approx(calls[1].cost)
+    assert check_plan(plan_to_dict(plan), cell, resolution=0.2).ok
+
+    def always_fails(self, *args):
+        raise MotionError("arm 1: no collision-free path found in 1.0 s")
+
+    monkeypatch.setattr(planner.Expansion, "run", always_fails)
+    failed = plan_rubik(Cube.random(11), cell)
+    tried = failed.stats["motion_candidates"]
+    assert failed.status == "motion_failed" and failed.reason.startswith("arm 1: no collision-free path")
+    assert 2 <= tried <= planner.MOTION_CANDIDATES and f"in each of the {tried} cheapest candidates" in failed.reason

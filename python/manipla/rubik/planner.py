@@ -30,6 +30,9 @@ from .sequencer import Sequence, Sequencer
 from .stand import stand_poses, start_costs
 
 POLICIES = ("execution-aware", "fixed")
+# Sequences tried, cheapest first, when a transit finds no collision-free path (RRTConnect's time
+# is bounded, and an estimate's detour may have no path at all): the next candidate's regrasps differ.
+MOTION_CANDIDATES = 3
 
 
 @dataclass(frozen=True)
@@ -151,21 +154,27 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     lap("solve")
     fixed = sequencer.fixed_policy(first, start)
     if options.policy == "fixed":
-        chosen = fixed
         shortest = fixed
+        ranked = [] if fixed is None else [fixed]
     else:
         evaluated = [s for s in (sequencer.best(m, start) for m in candidates) if s is not None]
-        chosen = min(evaluated, key=lambda s: s.cost, default=None)
+        ranked = sorted(evaluated, key=lambda s: s.cost)
         shortest = min(evaluated, key=lambda s: (len(s.moves), s.cost), default=None)
     lap("sequence")
-    if chosen is None:
+    if not ranked:
         return _failed("infeasible", "no candidate solution can be executed in this cell", cube, cell, stats)
     motions = MotionPlanner(cell)
-    expansion = Expansion(graph, motions, realise=options.realise)
-    try:
-        skills, placed = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
-    except MotionError as exc:
-        return _failed("motion_failed", str(exc), cube, cell, stats, partial=expansion.plan)
+    for tried, chosen in enumerate(ranked[:MOTION_CANDIDATES], start=1):
+        stats["motion_candidates"] = tried
+        expansion = Expansion(graph, motions, realise=options.realise)
+        try:
+            skills, placed = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
+            break
+        except MotionError as exc:
+            failure = exc
+    else:
+        which = "the only candidate" if tried == 1 else f"each of the {tried} cheapest candidates"
+        return _failed("motion_failed", f"{failure} (in {which})", cube, cell, stats, partial=expansion.plan)
     stats["motions"] = dict(motions.stats)
     lap("motion")
     final = _replay(cube, cell, skills)
