@@ -1,5 +1,5 @@
-"""`manipla agents run|demo|status|stop|replay|certs|router`: start a described system of agents,
-ask a running one for its agents' states or to stop, read a run log back, make the certificates
+"""`manipla agents run|demo|status|stop|replay|export|certs|router`: start a described system of agents,
+ask a running one for its agents' states or to stop, read a run log back or export it as MCAP, make the certificates
 for running one across hosts on mutual TLS, and run the router its hosts connect to."""
 
 from __future__ import annotations
@@ -42,6 +42,12 @@ def add_parser(sub) -> None:
                                                     "compare its outputs with the logged ones")
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("export", help="a run log as an MCAP file, for Foxglove and the mcap library")
+    p.add_argument("log", help="a run log (JSON lines), e.g. agents-log/run.jsonl")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="the MCAP file to write, e.g. run.mcap")
+    p.add_argument("--json", action="store_true", help="only JSON: the channels with their schemas and message counts")
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("certs", help="make a CA and a key and certificate per agent group, for Zenoh's mutual TLS")
     p.add_argument("--out", required=True, metavar="DIR", help="the folder to write them in (ca.pem, ca.key, "
@@ -163,6 +169,27 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(f"replay of {args.check}: input not in the log (too big): {missing}")
     print(f"replay of {args.check}: {result.mismatch or 'incomplete inputs'} ({result.compared} matched before)")
     return 1
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .mcap_export import export
+    from .runlog import read
+
+    try:
+        log = read(args.log)
+    except (OSError, UnicodeError) as exc:
+        raise ValueError(f"LOG: cannot read {args.log}: {exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"LOG: {exc}") from None
+    channels = export(log, args.output)
+    if args.json:
+        print(json.dumps({"output": args.output, "entries": len(log.entries), "channels": [
+            {"topic": t, "schema": schema, "messages": n} for t, (schema, n) in channels.items()]}, indent=2))
+        return 0
+    print(f"{args.output}: {len(log.entries)} entries as {len(channels)} channels")
+    for topic, (schema, n) in channels.items():
+        print(f"  {topic} ({schema}) ×{n}")
+    return 0
 
 
 def cmd_certs(args: argparse.Namespace) -> int:

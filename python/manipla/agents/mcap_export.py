@@ -1,0 +1,196 @@
+"""A run log as an MCAP file, for Foxglove and the `mcap` library.
+
+The rule, one MCAP message per log entry, in the log's order:
+
+- a message whose envelope the log holds goes on a channel named by its
+  topic (one channel per topic and sender; `sender` in its metadata), as
+  its decoded body in JSON under the JSON Schema msgspec derives from its
+  class (schema `manipla.agents.<Class>`; a topic that carried several
+  classes gets the union of them); the MCAP message's sequence is the
+  envelope's, its publish time the envelope's stamp;
+- every other entry — behaviour switches, lifecycle changes, notes,
+  rejections, faults, lost and departed peers, overruns, drops, the system
+  header, and a message whose body is not in the log (a camera frame over
+  the payload limit) or does not decode — goes on `runlog/<kind>` as a
+  `foxglove.Log` (level, a one-line message, the agent's name), which
+  Foxglove's Log panel shows; its `entry` field holds the log entry
+  verbatim, so nothing of it is lost.
+
+Log time is the entry's `t` (simulation seconds in-process, the host clock
+over Zenoh) in nanoseconds.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+from typing import BinaryIO, Union
+
+import msgspec
+from mcap.writer import CompressionType, Writer
+
+from .messages import _REGISTRY, MessageError, decode
+from .replay import _line
+from .runlog import LogFile
+
+EVENT_PREFIX = "runlog/"
+LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3, "message": 3}  # else INFO (2)
+_time = {"type": "object", "title": "time", "properties": {
+    "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
+LOG_SCHEMA = {
+    "title": "foxglove.Log", "description": "A log message (a run log entry, verbatim in `entry`)",
+    "type": "object",
+    "properties": {
+        "timestamp": {**_time, "description": "Timestamp of log message"},
+        "level": {"title": "foxglove.LogLevel", "description": "Log level", "oneOf": [
+            {"title": t, "const": i} for i, t in enumerate(("UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"))]},
+        "message": {"type": "string", "description": "Log message"},
+        "name": {"type": "string", "description": "Process or node name"},
+        "entry": {"type": "object", "description": "The run log's entry, as the log holds it"},
+    },
+}
+
+
+def _nanoseconds(seconds: float) -> int:
+    return round(seconds * 1e9)
+
+
+def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
+    """(seq, stamp ns, body) of a message entry that holds a decodable envelope, else None."""
+    if entry["kind"] != "message" or "data" not in entry:
+        return None
+    try:
+        envelope, body = decode(base64.b64decode(entry["data"], validate=True))
+    except (MessageError, ValueError):
+        return None
+    if not (0 <= envelope.seq < 2**32 and math.isfinite(envelope.stamp) and 0 <= envelope.stamp < 2**63 / 1e9):
+        raise ValueError(f"LOG line {number}: the envelope's seq {envelope.seq} or stamp {envelope.stamp} is "
+                         "outside what MCAP holds (a 32-bit sequence, a time ≥ 0)")
+    return envelope.seq, _nanoseconds(envelope.stamp), body
+
+
+def _check(log: LogFile) -> None:
+    """Refuse a damaged log or one that is not a run log: the export promises every entry."""
+    if log.problems:
+        raise ValueError(log.problems[0])
+    if not log.entries:
+        raise ValueError("LOG: not a run log (no entries)")
+    for number, e in enumerate(log.entries, 1):  # no problems: entry n is line n
+        t = e["t"]
+        if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t) or t < 0:
+            raise ValueError(f"LOG line {number}: t must be a time in seconds (≥ 0), got {t!r}")
+        if not isinstance(e["kind"], str):
+            raise ValueError(f"LOG line {number}: kind must be a string, got {e['kind']!r}")
+        if e["kind"] == "message" and not all(isinstance(e.get(k), str) for k in ("sender", "topic", "type")):
+            raise ValueError(f"LOG line {number}: a message entry needs sender, topic and type")
+
+
+def _schema(classes: list[type]) -> tuple[str, bytes]:
+    """The JSON Schema of one message class (its definition at the top), or of their union."""
+    names = [c.__name__ for c in classes]
+    if len(classes) == 1:
+        schema = msgspec.json.schema(classes[0])
+        defs = schema.pop("$defs")
+        schema = {**defs.pop(names[0]), **({"$defs": defs} if defs else {})}
+    else:
+        schema = msgspec.json.schema(Union[tuple(classes)])
+    return "manipla.agents." + "|".join(names), json.dumps(schema).encode()
+
+
+def _log_message(entry: dict, t_ns: int) -> bytes:
+    text = _line(entry) or f"{entry['kind']}: " + json.dumps({k: v for k, v in entry.items() if k not in ("t", "kind")})
+    if entry["kind"] == "message":
+        text += f" (body not exported: {'larger than the log keeps' if 'data' not in entry else 'it does not decode'})"
+    return json.dumps({"timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
+                       "level": LEVELS.get(entry["kind"], 2), "message": text,
+                       "name": entry.get("agent") or entry.get("sender") or ", ".join(entry.get("agents", [])),
+                       "entry": entry}).encode()
+
+
+class _Channels:
+    """Schemas and channels registered as the entries first need them."""
+
+    def __init__(self, writer: Writer, classes: dict[str, list[type]]):
+        self.writer, self.classes = writer, classes
+        self.schema_ids: dict[str, int] = {}
+        self.ids: dict[tuple[str, str], int] = {}
+        self.export_topics: dict[int, str] = {}
+
+    def _schema_id(self, name: str, data: bytes) -> int:
+        if name not in self.schema_ids:
+            self.schema_ids[name] = self.writer.register_schema(name, "jsonschema", data)
+        return self.schema_ids[name]
+
+    def of_message(self, topic: str, sender: str) -> int:
+        if (topic, sender) not in self.ids:
+            sid = self._schema_id(*_schema(self.classes[topic]))
+            self.ids[(topic, sender)] = self.writer.register_channel(topic, "json", sid, {"sender": sender})
+            self.export_topics[self.ids[(topic, sender)]] = topic
+        return self.ids[(topic, sender)]
+
+    def of_event(self, kind: str) -> int:
+        if (EVENT_PREFIX, kind) not in self.ids:
+            sid = self._schema_id("foxglove.Log", json.dumps(LOG_SCHEMA).encode())
+            self.ids[(EVENT_PREFIX, kind)] = self.writer.register_channel(EVENT_PREFIX + kind, "json", sid,
+                                                                          {"kind": kind})
+            self.export_topics[self.ids[(EVENT_PREFIX, kind)]] = EVENT_PREFIX + kind
+        return self.ids[(EVENT_PREFIX, kind)]
+
+
+def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
+    """The message classes each topic carried, in order of first appearance."""
+    classes: dict[str, list[type]] = defaultdict(list)
+    for number, (e, d) in enumerate(zip(log.entries, decoded), 1):
+        if d is None:
+            continue
+        if e["topic"].startswith(EVENT_PREFIX):
+            raise ValueError(f"LOG line {number}: topic {e['topic']!r} is in {EVENT_PREFIX}, where the export "
+                             "puts the log's events")
+        if type(d[2]) not in classes[e["topic"]]:
+            classes[e["topic"]].append(type(d[2]))
+    return classes
+
+
+def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
+    """Every entry of `log` into `stream` as MCAP; returns topic → (schema name, messages)."""
+    _check(log)
+    decoded = [_decoded(n, e) for n, e in enumerate(log.entries, 1)]
+    writer = Writer(stream, compression=CompressionType.ZSTD)
+    writer.start(profile="", library="manipla")
+    channels = _Channels(writer, _classes(log, decoded))
+    counts: dict[str, int] = defaultdict(int)
+    for e, d in zip(log.entries, decoded):
+        t_ns = _nanoseconds(e["t"])
+        if d is None:
+            cid = channels.of_event(e["kind"])
+            writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns), publish_time=t_ns)
+        else:
+            seq, stamp_ns, body = d
+            cid = channels.of_message(e["topic"], e["sender"])
+            writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
+                               sequence=seq)
+        counts[channels.export_topics[cid]] += 1
+    writer.finish()
+    names = {**{t: _schema(c)[0] for t, c in channels.classes.items()},
+             **{EVENT_PREFIX + k: "foxglove.Log" for (p, k) in channels.ids if p == EVENT_PREFIX}}
+    return {topic: (names[topic], n) for topic, n in counts.items()}
+
+
+def export(log: LogFile, out: str | Path) -> dict[str, tuple[str, int]]:
+    """`write` into `out` atomically: a temporary file beside it, renamed once complete."""
+    out = Path(out)
+    part = out.with_name(f".{out.name}.part")
+    try:
+        with open(part, "wb") as stream:
+            counts = write(log, stream)
+        part.replace(out)
+    except OSError as exc:
+        part.unlink(missing_ok=True)
+        raise ValueError(f"-o: cannot write {out}: {exc.strerror or exc}") from None
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
+    return counts
