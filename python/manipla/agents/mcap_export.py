@@ -32,7 +32,7 @@ from typing import BinaryIO, Union
 import msgspec
 from mcap.writer import CompressionType, Writer
 
-from .messages import _REGISTRY, MessageError, decode
+from .messages import MessageError, decode
 from .replay import _line
 from .runlog import LogFile
 
@@ -58,6 +58,12 @@ def _nanoseconds(seconds: float) -> int:
     return round(seconds * 1e9)
 
 
+def _is_time(seconds: object) -> bool:
+    """Whether MCAP can hold `seconds` as a time: unsigned 64-bit nanoseconds."""
+    return (isinstance(seconds, (int, float)) and not isinstance(seconds, bool) and math.isfinite(seconds)
+            and 0 <= seconds < 2**63 / 1e9)
+
+
 def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
     """(seq, stamp ns, body) of a message entry that holds a decodable envelope, else None."""
     if entry["kind"] != "message" or "data" not in entry:
@@ -66,7 +72,7 @@ def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
         envelope, body = decode(base64.b64decode(entry["data"], validate=True))
     except (MessageError, ValueError):
         return None
-    if not (0 <= envelope.seq < 2**32 and math.isfinite(envelope.stamp) and 0 <= envelope.stamp < 2**63 / 1e9):
+    if not (0 <= envelope.seq < 2**32 and _is_time(envelope.stamp)):
         raise ValueError(f"LOG line {number}: the envelope's seq {envelope.seq} or stamp {envelope.stamp} is "
                          "outside what MCAP holds (a 32-bit sequence, a time ≥ 0)")
     return envelope.seq, _nanoseconds(envelope.stamp), body
@@ -74,14 +80,13 @@ def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
 
 def _check(log: LogFile) -> None:
     """Refuse a damaged log or one that is not a run log: the export promises every entry."""
-    if log.problems:
-        raise ValueError(log.problems[0])
     if not log.entries:
-        raise ValueError("LOG: not a run log (no entries)")
+        raise ValueError("LOG: not a run log (no line of it is a run log entry)")
+    if log.problems:
+        raise ValueError(f"LOG: {log.problems[0]}")
     for number, e in enumerate(log.entries, 1):  # no problems: entry n is line n
-        t = e["t"]
-        if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t) or t < 0:
-            raise ValueError(f"LOG line {number}: t must be a time in seconds (≥ 0), got {t!r}")
+        if not _is_time(e["t"]):
+            raise ValueError(f"LOG line {number}: t must be a time in seconds (≥ 0), got {e['t']!r}")
         if not isinstance(e["kind"], str):
             raise ValueError(f"LOG line {number}: kind must be a string, got {e['kind']!r}")
         if e["kind"] == "message" and not all(isinstance(e.get(k), str) for k in ("sender", "topic", "type")):
@@ -100,8 +105,17 @@ def _schema(classes: list[type]) -> tuple[str, bytes]:
     return "manipla.agents." + "|".join(names), json.dumps(schema).encode()
 
 
+def _text(entry: dict) -> str:
+    """The replay timeline's line for the entry; its fields as JSON for a kind (or a shape) it does not know."""
+    try:
+        text = _line(entry)
+    except (KeyError, TypeError, AttributeError):
+        text = None
+    return text or f"{entry['kind']}: " + json.dumps({k: v for k, v in entry.items() if k not in ("t", "kind")})
+
+
 def _log_message(entry: dict, t_ns: int) -> bytes:
-    text = _line(entry) or f"{entry['kind']}: " + json.dumps({k: v for k, v in entry.items() if k not in ("t", "kind")})
+    text = _text(entry)
     if entry["kind"] == "message":
         text += f" (body not exported: {'larger than the log keeps' if 'data' not in entry else 'it does not decode'})"
     return json.dumps({"timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
@@ -111,33 +125,29 @@ def _log_message(entry: dict, t_ns: int) -> bytes:
 
 
 class _Channels:
-    """Schemas and channels registered as the entries first need them."""
+    """Schemas and channels, registered when an entry first needs them."""
 
     def __init__(self, writer: Writer, classes: dict[str, list[type]]):
         self.writer, self.classes = writer, classes
         self.schema_ids: dict[str, int] = {}
-        self.ids: dict[tuple[str, str], int] = {}
-        self.export_topics: dict[int, str] = {}
+        self.ids: dict[tuple, int] = {}
+        self.described: dict[int, tuple[str, str]] = {}  # channel id → (topic, schema name)
 
-    def _schema_id(self, name: str, data: bytes) -> int:
-        if name not in self.schema_ids:
-            self.schema_ids[name] = self.writer.register_schema(name, "jsonschema", data)
-        return self.schema_ids[name]
+    def _channel(self, key: tuple, topic: str, schema: tuple[str, bytes], metadata: dict[str, str]) -> int:
+        if key not in self.ids:
+            name, data = schema
+            if name not in self.schema_ids:
+                self.schema_ids[name] = self.writer.register_schema(name, "jsonschema", data)
+            self.ids[key] = self.writer.register_channel(topic, "json", self.schema_ids[name], metadata)
+            self.described[self.ids[key]] = (topic, name)
+        return self.ids[key]
 
     def of_message(self, topic: str, sender: str) -> int:
-        if (topic, sender) not in self.ids:
-            sid = self._schema_id(*_schema(self.classes[topic]))
-            self.ids[(topic, sender)] = self.writer.register_channel(topic, "json", sid, {"sender": sender})
-            self.export_topics[self.ids[(topic, sender)]] = topic
-        return self.ids[(topic, sender)]
+        return self._channel(("message", topic, sender), topic, _schema(self.classes[topic]), {"sender": sender})
 
     def of_event(self, kind: str) -> int:
-        if (EVENT_PREFIX, kind) not in self.ids:
-            sid = self._schema_id("foxglove.Log", json.dumps(LOG_SCHEMA).encode())
-            self.ids[(EVENT_PREFIX, kind)] = self.writer.register_channel(EVENT_PREFIX + kind, "json", sid,
-                                                                          {"kind": kind})
-            self.export_topics[self.ids[(EVENT_PREFIX, kind)]] = EVENT_PREFIX + kind
-        return self.ids[(EVENT_PREFIX, kind)]
+        return self._channel(("event", kind), EVENT_PREFIX + kind, ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()),
+                             {"kind": kind})
 
 
 def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
@@ -161,7 +171,7 @@ def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
     writer = Writer(stream, compression=CompressionType.ZSTD)
     writer.start(profile="", library="manipla")
     channels = _Channels(writer, _classes(log, decoded))
-    counts: dict[str, int] = defaultdict(int)
+    counts: dict[tuple[str, str], int] = defaultdict(int)
     for e, d in zip(log.entries, decoded):
         t_ns = _nanoseconds(e["t"])
         if d is None:
@@ -172,11 +182,9 @@ def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
             cid = channels.of_message(e["topic"], e["sender"])
             writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
                                sequence=seq)
-        counts[channels.export_topics[cid]] += 1
+        counts[channels.described[cid]] += 1
     writer.finish()
-    names = {**{t: _schema(c)[0] for t, c in channels.classes.items()},
-             **{EVENT_PREFIX + k: "foxglove.Log" for (p, k) in channels.ids if p == EVENT_PREFIX}}
-    return {topic: (names[topic], n) for topic, n in counts.items()}
+    return {topic: (schema, n) for (topic, schema), n in counts.items()}
 
 
 def export(log: LogFile, out: str | Path) -> dict[str, tuple[str, int]]:

@@ -1,0 +1,144 @@
+"""Run logs as MCAP: read back with the mcap library, every entry is one message that equals it."""
+
+import base64
+import json
+from collections import Counter
+
+import jsonschema
+import msgspec
+import pytest
+from mcap.reader import make_reader
+
+from manipla.agents.launcher import run_in_process
+from manipla.agents.mcap_export import export
+from manipla.agents.messages import Command, Envelope, Report, encode
+from manipla.agents.runlog import RunLog, read
+from manipla.cli import main
+
+from .demo import demo
+
+
+@pytest.fixture(scope="module")
+def run_log(tmp_path_factory):
+    """A second of the dual-arm demo: joint states, targets, wrenches, commands, notes, switches."""
+    path = tmp_path_factory.mktemp("log") / "run.jsonl"
+    run_in_process(demo(), duration=1.0, log_path=path)
+    return path
+
+
+def messages(path):
+    """(schema, channel, message) of an MCAP file, in file order."""
+    with open(path, "rb") as f:
+        return list(make_reader(f).iter_messages(log_time_order=False))
+
+
+def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
+    log = read(run_log)
+    out = tmp_path / "run.mcap"
+    counts = export(log, out)
+    read_back = messages(out)
+    assert len(read_back) == len(log.entries) > 1000
+    kinds = Counter()
+    for entry, (schema, channel, message) in zip(log.entries, read_back):
+        assert message.log_time == round(entry["t"] * 1e9)
+        data = json.loads(message.data)
+        kinds[entry["kind"]] += 1
+        if entry["kind"] == "message":
+            envelope = msgspec.msgpack.decode(base64.b64decode(entry["data"]), type=Envelope)
+            assert data == msgspec.msgpack.decode(envelope.body)  # the body, decoded apart from the export
+            assert data["type"] == entry["type"] and schema.name == f"manipla.agents.{entry['type']}"
+            assert (channel.topic, channel.metadata["sender"]) == (entry["topic"], entry["sender"])
+            assert (message.sequence, message.publish_time) == (entry["seq"], round(envelope.stamp * 1e9))
+        else:
+            assert schema.name == "foxglove.Log" and channel.topic == f"runlog/{entry['kind']}"
+            assert data["entry"] == entry and data["message"]
+            assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == message.log_time
+    assert {"message", "switch", "note", "lifecycle", "system"} <= set(kinds)
+    per_channel = Counter(c.topic for _, c, _ in read_back)
+    assert per_channel == Counter(e["topic"] if e["kind"] == "message" else f"runlog/{e['kind']}" for e in log.entries)
+    assert {topic: n for topic, (_, n) in counts.items()} == per_channel
+
+
+def test_schemas_are_json_schema_of_the_message_classes_and_the_messages_meet_them(run_log, tmp_path):
+    out = tmp_path / "run.mcap"
+    export(read(run_log), out)
+    validators = {}
+    for schema, _, message in messages(out):
+        assert schema.encoding == "jsonschema"
+        if schema.id not in validators:
+            document = json.loads(schema.data)
+            jsonschema.Draft202012Validator.check_schema(document)
+            assert document["title"] == schema.name.removeprefix("manipla.agents.")
+            validators[schema.id] = jsonschema.Draft202012Validator(document)
+        validators[schema.id].validate(json.loads(message.data))
+    assert len(validators) >= 6  # JointState, JointTarget, Wrench, Heartbeat, Command, Report, foxglove.Log ...
+
+
+def test_bodies_the_log_lacks_and_faults_are_logs_with_their_entry(tmp_path):
+    """A body too big for the log, one that does not decode, a fault, a rejection; and a topic
+    that carried two classes gets the union of their schemas."""
+    path = tmp_path / "run.jsonl"
+    log = RunLog(path, payload_limit=200)
+    log.message(0.1, "mp", "ecp/order", 1, "Command", encode("mp", "ecp/order", 1, 0.1, Command("reach")))
+    log.message(0.2, "mp", "ecp/order", 2, "Report", encode("mp", "ecp/order", 2, 0.2, Report("reach", "done")))
+    log.message(0.3, "mp", "ecp/order", 3, "Command", encode("mp", "ecp/order", 3, 0.3, Command("x" * 300)))
+    log.message(0.4, "mp", "ecp/order", 4, "Command", b"\x01\x02")
+    log.write("fault", 0.5, agent="mp", peer="ecp", reason="no heartbeat for 0.2 s")
+    log.write("rejected", 0.6, agent="ecp", reason="stale")
+    log.write("switch", 0.7, agent="ecp")  # a shape the timeline does not know: its fields are the text
+    log.close()
+    out = tmp_path / "run.mcap"
+    export(read(path), out)
+    got = messages(out)
+    assert [c.topic for _, c, _ in got] == (["ecp/order"] * 2 + ["runlog/message"] * 2
+                                            + ["runlog/fault", "runlog/rejected", "runlog/switch"])
+    union = json.loads(got[0][0].data)
+    assert got[0][0].name == "manipla.agents.Command|Report" and got[0][0].id == got[1][0].id
+    jsonschema.validate(json.loads(got[1][2].data), union)
+    logs = [json.loads(m.data) for _, _, m in got[2:]]
+    assert [e["entry"] for e in logs] == read(path).entries[2:]
+    assert [e["level"] for e in logs] == [3, 3, 4, 3, 2]  # WARNING, WARNING, ERROR, WARNING, INFO
+    assert "lost ecp" in logs[2]["message"] and logs[2]["name"] == "mp"
+    assert logs[4]["message"] == 'switch: {"agent": "ecp"}'
+
+
+def run_cli(capsys, *argv):
+    code = main(["agents", "export", *map(str, argv)])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_the_command_prints_channels_as_json(run_log, tmp_path, capsys):
+    out = tmp_path / "run.mcap"
+    code, stdout, _ = run_cli(capsys, run_log, "-o", out, "--json")
+    summary = json.loads(stdout)
+    assert code == 0 and summary["entries"] == len(read(run_log).entries)
+    assert sum(c["messages"] for c in summary["channels"]) == summary["entries"] == len(messages(out))
+    assert {"topic": "runlog/system", "schema": "foxglove.Log", "messages": 1} in summary["channels"]
+
+
+def test_a_damaged_line_is_refused_naming_it_and_the_output_is_left_as_it_was(run_log, tmp_path, capsys):
+    lines = run_log.read_text().splitlines(keepends=True)
+    damaged = tmp_path / "damaged.jsonl"
+    damaged.write_text("".join(lines[:7] + ['{"t": 0.1, "kind\n'] + lines[7:]))
+    out = tmp_path / "run.mcap"
+    out.write_bytes(b"earlier")
+    code, stdout, err = run_cli(capsys, damaged, "-o", out)
+    assert code == 2 and err.startswith("error: LOG: damaged.jsonl line 8: unreadable") and not stdout
+    assert out.read_bytes() == b"earlier" and sorted(p.name for p in tmp_path.iterdir()) == ["damaged.jsonl",
+                                                                                             "run.mcap"]
+
+
+@pytest.mark.parametrize("case", ["missing", "not a run log", "unwritable"])
+def test_bad_inputs_give_an_error_naming_the_argument(run_log, tmp_path, capsys, case):
+    log, out = run_log, tmp_path / "run.mcap"
+    if case == "missing":
+        log = tmp_path / "none.jsonl"
+    elif case == "not a run log":
+        log = tmp_path / "notes.txt"
+        log.write_text("a shopping list\n")
+    else:
+        out = tmp_path / "no such folder" / "run.mcap"
+    code, _, err = run_cli(capsys, log, "-o", out)
+    assert code == 2 and err.startswith("error: -o:" if case == "unwritable" else "error: LOG:")
+    assert "Traceback" not in err and not out.exists()
