@@ -27,7 +27,7 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path
-from typing import BinaryIO, Union
+from typing import BinaryIO, Callable, Union
 
 import msgspec
 from mcap.writer import CompressionType, Writer
@@ -133,9 +133,10 @@ class _Channels:
         self.ids: dict[tuple, int] = {}
         self.described: dict[int, tuple[str, str]] = {}  # channel id → (topic, schema name)
 
-    def _channel(self, key: tuple, topic: str, schema: tuple[str, bytes], metadata: dict[str, str]) -> int:
+    def _channel(self, key: tuple, topic: str, schema: Callable[[], tuple[str, bytes]],
+                 metadata: dict[str, str]) -> int:
         if key not in self.ids:
-            name, data = schema
+            name, data = schema()
             if name not in self.schema_ids:
                 self.schema_ids[name] = self.writer.register_schema(name, "jsonschema", data)
             self.ids[key] = self.writer.register_channel(topic, "json", self.schema_ids[name], metadata)
@@ -143,11 +144,12 @@ class _Channels:
         return self.ids[key]
 
     def of_message(self, topic: str, sender: str) -> int:
-        return self._channel(("message", topic, sender), topic, _schema(self.classes[topic]), {"sender": sender})
+        return self._channel(("message", topic, sender), topic, lambda: _schema(self.classes[topic]),
+                             {"sender": sender})
 
     def of_event(self, kind: str) -> int:
-        return self._channel(("event", kind), EVENT_PREFIX + kind, ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()),
-                             {"kind": kind})
+        return self._channel(("event", kind), EVENT_PREFIX + kind,
+                             lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()), {"kind": kind})
 
 
 def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
