@@ -15,7 +15,7 @@ from manipla.agents.messages import Command, Envelope, Report, encode
 from manipla.agents.runlog import RunLog, read
 from manipla.cli import main
 
-from .demo import demo
+from .demo import ROOT, demo
 
 
 @pytest.fixture(scope="module")
@@ -142,3 +142,15 @@ def test_bad_inputs_give_an_error_naming_the_argument(run_log, tmp_path, capsys,
     code, _, err = run_cli(capsys, log, "-o", out)
     assert code == 2 and err.startswith("error: -o:" if case == "unwritable" else "error: LOG:")
     assert "Traceback" not in err and not out.exists()
+
+
+def test_a_run_with_mcap_writes_its_log_as_mcap(tmp_path, capsys):
+    out = tmp_path / "run.mcap"
+    system = ROOT / "examples" / "agents" / "supervised_arm.yaml"
+    code = main(["agents", "run", str(system), "--duration", "0.2", "--log-dir", str(tmp_path / "logs"),
+                 "--mcap", str(out), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    entries = read(tmp_path / "logs" / "run.jsonl").entries
+    assert code == 0 and summary["mcap"] == str(out)
+    assert [json.loads(m.data).get("entry", {}).get("kind") for _, _, m in messages(out)][:2] == ["system", "lifecycle"]
+    assert len(messages(out)) == len(entries) > 100

@@ -80,6 +80,8 @@ def _run_options(p, duration: float) -> None:
                         "ends when its task does, and a task not done by then fails the run")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.add_argument("--mcap", metavar="FILE", help="in-process: also write the run log as MCAP to FILE (as agents "
+                                                  "export does)")
     p.add_argument("--realtime", action="store_true",
                    help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
     p.add_argument("--wake-latency-us", type=int, metavar="US",
@@ -270,6 +272,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if not 0 < args.duration < float("inf"):
         raise ValueError(f"--duration must be a positive number of seconds, got {args.duration}")
+    if args.mcap and args.transport != "inprocess":
+        raise ValueError("--mcap applies to --transport inprocess only: over Zenoh each process writes a log of "
+                         "its own; export each with manipla agents export LOG -o FILE")
     log_dir = Path(args.log_dir)
     overrides = _realtime_overrides(args)
     data = load_system(args.system)
@@ -279,6 +284,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
                    "switches": len(system.log.of_kind("switch")), "faults": system.log.of_kind("fault"),
                    "messages": len(system.log.of_kind("message")), "log": str(log_dir / "run.jsonl")}
+        if args.mcap:
+            from .mcap_export import export
+
+            export(read_log(log_dir / "run.jsonl"), args.mcap, argument="--mcap")
+            summary["mcap"] = args.mcap
     else:
         def status(line: str) -> None:
             if not args.json:
@@ -314,7 +324,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(f"{args.transport}: {summary.get('agents') or summary.get('exit_codes')}; "
-              f"{len(summary['faults'])} fault(s); logs in {summary['log']}")
+              f"{len(summary['faults'])} fault(s); logs in {summary['log']}"
+              + (f", as MCAP in {summary['mcap']}" if "mcap" in summary else ""))
         for fault in summary["faults"]:
             print(f"  fault at t={fault['t']:.3f}: {fault.get('agent')}: {fault['reason']}")
         for problem in summary.get("problems", []):

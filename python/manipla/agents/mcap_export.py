@@ -189,8 +189,9 @@ def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
     return {topic: (schema, n) for (topic, schema), n in counts.items()}
 
 
-def export(log: LogFile, out: str | Path) -> dict[str, tuple[str, int]]:
-    """`write` into `out` atomically: a temporary file beside it, renamed once complete."""
+def export(log: LogFile, out: str | Path, argument: str = "-o") -> dict[str, tuple[str, int]]:
+    """`write` into `out` atomically: a temporary file beside it, renamed once complete (an error
+    names the command's `argument` that gave `out`)."""
     out = Path(out)
     part = out.with_name(f".{out.name}.part")
     try:
@@ -199,7 +200,7 @@ def export(log: LogFile, out: str | Path) -> dict[str, tuple[str, int]]:
         part.replace(out)
     except OSError as exc:
         part.unlink(missing_ok=True)
-        raise ValueError(f"-o: cannot write {out}: {exc.strerror or exc}") from None
+        raise ValueError(f"{argument}: cannot write {out}: {exc.strerror or exc}") from None
     except BaseException:
         part.unlink(missing_ok=True)
         raise
