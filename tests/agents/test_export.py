@@ -35,11 +35,11 @@ def messages(path):
 def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
     log = read(run_log)
     out = tmp_path / "run.mcap"
-    counts = export(log, out)
+    counts = export(log, out, source="run.jsonl")
     read_back = messages(out)
     assert len(read_back) == len(log.entries) > 1000
     kinds = Counter()
-    for entry, (schema, channel, message) in zip(log.entries, read_back):
+    for number, (entry, (schema, channel, message)) in enumerate(zip(log.entries, read_back), 1):
         assert message.log_time == round(entry["t"] * 1e9)
         data = json.loads(message.data)
         kinds[entry["kind"]] += 1
@@ -51,7 +51,7 @@ def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
             assert (message.sequence, message.publish_time) == (entry["seq"], round(envelope.stamp * 1e9))
         else:
             assert schema.name == "foxglove.Log" and channel.topic == f"runlog/{entry['kind']}"
-            assert data["entry"] == entry and data["message"]
+            assert data["entry"] == entry and data["message"] and (data["file"], data["line"]) == ("run.jsonl", number)
             assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == message.log_time
     assert {"message", "switch", "note", "lifecycle", "system"} <= set(kinds)
     per_channel = Counter(c.topic for _, c, _ in read_back)

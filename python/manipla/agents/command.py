@@ -183,7 +183,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise ValueError(f"LOG: cannot read {args.log}: {exc}") from None
     except ValueError as exc:
         raise ValueError(f"LOG: {exc}") from None
-    channels = export(log, args.output)
+    channels = export(log, args.output, source=Path(args.log).name)
     if args.json:
         print(json.dumps({"output": args.output, "entries": len(log.entries), "channels": [
             {"topic": t, "schema": schema, "messages": n} for t, (schema, n) in channels.items()]}, indent=2))
@@ -287,7 +287,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.mcap:
             from .mcap_export import export
 
-            export(read_log(log_dir / "run.jsonl"), args.mcap, argument="--mcap")
+            export(read_log(log_dir / "run.jsonl"), args.mcap, source="run.jsonl", argument="--mcap")
             summary["mcap"] = args.mcap
     else:
         def status(line: str) -> None:

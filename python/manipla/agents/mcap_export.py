@@ -12,9 +12,10 @@ The rule, one MCAP message per log entry, in the log's order:
   rejections, faults, lost and departed peers, overruns, drops, the system
   header, and a message whose body is not in the log (a camera frame over
   the payload limit) or does not decode — goes on `runlog/<kind>` as a
-  `foxglove.Log` (level, a one-line message, the agent's name), which
-  Foxglove's Log panel shows; its `entry` field holds the log entry
-  verbatim, so nothing of it is lost.
+  `foxglove.Log` (level, a one-line message, the agent's name, the run
+  log's name and the entry's line as file and line), which Foxglove's Log
+  panel shows; its `entry` field holds the log entry verbatim, so nothing
+  of it is lost.
 
 Log time is the entry's `t` (simulation seconds in-process, the host clock
 over Zenoh) in nanoseconds.
@@ -49,8 +50,11 @@ LOG_SCHEMA = {
             {"title": t, "const": i} for i, t in enumerate(("UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"))]},
         "message": {"type": "string", "description": "Log message"},
         "name": {"type": "string", "description": "Process or node name"},
+        "file": {"type": "string", "description": "Filename (the run log's)"},
+        "line": {"type": "integer", "minimum": 0, "description": "Line number in the file (the entry's)"},
         "entry": {"type": "object", "description": "The run log's entry, as the log holds it"},
     },
+    "required": ["timestamp", "level", "message", "name", "file", "line"],
 }
 
 
@@ -114,14 +118,14 @@ def _text(entry: dict) -> str:
     return text or f"{entry['kind']}: " + json.dumps({k: v for k, v in entry.items() if k not in ("t", "kind")})
 
 
-def _log_message(entry: dict, t_ns: int) -> bytes:
+def _log_message(entry: dict, t_ns: int, source: str, number: int) -> bytes:
     text = _text(entry)
     if entry["kind"] == "message":
         text += f" (body not exported: {'larger than the log keeps' if 'data' not in entry else 'it does not decode'})"
     return json.dumps({"timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
                        "level": LEVELS.get(entry["kind"], 2), "message": text,
                        "name": entry.get("agent") or entry.get("sender") or ", ".join(entry.get("agents", [])),
-                       "entry": entry}).encode()
+                       "file": source, "line": number, "entry": entry}).encode()
 
 
 class _Channels:
@@ -166,19 +170,21 @@ def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
     return classes
 
 
-def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
-    """Every entry of `log` into `stream` as MCAP; returns topic → (schema name, messages)."""
+def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[str, int]]:
+    """Every entry of `log` (read from the file named `source`) into `stream` as MCAP; returns
+    topic → (schema name, messages)."""
     _check(log)
     decoded = [_decoded(n, e) for n, e in enumerate(log.entries, 1)]
     writer = Writer(stream, compression=CompressionType.ZSTD)
     writer.start(profile="", library="manipla")
     channels = _Channels(writer, _classes(log, decoded))
     counts: dict[tuple[str, str], int] = defaultdict(int)
-    for e, d in zip(log.entries, decoded):
+    for number, (e, d) in enumerate(zip(log.entries, decoded), 1):
         t_ns = _nanoseconds(e["t"])
         if d is None:
             cid = channels.of_event(e["kind"])
-            writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns), publish_time=t_ns)
+            writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns, source, number),
+                               publish_time=t_ns)
         else:
             seq, stamp_ns, body = d
             cid = channels.of_message(e["topic"], e["sender"])
@@ -189,14 +195,14 @@ def write(log: LogFile, stream: BinaryIO) -> dict[str, tuple[str, int]]:
     return {topic: (schema, n) for (topic, schema), n in counts.items()}
 
 
-def export(log: LogFile, out: str | Path, argument: str = "-o") -> dict[str, tuple[str, int]]:
+def export(log: LogFile, out: str | Path, source: str = "", argument: str = "-o") -> dict[str, tuple[str, int]]:
     """`write` into `out` atomically: a temporary file beside it, renamed once complete (an error
     names the command's `argument` that gave `out`)."""
     out = Path(out)
     part = out.with_name(f".{out.name}.part")
     try:
         with open(part, "wb") as stream:
-            counts = write(log, stream)
+            counts = write(log, stream, source)
         part.replace(out)
     except OSError as exc:
         part.unlink(missing_ok=True)
