@@ -97,7 +97,7 @@ def test_bodies_the_log_lacks_and_faults_are_logs_with_their_entry(tmp_path):
     jsonschema.validate(json.loads(got[1][2].data), union)
     logs = [json.loads(m.data) for _, _, m in got[2:]]
     assert [e["entry"] for e in logs] == read(path).entries[2:]
-    assert [e["level"] for e in logs] == [3, 3, 4, 3, 2]  # WARNING, WARNING, ERROR, WARNING, INFO
+    assert [e["level"] for e in logs] == [2, 3, 4, 3, 2]  # INFO, WARNING, ERROR, WARNING, INFO
     assert "lost ecp" in logs[2]["message"] and logs[2]["name"] == "mp"
     assert logs[4]["message"] == 'switch: {"agent": "ecp"}'
 

@@ -38,7 +38,7 @@ from .replay import _line
 from .runlog import LogFile
 
 EVENT_PREFIX = "runlog/"
-LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3, "message": 3}  # else INFO (2)
+LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3}  # ERROR, WARNING; else INFO (2)
 _time = {"type": "object", "title": "time", "properties": {
     "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
 LOG_SCHEMA = {
@@ -119,11 +119,15 @@ def _text(entry: dict) -> str:
 
 
 def _log_message(entry: dict, t_ns: int, source: str, number: int) -> bytes:
-    text = _text(entry)
+    """A `foxglove.Log`; a message here is a camera frame's size (routine: INFO) or a body that
+    does not decode (WARNING)."""
+    text, level = _text(entry), LEVELS.get(entry["kind"], 2)
     if entry["kind"] == "message":
-        text += f" (body not exported: {'larger than the log keeps' if 'data' not in entry else 'it does not decode'})"
+        undecodable = "data" in entry
+        text += f" (body not exported: {'it does not decode' if undecodable else 'larger than the log keeps'})"
+        level = 3 if undecodable else 2
     return json.dumps({"timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
-                       "level": LEVELS.get(entry["kind"], 2), "message": text,
+                       "level": level, "message": text,
                        "name": entry.get("agent") or entry.get("sender") or ", ".join(entry.get("agents", [])),
                        "file": source, "line": number, "entry": entry}).encode()
 
