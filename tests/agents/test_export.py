@@ -48,6 +48,7 @@ def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
             assert data == msgspec.msgpack.decode(envelope.body)  # the body, decoded apart from the export
             assert data["type"] == entry["type"] and schema.name == f"manipla.agents.{entry['type']}"
             assert (channel.topic, channel.metadata["sender"]) == (entry["topic"], entry["sender"])
+            assert channel.metadata["session"] == str(envelope.session) == "0"  # in-process
             assert (message.sequence, message.publish_time) == (entry["seq"], round(envelope.stamp * 1e9))
         else:
             assert schema.name == "foxglove.Log" and channel.topic == f"runlog/{entry['kind']}"

@@ -3,7 +3,8 @@
 The rule, one MCAP message per log entry, in the log's order:
 
 - a message whose envelope the log holds goes on a channel named by its
-  topic (one channel per topic and sender; `sender` in its metadata), as
+  topic (one channel per topic, sender and sender's session, both in its
+  metadata: a restarted agent gets a channel of its own), as
   its decoded body in JSON under the JSON Schema msgspec derives from its
   class (schema `manipla.agents.<Class>`; a topic that carried several
   classes gets the union of them); the MCAP message's sequence is the
@@ -68,8 +69,8 @@ def _is_time(seconds: object) -> bool:
             and 0 <= seconds < 2**63 / 1e9)
 
 
-def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
-    """(seq, stamp ns, body) of a message entry that holds a decodable envelope, else None."""
+def _decoded(number: int, entry: dict) -> tuple[int, int, int, object] | None:
+    """(session, seq, stamp ns, body) of a message entry that holds a decodable envelope, else None."""
     if entry["kind"] != "message" or "data" not in entry:
         return None
     try:
@@ -79,7 +80,7 @@ def _decoded(number: int, entry: dict) -> tuple[int, int, object] | None:
     if not (0 <= envelope.seq < 2**32 and _is_time(envelope.stamp)):
         raise ValueError(f"LOG line {number}: the envelope's seq {envelope.seq} or stamp {envelope.stamp} is "
                          "outside what MCAP holds (a 32-bit sequence, a time ≥ 0)")
-    return envelope.seq, _nanoseconds(envelope.stamp), body
+    return envelope.session, envelope.seq, _nanoseconds(envelope.stamp), body
 
 
 def _check(log: LogFile) -> None:
@@ -151,9 +152,9 @@ class _Channels:
             self.described[self.ids[key]] = (topic, name)
         return self.ids[key]
 
-    def of_message(self, topic: str, sender: str) -> int:
-        return self._channel(("message", topic, sender), topic, lambda: _schema(self.classes[topic]),
-                             {"sender": sender})
+    def of_message(self, topic: str, sender: str, session: int) -> int:
+        return self._channel(("message", topic, sender, session), topic, lambda: _schema(self.classes[topic]),
+                             {"sender": sender, "session": str(session)})
 
     def of_event(self, kind: str) -> int:
         return self._channel(("event", kind), EVENT_PREFIX + kind,
@@ -169,8 +170,8 @@ def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
         if e["topic"].startswith(EVENT_PREFIX):
             raise ValueError(f"LOG line {number}: topic {e['topic']!r} is in {EVENT_PREFIX}, where the export "
                              "puts the log's events")
-        if type(d[2]) not in classes[e["topic"]]:
-            classes[e["topic"]].append(type(d[2]))
+        if type(d[-1]) not in classes[e["topic"]]:
+            classes[e["topic"]].append(type(d[-1]))
     return classes
 
 
@@ -190,8 +191,8 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
             writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns, source, number),
                                publish_time=t_ns)
         else:
-            seq, stamp_ns, body = d
-            cid = channels.of_message(e["topic"], e["sender"])
+            session, seq, stamp_ns, body = d
+            cid = channels.of_message(e["topic"], e["sender"], session)
             writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
                                sequence=seq)
         counts[channels.described[cid]] += 1
