@@ -1,5 +1,5 @@
-"""`manipla agents run|demo|status|stop|replay|certs|router`: start a described system of agents,
-ask a running one for its agents' states or to stop, read a run log back, make the certificates
+"""`manipla agents run|demo|status|stop|replay|export|certs|router`: start a described system of agents,
+ask a running one for its agents' states or to stop, read a run log back or export it as MCAP, make the certificates
 for running one across hosts on mutual TLS, and run the router its hosts connect to."""
 
 from __future__ import annotations
@@ -43,6 +43,12 @@ def add_parser(sub) -> None:
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
 
+    p = sub.add_parser("export", help="a run log as an MCAP file, for Foxglove and the mcap library")
+    p.add_argument("log", help="a run log (JSON lines), e.g. agents-log/run.jsonl")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="the MCAP file to write, e.g. run.mcap")
+    p.add_argument("--json", action="store_true", help="only JSON: the channels with their schemas and message counts")
+    p.set_defaults(func=cmd_export)
+
     p = sub.add_parser("certs", help="make a CA and a key and certificate per agent group, for Zenoh's mutual TLS")
     p.add_argument("--out", required=True, metavar="DIR", help="the folder to write them in (ca.pem, ca.key, "
                                                                "NAME.pem, NAME.key)")
@@ -74,6 +80,8 @@ def _run_options(p, duration: float) -> None:
                         "ends when its task does, and a task not done by then fails the run")
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.add_argument("--mcap", metavar="FILE", help="in-process: also write the run log as MCAP to FILE (as agents "
+                                                  "export does)")
     p.add_argument("--realtime", action="store_true",
                    help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
     p.add_argument("--wake-latency-us", type=int, metavar="US",
@@ -165,6 +173,27 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 1
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from .mcap_export import export
+    from .runlog import read
+
+    try:
+        log = read(args.log)
+    except (OSError, UnicodeError) as exc:
+        raise ValueError(f"LOG: cannot read {args.log}: {exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"LOG: {exc}") from None
+    channels = export(log, args.output, source=Path(args.log).name)
+    if args.json:
+        print(json.dumps({"output": args.output, "entries": len(log.entries), "channels": [
+            {"topic": t, "schema": schema, "messages": n} for t, (schema, n) in channels.items()]}, indent=2))
+        return 0
+    print(f"{args.output}: {len(log.entries)} entries as {len(channels)} channels")
+    for topic, (schema, n) in channels.items():
+        print(f"  {topic} ({schema}) ×{n}")
+    return 0
+
+
 def cmd_certs(args: argparse.Namespace) -> int:
     from .certs import make
 
@@ -243,6 +272,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if not 0 < args.duration < float("inf"):
         raise ValueError(f"--duration must be a positive number of seconds, got {args.duration}")
+    if args.mcap and args.transport != "inprocess":
+        raise ValueError("--mcap applies to --transport inprocess only: over Zenoh each process writes a log of "
+                         "its own; export each with manipla agents export LOG -o FILE")
     log_dir = Path(args.log_dir)
     overrides = _realtime_overrides(args)
     data = load_system(args.system)
@@ -252,6 +284,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
                    "switches": len(system.log.of_kind("switch")), "faults": system.log.of_kind("fault"),
                    "messages": len(system.log.of_kind("message")), "log": str(log_dir / "run.jsonl")}
+        if args.mcap:
+            from .mcap_export import export
+
+            export(read_log(log_dir / "run.jsonl"), args.mcap, source="run.jsonl", argument="--mcap")
+            summary["mcap"] = args.mcap
     else:
         def status(line: str) -> None:
             if not args.json:
@@ -287,7 +324,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(f"{args.transport}: {summary.get('agents') or summary.get('exit_codes')}; "
-              f"{len(summary['faults'])} fault(s); logs in {summary['log']}")
+              f"{len(summary['faults'])} fault(s); logs in {summary['log']}"
+              + (f", as MCAP in {summary['mcap']}" if "mcap" in summary else ""))
         for fault in summary["faults"]:
             print(f"  fault at t={fault['t']:.3f}: {fault.get('agent')}: {fault['reason']}")
         for problem in summary.get("problems", []):
