@@ -1,4 +1,5 @@
-"""`manipla rubik plan|show|check|run|grasps`: plan a dual-arm solve, read it, re-check it, execute it."""
+"""`manipla rubik plan|show|check|run|grasps|see`: plan a dual-arm solve, read it, re-check it, execute it,
+read a cube from the cameras (`manipla.vision.command`)."""
 
 from __future__ import annotations
 
@@ -56,6 +57,10 @@ def add_parser(sub) -> None:
     g = sub.add_parser("grasps", help="draw the 48 grasp configurations (SVG)")
     g.add_argument("-o", "--output", metavar="FILE", required=True, help="SVG file")
     g.set_defaults(func=cmd_grasps)
+
+    from manipla.vision.command import add_parser as add_see
+
+    add_see(sub)
 
 
 def _cube(args):
