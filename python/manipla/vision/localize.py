@@ -16,7 +16,7 @@ import numpy as np
 from ..cube import Cube, CubeError
 from .colours import SAMPLE_SCALE, Classification, classify, sticker_lab
 from .geometry import FACES, CubeGeometry, face_axes
-from .pose import fuse, pose_from_face
+from .pose import fuse, pose_from_face, refine
 from .result import LocalizeResult, Status
 from .stickers import detect_face
 from .views import Frame
@@ -30,12 +30,12 @@ def localize(frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(),
     poses = {}
     for frame in frames:
         detection = detect_face(frame.image)
-        pose = None if detection is None else pose_from_face(detection, frame.camera, geometry)
-        if pose is not None:
-            poses[frame.view] = pose
+        face = None if detection is None else pose_from_face(detection, frame.camera, geometry)
+        if face is not None:
+            poses[frame.view] = face
     if not poses:
         return _failed(Status.NOT_FOUND, "no view shows a face of the cube", None, {})
-    pose = fuse(list(poses.values()))
+    pose = refine(list(poses.values()), fuse([p.cube for p in poses.values()]), geometry)
     seen = _faces_seen([f for f in frames if f.view in poses], pose)
     missing = [face for face in FACES if face not in seen]
     if missing:

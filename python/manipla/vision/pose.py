@@ -6,13 +6,17 @@ Levenberg–Marquardt) gives that face's pose in the camera, and the cube's
 centre lies `face_offset` behind it. A fit cannot tell the cube's faces
 apart (its 24 symmetries), so each estimate is taken as the equivalent
 rotation nearest the world axes — the cube stands U up on the stand, which
-is what names its faces — and the views' estimates are averaged.
+is what names its faces — and the views' estimates are averaged, then
+refined together: one pose that reprojects every view's corners best.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
+from scipy.optimize import least_squares
 
 from .camera import PinholeCamera
 from .geometry import CubeGeometry, cube_symmetries, nearest_to_world
@@ -21,20 +25,31 @@ from .stickers import FaceDetection
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], float)
 
 
-def face_model_points(geometry: CubeGeometry) -> np.ndarray:
-    """(3, 3, 4, 3) sticker corners in a face's own frame (x along columns, y along rows, z out)."""
-    pitch, half = geometry.pitch, geometry.sticker_half
-    points = np.zeros((3, 3, 4, 3))
-    for r in range(3):
-        for c in range(3):
-            points[r, c, :, :2] = np.array([(c - 1) * pitch, (r - 1) * pitch]) + half * _SIGNS
+def face_model_points(cell: tuple[int, int], geometry: CubeGeometry) -> np.ndarray:
+    """(4, 3) corners of the sticker at grid `cell` (row, column) in a face's own frame
+    (x along columns, y along rows, on the plane z = 0)."""
+    row, column = cell
+    points = np.zeros((4, 3))
+    points[:, :2] = np.array([column * geometry.pitch, row * geometry.pitch]) + geometry.sticker_half * _SIGNS
     return points
 
 
-def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: CubeGeometry) -> np.ndarray | None:
-    """^wT_o of the cube (rotation nearest the world axes) from one face, or None if PnP fails."""
-    objects = face_model_points(geometry).reshape(-1, 3)
-    pixels = detection.corners.reshape(-1, 2)
+@dataclass(frozen=True)
+class FacePose:
+    """One view's estimate: the cube's ^wT_o (rotation nearest the world axes), and the sticker
+    corners it was fitted to, as pixels and as the world points the fit puts them at."""
+
+    cube: np.ndarray
+    camera: PinholeCamera
+    pixels: np.ndarray
+    points: np.ndarray
+
+
+def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: CubeGeometry) -> FacePose | None:
+    """The cube's pose from one face's stickers, or None if PnP fails."""
+    cells = sorted(detection.corners)
+    objects = np.concatenate([face_model_points(cell, geometry) for cell in cells])
+    pixels = np.concatenate([detection.corners[cell] for cell in cells])
     ok, rvec, tvec = cv2.solvePnP(objects, pixels, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE)
     if not ok:
         return None
@@ -45,7 +60,9 @@ def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: Cu
     pose = np.eye(4)
     pose[:3, :3] = nearest_to_world(camera.pose[:3, :3] @ rotation)
     pose[:3, 3] = camera.pose[:3, :3] @ (t - normal * geometry.face_offset) + camera.pose[:3, 3]
-    return pose
+    in_camera = objects @ rotation.T + t
+    points = in_camera @ camera.pose[:3, :3].T + camera.pose[:3, 3]
+    return FacePose(pose, camera, pixels, points)
 
 
 def fuse(poses: list[np.ndarray]) -> np.ndarray:
@@ -56,6 +73,40 @@ def fuse(poses: list[np.ndarray]) -> np.ndarray:
     pose[:3, :3] = rotation
     pose[:3, 3] = np.mean([p[:3, 3] for p in poses], axis=0)
     return pose
+
+
+def refine(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeometry) -> np.ndarray:
+    """The one cube pose that best reprojects every view's sticker corners (least squares).
+
+    Each view's corners are matched to the cube's own sticker corners through `initial` (the
+    nearest, if within half a sticker); a single view's plane fit is weak in tilt, the views
+    together, facing six ways, are not."""
+    corners = _all_corners(geometry)
+    rotation0, origin0 = initial[:3, :3], initial[:3, 3]
+    matched = []
+    for face in faces:
+        local = (face.points - origin0) @ rotation0
+        distance = np.linalg.norm(local[:, None, :] - corners[None, :, :], axis=2)
+        nearest = distance.argmin(axis=1)
+        keep = distance[np.arange(len(local)), nearest] < geometry.sticker_half / 2
+        matched.append((face.camera, corners[nearest[keep]], face.pixels[keep]))
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        rotation = rotation0 @ cv2.Rodrigues(x[:3])[0]
+        return np.concatenate([(camera.project(model @ rotation.T + origin0 + x[3:]) - pixels).ravel()
+                               for camera, model, pixels in matched])
+
+    solution = least_squares(residuals, np.zeros(6), method="lm")
+    pose = np.eye(4)
+    pose[:3, :3] = rotation0 @ cv2.Rodrigues(solution.x[:3])[0]
+    pose[:3, 3] = origin0 + solution.x[3:]
+    return pose
+
+
+def _all_corners(geometry: CubeGeometry) -> np.ndarray:
+    """(216, 3) every sticker's corners in the cube frame."""
+    return np.concatenate([geometry.outline(position, face) for face, cells in geometry.stickers.items()
+                           for _, position in cells])
 
 
 def pose_error(estimate: np.ndarray, truth: np.ndarray) -> tuple[float, float]:

@@ -18,24 +18,27 @@ import numpy as np
 MIN_AREA = 40            # px: smaller holes are noise
 THRESHOLD_FRACTIONS = (1.0, 0.6, 0.4, 0.25)   # of Otsu's threshold, tried in turn
 LOCAL_WINDOW = 15        # px: the neighbourhood a pixel is compared with
-LOCAL_MARGIN = 4         # grey levels a pixel may lie under its neighbourhood's mean and count as bright
+LOCAL_MARGINS = (4, 8)   # grey levels a pixel may lie under its neighbourhood's mean and count as bright
 GRID_TOLERANCE = 0.25
+MIN_STICKERS = 7         # of the nine, for a face to count as found
 HUBS_TRIED = 5           # candidates nearest the image centre tried as the face's centre sticker    # of a grid step: how far a sticker's centre may lie from its grid cell
 
 
 @dataclass(frozen=True)
 class FaceDetection:
-    """Nine stickers: `corners[row, col]` is a (4, 2) quad ordered along (−u−v, +u−v, +u+v, −u+v),
-    with u, v the grid's two directions in the image."""
+    """The stickers found on a face's grid: `corners[(row, col)]` (rows and columns −1..1) is a
+    (4, 2) quad in pixels ordered along (−u−v, +u−v, +u+v, −u+v), with u, v the grid's two
+    directions in the image. A sticker may be missing (merged with its neighbour over a thin
+    plastic line at the cube's edge); the centre one never is."""
 
-    corners: np.ndarray          # (3, 3, 4, 2) pixels
+    corners: dict[tuple[int, int], np.ndarray]
 
 
-def _candidates(value: np.ndarray, threshold: float) -> list[np.ndarray]:
+def _candidates(value: np.ndarray, threshold: float, margin: float) -> list[np.ndarray]:
     """(4, 2) convex quads that are holes of the plastic: the region darker than `threshold`, or
     darker than its neighbourhood (the thin lines between stickers, which blur toward them)."""
     local = cv2.blur(value.astype(np.float32), (LOCAL_WINDOW, LOCAL_WINDOW))
-    bright = np.where((value > threshold) & (value > local - LOCAL_MARGIN), 255, 0).astype(np.uint8)
+    bright = np.where((value > threshold) & (value > local - margin), 255, 0).astype(np.uint8)
     bright = cv2.morphologyEx(bright, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     contours, hierarchy = cv2.findContours(bright, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
     quads = []
@@ -81,19 +84,23 @@ def _refine(contour: np.ndarray, quad: np.ndarray) -> np.ndarray:
 def detect_face(image: np.ndarray) -> FaceDetection | None:
     """The face nearest the image centre, or None when no 3×3 grid of stickers is found.
 
-    Otsu's threshold first; when a bright background draws it above the darker stickers
-    (a blue face on a lit table in dim light), lower ones."""
-    value = cv2.GaussianBlur(image.max(axis=2), (3, 3), 0)
+    Thresholds are tried in turn until one yields the grid: Otsu's first, then lower ones
+    (a bright background draws Otsu's above the darker stickers: a blue face on a lit table in
+    dim light), each with a lax and a strict test of darkness against the neighbourhood
+    (lax keeps a sticker in shade whole, strict keeps it apart from its neighbour under noise)."""
+    value = cv2.medianBlur(image.max(axis=2), 3)   # sensor noise off, edges kept
     otsu, _ = cv2.threshold(value, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     for fraction in THRESHOLD_FRACTIONS:
-        face = _grid(image.shape, _candidates(value, fraction * otsu))
-        if face is not None:
-            return face
+        for margin in LOCAL_MARGINS:
+            face = _grid(image.shape, _candidates(value, fraction * otsu, margin))
+            if face is not None:
+                return face
     return None
 
 
 def _grid(shape: tuple[int, ...], quads: list[np.ndarray]) -> FaceDetection | None:
-    """The 3×3 grid of quads around a hub: the candidates nearest the image centre in turn."""
+    """The 3×3 grid of quads around a hub: the candidates nearest the image centre in turn
+    (the face whose most stickers are found: under noise a lower threshold may find more)."""
     if len(quads) < 9:
         return None
     centres = np.array([q.mean(axis=0) for q in quads])
@@ -106,11 +113,11 @@ def _grid(shape: tuple[int, ...], quads: list[np.ndarray]) -> FaceDetection | No
 
 
 def _grid_around(hub: np.ndarray, quads: list[np.ndarray]) -> FaceDetection | None:
-    """The nine quads on the grid `hub`'s sides span, with `hub` at its centre, if all are there."""
+    """The quads on the grid `hub`'s sides span, with `hub` at its centre, if enough are there."""
     # The grid's directions: the hub's side vectors, one sticker side long each.
     u = (hub[1] - hub[0] + hub[2] - hub[3]) / 2
     v = (hub[3] - hub[0] + hub[2] - hub[1]) / 2
-    if abs(np.cross(u, v)) < MIN_AREA:
+    if abs(u[0] * v[1] - u[1] * v[0]) < MIN_AREA:
         return None
     hub_area = cv2.contourArea(hub.astype(np.float32))
     scale = np.linalg.norm(u) / _grid_step(np.linalg.norm(u), hub, quads)
@@ -122,9 +129,9 @@ def _grid_around(hub: np.ndarray, quads: list[np.ndarray]) -> FaceDetection | No
         cell = np.rint(uv)
         if np.all(np.abs(cell) <= 1) and np.all(np.abs(uv - cell) < GRID_TOLERANCE):
             cells.setdefault((int(cell[1]), int(cell[0])), _ordered(quad, u, v))
-    if len(cells) != 9:
+    if len(cells) < MIN_STICKERS:
         return None
-    return FaceDetection(np.array([[cells[(r, c)] for c in (-1, 0, 1)] for r in (-1, 0, 1)]))
+    return FaceDetection(cells)
 
 
 def _grid_step(side: float, hub: np.ndarray, quads: list[np.ndarray]) -> float:
