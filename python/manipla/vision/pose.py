@@ -22,6 +22,8 @@ from .camera import PinholeCamera
 from .geometry import CubeGeometry, cube_symmetries, nearest_to_world
 from .stickers import FaceDetection
 
+ROBUST_PX = 1.0          # reprojection error (px) beyond which a corner counts less and less (a misfit quad)
+REFINE_ROUNDS = 3
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], float)
 
 
@@ -76,11 +78,20 @@ def fuse(poses: list[np.ndarray]) -> np.ndarray:
 
 
 def refine(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeometry) -> np.ndarray:
-    """The one cube pose that best reprojects every view's sticker corners (least squares).
+    """The one cube pose that best reprojects every view's sticker corners (robust least squares).
 
-    Each view's corners are matched to the cube's own sticker corners through `initial` (the
-    nearest, if within half a sticker); a single view's plane fit is weak in tilt, the views
-    together, facing six ways, are not."""
+    A single view's plane fit is weak in tilt (and a misfit quad can tilt it by degrees); the
+    views together, facing six ways, are not. The corners are matched again after each round,
+    from the better pose."""
+    pose = initial
+    for _ in range(REFINE_ROUNDS):
+        pose = _refine_once(faces, pose, geometry)
+    return pose
+
+
+def _refine_once(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeometry) -> np.ndarray:
+    """Each view's corners matched to the cube's own sticker corners through `initial` (the
+    nearest, if within half a sticker), then the pose that reprojects them best."""
     corners = _all_corners(geometry)
     rotation0, origin0 = initial[:3, :3], initial[:3, 3]
     matched = []
@@ -96,7 +107,7 @@ def refine(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeometry) -
         return np.concatenate([(camera.project(model @ rotation.T + origin0 + x[3:]) - pixels).ravel()
                                for camera, model, pixels in matched])
 
-    solution = least_squares(residuals, np.zeros(6), method="lm")
+    solution = least_squares(residuals, np.zeros(6), loss="soft_l1", f_scale=ROBUST_PX)
     pose = np.eye(4)
     pose[:3, :3] = rotation0 @ cv2.Rodrigues(solution.x[:3])[0]
     pose[:3, 3] = origin0 + solution.x[3:]
