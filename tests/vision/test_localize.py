@@ -61,3 +61,14 @@ def test_frames_without_a_cube_are_not_found(sightings):
     blank = [Frame(f.view, np.full_like(f.image, 90), f.camera) for f in frames]
     result = localize(blank)
     assert result.status is Status.NOT_FOUND and result.facelets is None and not result.accepted
+
+
+def test_a_doubtful_reading_is_looked_at_again_and_then_reported(cell, rendering):
+    """With a margin no reading can meet, every look is doubtful: two looks, then low confidence."""
+    from manipla.cube import Cube
+    from manipla.rubik.execute.world import CellWorld
+
+    world = CellWorld.build(cell, Cube.random(SEEDS[1]).facelets)
+    _, result = see(world, looks=2, min_margin=1e3, noise=6.0)
+    assert result.status is Status.LOW_CONFIDENCE and result.looks == 2 and len(result.doubtful) == 54
+    assert result.facelets == world.read_cube().facelets   # the reading is kept, flagged, not replaced

@@ -86,7 +86,8 @@ def _text(report: dict) -> str:
         lines.append(f"matches the simulation's ground truth: {'yes' if report['matches_ground_truth'] else 'no'}")
     if report["pose_error_mm"] is not None:
         lines.append(f"pose error: {report['pose_error_mm']:.2f} mm, {report['pose_error_deg']:.2f}°")
-    lines.append(f"{report['seconds']:.2f} s ({report['lighting']} light, noise σ {report['noise']:g})")
+    lines.append(f"{report['seconds']:.2f} s, {report['looks']} look(s) ({report['lighting']} light, "
+                 f"noise σ {report['noise']:g})")
     return "\n".join(lines)
 
 

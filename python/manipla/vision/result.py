@@ -20,7 +20,8 @@ class LocalizeResult:
     """`facelets` is the reading (URFDLB letters, faces named as the cube stands) or None when not
     found; only an OK result is a state to act on. `confidence` is each sticker's margin (ΔE),
     `doubtful` the facelets under the threshold, `pose` the cube's ^wT_o (rotation nearest the
-    world axes) or None."""
+    world axes) or None.
+    A not-accepted reading after several looks (`looks`) is the one from their average."""
 
     status: Status
     reason: str
@@ -29,6 +30,7 @@ class LocalizeResult:
     doubtful: tuple[int, ...]
     pose: np.ndarray | None
     faces_seen: dict[str, str]          # face: the view that read it
+    looks: int = 1                      # how many times the cameras looked
 
     @property
     def accepted(self) -> bool:
@@ -38,4 +40,4 @@ class LocalizeResult:
         return {"status": self.status.value, "reason": self.reason, "facelets": self.facelets,
                 "confidence": [round(c, 2) for c in self.confidence], "doubtful": list(self.doubtful),
                 "pose": None if self.pose is None else np.round(self.pose, 6).tolist(),
-                "faces_seen": self.faces_seen}
+                "faces_seen": self.faces_seen, "looks": self.looks}
