@@ -1,11 +1,11 @@
-"""Finding one face of the cube in an image: its nine stickers as quadrilaterals on a 3×3 grid.
+"""Finding one face of the cube in an image: its stickers as quadrilaterals on a 3×3 grid.
 
-A sticker is a bright or coloured square framed by the cube's black plastic,
-so the stickers are the holes of the image's dark region (Otsu's threshold
-on each pixel's brightest channel, lower ones if that fails). Holes that are convex quadrilaterals of
-a plausible size are candidates; the face is a candidate near the image
-centre (a view is aimed at the face) and the eight of similar size around
-it that sit on the grid its sides span.
+A sticker is a bright or coloured square framed by the cube's black plastic:
+a region of the image set apart by darker pixels (below a threshold on each
+pixel's brightest channel, or below its neighbourhood's mean). Regions that
+are convex quadrilaterals of a plausible size are candidates; the face is a
+candidate near the image centre (a view is aimed at the face) and the ones
+of similar size around it that sit on the grid its sides span.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ MIN_AREA = 40            # px: smaller holes are noise
 THRESHOLD_FRACTIONS = (1.0, 0.6, 0.4, 0.25)   # of Otsu's threshold, tried in turn
 LOCAL_WINDOW = 15        # px: the neighbourhood a pixel is compared with
 LOCAL_MARGINS = (4, 8)   # grey levels a pixel may lie under its neighbourhood's mean and count as bright
-GRID_TOLERANCE = 0.25
+GRID_TOLERANCE = 0.25    # of a grid step: how far a sticker's centre may lie from its grid cell
 MIN_STICKERS = 7         # of the nine, for a face to count as found
-HUBS_TRIED = 5           # candidates nearest the image centre tried as the face's centre sticker    # of a grid step: how far a sticker's centre may lie from its grid cell
+HUBS_TRIED = 5           # candidates nearest the image centre tried as the face's centre sticker
 
 
 @dataclass(frozen=True)
@@ -35,12 +35,13 @@ class FaceDetection:
 
 
 def _candidates(value: np.ndarray, threshold: float, margin: float) -> list[np.ndarray]:
-    """(4, 2) convex quads that are holes of the plastic: the region darker than `threshold`, or
-    darker than its neighbourhood (the thin lines between stickers, which blur toward them)."""
+    """(4, 2) convex quads set apart by the plastic: pixels darker than `threshold`, or more than
+    `margin` darker than their neighbourhood (the thin lines between stickers, which blur toward
+    them)."""
     local = cv2.blur(value.astype(np.float32), (LOCAL_WINDOW, LOCAL_WINDOW))
     bright = np.where((value > threshold) & (value > local - margin), 255, 0).astype(np.uint8)
     bright = cv2.morphologyEx(bright, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    contours, hierarchy = cv2.findContours(bright, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    contours, _ = cv2.findContours(bright, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
     quads = []
     for contour in contours:
         area = cv2.contourArea(contour)
@@ -86,8 +87,8 @@ def detect_face(image: np.ndarray) -> FaceDetection | None:
 
     Thresholds are tried in turn until one yields the grid: Otsu's first, then lower ones
     (a bright background draws Otsu's above the darker stickers: a blue face on a lit table in
-    dim light), each with a lax and a strict test of darkness against the neighbourhood
-    (lax keeps a sticker in shade whole, strict keeps it apart from its neighbour under noise)."""
+    dim light), each with a tight and a loose test of darkness against the neighbourhood
+    (tight parts stickers over a faint line, loose keeps a noisy sticker in shade whole)."""
     value = cv2.medianBlur(image.max(axis=2), 3)   # sensor noise off, edges kept
     otsu, _ = cv2.threshold(value, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     for fraction in THRESHOLD_FRACTIONS:
@@ -99,8 +100,7 @@ def detect_face(image: np.ndarray) -> FaceDetection | None:
 
 
 def _grid(shape: tuple[int, ...], quads: list[np.ndarray]) -> FaceDetection | None:
-    """The 3×3 grid of quads around a hub: the candidates nearest the image centre in turn
-    (the face whose most stickers are found: under noise a lower threshold may find more)."""
+    """The 3×3 grid of quads around a hub: the candidates nearest the image centre in turn."""
     if len(quads) < 9:
         return None
     centres = np.array([q.mean(axis=0) for q in quads])
