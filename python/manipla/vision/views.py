@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..sim.gl import ensure_backend
+from ..sim.gl import RenderingUnavailable, ensure_backend
 from .camera import PinholeCamera
 from .lighting import LIGHTINGS, Lighting, lit
 
@@ -78,8 +78,9 @@ def render_views(model: mujoco.MjModel, data: mujoco.MjData, target: Sequence[fl
                  size: tuple[int, int] = (320, 240), lighting: Lighting = LIGHTINGS["bright"],
                  noise: float = 0.0, rng: np.random.Generator | None = None,
                  faces: str = "URFDLB") -> list[Frame]:
-    """Images of the stand at `target` (the cube of `edge` m standing on it) from the views of `faces`, under `lighting`, with
-    Gaussian sensor noise of `noise` grey levels (σ)."""
+    """Images of the stand at `target` (the cube of `edge` m standing on it) from the views of
+    `faces`, under `lighting`, with Gaussian sensor noise of `noise` grey levels (σ). Raises
+    RenderingUnavailable (with the reason) when no GL backend renders here."""
     ensure_backend()
     width, height = size
     rng = rng if rng is not None else np.random.default_rng(0)
@@ -87,7 +88,11 @@ def render_views(model: mujoco.MjModel, data: mujoco.MjData, target: Sequence[fl
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.distance = DISTANCE
-    with mujoco.Renderer(model, height, width) as renderer:
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    except Exception as exc:  # GL failures surface as assorted exception types
+        raise RenderingUnavailable(f"renderer failed: {exc}") from exc
+    with renderer:
         for face in faces:
             camera.azimuth, camera.elevation = VIEWS[face]
             camera.lookat[:] = np.asarray(target, float) + np.asarray(NORMALS[face]) * edge / 2
