@@ -1,7 +1,8 @@
 """Localize: the cube's pose and state from camera frames alone.
 
-Every frame's face is found and gives a pose; the fused pose says which
-face each frame sees and where its stickers are; their colours are
+Every frame's face is found and, if its stickers fit a plane pose well,
+gives a pose; the fused pose says which face each frame that found one
+sees and where its stickers are; their colours are
 classified together; the reading must be a legal cube (the cube model's
 own validation) with every sticker's margin above `min_margin`, or it is
 reported as doubtful or invalid, with the stickers in question.
@@ -27,16 +28,18 @@ MIN_MARGIN = 6.0        # ΔE (Lab, at unit brightness) a sticker's colour must 
 def localize(frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(),
              min_margin: float = MIN_MARGIN) -> LocalizeResult:
     """Find the cube in `frames` (calibrated views that together show all six faces) and read it."""
-    poses = {}
+    found, poses = [], []
     for frame in frames:
         detection = detect_face(frame.image)
-        face = None if detection is None else pose_from_face(detection, frame.camera, geometry)
-        if face is not None:
-            poses[frame.view] = face
+        if detection is not None:
+            found.append(frame)
+            face = pose_from_face(detection, frame.camera, geometry)
+            if face is not None:
+                poses.append(face)
     if not poses:
         return _failed(Status.NOT_FOUND, "no view shows a face of the cube", None, {})
-    pose = refine(list(poses.values()), fuse([p.cube for p in poses.values()]), geometry)
-    seen = _faces_seen([f for f in frames if f.view in poses], pose)
+    pose = refine(poses, fuse([p.cube for p in poses]), geometry)
+    seen = _faces_seen(found, pose)
     missing = [face for face in FACES if face not in seen]
     if missing:
         return _failed(Status.NOT_FOUND, f"face(s) {''.join(missing)} not found in any view", pose, seen)

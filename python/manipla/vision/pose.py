@@ -24,6 +24,9 @@ from .stickers import FaceDetection
 
 ROBUST_PX = 1.0          # reprojection error (px) beyond which a corner counts less and less (a misfit quad)
 REFINE_ROUNDS = 3
+MAX_RESIDUAL_PX = 4.0    # a sticker whose corners reproject worse than this is dropped from a view's fit
+MIN_FIT_STICKERS = 5     # a view's fit needs this many stickers left
+FUSE_AGREEMENT_DEG = 3.0 # views within this of the medoid are averaged
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], float)
 
 
@@ -50,14 +53,19 @@ class FacePose:
 def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: CubeGeometry) -> FacePose | None:
     """The cube's pose from one face's stickers, or None if PnP fails."""
     cells = sorted(detection.corners)
-    objects = np.concatenate([face_model_points(cell, geometry) for cell in cells])
-    pixels = np.concatenate([detection.corners[cell] for cell in cells])
-    ok, rvec, tvec = cv2.solvePnP(objects, pixels, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE)
-    if not ok:
+    fit = _fit(cells, detection, camera, geometry)
+    if fit is None:
         return None
-    rvec, tvec = cv2.solvePnPRefineLM(objects, pixels, camera.matrix, None, rvec, tvec)
-    rotation = cv2.Rodrigues(rvec)[0]
-    t = tvec.ravel()
+    # A misfit quad (or a sticker put in the wrong cell) pulls the fit: drop the stickers that
+    # reproject worst, fit again, and give up on the view if it still fits badly.
+    residual = fit[3].reshape(-1, 4).max(axis=1)
+    cells = [cell for cell, r in zip(cells, residual) if r <= MAX_RESIDUAL_PX]
+    if len(cells) < len(residual):
+        fit = _fit(cells, detection, camera, geometry) if len(cells) >= MIN_FIT_STICKERS else None
+        if fit is None or fit[3].max() > MAX_RESIDUAL_PX:
+            return None
+    rotation, t, objects, _ = fit
+    pixels = np.concatenate([detection.corners[cell] for cell in cells])
     normal = rotation[:, 2] if rotation[:, 2] @ -t > 0 else -rotation[:, 2]   # out of the face, toward the camera
     pose = np.eye(4)
     pose[:3, :3] = nearest_to_world(camera.pose[:3, :3] @ rotation)
@@ -67,14 +75,37 @@ def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: Cu
     return FacePose(pose, camera, pixels, points)
 
 
+def _fit(cells: list[tuple[int, int]], detection: FaceDetection, camera: PinholeCamera,
+         geometry: CubeGeometry):
+    """(R, t, model points, per-corner reprojection error) of a face-frame PnP fit, or None."""
+    objects = np.concatenate([face_model_points(cell, geometry) for cell in cells])
+    pixels = np.concatenate([detection.corners[cell] for cell in cells])
+    ok, rvec, tvec = cv2.solvePnP(objects, pixels, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE)
+    if not ok:
+        return None
+    rvec, tvec = cv2.solvePnPRefineLM(objects, pixels, camera.matrix, None, rvec, tvec)
+    projected, _ = cv2.projectPoints(objects, rvec, tvec, camera.matrix, None)
+    error = np.linalg.norm(projected.reshape(-1, 2) - pixels, axis=1)
+    return cv2.Rodrigues(rvec)[0], tvec.ravel(), objects, error
+
+
 def fuse(poses: list[np.ndarray]) -> np.ndarray:
-    """The mean pose: mean position, the rotation nearest the mean matrix (SVD)."""
-    u, _, vt = np.linalg.svd(np.mean([p[:3, :3] for p in poses], axis=0))
+    """The mean of the poses that agree with their medoid (the one nearest all others, in
+    rotation) within FUSE_AGREEMENT_DEG: mean position, the rotation nearest the mean matrix."""
+    angles = np.array([[_angle(a[:3, :3], b[:3, :3]) for b in poses] for a in poses])
+    medoid = int(np.argmin(angles.sum(axis=1)))
+    agreeing = [p for p, angle in zip(poses, angles[medoid]) if angle <= FUSE_AGREEMENT_DEG]
+    u, _, vt = np.linalg.svd(np.mean([p[:3, :3] for p in agreeing], axis=0))
     rotation = u @ np.diag([1, 1, np.linalg.det(u @ vt)]) @ vt
     pose = np.eye(4)
     pose[:3, :3] = rotation
-    pose[:3, 3] = np.mean([p[:3, 3] for p in poses], axis=0)
+    pose[:3, 3] = np.mean([p[:3, 3] for p in agreeing], axis=0)
     return pose
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Degrees of the rotation between two rotation matrices."""
+    return float(np.degrees(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1))))
 
 
 def refine(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeometry) -> np.ndarray:
@@ -123,8 +154,4 @@ def _all_corners(geometry: CubeGeometry) -> np.ndarray:
 def pose_error(estimate: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
     """(mm, degrees) between two cube poses, the angle up to the cube's symmetry."""
     distance = float(np.linalg.norm(estimate[:3, 3] - truth[:3, 3])) * 1000
-    angles = []
-    for s in cube_symmetries():
-        relative = (estimate[:3, :3] @ s).T @ truth[:3, :3]
-        angles.append(np.degrees(np.arccos(np.clip((np.trace(relative) - 1) / 2, -1, 1))))
-    return distance, float(min(angles))
+    return distance, min(_angle(estimate[:3, :3] @ s, truth[:3, :3]) for s in cube_symmetries())
