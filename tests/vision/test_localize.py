@@ -51,7 +51,7 @@ def test_a_painted_sticker_is_never_accepted(cell, rendering):
     world = CellWorld.build(cell, Cube.random(SEEDS[0]).facelets)
     model = world.scene.model
     model.geom("cube/cubie_ppp/U").rgba[:3] = pc.COLOURS["B"]
-    _, result = see(world, noise=0.0)
+    _, result = see(world, looks=1, noise=0.0)
     assert not result.accepted
     assert result.status in (Status.INVALID, Status.LOW_CONFIDENCE)
 
