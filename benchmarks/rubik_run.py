@@ -44,13 +44,14 @@ def main() -> None:
     cell = load_cell()
     cubes = ([(s, Cube.from_moves(s)) for s in args.scramble] if args.scramble else
              [(f"seed {k}", Cube.random(k)) for k in range(args.first_seed, args.first_seed + args.cubes)])
-    rows = []
+    rows, unplanned = [], 0
     print(f"{'cube':<12} {'moves':>5} {'result':<10} {'executed/planned':>17} {'wall/sim':>8} {'turn τ':>7} "
           f"{'slip':>6} {'regr':>4}  not done")
     for name, cube in cubes:
         plan = plan_rubik(cube, cell)
-        if not plan.ok:
+        if not plan.ok:       # counted as not solved: the run never started
             print(f"{name:<12} {'-':>5} {'no plan':<10} {plan.reason}")
+            unplanned += 1
             continue
         data = plan_to_dict(plan)
         if args.plans:
@@ -67,12 +68,13 @@ def main() -> None:
         print(f"{name:<12} {moves:>5} {result.status.value:<10} {result.sim_time:7.1f}/{result.planned_duration:5.1f} s "
               f"{ratio:8.2f} {torque:5.2f}Nm {slip:4.1f}mm {regrasps:4d}  {'; '.join(bad[:1]) or '-'}"
               + (f" ({result.reason})" if result.status.value == "failed" else ""))
+    print(f"solved {sum(r[0] for r in rows)} of {len(rows) + unplanned} cubes ({unplanned} without a plan)")
     if rows:
         solved = [r for r in rows if r[0]]
         walls = np.array([r[2] for r in rows])
         times = (f"executed/planned time of the solved median {np.median([r[1] for r in solved]):.3f} "
                  f"(max {max(r[1] for r in solved):.3f})" if solved else "no cube solved")
-        print(f"solved {len(solved)} of {len(rows)}; {times}; re-grasps per cube median "
+        print(f"of the {len(rows)} run: {times}; re-grasps per cube median "
               f"{np.median([r[4] for r in rows]):.0f}; wall per simulated second median {np.median(walls):.2f}; "
               f"peak torque about a turning axis {max(r[3] for r in rows):.2f} N·m")
 
