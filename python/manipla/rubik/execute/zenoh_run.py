@@ -77,17 +77,20 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
     log = RunLog(log_dir / "cell.jsonl", messages=False)
     runner = RealtimeRunner(agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale)
     children: dict[str, subprocess.Popen] = {}
+    errors = {g: (log_dir / f"{g}.err").open("w") for g in groups}    # what a child says goes there
+    mp = agents[0]
     try:
         _serve(agents, transport)
         runner.start()
         for g in groups:   # the ECPs' time limit: the startup wait and the run, with a margin
             argv = process_argv(system_file, g, sessions.groups[g], STARTUP + limit + 10.0, log_dir / f"{g}.jsonl")
             children[g] = subprocess.Popen(argv, preexec_fn=die_with_parent(os.getpid()),
-                                           stdout=subprocess.DEVNULL, stderr=(log_dir / f"{g}.err").open("w"))
-        mp = agents[0]
+                                           stdout=subprocess.DEVNULL, stderr=errors[g])
         finished, clock = _run(runner, mp, limit, progress)
     finally:
         stop_children(children)
+        for handle in errors.values():
+            handle.close()
         for agent in agents:
             if agent.state is not State.FINALIZED:
                 agent.transition("shutdown")
