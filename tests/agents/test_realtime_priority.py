@@ -147,3 +147,28 @@ def test_a_loop_that_overran_skips_the_periods_it_missed_and_logs_it():
     assert max(runner.lateness) < 0.0025                # so no cycle starts much over a period late
     overruns = [e for e in log.entries if e["kind"] == "overrun"]
     assert overruns and overruns[0]["skipped"] >= 1 and overruns[0]["worst_ms"] >= 2.0
+
+
+class TimedSlowWorld(SlowWorld):
+    """A SlowWorld that adds up the time it was stepped by."""
+
+    def __init__(self):
+        super().__init__()
+        self.time = 0.0
+
+    def step(self, dt: float) -> None:
+        self.time += dt
+        super().step(dt)
+
+
+def test_a_world_that_keeps_time_steps_the_cycles_an_overrun_skipped():
+    """Agents in other processes read the clock, not this world: with worlds_keep_time its time
+    keeps up with the cycles run and skipped, instead of falling behind by every overrun."""
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.002)
+    world = TimedSlowWorld()
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, worlds=[world], worlds_keep_time=True)
+    runner.start()
+    runner.run(0.2)
+    assert runner.skipped >= 9
+    assert runner.caught_up >= runner.skipped - 3        # all but an overrun past the run's end
+    assert world.time == pytest.approx(0.002 * (len(runner.lateness) + runner.caught_up))

@@ -24,6 +24,10 @@ With ``time_scale`` s < 1 the agents' clock runs at s times the wall
 clock (their time is s·time.time(), the same in every process of a
 system) and each cycle takes cycle/s of wall time: a simulated world that
 cannot step in real time still advances one cycle per cycle of the agents.
+With ``worlds_keep_time`` the worlds also step the cycles an overrun
+skipped (at most CATCH_UP_CYCLES at once), so their time keeps up with the
+agents' clock — which agents in other processes read — instead of falling
+behind it by every overrun.
 """
 
 from __future__ import annotations
@@ -43,17 +47,20 @@ from .wake_latency import WakeLatency
 
 SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
+CATCH_UP_CYCLES = 50       # most skipped cycles a world steps at once to keep up (worlds_keep_time)
 
 
 class RealtimeRunner:
     def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
                  worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None,
-                 time_scale: float = 1.0):
+                 time_scale: float = 1.0, worlds_keep_time: bool = False):
         if not 0 < cycle < float("inf"):
             raise ValueError(f"the cycle must be a positive number of seconds, got {cycle}")
         if not 0 < time_scale <= 1:
             raise ValueError(f"the time scale must be in (0, 1], got {time_scale}")
         self.time_scale = time_scale
+        self.worlds_keep_time = worlds_keep_time
+        self.caught_up = 0         # skipped cycles the worlds stepped anyway (worlds_keep_time)
         for a in agents:
             ratio = a.period / cycle
             if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
@@ -120,6 +127,7 @@ class RealtimeRunner:
                 if n * self.cycle >= duration:
                     break
                 due += missed * period
+                self._catch_up(missed)
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
             now = self.clock()
@@ -132,6 +140,15 @@ class RealtimeRunner:
             n += 1
             if until is not None and until(self):
                 break
+
+    def _catch_up(self, missed: int) -> None:
+        """With worlds_keep_time, step the worlds through the cycles just skipped (in one call)."""
+        if not self.worlds_keep_time or not self.worlds:
+            return
+        cycles = min(missed, CATCH_UP_CYCLES)
+        for world in self.worlds:
+            world.step(cycles * self.cycle)
+        self.caught_up += cycles
 
     def _report_drops(self, now: float) -> None:
         """Log what a full inbox let go (a flood), at most once a second, with the count."""

@@ -75,7 +75,8 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
     agents = _cell_agents(plan, cell, world, steps)
     transport = ZenohTransport(settings_config(sessions.launcher), prefix=sessions.launcher.prefix)
     log = RunLog(log_dir / "cell.jsonl", messages=False)
-    runner = RealtimeRunner(agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale)
+    runner = RealtimeRunner(agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale,
+                            worlds_keep_time=True)
     children: dict[str, subprocess.Popen] = {}
     errors = {g: (log_dir / f"{g}.err").open("w") for g in groups}    # what a child says goes there
     mp = agents[0]
