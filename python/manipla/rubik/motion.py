@@ -140,6 +140,8 @@ class MotionPlanner:
         # OMPL's resolution is a fraction of the space's extent, its steps are
         # measured in L2: this makes its checks at least as dense as ours (L∞).
         si.setStateValidityCheckingResolution(RESOLUTION / 2 ** attempt / space.getMaximumExtent())
+        validator = _BatchMotionValidator(si, lambda Q: self.valid(scene, Q), n, RESOLUTION / 2 ** attempt)
+        si.setMotionValidator(validator)
         start, goal = space.allocState(), space.allocState()
         for i in range(n):
             start[i], goal[i] = float(q0[i]), float(q1[i])
@@ -166,6 +168,36 @@ class MotionPlanner:
                 raise MotionError(f"arm {scene.mover}: the planned path fails the dense check")
         self.stats["planned"] += 1
         return path
+
+
+def _batch_motion_validator_class():
+    """OMPL's MotionValidator, checking a whole edge in one vectorised call.
+
+    OMPL's own discrete validator calls the state checker once per sample,
+    and each Python call costs about a millisecond of overhead; checking
+    the samples of an edge together makes planning several times faster
+    at the same density (steps of at most ``step`` in L2, so also in L∞)."""
+    import ompl.base as ob
+
+    class BatchMotionValidator(ob.MotionValidator):
+        def __init__(self, si, valid, n: int, step: float):
+            super().__init__(si)
+            self._valid, self._n, self._step = valid, n, step
+
+        def checkMotion(self, s1, s2, *last_valid):
+            if last_valid:
+                raise NotImplementedError("the planners used here never ask for the last valid state")
+            a = np.array([s1[i] for i in range(self._n)])
+            b = np.array([s2[i] for i in range(self._n)])
+            samples = max(1, int(np.ceil(np.linalg.norm(b - a) / self._step)))
+            t = np.arange(1, samples + 1)[:, None] / samples
+            return bool(self._valid(a + t * (b - a)).all())
+
+    return BatchMotionValidator
+
+
+def _BatchMotionValidator(si, valid, n: int, step: float):
+    return _batch_motion_validator_class()(si, valid, n, step)
 
 
 def _pair_clearance(A, B, r, grip, other, links_only: bool) -> np.ndarray:
