@@ -17,6 +17,7 @@ grasp frame on the cube.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import coal
@@ -99,12 +100,21 @@ def _tf(T: np.ndarray) -> coal.Transform3s:
 
 
 def _capsule(a, b, radius):
+    """A coal capsule from a to b (coal's capsules lie along their frame's z)."""
     axis = b - a
-    length = float(np.linalg.norm(axis))
+    length = math.sqrt(axis @ axis)
     z = axis / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
-    x = np.cross(z, [1.0, 0, 0] if abs(z[0]) < 0.9 else [0, 1.0, 0])
-    x /= np.linalg.norm(x)
-    return coal.Capsule(radius, length), _tf(pose((a + b) / 2, np.column_stack([x, np.cross(z, x), z])))
+    x = _cross(z, np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0]))
+    x /= math.sqrt(x @ x)
+    tf = coal.Transform3s()
+    tf.setRotation(np.array([x, _cross(z, x), z]).T)
+    tf.setTranslation((a + b) / 2)
+    return coal.Capsule(radius, length), tf
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u × v of two 3-vectors (np.cross's general broadcasting costs ten times more here)."""
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 
 
 def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
