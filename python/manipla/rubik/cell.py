@@ -6,6 +6,7 @@ relative to the file) and cube size; every error names the field.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,6 +100,14 @@ class Cell:
     gripper: Gripper
     clearance: float
     source: dict = field(default_factory=dict)
+
+    def with_stand(self, position) -> Cell:
+        """The same cell with the cube standing at `position` (m, world): where Localize found it,
+        which need not be the cell file's stand. Nothing the grasp graph depends on changes."""
+        position = np.asarray(position, float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise ValueError(f"cube position: three finite numbers (m), got {position.tolist()}")
+        return dataclasses.replace(self, stand=position)
 
 
 def load_cell(path: str | Path | None = None) -> Cell:

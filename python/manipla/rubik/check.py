@@ -31,7 +31,7 @@ from .cell import Cell
 from .domain import SKILLS, CubeWorld
 from .grasps import Grasp, grasp_frame
 from .orientation import NORMALS, ROTATIONS
-from .planfile import skills_from_dict
+from .planfile import plan_cell, skills_from_dict
 
 CLOSURE_TOL = 1e-8   # the plan file keeps joint values to 1e-12 rad
 
@@ -118,8 +118,10 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
-    """Every violation found in the plan (an empty list: it is valid)."""
+    """Every violation found in the plan (an empty list: it is valid), the cube on the stand
+    where the plan's Localize step expects it."""
     report = CheckReport()
+    cell = plan_cell(data, cell)
     skills = skills_from_dict(data)
     world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
                       jaw_width=cell.gripper.jaw_width,

@@ -17,6 +17,7 @@ import numpy as np
 
 from manipla.skills import SkillPlan, SkillStep, position, position_force
 
+from .cell import Cell
 from .graph import Edge, GraspGraph
 from .motion import MotionError, MotionPlanner, Scene
 from .orientation import ROTATIONS, parse_move
@@ -24,17 +25,24 @@ from .sequencer import Sequence
 from .stand import StandPose
 
 
+def localize_params(cell: Cell) -> dict:
+    """The Localize step's parameters: the cameras, and where the plan expects the cube's centre
+    (m, world): the executive compares what the cameras see with this before it acts."""
+    return {"camera": "fixed", "cube_position_m": [round(float(v), 6) for v in cell.stand]}
+
+
 @dataclass
 class Expansion:
     graph: GraspGraph
     motions: MotionPlanner
+    cell: Cell          # the graph's cell with the cube where this plan finds it
     realise: bool = True
     plan: SkillPlan = field(default_factory=SkillPlan)
     q: list = field(default_factory=list)       # current joints per arm
     clock: float = 0.0
 
     def __post_init__(self):
-        self.q = [a.home.copy() for a in self.graph.table.cell.arms]
+        self.q = [a.home.copy() for a in self.cell.arms]
 
     # -- step helpers --------------------------------------------------------
     def _add(self, skill, arm, params, control, duration, path=None, note="", parallel=False):
@@ -44,7 +52,7 @@ class Expansion:
 
     def _move(self, skill, arm, params, waypoints, scene: Scene, note=""):
         path = self.motions.connect(scene, waypoints) if self.realise else np.array(waypoints)
-        lim = self.graph.table.cell.arms[arm].robot.limits
+        lim = self.cell.arms[arm].robot.limits
         self._add(skill, arm, params, position(), self.graph.costs.path_time(path, lim.velocity, lim.acceleration),
                   path, note)
         self.q[arm] = np.array(path[-1])
@@ -58,13 +66,13 @@ class Expansion:
 
     # -- phases --------------------------------------------------------------
     def pick(self, pick: StandPose, node: int):
-        g, cell = self.graph, self.graph.table.cell
+        g, cell = self.graph, self.cell
         r, a, b = g.nodes[node]
         X, Y = pick.arm, 1 - pick.arm
         pX, pY = g.table.postures[(a, b)[X]], g.table.postures[(a, b)[Y]]
         grasp = pick.grasp()
-        self._add("Localize", None, {"camera": "fixed"}, position(), g.costs.localize_s,
-                  note="cube pose from the fixed camera")
+        self._add("Localize", None, localize_params(cell), position(), g.costs.localize_s,
+                  note="the cameras find the cube where the plan expects it, in the state it was planned for")
         self._move("Reach", X, {"grasp": _g(grasp)}, [self.q[X], pick.pregrasp, pick.q],
                    Scene(X, self.q[Y], cell.stand, None, False))
         self._grasp(X, grasp)
@@ -76,7 +84,7 @@ class Expansion:
         self._grasp(Y, gY)
 
     def regrasp(self, edge: Edge):
-        g, cell = self.graph, self.graph.table.cell
+        g, cell = self.graph, self.cell
         P = g.table.postures
         X, Y = edge.mover, 1 - edge.mover
         r2, a2, b2 = g.nodes[edge.target]
@@ -103,7 +111,7 @@ class Expansion:
         q0 = self.q[turner]
         q1 = q0.copy()
         q1[-1] += step.dq6
-        lim = g.table.cell.arms[turner].robot.limits
+        lim = self.cell.arms[turner].robot.limits
         seconds = float(g.costs.move_time(np.array([[step.dq6]]), lim.velocity[-1:], lim.acceleration[-1:])[0]) \
             + g.costs.turn_settle_s
         n = max(2, int(np.ceil(abs(step.dq6) / 0.05)) + 1)
@@ -135,7 +143,7 @@ class Expansion:
         return False
 
     def _place(self, node: int, placer: int, pose: StandPose, r_end: int) -> None:
-        g, cell = self.graph, self.graph.table.cell
+        g, cell = self.graph, self.cell
         other = 1 - placer
         self._release(other)
         r, a, b = g.nodes[node]

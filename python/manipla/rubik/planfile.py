@@ -20,6 +20,8 @@ VERSION = 1
 _GRASP = {"type": "object", "additionalProperties": False, "required": ["face", "roll", "depth"],
           "properties": {"face": {"enum": list("URFDLB")}, "roll": {"enum": [0, 1, 2, 3]}, "depth": {"enum": [1, 2]}}}
 _PARAMS = {
+    "Localize": {"properties": {"cube_position_m": {"type": "array", "items": {"type": "number"},
+                                                    "minItems": 3, "maxItems": 3}}},
     "Reach": {"required": ["grasp"], "properties": {"grasp": {"anyOf": [{"type": "null"}, _GRASP]}}},
     "Grasp": {"required": ["grasp"], "properties": {"grasp": _GRASP}},
     "Turn": {"required": ["face", "quarters"], "properties": {
@@ -86,6 +88,19 @@ def read_plan(path: str | Path) -> dict:
         where = "/".join(map(str, exc.absolute_path)) or "(top level)"
         raise PlanFileError(f"{path.name}: invalid at {where}: {exc.message}") from None
     return data
+
+
+def planned_cube_position(data: dict) -> list[float] | None:
+    """Where the plan expects the cube's centre on the stand (m, world), from its Localize step;
+    None for a plan that does not say (then the cell file's stand)."""
+    look = next((s for s in data["steps"] if s["skill"] == "Localize"), None)
+    return None if look is None else look["params"].get("cube_position_m")
+
+
+def plan_cell(data: dict, cell):
+    """`cell` with the cube where the plan expects it: what the executive and the checker judge the plan in."""
+    position = planned_cube_position(data)
+    return cell if position is None else cell.with_stand(position)
 
 
 def skills_from_dict(data: dict) -> SkillPlan:

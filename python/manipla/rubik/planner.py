@@ -21,7 +21,7 @@ from .candidates import candidate_solutions
 from .cell import Cell, load_cell
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
-from .expand import Expansion
+from .expand import Expansion, localize_params
 from .cache import load_graph
 from .graph import GraspGraph, may_hold_alone
 from .motion import MotionError, MotionPlanner
@@ -108,16 +108,18 @@ def _out_of_reach(cell: Cell) -> str:
 
 
 def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None,
-               cache=None, progress: bool = False) -> RubikPlan:
-    """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell).
+               cache=None, progress: bool = False, cube_position=None) -> RubikPlan:
+    """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell), the cube
+    standing at `cube_position` (m, world: where Localize found it; default the cell's stand).
     `cache`: folder of the cell's graph cache (default: the user cache)."""
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a manipla.cube.Cube, not {type(cube).__name__}")
     options = options or RubikOptions()
     cell = cell or _default_cell()
+    site = cell if cube_position is None else cell.with_stand(cube_position)
     stats: dict = {"seconds": {}}
     if cube.is_solved:
-        look = SkillPlan([SkillStep("Localize", None, {"camera": "fixed"}, position(), 0.0, options.costs.localize_s,
+        look = SkillPlan([SkillStep("Localize", None, localize_params(site), position(), 0.0, options.costs.localize_s,
                                     note="the cube is already solved")])
         none = Estimate((), options.costs.localize_s, 0)
         return RubikPlan("solved_already", "", cube.facelets, cell.name, none, none, none, look, stats)
@@ -134,7 +136,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         return _failed("infeasible", f"the two arms cannot hold the cube together at the handling point: {far}",
                        cube, cell, stats)
     graph, sequencer = cell_graph(cell, options.costs, cache, progress)
-    picks = stand_poses(cell, ROTATIONS[0])
+    picks = stand_poses(site, ROTATIONS[0])
     start, pick_of = start_costs(graph, picks)
     stats["graph"] = {"postures": len(graph.table.postures), "states": len(graph.nodes),
                       "regrasp_edges": len(graph.edges)}
@@ -163,12 +165,12 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     lap("sequence")
     if not ranked:
         return _failed("infeasible", "no candidate solution can be executed in this cell", cube, cell, stats)
-    motions = MotionPlanner(cell)
+    motions = MotionPlanner(site)
     for tried, chosen in enumerate(ranked[:MOTION_CANDIDATES], start=1):
         stats["motion_candidates"] = tried
-        expansion = Expansion(graph, motions, realise=options.realise)
+        expansion = Expansion(graph, motions, site, realise=options.realise)
         try:
-            skills, placed = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, cell))
+            skills, placed = expansion.run(chosen, pick_of[chosen.start], _put_back(graph, chosen, site))
             break
         except MotionError as exc:
             failure = exc

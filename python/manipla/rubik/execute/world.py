@@ -53,8 +53,14 @@ class CellWorld:
     _detent_at: float = field(default=-np.inf, init=False, repr=False)   # sim time of the last detent update
 
     @classmethod
-    def build(cls, cell: Cell, facelets: str | None = None) -> CellWorld:
+    def build(cls, cell: Cell, facelets: str | None = None, cube_offset=(0.0, 0.0)) -> CellWorld:
+        """The cell with the cube in state `facelets`, standing `cube_offset` (m, x y) from the
+        cell's stand: where a person put it down, which the controller learns only from Localize."""
         fingers = fingers_of(cell)
+        offset = np.asarray(cube_offset, float)
+        if offset.shape != (2,) or not np.all(np.isfinite(offset)):
+            raise ValueError(f"cube offset: two finite numbers (m), got {offset.tolist()}")
+        cube_at = cell.stand + np.append(offset, 0.0)
 
         def customise(spec: mujoco.MjSpec) -> None:
             for arm in cell.arms:
@@ -63,7 +69,7 @@ class CellWorld:
                 tool = next(s for s in gripper.sites if s.name == f"{arm.name}/{TOOL_SITE}")
                 add_fingers(spec, gripper, f"{arm.name}/", tool_pos=tool.pos, tool_quat=tool.quat,
                             fingers=fingers)
-            pc.add_to(spec, CUBE, pos=cell.stand, edge=cell.cube_size)
+            pc.add_to(spec, CUBE, pos=cube_at, edge=cell.cube_size)
             for arm in cell.arms:
                 grip(spec, f"{arm.name}/", pc.cubie_geoms(CUBE), fingers)
 
