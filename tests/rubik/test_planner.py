@@ -203,3 +203,16 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
     tried = failed.stats["motion_candidates"]
     assert failed.status == "motion_failed" and failed.reason.startswith("arm 1: no collision-free path")
     assert tried == 2 and "in each of the 2 cheapest candidates" in failed.reason
+
+
+def test_a_plan_for_a_cube_off_the_stand_centre_grasps_it_there_and_the_checker_judges_it_there(cell, graph,
+                                                                                              tables_dir):
+    at = cell.stand + np.array([0.008, -0.005, 0.0])          # where Localize found it
+    data = plan_to_dict(plan_rubik(Cube.from_moves("R"), cell, cube_position=at))
+    assert data["steps"][0]["skill"] == "Localize"
+    assert data["steps"][0]["params"]["cube_position_m"] == pytest.approx(at.tolist())
+    assert check_plan(data, cell, resolution=0.05).ok
+    claimed = copy.deepcopy(data)                              # the same paths, said to be for the stand's centre
+    claimed["steps"][0]["params"]["cube_position_m"] = cell.stand.tolist()
+    violations = check_plan(claimed, cell, resolution=0.05).violations
+    assert any(v.startswith("step 2 (Grasp)") and "away from grasp" in v for v in violations)

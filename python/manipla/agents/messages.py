@@ -174,6 +174,22 @@ class SkillOrder(Message):
     contact_edge: float = 0.0
 
 
+class CubeSeen(Message):
+    """Cube camera VSP → MP: what Localize read when asked (`request`, the asker's number):
+    `status` "ok" (a legal state, every sticker confident) or why not (low_confidence, invalid,
+    not_found) with `reason`; the facelets (URFDLB, as the cube stands; "" when not found), the
+    cube's centre (m, world; [] when not found), the smallest sticker margin (ΔE) and how many
+    looks it took."""
+
+    request: int
+    status: str
+    reason: str = ""
+    facelets: str = ""
+    position: list[float] = []
+    min_margin: float = 0.0
+    looks: int = 1
+
+
 class GripOrder(Message):
     """ECP → EDP: close the fingers with `force` N each (positive), or open them (negative)."""
 

@@ -7,7 +7,11 @@ every step of a group to its arm's ECP at once (a SkillOrder, repeated
 until the ECP reports, since over Zenoh an order can reach an ECP that is
 not yet listening), waits until each has reported, and then goes on: a
 step never starts before the steps before it have finished, whatever the
-plan's clock says. A step with no arm (Localize) is the MP's own.
+plan's clock says. A step with no arm (Localize) is the MP's own: with a
+cube camera VSP in the system it asks the VSP to look and compares what it
+reads with what the step expects (the state and the place the plan was made
+for), so a cube that is not as planned stops the task before an arm moves;
+without one it is done at once.
 
 A Hold runs beside the steps of its group (the partner's Turn): when they
 have all reported done, the MP tells the holding arm's ECP the hold is
@@ -21,12 +25,13 @@ and keeps the record of every step. A lost peer does the same.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .agent import Kernel
 from .behaviour import Context, Quiet
 from .kernels import HoldStill
-from .messages import Command, Report, SkillOrder
+from .messages import Command, CubeSeen, Report, SkillOrder
 
 
 @dataclass
@@ -47,13 +52,40 @@ OVERLAP_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
+class CubeExpectation:
+    """What a Localize step expects the cameras to see: the state and the cube's centre (m, world)
+    the plan was made for, the centre within `tolerance` (m)."""
+
+    facelets: str
+    position: tuple[float, float, float]
+    tolerance: float
+
+
+@dataclass(frozen=True)
 class PlanStep:
-    """What the MP needs of a plan step: the order to send, its arm and its planned times."""
+    """What the MP needs of a plan step: the order to send, its arm and its planned times; for
+    the MP's own Localize, what the cameras must see."""
 
     order: SkillOrder
     arm: int | None
     start: float
     duration: float
+    expect: CubeExpectation | None = None
+
+
+def judge_seen(seen: CubeSeen, expect: CubeExpectation) -> tuple[str, str, dict]:
+    """(status, detail, values) of a Localize step from what the cameras read."""
+    if seen.status != "ok":
+        return "failed", f"the cameras cannot read the cube ({seen.status}: {seen.reason})", {"looks": seen.looks}
+    off = math.dist(seen.position, expect.position)
+    values = {"position_error_mm": round(off * 1000, 3), "looks": seen.looks, "min_margin": seen.min_margin}
+    if seen.facelets != expect.facelets:
+        return "failed", f"the cameras read {seen.facelets}, the plan is for {expect.facelets}", values
+    if off > expect.tolerance:
+        return "failed", (f"the cube is {off * 1000:.1f} mm from where the plan expects it "
+                          f"(more than {expect.tolerance * 1000:.1f} mm): it has moved"), values
+    return "done", (f"the cube is where the plan expects it ({off * 1000:.2f} mm off) and in its state "
+                    f"({seen.looks} look(s))"), values
 
 
 def groups(steps: list[PlanStep]) -> list[list[int]]:
@@ -78,6 +110,7 @@ class Sequence:
     ecps: dict[int, str]
     me: str = "mp"
     repeat: float = 0.1
+    vision: str | None = None      # the cube camera VSP, if the system has one
     name: str = "sequence"
 
     def initialise(self, ctx: Context) -> None:
@@ -93,15 +126,27 @@ class Sequence:
             if i in memory["results"]:
                 continue
             step = self.steps[i]
-            if step.arm is None:          # the MP's own step
-                memory["results"][i] = (ctx.now, ctx.now, "done", "cube pose from the cell file (the camera "
-                                                                   "is not read yet)")
+            if step.arm is None and (self.vision is None or step.expect is None):   # nothing to look with
+                memory["results"][i] = (ctx.now, ctx.now, "done", "no camera in this system: the cube is "
+                                                                   "taken to be as planned")
                 continue
             if ctx.now - memory["sent"].get(i, -float("inf")) >= self.repeat:
                 memory["sent"].setdefault(("first", i), ctx.now)
                 memory["sent"][i] = ctx.now
-                out.append((f"{self.ecps[step.arm]}/skill", step.order))
+                out.append((f"{self.vision}/command", Command("look", {"request": float(i + 1)}))
+                           if step.arm is None else (f"{self.ecps[step.arm]}/skill", step.order))
         return out + self._end_holds(ctx)
+
+    def _looked(self, ctx: Context, i: int) -> None:
+        """Record the MP's own Localize step once the camera has answered it (or has not, in time)."""
+        memory, step = ctx.memory, self.steps[i]
+        seen, asked = ctx.latest(f"{self.vision}/seen"), memory["sent"][("first", i)]
+        if isinstance(seen, CubeSeen) and seen.request == i + 1:
+            status, detail, values = judge_seen(seen, step.expect)
+            memory["results"][i] = (asked, ctx.now, status, detail)
+            memory.setdefault("values", {})[i] = values
+        elif ctx.now - asked > step.order.timeout:
+            memory["results"][i] = (asked, ctx.now, "failed", f"the cameras did not answer in {step.order.timeout:.1f} s")
 
     def _end_holds(self, ctx: Context) -> list:
         """A Hold lasts while the steps beside it run: once they are all done, tell its arm."""
@@ -122,7 +167,10 @@ class Sequence:
         group = memory["groups"][memory["group"]]
         for i in group:
             step = self.steps[i]
-            if i in memory["results"] or step.arm is None:
+            if i in memory["results"] or ("first", i) not in memory["sent"]:
+                continue
+            if step.arm is None:
+                self._looked(ctx, i)
                 continue
             report = ctx.latest(f"report/{self.ecps[step.arm]}")
             if isinstance(report, Report) and report.name == f"step {i}":
@@ -174,13 +222,15 @@ class Safe(Quiet):
 
 
 def plan_sequencer(steps: list[PlanStep], ecps: dict[int, str], watch: list[str], deadline: float = 0.2,
-                   me: str = "mp") -> Kernel:
-    """The MP for a skill plan; `ecps` names the ECP of each arm index."""
+                   me: str = "mp", vision: str | None = None) -> Kernel:
+    """The MP for a skill plan; `ecps` names the ECP of each arm index, `vision` the cube camera VSP
+    (None: the system has none)."""
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    behaviours = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me),
+    behaviours = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me, vision=vision),
                   Conclude(me), HoldStill("finished"), Safe(me)]
-    return Kernel(behaviours, subscriptions={"report/*": Report}, watch={p: deadline for p in watch},
+    subscriptions: dict = {"report/*": Report} | ({f"{vision}/seen": CubeSeen} if vision else {})
+    return Kernel(behaviours, subscriptions=subscriptions, watch={p: deadline for p in watch},
                   on_peer_lost=lost)

@@ -42,12 +42,22 @@ def add_parser(sub) -> None:
     c.add_argument("--json", action="store_true", help="machine-readable report")
     c.set_defaults(func=cmd_check)
 
-    r = sub.add_parser("run", help="execute a plan in the simulated cell (MuJoCo) through the agents")
+    r = sub.add_parser("run", help="execute a plan in the simulated cell (MuJoCo) through the agents",
+                       description="Put a cube in the simulated cell, find it and read it with the cameras "
+                                   "(Localize), plan from what they saw, and execute the plan through the agents. "
+                                   "With --plan, execute a plan file; its Localize step checks the cube is as planned.")
     source = r.add_mutually_exclusive_group(required=True)
     source.add_argument("--plan", metavar="FILE", help="a plan file written by 'manipla rubik plan -o'")
-    source.add_argument("--facelets", metavar="S", help="plan for this cube first (54 facelets)")
-    source.add_argument("--scramble", metavar="MOVES", help="plan for this scramble first")
-    source.add_argument("--random", metavar="SEED", type=int, help="plan for a random cube first")
+    source.add_argument("--facelets", metavar="S", help="put this cube in the cell (54 facelets)")
+    source.add_argument("--scramble", metavar="MOVES", help="put this scramble in the cell")
+    source.add_argument("--random", metavar="SEED", type=int, help="put a random cube in the cell")
+    r.add_argument("--no-localize", action="store_true",
+                   help="plan from the given state and the cell file's stand instead of from the cameras")
+    r.add_argument("--cube-offset-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("DX", "DY"),
+                   help="put the simulated cube this far (mm, world x y) from where it is expected: the cell's "
+                        "stand, or the plan's place for it with --plan (default 0 0)")
+    r.add_argument("--lighting", default="bright", help="the cameras' lighting: bright, dim or warm_side")
+    r.add_argument("--noise", type=float, default=4.0, metavar="SIGMA", help="camera noise, grey levels (default 4)")
     r.add_argument("--cell", metavar="FILE", help="cell file (default: the plan's, else the shipped one)")
     r.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
     r.add_argument("--video", metavar="FILE", help="record the run from the offscreen renderer (.mp4 or .gif)")
@@ -204,8 +214,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .cell import load_cell
-    from .execute.run import execute
-    from .planfile import plan_to_dict, read_plan
+    from .execute.run import VisionSettings
+    from .planfile import read_plan
 
     if args.video is not None:
         from ..sim.video import check_video_path
@@ -215,22 +225,72 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ValueError("--video: a run over Zenoh is not recorded; record an in-process run")
     if not 0 < args.time_scale <= 1:
         raise ValueError(f"--time-scale: must be in (0, 1], got {args.time_scale}")
+    if not args.solver_time > 0:
+        raise ValueError(f"--solver-time must be > 0, got {args.solver_time}")
+    if not all(abs(v) <= 50 for v in args.cube_offset_mm):
+        raise ValueError(f"--cube-offset-mm: each within ±50 mm (the cube must stay on the stand), "
+                         f"got {list(args.cube_offset_mm)}")
+    vision = VisionSettings(args.lighting, args.noise)
+    offset = [v / 1000 for v in args.cube_offset_mm]
     if args.plan is not None:
         data = read_plan(args.plan)
-    else:
-        from manipla.cube import tables
-
-        from .planner import RubikOptions, plan_rubik
-
-        if not args.solver_time > 0:
-            raise ValueError(f"--solver-time must be > 0, got {args.solver_time}")
-        tables.load(progress=not args.json)
-        plan = plan_rubik(_cube(args), load_cell(args.cell), RubikOptions(solver_time=args.solver_time),
-                          progress=not args.json and sys.stderr.isatty())
-        data = plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
+        if data["status"] not in ("success", "solved_already"):
+            raise ValueError(f"plan: status {data['status']} ({data.get('reason') or 'no reason given'}): "
+                             "nothing to run")
+        cell = load_cell(args.cell or data.get("cell_file"))
+        return _execute(args, data, cell, _world(cell, data["facelets"], data, offset), vision, None)
+    cell = load_cell(args.cell)
+    world = _world(cell, _cube(args).facelets, None, offset)
+    seen = None
+    if not args.no_localize:
+        _, seen = vision.look(world)
+        if not seen.accepted:
+            return _not_localized(args, seen, world)
+    data = _plan_for(args, cell, seen, world)
     if data["status"] not in ("success", "solved_already"):
         raise ValueError(f"plan: status {data['status']} ({data.get('reason') or 'no reason given'}): nothing to run")
-    cell = load_cell(args.cell or data.get("cell_file"))
+    return _execute(args, data, cell, world, vision, seen)
+
+
+def _world(cell, facelets: str, plan: dict | None, offset):
+    """The simulated cell with the cube `offset` (m) from where it is expected (the plan's place, else the stand)."""
+    from .execute.run import planned_offset
+    from .execute.world import CellWorld
+
+    base = planned_offset(plan, cell) if plan is not None else (0.0, 0.0)
+    return CellWorld.build(cell, facelets, cube_offset=(base[0] + offset[0], base[1] + offset[1]))
+
+
+def _plan_for(args, cell, seen, world) -> dict:
+    """Plan for the cube the cameras saw, where they saw it (or, with --no-localize, the given one at the stand)."""
+    from manipla.cube import Cube, tables
+
+    from .execute.run import resting_place
+    from .planfile import plan_to_dict
+    from .planner import RubikOptions, plan_rubik
+
+    tables.load(progress=not args.json)
+    cube = _cube(args) if seen is None else Cube.from_facelets(seen.facelets)
+    position = None if seen is None else resting_place(seen.pose, cell)
+    plan = plan_rubik(cube, cell, RubikOptions(solver_time=args.solver_time),
+                      progress=not args.json and sys.stderr.isatty(), cube_position=position)
+    return plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
+
+
+def _not_localized(args, seen, world) -> int:
+    """The cameras could not read the cube with confidence: nothing is planned or moved."""
+    report = {"status": "not_localized", "reason": f"Localize: {seen.status.value}: {seen.reason}", "solved": False,
+              "seen_facelets": seen.facelets, "localize": seen.to_dict(),
+              "final_facelets": world.read_cube().facelets, "steps": []}
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(f"not localized: {report['reason']} after {seen.looks} look(s); nothing was planned or moved")
+    return 1
+
+
+def _execute(args, data: dict, cell, world, vision, seen) -> int:
+    from .execute.run import execute
 
     def progress(now: float, group: int) -> None:
         if not args.json and sys.stderr.isatty():
@@ -239,31 +299,36 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.transport == "zenoh":
         from .execute.zenoh_run import execute_over_zenoh
 
-        result = execute_over_zenoh(data, cell, Path(args.log_dir), args.time_scale, progress=progress)
+        result = execute_over_zenoh(data, cell, Path(args.log_dir), args.time_scale, progress=progress, world=world,
+                                    vision=vision)
     elif args.video is None:
-        result = execute(data, cell, progress=progress)
+        result = execute(data, cell, progress=progress, world=world, vision=vision)
     else:
-        result = _run_recorded(data, cell, progress, args.video)
+        result = _run_recorded(data, cell, progress, args.video, world, vision)
+    report = result.to_dict()
+    if seen is not None:
+        report |= {"seen_facelets": seen.facelets, "localize": seen.to_dict()}
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(json.dumps(report, indent=2))
     else:
         if sys.stderr.isatty():
             print(file=sys.stderr)
+        if seen is not None:
+            print(f"Localize: read {seen.facelets} ({seen.looks} look(s)); cube centre at "
+                  f"{', '.join(f'{v * 1000:.1f}' for v in seen.pose[:3, 3])} mm")
         print(_run_text(result, [a.name for a in cell.arms]))
     return 0 if result.solved else 1
 
 
-def _run_recorded(data: dict, cell, progress, path: str):
+def _run_recorded(data: dict, cell, progress, path: str, world, vision):
     """Execute with a video recorder watching the cell from beside the handling point."""
     from ..sim.video import Viewpoint, VideoRecorder
     from .execute.run import execute
-    from .execute.world import CellWorld
 
-    world = CellWorld.build(cell, data["facelets"])
     fps = 10.0 if path.lower().endswith(".gif") else 20.0
     recorder = VideoRecorder(path, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=fps)
     try:
-        return execute(data, cell, progress=progress, world=world,
+        return execute(data, cell, progress=progress, world=world, vision=vision,
                        observe=lambda w: recorder(w.scene.time, w.scene.data))
     finally:
         written = recorder.close()

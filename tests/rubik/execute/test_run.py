@@ -133,13 +133,21 @@ def test_a_grasp_with_too_little_friction_is_felt_slipping_and_the_run_stops_nam
 
 
 def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp(one_move_plan, cell):
+    """Knocked while the arm reaches, after the cameras looked (knocked before, Localize stops the
+    run: test_localize_run)."""
     world = CellWorld.build(cell, one_move_plan["facelets"])
     grasp = one_move_plan["steps"][2]
     gripped = grasp["params"]["grasp"]["face"]                               # the first grasp's face layer
-    pc.set_layer_turned(world.scene.model, world.scene.data, world.cube, gripped, np.radians(15.0))
-    assert world.read_cube().misaligned_layers == [gripped]
+    knocked = []
+
+    def knock(w):
+        if not knocked and w.scene.time > 0.5:                               # Localize has ended, the Reach begun
+            pc.set_layer_turned(w.scene.model, w.scene.data, w.cube, gripped, np.radians(15.0))
+            knocked.append(w.read_cube().misaligned_layers)
+
     until = grasp["start"] + grasp["duration"] + 2.0                         # the grasp and 2 s of lifting
-    result = execute(one_move_plan, cell, world=world, time_limit=until)
+    result = execute(one_move_plan, cell, world=world, time_limit=until, observe=knock)
+    assert knocked == [[gripped]]
     assert [s.status for s in result.steps[:3]] == ["done"] * 3
     assert result.aligned and result.final_facelets == one_move_plan["facelets"]   # back in line, unturned
 
@@ -150,12 +158,16 @@ def _cube_in_tool(world, arm: int) -> np.ndarray:
     return data.site_xmat[site].reshape(3, 3).T @ (data.xpos[world.cube.core] - data.site_xpos[site])
 
 
-def test_a_cube_standing_higher_than_planned_is_felt_by_the_grasp_and_regrasped_to_the_planned_depth(
+def test_an_arm_mounted_3_mm_off_its_calibration_is_felt_by_the_grasp_and_regrasped_to_the_planned_depth(
         one_move_plan, cell):
-    raised = np.array([0.0, 0.0, 0.003])          # stand and table 3 mm higher than the plan's cell
-    world = CellWorld.build(dataclasses.replace(cell, stand=cell.stand + raised,
-                                                table_centre=cell.table_centre + raised), one_move_plan["facelets"])
+    """The grasping arm's base stands 3 mm higher than the cell file says: the cameras see the cube
+    where the plan expects it (they are fixed to the cell), but the hand closes 3 mm shallow."""
     grasp = one_move_plan["steps"][2]
+    arms = list(cell.arms)
+    base = arms[grasp["arm"]].base.copy()
+    base[2, 3] += 0.003
+    arms[grasp["arm"]] = dataclasses.replace(arms[grasp["arm"]], base=base)
+    world = CellWorld.build(dataclasses.replace(cell, arms=tuple(arms)), one_move_plan["facelets"])
     until = grasp["start"] + grasp["duration"] + 1.5                        # the grasp, and the lift begun
     result = execute(one_move_plan, cell, world=world, time_limit=until)
     step = result.steps[2]

@@ -3,7 +3,8 @@
 The system (in one process, lock-stepped with simulation time, so a run is
 repeatable): the stock MP sequencing the plan (agents.skill_mp), one stock
 skill ECP per arm (agents.skill_ecp), one EDP per arm on the cell's MuJoCo
-world (execute.edp). The plan's steps become SkillOrders carrying what each
+world (execute.edp), and the cube camera VSP (vision.vsp) that the MP asks,
+at the plan's Localize step, whether the cube is as the plan expects. The plan's steps become SkillOrders carrying what each
 skill needs: its joint path, the grip force of its position–force
 specification, the compliant axes of a Hold. After the run the cube's
 state is read from the simulated cubies (ground truth the controller never
@@ -19,12 +20,13 @@ from enum import Enum
 from ...agents import Agent, Role, System
 from ...agents.messages import SkillOrder
 from ...agents.skill_ecp import skill_ecp
-from ...agents.skill_mp import PlanStep, plan_sequencer
+from ...agents.skill_mp import CubeExpectation, PlanStep, plan_sequencer
 from ...cube import Cube
 from ...sim import puzzle_cube as pc
 from ...sim.gripper import TAXEL_PITCH
 from ..cell import Cell
 from ..costs import CostModel
+from ..planfile import planned_cube_position
 from .edp import cell_edp
 from .world import CellWorld
 
@@ -32,6 +34,13 @@ CYCLE = 0.002          # s: every agent's period and the world's step
 # Where the pads' tactile contact begins past the cube's face: the cubies' chamfer (their flat faces
 # start that far in) and half a taxel (a taxel reads pressed from its centre).
 CONTACT_PAST_FACE = pc.CHAMFER + TAXEL_PITCH / 2
+# m the cameras may find the cube's centre from where the plan expects it: Localize's pose target
+# (2 mm; it measures within 0.25 mm, benchmarks/rubik_vision.py). Further off, the cube has moved.
+MOVED_TOLERANCE = 0.002
+VISION = "vision"      # the cube camera VSP's name
+# s the MP waits for the cameras' answer: up to three looks of six views, rendered in software GL
+# on a thread beside the control loop, took up to about 10 s on a loaded 2-core machine
+LOOK_TIMEOUT = 30.0
 
 
 class RunStatus(str, Enum):
@@ -112,23 +121,37 @@ def orders(plan: dict, cell: Cell) -> list[PlanStep]:
         axes = step["control"].get("axes") or []
         grip = next((value for axis, mode, value in axes if axis == "x" and mode == "force"), 0.0)
         compliant = [axis for axis, mode, _ in axes if mode == "force"] if step["skill"] == "Hold" else []
-        timeout = 2.0 * step["duration"] + 2.0
+        timeout = LOOK_TIMEOUT if step["skill"] == "Localize" else 2.0 * step["duration"] + 2.0
         grasp = (step.get("params") or {}).get("grasp")
         edge = contact_edge(cell, int(grasp["depth"])) if step["skill"] == "Grasp" and grasp else 0.0
         order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout, edge)
-        out.append(PlanStep(order, step["arm"], float(step["start"]), float(step["duration"])))
+        out.append(PlanStep(order, step["arm"], float(step["start"]), float(step["duration"]),
+                            _expectation(plan, cell) if step["skill"] == "Localize" else None))
     return out
 
 
+def _expectation(plan: dict, cell: Cell) -> CubeExpectation:
+    """What the plan's Localize must see: its cube, where it expects it (the cell's stand for a plan
+    that does not say)."""
+    position = planned_cube_position(plan) or cell.stand.tolist()
+    return CubeExpectation(plan["facelets"], tuple(float(v) for v in position), MOVED_TOLERANCE)
+
+
 def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
-                 world: CellWorld | None = None) -> tuple[System, CellWorld]:
-    """The agents on `world` (by default a fresh cell with the cube in the plan's state)."""
-    world = world or CellWorld.build(cell, plan["facelets"])
+                 world: CellWorld | None = None, vision: VisionSettings | None = None) -> tuple[System, CellWorld]:
+    """The agents on `world` (by default a fresh cell with the cube where and as the plan expects
+    it); `vision`: the cube camera's lighting and noise (default bright, σ 4)."""
+    from ...vision.vsp import cube_camera_vsp
+
+    world = world or CellWorld.build(cell, plan["facelets"], cube_offset=planned_offset(plan, cell))
+    vision = vision or VisionSettings()
     names = [arm.name for arm in cell.arms]
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
     open_gap = 2 * world.grippers[0].fingers.open_half_gap
-    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan, cell), ecps, [*ecps.values(), *edps.values()]), period=CYCLE)]
+    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan, cell), ecps, [*ecps.values(), *edps.values(), VISION],
+                                                  vision=VISION), period=CYCLE),
+              Agent(VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise), period=CYCLE)]
     for i, arm in enumerate(cell.arms):
         limits = arm.robot.limits
         agents.append(Agent(ecps[i], Role.ECP, skill_ecp(ecps[i], edps[i], (limits.velocity * costs.speed).tolist(),
@@ -140,14 +163,49 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
     return System(agents, cycle=CYCLE, worlds=[world], log_messages=False), world
 
 
+@dataclass(frozen=True)
+class VisionSettings:
+    """How the simulated cameras see: a lighting of vision.LIGHTINGS and sensor noise (grey levels, σ)."""
+
+    lighting: str = "bright"
+    noise: float = 4.0
+
+    def __post_init__(self):
+        from ...vision import LIGHTINGS
+
+        if self.lighting not in LIGHTINGS:
+            raise ValueError(f"lighting: {self.lighting!r} is not one of {', '.join(LIGHTINGS)}")
+        if not 0 <= self.noise <= 100:
+            raise ValueError(f"noise: {self.noise} is not between 0 and 100 grey levels")
+
+    def look(self, world: CellWorld):
+        """Localize on `world`'s cameras with these settings: (frames, LocalizeResult)."""
+        from ...vision import LIGHTINGS, see
+
+        return see(world, lighting=LIGHTINGS[self.lighting], noise=self.noise)
+
+
+def resting_place(pose, cell: Cell) -> list[float]:
+    """Where to plan for a cube Localize found at `pose` (^wT_o): its seen x and y, and the stand's
+    height, since the cube rests on the stand. The camera's height estimate is off by about
+    0.1 mm, and a centre planned that much low puts the cube's corners into the table top."""
+    return [float(pose[0, 3]), float(pose[1, 3]), float(cell.stand[2])]
+
+
+def planned_offset(plan: dict, cell: Cell) -> tuple[float, float]:
+    """m (x, y) from the cell's stand to where the plan expects the cube."""
+    position = planned_cube_position(plan)
+    return (0.0, 0.0) if position is None else (position[0] - cell.stand[0], position[1] - cell.stand[1])
+
+
 def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None,
-            world: CellWorld | None = None, observe=None) -> RunResult:
+            world: CellWorld | None = None, observe=None, vision: VisionSettings | None = None) -> RunResult:
     """Run the plan to its end (or its first failure, or the time limit: 1.5× the planned time plus
     10 s unless given) on `world` (a fresh cell unless given: one may bring a cube knocked out
     of line, say); `progress(sim_time, step_index)` is called about every simulated second, and
     `observe(world)` (a test's or a recorder's view of the simulation) every physics step."""
     started = time.perf_counter()
-    system, world = build_system(plan, cell, world=world)
+    system, world = build_system(plan, cell, world=world, vision=vision)
     if observe is not None:
         world.scene.add_servo(lambda model, data: observe(world))
     steps = orders(plan, cell)
@@ -202,4 +260,5 @@ def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, ori
                      sim_time, wall)
 
 
-__all__ = ["RunResult", "RunStatus", "StepRecord", "build_system", "execute", "finish_result", "orders"]
+__all__ = ["RunResult", "RunStatus", "StepRecord", "VisionSettings", "build_system", "execute", "finish_result",
+           "orders", "planned_offset", "resting_place"]

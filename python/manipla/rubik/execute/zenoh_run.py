@@ -1,7 +1,9 @@
 """Run a Rubik plan with each arm's ECP in a process of its own, over Zenoh on loopback.
 
 This process hosts the cell: the MuJoCo world, both EDPs (they drive one
-world) and the MP (which keeps the record of every step, as in-process).
+world), the cube camera VSP (looking on a thread of its own: a look takes
+seconds of rendering) and the MP (which keeps the record of every step, as
+in-process).
 Each ECP runs in a child process (manipla.agents.process) built from a
 system file written to the log folder, so every order, report and state
 between an ECP and the rest crosses Zenoh. Nothing listens beyond
@@ -34,7 +36,7 @@ from ...agents.zenoh_transport import ZenohTransport, settings_config
 from ..cell import Cell
 from ..costs import CostModel
 from .edp import cell_edp
-from .run import CYCLE, RunResult, finish_result, orders
+from .run import CYCLE, VISION, RunResult, VisionSettings, planned_offset, finish_result, orders
 from .world import CellWorld
 
 STARTUP = 60.0         # s of the agents' clock the MP and the EDPs wait for the ECPs' processes
@@ -57,13 +59,15 @@ def ecp_system(cell: Cell, costs: CostModel, open_gap: float, scale: float) -> d
 
 def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float = 0.5,
                        costs: CostModel = CostModel(), time_limit: float | None = None,
-                       progress=None) -> RunResult:
+                       progress=None, world: CellWorld | None = None,
+                       vision: VisionSettings | None = None) -> RunResult:
     """Run the plan (to its end, its first failure or the time limit: 1.5× the planned time plus
     10 s unless given, in seconds of the agents' clock); `progress(time, step_index)` about every
-    second of that clock. The ECPs' logs and system file are left in `log_dir`."""
+    second of that clock. The ECPs' logs and system file are left in `log_dir`. `world`: the cell
+    to run in (default: a fresh one with the cube where and as the plan expects it)."""
     started = time.perf_counter()
     log_dir.mkdir(parents=True, exist_ok=True)
-    world = CellWorld.build(cell, plan["facelets"])
+    world = world or CellWorld.build(cell, plan["facelets"], cube_offset=planned_offset(plan, cell))
     steps = orders(plan, cell)
     planned = max((s.start + s.duration for s in steps), default=0.0)
     limit = 1.5 * planned + 10.0 if time_limit is None else time_limit
@@ -72,7 +76,7 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
     system_file.write_text(yaml.safe_dump(data, sort_keys=False))
     groups = [spec["process"] for spec in data["agents"]]
     sessions = zenoh_settings(data, system_file).sessions(free_port, groups)
-    agents = _cell_agents(plan, cell, world, steps)
+    agents = _cell_agents(plan, cell, world, steps, vision or VisionSettings())
     transport = ZenohTransport(settings_config(sessions.launcher), prefix=sessions.launcher.prefix)
     log = RunLog(log_dir / "cell.jsonl", messages=False)
     runner = RealtimeRunner(agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale,
@@ -102,15 +106,19 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
                          time.perf_counter() - started, origin or 0.0)
 
 
-def _cell_agents(plan: dict, cell: Cell, world: CellWorld, steps) -> list[Agent]:
-    """The MP and both EDPs, each watching its peers with the start-up wait for the ECPs."""
+def _cell_agents(plan: dict, cell: Cell, world: CellWorld, steps, vision: VisionSettings) -> list[Agent]:
+    """The MP, both EDPs and the cube camera, each watching its peers with the start-up wait for the ECPs."""
+    from ...vision.vsp import cube_camera_vsp
+
     names = [arm.name for arm in cell.arms]
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
-    mp = Agent("mp", Role.MP, plan_sequencer(steps, ecps, [*ecps.values(), *edps.values()], deadline=DEADLINE),
-               period=CYCLE)
-    agents = [mp] + [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i], deadline=DEADLINE),
-                           period=CYCLE) for i in range(len(names))]
+    mp = Agent("mp", Role.MP, plan_sequencer(steps, ecps, [*ecps.values(), *edps.values(), VISION],
+                                             deadline=DEADLINE, vision=VISION), period=CYCLE)
+    camera = Agent(VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise, wall_clock=True),
+                   period=CYCLE)
+    agents = [mp, camera] + [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i], deadline=DEADLINE),
+                                   period=CYCLE) for i in range(len(names))]
     session = new_session()
     for agent in agents:
         agent.kernel.startup = STARTUP
