@@ -193,7 +193,9 @@ class Mechanism:
     def project(self, Q: np.ndarray, tol: float = 1e-13, max_iter: int = 12) -> tuple[np.ndarray, np.ndarray]:
         """Newton (minimum-norm) projection of each row of Q onto h(q) = 0.
 
-        Returns the projected rows and the final residual norm of each row.
+        Returns the projected rows and the final residual norm of each row
+        (infinite or NaN for a row where the iteration broke down, e.g. at a
+        singular configuration far from the manifold; it never raises).
         """
         Q = np.array(Q, dtype=float, ndmin=2)
         batch = self.closure_jac_fn.map(Q.shape[0])
@@ -202,10 +204,16 @@ class Mechanism:
             H = np.asarray(H).T  # m × nc
             J = np.asarray(J).reshape(self.n_closure, Q.shape[0], self.nq).transpose(1, 0, 2)
             norms = np.linalg.norm(H, axis=1)
-            if norms.max() <= tol:
+            finite = np.isfinite(norms) & np.isfinite(J).all(axis=(1, 2))
+            if not (norms[finite] > tol).any():
                 break
+            H[~finite], J[~finite] = 0.0, 0.0
             JJt = J @ J.transpose(0, 2, 1)
-            step = np.linalg.solve(JJt, H[:, :, None])
+            JJt[~finite] = np.eye(self.n_closure)
+            try:
+                step = np.linalg.solve(JJt, H[:, :, None])
+            except np.linalg.LinAlgError:  # a singular row: the pseudo-inverse there
+                step = np.linalg.pinv(JJt) @ H[:, :, None]
             Q = Q - (J.transpose(0, 2, 1) @ step)[:, :, 0]
         H = np.asarray(self.closure_fn.map(Q.shape[0])(Q.T)).T
         return Q, np.linalg.norm(H, axis=1)

@@ -134,9 +134,7 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = time.process_time() - started
-        return ClosedChainResult("no_initial_path",
-                                 f"no collision-free initial path found (best clearance "
-                                 f"{init.min_clearance:.4f} m, detours along the world axes tried)",
+        return ClosedChainResult("no_initial_path", f"no collision-free initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
     extra: tuple[float, ...] = ()
