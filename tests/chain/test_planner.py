@@ -94,9 +94,14 @@ def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
     m = problem.mechanism
     wall = Box(np.array([1.0, 0.0, 1.5]), np.array([0.7, 0.05, 1.5]))  # between the arms, to 3 m
     walled = Mechanism(m.arms, m.object_spheres, [wall, *m.obstacles])
-    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal), options)
+    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal),
+                               replace(options, sampling_time=0.5))
     assert result.status == "no_initial_path"
     assert "no collision-free initial path" in result.reason
+    # The reason names the checks that failed, with figures: clearance, and the sampling planner's end.
+    assert "the straight path has clearance -0." in result.reason
+    assert "no detour of up to 1 m lets the object alone clear" in result.reason
+    assert "the sampling-based planner (OMPL BKPIECE1, 0.5 s) found none" in result.reason
     assert result.path is not None and result.Q.shape[0] > 0
     assert any(v.kind == "collision" for v in result.violations)
     assert not result.success

@@ -15,6 +15,11 @@ at the joint limits. The first detour that is collision-free with the
 margin and tracks its poses is kept. The optimisation that follows tracks
 the original desired path again, so the detour only chooses the way around.
 
+When no detour works, OMPL's projected-state-space BKPIECE1 plans a
+collision-free path on the closure manifold (`sampling.py`), resampled
+by arc length: a feasible problem then still gets an initial path, which
+the Ritz NLP refines like any other.
+
 When nothing is found, the reason names the check that failed, with the
 best figures reached: the clearance of the paths that did track their
 poses, and the tracking error of the paths that did clear.
@@ -35,6 +40,7 @@ DETOUR_AMPLITUDES = np.arange(0.05, 1.01, 0.05)
 AMPLITUDES_PER_DIRECTION = 4  # from the smallest at which the object alone clears
 TRACKING_TOLERANCE = 1e-3  # weighted pose error a detour's points must reach
 MAX_STEP = 0.5  # rad per joint and Gauss–Newton iteration
+SAMPLING_TIME = 5.0  # s of OMPL's constrained planner when no detour works
 
 
 @dataclass
@@ -47,6 +53,7 @@ class InitialPath:
     admissible: bool
     reason: str = ""  # why not admissible: the check that failed, with figures
     tried: int = 0  # detours reached (candidates × seeds)
+    source: str = "straight"  # "straight", "detour" or "sampled" (OMPL, when no detour worked)
 
 
 def reach_poses(mech: Mechanism, targets: list[np.ndarray], Q0: np.ndarray, W: np.ndarray,
@@ -118,8 +125,14 @@ def bump(s: np.ndarray, blocked: np.ndarray) -> np.ndarray:
 
 
 def initial_path(mech: Mechanism, desired: Callable[[float], np.ndarray], q_start: np.ndarray,
-                 q_goal: np.ndarray, W: np.ndarray, margin: float, points: int = 51) -> InitialPath:
-    """Admissible configurations at `points` values of s, or the best found and why not."""
+                 q_goal: np.ndarray, W: np.ndarray, margin: float, points: int = 51,
+                 sampling_time: float = SAMPLING_TIME) -> InitialPath:
+    """Admissible configurations at `points` values of s, or the best found and why not.
+
+    Tried in turn: the desired path itself, bent detours of it, and (for
+    up to sampling_time s of OMPL; 0 turns it off) a sampling-based
+    constrained planner.
+    """
     s = np.linspace(0.0, 1.0, points)
     targets = [desired(si) for si in s]
     Q0 = (1 - s)[:, None] * q_start + s[:, None] * q_goal
@@ -151,14 +164,40 @@ def initial_path(mech: Mechanism, desired: Callable[[float], np.ndarray], q_star
             if clears:
                 cleared_err = min(cleared_err, e)
             if tracks and clears:
-                return InitialPath(s, Qb, c, e, (direction, amplitude), True, tried=tried)
+                return InitialPath(s, Qb, c, e, (direction, amplitude), True, tried=tried, source="detour")
             if (tracks, c) > best_score:  # the best failure: tracking, then the most clearance
                 best, best_score = InitialPath(s, Qb, c, e, (direction, amplitude), False), (tracks, c)
             if tracks:
                 break  # tracked but collides: another seed reaches the same poses
     best.tried = tried
     best.reason = _reason(straight, len(candidates), tried, tracked_clear, cleared_err, margin)
+    if sampling_time > 0:
+        sampled, why = sampled_initial_path(mech, q_start, q_goal, margin, sampling_time, points)
+        if sampled is not None:
+            sampled.tried = tried
+            return sampled
+        best.reason += f"; {why}"
     return best
+
+
+def sampled_initial_path(mech: Mechanism, q_start, q_goal, margin: float, time_limit: float, points: int):
+    """(InitialPath, "") from OMPL's projected BKPIECE1, resampled by arc length; else (None, why)."""
+    from .sampling import sampled_path
+
+    Q, status = sampled_path(mech, q_start, q_goal, margin, time_limit)
+    if Q is None:
+        return None, f"the sampling-based planner (OMPL BKPIECE1, {time_limit:g} s) found none: {status}"
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
+    t = np.linspace(0.0, 1.0, points) * length[-1]
+    Q = np.column_stack([np.interp(t, length, Q[:, j]) for j in range(Q.shape[1])])
+    Q, residual = mech.project(Q)  # OMPL's states are closed to 1e-4; these exactly
+    Q[0], Q[-1] = q_start, q_goal
+    clear = min_clearance(mech, Q)
+    if not (residual.max() < 1e-9 and clear.min() >= 0 and np.all(Q >= mech.lower) and np.all(Q <= mech.upper)):
+        return None, (f"the sampling-based planner's path, resampled, is not admissible "
+                      f"(clearance {clear.min():.4f} m, closure {residual.max():.1e})")
+    s = np.linspace(0.0, 1.0, points)
+    return InitialPath(s, Q, float(clear.min()), float("nan"), None, True, source="sampled"), ""
 
 
 def _reason(straight: str, candidates: int, tried: int, tracked_clear: float, cleared_err: float,
@@ -201,7 +240,7 @@ def detour_directions(chord: np.ndarray) -> np.ndarray:
         v = np.cross(t, u)
         for angle in 2 * np.pi * np.arange(CIRCLE) / CIRCLE:
             d = np.cos(angle) * u + np.sin(angle) * v
-            if all(abs(d @ e) < 0.999 for e in directions):
+            if all(d @ e < 0.999 for e in directions):  # not a repeat of an axis
                 directions.append(d)
     return np.array(directions)
 

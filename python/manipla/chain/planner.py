@@ -69,6 +69,7 @@ class PlanStats:
     max_correction: float = float("nan")
     min_clearance: float = float("nan")
     detour: list | None = None
+    initial_path: str = ""  # straight, detour or sampled
     solver: str = ""  # how the NLP functions ran: interpreted, or the compiled library
 
 
@@ -111,6 +112,7 @@ class PlannerOptions:
     max_refinements: int = 3
     max_iter: int = 500
     compiled: bool = False  # C-compile the NLP functions (cached; ~30 s the first time)
+    sampling_time: float = 5.0  # s of OMPL for the initial path when no detour works (0: none)
 
 
 def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = PlannerOptions()) -> ClosedChainResult:
@@ -126,8 +128,10 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     W = np.asarray(problem.weights, dtype=float)
 
     t0 = time.process_time()
-    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin)
+    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin,
+                        sampling_time=options.sampling_time)
     stats.initial_path_time = time.process_time() - t0
+    stats.initial_path = init.source
     stats.detour = None if init.detour is None else [init.detour[0].tolist(), float(init.detour[1])]
     C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
     if not init.admissible:

@@ -71,7 +71,8 @@ SCHEMA = {
             "smoothness_weight": {"type": "number", "minimum": 0},
             "dense_per_interval": {"type": "integer", "minimum": 2},
             "max_refinements": {"type": "integer", "minimum": 0},
-            "compiled": {"type": "boolean"}}},
+            "compiled": {"type": "boolean"},
+            "sampling_time": {"type": "number", "minimum": 0, "maximum": 600}}},
     },
 }
 
