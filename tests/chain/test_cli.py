@@ -1,6 +1,7 @@
 """`manipla chain plan`: text, JSON, picture, trajectory, bad input."""
 
 import json
+import re
 
 from manipla.cli import main
 
@@ -27,6 +28,10 @@ def test_plan_json_with_plot_and_trajectory(capsys, tmp_path, scene_file):
 def test_plan_text(capsys, scene_file):
     code, out, _ = run(capsys, "chain", "plan", scene_file("beam"), "--intervals", "12")
     assert code == 0 and "beam: success" in out and "independent check" in out
+    # stats.cpu_time already includes the set-up: it is printed as a part, not added.
+    match = re.search(r"([0-9.]+) s CPU, of which ([0-9.]+) s set-up", out)
+    assert match and float(match[2]) <= float(match[1]), out
+    assert "initial path: straight" in out
 
 
 def test_bad_scene_and_bad_options(capsys, tmp_path, scene_file):

@@ -44,7 +44,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
     lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
              f"  IPOPT {result.stats.ipopt_status or '-'}, {result.stats.iterations} iterations, "
-             f"{result.stats.cpu_time:.3f} s CPU (+{result.stats.setup_time:.3f} s set-up; {result.stats.solver})",
+             f"{result.stats.cpu_time:.3f} s CPU, of which {result.stats.setup_time:.3f} s set-up "
+             f"({result.stats.solver}); initial path: {result.stats.initial_path or '-'}",
              f"  closure residual: knots {result.stats.knot_residual:.1e}, spline between knots "
              f"{result.stats.spline_residual:.1e}, executed {result.stats.dense_residual:.1e} "
              f"(projection moved joints by ≤ {result.stats.max_correction:.1e} rad)",
