@@ -65,6 +65,10 @@ def test_start_that_does_not_close_the_chain(box_scene):
     result = plan_closed_chain(broken, options)
     assert result.status == "invalid_start" and "does not close" in result.reason
     assert result.path is None
+    import json
+
+    data = json.loads(json.dumps(result.to_dict(), allow_nan=False))  # valid JSON: no NaN
+    assert data["stats"]["objective"] is None and data["stats"]["min_clearance"] is None
 
 
 def test_goal_outside_the_joint_limits_or_malformed(box_scene):

@@ -96,7 +96,8 @@ class ClosedChainResult:
 
     def to_dict(self) -> dict:
         return {"status": self.status, "reason": self.reason,
-                "stats": {k: v for k, v in vars(self.stats).items()},
+                "stats": {k: None if isinstance(v, float) and not np.isfinite(v) else v
+                          for k, v in vars(self.stats).items()},  # JSON has no NaN: null
                 "violations": [vars(v) for v in self.violations[:20]],
                 "n_violations": len(self.violations),
                 "control_points": None if self.path is None else self.path.spline.control_points.tolist()}
