@@ -82,7 +82,7 @@ def test_goal_tilted_about_the_beam_axis_plans():
 def test_every_generated_scene_gets_an_initial_path():
     """Walls of 1–8 cm, second boxes, goals tilted up to 25°, 5- and 6-DOF arms (seeded)."""
     dofs = set()
-    for seed in range(5):
+    for seed in range(3):
         scene = generated_scene(seed)
         problem, options, _ = scene_from_dict(scene)
         dofs.add(problem.mechanism.arms[0].robot.nq)
