@@ -65,6 +65,10 @@ def test_start_that_does_not_close_the_chain(box_scene):
     result = plan_closed_chain(broken, options)
     assert result.status == "invalid_start" and "does not close" in result.reason
     assert result.path is None
+    import json
+
+    data = json.loads(json.dumps(result.to_dict(), allow_nan=False))  # valid JSON: no NaN
+    assert data["stats"]["objective"] is None and data["stats"]["min_clearance"] is None
 
 
 def test_goal_outside_the_joint_limits_or_malformed(box_scene):
@@ -94,9 +98,14 @@ def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
     m = problem.mechanism
     wall = Box(np.array([1.0, 0.0, 1.5]), np.array([0.7, 0.05, 1.5]))  # between the arms, to 3 m
     walled = Mechanism(m.arms, m.object_spheres, [wall, *m.obstacles])
-    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal), options)
+    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal),
+                               replace(options, sampling_time=0.5))
     assert result.status == "no_initial_path"
     assert "no collision-free initial path" in result.reason
+    # The reason names the checks that failed, with figures: clearance, and the sampling planner's end.
+    assert "the straight path has clearance -0." in result.reason
+    assert "no detour of up to 1 m lets the object alone clear" in result.reason
+    assert "the sampling-based planner (OMPL BKPIECE1, 0.5 s) found none" in result.reason
     assert result.path is not None and result.Q.shape[0] > 0
     assert any(v.kind == "collision" for v in result.violations)
     assert not result.success

@@ -69,6 +69,7 @@ class PlanStats:
     max_correction: float = float("nan")
     min_clearance: float = float("nan")
     detour: list | None = None
+    initial_path: str = ""  # straight, detour or sampled
     solver: str = ""  # how the NLP functions ran: interpreted, or the compiled library
 
 
@@ -95,7 +96,8 @@ class ClosedChainResult:
 
     def to_dict(self) -> dict:
         return {"status": self.status, "reason": self.reason,
-                "stats": {k: v for k, v in vars(self.stats).items()},
+                "stats": {k: None if isinstance(v, float) and not np.isfinite(v) else v
+                          for k, v in vars(self.stats).items()},  # JSON has no NaN: null
                 "violations": [vars(v) for v in self.violations[:20]],
                 "n_violations": len(self.violations),
                 "control_points": None if self.path is None else self.path.spline.control_points.tolist()}
@@ -111,6 +113,7 @@ class PlannerOptions:
     max_refinements: int = 3
     max_iter: int = 500
     compiled: bool = False  # C-compile the NLP functions (cached; ~30 s the first time)
+    sampling_time: float = 5.0  # s of OMPL for the initial path when no detour works (0: none)
 
 
 def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = PlannerOptions()) -> ClosedChainResult:
@@ -126,17 +129,17 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     W = np.asarray(problem.weights, dtype=float)
 
     t0 = time.process_time()
-    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin)
+    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin,
+                        sampling_time=options.sampling_time)
     stats.initial_path_time = time.process_time() - t0
+    stats.initial_path = init.source
     stats.detour = None if init.detour is None else [init.detour[0].tolist(), float(init.detour[1])]
     C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
     if not init.admissible:
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = time.process_time() - started
-        return ClosedChainResult("no_initial_path",
-                                 f"no collision-free initial path found (best clearance "
-                                 f"{init.min_clearance:.4f} m, detours along the world axes tried)",
+        return ClosedChainResult("no_initial_path", f"no collision-free initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
     extra: tuple[float, ...] = ()
