@@ -56,6 +56,9 @@ def add_parser(sub) -> None:
     r.add_argument("--cube-offset-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("DX", "DY"),
                    help="put the simulated cube this far (mm, world x y) from where it is expected: the cell's "
                         "stand, or the plan's place for it with --plan (default 0 0)")
+    r.add_argument("--replans", type=int, default=2, metavar="N",
+                   help="plans made again when Localize finds the cube not as planned (moved, or turned) before "
+                        "an arm has moved (default 2; 0: stop at once)")
     r.add_argument("--lighting", default="bright", help="the cameras' lighting: bright, dim or warm_side")
     r.add_argument("--noise", type=float, default=4.0, metavar="SIGMA", help="camera noise, grey levels (default 4)")
     r.add_argument("--cell", metavar="FILE", help="cell file (default: the plan's, else the shipped one)")
@@ -230,6 +233,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not all(abs(v) <= 50 for v in args.cube_offset_mm):
         raise ValueError(f"--cube-offset-mm: each within ±50 mm (the cube must stay on the stand), "
                          f"got {list(args.cube_offset_mm)}")
+    if not 0 <= args.replans <= 10:
+        raise ValueError(f"--replans: must be 0 to 10, got {args.replans}")
     vision = VisionSettings(args.lighting, args.noise)
     offset = [v / 1000 for v in args.cube_offset_mm]
     if args.plan is not None:
@@ -290,22 +295,38 @@ def _not_localized(args, seen, world) -> int:
 
 
 def _execute(args, data: dict, cell, world, vision, seen) -> int:
+    """Run the plan (and the plans made again when the cube is not as planned at Localize); report the last run."""
+    from .execute.replan import run_replanning
     from .execute.run import execute
+    from .planner import RubikOptions
 
-    def progress(now: float, group: int) -> None:
-        if not args.json and sys.stderr.isatty():
-            print(f"\r  simulated {now:5.1f} s of {data['duration']:.1f} s planned", end="", file=sys.stderr, flush=True)
+    recorder = _recorder(args.video, world, cell) if args.video is not None else None
 
-    if args.transport == "zenoh":
-        from .execute.zenoh_run import execute_over_zenoh
+    def run(plan: dict):
+        def progress(now: float, group: int) -> None:
+            if not args.json and sys.stderr.isatty():
+                print(f"\r  simulated {now:5.1f} s of {plan['duration']:.1f} s planned", end="", file=sys.stderr,
+                      flush=True)
 
-        result = execute_over_zenoh(data, cell, Path(args.log_dir), args.time_scale, progress=progress, world=world,
-                                    vision=vision)
-    elif args.video is None:
-        result = execute(data, cell, progress=progress, world=world, vision=vision)
-    else:
-        result = _run_recorded(data, cell, progress, args.video, world, vision)
-    report = result.to_dict()
+        if args.transport == "zenoh":
+            from .execute.zenoh_run import execute_over_zenoh
+
+            return execute_over_zenoh(plan, cell, Path(args.log_dir), args.time_scale, progress=progress, world=world,
+                                      vision=vision)
+        observe = None if recorder is None else (lambda w: recorder(w.scene.time, w.scene.data))
+        return execute(plan, cell, progress=progress, world=world, vision=vision, observe=observe)
+
+    try:
+        attempts = run_replanning(data, cell, world, run, vision, RubikOptions(solver_time=args.solver_time),
+                                  args.replans, str(Path(args.cell).resolve()) if args.cell else None)
+    finally:
+        if recorder is not None:
+            written = recorder.close()
+            print(f"video: {recorder.frames} frames → {written}", file=sys.stderr)
+    result = attempts[-1].result
+    earlier = [{"status": a.result.status.value, "reason": a.result.reason,
+                "planned_duration_s": round(a.result.planned_duration, 3)} for a in attempts[:-1]]
+    report = result.to_dict() | {"replanned": earlier}
     if seen is not None:
         report |= {"seen_facelets": seen.facelets, "localize": seen.to_dict()}
     if args.json:
@@ -316,23 +337,18 @@ def _execute(args, data: dict, cell, world, vision, seen) -> int:
         if seen is not None:
             print(f"Localize: read {seen.facelets} ({seen.looks} look(s)); cube centre at "
                   f"{', '.join(f'{v * 1000:.1f}' for v in seen.pose[:3, 3])} mm")
+        for attempt in attempts[:-1]:
+            print(f"planned again: {attempt.result.reason}")
         print(_run_text(result, [a.name for a in cell.arms]))
     return 0 if result.solved else 1
 
 
-def _run_recorded(data: dict, cell, progress, path: str, world, vision):
-    """Execute with a video recorder watching the cell from beside the handling point."""
+def _recorder(path: str, world, cell):
+    """A video recorder watching the cell from beside the handling point."""
     from ..sim.video import Viewpoint, VideoRecorder
-    from .execute.run import execute
 
     fps = 10.0 if path.lower().endswith(".gif") else 20.0
-    recorder = VideoRecorder(path, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=fps)
-    try:
-        return execute(data, cell, progress=progress, world=world, vision=vision,
-                       observe=lambda w: recorder(w.scene.time, w.scene.data))
-    finally:
-        written = recorder.close()
-        print(f"video: {recorder.frames} frames → {written}", file=sys.stderr)
+    return VideoRecorder(path, world.scene.model, Viewpoint(tuple(cell.handling_point)), fps=fps)
 
 
 def _run_text(result, arms: list[str]) -> str:

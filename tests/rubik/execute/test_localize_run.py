@@ -35,13 +35,36 @@ def test_a_cube_put_down_off_the_stand_centre_is_read_found_planned_for_and_solv
 
 
 def test_a_cube_moved_after_planning_stops_the_run_at_localize_before_an_arm_moves(one_move_file, capsys):
-    code, out = _run(capsys, "--plan", str(one_move_file), "--cube-offset-mm", "5", "0")
-    assert code == 1 and out["status"] == "failed"
+    code, out = _run(capsys, "--plan", str(one_move_file), "--cube-offset-mm", "5", "0", "--replans", "0")
+    assert code == 1 and out["status"] == "failed" and out["replanned"] == []
     look = out["steps"][0]
     assert look["status"] == "failed" and "5.0 mm from where the plan expects it" in look["detail"]
     assert 4.5 < look["position_error_mm"] < 5.5
     assert all(s["status"] == "not run" for s in out["steps"][1:])
     assert out["final_facelets"] == Cube.from_moves("U").facelets
+
+
+def test_a_cube_moved_after_planning_is_looked_at_and_planned_for_again_where_it_now_stands(one_move_plan, cell):
+    from manipla.rubik.execute.replan import run_replanning
+    from manipla.rubik.execute.run import VisionSettings
+
+    world = CellWorld.build(cell, one_move_plan["facelets"], cube_offset=(-0.006, 0.005))
+    runs = []
+
+    def run(plan):      # each plan up to its first grasp and a second of lifting
+        grasp = next(s for s in plan["steps"] if s["skill"] == "Grasp")
+        runs.append(execute(plan, cell, world=world, time_limit=grasp["start"] + grasp["duration"] + 1.0))
+        return runs[-1]
+
+    attempts = run_replanning(one_move_plan, cell, world, run, VisionSettings())
+    assert len(attempts) == 2 and "has moved" in attempts[0].result.steps[0].detail
+    again = attempts[1].plan
+    expected = cell.stand + [-0.006, 0.005, 0.0]
+    assert np.abs(np.array(again["steps"][0]["params"]["cube_position_m"]) - expected).max() < 1e-3
+    first = attempts[1].result.steps
+    assert first[0].status == "done" and first[0].values["position_error_mm"] < 1.0
+    grasp = next(s for s in first if s.skill == "Grasp")
+    assert grasp.status == "done" and grasp.values.get("regrasps", 0) == 0   # at the planned depth at once
 
 
 def test_a_cube_in_another_state_than_planned_stops_the_run_at_localize(one_move_plan, cell):
@@ -73,6 +96,7 @@ def test_a_cube_the_cameras_cannot_read_with_confidence_is_not_planned_for(capsy
     (["--scramble", "U", "--lighting", "moonlight"], "error: lighting: 'moonlight' is not one of"),
     (["--scramble", "U", "--noise", "-1"], "error: noise: -1.0 is not between 0 and 100"),
     (["--scramble", "U", "--cube-offset-mm", "80", "0"], "error: --cube-offset-mm: each within ±50 mm"),
+    (["--scramble", "U", "--replans", "-1"], "error: --replans: must be 0 to 10, got -1"),
 ])
 def test_bad_camera_settings_are_refused_with_a_clear_error(args, says, capsys):
     assert main(["rubik", "run", *args]) == 2
