@@ -10,6 +10,8 @@ animated GIF of a stretch of the plan, layers turning in the grippers.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from manipla.cube import Cube
@@ -152,7 +154,7 @@ def draw_grasps(path: str) -> None:
     plt.close(fig)
 
 
-def _steps_with_states(data: dict, cell: Cell):
+def steps_with_states(data: dict, cell: Cell):
     """Per moving step: (step, joints of both arms before it, world before, world after)."""
     steps = skills_from_dict(data).steps
     q = [a.home.copy() for a in cell.arms]
@@ -169,7 +171,7 @@ def _steps_with_states(data: dict, cell: Cell):
     return out
 
 
-def _along(path: np.ndarray, f: float) -> np.ndarray:
+def along(path: np.ndarray, f: float) -> np.ndarray:
     """The point a fraction f along a piecewise-linear joint path (by joint distance)."""
     if len(path) == 1:
         return path[0]
@@ -197,12 +199,51 @@ def _sticker_quads(cell: Cell, world: CubeWorld, T_body: np.ndarray, T_layer=Non
     return quads, colours
 
 
-def _frame_pose(cell: Cell, arm: int, q, q0, T_cube0) -> np.ndarray:
+def frame_pose(cell: Cell, arm: int, q, q0, T_cube0) -> np.ndarray:
     """Pose of something held by `arm` (posed T_cube0 when the arm was at q0) with the arm at q."""
     from manipla.robots.transforms import inverse
 
     a = cell.arms[arm]
     return a.base @ a.robot.tool_pose(q) @ inverse(a.base @ a.robot.tool_pose(q0)) @ T_cube0
+
+
+@dataclass(frozen=True)
+class Moment:
+    """The cell at one time of a plan: the step under way (`fraction` of it done), both arms'
+    joints, the symbolic world before the step, and the poses of the cube's body and, while a
+    layer turns, of that layer (`face`, in the cube frame), each carried by the gripper that
+    holds it."""
+
+    step: object
+    fraction: float
+    q: list
+    before: CubeWorld
+    after: CubeWorld
+    T_body: np.ndarray
+    T_layer: np.ndarray | None
+    face: str | None
+
+
+def moment_at(timeline, cell: Cell, t: float) -> Moment:
+    """The cell at time t of a plan; `timeline` is what `steps_with_states` returns."""
+    from manipla.robots.transforms import pose
+
+    step, q0, before, after = next((x for x in reversed(timeline) if x[0].start <= t), timeline[0])
+    f = min(1.0, max(0.0, (t - step.start) / step.duration)) if step.duration > 0 else 1.0
+    q = list(q0)
+    if step.path is not None:
+        q[step.arm] = along(np.asarray(step.path), f)
+    place = cell.handling_point if before.place == "hands" else cell.stand
+    T0 = pose(place, ROTATIONS[before.orientation])
+    T_body, T_layer, face = T0, None, None
+    if step.skill == "Transfer":
+        T_body = frame_pose(cell, step.arm, q[step.arm], q0[step.arm], T0)
+    elif step.skill == "Turn":
+        face = step.params["face"]
+        layer_arm = next(k for k in (0, 1) if before.holds[k] and before.holds[k].face == face)
+        T_body = frame_pose(cell, 1 - layer_arm, q[1 - layer_arm], q0[1 - layer_arm], T0)
+        T_layer = frame_pose(cell, layer_arm, q[layer_arm], q0[layer_arm], T0)
+    return Moment(step, f, q, before, after, T_body, T_layer, face)
 
 
 def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: float = 40.0,
@@ -219,27 +260,13 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     from PIL import Image
 
-    from manipla.robots.transforms import pose
-
-    timeline = _steps_with_states(data, cell)
+    timeline = steps_with_states(data, cell)
     end = min(end, max(s.end for s, *_ in timeline))
     frames = []
     for t in np.arange(start, end, 1.0 / fps):
-        step, q0, before, after = next((x for x in reversed(timeline) if x[0].start <= t), timeline[0])
-        f = min(1.0, (t - step.start) / step.duration) if step.duration > 0 else 1.0
-        q = list(q0)
-        if step.path is not None:
-            q[step.arm] = _along(np.asarray(step.path), f)
-        place = cell.handling_point if before.place == "hands" else cell.stand
-        T0 = pose(place, ROTATIONS[before.orientation])
-        T_body, T_layer, face = T0, None, None
-        if step.skill == "Transfer":
-            T_body = _frame_pose(cell, step.arm, q[step.arm], q0[step.arm], T0)
-        elif step.skill == "Turn":
-            face = step.params["face"]
-            layer_arm = next(k for k in (0, 1) if before.holds[k] and before.holds[k].face == face)
-            T_body = _frame_pose(cell, 1 - layer_arm, q[1 - layer_arm], q0[1 - layer_arm], T0)
-            T_layer = _frame_pose(cell, layer_arm, q[layer_arm], q0[layer_arm], T0)
+        m = moment_at(timeline, cell, t)
+        step, q, before = m.step, m.q, m.before
+        T_body, T_layer, face = m.T_body, m.T_layer, m.face
         fig = plt.figure(figsize=(4.6, 4.2))
         ax = fig.add_subplot(projection="3d")
         for k in (0, 1):
