@@ -188,6 +188,10 @@ def build_parser() -> argparse.ArgumentParser:
     from manipla.agents.command import add_parser as add_agents_commands
 
     add_agents_commands(asub)
+
+    from manipla.view.command import add_parser as add_view_command
+
+    add_view_command(sub)
     return parser
 
 

@@ -1,0 +1,163 @@
+"""`manipla view FILE`: a plan or a run in 3-D in the browser (viser), with a timeline.
+
+`kind_of(path)` tells which kind of file it is (and refuses, naming the
+file, what it cannot show); `open_viewer` builds the scene and serves it;
+`Viewer` holds the server, the scene and the timeline, for the command and
+for tests that drive the timeline themselves.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+KINDS = ("rubik", "fixture", "chain", "runlog")
+WHAT = "a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log"
+
+
+class ViewError(ValueError):
+    """A file the viewer cannot show; the message is `FILE: reason`."""
+
+
+def _load(path: Path):
+    """(kind, content) of a file, or ViewError."""
+    if not path.exists():
+        raise ViewError(f"{path}: no such file")
+    if not path.is_file():
+        raise ViewError(f"{path}: not a file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ViewError(f"{path}: cannot be read as text ({exc})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError:
+        data = None
+    if isinstance(data, dict):
+        fmt = data.get("format")
+        if fmt == "manipla-rubik-plan":
+            return "rubik", _rubik_plan(path)
+        if isinstance(fmt, str) and fmt.startswith("manipla.fixture.heads/"):
+            return "fixture", data
+        if {"t", "q", "joints"} <= data.keys():
+            return "chain", data
+        raise ViewError(f"{path}: a JSON file that is none of {WHAT}")
+    entries = _json_lines(text)
+    if entries:
+        return "runlog", entries
+    raise ViewError(f"{path}: not {WHAT}")
+
+
+def _rubik_plan(path: Path) -> dict:
+    from manipla.rubik.planfile import PlanFileError, read_plan
+
+    try:
+        return read_plan(path)
+    except PlanFileError as exc:
+        reason = str(exc).removeprefix(f"{path.name}: ")
+        raise ViewError(f"{path}: {reason}") from None
+
+
+def _json_lines(text: str) -> list[dict] | None:
+    """A run log's entries (every line a JSON object with a time and a kind), else None."""
+    entries = []
+    for line in text.splitlines():
+        if not line.strip():
+            continue
+        try:
+            entry = json.loads(line)
+        except json.JSONDecodeError:
+            return None
+        if not (isinstance(entry, dict) and isinstance(entry.get("t"), (int, float)) and "kind" in entry):
+            return None
+        entries.append(entry)
+    return entries or None
+
+
+def kind_of(path: str | Path) -> str:
+    return _load(Path(path))[0]
+
+
+@dataclass
+class Viewer:
+    server: object
+    scene: object
+    timeline: object
+    kind: str
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        return f"http://{'[' + host + ']' if ':' in host else host}:{self.server.get_port()}"
+
+    def close(self) -> None:
+        self.timeline.close()
+        with contextlib.redirect_stdout(io.StringIO()):   # viser's "Server stopped"
+            self.server.stop()
+
+
+def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> Viewer:
+    """Read the file, start the server (on loopback unless told otherwise) and build the scene."""
+    import viser
+
+    from .timeline import Timeline
+
+    path = Path(path)
+    kind, content = _load(path)
+    with contextlib.redirect_stdout(io.StringIO()):   # viser's banner: the command prints its own line
+        server = viser.ViserServer(host=host, port=port, verbose=False)
+    _no_share(server)
+    try:
+        _stage(server)
+        scene = _scene(kind, server, content)
+        timeline = Timeline(server, f"{scene.title}: {path.name}", scene.steps, scene.show, scene.duration)
+        _view_buttons(server, scene.views)
+    except BaseException:
+        with contextlib.redirect_stdout(io.StringIO()):
+            server.stop()
+        raise
+    return Viewer(server, scene, timeline, kind)
+
+
+def _stage(server) -> None:
+    """z up, a floor grid, and plain lights: no environment map (in a browser without a GPU,
+    preparing one stalls the page for tens of seconds)."""
+    server.scene.set_up_direction("+z")
+    server.scene.configure_environment_map(None)
+    server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 120),
+                                      intensity=1.6)
+    server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=0.1, section_size=1.0, position=(0, 0, 0))
+
+
+def _no_share(server) -> None:
+    """No public share link: viser's page has a button that asks the server to open a tunnel to an
+    outside relay, which would publish the viewer beyond this machine. The button is hidden and the
+    server refuses the request (nothing is reachable from outside unless --host says so)."""
+    server.gui.configure_theme(show_share_button=False)
+    server.request_share_url = lambda verbose=True: None
+
+
+def _scene(kind: str, server, content):
+    if kind == "rubik":
+        from .rubik import RubikScene
+
+        return RubikScene(server, content)
+    raise ViewError(f"viewing a {kind} file is not built yet")
+
+
+def _view_buttons(server, views: dict) -> None:
+    """Camera presets: the first is where every new browser starts; a button per preset moves
+    the browser's camera there."""
+    first = next(iter(views.values()))
+    server.initial_camera.position, server.initial_camera.look_at = first
+    buttons = server.gui.add_button_group("view", tuple(views))
+
+    def go(event) -> None:
+        position, look_at = views[buttons.value]
+        for client in ([event.client] if event.client is not None else server.get_clients().values()):
+            client.camera.position, client.camera.look_at = position, look_at
+
+    buttons.on_click(go)
