@@ -1,6 +1,8 @@
 # The two commands of the README: `make demo` and `make test`.
 # Each sets itself up: a virtual environment in .venv with the package
-# installed (Rust core built in release mode) and its test dependencies.
+# installed (Rust core built in release mode) and its test dependencies;
+# `make test` also installs Chromium (Debian's package, as root) for the
+# viewer's browser tests when it is missing.
 
 PYTHON ?= python3
 VENV := .venv
@@ -8,16 +10,23 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' \) 2>/dev/null)
 
-.PHONY: demo test setup bench bench-optimal bench-chain bench-fixture clean
+.PHONY: demo test setup browser bench bench-optimal bench-chain bench-fixture clean
 
 demo: $(STAMP)
 	$(VENV)/bin/manipla demo
 
-test: $(STAMP)
+test: $(STAMP) browser
 	cargo test --release -p manipla-cube
 	$(PY) -m pytest
 
-setup: $(STAMP)
+setup: $(STAMP) browser
+
+# Headless Chromium for tests/view (never a browser download: the distribution's package).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing chromium (Debian package) for the viewer's browser tests"; \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
+	  echo "note: could not install chromium; the viewer's browser tests will be skipped"; }
 
 $(STAMP): $(SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)

@@ -44,7 +44,7 @@ class RubikScene:
         self.model, self.data = self.world.scene.model, self.world.scene.data
         self.timeline = steps_with_states(data, self.cell)
         self._arm_qpos = [self.world.scene.arm(a.name).qpos for a in self.cell.arms]
-        self._fingers = [[int(self.model.jnt_qposadr[self.model.joint(f"{a.name}/finger{s}").id]) for s in "+-"]
+        self.finger_qpos = [[int(self.model.jnt_qposadr[self.model.joint(f"{a.name}/finger{s}").id]) for s in "+-"]
                          for a in self.cell.arms]
         self._closed = self.cell.gripper.finger_opening   # each finger's travel to the cube's face
         free = self.model.joint("cube/free")
@@ -78,7 +78,7 @@ class RubikScene:
         d.qpos[:] = self._before[index]
         for k in (0, 1):
             d.qpos[self._arm_qpos[k]] = m.q[k]
-            d.qpos[self._fingers[k]] = self._closed * _closure(m, k)
+            d.qpos[self.finger_qpos[k]] = self._closed * _closure(m, k)
         d.qpos[self._core:self._core + 3] = m.T_body[:3, 3]
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(m.T_body[:3, :3]).ravel())

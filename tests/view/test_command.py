@@ -1,0 +1,74 @@
+"""`manipla view`: what it refuses (`error: FILE: reason`, exit 2), and what it serves, where."""
+
+import os
+import signal
+import subprocess
+import sys
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from manipla.cli import main
+from manipla.view import WHAT
+
+from .conftest import PLAN
+
+
+def refused(argv, capsys) -> str:
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and out == ""
+    return err
+
+
+@pytest.mark.parametrize("content, reason", [
+    (None, "no such file"),
+    ('{"steps": []}', f"a JSON file that is none of {WHAT}"),
+    ("just some words\n", f"not {WHAT}"),
+    ('{"t": 0.5, "kind": "switch"}\n[1, 2]\n', f"not {WHAT}"),
+    ('{"format": "manipla-rubik-plan", "version": 1}', "invalid at (top level): 'status' is a required property"),
+    ('{"format": "manipla-rubik-plan", "version": 7}', "plan format version 7, this manipla reads 1"),
+])
+def test_a_file_it_cannot_show_is_refused_naming_the_file_and_why(tmp_path, capsys, content, reason):
+    path = tmp_path / "input.json"
+    if content is not None:
+        path.write_text(content)
+    assert refused(["view", str(path)], capsys) == f"error: {path}: {reason}\n"
+
+
+def test_a_directory_and_a_binary_file_are_refused(tmp_path, capsys):
+    assert refused(["view", str(tmp_path)], capsys) == f"error: {tmp_path}: not a file\n"
+    binary = tmp_path / "picture.png"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff")
+    assert refused(["view", str(binary)], capsys).startswith(f"error: {binary}: cannot be read as text")
+
+
+def test_a_port_out_of_range_is_refused(capsys):
+    assert refused(["view", str(PLAN), "--port", "70000"], capsys) == \
+        "error: --port: 70000 is not a port number (0–65535)\n"
+
+
+def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c(tables_dir):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "python"),
+                                                        os.environ.get("PYTHONPATH", "")])}
+    process = subprocess.Popen([sys.executable, "-m", "manipla.cli", "view", str(PLAN), "--port", "0"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = process.stdout.readline()
+        assert line.startswith(f"rubik view of {PLAN}: http://127.0.0.1:"), line
+        url = line.split(": ", 1)[1].split()[0]
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200 and b"<html" in response.read(2000)
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=20) == 0
+        assert "Traceback" not in process.stderr.read()
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def test_the_page_cannot_open_a_public_share_link(rubik_viewer):
+    assert rubik_viewer.server.request_share_url() is None
+    assert rubik_viewer.server._share_tunnel is None
