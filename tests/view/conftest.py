@@ -16,7 +16,9 @@ import pytest
 
 from .browser import find_chromium
 
-PLAN = Path(__file__).resolve().parents[2] / "examples" / "rubik" / "plan_short.json"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PLAN = EXAMPLES / "rubik" / "plan_short.json"
+FIXTURE_PLAN = EXAMPLES / "fixture" / "drilling_plan.json"
 
 
 @pytest.fixture(scope="session")

@@ -86,3 +86,4 @@ def test_play_advances_the_timeline_and_pause_stops_it(rubik_viewer):
     assert 1.5 < stopped < 5.0 and timeline.slider.value == stopped
     assert timeline.play.label == "Play"
     timeline.speed.value = "1"
+

@@ -1,5 +1,6 @@
 """`manipla view`: what it refuses (`error: FILE: reason`, exit 2), and what it serves, where."""
 
+import json
 import os
 import signal
 import subprocess
@@ -12,7 +13,7 @@ import pytest
 from manipla.cli import main
 from manipla.view import WHAT
 
-from .conftest import PLAN
+from .conftest import FIXTURE_PLAN, PLAN
 
 
 def refused(argv, capsys) -> str:
@@ -49,14 +50,14 @@ def test_a_port_out_of_range_is_refused(capsys):
         "error: --port: 70000 is not a port number (0–65535)\n"
 
 
-def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c(tables_dir):
+def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c():
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "python"),
                                                         os.environ.get("PYTHONPATH", "")])}
-    process = subprocess.Popen([sys.executable, "-m", "manipla.cli", "view", str(PLAN), "--port", "0"],
+    process = subprocess.Popen([sys.executable, "-m", "manipla.cli", "view", str(FIXTURE_PLAN), "--port", "0"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         line = process.stdout.readline()
-        assert line.startswith(f"rubik view of {PLAN}: http://127.0.0.1:"), line
+        assert line.startswith(f"fixture view of {FIXTURE_PLAN}: http://127.0.0.1:"), line
         url = line.split(": ", 1)[1].split()[0]
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200 and b"<html" in response.read(2000)
@@ -67,6 +68,15 @@ def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c(tables_di
         if process.poll() is None:
             process.kill()
             process.wait()
+
+
+def test_a_fixture_plan_without_motion_is_refused(tmp_path, capsys):
+    plan = json.loads(FIXTURE_PLAN.read_text())
+    del plan["motion"]
+    path = tmp_path / "heads.json"
+    path.write_text(json.dumps(plan))
+    assert refused(["view", str(path)], capsys) == \
+        f"error: {path}: the plan has no motion of the agents to show; plan it with `manipla fixture plan`\n"
 
 
 def test_the_page_cannot_open_a_public_share_link(rubik_viewer):

@@ -112,7 +112,12 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
     _no_share(server)
     try:
         _stage(server)
-        scene = _scene(kind, server, content)
+        try:
+            scene = _scene(kind, server, content)
+        except ViewError:
+            raise
+        except ValueError as exc:   # the file is of its kind but holds nothing to show
+            raise ViewError(f"{path}: {exc}") from None
         timeline = Timeline(server, f"{scene.title}: {path.name}", scene.steps, scene.show, scene.duration)
         _view_buttons(server, scene.views)
     except BaseException:
@@ -129,7 +134,7 @@ def _stage(server) -> None:
     server.scene.configure_environment_map(None)
     server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 120),
                                       intensity=1.6)
-    server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=0.1, section_size=1.0, position=(0, 0, 0))
+    server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=0.1, section_size=1.0, position=(0, 0, -0.002))
 
 
 def _no_share(server) -> None:
@@ -145,6 +150,10 @@ def _scene(kind: str, server, content):
         from .rubik import RubikScene
 
         return RubikScene(server, content)
+    if kind == "fixture":
+        from .fixture import FixtureScene
+
+        return FixtureScene(server, content)
     raise ViewError(f"viewing a {kind} file is not built yet")
 
 
