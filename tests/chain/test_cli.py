@@ -22,6 +22,9 @@ def test_plan_json_with_plot_and_trajectory(capsys, tmp_path, scene_file):
     trajectory = json.loads(traj.read_text())
     assert trajectory["duration"] > 0 and len(trajectory["q"][0]) == 10
     assert trajectory["t"][-1] == trajectory["duration"]
+    # the file carries its scene, and where the scene file is from it (robot files are named relative to it)
+    assert trajectory["format"] == "manipla.chain.trajectory/1" and trajectory["scene"]["name"] == "beam_over_box"
+    assert (traj.parent / trajectory["scene_file"]).resolve() == scene_file("beam_over_box").resolve()
 
 
 def test_plan_text(capsys, scene_file):

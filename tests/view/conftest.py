@@ -19,6 +19,7 @@ from .browser import find_chromium
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PLAN = EXAMPLES / "rubik" / "plan_short.json"
 FIXTURE_PLAN = EXAMPLES / "fixture" / "drilling_plan.json"
+CHAIN_TRAJECTORY = EXAMPLES / "chain" / "beam_over_box_trajectory.json"
 
 
 @pytest.fixture(scope="session")

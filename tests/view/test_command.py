@@ -79,6 +79,22 @@ def test_a_fixture_plan_without_motion_is_refused(tmp_path, capsys):
         f"error: {path}: the plan has no motion of the agents to show; plan it with `manipla fixture plan`\n"
 
 
+def test_a_trajectory_without_its_scene_is_refused(tmp_path, capsys):
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps({"duration": 1.0, "t": [0.0, 1.0], "q": [[0.0], [0.0]], "joints": ["a"]}))
+    assert refused(["view", str(path)], capsys) == (
+        f"error: {path}: a closed-chain trajectory without its scene (written before trajectories carried it): "
+        "write it again with `manipla chain plan SCENE --trajectory FILE`\n")
+
+
+def test_each_shipped_example_is_told_apart():
+    from manipla.view import kind_of
+
+    from .conftest import CHAIN_TRAJECTORY
+
+    assert [kind_of(p) for p in (PLAN, FIXTURE_PLAN, CHAIN_TRAJECTORY)] == ["rubik", "fixture", "chain"]
+
+
 def test_the_page_cannot_open_a_public_share_link(rubik_viewer):
     assert rubik_viewer.server.request_share_url() is None
     assert rubik_viewer.server._share_tunnel is None

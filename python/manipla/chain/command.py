@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+
+TRAJECTORY_FORMAT = "manipla.chain.trajectory/1"
 
 
 def add_parser(sub) -> None:
@@ -18,6 +22,8 @@ def add_parser(sub) -> None:
                    help="compile the NLP functions to C (about 30 s once per scene shape, then cached; ~3x faster)")
     p.add_argument("--plot", metavar="FILE", help="write a picture of the plan (PNG or SVG)")
     p.add_argument("--trajectory", metavar="FILE", help="time-scale the path and write q(t) samples as JSON")
+    p.add_argument("--samples", type=int, default=501, metavar="N",
+                   help="with --trajectory: how many evenly timed samples (default 501)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_plan)
 
@@ -40,6 +46,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         options = replace(options, margin=args.margin)
     if args.compiled:
         options = replace(options, compiled=True)
+    if not 2 <= args.samples <= 100_000:
+        raise ValueError(f"--samples must be between 2 and 100000, got {args.samples}")
     result = plan_closed_chain(problem, options)
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
     lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
@@ -61,10 +69,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
             from .timing import time_scale
 
             trajectory = time_scale(result.path)
-            t = np.linspace(0.0, trajectory.duration, 501)
+            t = np.linspace(0.0, trajectory.duration, args.samples)
             Qt, V, A = trajectory.sample(t)
             with open(args.trajectory, "w") as f:
-                json.dump({"duration": trajectory.duration, "t": t.tolist(), "q": Qt.tolist(),
+                # the scene rides along, and where it is from the trajectory file (robot files are named
+                # relative to it), so the file is enough to show the motion (manipla view)
+                where = os.path.relpath(Path(args.scene).resolve(), Path(args.trajectory).resolve().parent)
+                json.dump({"format": TRAJECTORY_FORMAT, "scene": data, "scene_file": where,
+                           "duration": trajectory.duration, "t": t.tolist(), "q": Qt.tolist(),
                            "qd": V.tolist(), "qdd": A.tolist(),
                            "joints": [n for a in problem.mechanism.arms for n in a.robot.joint_names]}, f)
             out["duration"] = trajectory.duration

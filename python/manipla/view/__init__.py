@@ -42,8 +42,11 @@ def _load(path: Path):
             return "rubik", _rubik_plan(path)
         if isinstance(fmt, str) and fmt.startswith("manipla.fixture.heads/"):
             return "fixture", data
-        if {"t", "q", "joints"} <= data.keys():
+        if fmt == "manipla.chain.trajectory/1":
             return "chain", data
+        if {"t", "q", "joints"} <= data.keys():
+            raise ViewError(f"{path}: a closed-chain trajectory without its scene (written before trajectories "
+                            f"carried it): write it again with `manipla chain plan SCENE --trajectory FILE`")
         raise ViewError(f"{path}: a JSON file that is none of {WHAT}")
     entries = _json_lines(text)
     if entries:
@@ -113,7 +116,7 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
     try:
         _stage(server)
         try:
-            scene = _scene(kind, server, content)
+            scene = _scene(kind, server, content, path)
         except ViewError:
             raise
         except ValueError as exc:   # the file is of its kind but holds nothing to show
@@ -145,7 +148,7 @@ def _no_share(server) -> None:
     server.request_share_url = lambda verbose=True: None
 
 
-def _scene(kind: str, server, content):
+def _scene(kind: str, server, content, path: Path):
     if kind == "rubik":
         from .rubik import RubikScene
 
@@ -154,6 +157,10 @@ def _scene(kind: str, server, content):
         from .fixture import FixtureScene
 
         return FixtureScene(server, content)
+    if kind == "chain":
+        from .chain import ChainScene
+
+        return ChainScene(server, content, path)
     raise ViewError(f"viewing a {kind} file is not built yet")
 
 
