@@ -161,6 +161,10 @@ def _scene(kind: str, server, content, path: Path):
         from .chain import ChainScene
 
         return ChainScene(server, content, path)
+    if kind == "runlog":
+        from .runlog import RunLogScene
+
+        return RunLogScene(server, content)
     raise ViewError(f"viewing a {kind} file is not built yet")
 
 
