@@ -10,6 +10,7 @@ the time changes — the slider dragged in a browser, set by a program
 from __future__ import annotations
 
 import bisect
+import math
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -35,7 +36,8 @@ class Timeline:
         if not steps:
             raise ValueError("a timeline needs at least one step")
         self.server, self.steps, self._show = server, list(steps), show
-        self.duration = max(duration if duration is not None else 0.0, max(s.end for s in steps))
+        end = max(duration if duration is not None else 0.0, max(s.end for s in steps))
+        self.duration = math.ceil(end / resolution - 1e-9) * resolution   # the slider's last mark is the end
         self._starts = [s.start for s in self.steps]
         self._lock = threading.Lock()
         self._playing = False
