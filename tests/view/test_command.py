@@ -3,8 +3,10 @@
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
+import time
 import urllib.request
 from pathlib import Path
 
@@ -59,11 +61,16 @@ def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c():
         line = process.stdout.readline()
         assert line.startswith(f"fixture view of {FIXTURE_PLAN}: http://127.0.0.1:"), line
         url = line.split(": ", 1)[1].split()[0]
+        host, port = url.removeprefix("http://").split(":")
+        spare = socket.create_connection((host, int(port)), timeout=5)   # as a browser's spare connection:
+        time.sleep(0.3)                                                 # opened, then closed unused
+        spare.close()
+        time.sleep(0.3)
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200 and b"<html" in response.read(2000)
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=20) == 0
-        assert "Traceback" not in process.stderr.read()
+        assert process.stderr.read() == "stopped\n"   # nothing else: no traceback for the spare connection
     finally:
         if process.poll() is None:
             process.kill()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,6 +114,9 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
     with contextlib.redirect_stdout(io.StringIO()):   # viser's banner: the command prints its own line
         server = viser.ViserServer(host=host, port=port, verbose=False)
     _no_share(server)
+    handshakes = logging.getLogger("websockets.server")
+    if not any(isinstance(f, _QuietHandshakes) for f in handshakes.filters):
+        handshakes.addFilter(_QuietHandshakes())
     try:
         _stage(server)
         try:
@@ -128,6 +132,19 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
             server.stop()
         raise
     return Viewer(server, scene, timeline, kind)
+
+
+class _QuietHandshakes(logging.Filter):
+    """Drop websockets' report of a connection that closed before it said anything: browsers open
+    spare connections ahead of need and close them unused, which is no error of the viewer's."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.getMessage() != "opening handshake failed" or record.exc_info is None:
+            return True
+        cause = record.exc_info[1]
+        while cause is not None and not isinstance(cause, EOFError):
+            cause = cause.__cause__
+        return cause is None
 
 
 def _stage(server) -> None:
