@@ -105,3 +105,11 @@ def test_each_shipped_example_is_told_apart():
 def test_the_page_cannot_open_a_public_share_link(rubik_viewer):
     assert rubik_viewer.server.request_share_url() is None
     assert rubik_viewer.server._share_tunnel is None
+
+
+def test_a_run_log_of_one_entry_is_a_run_log_not_a_json_file(tmp_path):
+    from manipla.view import kind_of
+
+    path = tmp_path / "one.jsonl"
+    path.write_text('{"after": "reach", "agent": "ecp", "before": null, "kind": "switch", "t": 0.0}\n')
+    assert kind_of(path) == "runlog"

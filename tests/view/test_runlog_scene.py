@@ -28,10 +28,10 @@ def log_file(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def scene(log_file):
-    from manipla.view import _load
+    from manipla.view import load
     from manipla.view.runlog import RunLogScene
 
-    kind, entries = _load(log_file)
+    kind, entries = load(log_file)
     assert kind == "runlog"
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     yield RunLogScene(server, entries)
@@ -80,3 +80,24 @@ def test_the_panel_says_what_every_agent_is_doing_then(scene, log_file):
 def test_the_timeline_steps_are_the_mps_behaviour_switches(scene, log_file):
     switches = [json.loads(line) for line in log_file.read_text().splitlines() if '"switch"' in line]
     assert [s.name for s in scene.steps] == [f"mp: {e['after']}" for e in switches if e["agent"] == "mp"]
+
+
+def test_a_log_without_a_world_still_shows_what_the_agents_did(tmp_path):
+    from manipla.agents.runlog import RunLog
+    from manipla.view import load
+    from manipla.view.runlog import RunLogScene
+
+    path = tmp_path / "bare.jsonl"
+    log = RunLog(path)
+    log.write("switch", 0.0, agent="ecp", before=None, after="reach")
+    log.write("switch", 0.5, agent="ecp", before="reach", after="idle")
+    log.close()
+    kind, entries = load(path)
+    assert kind == "runlog"
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = RunLogScene(server, entries)
+        assert scene.world is None and [s.name for s in scene.steps] == ["ecp: reach", "ecp: idle"]
+        assert "- ecp: ?, reach" in scene.show(0.2) and "- ecp: ?, idle" in scene.show(0.6)
+    finally:
+        server.stop()

@@ -1,6 +1,6 @@
 """`manipla view FILE`: a plan or a run in 3-D in the browser (viser), with a timeline.
 
-`kind_of(path)` tells which kind of file it is (and refuses, naming the
+`load(path)` tells which kind of file it is (and refuses, naming the
 file, what it cannot show); `open_viewer` builds the scene and serves it;
 `Viewer` holds the server, the scene and the timeline, for the command and
 for tests that drive the timeline themselves.
@@ -15,7 +15,6 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
-KINDS = ("rubik", "fixture", "chain", "runlog")
 WHAT = "a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log"
 
 
@@ -23,8 +22,9 @@ class ViewError(ValueError):
     """A file the viewer cannot show; the message is `FILE: reason`."""
 
 
-def _load(path: Path):
-    """(kind, content) of a file, or ViewError."""
+def load(path: str | Path):
+    """(kind, content) of a file — the plan's dict, or a run log's entries — or ViewError."""
+    path = Path(path)
     if not path.exists():
         raise ViewError(f"{path}: no such file")
     if not path.is_file():
@@ -45,6 +45,8 @@ def _load(path: Path):
             return "fixture", data
         if fmt == "manipla.chain.trajectory/1":
             return "chain", data
+        if isinstance(data.get("t"), (int, float)) and "kind" in data:   # a run log of one entry
+            return "runlog", [data]
         if {"t", "q", "joints"} <= data.keys():
             raise ViewError(f"{path}: a closed-chain trajectory without its scene (written before trajectories "
                             f"carried it): write it again with `manipla chain plan SCENE --trajectory FILE`")
@@ -82,7 +84,7 @@ def _json_lines(text: str) -> list[dict] | None:
 
 
 def kind_of(path: str | Path) -> str:
-    return _load(Path(path))[0]
+    return load(path)[0]
 
 
 @dataclass
@@ -110,7 +112,7 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
     from .timeline import Timeline
 
     path = Path(path)
-    kind, content = _load(path)
+    kind, content = load(path)
     with contextlib.redirect_stdout(io.StringIO()):   # viser's banner: the command prints its own line
         server = viser.ViserServer(host=host, port=port, verbose=False)
     _no_share(server)
