@@ -86,3 +86,10 @@ def test_the_panel_lists_the_head_and_what_each_agent_does(tmp_path):
         timeline.close()
     finally:
         server.stop()
+
+
+def test_the_shipped_plan_is_one_the_fixture_checker_passes(capsys):
+    from manipla.cli import main
+
+    assert main(["fixture", "check", str(FIXTURE_PLAN)]) == 0
+    assert "0 violations" in capsys.readouterr().out
