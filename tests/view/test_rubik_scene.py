@@ -76,3 +76,24 @@ def test_the_panel_names_the_step_and_gives_its_numbers(rubik_viewer):
     assert "control: position-force, task frame cube" in text and "- rz: velocity" in text
     assert f"{step.start:.2f} – {step.end:.2f} s" in text
     assert "joints" in text and text.count("°") >= 3
+
+
+def test_the_cube_stands_where_the_plans_localize_step_expects_it(tmp_path):
+    import json
+
+    import viser
+
+    from manipla.view.rubik import RubikScene
+
+    from .conftest import PLAN
+
+    plan = json.loads(PLAN.read_text())
+    stand = [0.01, -0.31, 0.5285]
+    plan["steps"][0]["params"]["cube_position_m"] = stand
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = RubikScene(server, plan)
+        scene.pose(0.0)
+        assert np.allclose(scene.data.xpos[scene.world.cube.core], stand)
+    finally:
+        server.stop()

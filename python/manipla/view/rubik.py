@@ -39,7 +39,7 @@ class RubikScene:
         if data["status"] != "success":
             raise ValueError(f"the plan's status is {data['status']}: nothing to show")
         self.plan = data
-        self.cell = load_cell(data.get("cell_file"))
+        self.cell = _where_planned(load_cell(data.get("cell_file")), data)
         self.world = CellWorld.build(self.cell, data["facelets"])
         self.model, self.data = self.world.scene.model, self.world.scene.data
         self.timeline = steps_with_states(data, self.cell)
@@ -96,6 +96,21 @@ class RubikScene:
                            for k, a in enumerate(self.cell.arms))
         where = "on its stand" if m.before.place == "stand" else "in the hands"
         return f"joints\n{joints}\n\ncube {where}, orientation {m.before.orientation}"
+
+
+def _where_planned(cell, data: dict):
+    """The cell with its cube where the plan's Localize step expects it (`cube_position_m`), which
+    need not be the cell file's stand; the cell as it is for a plan that does not say."""
+    import dataclasses
+
+    look = next((s for s in data["steps"] if s["skill"] == "Localize"), None)
+    position = None if look is None else look["params"].get("cube_position_m")
+    if position is None:
+        return cell
+    position = np.asarray(position, float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise ValueError(f"the Localize step's cube_position_m must be three finite numbers, got {position.tolist()}")
+    return dataclasses.replace(cell, stand=position)
 
 
 def _closure(m, arm: int) -> float:
