@@ -86,6 +86,14 @@ def test_a_fixture_plan_without_motion_is_refused(tmp_path, capsys):
         f"error: {path}: the plan has no motion of the agents to show; plan it with `manipla fixture plan`\n"
 
 
+def test_a_rubik_plan_that_failed_is_refused(tmp_path, capsys):
+    plan = json.loads(PLAN.read_text())
+    plan["status"] = "no_solution"
+    path = tmp_path / "failed.json"
+    path.write_text(json.dumps(plan))
+    assert refused(["view", str(path)], capsys) == f"error: {path}: the plan's status is no_solution: nothing to show\n"
+
+
 def test_a_trajectory_without_its_scene_is_refused(tmp_path, capsys):
     path = tmp_path / "old.json"
     path.write_text(json.dumps({"duration": 1.0, "t": [0.0, 1.0], "q": [[0.0], [0.0]], "joints": ["a"]}))
