@@ -1,12 +1,6 @@
-"""A fixture plan's page in a real browser (a module of its own: the Rubik page's browser has closed).
-
-A second page costs about 10 s on two cores, more than `make test` can spare: it runs when
-MANIPLA_VIEW_ALL_PAGES=1 is set (the Rubik page's tests always run)."""
-
-import os
+"""A fixture plan's page in a real browser (a module of its own: the Rubik page's browser has closed)."""
 
 import numpy as np
-import pytest
 from matplotlib.colors import rgb_to_hsv
 
 from .browser import browser, look_at
@@ -14,8 +8,6 @@ from .conftest import FIXTURE_PLAN
 from .test_browser import FOV, HEIGHT, WIDTH
 
 
-@pytest.mark.skipif(os.environ.get("MANIPLA_VIEW_ALL_PAGES") != "1",
-                    reason="a second browser page (~10 s); set MANIPLA_VIEW_ALL_PAGES=1 to run it")
 def test_a_fixture_plan_in_the_page_shows_both_agents_and_moves_a_base_when_scrubbed(chromium, tmp_path):
     from manipla.fixture.draw import AGENT_COLOURS
     from manipla.view import open_viewer
