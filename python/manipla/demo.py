@@ -4,9 +4,10 @@ The Rubik planner (manipla.rubik) turns a random cube into a checked skill
 plan for the shipped two-arm cell — solutions, grasps, regrasps, paths — and
 prints the summary and the start of the timeline; the plan, its timeline
 picture and snapshots of the cell go to demo-out/. Then a one-move
-scramble is planned and executed in the simulated cell (MuJoCo: a physical
-cube, fingers that hold by friction) through the agents, and the cube's
-final state is read from the simulation. The closed chain is the
+scramble is put in the simulated cell (MuJoCo: a physical cube, fingers
+that hold by friction), read and found by the cameras (Localize), planned
+for as seen, and executed through the agents, and the cube's final state
+is read from the simulation. The closed chain is the
 reference scenario beam_over_box (two 5-DOF arms carry a 1 m beam over a
 box), planned, checked independently, and drawn.
 """
@@ -42,9 +43,10 @@ def main(seed: int | None = None, as_json: bool = False, execute: bool = True) -
     print(text_net(cube))
     print(f"\ndual-arm solve (manipla.rubik, shipped cell): {rubik['text']}")
     if execute:
-        print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): {run['status']} — "
-              f"{run['reason']}; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s "
-              f"planned, {run['wall_time_s']:.0f} s of wall time")
+        print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): the cameras "
+              f"read {run['seen_facelets']}; {run['status']} — {run['reason']}"
+              + (f"; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s planned, "
+                 f"{run['wall_time_s']:.0f} s of wall time" if "wall_time_s" in run else ""))
     print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
     if chain["status"] == "skipped":
         print(f"  skipped: {chain['reason']}")
@@ -87,18 +89,28 @@ def rubik_demo(cube: Cube, progress: bool = False) -> dict:
 
 
 def run_demo(scramble: str) -> dict:
-    """Plan the scramble's solution and execute it in the simulated cell through the agents."""
+    """Put the scrambled cube in the simulated cell, read it with the cameras, plan for what they saw
+    and execute the plan through the agents (as `manipla rubik run --scramble` does)."""
     from manipla.rubik.cell import load_cell
-    from manipla.rubik.execute.run import execute
-    from manipla.rubik.planfile import plan_to_dict
-    from manipla.rubik.planner import plan_rubik
+    from manipla.rubik.execute.replan import plan_for_seen, run_replanning
+    from manipla.rubik.execute.run import VisionSettings, execute
+    from manipla.rubik.execute.world import CellWorld
 
-    cell = load_cell()
-    plan = plan_rubik(Cube.from_moves(scramble), cell)
-    result = execute(plan_to_dict(plan), cell).to_dict()
-    return {"scramble": scramble, **{k: result[k] for k in ("status", "reason", "solved", "final_facelets",
-                                                            "executed_duration_s", "planned_duration_s",
-                                                            "wall_time_s")}}
+    cell, vision = load_cell(), VisionSettings()
+    world = CellWorld.build(cell, Cube.from_moves(scramble).facelets)
+    _, seen = vision.look(world)
+    if not seen.accepted:
+        return {"scramble": scramble, "status": "not_localized", "reason": seen.reason, "solved": False,
+                "seen_facelets": seen.facelets}
+    plan = plan_for_seen(seen, cell)
+    if plan["status"] not in ("success", "solved_already"):
+        return {"scramble": scramble, "status": plan["status"], "reason": plan["reason"], "solved": False,
+                "seen_facelets": seen.facelets}
+    attempts = run_replanning(plan, cell, world, lambda data: execute(data, cell, world=world, vision=vision), vision)
+    result = attempts[-1].result.to_dict()
+    return {"scramble": scramble, "seen_facelets": seen.facelets,
+            **{k: result[k] for k in ("status", "reason", "solved", "final_facelets", "executed_duration_s",
+                                      "planned_duration_s", "wall_time_s")}}
 
 
 def closed_chain_demo(out_dir: Path = OUT) -> dict:

@@ -268,18 +268,18 @@ def _world(cell, facelets: str, plan: dict | None, offset):
 
 def _plan_for(args, cell, seen, world) -> dict:
     """Plan for the cube the cameras saw, where they saw it (or, with --no-localize, the given one at the stand)."""
-    from manipla.cube import Cube, tables
+    from manipla.cube import tables
 
-    from .execute.run import resting_place
+    from .execute.replan import plan_for_seen
     from .planfile import plan_to_dict
     from .planner import RubikOptions, plan_rubik
 
     tables.load(progress=not args.json)
-    cube = _cube(args) if seen is None else Cube.from_facelets(seen.facelets)
-    position = None if seen is None else resting_place(seen.pose, cell)
-    plan = plan_rubik(cube, cell, RubikOptions(solver_time=args.solver_time),
-                      progress=not args.json and sys.stderr.isatty(), cube_position=position)
-    return plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
+    options, cell_file = RubikOptions(solver_time=args.solver_time), str(Path(args.cell).resolve()) if args.cell else None
+    progress = not args.json and sys.stderr.isatty()
+    if seen is not None:
+        return plan_for_seen(seen, cell, options, cell_file, progress)
+    return plan_to_dict(plan_rubik(_cube(args), cell, options, progress=progress), cell_file)
 
 
 def _not_localized(args, seen, world) -> int:

@@ -40,6 +40,14 @@ def stopped_at_localize(result: RunResult) -> bool:
             and first.status == "failed" and "position_error_mm" in first.values)
 
 
+def plan_for_seen(seen, cell: Cell, options: RubikOptions = RubikOptions(), cell_file: str | None = None,
+                  progress: bool = False) -> dict:
+    """The plan (as a plan file's dict) for the cube Localize read, where it was seen."""
+    plan = plan_rubik(Cube.from_facelets(seen.facelets), cell, options, cube_position=resting_place(seen.pose, cell),
+                      progress=progress)
+    return plan_to_dict(plan, cell_file)
+
+
 def run_replanning(plan: dict, cell: Cell, world: CellWorld, run, vision: VisionSettings,
                    options: RubikOptions = RubikOptions(), replans: int = REPLANS,
                    cell_file: str | None = None) -> list[Attempt]:
@@ -50,13 +58,11 @@ def run_replanning(plan: dict, cell: Cell, world: CellWorld, run, vision: Vision
         _, seen = vision.look(world)
         if not seen.accepted:
             break
-        again = plan_rubik(Cube.from_facelets(seen.facelets), cell, options,
-                           cube_position=resting_place(seen.pose, cell))
-        data = plan_to_dict(again, cell_file)
-        if not again.ok:
+        data = plan_for_seen(seen, cell, options, cell_file)
+        if data["status"] not in ("success", "solved_already"):
             break
         attempts.append(Attempt(data, run(data)))
     return attempts
 
 
-__all__ = ["REPLANS", "Attempt", "run_replanning", "stopped_at_localize"]
+__all__ = ["REPLANS", "Attempt", "plan_for_seen", "run_replanning", "stopped_at_localize"]
