@@ -16,6 +16,7 @@ demo: $(STAMP)
 	$(VENV)/bin/manipla demo
 
 test: $(STAMP) browser
+	$(VENV)/bin/ruff check python tests benchmarks
 	cargo test --release -p manipla-cube
 	$(PY) -m pytest
 

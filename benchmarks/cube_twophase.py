@@ -118,7 +118,7 @@ def run_driver(command: str, states: list[Cube], max_length: int | None) -> tupl
 
 
 def table(rows: list[dict], reference: dict) -> str:
-    head = f"| solver | init cold (s) | init cached (s) | median (ms) | p90 (ms) | max (ms) | mean len | max len | median ratio | p90 ratio |"
+    head = "| solver | init cold (s) | init cached (s) | median (ms) | p90 (ms) | max (ms) | mean len | max len | median ratio | p90 ratio |"
     lines = [head, "|" + "---|" * 10]
     fmt = lambda x, spec: "–" if x is None else format(x, spec)
     for r in rows:

@@ -2,9 +2,12 @@
 
     python benchmarks/rubik_run.py [--cubes 20] [--first-seed 1] [--scramble "U R"] [--plans DIR]
 
-For each seeded random cube (or the scrambles given): plan with the shipped
-cell, execute the plan in MuJoCo through the agents (manipla.rubik.execute),
-and read the final cube from the simulated cubies. Prints a row per cube —
+For each seeded random cube (or the scrambles given): put it in the shipped
+cell's simulation, read it and find it with the cameras (Localize, as
+`manipla rubik run` does), plan for what they saw, execute the plan in
+MuJoCo through the agents (manipla.rubik.execute), and read the final cube
+from the simulated cubies. A cube the cameras misread would show here as
+unsolved; one they cannot read counts as not solved. Prints a row per cube —
 solved or what went wrong, executed against planned time, the steps that
 did not end done, wall time per simulated second, the peak wrist torque
 about the turning axis in its turns, the largest tactile slip and the
@@ -27,9 +30,9 @@ import numpy as np
 from manipla.cube import Cube
 from manipla.cube import tables
 from manipla.rubik.cell import load_cell
-from manipla.rubik.execute.run import execute
-from manipla.rubik.planfile import plan_to_dict
-from manipla.rubik.planner import plan_rubik
+from manipla.rubik.execute.replan import plan_for_seen, run_replanning
+from manipla.rubik.execute.run import VisionSettings, execute
+from manipla.rubik.execute.world import CellWorld
 
 
 def main() -> None:
@@ -44,20 +47,27 @@ def main() -> None:
     cell = load_cell()
     cubes = ([(s, Cube.from_moves(s)) for s in args.scramble] if args.scramble else
              [(f"seed {k}", Cube.random(k)) for k in range(args.first_seed, args.first_seed + args.cubes)])
+    vision = VisionSettings()
     rows, unplanned = [], 0
     print(f"{'cube':<12} {'moves':>5} {'result':<10} {'executed/planned':>17} {'wall/sim':>8} {'turn τ':>7} "
           f"{'slip':>6} {'regr':>4}  not done")
     for name, cube in cubes:
-        plan = plan_rubik(cube, cell)
-        if not plan.ok:       # counted as not solved: the run never started
-            print(f"{name:<12} {'-':>5} {'no plan':<10} {plan.reason}")
+        world = CellWorld.build(cell, cube.facelets)
+        _, seen = vision.look(world)
+        if not seen.accepted:     # counted as not solved: nothing was planned
+            print(f"{name:<12} {'-':>5} {'not read':<10} {seen.status.value}: {seen.reason}")
             unplanned += 1
             continue
-        data = plan_to_dict(plan)
+        data = plan_for_seen(seen, cell)
+        if data["status"] != "success":       # counted as not solved: the run never started
+            print(f"{name:<12} {'-':>5} {'no plan':<10} {data['reason']}")
+            unplanned += 1
+            continue
         if args.plans:
             Path(args.plans).mkdir(parents=True, exist_ok=True)
             (Path(args.plans) / f"{name.replace(' ', '_')}.json").write_text(json.dumps(data))
-        result = execute(data, cell)
+        result = run_replanning(data, cell, world, lambda d: execute(d, cell, world=world, vision=vision),
+                                vision)[-1].result
         moves = data["estimates"]["chosen"]["length"] if data["estimates"]["chosen"] else 0
         bad = [f"{s.index} {s.skill} {s.status}" for s in result.steps if s.status != "done"]
         ratio = result.wall_time / max(result.sim_time, 1e-9)
@@ -68,7 +78,7 @@ def main() -> None:
         print(f"{name:<12} {moves:>5} {result.status.value:<10} {result.sim_time:7.1f}/{result.planned_duration:5.1f} s "
               f"{ratio:8.2f} {torque:5.2f}Nm {slip:4.1f}mm {regrasps:4d}  {'; '.join(bad[:1]) or '-'}"
               + (f" ({result.reason})" if result.status.value == "failed" else ""))
-    print(f"solved {sum(r[0] for r in rows)} of {len(rows) + unplanned} cubes ({unplanned} without a plan)")
+    print(f"solved {sum(r[0] for r in rows)} of {len(rows) + unplanned} cubes ({unplanned} not read or without a plan)")
     if rows:
         solved = [r for r in rows if r[0]]
         walls = np.array([r[2] for r in rows])

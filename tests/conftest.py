@@ -1,4 +1,3 @@
-import os
 
 import pytest
 from hypothesis import HealthCheck, settings

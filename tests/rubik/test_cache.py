@@ -1,8 +1,7 @@
-import dataclasses
 
 import yaml
 
-from manipla.rubik.cache import _read, fingerprint, load_graph
+from manipla.rubik.cache import _read, fingerprint
 from manipla.rubik.cell import SHIPPED, cell_from_dict
 from manipla.rubik.costs import CostModel
 

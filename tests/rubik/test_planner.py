@@ -86,7 +86,6 @@ def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
     """The planner's turn bookkeeping (graph.turn) against the domain's rules."""
     from manipla.rubik.domain import SKILLS, CubeWorld
     from manipla.rubik.orientation import ROTATIONS
-    from manipla.skills import SkillStep, position
 
     g, _ = graph
     for node in range(0, len(g.nodes), 7):

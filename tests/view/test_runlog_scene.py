@@ -50,7 +50,7 @@ def states(log_file, arm):
 
 
 def test_each_arm_stands_where_its_edp_last_said_it_was(scene, log_file):
-    model, data = scene.world.scene.model, scene.world.scene.data
+    data = scene.world.scene.data
     for arm in ("edp1", "edp2"):
         reports = states(log_file, arm)
         assert len(reports) > 50
