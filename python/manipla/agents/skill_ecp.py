@@ -13,7 +13,11 @@ does, and how it knows it is done (it senses; no step just waits a time):
   the arm, so a re-grasp's correction is kept); done when
   the reference has ended and the measured joints are within
   `arrive_tolerance` of the last waypoint; failed if they are not within
-  `settle_time` after it.
+  `settle_time` after it. A Turn whose torque about its axis passes
+  TURN_TORQUE_LIMIT has jammed: the wrist turns back to where the turn
+  began (**back_off**: the layer goes back to its detent, which frees a
+  layer caught on its neighbours' chamfers) and the turn is tried again,
+  JAM_RETRIES times; a turn that jams again fails, naming both.
 * **grasp**: closes the fingers with the order's force; when the fingers
   have stopped (the gap still for `still_time`) on something, the pads'
   tactile frame says how deep the hand holds the cube: where the contact
@@ -63,6 +67,7 @@ OPEN_FORCE = 20.0      # N per finger when releasing
 SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
 LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
 TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with 0.05–0.07, a jammed one is stopped
+JAM_RETRIES = 1           # times a jammed turn is backed off to where it began and tried again
 DEPTH_TOLERANCE = 0.0015  # m the tactile contact edge may lie off the planned one (the pads read to 1 mm)
 TILT_SPREAD = 0.004       # m between the pads' contact edges beyond which the face sits tilted in the jaws
                           # (square grasps read within 1 mm); a shift along the approach cannot fix a tilt
@@ -104,7 +109,8 @@ class AwaitOrder(Quiet):
             ctx.memory["step"], ctx.memory["report"] = order.step, Report(
                 f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}")
             return "tell"
-        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={}, regrasps=0)
+        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={}, regrasps=0, jams=[],
+                          turn_from=None)
         return BEHAVIOUR[order.skill]
 
 
@@ -179,6 +185,8 @@ class SkillBehaviour(Quiet):
         values = {k: round(v, 4) for k, v in ctx.memory.get("peaks", {}).items()}
         if ctx.memory.get("regrasps"):
             values["regrasps"] = float(ctx.memory["regrasps"])
+        if ctx.memory.get("jams"):
+            values["jam_retries"] = float(min(len(ctx.memory["jams"]), JAM_RETRIES))
         ctx.memory["report"] = Report(f"step {ctx.memory['step']}", status, detail, values)
         return "tell"
 
@@ -189,8 +197,9 @@ class SkillBehaviour(Quiet):
         _track_peaks(ctx.memory, state)
         if command is not None and command[1].name == "hold" and command[0].stamp >= ctx.memory["started"]:
             return self.finish(ctx, "interrupted", f"{order.skill} stopped by the MP's hold")
-        if ctx.now - ctx.memory["started"] > order.timeout:
-            return self.finish(ctx, "failed", f"{order.skill}: no result within {order.timeout:.1f} s")
+        allowed = order.timeout * (1 + len(ctx.memory.get("jams", ())))     # each retry has the order's time again
+        if ctx.now - ctx.memory["started"] > allowed:
+            return self.finish(ctx, "failed", f"{order.skill}: no result within {allowed:.1f} s")
         fault = grip_fault(ctx.memory, state)
         if fault is not None:
             return self.finish(ctx, "failed", fault)
@@ -219,14 +228,17 @@ class Move(SkillBehaviour):
     name: str = "move"
 
     def initialise(self, ctx: Context) -> None:
-        order = ctx.memory["order"]
-        path = from_measured(order, self.state(ctx))
+        order, state = ctx.memory["order"], self.state(ctx)
+        if order.skill == "Turn" and ctx.memory["turn_from"] is None and state is not None:
+            ctx.memory["turn_from"] = list(state.q)
+        path = from_measured(order, state)
         ctx.memory["path"] = JointPath.through(path, self.limits.velocity, self.limits.acceleration)
         ctx.memory["stiff_sent"] = False
+        ctx.memory["moving_since"] = ctx.now
 
     def step(self, ctx: Context):
         path: JointPath = ctx.memory["path"]
-        q, qd, qdd = path.at(ctx.now - ctx.memory["started"])
+        q, qd, qdd = path.at(ctx.now - ctx.memory["moving_since"])
         out = [] if ctx.memory["stiff_sent"] else [(f"{self.edp}/compliance", ComplianceOrder([]))]
         ctx.memory["stiff_sent"] = True
         return out + [(f"{self.edp}/target", JointTarget(q.tolist(), qd.tolist(), qdd.tolist()))]
@@ -236,12 +248,16 @@ class Move(SkillBehaviour):
         if stop:
             return stop
         path: JointPath = ctx.memory["path"]
-        elapsed = ctx.now - ctx.memory["started"]
+        elapsed = ctx.now - ctx.memory["moving_since"]
         state = self.state(ctx)
         if ctx.memory["order"].skill == "Turn" and state is not None and len(state.wrench) == 6 \
                 and abs(state.wrench[5]) > TURN_TORQUE_LIMIT:
-            return self.finish(ctx, "failed", f"the layer jammed: {abs(state.wrench[5]):.2f} N·m about the turning "
-                                              f"axis (limit {TURN_TORQUE_LIMIT} N·m) after {elapsed:.2f} s")
+            jams = ctx.memory["jams"]
+            jams.append(f"{abs(state.wrench[5]):.2f} N·m after {elapsed:.2f} s")
+            if len(jams) <= JAM_RETRIES:
+                return "back_off"
+            return self.finish(ctx, "failed", f"the layer jammed: {'; again, backed off and retried: '.join(jams)} "
+                                              f"about the turning axis (limit {TURN_TORQUE_LIMIT} N·m)")
         if elapsed < path.duration or state is None:
             return None
         error = float(np.abs(np.asarray(state.q) - path.end).max())
@@ -251,6 +267,45 @@ class Move(SkillBehaviour):
         if elapsed > path.duration + self.settle_time:
             return self.finish(ctx, "failed", f"{error:.4f} rad from the goal {self.settle_time:.1f} s "
                                               "after the reference ended")
+        return None
+
+
+@dataclass
+class BackOff(SkillBehaviour):
+    """A jammed Turn: the wrist goes back to where the turn began, then the turn is tried again."""
+
+    me: str
+    edp: str
+    limits: ArmLimits
+    arrive_tolerance: float = 0.01      # rad
+    settle_time: float = 1.0            # s after the reference ends
+    name: str = "back_off"
+
+    def initialise(self, ctx: Context) -> None:
+        state = self.state(ctx)
+        here = ctx.memory["turn_from"] if state is None else list(state.q)
+        ctx.memory["back"] = JointPath.through([here, ctx.memory["turn_from"]], self.limits.velocity,
+                                               self.limits.acceleration)
+        ctx.memory["backing_since"] = ctx.now
+
+    def step(self, ctx: Context):
+        q, qd, qdd = ctx.memory["back"].at(ctx.now - ctx.memory["backing_since"])
+        return [(f"{self.edp}/target", JointTarget(q.tolist(), qd.tolist(), qdd.tolist()))]
+
+    def terminal(self, ctx: Context):
+        stop = self.interrupted(ctx)
+        if stop:
+            return stop
+        back: JointPath = ctx.memory["back"]
+        elapsed, state = ctx.now - ctx.memory["backing_since"], self.state(ctx)
+        if elapsed < back.duration or state is None:
+            return None
+        error = float(np.abs(np.asarray(state.q) - back.end).max())
+        if error <= self.arrive_tolerance:
+            return "move"
+        if elapsed > back.duration + self.settle_time:
+            return self.finish(ctx, "failed", f"the layer jammed ({ctx.memory['jams'][0]}) and the wrist could not "
+                                              f"turn back: {error:.4f} rad from where the turn began")
         return None
 
 
@@ -420,7 +475,7 @@ def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths; it watches
     `mp` (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
-    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
+    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), BackOff(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
                   Release(me, edp, limits), Hold(me, edp), Tell(me, edp), Orphaned(me, edp)]
 
     def lost(ctx: Context, peer: str) -> str:

@@ -188,12 +188,44 @@ def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_c
     turn = next(s for s in result.steps if s.skill == "Turn")
     assert result.status is RunStatus.FAILED
     assert result.reason.startswith(f"step {turn.index} (Turn) failed: the layer jammed")
+    assert "again, backed off and retried" in result.reason and turn.values["jam_retries"] == 1
     assert turn.values["peak_torque_Nm"] >= 1.0
     partner = next(s for s in result.steps if s.skill == "Hold")
     assert partner.status == "interrupted"
     assert all(s.status == "not run" for s in result.steps[partner.index + 1:])
     states = [world.grippers[k].read(world.scene.data) for k in range(2)]
     assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
+
+
+def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cell):
+    """The layer is stiff (as above) until the turn has jammed: then it frees, as grit that comes
+    loose would. The ECP backs the wrist off to where the turn began and turns again."""
+    from manipla.sim import wrist_wrench
+
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    model = world.scene.model
+    dofs = [model.jnt_dofadr[c.joint] + k for c in world.cube.cubies
+            for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)]
+    free = model.dof_frictionloss[dofs].copy()
+    model.dof_frictionloss[dofs] = 0.25
+    turn_plan = next(s for s in one_move_plan["steps"] if s["skill"] == "Turn")
+    turner = world.scene.arm(cell.arms[turn_plan["arm"]].name)
+    jammed_at = []
+
+    def grit(w):
+        data = w.scene.data
+        if not jammed_at and abs(wrist_wrench(model, data, turner)[5]) > 1.0:
+            jammed_at.append(data.time)
+        if jammed_at and data.time > jammed_at[0] + 0.05:
+            model.dof_frictionloss[dofs] = free             # loose now
+
+    until = turn_plan["start"] + 3 * turn_plan["duration"] + 2.0
+    result = execute(one_move_plan, cell, world=world, time_limit=until, observe=grit)
+    turn = next(s for s in result.steps if s.skill == "Turn")
+    assert jammed_at and turn.status == "done", (turn.status, turn.detail)
+    assert turn.values["jam_retries"] == 1
+    reading = world.read_cube()
+    assert reading.facelets == SOLVED and reading.aligned        # the one move, turned at the second try
 
 
 def _reaching_system(plan, cell):
