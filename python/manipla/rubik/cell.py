@@ -15,6 +15,7 @@ import numpy as np
 import yaml
 
 from manipla.robots import RobotModel, RobotModelError
+from manipla.robots.model import MODELS_DIR
 from manipla.robots.transforms import inverse, pose, rpy_matrix
 
 SHIPPED = Path(__file__).parent / "cells" / "irp6_dual.yaml"
@@ -82,6 +83,8 @@ class CellArm:
     robot: RobotModel
     base: np.ndarray          # ^wT_b
     home: np.ndarray
+    robot_file: Path | None = None   # the MJCF/URDF file the robot was read from
+    tool_frame: str = "tool"
 
     def to_base(self, T_world: np.ndarray) -> np.ndarray:
         return inverse(self.base) @ T_world
@@ -160,6 +163,7 @@ def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
         candidate = base_dir / name
         tool = spec.get("tool_frame", "tool")
         robot = RobotModel.from_file(candidate, tool) if candidate.suffix else RobotModel.shipped(name, tool)
+        robot_file = candidate if candidate.suffix else MODELS_DIR / f"{name}.xml"
     except (RobotModelError, OSError, ValueError) as exc:
         raise CellError(f"{where}: robot {name!r}: {exc}") from None
     if robot.nq != 6:
@@ -169,7 +173,7 @@ def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
     if home.shape != (robot.nq,) or not robot.within_limits(home):
         raise CellError(f"{where}: home_deg must be {robot.nq} angles within the joint limits")
     base = pose(spec["base"]["xyz"], rpy_matrix(*np.radians(spec["base"].get("rpy_deg", [0, 0, 0]))))
-    return CellArm(spec["name"], robot, base, home)
+    return CellArm(spec["name"], robot, base, home, robot_file.resolve(), tool)
 
 
 def _look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
