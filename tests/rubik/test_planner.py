@@ -78,8 +78,8 @@ def test_the_checker_catches_a_turn_the_wrong_way(short_plan, cell):
     for q in turn["path"]:
         q[-1] = 2 * start - q[-1]           # the wrist rolls the other way
     report = check_plan(data, cell, resolution=0.05)
-    assert any(v.startswith(f"step {k} (Turn)") and "away from grasp" in v for v in report.violations)
-    assert any(v.startswith(f"step {k} (Turn)") and "closed chain opens" in v for v in report.violations)
+    assert any(v.startswith(f"dense: step {k} (Turn)") and "away from grasp" in v for v in report.violations)
+    assert any(v.startswith(f"dense: step {k} (Turn)") and "closed chain opens" in v for v in report.violations)
 
 
 def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
@@ -215,4 +215,4 @@ def test_a_plan_for_a_cube_off_the_stand_centre_grasps_it_there_and_the_checker_
     claimed = copy.deepcopy(data)                              # the same paths, said to be for the stand's centre
     claimed["steps"][0]["params"]["cube_position_m"] = cell.stand.tolist()
     violations = check_plan(claimed, cell, resolution=0.05).violations
-    assert any(v.startswith("step 2 (Grasp)") and "away from grasp" in v for v in violations)
+    assert any(v.startswith("dense: step 2 (Grasp)") and "away from grasp" in v for v in violations)

@@ -1,18 +1,24 @@
-"""Re-check a Rubik plan from its file alone, with code the planner does not use.
+"""Re-check a Rubik plan from its file alone, in four layers, each reported as its own.
 
-Symbolic: the plan's steps are replayed on the domain's state (every
-precondition, the cube solved at the end). Geometric: each joint path is
-sampled densely (max joint step `resolution`); at every sample the arm's
-forward kinematics come from Pinocchio and the distances from coal (GJK/EPA)
-between the moving arm's capsules and fingers, the other arm, the table and
-the cube — which stands still, or is carried by the arm that holds it alone,
-or, during a turn, keeps its pose relative to the arm holding its two
-layers. Also checked: joint limits, continuity between steps, that a turn
-moves only the wrist roll about an axis through the cube's centre and keeps
-the closed chain closed (the closed-chain planner's mechanism, the layer a
-passive joint), that the geometry agrees with the symbolic state after each
-grasp, turn and transfer, and that every grasp puts the gripper at its
-grasp frame on the cube.
+- **symbolic**: the steps replayed on the domain's state (``domain.SKILLS``, the planner's own skill
+  rules: who holds what and how deep, where the cube is, its orientation and facelets); every
+  precondition must hold and the replayed cube end solved. It checks the labels' bookkeeping only.
+- **timing** (``timing.py``): from the plan's own start/duration times, its joint paths and the robot
+  files' velocity and acceleration limits: least motion and turn durations, both hands present (grasp
+  closed, partner compliant) through every turn, no arm moving while it holds during a turn, no two
+  steps of one arm at once.
+- **geometry** (``stickers.py``): a sticker model of the cube driven by the joint paths alone, with
+  MuJoCo forward kinematics on the arms' own robot files (not the planner's Pinocchio model): grips from
+  where the fingers are, layers turning with the gripper that rolls, the cube following the arm that
+  holds it alone. ``solved`` comes from here: each face one colour, the cube back at the stand.
+- **dense** (optional, slow): each joint path sampled densely (max joint step `resolution`); at every
+  sample Pinocchio forward kinematics and coal (GJK/EPA) distances between the moving arm's capsules and
+  fingers, the other arm, the table and the cube — which stands still, or is carried by the arm that
+  holds it alone, or, during a turn, keeps its pose relative to the arm holding its two layers. Also:
+  joint limits, continuity, that a turn moves only the wrist roll about an axis through the cube's
+  centre and keeps the closed chain closed (manipla.chain's mechanism, the layer a passive joint), that
+  the geometry agrees with the symbolic state after each grasp, turn and transfer, and that every grasp
+  puts the gripper at its grasp frame on the cube. It shares Pinocchio with the planner.
 """
 
 from __future__ import annotations
@@ -32,27 +38,63 @@ from .domain import SKILLS, CubeWorld
 from .grasps import Grasp, grasp_frame
 from .orientation import NORMALS, ROTATIONS
 from .planfile import plan_cell, skills_from_dict
+from .stickers import arm_kinematics, replay_geometry
+from .timing import check_timing
 
 CLOSURE_TOL = 1e-8   # the plan file keeps joint values to 1e-12 rad
 
 
+LAYERS = ("symbolic", "timing", "geometry", "dense")
+
+
+@dataclass(frozen=True)
+class Violation:
+    layer: str               # one of LAYERS: which check found it
+    step: int | None         # the step's index in the plan (None: the plan as a whole, e.g. its end)
+    skill: str | None
+    reason: str
+
+    def __str__(self) -> str:
+        where = f"step {self.step} ({self.skill})" if self.step is not None else "end"
+        return f"{self.layer}: {where}: {self.reason}"
+
+    def to_dict(self) -> dict:
+        return {"layer": self.layer, "step": self.step, "skill": self.skill, "reason": self.reason}
+
+
 @dataclass
 class CheckReport:
-    violations: list[str] = field(default_factory=list)
+    findings: list[Violation] = field(default_factory=list)
+    layers: dict = field(default_factory=dict)     # layer → "passed", "failed" or "skipped (why)"
+    notes: list[str] = field(default_factory=list)
     min_clearance: float = np.inf
     max_limit_excess: float = 0.0
     samples: int = 0
-    solved: bool = False
+    solved: bool = False                           # from the geometry replay
+    symbolic_solved: bool = False                  # from the symbolic replay (the labels)
     max_turn_closure: float = 0.0
 
     @property
+    def violations(self) -> list[str]:
+        return [str(v) for v in self.findings]
+
+    @property
     def ok(self) -> bool:
-        return not self.violations and self.solved
+        return not self.findings and self.solved
+
+    def add(self, layer: str, step: int | None, skill: str | None, reason: str) -> None:
+        self.findings.append(Violation(layer, step, skill, reason))
+
+    def of(self, layer: str) -> list[Violation]:
+        return [v for v in self.findings if v.layer == layer]
 
     def to_dict(self) -> dict:
-        return {"ok": self.ok, "violations": self.violations, "min_clearance": self.min_clearance,
-                "max_limit_excess": self.max_limit_excess, "samples": self.samples, "solved": self.solved,
-                "max_turn_closure": self.max_turn_closure}
+        return {"ok": self.ok, "solved": self.solved, "symbolic_solved": self.symbolic_solved,
+                "layers": self.layers, "violations": self.violations,
+                "findings": [v.to_dict() for v in self.findings], "notes": self.notes,
+                "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
+                "max_limit_excess": self.max_limit_excess,
+                "samples": self.samples, "max_turn_closure": self.max_turn_closure}
 
 
 class _Geometry:
@@ -117,11 +159,14 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 
 
-def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
-    """Every violation found in the plan (an empty list: it is valid), the cube on the stand
-    where the plan's Localize step expects it."""
+def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = True) -> CheckReport:
+    """Every violation found in the plan by each layer (none: it is valid), with the cube on the stand
+    where the plan's Localize step expects it. `dense=False` leaves out the slow dense layer."""
     report = CheckReport()
     cell = plan_cell(data, cell)
+    steps = data["steps"]
+    skill_of = lambda i: None if i is None else steps[i]["skill"]      # noqa: E731
+
     skills = skills_from_dict(data)
     world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
                       jaw_width=cell.gripper.jaw_width,
@@ -132,12 +177,39 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02) -> CheckReport:
             world = replay([step], SKILLS, world)
             states.append(world)
     except PlanViolation as exc:
-        report.violations.append(f"symbolic: step {len(states)} ({exc.skill}): {exc.reason}")
-        return report
-    report.solved = world.cube.is_solved
-    if not report.solved:
-        report.violations.append("the replayed plan leaves the cube unsolved")
-    _check_geometry(skills.steps, states, cell, resolution, report)
+        report.add("symbolic", len(states), exc.skill, exc.reason)
+    else:
+        report.symbolic_solved = world.cube.is_solved
+        if not report.symbolic_solved:
+            report.add("symbolic", None, None, "the replayed plan leaves the cube unsolved")
+
+    try:
+        arms = arm_kinematics(cell)
+    except (ValueError, OSError) as exc:
+        arms = None
+        report.add("timing", None, None, f"no robot limits to judge by: {exc}")
+    if arms is not None:
+        found, notes = check_timing(steps, arms)
+        for i, reason in found:
+            report.add("timing", i, skill_of(i), reason)
+        report.notes += [f"timing: {n}" for n in notes]
+
+    geometry = replay_geometry(data, cell, cell.stand, arms)
+    for i, reason in geometry.findings:
+        report.add("geometry", i, skill_of(i), reason)
+    if geometry.stopped_at is not None:
+        report.notes.append(f"geometry: the replay stopped at step {geometry.stopped_at} (the cube torn or dropped)")
+    report.solved = geometry.solved
+
+    if dense:
+        _check_geometry(skills.steps[:len(states)], states, cell, resolution, report)
+        if len(states) < len(skills.steps):
+            report.notes.append(f"dense: checked up to step {len(states) - 1}, where the symbolic replay stopped")
+    for layer in LAYERS:
+        if layer == "dense" and not dense:
+            report.layers[layer] = "skipped (not asked for)"
+        else:
+            report.layers[layer] = "failed" if report.of(layer) else "passed"
     return report
 
 
@@ -163,7 +235,7 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
     arm = step.arm
     path = np.asarray(step.path)
     if np.abs(path[0] - q[arm]).max() > 1e-6:
-        report.violations.append(f"step {i} ({step.skill}): the path starts away from where arm {arm} is")
+        report.add("dense", i, step.skill, f"the path starts away from where arm {arm} is")
     carrier = None
     if step.skill == "Transfer":
         carrier = arm
@@ -175,7 +247,7 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
         if carrier is not None else None
     for qs in _samples(path, resolution):
         report.samples += 1
-        _check_limits(i, cell, arm, qs, report)
+        _check_limits(i, step.skill, cell, arm, qs, report)
         q_now = list(q)
         q_now[arm] = qs
         if carrier is not None:
@@ -190,10 +262,10 @@ def _check_agreement(i, skill, cell, q, T_cube, world: CubeWorld, report):
     at the grasp frame of the grasp it is said to hold."""
     place = cell.handling_point if world.place == "hands" else cell.stand
     if np.abs(T_cube[:3, 3] - place).max() > 1e-6:
-        report.violations.append(f"step {i} ({skill}): the cube is {np.abs(T_cube[:3, 3] - place).max():.2e} m "
+        report.add("dense", i, skill, f"the cube is {np.abs(T_cube[:3, 3] - place).max():.2e} m "
                                  f"from the {world.place} position")
     if np.abs(T_cube[:3, :3] - ROTATIONS[world.orientation]).max() > 1e-6:
-        report.violations.append(f"step {i} ({skill}): the cube's orientation differs from the symbolic one")
+        report.add("dense", i, skill, "the cube's orientation differs from the symbolic one")
     for arm, grasp in enumerate(world.holds):
         if grasp is not None:
             _check_grasp(i, cell, arm, q[arm], T_cube, grasp, report, skill)
@@ -207,12 +279,12 @@ def _samples(path: np.ndarray, resolution: float):
     yield path[-1]
 
 
-def _check_limits(i, cell, arm, qs, report):
+def _check_limits(i, skill, cell, arm, qs, report):
     lim = cell.arms[arm].robot.limits
     excess = float(max(np.max(qs - lim.upper), np.max(lim.lower - qs), 0.0))
     report.max_limit_excess = max(report.max_limit_excess, excess)
-    if excess > 1e-9 and not any(v.startswith(f"step {i} ") and "limit" in v for v in report.violations):
-        report.violations.append(f"step {i}: arm {arm} beyond its joint limits by {excess:.2e} rad")
+    if excess > 1e-9 and not any(v.step == i and "limit" in v.reason for v in report.of("dense")):
+        report.add("dense", i, skill, f"arm {arm} beyond its joint limits by {excess:.2e} rad")
 
 
 def _check_sample(i, skill, geo: _Geometry, arm, q_now, T_cube, holds, report):
@@ -238,17 +310,17 @@ def _check_sample(i, skill, geo: _Geometry, arm, q_now, T_cube, holds, report):
     report.min_clearance = min(report.min_clearance, worst)
     if worst < 0 or table_gap < -1e-6:
         what = "the cube goes into the table" if table_gap < -1e-6 else f"penetration {worst * 1000:.1f} mm"
-        if not any(v.startswith(f"step {i} ") and "collision" in v for v in report.violations):
-            report.violations.append(f"step {i} ({skill}): collision of arm {arm}: {what}")
+        if not any(v.step == i and "collision" in v.reason for v in report.of("dense")):
+            report.add("dense", i, skill, f"collision of arm {arm}: {what}")
 
 
 def _check_turn(i, cell, arm, path, T_cube, report):
     if np.abs(path[:, :-1] - path[0, :-1]).max() > 1e-9:
-        report.violations.append(f"step {i} (Turn): joints other than the wrist roll move")
+        report.add("dense", i, "Turn", "joints other than the wrist roll move")
     T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(path[0])
     off_axis = np.linalg.norm(np.cross(T[:3, 2], T_cube[:3, 3] - T[:3, 3]))
     if off_axis > 1e-6:
-        report.violations.append(f"step {i} (Turn): the wrist axis misses the cube centre by {off_axis:.2e} m")
+        report.add("dense", i, "Turn", f"the wrist axis misses the cube centre by {off_axis:.2e} m")
 
 
 def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
@@ -273,7 +345,7 @@ def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
         worst = max(worst, float(np.abs(chain.closure(np.concatenate([joints[0], joints[1], [theta]]))).max()))
     report.max_turn_closure = max(report.max_turn_closure, worst)
     if worst > CLOSURE_TOL:
-        report.violations.append(f"step {i} (Turn): the closed chain opens by {worst:.1e}")
+        report.add("dense", i, "Turn", f"the closed chain opens by {worst:.1e}")
 
 
 def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report, skill="Grasp"):
@@ -284,4 +356,4 @@ def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report, skill="Grasp"):
     T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(q)
     err = max(np.abs(T[:3, 3] - expected[:3, 3]).max(), np.abs(T[:3, :3] - expected[:3, :3]).max())
     if err > 1e-6:
-        report.violations.append(f"step {i} ({skill}): arm {arm} is {err:.2e} away from grasp {grasp.name}")
+        report.add("dense", i, skill, f"arm {arm} is {err:.2e} away from grasp {grasp.name}")

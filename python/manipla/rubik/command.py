@@ -35,10 +35,12 @@ def add_parser(sub) -> None:
     s.add_argument("--json", action="store_true", help="machine-readable summary")
     s.set_defaults(func=cmd_show)
 
-    c = sub.add_parser("check", help="re-check a plan independently (symbolic replay, Pinocchio + coal)")
+    c = sub.add_parser("check", help="re-check a plan independently: symbolic replay, timing rules, a sticker "
+                                     "geometry replay (MuJoCo kinematics), dense collision check (Pinocchio + coal)")
     c.add_argument("plan", help="plan file")
     c.add_argument("--cell", metavar="FILE", help="cell file (default: the one the plan names, else the shipped one)")
     c.add_argument("--resolution", type=float, default=0.02, metavar="RAD", help="largest joint step between samples")
+    c.add_argument("--no-dense", action="store_true", help="leave out the dense collision check (the slow layer)")
     c.add_argument("--json", action="store_true", help="machine-readable report")
     c.set_defaults(func=cmd_check)
 
@@ -203,15 +205,21 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise ValueError(f"--resolution must be in (0, 0.2] rad, got {args.resolution}")
     data = read_plan(args.plan)
     cell = load_cell(args.cell or data.get("cell_file"))
-    report = check_plan(data, cell, args.resolution)
+    report = check_plan(data, cell, args.resolution, dense=not args.no_dense)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:
-        print(f"{args.plan}: {'valid' if report.ok else 'INVALID'} — {report.samples} samples, "
-              f"smallest clearance {report.min_clearance * 1000:.1f} mm, turns closed to "
-              f"{report.max_turn_closure:.1e}, solved: {report.solved}")
+        print(f"{args.plan}: {'valid' if report.ok else 'INVALID'} — solved (geometry): {report.solved}, "
+              f"solved (symbolic): {report.symbolic_solved}")
+        for layer, verdict in report.layers.items():
+            print(f"  {layer}: {verdict}")
+        if report.layers.get("dense") != "skipped (not asked for)":
+            print(f"  dense: {report.samples} samples, smallest clearance {report.min_clearance * 1000:.1f} mm, "
+                  f"turns closed to {report.max_turn_closure:.1e}")
         for v in report.violations:
             print(f"  {v}")
+        for n in report.notes:
+            print(f"  note: {n}")
     return 0 if report.ok else 1
 
 

@@ -233,15 +233,17 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
     return Grip(layers), None
 
 
-def replay_geometry(data: dict, cell: Cell, stand: np.ndarray) -> GeometryResult:
-    """Replay the plan's joint paths on the sticker model (in the plan's time order)."""
+def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKinematics] | None = None
+                    ) -> GeometryResult:
+    """Replay the plan's joint paths on the sticker model (in the order of the steps' start times)."""
     result = GeometryResult()
     steps = data["steps"]
-    try:
-        arms = arm_kinematics(cell)
-    except (ValueError, OSError) as exc:
-        result.findings.append((None, f"no independent kinematics: {exc}"))
-        return result
+    if arms is None:
+        try:
+            arms = arm_kinematics(cell)
+        except (ValueError, OSError) as exc:
+            result.findings.append((None, f"no independent kinematics: {exc}"))
+            return result
     facelets = data["facelets"]
     if len(facelets) != 54 or sorted(facelets) != sorted(FACES * 9) or \
             "".join(facelets[9 * k + 4] for k in range(6)) != FACES:
