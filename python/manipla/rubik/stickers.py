@@ -154,7 +154,8 @@ class GeometryResult:
     solved: bool = False
     stopped_at: int | None = None          # the step where the cube was torn or dropped
     final_facelets: str | None = None      # read in the world's axes, where the cube is axis-aligned
-    turns: list[tuple[int, str, int]] = field(default_factory=list)   # (step, face, quarters) as turned
+    turns: list[tuple[int, str, int, int]] = field(default_factory=list)  # (step, face, quarters, layers the
+                                           # rolling gripper holds: 1 its face, 2 the rest) as turned
 
 
 class _Cube:
@@ -288,6 +289,8 @@ def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKin
             if torn:
                 result.stopped_at = i
                 return result
+            if skill == "Transfer":
+                _judge_transfer(i, step, arm, grips, cube, cell, stand, result)
         if skill == "Grasp":
             grip, why = _grip(cube, arms[arm].tool(q[arm]), cell)
             if grip is None:
@@ -349,7 +352,7 @@ def _move(i, step, arm, path, arms, q, grips, cube: _Cube, result: GeometryResul
     face_axis = axis if grips[arm].layers == 1 else -axis
     face = cube.centre_colour(face_axis)
     if moved:
-        result.turns.append((i, face, quarters))
+        result.turns.append((i, face, quarters, grips[arm].layers))
     if labelled_turn:
         want_face, want = step["params"].get("face"), step["params"].get("quarters")
         if not moved or quarters == 0:
@@ -361,6 +364,25 @@ def _move(i, step, arm, path, arms, q, grips, cube: _Cube, result: GeometryResul
         result.findings.append((i, f"a {step['skill']} step turns face {face} by {quarters:+d} quarters "
                                    f"(its label says no turn)"))
     return False
+
+
+def _judge_transfer(i, step, arm, grips, cube: _Cube, cell: Cell, stand, result: GeometryResult) -> None:
+    """A step labelled a Transfer must carry the cube to the place its label names: the cell's handling
+    point ("hands") or the stand, faces aligned with the world's axes."""
+    place = step["params"].get("place")
+    if grips[arm] is None:
+        result.findings.append((i, f"the step is labelled a transfer, but arm {arm} holds nothing: "
+                                   f"the cube stays where it is"))
+        return
+    target = {"hands": cell.handling_point, "stand": stand}.get(place)
+    if target is None:
+        return
+    off = float(np.linalg.norm(cube.centre - target))
+    if off > POSE_TOL:
+        where = "the handling point" if place == "hands" else "the stand"
+        result.findings.append((i, f"the transfer leaves the cube {off * 1000:.2f} mm from {where} its label names"))
+    elif not cube.axis_aligned():
+        result.findings.append((i, "the transfer leaves the cube with its faces off the world's axes"))
 
 
 def _judge_end(cube: _Cube, stand: np.ndarray, result: GeometryResult) -> None:
