@@ -165,7 +165,9 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = T
     report = CheckReport()
     cell = plan_cell(data, cell)
     steps = data["steps"]
-    skill_of = lambda i: None if i is None else steps[i]["skill"]      # noqa: E731
+
+    def skill_of(i):
+        return None if i is None else steps[i]["skill"]
 
     skills = skills_from_dict(data)
     world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,

@@ -71,8 +71,10 @@ def sticker_layout() -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_facelets(points: np.ndarray, normals: np.ndarray, colours: list[str], centre: np.ndarray,
-                  size: float, R: np.ndarray = np.eye(3)) -> str:
-    """The facelet string of stickers posed in a frame with axes R at `centre` (the inverse of the layout)."""
+                  size: float, R: np.ndarray | None = None) -> str:
+    """The facelet string of stickers posed in a frame with axes R (default: the world's) at `centre`
+    (the inverse of the layout)."""
+    R = np.eye(3) if R is None else R
     cubies, layout_normals = sticker_layout()
     local_p = (points - centre) @ R
     local_n = normals @ R
@@ -212,7 +214,8 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
     face = int(np.argmax(cube.normals @ -approach))
     n = cube.normals[face]
     if 1 - float(n @ -approach) > POSE_TOL:
-        return None, f"its approach axis is {math.degrees(math.acos(min(1, n @ -approach))):.2f}° off every face normal"
+        off = math.degrees(math.acos(min(1.0, float(n @ -approach))))
+        return None, f"its approach axis is {off:.2f}° off every face normal"
     r = T[:3, 3] - c
     lateral = float(np.linalg.norm(r - (r @ n) * n))
     if lateral > POSE_TOL:
@@ -220,7 +223,7 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
     if np.abs(cube.normals @ jaws).max() < 1 - POSE_TOL:
         return None, "its jaws close across no pair of the cube's faces"
     reach = s / 2 + g.finger_length - float(r @ n)     # how far the fingertips reach in from the face
-    layers = int(math.ceil(reach / (s / 3) - POSE_TOL / s))
+    layers = math.ceil(reach / (s / 3) - POSE_TOL / s)
     if reach <= 0:
         return None, f"its fingertips stop {-reach * 1000:.2f} mm outside the face"
     if layers > 2:
@@ -230,7 +233,8 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
         return None, (f"its fingertips stop {short * 1000:.2f} mm short of layer {layers + 1}, "
                       f"under the cell's tip gap of {g.tip_gap * 1000:.1f} mm: they catch it")
     if reach - (layers - 1) * s / 3 < s / 6:
-        return None, f"its fingers cover less than half of layer {layers} ({(reach - (layers - 1) * s / 3) * 1000:.2f} mm)"
+        cover = reach - (layers - 1) * s / 3
+        return None, f"its fingers cover less than half of layer {layers} ({cover * 1000:.2f} mm)"
     return Grip(layers), None
 
 
@@ -248,7 +252,8 @@ def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKin
     facelets = data["facelets"]
     if len(facelets) != 54 or sorted(facelets) != sorted(FACES * 9) or \
             "".join(facelets[9 * k + 4] for k in range(6)) != FACES:
-        result.findings.append((None, f"the facelets {facelets!r} are not a cube's (9 of each colour, centres {FACES})"))
+        result.findings.append((None, f"the facelets {facelets!r} are not a cube's "
+                                      f"(9 of each colour, centres {FACES})"))
         return result
     cube = _Cube(facelets, np.asarray(stand, float), cell.cube_size)
     q = [np.asarray(arm.home, float).copy() for arm in cell.arms]

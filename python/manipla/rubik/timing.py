@@ -105,7 +105,7 @@ def _end(s: dict) -> int:
     return round(s["start"] * 1e6) + round(s["duration"] * 1e6)
 
 
-def _s(t: int | float) -> str:
+def _s(t: float) -> str:
     return f"{t / 1e6:.6f} s"
 
 
