@@ -32,6 +32,13 @@ def test_check_validates_the_plan(plan_file, capsys):
     assert report["ok"] and report["solved"]
 
 
+def test_plan_check_re_checks_the_new_plan_with_every_layer(capsys, graph, tables_dir):
+    assert main(["rubik", "plan", "--scramble", "U", "--check", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)["check"]
+    assert report["ok"] and report["solved"] and report["samples"] > 100
+    assert set(report["layers"].values()) == {"passed"} and "dense" in report["layers"]
+
+
 def test_grasps_picture(tmp_path, capsys):
     out = tmp_path / "g.svg"
     assert main(["rubik", "grasps", "-o", str(out)]) == 0

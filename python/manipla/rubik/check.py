@@ -159,9 +159,11 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 
 
-def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = True) -> CheckReport:
+def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = True,
+               progress=None) -> CheckReport:
     """Every violation found in the plan by each layer (none: it is valid), with the cube on the stand
-    where the plan's Localize step expects it. `dense=False` leaves out the slow dense layer."""
+    where the plan's Localize step expects it. `dense=False` leaves out the slow dense layer;
+    `progress(done, total)` is called after each step the dense layer has checked."""
     report = CheckReport()
     cell = plan_cell(data, cell)
     steps = data["steps"]
@@ -204,7 +206,7 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = T
     report.solved = geometry.solved
 
     if dense:
-        _check_geometry(skills.steps[:len(states)], states, cell, resolution, report)
+        _check_geometry(skills.steps[:len(states)], states, cell, resolution, report, progress)
         if len(states) < len(skills.steps):
             report.notes.append(f"dense: checked up to step {len(states) - 1}, where the symbolic replay stopped")
     for layer in LAYERS:
@@ -215,7 +217,7 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = T
     return report
 
 
-def _check_geometry(steps, states, cell: Cell, resolution: float, report: CheckReport) -> None:
+def _check_geometry(steps, states, cell: Cell, resolution: float, report: CheckReport, progress=None) -> None:
     """Paths against the world; after every step that moves or grips the cube,
     the geometry must agree with the symbolic state (place, orientation, grasps)."""
     geo = _Geometry(cell)
@@ -230,6 +232,8 @@ def _check_geometry(steps, states, cell: Cell, resolution: float, report: CheckR
         if step.skill in ("Grasp", "Turn", "Transfer"):
             holds = list(world.holds)
             _check_agreement(i, step.skill, cell, q, T_cube, world, report)
+        if progress is not None:
+            progress(i + 1, len(steps))
 
 
 def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.ndarray:

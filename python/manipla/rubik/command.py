@@ -21,6 +21,9 @@ def add_parser(sub) -> None:
                    help="execution-aware choice among many solutions (default), or the fixed baseline")
     p.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
     p.add_argument("--timeline", metavar="FILE", help="write the timeline picture (SVG)")
+    p.add_argument("--check", action="store_true",
+                   help="re-check the plan independently before reporting (as 'manipla rubik check': all layers, "
+                        "the dense one with a progress bar); the exit status is 1 if it finds anything")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=cmd_plan)
 
@@ -117,11 +120,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.timeline:
         Path(args.timeline).write_text(timeline_svg(data, [a.name for a in cell.arms]))
     summary = _summary(data)
+    report = _checked(data, cell, bar=not args.json and sys.stderr.isatty()) if args.check and plan.ok else None
+    if report is not None:
+        summary["check"] = report.to_dict()
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         print(_summary_text(summary, args.output))
-    return 0 if plan.ok else 1
+        if report is not None:
+            print(_check_text("the plan", report))
+    return 0 if plan.ok and (report is None or report.ok) else 1
+
+
+def _checked(data: dict, cell, bar: bool):
+    """The independent check of a plan, with a progress bar over its dense layer when `bar`."""
+    from .check import check_plan
+
+    if not bar:
+        return check_plan(data, cell)
+    from tqdm import tqdm
+
+    with tqdm(total=len(data["steps"]), desc="checking (dense)", unit=" steps", file=sys.stderr) as shown:
+        return check_plan(data, cell, progress=lambda done, total: shown.update(done - shown.n))
 
 
 def _summary(data: dict) -> dict:
@@ -209,18 +229,19 @@ def cmd_check(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:
-        print(f"{args.plan}: {'valid' if report.ok else 'INVALID'} — solved (geometry): {report.solved}, "
-              f"solved (symbolic): {report.symbolic_solved}")
-        for layer, verdict in report.layers.items():
-            print(f"  {layer}: {verdict}")
-        if report.layers.get("dense") != "skipped (not asked for)":
-            print(f"  dense: {report.samples} samples, smallest clearance {report.min_clearance * 1000:.1f} mm, "
-                  f"turns closed to {report.max_turn_closure:.1e}")
-        for v in report.violations:
-            print(f"  {v}")
-        for n in report.notes:
-            print(f"  note: {n}")
+        print(_check_text(args.plan, report))
     return 0 if report.ok else 1
+
+
+def _check_text(name: str, report) -> str:
+    lines = [f"{name}: {'valid' if report.ok else 'INVALID'} — solved (geometry): {report.solved}, "
+             f"solved (symbolic): {report.symbolic_solved}"]
+    lines += [f"  {layer}: {verdict}" for layer, verdict in report.layers.items()]
+    if report.layers.get("dense") != "skipped (not asked for)":
+        lines.append(f"  dense: {report.samples} samples, smallest clearance {report.min_clearance * 1000:.1f} mm, "
+                     f"turns closed to {report.max_turn_closure:.1e}")
+    lines += [f"  {v}" for v in report.violations] + [f"  note: {n}" for n in report.notes]
+    return "\n".join(lines)
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -180,7 +180,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     stats["motions"] = dict(motions.stats)
     lap("motion")
     final = _replay(cube, cell, skills)
-    lap("check")
+    lap("replay")
     stats["seconds"]["total"] = round(sum(stats["seconds"].values()), 4)
     status = "success" if final.cube.is_solved else "infeasible"
     reason = "" if final.cube.is_solved else "the replayed plan does not solve the cube"
