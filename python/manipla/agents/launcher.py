@@ -399,7 +399,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
         log_dir.mkdir(parents=True, exist_ok=True)
         for path in logs.values():
             path.unlink(missing_ok=True)   # a summary must not read an earlier run's log
-        save_settings(sessions.operator, log_dir, access)
+        save_settings(sessions.operator, log_dir, access, system=system_file)
     except OSError as exc:
         raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
     states: dict[str, str] = {}

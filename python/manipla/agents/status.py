@@ -2,7 +2,7 @@
 
 The launcher writes how to reach its system to `<log dir>/zenoh.json` (the
 agents' session settings, with the TLS files and access control when the
-system has them), so `manipla agents status` finds a run by its log
+system has them, and the system file's path), so `manipla agents status` finds a run by its log
 folder; `--connect` names an endpoint instead, `--system` a system file
 whose zenoh section says how (another host's system on TLS: the operator's
 session presents the `operator` certificate). In-process the same snapshot
@@ -31,9 +31,13 @@ class Reach:
     access: dict | None = None     # the system's access control, with TLS
 
 
-def save_settings(settings: ZenohSettings, log_dir: Path, access: dict | None = None) -> None:
+def save_settings(settings: ZenohSettings, log_dir: Path, access: dict | None = None,
+                  system: Path | None = None) -> None:
+    """Record how to reach the run (and, with `system`, which system file it runs: the live viewer
+    attaches only to a run of the file it was given)."""
     (log_dir / SETTINGS_FILE).write_text(json.dumps(
-        {**settings.to_json(), **({} if access is None else {"access_control": access})}))
+        {**settings.to_json(), **({} if access is None else {"access_control": access}),
+         **({} if system is None else {"system": str(system.resolve())})}))
 
 
 def load_settings(log_dir: Path) -> Reach:
@@ -42,7 +46,7 @@ def load_settings(log_dir: Path) -> Reach:
         raise ValueError(f"no running Zenoh system recorded in {log_dir} (no {SETTINGS_FILE}); "
                          "start one with --transport zenoh, or give --connect or --system")
     saved = json.loads(path.read_text())
-    return operator(ZenohSettings.parse({k: v for k, v in saved.items() if k != "access_control"}),
+    return operator(ZenohSettings.parse({k: v for k, v in saved.items() if k not in ("access_control", "system")}),
                     saved.get("access_control"))
 
 

@@ -116,9 +116,7 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
     with contextlib.redirect_stdout(io.StringIO()):   # viser's banner: the command prints its own line
         server = viser.ViserServer(host=host, port=port, verbose=False)
     _no_share(server)
-    handshakes = logging.getLogger("websockets.server")
-    if not any(isinstance(f, _QuietHandshakes) for f in handshakes.filters):
-        handshakes.addFilter(_QuietHandshakes())
+    _quiet_handshakes()
     try:
         _stage(server)
         try:
@@ -134,6 +132,12 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
             server.stop()
         raise
     return Viewer(server, scene, timeline, kind)
+
+
+def _quiet_handshakes() -> None:
+    handshakes = logging.getLogger("websockets.server")
+    if not any(isinstance(f, _QuietHandshakes) for f in handshakes.filters):
+        handshakes.addFilter(_QuietHandshakes())
 
 
 class _QuietHandshakes(logging.Filter):

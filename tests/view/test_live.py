@@ -1,0 +1,174 @@
+"""`manipla view --live`: a real system over Zenoh on loopback, watched by the viewer's subscriber side.
+
+The supervised arm (the shortest shipped system: an MP, an ECP ramping the
+joints, a MuJoCo EDP) runs in three processes for 3.5 s; the live feed
+finds the run through the log folder the launcher records it in, and each
+frame is checked against what the agents themselves logged: the joints the
+viewer holds — and the arm drawn in the scene — are exactly those of an
+EDP message with that sequence number, they change as the arm moves, and
+every behaviour an agent switched to was shown.
+"""
+
+import base64
+import json
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+import yaml
+
+from manipla.agents.messages import Heartbeat, Report, Wrench, decode, encode
+from manipla.cli import main
+
+from .conftest import EXAMPLES
+
+SYSTEM = EXAMPLES / "agents" / "supervised_arm.yaml"
+SPEED = 0.2    # rad/s the ECP ramps at (the shipped file: 0.5)
+
+
+def logged(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def watched(tmp_path_factory):
+    """(frames the viewer showed, the logs of the run, the feed and its state after the run)."""
+    from manipla.agents.launcher import load_system, run_zenoh
+    from manipla.view.live import LiveFeed, LiveScene, LiveState
+
+    folder = tmp_path_factory.mktemp("live")
+    log_dir, system = folder / "logs", folder / SYSTEM.name
+    spec = yaml.safe_load(SYSTEM.read_text())
+    ecp = next(a for a in spec["agents"] if a["name"] == "ecp1")
+    ecp["args"]["speed"] = SPEED      # the arm moves for most of the short run, not just its first second
+    system.write_text(yaml.safe_dump(spec))
+    data = load_system(system)
+    state = LiveState({s["name"]: s["role"] for s in data["agents"]})
+    frames, drawn = [], {}
+
+    def frame(state, status):
+        scene = drawn.get("scene")
+        if scene is not None:
+            scene.show(state, status)
+        with state.lock:
+            joints = state.joints.get("edp1")
+            agents = {n: (a.state, a.behaviour) for n, a in state.agents.items()}
+        transport, reach = feed.transport, feed.reach
+        declared = None if transport is None else (
+            len(transport._publishers), len(transport._tokens), len(transport._queryables))
+        world = None if scene is None else scene.world.scene
+        arm = None if world is None else world.arm("edp1")
+        frames.append({"status": status, "agents": agents, "declared": declared,
+                       "endpoints": None if reach is None else (reach.settings.listen, reach.settings.connect),
+                       "joints": None if joints is None else (joints.seq, joints.q.copy()),
+                       "drawn": None if arm is None else world.data.qpos[arm.qpos].copy(),
+                       "tool": None if arm is None else world.data.site_xpos[arm.tool_site].copy()})
+
+    feed = LiveFeed(system, data, log_dir, state, on_frame=frame)
+    feed.start()          # before the run, as a user may start it: it waits for the run to be recorded
+    codes = {}
+    run = threading.Thread(target=lambda: codes.update(
+        run_zenoh(system, duration=3.5, log_dir=log_dir, status=lambda _: None)))
+    run.start()
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        drawn["scene"] = LiveScene(server, data, system.name)   # built while the agents' processes start
+        run.join(timeout=30)
+        time.sleep(0.6)       # the feed sees the run's record go
+    finally:
+        feed.close()
+        server.stop()
+    assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
+    logs = {n: logged(log_dir / f"{n}.jsonl") for n in codes}
+    return frames, logs, feed, state
+
+
+def test_the_arm_moves_as_the_edp_reported_it(watched):
+    frames, logs, _, _ = watched
+    published = {}
+    for e in logs["edp1"]:
+        if e["kind"] == "message" and e["topic"] == "edp1/state":
+            published[e["seq"]] = np.asarray(decode(base64.b64decode(e["data"]))[1].q)
+    shown = [f for f in frames if f["joints"] is not None]
+    assert len(shown) > 10, "the viewer held the EDP's joints for a good part of the run"
+    for f in shown:
+        seq, q = f["joints"]
+        assert np.array_equal(q, published[seq]), f"joints of message #{seq} differ from the EDP's"
+        if f["drawn"] is not None:
+            assert np.array_equal(f["drawn"], q), "the drawn arm stands where the EDP said"
+    assert len({f["joints"][1].tobytes() for f in shown}) > 10, "the joints changed over time"
+    tools = [f["tool"] for f in shown if f["tool"] is not None]
+    assert np.linalg.norm(tools[-1] - tools[0]) > 0.05, "the drawn tool moved"
+    assert shown[-1]["joints"][0] == max(published), "the last state shown is the EDP's last"
+
+
+def test_every_behaviour_an_agent_switched_to_was_shown(watched):
+    frames, logs, _, state = watched
+    for agent, entries in logs.items():
+        switched = {e["after"] for e in entries if e["kind"] == "switch" and e["agent"] == agent}
+        seen = {f["agents"][agent][1] for f in frames}
+        assert switched and switched <= seen, (agent, switched, seen)
+        assert any(f["agents"][agent][0] == "active" for f in frames)
+    text = state.text()
+    for agent, role in (("mp", "MP"), ("ecp1", "ECP"), ("edp1", "EDP")):
+        assert f"- {agent} ({role}): finalized, -" in text       # each said goodbye as the run ended
+    assert "edp1 joints: " in text
+
+
+def test_it_found_the_run_through_the_log_folder_listened_nowhere_and_published_nothing(watched):
+    frames, _, feed, _ = watched
+    statuses = [f["status"] for f in frames]
+    assert statuses[0].startswith("no run in "), statuses[0]            # started before the run: it waited
+    attached = [f for f in frames if f["status"].startswith("attached to the run recorded in ")]
+    assert attached and statuses[-1].startswith("the run has ended; showing its last state")
+    assert {f["declared"] for f in attached} == {(0, 0, 0)}    # no publisher, token or queryable: read-only
+    for listen, connect in {f["endpoints"] for f in attached}:
+        assert listen == () and len(connect) == 4     # the launcher's session and each of the three groups'
+        assert all(e.startswith("tcp/127.0.0.1:") for e in connect)
+
+
+def test_the_panel_shows_reports_and_wrenches_and_refuses_a_forged_sender():
+    from manipla.view.live import LiveState
+
+    state = LiveState({"mp": "MP", "force2": "VSP"})
+    assert state.handle(encode("force2", "force2/wrench", 1, 1.0, Wrench([0.0, 0.0, -20.0], [0.0, 0.1, 0.0])),
+                        "force2")
+    assert state.handle(encode("mp", "report/mp", 1, 2.0, Report("task", "done", "pushed", {"peak_force_N": 20.5})),
+                        "mp")
+    assert state.handle(encode("mp", "heartbeat/mp", 2, 2.0, Heartbeat("active", "coordinate")), "mp")
+    assert not state.handle(encode("mp", "heartbeat/mp", 2, 2.0, Heartbeat("active", "other")), "mp")   # stale
+    assert not state.handle(encode("mp", "heartbeat/mp", 3, 2.0, Heartbeat("active", "forged")), "force2")
+    assert not state.handle(b"\x93garbage", "mp")
+    text = state.text()
+    assert "force2/wrench: force 20.00 N (0.00, 0.00, -20.00), torque 0.100 N·m" in text
+    assert "- mp: task done — pushed (peak_force_N 20.5)" in text
+    assert "- mp (MP): active, coordinate" in text and "forged" not in text
+    assert "- force2 (VSP): not heard yet, -" in text and state.refused == 2
+    state.lost("mp")
+    assert "- mp (MP): gone (its process's session closed), coordinate" in state.text()
+
+
+def refused(argv, capsys) -> str:
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and out == ""
+    return err
+
+
+def test_a_missing_or_invalid_system_file_is_refused(tmp_path, capsys):
+    missing = tmp_path / "missing.yaml"
+    assert refused(["view", "--live", str(missing)], capsys) == f"error: --live: system file not found: {missing}\n"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("agents: []\n")
+    assert refused(["view", "--live", str(bad)], capsys) == \
+        "error: --live: bad.yaml: 'agents' must be a non-empty list\n"
+    bad.write_text(SYSTEM.read_text() + "world: {arms: [{name: edp1, colour: red}]}\n")
+    assert refused(["view", "--live", str(bad)], capsys).startswith(
+        "error: --live: bad.yaml: world.arms[0] (edp1): unknown field(s) ['colour']")
+    assert refused(["view", "--live", str(SYSTEM), str(SYSTEM)], capsys).startswith(
+        "error: --live: give a system file to attach to or FILE to view, not both")
+    assert refused(["view"], capsys) == \
+        "error: FILE: give a plan or run log to view, or --live SYSTEM_FILE for a running system\n"
