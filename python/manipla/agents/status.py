@@ -2,11 +2,12 @@
 
 The launcher writes how to reach its system to `<log dir>/zenoh.json` (the
 agents' session settings, with the TLS files and access control when the
-system has them, and the system file's path), so `manipla agents status` finds a run by its log
-folder; `--connect` names an endpoint instead, `--system` a system file
-whose zenoh section says how (another host's system on TLS: the operator's
-session presents the `operator` certificate). In-process the same snapshot
-is a direct call (System.snapshot).
+system has them, and the system file's path), so `manipla agents status`
+and `manipla view --live` find a run by its log folder; `--connect` names
+an endpoint instead, `--system` a system file whose zenoh section says how
+(another host's system on TLS: the operator's session presents the
+`operator` certificate). In-process the same snapshot is a direct call
+(System.snapshot).
 """
 
 from __future__ import annotations
