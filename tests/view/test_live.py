@@ -13,6 +13,7 @@ import base64
 import json
 import threading
 import time
+import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +37,8 @@ def logged(path: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def watched(tmp_path_factory):
     """(frames the viewer showed, the logs of the run, the feed and its state after the run)."""
-    from manipla.agents.launcher import load_system, run_zenoh
-    from manipla.view.live import LiveFeed, LiveScene, LiveState
+    from manipla.agents.launcher import run_zenoh
+    from manipla.view.live import open_live
 
     folder = tmp_path_factory.mktemp("live")
     log_dir, system = folder / "logs", folder / SYSTEM.name
@@ -45,45 +46,41 @@ def watched(tmp_path_factory):
     ecp = next(a for a in spec["agents"] if a["name"] == "ecp1")
     ecp["args"]["speed"] = SPEED      # the arm moves for most of the short run, not just its first second
     system.write_text(yaml.safe_dump(spec))
-    data = load_system(system)
-    state = LiveState({s["name"]: s["role"] for s in data["agents"]})
-    frames, drawn = [], {}
+    viewer = open_live(system, log_dir, port=0)     # what `manipla view --live` serves, before the run starts
+    feed, scene = viewer.feed, viewer.scene
+    world = scene.world.scene
+    arm = world.arm("edp1")
+    frames = []
 
     def frame(state, status):
-        scene = drawn.get("scene")
-        if scene is not None:
-            scene.show(state, status)
+        scene.show(state, status)
         with state.lock:
             joints = state.joints.get("edp1")
             agents = {n: (a.state, a.behaviour) for n, a in state.agents.items()}
         transport, reach = feed.transport, feed.reach
         declared = None if transport is None else (
             len(transport._publishers), len(transport._tokens), len(transport._queryables))
-        world = None if scene is None else scene.world.scene
-        arm = None if world is None else world.arm("edp1")
-        frames.append({"status": status, "agents": agents, "declared": declared,
+        frames.append({"status": status, "agents": agents, "declared": declared, "panel": scene.panel.content,
                        "endpoints": None if reach is None else (reach.settings.listen, reach.settings.connect),
                        "joints": None if joints is None else (joints.seq, joints.q.copy()),
-                       "drawn": None if arm is None else world.data.qpos[arm.qpos].copy(),
-                       "tool": None if arm is None else world.data.site_xpos[arm.tool_site].copy()})
+                       "drawn": world.data.qpos[arm.qpos].copy(), "tool": world.data.site_xpos[arm.tool_site].copy()})
 
-    feed = LiveFeed(system, data, log_dir, state, on_frame=frame)
-    feed.start()          # before the run, as a user may start it: it waits for the run to be recorded
+    feed.on_frame = frame
     codes = {}
     run = threading.Thread(target=lambda: codes.update(
         run_zenoh(system, duration=3.5, log_dir=log_dir, status=lambda _: None)))
     run.start()
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        drawn["scene"] = LiveScene(server, data, system.name)   # built while the agents' processes start
+        assert viewer.url.startswith("http://127.0.0.1:")
+        with urllib.request.urlopen(viewer.url, timeout=10) as response:    # the page is served meanwhile
+            assert response.status == 200 and b"<html" in response.read(2000)
         run.join(timeout=30)
         time.sleep(0.6)       # the feed sees the run's record go
     finally:
-        feed.close()
-        server.stop()
+        viewer.close()
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
     logs = {n: logged(log_dir / f"{n}.jsonl") for n in codes}
-    return frames, logs, feed, state
+    return frames, logs, feed, feed.state
 
 
 def test_the_arm_moves_as_the_edp_reported_it(watched):
@@ -97,21 +94,27 @@ def test_the_arm_moves_as_the_edp_reported_it(watched):
     for f in shown:
         seq, q = f["joints"]
         assert np.array_equal(q, published[seq]), f"joints of message #{seq} differ from the EDP's"
-        if f["drawn"] is not None:
-            assert np.array_equal(f["drawn"], q), "the drawn arm stands where the EDP said"
+        assert np.array_equal(f["drawn"], q), "the drawn arm stands where the EDP said"
     assert len({f["joints"][1].tobytes() for f in shown}) > 10, "the joints changed over time"
-    tools = [f["tool"] for f in shown if f["tool"] is not None]
-    assert np.linalg.norm(tools[-1] - tools[0]) > 0.05, "the drawn tool moved"
+    assert np.linalg.norm(shown[-1]["tool"] - shown[0]["tool"]) > 0.05, "the drawn tool moved"
     assert shown[-1]["joints"][0] == max(published), "the last state shown is the EDP's last"
 
 
 def test_every_behaviour_an_agent_switched_to_was_shown(watched):
     frames, logs, _, state = watched
     for agent, entries in logs.items():
-        switched = {e["after"] for e in entries if e["kind"] == "switch" and e["agent"] == agent}
+        switches = [e for e in entries if e["kind"] == "switch" and e["agent"] == agent]
+        end = next(e["t"] for e in entries if e["kind"] == "lifecycle" and e["after"] == "finalized")
+        lasted = {e["after"]: (later["t"] if later else end) - e["t"] for e in switches
+                  for later in [next((x for x in switches if x["t"] > e["t"]), None)]}
+        # heartbeats go every 50 ms: a behaviour left within a few of them (the ECP's hold, reached
+        # just as the run ends) may never be in one
+        switched = {b for b, held in lasted.items() if held >= 0.25}
         seen = {f["agents"][agent][1] for f in frames}
-        assert switched and switched <= seen, (agent, switched, seen)
+        assert switched and switched <= seen, (agent, lasted, seen)
         assert any(f["agents"][agent][0] == "active" for f in frames)
+    panels = [f["panel"] for f in frames]       # what the page's panel was sent
+    assert any("- ecp1 (ECP): active, ramp" in p and "edp1 joints: " in p for p in panels)
     text = state.text()
     for agent, role in (("mp", "MP"), ("ecp1", "ECP"), ("edp1", "EDP")):
         assert f"- {agent} ({role}): finalized, -" in text       # each said goodbye as the run ended
@@ -172,3 +175,23 @@ def test_a_missing_or_invalid_system_file_is_refused(tmp_path, capsys):
         "error: --live: give a system file to attach to or FILE to view, not both")
     assert refused(["view"], capsys) == \
         "error: FILE: give a plan or run log to view, or --live SYSTEM_FILE for a running system\n"
+
+
+def test_a_recorded_run_of_another_system_is_not_attached_to(tmp_path):
+    from manipla.agents.launcher import load_system
+    from manipla.agents.status import save_settings
+    from manipla.agents.zenoh_settings import ZenohSettings
+    from manipla.view.live import find_run
+
+    data = load_system(SYSTEM)
+    assert find_run(SYSTEM, data, tmp_path)[1].startswith(f"no run in {tmp_path} (no zenoh.json)")
+    settings = ZenohSettings().sessions(lambda: 7447, ["mp"]).operator
+    other = EXAMPLES / "agents" / "dual_arm_push.yaml"
+    save_settings(settings, tmp_path, system=other)
+    reach, why = find_run(SYSTEM, data, tmp_path)
+    assert reach is None and why.startswith(f"{tmp_path / 'zenoh.json'} is a run of {other.resolve()}, not of")
+    save_settings(settings, tmp_path, system=SYSTEM)
+    reach, why = find_run(SYSTEM, data, tmp_path)
+    assert reach.settings.listen == () and reach.settings.connect == settings.connect
+    assert why == f"the run recorded in {tmp_path / 'zenoh.json'}"
+
