@@ -321,7 +321,10 @@ class LiveFeed:
                     self.status = f"lost the session ({exc}); looking for the run again"
                     self._detach()
             if self.on_frame is not None:
-                self.on_frame(self.state, self.status)
+                try:
+                    self.on_frame(self.state, self.status)
+                except Exception as exc:    # a frame that fails to draw must not stop the feed
+                    self.status = f"could not draw a frame ({type(exc).__name__}: {exc})"
             self.frames += 1
             self._stop.wait(max(0.0, self.frame_s - (time.monotonic() - started)))
 
