@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import viser
 import yaml
 
 from manipla.agents.messages import Heartbeat, Report, Wrench, decode, encode
