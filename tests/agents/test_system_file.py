@@ -130,3 +130,13 @@ def test_only_registered_kernel_factories_with_sound_arguments_are_built(kernel,
 
     with pytest.raises(SystemFileError, match=re.escape(says)):
         build_agent({"name": "a", "role": "MP", "kernel": kernel, "args": args})
+
+
+def test_agents_in_processes_give_their_peers_longer_to_start_unless_the_file_says():
+    from manipla.agents.launcher import PROCESS_STARTUP, build_agent
+
+    spec = {"name": "a", "role": "ECP", "kernel": "manipla.agents.kernels:joint_mover",
+            "args": {"edp": "e", "goal": [0.0], "speed": 1.0}}
+    assert build_agent(spec).kernel.startup == 5.0                       # in one process all start at once
+    assert build_agent(spec, wall_clock=True).kernel.startup == PROCESS_STARTUP
+    assert build_agent({**spec, "startup": 2.0}, wall_clock=True).kernel.startup == 2.0

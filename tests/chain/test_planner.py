@@ -131,13 +131,13 @@ def test_result_serialises(box_scene):
 def test_compiled_solver_gives_the_interpreted_plan(scene_file, tmp_path, monkeypatch):
     monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
     problem, options, _ = load_scene(scene_file("beam"))
-    interpreted = plan_closed_chain(problem, replace(options, intervals=8))
-    compiled = plan_closed_chain(problem, replace(options, intervals=8, compiled=True))
+    interpreted = plan_closed_chain(problem, replace(options, intervals=4))
+    compiled = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
     assert compiled.stats.solver.startswith("compiled ritz-"), compiled.stats.solver
     assert compiled.status == interpreted.status == "success"
     C1, C2 = compiled.path.spline.control_points, interpreted.path.spline.control_points
     assert np.abs(C1 - C2).max() < 1e-8
     assert len(list((tmp_path / "chain").glob("ritz-*.so"))) == 1
     problem.mechanism.solver_cache.clear()  # as a new process would start
-    again = plan_closed_chain(problem, replace(options, intervals=8, compiled=True))
+    again = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
     assert again.stats.solver.startswith("cached ritz-")

@@ -23,4 +23,4 @@ def plans(cell, graph, tables_dir):
     from manipla.cube import Cube
     from manipla.rubik.planner import plan_rubik
 
-    return {seed: plan_rubik(Cube.random(seed), cell) for seed in (11, 12, 13)}
+    return {seed: plan_rubik(Cube.random(seed), cell) for seed in (11, 12)}

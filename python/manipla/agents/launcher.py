@@ -54,6 +54,10 @@ TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_late
             "time_scale"}
 AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
 STARTUP_MAX = 600.0     # s: the longest start-up grace an agent may give the peers it watches
+# s a process's agents wait by default for the peers they watch to start (the Kernel's 5 s is for
+# one process, where all start at once): processes start side by side, and one importing MuJoCo
+# took more than 5 s on a loaded two-core machine, so the demo's MP went safe before its run began
+PROCESS_STARTUP = 30.0
 CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
 PERIOD_MAX = 10.0                # s
 MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias bomb expands exponentially)
@@ -273,6 +277,8 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
     if "startup" in spec:       # across hosts the peers a process watches may come up much later
         kernel.startup = float(spec["startup"])
+    elif wall_clock:
+        kernel.startup = max(kernel.startup, PROCESS_STARTUP)
     return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period", 0.001)))
 
 

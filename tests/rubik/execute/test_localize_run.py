@@ -21,16 +21,16 @@ def _run(capsys, *args) -> tuple[int, dict]:
     return code, json.loads(capsys.readouterr().out)
 
 
-def test_a_cube_put_down_off_the_stand_centre_is_read_found_planned_for_and_solved(capsys, cell, graph, tables_dir):
-    code, out = _run(capsys, "--scramble", "U", "--cube-offset-mm", "6", "-4")
-    assert out["seen_facelets"] == Cube.from_moves("U").facelets       # read from the pixels alone
+def test_the_run_command_reads_the_cube_from_the_cameras_and_reports_what_they_saw(capsys, cell, graph, tables_dir):
+    """A solved cube put down off centre: read, found, its plan (Localize only) run and the cube still
+    solved. The four-move run from the cameras is test_run's."""
+    code, out = _run(capsys, "--scramble", "", "--cube-offset-mm", "6", "-4")
+    assert out["seen_facelets"] == SOLVED and out["localize"]["status"] == "ok"   # read from the pixels alone
     seen_at = np.array(out["localize"]["pose"])[:3, 3]
     truth = cell.stand + [0.006, -0.004, 0.0]
-    assert np.abs(seen_at - truth)[:2].max() < 1e-3 and abs(seen_at[2] - truth[2]) < 1e-3
-    look = out["steps"][0]
-    assert look["skill"] == "Localize" and look["status"] == "done" and look["position_error_mm"] < 1.0
-    grasp = next(s for s in out["steps"] if s["skill"] == "Grasp")
-    assert "+0.0 mm from the planned depth" in grasp["detail"] or "-0.0 mm" in grasp["detail"]
+    assert np.abs(seen_at - truth).max() < 1e-3
+    assert [s["skill"] for s in out["steps"]] == ["Localize"] and out["steps"][0]["status"] == "done"
+    assert out["steps"][0]["position_error_mm"] < 1.0 and out["replanned"] == []
     assert code == 0 and out["solved"] and out["final_facelets"] == SOLVED
 
 

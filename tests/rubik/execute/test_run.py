@@ -30,13 +30,6 @@ def one_move_plan(cell, graph, tables_dir):
     return plan_to_dict(plan)
 
 
-@pytest.fixture(scope="module")
-def four_move_plan(cell, graph, tables_dir):
-    plan = plan_rubik(Cube.from_moves("F B U D"), cell)      # four turns, 49.8 s planned (R U R' U': 66.8 s)
-    assert plan.ok
-    return plan_to_dict(plan)
-
-
 class TurnWatch:
     """The test's own view of the simulation (ground truth, which the controller never sees),
     every 5th physics step: each tool's rotation, and the rotation of the cubie nearest to each
@@ -86,9 +79,22 @@ class TurnWatch:
 HOLD_SPIN_DEG = 2.0
 
 
-def test_a_four_move_scramble_executed_in_the_simulation_solves_the_cube(four_move_plan, cell):
+def test_a_four_move_scramble_put_down_off_centre_is_read_found_and_solved_in_the_simulation(cell, graph, tables_dir):
+    """From the cameras alone, as `manipla rubik run --scramble "F B U D" --cube-offset-mm 6 -4` does: four
+    turns, about 50 s planned."""
+    from manipla.rubik.execute.replan import plan_for_seen
+    from manipla.rubik.execute.run import VisionSettings
+
+    truth = Cube.from_moves("F B U D").facelets
+    world = CellWorld.build(cell, truth, cube_offset=(0.006, -0.004))
+    _, seen = VisionSettings().look(world)
+    assert seen.accepted and seen.facelets == truth                      # read from the pixels alone
+    seen_at, put_at = seen.pose[:3, 3], cell.stand + np.array([0.006, -0.004, 0.0])
+    assert np.abs(seen_at - put_at).max() < 1e-3
+    four_move_plan = plan_for_seen(seen, cell)                           # planned for where it was seen
     watch = TurnWatch()
-    result = execute(four_move_plan, cell, observe=watch)
+    result = execute(four_move_plan, cell, world=world, observe=watch)
+    assert result.steps[0].skill == "Localize" and result.steps[0].values["position_error_mm"] < 1.0
     assert result.final_facelets == SOLVED and result.aligned, result.reason
     assert result.status is RunStatus.SOLVED
     assert all(s.status == "done" for s in result.steps)
@@ -100,6 +106,8 @@ def test_a_four_move_scramble_executed_in_the_simulation_solves_the_cube(four_mo
             assert abs(gap - cell.cube_size * 1e3) < 3.0
         if step.arm is not None:       # and every step what the wrist and the jaws felt
             assert {"peak_force_N", "peak_torque_Nm", "peak_slip_mm"} <= set(step.values)
+    first_grasp = next(s for s in result.steps if s.skill == "Grasp")
+    assert first_grasp.values.get("regrasps", 0) == 0                   # at the planned depth at once
     holds = [s for s in result.steps if s.skill == "Hold"]
     assert len(holds) == 4
     for hold in holds:
@@ -219,7 +227,7 @@ def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cel
         if jammed_at and data.time > jammed_at[0] + 0.05:
             model.dof_frictionloss[dofs] = free             # loose now
 
-    until = turn_plan["start"] + 3 * turn_plan["duration"] + 2.0
+    until = turn_plan["start"] + 2 * turn_plan["duration"] + 2.0      # a jam early on, the back-off, the turn again
     result = execute(one_move_plan, cell, world=world, time_limit=until, observe=grit)
     turn = next(s for s in result.steps if s.skill == "Turn")
     assert jammed_at and turn.status == "done", (turn.status, turn.detail)
