@@ -18,7 +18,8 @@ demo: $(STAMP)
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check python tests benchmarks
 	cargo test --release -p manipla-cube
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist worksteal -m "not wall_clock"
+	$(PY) -m pytest -m wall_clock
 
 setup: $(STAMP) browser
 

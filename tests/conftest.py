@@ -1,6 +1,21 @@
+"""Shared fixtures, and which tests run on the wall clock.
+
+`make test` runs the suite in two passes: every test not marked
+`wall_clock` on two workers (pytest-xdist), then the `wall_clock` ones
+alone. Those run agents in processes or threads against real deadlines
+(heartbeats, liveliness, a peer's start-up time, a live viewer's feed), so
+a test beside them on a two-core machine could make a deadline pass that
+the system meets when it has the machine; in-process runs are lock-stepped
+with simulated time and do not care.
+"""
+
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+# Test modules whose every test runs on the wall clock (one test elsewhere may carry the mark itself).
+WALL_CLOCK_MODULES = ("agents/", "view/test_live.py")
 
 settings.register_profile("manipla", deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("manipla")
@@ -15,3 +30,11 @@ def tables_dir():
 
 
 SOLVED = "UUUUUUUUURRRRRRRRRFFFFFFFFFDDDDDDDDDLLLLLLLLLBBBBBBBBB"
+
+
+def pytest_collection_modifyitems(config, items):
+    here = Path(__file__).parent
+    for item in items:
+        where = Path(item.fspath).relative_to(here).as_posix()
+        if any(where.startswith(prefix) for prefix in WALL_CLOCK_MODULES):
+            item.add_marker(pytest.mark.wall_clock)

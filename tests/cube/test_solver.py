@@ -25,7 +25,9 @@ def test_random_states_are_solved(tables_dir, seed):
 def test_superflip_in_twenty(tables_dir):
     c = Cube.from_moves(SUPERFLIP)
     assert all(x == 1 for x in c.cubies["eo"]) and c.cubies["ep"] == list(range(12))
-    sol = solve(c, max_length=20, threads=1)
+    # the superflip is among the two-phase search's slowest 20-move states (seconds on one thread; more
+    # beside other tests): the property is the length, so the time allowed is generous
+    sol = solve(c, max_length=20, threads=1, timeout=120.0)
     assert sol.length == 20 and sol.target_met
     assert c.apply(sol.moves).is_solved
 
