@@ -353,9 +353,10 @@ def _execute(args, data: dict, cell, world, vision, seen) -> int:
             written = recorder.close()
             print(f"video: {recorder.frames} frames → {written}", file=sys.stderr)
     result = attempts[-1].result
-    earlier = [{"status": a.result.status.value, "reason": a.result.reason,
-                "planned_duration_s": round(a.result.planned_duration, 3)} for a in attempts[:-1]]
-    report = result.to_dict() | {"replanned": earlier}
+    earlier = [{"why": a.why, "status": a.result.status.value, "reason": a.result.reason,
+                "planned_duration_s": round(a.result.planned_duration, 3),
+                "executed_duration_s": round(a.result.sim_time, 3)} for a in attempts[:-1]]
+    report = result.to_dict() | {"why": attempts[-1].why, "replanned": earlier}
     if seen is not None:
         report |= {"seen_facelets": seen.facelets, "localize": seen.to_dict()}
     if args.json:
@@ -366,8 +367,9 @@ def _execute(args, data: dict, cell, world, vision, seen) -> int:
         if seen is not None:
             print(f"Localize: read {seen.facelets} ({seen.looks} look(s)); cube centre at "
                   f"{', '.join(f'{v * 1000:.1f}' for v in seen.pose[:3, 3])} mm")
-        for attempt in attempts[:-1]:
-            print(f"planned again: {attempt.result.reason}")
+        for before, attempt in zip(attempts, attempts[1:]):
+            print(f"{before.result.status.value}: {before.result.reason}")
+            print(f"then: {attempt.why}")
         print(_run_text(result, [a.name for a in cell.arms]))
     return 0 if result.solved else 1
 

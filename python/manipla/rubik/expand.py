@@ -50,8 +50,17 @@ class Expansion:
         self.plan.steps.append(SkillStep(skill, arm, params, control, start, duration, path, note))
         self.clock = max(self.clock, start + duration)
 
-    def _move(self, skill, arm, params, waypoints, scene: Scene, note=""):
-        path = self.motions.connect(scene, waypoints) if self.realise else np.array(waypoints)
+    def _move(self, skill, arm, params, waypoints, scene: Scene, note="", slide_off: bool = False):
+        """A motion through `waypoints`; with `slide_off` its first leg is the jaws sliding off the
+        cube along the tool's axis, checked against the table and the other arm but not the cube
+        they leave (an arm stopped part way through a turn stands closer to it than the clearance)."""
+        if slide_off:
+            leg = Scene(scene.mover, scene.other_q, None, None, False)
+            if not self.motions.segment_valid(leg, waypoints[0], waypoints[1]):
+                raise MotionError(f"arm {arm} cannot slide its jaws off the cube: the table or the other arm is in the way")
+            path = np.vstack([waypoints[0], self.motions.connect(scene, waypoints[1:])])
+        else:
+            path = self.motions.connect(scene, waypoints) if self.realise else np.array(waypoints)
         lim = self.cell.arms[arm].robot.limits
         self._add(skill, arm, params, position(), self.graph.costs.path_time(path, lim.velocity, lim.acceleration),
                   path, note)
@@ -143,19 +152,43 @@ class Expansion:
         return False
 
     def _place(self, node: int, placer: int, pose: StandPose, r_end: int) -> None:
-        g, cell = self.graph, self.cell
+        r, a, b = self.graph.nodes[node]
         other = 1 - placer
-        self._release(other)
-        r, a, b = g.nodes[node]
-        p_other = g.table.postures[(a, b)[other]]
-        self._move("Reach", other, {"grasp": None}, [self.q[other], p_other.pregrasp, cell.arms[other].home],
-                   Scene(other, self.q[placer], cell.handling_point, None, False), note="home")
+        self.put_on_stand(placer, pose, r_end, self.graph.table.postures[(a, b)[other]].pregrasp)
+
+    def put_on_stand(self, placer: int, pose: StandPose, r_end: int, other_retreat: np.ndarray | None,
+                     slide_off: bool = False, grasped_at: np.ndarray | None = None) -> None:
+        """The other arm lets go (when it holds: `other_retreat` is where it backs off to, its jaws
+        sliding off the cube with `slide_off`) and goes home; `placer` carries the cube onto its
+        stand at `pose` (the cube where its grasp made at joints `grasped_at` holds it: by default
+        where the placer stands), lets go and goes home. Raises MotionError when a motion has no
+        free path."""
+        cell = self.cell
+        other = 1 - placer
+        if other_retreat is not None:
+            self._release(other)
+        waypoints = [self.q[other]] + ([] if other_retreat is None else [other_retreat]) + [cell.arms[other].home]
+        self._move("Reach", other, {"grasp": None}, waypoints,
+                   Scene(other, self.q[placer], cell.handling_point, None, False), note="home",
+                   slide_off=slide_off and other_retreat is not None)
         self._move("Transfer", placer, {"orientation": r_end, "place": "stand"},
                    [self.q[placer], pose.pregrasp, pose.q],
-                   Scene(placer, self.q[other], None, self.q[placer], True), note="back on the stand")
+                   Scene(placer, self.q[other], None, self.q[placer] if grasped_at is None else grasped_at, True),
+                   note="back on the stand")
         self._release(placer)
         self._move("Reach", placer, {"grasp": None}, [self.q[placer], pose.pregrasp, cell.arms[placer].home],
                    Scene(placer, self.q[other], cell.stand, None, False), note="home")
+
+    def let_go_on_stand(self, holding: tuple[bool, bool]) -> None:
+        """With the cube on its stand: every arm opens its fingers (one that does not hold the
+        cube may have closed on nothing) and goes home, the one that holds it last, so the
+        other is out of its way."""
+        cell = self.cell
+        for arm in sorted(range(len(cell.arms)), key=lambda i: holding[i]):
+            self._release(arm)
+            if not np.allclose(self.q[arm], cell.arms[arm].home):
+                self._move("Reach", arm, {"grasp": None}, [self.q[arm], cell.arms[arm].home],
+                           Scene(arm, self.q[1 - arm], cell.stand, None, False), note="home")
 
     def run(self, sequence: Sequence, pick: StandPose, put_back: list) -> tuple[SkillPlan, bool]:
         """The whole plan, and whether the cube was put back on its stand."""

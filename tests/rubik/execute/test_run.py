@@ -186,23 +186,73 @@ def test_an_arm_mounted_3_mm_off_its_calibration_is_felt_by_the_grasp_and_regras
     assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3     # held where the plan holds it
 
 
-def test_a_layer_too_stiff_to_turn_is_felt_jamming_and_the_turn_stops_with_the_cube_held(one_move_plan, cell):
-    world = CellWorld.build(cell, one_move_plan["facelets"])
+def _stiffen(world, frictionloss):
+    """Sets every cubie joint's friction (N·m a cubie, one for all or one per joint); returns
+    the friction they had."""
     model = world.scene.model
     dofs = [model.jnt_dofadr[c.joint] + k for c in world.cube.cubies
             for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)]
-    model.dof_frictionloss[dofs] = 0.25          # N·m a cubie: a layer of 8 needs 2 N·m, twice the limit
-    result = execute(one_move_plan, cell, world=world)
-    turn = next(s for s in result.steps if s.skill == "Turn")
-    assert result.status is RunStatus.FAILED
-    assert result.reason.startswith(f"step {turn.index} (Turn) failed: the layer jammed")
-    assert "again, backed off and retried" in result.reason and turn.values["jam_retries"] == 1
+    before = model.dof_frictionloss[dofs].copy()
+    model.dof_frictionloss[dofs] = frictionloss
+    return before
+
+
+def _named_by_where_they_point(facelets: str, turned: np.ndarray) -> str:
+    """The facelet string of a cube whose own frame (`facelets`) is turned by the whole-cube
+    rotation `turned` in the world, with faces named by where they point, as cameras name them."""
+    from manipla.rubik.stickers import read_facelets, sticker_layout
+
+    cubies, normals = sticker_layout()
+    seen = read_facelets((cubies / 3 + normals / 6) @ turned.T, normals @ turned.T, list(facelets), np.zeros(3), 1.0)
+    def key(v):
+        return tuple(np.rint(v).astype(int))
+
+    where = {key(normals[9 * f + 4]): "URFDLB"[f] for f in range(6)}
+    renamed = {"URFDLB"[f]: where[key(turned @ normals[9 * f + 4])] for f in range(6)}
+    return "".join(renamed[c] for c in seen)
+
+
+def test_a_layer_too_stiff_to_turn_stops_the_turn_with_the_cube_held_then_it_is_put_down_read_and_solved(
+        one_move_plan, cell):
+    """The layer is too stiff to turn (0.25 N·m a cubie: a layer of 8 needs 2 N·m, twice the
+    limit) through the turn and its retry; it frees once the run has stopped (grit that a
+    put-down shakes loose). The reaction: the cube goes back on its stand, the cameras read it,
+    and the plan made for what they read solves it."""
+    from manipla.rubik.execute.replan import run_replanning
+    from manipla.rubik.execute.run import VisionSettings
+
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    loose = _stiffen(world, 0.25)
+    runs, truths = [], []
+
+    def run(plan):
+        runs.append(execute(plan, cell, world=world))
+        if len(runs) == 1:
+            states = [world.grippers[k].read(world.scene.data) for k in range(2)]
+            assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
+            _stiffen(world, loose)
+        if len(runs) == 2:           # the cube as it stands after the put-down (the test's truth)
+            truths.append((world.read_cube(), np.rint(world.cube_pose()[:3, :3])))
+        return runs[-1]
+
+    attempts = run_replanning(one_move_plan, cell, world, run, VisionSettings())
+    jammed, put_down, solved = (a.result for a in attempts)
+    turn = next(s for s in jammed.steps if s.skill == "Turn")
+    assert jammed.status is RunStatus.FAILED
+    assert jammed.reason.startswith(f"step {turn.index} (Turn) failed: the layer jammed")
+    assert "again, backed off and retried" in jammed.reason and turn.values["jam_retries"] == 1
     assert turn.values["peak_torque_Nm"] >= 1.0
-    partner = next(s for s in result.steps if s.skill == "Hold")
+    partner = next(s for s in jammed.steps if s.skill == "Hold")
     assert partner.status == "interrupted"
-    assert all(s.status == "not run" for s in result.steps[partner.index + 1:])
-    states = [world.grippers[k].read(world.scene.data) for k in range(2)]
-    assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
+    assert all(s.status == "not run" for s in jammed.steps[partner.index + 1:])
+    assert attempts[1].why.startswith("put the cube back on its stand after: step")
+    assert [s.skill for s in put_down.steps][-2:] == ["Release", "Reach"]
+    assert all(s.status == "done" for s in put_down.steps)
+    reading, turned = truths[0]
+    assert reading.aligned
+    assert attempts[2].plan["facelets"] == _named_by_where_they_point(reading.facelets, turned)  # planned for it as it is
+    assert solved.steps[0].skill == "Localize" and solved.steps[0].status == "done"
+    assert solved.status is RunStatus.SOLVED and world.read_cube().facelets == SOLVED
 
 
 def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cell):
@@ -212,10 +262,7 @@ def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cel
 
     world = CellWorld.build(cell, one_move_plan["facelets"])
     model = world.scene.model
-    dofs = [model.jnt_dofadr[c.joint] + k for c in world.cube.cubies
-            for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)]
-    free = model.dof_frictionloss[dofs].copy()
-    model.dof_frictionloss[dofs] = 0.25
+    free = _stiffen(world, 0.25)
     turn_plan = next(s for s in one_move_plan["steps"] if s["skill"] == "Turn")
     turner = world.scene.arm(cell.arms[turn_plan["arm"]].name)
     jammed_at = []
@@ -225,7 +272,7 @@ def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cel
         if not jammed_at and abs(wrist_wrench(model, data, turner)[5]) > 1.0:
             jammed_at.append(data.time)
         if jammed_at and data.time > jammed_at[0] + 0.05:
-            model.dof_frictionloss[dofs] = free             # loose now
+            _stiffen(w, free)                               # loose now
 
     until = turn_plan["start"] + 2 * turn_plan["duration"] + 2.0      # a jam early on, the back-off, the turn again
     result = execute(one_move_plan, cell, world=world, time_limit=until, observe=grit)
@@ -285,7 +332,7 @@ def test_the_run_command_prints_one_json_object_and_fails_when_the_cube_is_not_s
     del broken["steps"][1]
     path = tmp_path / "broken.json"
     path.write_text(json.dumps(broken))
-    assert main(["rubik", "run", "--plan", str(path), "--json"]) == 1
+    assert main(["rubik", "run", "--plan", str(path), "--json", "--replans", "0"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert out["solved"] is False and out["status"] == "failed" and len(out["final_facelets"]) == 54
     assert out["steps"][1]["status"] == "failed" and out["steps"][1]["skill"] == "Grasp"
@@ -304,6 +351,7 @@ def test_bad_run_input_is_refused_with_a_clear_error(args, says, capsys):
     assert says in capsys.readouterr().err
 
 
+@pytest.mark.wall_clock
 def test_the_same_plan_executed_over_zenoh_with_each_ecp_in_its_own_process_solves_the_cube(
         one_move_plan, cell, tmp_path):
     """The MP and the EDPs in this process, each arm's ECP in a child process: every order, report
