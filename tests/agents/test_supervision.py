@@ -55,3 +55,33 @@ def test_the_ui_that_loses_the_mp_says_so_and_the_run_ends():
     assert any("ui: lost the MP (mp)" in n for n in notes)
     assert {system.agents[e].current.name for e in ("ecp1", "ecp2")} == {"orphaned"}
     system.stop()
+
+
+def _watcher(deadline: float = 0.2):
+    """An ECP that watches its MP, its MP's first heartbeat taken at time 0."""
+    from manipla.agents import Agent, Heartbeat, Role, encode
+    from manipla.agents.kernels import joint_mover
+    from manipla.agents.transport import InProcessBus
+    from manipla.agents.runlog import RunLog
+
+    ecp = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 5, mp="mp", deadline=deadline), period=0.002)
+    ecp.attach(InProcessBus(), RunLog(), clock=lambda: ecp.ctx.now)
+    ecp.transition("configure")
+    ecp.transition("activate")
+    assert ecp.receive(encode("mp", "heartbeat/mp", 1, 0.0, Heartbeat("active", "supervise")))
+    return ecp
+
+
+@pytest.mark.parametrize("stall, lost_at", [(0.5, 0.7), (0.04, 0.2)])
+def test_a_watcher_that_stalled_counts_its_peers_silence_only_while_it_listened(stall, lost_at):
+    """Its process stopped for 0.5 s, the ECP does not take its MP for lost the moment it runs
+    again (what the MP sent meanwhile may still be on its way in) but a deadline later; a stall
+    shorter than a heartbeat period is not discounted."""
+    ecp = _watcher()
+    ecp.tick(0.002)
+    ecp.stalled(0.002 + stall, stall)
+    for t in np.arange(0.002 + stall, 1.0, 0.002):
+        ecp.tick(float(t))
+        if ecp.current.name == "orphaned":
+            break
+    assert ecp.current.name == "orphaned" and abs(t - lost_at) < 0.01

@@ -17,6 +17,7 @@ state query answers; a behaviour's notes go to the log and to on_note.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
@@ -31,6 +32,7 @@ from .transport import matches
 REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
                              # logged at most this often; those in between are counted in the next entry
 REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
+STALLS_KEPT = 64            # the latest long stalls of the loop an agent remembers (see stalled)
 MAX_CLOCK_SKEW = 1.0         # s a message may be stamped ahead of the receiver's clock (the system file's
                              # max_clock_skew): a stamp further ahead would make the sender look alive
                              # (its heartbeat's age negative) for that long after it froze
@@ -102,6 +104,7 @@ class Agent:
         self.max_skew = MAX_CLOCK_SKEW
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
+        self._stalls: deque[tuple[float, float]] = deque(maxlen=STALLS_KEPT)   # (resumed at, length)
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
         self.started = 0.0
         self.transport = None
@@ -245,9 +248,26 @@ class Agent:
             self.current.initialise(self.ctx)
         self.log.write("switch", self.ctx.now, agent=self.name, before=before, after=name)
 
+    def stalled(self, resumed: float, length: float) -> None:
+        """The loop could not run this agent for `length` s up to `resumed` (its process was held
+        off the CPU or stopped). What peers sent meanwhile may still be on its way in when the loop
+        runs again, so a stall of a heartbeat period or more is not counted as their silence:
+        without that, an agent whose own process was stopped for longer than a deadline would take
+        every peer it watches for lost the moment it continued."""
+        if length >= self.heartbeat_period:
+            self._stalls.append((resumed, length))
+
+    def _silence(self, peer: str) -> float:
+        """How long this agent has listened for the peer's heartbeat in vain (inf: never heard)."""
+        age = self.ctx.age(f"heartbeat/{peer}")
+        if age == float("inf"):
+            return age
+        stamp = self.ctx.now - age
+        return age - sum(min(length, resumed - stamp) for resumed, length in self._stalls if resumed > stamp)
+
     def _check_peers(self) -> None:
         for peer, deadline in self.kernel.watch.items():
-            age = self.ctx.age(f"heartbeat/{peer}")
+            age = self._silence(peer)
             if peer in self._lost or age <= deadline:
                 continue
             if age == float("inf"):  # never heard from: it may still be starting

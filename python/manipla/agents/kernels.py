@@ -161,22 +161,22 @@ class Servo:
         ctx.memory["order_seq"] = -1
 
     def step(self, ctx: Context):
-        got = ctx.inputs.get(f"{self.name_}/target")
-        if got is not None and got[0].seq != ctx.memory["order_seq"]:
-            ctx.memory["order_seq"] = got[0].seq
-            self._obey(ctx, got[0].sender, lambda: self.driver.move_joints(got[1].q))
-        command = ctx.latest("ecp/command")
-        if isinstance(command, Command) and command.name == "hold" and not ctx.memory.get("holding"):
-            ctx.memory["holding"] = True
-            self.driver.hold()
-        task = ctx.inputs.get(f"{self.name_}/force_task")
-        if task is not None and task[0].seq != ctx.memory.get("task_seq"):
-            ctx.memory["task_seq"] = task[0].seq
-            self._obey(ctx, task[0].sender, lambda: self.driver.task(_push_order(self.driver.state().tool_pose, task[1])))
+        if not _hold_ordered(ctx):     # a hold outranks any order that came with it or after it
+            self._take_orders(ctx)
         if self.steps_world:
             self.driver.scene.step(self.period)
         q, qd = self.driver.joints()
         return [(f"{self.name_}/state", JointState(q.tolist(), qd.tolist()))]
+
+    def _take_orders(self, ctx: Context) -> None:
+        got = ctx.inputs.get(f"{self.name_}/target")
+        if got is not None and got[0].seq != ctx.memory["order_seq"]:
+            ctx.memory["order_seq"] = got[0].seq
+            self._obey(ctx, got[0].sender, lambda: self.driver.move_joints(got[1].q))
+        task = ctx.inputs.get(f"{self.name_}/force_task")
+        if task is not None and task[0].seq != ctx.memory.get("task_seq"):
+            ctx.memory["task_seq"] = task[0].seq
+            self._obey(ctx, task[0].sender, lambda: self.driver.task(_push_order(self.driver.state().tool_pose, task[1])))
 
     def _obey(self, ctx: Context, sender: str, order) -> None:
         """Carry out an order, or refuse it: a non-finite, wrong-shape or out-of-range order is
@@ -191,13 +191,23 @@ class Servo:
                 ctx.note(f"{self.name_}: order from {sender} refused ({refused} so far): {exc}")
 
     def terminal(self, ctx: Context):
+        if _hold_ordered(ctx):
+            ctx.memory["why"] = f"{self.name_}: hold ordered by {ctx.inputs['ecp/command'][0].sender}"
+            return "stopped"
         return None
+
+
+def _hold_ordered(ctx: Context) -> bool:
+    command = ctx.latest("ecp/command")
+    return isinstance(command, Command) and command.name == "hold"
 
 
 @dataclass
 class Stopped:
-    """EDP behaviour once its ECP is lost: hold at the measured joints, ignore orders, keep
-    publishing the joints (a world of its own still steps)."""
+    """EDP behaviour once its ECP is lost or the MP has ordered a hold (its safe state): hold at
+    the measured joints, ignore orders, keep publishing the joints (a world of its own still
+    steps). An order that was on its way when the hold came — an ECP's ramp runs on until the
+    hold reaches it too — must not move the arm on: no motion resumes without a new system."""
 
     servo: Servo
     name: str = "stopped"

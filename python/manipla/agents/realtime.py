@@ -6,7 +6,9 @@ next cycle. Agents see the host's clock (time.time()), so stamps from
 different processes compare. Lateness of every cycle is recorded, so the
 loop's jitter can be reported. A loop that overran (a cycle started a whole
 period or more late) skips the periods it missed rather than running them
-back to back, counts them, and logs the overrun (at most once a second);
+back to back, counts them, logs the overrun (at most once a second) and
+tells its agents how long they stalled (so that a stall is not taken for
+their peers' silence: see Agent.stalled);
 messages a full inbox let go (a flood; see zenoh_transport) are logged the
 same way.
 
@@ -128,6 +130,8 @@ class RealtimeRunner:
                     break
                 due += missed * period
                 self._catch_up(missed)
+                for a in self.agents:
+                    a.stalled(self.clock(), late * self.time_scale)
             self.lateness.append(time.perf_counter() - due)
             self.transport.deliver()
             now = self.clock()
