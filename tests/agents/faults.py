@@ -65,20 +65,14 @@ def entries(path: Path) -> list[dict]:
 
 
 class Processes:
-    """One OS process per group, on the loopback mesh the launcher would make (or on the
-    sessions given), started by this test rather than a launcher so each can be signalled."""
+    """One OS process per group, on the loopback mesh the launcher would make, started by the
+    test rather than a launcher so each can be signalled."""
 
-    def __init__(self, system_file: Path, folder: Path, groups=GROUPS, duration: float = 60.0,
-                 sessions: dict[str, ZenohSettings] | None = None, wrap: dict[str, list[str]] | None = None):
+    def __init__(self, system_file: Path, folder: Path, groups=GROUPS, duration: float = 60.0):
         self.logs = {g: folder / f"{g}.jsonl" for g in groups}
-        self.hub = None
-        if sessions is None:
-            mesh = ZenohSettings().sessions(free_port, list(groups))
-            self.hub = ZenohTransport(settings_config(mesh.launcher))   # the launcher's place in the mesh
-            sessions = mesh.groups
-        wrap = wrap or {}
-        self.procs = {g: subprocess.Popen([*wrap.get(g, []), *process_argv(system_file, g, sessions[g], duration,
-                                                                             self.logs[g])])
+        mesh = ZenohSettings().sessions(free_port, list(groups))
+        self.hub = ZenohTransport(settings_config(mesh.launcher))   # the launcher's place in the mesh
+        self.procs = {g: subprocess.Popen(process_argv(system_file, g, mesh.groups[g], duration, self.logs[g]))
                       for g in groups}
 
     def wait_until_moving(self, edp_group: str = "cell", seconds: float = 40.0) -> None:
@@ -113,8 +107,7 @@ class Processes:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
-        if self.hub is not None:
-            self.hub.close()
+        self.hub.close()
 
 
 def joints(log: list[dict], edp: str = "edp1") -> list[tuple[float, np.ndarray]]:

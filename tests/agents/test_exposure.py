@@ -9,7 +9,6 @@ interfaces.
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import threading
@@ -20,23 +19,11 @@ import pytest
 
 from manipla.agents.launcher import run_zenoh
 
+from .netns import namespaces_allowed, own_namespace
 from .sockets import beyond_loopback, children, sockets
 
 ROOT = Path(__file__).resolve().parents[2]
 SYSTEM = ROOT / "examples" / "agents" / "supervised_arm.yaml"   # mp, ecp1, edp1: no zenoh section
-
-
-def own_namespace(*command: str) -> list[str]:
-    """The command in a new network namespace whose only interface, loopback, is up."""
-    return ["unshare", "--net", "sh", "-c", 'ip link set lo up && exec "$@"', "sh", *command]
-
-
-def namespaces_allowed() -> str | None:
-    """None where this process may make network namespaces, else why not."""
-    if shutil.which("unshare") is None or shutil.which("ip") is None:
-        return "unshare or ip (util-linux, iproute2) is not installed"
-    probe = subprocess.run(own_namespace("true"), capture_output=True, text=True)
-    return None if probe.returncode == 0 else f"no permission for a network namespace: {probe.stderr.strip()}"
 
 
 def test_the_reader_sees_a_listener_on_every_interface_inside_its_own_namespace():

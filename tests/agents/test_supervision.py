@@ -72,11 +72,11 @@ def _watcher(deadline: float = 0.2):
     return ecp
 
 
-@pytest.mark.parametrize("stall, lost_at", [(0.5, 0.7), (0.04, 0.2)])
+@pytest.mark.parametrize("stall, lost_at", [(0.5, 0.602), (0.04, 0.2)])
 def test_a_watcher_that_stalled_counts_its_peers_silence_only_while_it_listened(stall, lost_at):
     """Its process stopped for 0.5 s, the ECP does not take its MP for lost the moment it runs
-    again (what the MP sent meanwhile may still be on its way in) but a deadline later; a stall
-    shorter than a heartbeat period is not discounted."""
+    again (what the MP sent meanwhile may still be on its way in) but STALL_GRACE (0.1 s) later,
+    unless a heartbeat has come; a stall shorter than a heartbeat period changes nothing."""
     ecp = _watcher()
     ecp.tick(0.002)
     ecp.stalled(0.002 + stall, stall)
@@ -84,4 +84,4 @@ def test_a_watcher_that_stalled_counts_its_peers_silence_only_while_it_listened(
         ecp.tick(float(t))
         if ecp.current.name == "orphaned":
             break
-    assert ecp.current.name == "orphaned" and abs(t - lost_at) < 0.01
+    assert ecp.current.name == "orphaned" and abs(t - lost_at) < 0.003

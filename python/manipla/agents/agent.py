@@ -17,7 +17,6 @@ state query answers; a behaviour's notes go to the log and to on_note.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
@@ -32,7 +31,9 @@ from .transport import matches
 REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
                              # logged at most this often; those in between are counted in the next entry
 REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
-STALLS_KEPT = 64            # the latest long stalls of the loop an agent remembers (see stalled)
+STALL_GRACE = 0.1           # s after its loop stalled that an agent waits for what its peers sent meanwhile
+                            # (a process continued after SIGSTOP on a loaded two-core machine took tens of
+                            # ms to take in the backlog) before it judges their silence again
 MAX_CLOCK_SKEW = 1.0         # s a message may be stamped ahead of the receiver's clock (the system file's
                              # max_clock_skew): a stamp further ahead would make the sender look alive
                              # (its heartbeat's age negative) for that long after it froze
@@ -104,7 +105,7 @@ class Agent:
         self.max_skew = MAX_CLOCK_SKEW
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
-        self._stalls: deque[tuple[float, float]] = deque(maxlen=STALLS_KEPT)   # (resumed at, length)
+        self._resumed = -float("inf")   # when the loop last ran again after a stall (see stalled)
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
         self.started = 0.0
         self.transport = None
@@ -251,23 +252,19 @@ class Agent:
     def stalled(self, resumed: float, length: float) -> None:
         """The loop could not run this agent for `length` s up to `resumed` (its process was held
         off the CPU or stopped). What peers sent meanwhile may still be on its way in when the loop
-        runs again, so a stall of a heartbeat period or more is not counted as their silence:
-        without that, an agent whose own process was stopped for longer than a deadline would take
-        every peer it watches for lost the moment it continued."""
+        runs again: after a stall of a heartbeat period or more their silence is not judged for
+        STALL_GRACE. Without that, an agent whose own process was stopped for longer than a
+        deadline took every peer it watches for lost the moment it continued. The grace is short
+        and counts from each long stall's end, so a peer that really went silent is found out
+        as soon as the loop has run STALL_GRACE without one."""
         if length >= self.heartbeat_period:
-            self._stalls.append((resumed, length))
-
-    def _silence(self, peer: str) -> float:
-        """How long this agent has listened for the peer's heartbeat in vain (inf: never heard)."""
-        age = self.ctx.age(f"heartbeat/{peer}")
-        if age == float("inf"):
-            return age
-        stamp = self.ctx.now - age
-        return age - sum(min(length, resumed - stamp) for resumed, length in self._stalls if resumed > stamp)
+            self._resumed = resumed
 
     def _check_peers(self) -> None:
+        if self.ctx.now - self._resumed < STALL_GRACE:
+            return
         for peer, deadline in self.kernel.watch.items():
-            age = self._silence(peer)
+            age = self.ctx.age(f"heartbeat/{peer}")
             if peer in self._lost or age <= deadline:
                 continue
             if age == float("inf"):  # never heard from: it may still be starting
