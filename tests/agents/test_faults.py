@@ -21,8 +21,9 @@ DEADLINE = 0.25
 SLACK = 0.25
 FROZEN = 0.7        # s a stopped process stays stopped: well past every deadline
 STILL = 2e-3        # rad: an arm told to hold settles within this of where it stood
-MIDWAY = 0.01       # rad an arm stopped mid-motion may travel on: it was moving at up to 0.25 rad/s
-                    # when its process stopped (the ECP's targets meanwhile ran 0.06 rad ahead)
+MIDWAY = 0.02       # rad an arm stopped mid-motion may travel on: it was moving at up to 0.25 rad/s,
+                    # its targets leading it; braking, it overshot the hold point by up to 0.0105 rad
+                    # and came back (a jump onto targets that ran on would be 0.06 rad and stay)
 
 
 @pytest.fixture()
