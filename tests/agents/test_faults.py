@@ -1,9 +1,13 @@
-"""Fault injection over Zenoh on loopback: SIGSTOP/SIGCONT and kill -9 of each role's process.
+"""Fault injection over Zenoh on loopback: SIGSTOP/SIGCONT of each role's process, and kill -9.
 
-Each test runs the system of faults.py (UI, MP, ECP, and the EDP with the
+The test runs the system of faults.py (UI, MP, ECP, and the EDP with the
 force VSP in the arm's process "cell") and hits its processes one after the
 other, in an order where every hit process still has a watcher that has
-not lost it yet: who notices, how soon, and that the arm holds. Deadlines
+not lost it yet: who notices, how soon, and that the arm holds. (A watcher
+notices a peer once, so one run cannot also kill each role after stopping
+it: kill -9 of the EDP's process is in test_zenoh, of the MP in
+test_partition, of the launcher in test_launcher_death; the MP's and the
+ECP's deaths mid-motion in-process in test_supervision.) Deadlines
 are 0.25 s and a watcher must react within DEADLINE + SLACK: a heartbeat
 goes every 0.05 s, so silence is seen at most one deadline after the hit,
 and SLACK is what a watcher's own loop may lag on a loaded two-core machine
@@ -60,12 +64,15 @@ def _freeze(run: Processes, group: str) -> tuple[float, float]:
     return stopped, run.signal(group, signal.SIGCONT)
 
 
-def test_a_stopped_process_of_each_role_is_noticed_and_nothing_moves_after_it_continues(run):
-    # the UI: nobody depends on it; the arm goes on as if nothing happened
+def test_a_stopped_or_killed_process_of_each_role_is_noticed_and_nothing_moves_after_it_continues(run):
+    # the UI, stopped, then killed: nobody depends on it; the arm goes on as if nothing happened
     stopped, resumed = _freeze(run, "ui")
     time.sleep(0.3)
-    assert moved(run.entries("cell"), stopped, resumed) > 5 * STILL   # it kept going (slower when loops skip)
+    killed = run.signal("ui", signal.SIGKILL)
+    time.sleep(0.3)
+    assert moved(run.entries("cell"), stopped, killed + 0.3) > 5 * STILL   # it kept going (slower when loops skip)
     assert not any(first(run.entries(g), "fault") for g in ("mp", "ecp1", "cell"))
+    assert run.procs["ui"].wait(timeout=5) == -signal.SIGKILL
     # the arm's process (EDP and VSP) mid-motion: the MP goes safe and the ECP holds; continued,
     # the EDP takes the MP's hold, not the ECP's targets that ran on until the hold reached the ECP
     stopped, resumed = _freeze(run, "cell")
@@ -94,25 +101,6 @@ def test_a_stopped_process_of_each_role_is_noticed_and_nothing_moves_after_it_co
     end = time.time()
     assert moved(run.entries("cell"), held, end) < STILL               # nothing has moved since
     assert not first(run.entries("ecp1"), "message", since=orphaned["t"] + 0.05, topic="edp1/target")
-
-
-def test_a_killed_process_of_each_role_is_noticed_and_the_arm_holds(run):
-    killed = run.signal("ui", signal.SIGKILL)                        # nobody depends on the UI
-    time.sleep(0.5)
-    assert moved(run.entries("cell"), killed, killed + 0.5) > 5 * STILL
-    assert not any(first(run.entries(g), "fault") for g in ("mp", "ecp1", "cell"))
-    killed = run.signal("mp", signal.SIGKILL)                        # mid-motion: the ECP holds by itself
-    time.sleep(0.5)
-    orphaned = _seen(run, "ecp1", "ecp1", "mp", killed)
-    assert first(run.entries("ecp1"), "switch", agent="ecp1", after="orphaned")["t"] == orphaned["t"]
-    killed = run.signal("ecp1", signal.SIGKILL)                      # the EDP holds by itself
-    time.sleep(0.5)
-    held = _seen(run, "cell", "edp1", "ecp1", killed)
-    assert first(run.entries("cell"), "switch", agent="edp1", after="stopped")["t"] == held["t"]
-    end = time.time()
-    assert moved(run.entries("cell"), orphaned["t"], end) < MIDWAY
-    assert moved(run.entries("cell"), orphaned["t"] + 0.4, end) < STILL      # settled, and holding
-    assert [run.procs[g].poll() for g in ("ui", "mp", "ecp1")] == [-9] * 3 and run.procs["cell"].poll() is None
 
 
 def test_the_log_reader_leaves_out_a_line_still_being_written(tmp_path):

@@ -3,18 +3,21 @@
 Two network namespaces the test makes stand for two hosts, joined by a
 virtual cable with private addresses (10.99.0.1 and 10.99.0.2). As across
 real hosts, the system's groups are clients of one Zenoh router (`agents
-router`), and each host starts its share with `agents run --groups`: the
+router`), and each host starts its share (`agents run --groups`): the
 router, the MP and the ECP on host A, the arm's process (EDP and force VSP)
-on host B. The cable is cut mid-motion and joined again a while later.
+on host B. The cable is cut mid-motion and joined again a while later;
+then the MP is killed (kill -9), and its ECP holds by itself.
 The target is both sides safe within three deadlines (0.75 s here); a
 heartbeat deadline alone gives one deadline plus a loop's lag.
 """
 
 import json
+import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -42,8 +45,17 @@ def hosts():
         b.close()
 
 
-def _manipla(host: Namespace, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(host.inside(sys.executable, "-m", "manipla.cli", *args), stdout=subprocess.PIPE,
+# the launcher's and the router's own functions, as `agents run --groups` and `agents router` call
+# them (those commands are tested in test_zenoh and test_tls): the CLI's imports take seconds here
+SHARE = ("import json, sys; from pathlib import Path; from manipla.agents.launcher import run_zenoh; "
+         "print(json.dumps(run_zenoh(Path(sys.argv[1]), 60.0, Path(sys.argv[2]), status=lambda _: None, "
+         "only=sys.argv[3].split(','))))")
+ROUTE = ("import sys; from pathlib import Path; from manipla.agents.router import router_entries, run_router; "
+         "run_router(router_entries(Path(sys.argv[1]), [sys.argv[2]]), [sys.argv[2]])")
+
+
+def _python(host: Namespace, code: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(host.inside(sys.executable, "-c", code, *args), stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
 
 
@@ -55,6 +67,15 @@ def _stop(process: subprocess.Popen) -> str:
         process.kill()
         out, _ = process.communicate()
     return out
+
+
+def _process_of(launcher: subprocess.Popen, group: str) -> int:
+    """The pid of the launcher's agent process for `group`."""
+    for pid in children(launcher.pid):
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        if b"manipla.agents.process" in argv and argv[argv.index(b"manipla.agents.process") + 2] == group.encode():
+            return pid
+    raise AssertionError(f"no agent process for {group}")
 
 
 def _linked_to_router(launcher: subprocess.Popen) -> bool:
@@ -69,11 +90,10 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
     data["agents"] = [s for s in data["agents"] if s["role"] != "UI"]
     data["zenoh"] = {"mode": "client", "connect": [ROUTER]}
     path = write_system(tmp_path, data)
-    router = _manipla(a, "agents", "router", str(path), "--listen", ROUTER)
+    router = _python(a, ROUTE, str(path), ROUTER)
     assert router.stdout.readline().startswith("router listening on")
-    share = ["agents", "run", str(path), "--transport", "zenoh", "--duration", "60", "--json"]
-    arm = _manipla(b, *share, "--groups", "cell", "--log-dir", str(tmp_path / "b"))
-    brains = _manipla(a, *share, "--groups", "mp,ecp1", "--log-dir", str(tmp_path / "a"))
+    arm = _python(b, SHARE, str(path), str(tmp_path / "b"), "cell")
+    brains = _python(a, SHARE, str(path), str(tmp_path / "a"), "mp,ecp1")
     cell, mp, ecp = (tmp_path / "b" / "cell.jsonl", tmp_path / "a" / "mp.jsonl", tmp_path / "a" / "ecp1.jsonl")
     try:
         started = time.time()
@@ -94,6 +114,11 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
             time.sleep(0.1)
         time.sleep(1.0)                               # what was queued meanwhile has arrived
         end = time.time()
+        killed = time.time()                          # and then the MP dies: its ECP holds by itself
+        os.kill(_process_of(brains, "mp"), signal.SIGKILL)
+        while not first(entries(ecp), "switch", agent="ecp1", after="orphaned"):
+            assert time.time() - killed < 5, "the ECP never noticed its MP's death"
+            time.sleep(0.02)
     finally:
         outs = {name: _stop(p) for name, p in (("brains", brains), ("arm", arm), ("router", router))}
     stopped = first(entries(cell), "switch", agent="edp1", after="stopped")
@@ -104,5 +129,7 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
     assert first(entries(ecp), "switch", since=cut, agent="ecp1", after="hold")  # the MP's own side holds
     assert moved(entries(cell), stopped["t"] + 0.4, end) < STILL                # nothing moved since,
     assert moved(entries(cell), joined, end) < STILL                            # the link's return included
-    assert json.loads(outs["arm"])["exit_codes"] == {"cell": 0}
-    assert json.loads(outs["brains"])["exit_codes"] == {"mp": 0, "ecp1": 0}
+    lost = first(entries(ecp), "fault", agent="ecp1", peer="mp")
+    assert killed < lost["t"] <= killed + DEADLINE                             # its token vanished at once
+    assert moved(entries(cell), end, time.time()) < STILL
+    assert json.loads(outs["arm"]) == {"cell": 0} and json.loads(outs["brains"]) == {"mp": -9, "ecp1": 0}
