@@ -32,8 +32,8 @@ REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sende
                              # logged at most this often; those in between are counted in the next entry
 REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
 STALL_GRACE = 0.1           # s after its loop stalled that an agent waits for what its peers sent meanwhile
-                            # (a process continued after SIGSTOP on a loaded two-core machine took tens of
-                            # ms to take in the backlog) before it judges their silence again
+                            # before it judges their silence again: a process continued after SIGSTOP takes
+                            # in the backlog on Zenoh's threads, which may run after its loop's first cycle
 MAX_CLOCK_SKEW = 1.0         # s a message may be stamped ahead of the receiver's clock (the system file's
                              # max_clock_skew): a stamp further ahead would make the sender look alive
                              # (its heartbeat's age negative) for that long after it froze
