@@ -5,8 +5,10 @@ virtual cable with private addresses (10.99.0.1 and 10.99.0.2). As across
 real hosts, the system's groups are clients of one Zenoh router (`agents
 router`), and each host starts its share (`agents run --groups`): the
 router, the MP and the ECP on host A, the arm's process (EDP and force VSP)
-on host B. The cable is cut mid-motion and joined again a while later;
-then the MP is killed (kill -9), and its ECP holds by itself.
+on host B. The cable is cut mid-motion and joined again a while later (an
+operator's state query from host A then reaches the EDP on host B: the
+hosts are linked again, and the EDP still holds); then the MP is killed
+(kill -9), and its ECP holds by itself.
 The target is both sides safe within three deadlines (0.75 s here); a
 heartbeat deadline alone gives one deadline plus a loop's lag.
 """
@@ -23,7 +25,7 @@ import pytest
 
 from .faults import entries, first, joints, moved, system, write_system
 from .netns import Namespace, namespaces_allowed
-from .sockets import ESTABLISHED, children, sockets
+from .sockets import children
 
 DEADLINE = 0.25
 SAFE_WITHIN = 3 * DEADLINE
@@ -36,13 +38,14 @@ def hosts():
     reason = namespaces_allowed()
     if reason:
         pytest.skip(reason)
-    a, b = Namespace(), Namespace()
+    made: list[Namespace] = []
     try:
-        a.link(b, "10.99.0.1/24", "10.99.0.2/24")
-        yield a, b
+        made += [Namespace(), Namespace()]
+        made[0].link(made[1], "10.99.0.1/24", "10.99.0.2/24")
+        yield made
     finally:
-        a.close()
-        b.close()
+        for namespace in made:
+            namespace.close()
 
 
 # the launcher's and the router's own functions, as `agents run --groups` and `agents router` call
@@ -50,6 +53,8 @@ def hosts():
 SHARE = ("import json, sys; from pathlib import Path; from manipla.agents.launcher import run_zenoh; "
          "print(json.dumps(run_zenoh(Path(sys.argv[1]), 60.0, Path(sys.argv[2]), status=lambda _: None, "
          "only=sys.argv[3].split(','))))")
+ASK = ("import json, sys; from pathlib import Path; from manipla.agents.status import load_settings, query_states; "
+       "print(json.dumps(query_states(load_settings(Path(sys.argv[1])), timeout=10.0, expect=('edp1',))))")
 ROUTE = ("import sys; from pathlib import Path; from manipla.agents.router import router_entries, run_router; "
          "run_router(router_entries(Path(sys.argv[1]), [sys.argv[2]]), [sys.argv[2]])")
 
@@ -78,12 +83,6 @@ def _process_of(launcher: subprocess.Popen, group: str) -> int:
     raise AssertionError(f"no agent process for {group}")
 
 
-def _linked_to_router(launcher: subprocess.Popen) -> bool:
-    """Whether the launcher's agent process has its link to the router up."""
-    return any(s.state == ESTABLISHED and str(s.remote[0]) == "10.99.0.1" and s.remote[1] == 7447
-               for pid in children(launcher.pid) for s in sockets(pid))
-
-
 def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(hosts, tmp_path):
     a, b = hosts
     data = system(DEADLINE)
@@ -109,10 +108,9 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
         time.sleep(0.5)
         joined = time.time()
         a.run("ip", "link", "set", "veth0", "up")
-        while not _linked_to_router(arm):             # the arm's host reconnects (or kept its link)
-            assert time.time() - joined < 15, "the arm's host never linked to the router again"
-            time.sleep(0.1)
-        time.sleep(1.0)                               # what was queued meanwhile has arrived
+        asked = _python(a, ASK, str(tmp_path / "a"))   # an operator on host A asks the EDP on host B
+        far = json.loads(asked.communicate(timeout=30)[0])["edp1"]
+        time.sleep(0.5)                               # what was queued meanwhile has arrived
         end = time.time()
         killed = time.time()                          # and then the MP dies: its ECP holds by itself
         os.kill(_process_of(brains, "mp"), signal.SIGKILL)
@@ -129,6 +127,7 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
     assert first(entries(ecp), "switch", since=cut, agent="ecp1", after="hold")  # the MP's own side holds
     assert moved(entries(cell), stopped["t"] + 0.4, end) < STILL                # nothing moved since,
     assert moved(entries(cell), joined, end) < STILL                            # the link's return included
+    assert far["time"] > joined and (far["state"], far["behaviour"]) == ("active", "stopped")   # linked again
     lost = first(entries(ecp), "fault", agent="ecp1", peer="mp")
     assert killed < lost["t"] <= killed + DEADLINE                             # its token vanished at once
     assert moved(entries(cell), end, time.time()) < STILL
