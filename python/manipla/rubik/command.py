@@ -32,8 +32,11 @@ def add_parser(sub) -> None:
     s.add_argument("--svg", metavar="FILE", help="write the timeline picture (SVG)")
     s.add_argument("--steps", type=int, default=None, metavar="N", help="print only the first N steps")
     s.add_argument("--gif", metavar="FILE", help="write an animation of the plan (GIF)")
-    s.add_argument("--window", type=float, nargs=2, default=(7.0, 37.0), metavar=("FROM", "TO"),
-                   help="seconds of the plan the animation shows (default 7 37)")
+    s.add_argument("--window", type=float, nargs=2, default=None, metavar=("FROM", "TO"),
+                   help="seconds of the plan the animation shows (default: the whole plan)")
+    s.add_argument("--speed", type=float, default=None, metavar="X",
+                   help="the animation runs X times faster than the plan (default: the shown stretch in about "
+                        "30 s, at least real time)")
     s.add_argument("--picture", metavar="FILE", help="write snapshots of the cell at four moments (PNG)")
     s.add_argument("--json", action="store_true", help="machine-readable summary")
     s.set_defaults(func=cmd_show)
@@ -196,22 +199,29 @@ def cmd_show(args: argparse.Namespace) -> int:
         print(timeline_text(data, arms, args.steps))
         for name in ("svg", "gif", "picture"):
             if getattr(args, name):
-                print(f"{name} → {getattr(args, name)}")
+                info = getattr(args, f"{name}_info", "")
+                print(f"{name} → {getattr(args, name)}" + (f" ({info})" if info else ""))
     return 0
 
 
 def _pictures(args, data: dict) -> None:
     from .cell import load_cell
-    from .draw import draw_animation, draw_moments
+    from .draw import GIF_FPS, default_speed, draw_animation, draw_moments
 
     if data["status"] != "success":
         raise ValueError(f"the plan's status is {data['status']}: nothing to draw")
-    start, end = args.window
+    duration = max(s["start"] + s["duration"] for s in data["steps"])
+    start, end = args.window or (0.0, duration)
     if not 0 <= start < end:
         raise ValueError(f"--window needs 0 ≤ FROM < TO, got {start} {end}")
+    end = min(end, duration)
+    speed = default_speed(end - start) if args.speed is None else args.speed
+    if not 0 < speed <= 1000:
+        raise ValueError(f"--speed must be in (0, 1000], got {speed}")
     cell = load_cell(data.get("cell_file"))
     if args.gif:
-        draw_animation(data, cell, args.gif, start, end)
+        frames = draw_animation(data, cell, args.gif, start, end, speed)
+        args.gif_info = f"{start:.1f}–{end:.1f} s of the plan at ×{speed:g}: {frames} frames, {frames / GIF_FPS:.1f} s"
     if args.picture:
         draw_moments(data, cell, args.picture)
 

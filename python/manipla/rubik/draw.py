@@ -5,7 +5,8 @@ chosen moments of a plan (each moment = the start of one skill step), the
 arms' joints and the cube's state replayed from the plan file itself.
 ``draw_grasps``: the 8 grasp configurations of every face, as the SVG of
 show.py but rendered by matplotlib, for the docs. ``draw_animation``: an
-animated GIF of a stretch of the plan, layers turning in the grippers.
+animated GIF of the plan (or a stretch of it), sped up, layers turning in
+the grippers.
 """
 
 from __future__ import annotations
@@ -246,11 +247,21 @@ def moment_at(timeline, cell: Cell, t: float) -> Moment:
     return Moment(step, f, q, before, after, T_body, T_layer, face)
 
 
-def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: float = 40.0,
-                   fps: int = 8) -> int:
-    """An animated GIF of the plan between two times: arms, and the cube with
-    its layers turning (each part carried by the gripper that holds it).
-    Returns the number of frames."""
+GIF_SECONDS = 30.0      # how long the animation of a whole plan lasts at the default speed-up
+GIF_FPS = 10            # frames per second of the animation: 100 ms each, a whole number of the GIF's 10 ms ticks
+
+
+def default_speed(duration: float) -> float:
+    """The speed-up that shows `duration` seconds of plan in about GIF_SECONDS (never slow motion)."""
+    return max(1.0, round(duration / GIF_SECONDS, 1))
+
+
+def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: float | None = None,
+                   speed: float = 1.0, fps: int = GIF_FPS) -> int:
+    """An animated GIF of the plan from `start` to `end` (default: its end), `speed` times
+    faster than the plan runs: arms, and the cube with its layers turning (each part carried by
+    the gripper that holds it). The last frame is the plan at `end`. Returns the number of
+    frames; each lasts 1/fps s."""
     import io
 
     import matplotlib
@@ -260,22 +271,31 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     from PIL import Image
 
+    from .labels import step_labels
+
     timeline = steps_with_states(data, cell)
-    end = min(end, max(s.end for s, *_ in timeline))
+    plan_end = max(s.end for s, *_ in timeline)
+    end = plan_end if end is None else min(end, plan_end)
+    moving = [label for step, label in zip(data["steps"], step_labels(data["steps"])) if step["skill"] != "Hold"]
+    labels = {id(s): label for (s, *_), label in zip(timeline, moving)}    # the timeline leaves out the Holds
+    count = int(np.ceil((end - start) * fps / speed - 1e-9)) + 1
     frames = []
-    for t in np.arange(start, end, 1.0 / fps):
+    for t in np.minimum(start + np.arange(count) * speed / fps, end):
         m = moment_at(timeline, cell, t)
         step, q, before = m.step, m.q, m.before
         T_body, T_layer, face = m.T_body, m.T_layer, m.face
         fig = plt.figure(figsize=(4.6, 4.2))
-        ax = fig.add_subplot(projection="3d")
+        ax = fig.add_subplot(projection="3d", computed_zorder=False)    # drawn in order: table, arms, cube
+        _draw_table(ax, cell)
         for k in (0, 1):
             _draw_arm(ax, cell, k, q[k], scale=500)
         quads, colours = _sticker_quads(cell, before, T_body, T_layer, face)
         ax.add_collection3d(Poly3DCollection(quads, facecolors=colours, edgecolors="k", linewidths=0.3))
-        _frame_view(ax, cell.handling_point, 0.16, elev=20)
-        what = step.params.get("move") or step.note or ""
-        ax.set_title(f"{t:5.1f} s  {step.skill} {what}".rstrip(), fontsize=9, family="monospace")
+        _frame_view(ax, T_body[:3, 3], 0.16, elev=20)      # the view follows the cube: stand, hands, stand
+        pace = "" if speed == 1 else f" ×{speed:g}"
+        what = labels[id(step)].full
+        ax.set_title(f"{t:5.1f} s{pace}  {step.skill} {'' if what == step.skill else what}".rstrip(), fontsize=9,
+                     family="monospace")
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=84)
         plt.close(fig)

@@ -1,8 +1,9 @@
 """Pictures and timelines of Rubik plans.
 
-``timeline_text``: one line per skill step (time, arm, skill, face, angle,
-grasp, duration). ``timeline_svg``: a Gantt chart with one lane per arm,
-each step a bar coloured by skill and labelled with its face or grasp.
+``timeline_text``: one line per skill step (time, arm, skill, what it does
+— labels.py —, duration, note). ``timeline_svg``: a Gantt chart with one
+lane per arm and Localize across both, each step a bar coloured by skill,
+split where it crosses a row's end, labelled where its label fits.
 ``grasps_svg``: the 48 grasp configurations, face by face — each face seen
 from outside, with the jaw pads (the filled one marks roll 0°'s first
 finger) and the layers held.
@@ -15,65 +16,76 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from .grasps import Grasp
+from .labels import step_labels
 from .orientation import FACES, _POSITIONS
 
 COLOURS = {"Localize": "#9e9e9e", "Reach": "#64b5f6", "Grasp": "#1565c0", "Transfer": "#ffb74d",
            "Turn": "#e53935", "Hold": "#f8bbd0", "Release": "#81c784"}
 
 
-def _describe(step: dict) -> str:
-    p = step["params"]
-    if step["skill"] == "Turn":
-        return f"{p['move']} ({p['quarters'] * 90:+d}°)"
-    if step["skill"] in ("Reach", "Grasp") and p.get("grasp"):
-        g = Grasp(**p["grasp"])
-        return g.name
-    if step["skill"] == "Reach":
-        return "home"
-    if step["skill"] == "Transfer":
-        return f"to {p['place']}"
-    return ""
+DARK = {"Localize", "Grasp", "Turn"}     # bars labelled in white
+FONT_PX = 10          # the timeline's label font size
+CHAR_PX = 6.5         # a generous width of one character at FONT_PX (sans-serif, digits and capitals)
+ROW_S = 60.0          # seconds per timeline row
+
+
+def text_px(text: str, font_px: float = FONT_PX) -> float:
+    """Estimated width of `text` in pixels: what the timeline uses to decide whether a label fits."""
+    return len(text) * CHAR_PX * font_px / FONT_PX
 
 
 def timeline_text(data: dict, arms: list[str], limit: int | None = None) -> str:
-    rows = [f"{'start s':>8} {'arm':<6} {'skill':<9} {'what':<14} {'dur s':>6}  note"]
-    for step in data["steps"][:limit]:
+    labels = step_labels(data["steps"])
+    rows = [f"{'start s':>8} {'arm':<6} {'skill':<9} {'what':<16} {'dur s':>6}  note"]
+    for step, label in list(zip(data["steps"], labels))[:limit]:
         arm = "-" if step["arm"] is None else arms[step["arm"]]
-        rows.append(f"{step['start']:8.2f} {arm:<6} {step['skill']:<9} {_describe(step):<14} "
+        rows.append(f"{step['start']:8.2f} {arm:<6} {step['skill']:<9} {label.full:<16} "
                     f"{step['duration']:6.2f}  {step.get('note', '')}")
     if limit is not None and len(data["steps"]) > limit:
         rows.append(f"… {len(data['steps']) - limit} more steps")
     return "\n".join(rows)
 
 
+def _pieces(start: float, duration: float) -> list[tuple[int, float, float]]:
+    """(row, from, to) in seconds within the row: a step split where it crosses a row's end."""
+    out, t, end = [], start, start + duration
+    while True:
+        row = int(t // ROW_S)
+        stop = min(end, (row + 1) * ROW_S)
+        out.append((row, t - row * ROW_S, stop - row * ROW_S))
+        if stop >= end:
+            return out
+        t = stop
+
+
+def _fitting(label, width: float) -> str:
+    """The longest of the label's forms that fits a bar `width` px wide with 2 px each side, else ''."""
+    return next((t for t in (label.full, label.short, label.tiny) if t and text_px(t) + 4 <= width), "")
+
+
 def timeline_svg(data: dict, arms: list[str], width: int = 1600) -> str:
-    """Gantt chart of the plan; wraps into rows of 60 s."""
-    span, lane, gap, left = 60.0, 26, 18, 70
+    """Gantt chart of the plan: one lane per arm, Localize (no arm) across both, rows of 60 s;
+    a step that crosses a row's end is drawn in both rows. Each step is a ``<g data-step="i">``
+    of its bars and, in its widest bar, the longest form of its label that fits (none when none
+    does; the bar's tooltip has the full label)."""
+    lane, gap, left = 26, 18, 76
     total = max((s["start"] + s["duration"] for s in data["steps"]), default=0.0)
-    rows = int(np.ceil(total / span)) or 1
-    scale = (width - left - 10) / span
+    rows = max(1, int(np.ceil(total / ROW_S - 1e-9)))
+    scale = (width - left - 10) / ROW_S
     height = rows * (2 * lane + gap) + 60
+    chosen = data["estimates"].get("chosen") or {}
+    title = f'{data.get("cell", "")}: {chosen.get("moves", "")} — {total:.1f} s'
+    if text_px(title, 13) > width - 20:
+        title = f'{data.get("cell", "")}: {chosen.get("length", "")} moves — {total:.1f} s'
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" '
-           f'font-size="10">', '<rect width="100%" height="100%" fill="white"/>',
-           f'<text x="10" y="16" font-size="13">{escape(data.get("cell", ""))}: '
-           f'{escape(data["estimates"]["chosen"]["moves"] if data["estimates"].get("chosen") else "")} — '
-           f'{total:.1f} s</text>']
-    for step in data["steps"]:
-        if step["arm"] is None:
-            continue
-        row, t0 = divmod(step["start"], span)
-        y = 30 + int(row) * (2 * lane + gap) + step["arm"] * lane
-        w = max(step["duration"] * scale, 1.0)
-        x = left + t0 * scale
-        colour = COLOURS.get(step["skill"], "#cccccc")
-        out.append(f'<rect x="{x:.1f}" y="{y}" width="{w:.1f}" height="{lane - 4}" fill="{colour}">'
-                   f'<title>{escape(step["skill"])} {escape(_describe(step))} {step["duration"]:.2f} s</title></rect>')
-        if w > 28:
-            out.append(f'<text x="{x + 2:.1f}" y="{y + 15}">{escape(_describe(step)[:int(w / 6)])}</text>')
+           f'font-size="{FONT_PX}">', '<rect width="100%" height="100%" fill="white"/>',
+           f'<text x="10" y="16" font-size="13">{escape(title)}</text>']
+    for i, (step, label) in enumerate(zip(data["steps"], step_labels(data["steps"]))):
+        out.append(_step_svg(i, step, label, lane, gap, left, scale))
     for row in range(rows):
         y = 30 + row * (2 * lane + gap)
         for k, name in enumerate(arms):
-            out.append(f'<text x="4" y="{y + k * lane + 15}">{escape(name)} {row * 60}s</text>')
+            out.append(f'<text x="4" y="{y + k * lane + 15}">{escape(f"{name} {row * ROW_S:.0f}s"[:11])}</text>')
     x = left
     for skill, colour in COLOURS.items():
         out.append(f'<rect x="{x}" y="{height - 20}" width="12" height="12" fill="{colour}"/>'
@@ -81,6 +93,28 @@ def timeline_svg(data: dict, arms: list[str], width: int = 1600) -> str:
         x += 90
     out.append("</svg>")
     return "\n".join(out)
+
+
+def _step_svg(i: int, step: dict, label, lane: int, gap: int, left: int, scale: float) -> str:
+    colour = COLOURS.get(step["skill"], "#cccccc")
+    tip = escape(f'{step["skill"]} {label.full} {step["start"]:.2f}–{step["start"] + step["duration"]:.2f} s')
+    parts, widest = [f'<g data-step="{i}" data-skill="{step["skill"]}">'], None
+    for row, t0, t1 in _pieces(step["start"], step["duration"]):
+        y = 30 + row * (2 * lane + gap) + (0 if step["arm"] is None else step["arm"] * lane)
+        h = (2 * lane if step["arm"] is None else lane) - 4
+        x, w = left + t0 * scale, max((t1 - t0) * scale, 1.0)
+        parts.append(f'<rect x="{x:.1f}" y="{y}" width="{w:.1f}" height="{h}" fill="{colour}"><title>{tip}</title>'
+                     '</rect>')
+        if widest is None or w > widest[2]:
+            widest = (x, y, w, h)
+    text = _fitting(label, widest[2])
+    if text:
+        x, y, w, h = widest
+        ink = "white" if step["skill"] in DARK else "black"
+        parts.append(f'<text x="{x + 2:.1f}" y="{y + h / 2 + 3.5:.1f}" fill="{ink}" data-box-width="{w:.1f}">'
+                     f'{escape(text)}</text>')
+    parts.append("</g>")
+    return "".join(parts)
 
 
 def _face_axes(face: str) -> tuple[np.ndarray, np.ndarray]:
