@@ -69,14 +69,42 @@ def test_a_file_that_is_not_a_plan_is_refused(tmp_path, capsys):
     assert "not JSON" in capsys.readouterr().err
 
 
-def test_show_animates_a_stretch_of_the_plan(plan_file, tmp_path, capsys):
+def test_show_animates_the_whole_plan_sped_up(plan_file, tmp_path, capsys):
     from PIL import Image
 
     gif = tmp_path / "a.gif"
-    assert main(["rubik", "show", str(plan_file), "--steps", "0", "--gif", str(gif), "--window", "9", "11"]) == 0
+    duration = json.loads(plan_file.read_text())["duration"]
+    speed = duration / 1.2            # about 1.2 s of animation: a few frames to draw
+    assert main(["rubik", "show", str(plan_file), "--steps", "0", "--gif", str(gif), "--speed", f"{speed}"]) == 0
     frames = Image.open(gif)
-    assert frames.n_frames == 16          # 2 s at 8 frames per second
-    assert main(["rubik", "show", str(plan_file), "--gif", str(gif), "--window", "5", "2", "--json"]) == 2
+    shown = sum(_frame_ms(frames, k) for k in range(frames.n_frames)) / 1000 * speed
+    assert duration <= shown <= duration + 2 * 0.1 * speed      # the plan's every second, and one frame to spare
+    assert f"×{speed:g}" in capsys.readouterr().out
+    for bad in (["--window", "5", "2"], ["--speed", "0"]):
+        assert main(["rubik", "show", str(plan_file), "--gif", str(gif), *bad, "--json"]) == 2
+
+
+def _frame_ms(image, k: int) -> int:
+    image.seek(k)
+    return image.info["duration"]
+
+
+def test_hold_notes_say_how_many_layers_the_holder_grips(plan_file):
+    from manipla.cube import Cube
+    from manipla.rubik.domain import SKILLS, CubeWorld
+    from manipla.rubik.planfile import skills_from_dict
+    from manipla.skills import replay
+
+    data = json.loads(plan_file.read_text())
+    world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets)
+    depths = set()
+    for step in skills_from_dict(data).steps:
+        if step.skill == "Hold":
+            depth = world.holds[step.arm].depth
+            assert step.note.startswith("holds one layer" if depth == 1 else "holds the two layers"), step.note
+            depths.add(depth)
+        world = replay([step], SKILLS, world)
+    assert depths          # the plan has Holds to judge
 
 
 def test_the_package_exports_its_api_lazily():
