@@ -43,7 +43,7 @@ def _assert_every_step_drawn_whole(data: dict) -> None:
     for i, step in enumerate(data["steps"]):
         rects = groups[i].findall(f"{NS}rect")
         end = step["start"] + step["duration"]
-        rows = math.floor(step["start"] / 60), math.floor(max(step["start"], end - 1e-9) / 60)
+        rows = math.floor(step["start"] / 60), math.floor(max(step["start"], end - 1e-6) / 60)
         assert len(rects) == rows[1] - rows[0] + 1, f"step {i} crosses rows {rows}: {len(rects)} bars"
         for r in rects:
             x, w = float(r.get("x")), float(r.get("width"))
@@ -80,7 +80,8 @@ def test_the_shipped_plan_is_drawn_whole_with_localize_and_the_step_across_a_row
 
 
 _STEP = st.tuples(st.sampled_from(["Reach", "Release", "Localize"]), st.sampled_from([0, 1]),
-                  st.floats(0, 200), st.floats(0, 30))
+                  st.floats(0, 200) | st.sampled_from([0.0, 59.9999999, 60.0, 119.5]),
+                  st.floats(0, 30) | st.sampled_from([0.0, 0.5, 1e-7, 60.0]))
 
 
 @settings(max_examples=40, deadline=None)

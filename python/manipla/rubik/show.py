@@ -53,7 +53,7 @@ def _pieces(start: float, duration: float) -> list[tuple[int, float, float]]:
         row = int(t // ROW_S)
         stop = min(end, (row + 1) * ROW_S)
         out.append((row, t - row * ROW_S, stop - row * ROW_S))
-        if stop >= end:
+        if stop >= end - 1e-6:        # no sliver of a bar for a step that ends on a row's end
             return out
         t = stop
 
