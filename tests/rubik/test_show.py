@@ -39,7 +39,7 @@ def _assert_every_step_drawn_whole(data: dict) -> None:
     root, groups = _drawn(data)
     width = float(root.get("width"))
     assert set(groups) == set(range(len(data["steps"])))
-    px_per_s = []
+    drawn = []
     for i, step in enumerate(data["steps"]):
         rects = groups[i].findall(f"{NS}rect")
         end = step["start"] + step["duration"]
@@ -48,10 +48,12 @@ def _assert_every_step_drawn_whole(data: dict) -> None:
         for r in rects:
             x, w = float(r.get("x")), float(r.get("width"))
             assert 0 <= x and x + w <= width + 1e-6, f"step {i}'s bar {x}+{w} leaves the {width} px picture"
-        if step["duration"] > 0.5:
-            px_per_s.append(sum(float(r.get("width")) for r in rects) / step["duration"])
-    if px_per_s:      # split bars add up to the whole step, at one scale for all
-        assert max(px_per_s) - min(px_per_s) < 0.02 * max(px_per_s)
+        drawn.append((step["duration"], sum(float(r.get("width")) for r in rects), len(rects)))
+    longest = max(drawn)
+    if longest[0] > 1:      # split bars add up to the whole step at one scale (each bar at least 1 px wide)
+        px_per_s = longest[1] / longest[0]
+        for duration, width, bars in drawn:
+            assert abs(width - duration * px_per_s) <= bars * 1.0 + 0.1, (duration, width, bars)
 
 
 def _assert_labels_fit(data: dict) -> None:
