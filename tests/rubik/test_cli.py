@@ -49,6 +49,7 @@ def test_grasps_picture(tmp_path, capsys):
     (["rubik", "plan", "--facelets", "UUUUUUUUURRRRRRRRRFFFFFFFFFDDDDDDDDDLLLLLLLLLBBBBBBBBR"], "colour"),
     (["rubik", "plan", "--scramble", "R U X"], "move"),
     (["rubik", "plan", "--random", "1", "--solver-time", "0"], "solver-time"),
+    (["rubik", "plan", "--random", "1", "--optimal-time", "-1"], "optimal-time"),
     (["rubik", "plan", "--random", "1", "--cell", "no/such/cell.yaml"], "cell file not found"),
     (["rubik", "show", "no/such/plan.json"], "plan file not found"),
     (["rubik", "check", "no/such/plan.json"], "plan file not found"),

@@ -137,7 +137,7 @@ def test_the_fixed_policy_keeps_its_roles_and_the_first_solution(cell, tables_di
 
 @pytest.mark.parametrize("options, message", [
     (dict(policy="fastest"), "policy"), (dict(length_budget=9), "length_budget"),
-    (dict(solver_time=0), "solver_time"), (dict(variants=0), "variants"),
+    (dict(solver_time=0), "solver_time"), (dict(variants=0), "variants"), (dict(optimal_time=-1), "optimal_time"),
 ])
 def test_bad_options_are_rejected(options, message):
     with pytest.raises(ValueError, match=message):

@@ -19,7 +19,11 @@ def add_parser(sub) -> None:
     p.add_argument("--cell", metavar="FILE", help="cell file (YAML/JSON; default: the shipped IRp-6 cell)")
     p.add_argument("--policy", choices=("execution-aware", "fixed"), default="execution-aware",
                    help="execution-aware choice among many solutions (default), or the fixed baseline")
-    p.add_argument("--solver-time", type=float, default=1.0, metavar="S", help="seconds for the solution search")
+    p.add_argument("--solver-time", type=float, default=1.0, metavar="S",
+                   help="seconds for the two-phase solution search")
+    p.add_argument("--optimal-time", type=float, default=1.0, metavar="S",
+                   help="seconds for the optimal search first (its solutions join the candidates when it "
+                        "proves the optimum in time; 0: no optimal search; default 1)")
     p.add_argument("--timeline", metavar="FILE", help="write the timeline picture (SVG)")
     p.add_argument("--check", action="store_true",
                    help="re-check the plan independently before reporting (as 'manipla rubik check': all layers, "
@@ -110,9 +114,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     cube = _cube(args)
     if not args.solver_time > 0:
         raise ValueError(f"--solver-time must be > 0, got {args.solver_time}")
+    if not args.optimal_time >= 0:
+        raise ValueError(f"--optimal-time must be ≥ 0, got {args.optimal_time}")
     cell = load_cell(args.cell)
     tables.load(progress=not args.json)
-    plan = plan_rubik(cube, cell, RubikOptions(policy=args.policy, solver_time=args.solver_time),
+    options = RubikOptions(policy=args.policy, solver_time=args.solver_time, optimal_time=args.optimal_time)
+    plan = plan_rubik(cube, cell, options,
                       progress=not args.json and sys.stderr.isatty())
     data = plan_to_dict(plan, str(Path(args.cell).resolve()) if args.cell else None)
     if args.output:
@@ -150,17 +157,46 @@ def _summary(data: dict) -> dict:
         skills[s["skill"]] = skills.get(s["skill"], 0) + 1
     return {k: data[k] for k in ("status", "reason", "cell", "facelets", "estimates", "duration")} | \
         {"skills": skills, "steps": len(data["steps"]), "planning_seconds": data["stats"].get("seconds", {}),
-         "motions": data["stats"].get("motions", {})}
+         "motions": data["stats"].get("motions", {}), "candidates": data["stats"].get("candidates"),
+         "optimal_search": data["stats"].get("optimal")}
+
+
+def _shortest_label(s: dict) -> str:
+    """What the shortest candidate is known to be: the proven optimum, or only the shortest
+    the searches found in their time (with the proven lower bound)."""
+    found, shortest = s.get("optimal_search"), s["estimates"].get("shortest")
+    if found and found["status"] == "optimal" and shortest and shortest["length"] == found["length"]:
+        return "shortest (proven optimal)"
+    if found:
+        return f"shortest found (optimal search: {found['status']} in {found['budget_s']:g} s)"
+    return "shortest candidate"
+
+
+def _choice_text(s: dict) -> list[str]:
+    """Why the chosen solution is longer than the shortest, when it is."""
+    chosen, shortest = s["estimates"].get("chosen"), s["estimates"].get("shortest")
+    found = s.get("optimal_search")
+    lines = []
+    if found and found["status"] != "optimal":
+        lines.append(f"  the optimum was not proven in {found['budget_s']:g} s: no solution is shorter than "
+                     f"{found['lower_bound']} moves")
+    if chosen and shortest and chosen["length"] > shortest["length"]:
+        lines.append(f"  chosen is {chosen['length'] - shortest['length']} move(s) longer than the shortest and "
+                     f"~{shortest['seconds'] - chosen['seconds']:.0f} s faster to execute (estimated)")
+    return lines
 
 
 def _summary_text(s: dict, output: str | None) -> str:
     lines = [f"{s['cell']}: {s['status']}" + (f" — {s['reason']}" if s["reason"] else "")]
-    for key, label in (("chosen", "chosen (execution-aware)"), ("shortest", "shortest found"),
+    for key, label in (("chosen", "chosen (execution-aware)"), ("shortest", _shortest_label(s)),
                        ("fixed_policy", "first solution, fixed policy")):
         e = s["estimates"].get(key)
         if e:
             lines.append(f"  {label:<30} {e['length']:2d} moves, {e['regrasps']:2d} regrasps, "
                          f"~{e['seconds']:.0f} s: {e['moves']}")
+    lines += _choice_text(s)
+    if s.get("candidates"):
+        lines.append(f"  candidates timed by the DP: {s['candidates']}")
     if s["status"] in ("success", "solved_already"):
         lines.append(f"  plan: {s['steps']} skill steps ({', '.join(f'{k} {v}' for k, v in s['skills'].items())}), "
                      f"{s['duration']:.1f} s of robot time")

@@ -1,8 +1,9 @@
 """plan_rubik: from a scrambled cube to a checked, timed skill plan.
 
 Stages: the cell's posture table and grasp graph (built once per cell and
-cost model, then reused); candidate solutions (two-phase, many views of the
-cube); the execution-time DP for each candidate (sequencer.py) and, for the
+cost model, then reused); candidate solutions (the optimal ones when the
+IDA* search proves the optimum in its budget, else two-phase, many views of
+the cube); the execution-time DP for each candidate (sequencer.py) and, for the
 report, the fixed policy on the first solution; expansion of the cheapest
 into skills with collision-free paths; the symbolic replay as a check.
 """
@@ -14,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from manipla.cube import Cube, solve
+from manipla.cube import Cube
 from manipla.skills import SkillPlan, SkillStep, position, replay
 
-from .candidates import candidate_solutions
+from .choice import choose
 from .cell import Cell, load_cell
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
@@ -39,7 +40,8 @@ MOTION_CANDIDATES = 3
 class RubikOptions:
     policy: str = "execution-aware"   # or "fixed": first solution, fixed roles (the baseline)
     length_budget: int = 1            # moves over the shortest solution found that may be chosen
-    solver_time: float = 1.0          # seconds for the shortest-solution search
+    solver_time: float = 1.0          # seconds for the two-phase search for short solutions
+    optimal_time: float = 1.0         # seconds for the optimal (IDA*) search first; 0: none
     variants: int = 16                # views of the cube solved for candidates
     realise: bool = True              # plan collision-free paths (else straight waypoints)
     costs: CostModel = field(default_factory=CostModel)
@@ -51,6 +53,8 @@ class RubikOptions:
             raise ValueError(f"length_budget must be an int in 0..4, got {self.length_budget!r}")
         if not self.solver_time > 0:
             raise ValueError(f"solver_time must be > 0, got {self.solver_time!r}")
+        if not (isinstance(self.optimal_time, (int, float)) and self.optimal_time >= 0):
+            raise ValueError(f"optimal_time must be ≥ 0 seconds, got {self.optimal_time!r}")
         if not (isinstance(self.variants, int) and 1 <= self.variants <= 48):
             raise ValueError(f"variants must be an int in 1..48, got {self.variants!r}")
 
@@ -149,20 +153,13 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     if not np.isfinite(start).any():
         return _failed("infeasible", "no arm can carry the cube from its stand into a two-handed hold",
                        cube, cell, stats)
-    first = _first_solution(cube)
-    candidates = [first] if options.policy == "fixed" else \
-        _candidates(cube, first, options)
-    stats["candidates"] = len(candidates)
-    lap("solve")
-    fixed = sequencer.fixed_policy(first, start)
-    if options.policy == "fixed":
-        shortest = fixed
-        ranked = [] if fixed is None else [fixed]
-    else:
-        evaluated = [s for s in (sequencer.best(m, start) for m in candidates) if s is not None]
-        ranked = sorted(evaluated, key=lambda s: s.cost)
-        shortest = min(evaluated, key=lambda s: (len(s.moves), s.cost), default=None)
-    lap("sequence")
+    choice = choose(cube, sequencer, start, options)
+    stats["candidates"] = choice.candidates
+    if options.policy != "fixed":
+        stats["optimal"] = None if choice.optimum is None else choice.optimum.to_dict()
+    ranked, shortest, fixed = choice.ranked, choice.shortest, choice.fixed
+    stats["seconds"] |= choice.seconds       # solve, sequence
+    clock = time.perf_counter()
     if not ranked:
         return _failed("infeasible", "no candidate solution can be executed in this cell", cube, cell, stats)
     motions = MotionPlanner(site)
@@ -194,24 +191,6 @@ def _default_cell() -> Cell:
     if "default" not in _GRAPHS:
         _GRAPHS["default"] = load_cell()
     return _GRAPHS["default"]
-
-
-def _first_solution(cube: Cube) -> tuple[str, ...]:
-    """The two-phase solver's first solution (found in well under a millisecond)."""
-    return tuple(solve(cube, max_length=None, timeout=None, threads=1).moves)
-
-
-def _candidates(cube: Cube, first, options: RubikOptions) -> list[tuple[str, ...]]:
-    """The shortest solutions the time allows, many views of each length."""
-    best = solve(cube, max_length=18, timeout=options.solver_time / 2, threads=None).moves or first
-    limit = len(best) + options.length_budget
-    found = {tuple(best): None}
-    per_view = options.solver_time / 4 / options.variants
-    for length in sorted({len(best), limit}):
-        for moves in candidate_solutions(cube, max_length=length, timeout=per_view, variants=options.variants):
-            found.setdefault(moves)
-    found.setdefault(tuple(first))
-    return [m for m in found if len(m) <= limit] or [tuple(first)]
 
 
 def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
