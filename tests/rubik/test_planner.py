@@ -175,7 +175,7 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
                                                                                       monkeypatch):
     """RRTConnect's time is bounded, so a transit can come back without a path; the planner then
     realises the next candidate (its regrasps differ) and says how many it tried."""
-    from manipla.rubik import planner
+    from manipla.rubik import choice, planner
     from manipla.rubik.motion import MotionError
 
     real, calls = planner.Expansion.run, []
@@ -188,7 +188,7 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
 
     monkeypatch.setattr(planner.Expansion, "run", first_fails)
     # two solutions of R U, so that there is a next one whatever the solver finds in its time
-    monkeypatch.setattr(planner, "_candidates", lambda *_: [("U'", "R'"), ("U2", "U", "R'")])
+    monkeypatch.setattr(choice, "_candidates", lambda *_: ([("U'", "R'"), ("U2", "U", "R'")], None))
     plan = plan_rubik(Cube.from_moves("R U"), cell)
     assert plan.ok and plan.stats["motion_candidates"] == 2   # ok: its replay solved the cube
     assert calls[0].cost <= calls[1].cost and calls[0] != calls[1]
