@@ -165,8 +165,10 @@ def _shortest_label(s: dict) -> str:
     """What the shortest candidate is known to be: the proven optimum, or only the shortest
     the searches found in their time (with the proven lower bound)."""
     found, shortest = s.get("optimal_search"), s["estimates"].get("shortest")
-    if found and found["status"] == "optimal" and shortest and shortest["length"] == found["length"]:
-        return "shortest (proven optimal)"
+    if found and found["status"] == "optimal" and shortest:
+        if shortest["length"] == found["length"]:
+            return "shortest (proven optimal)"
+        return f"shortest executable (optimum {found['length']})"
     if found:
         return f"shortest found (optimal search: {found['status']} in {found['budget_s']:g} s)"
     return "shortest candidate"
