@@ -99,7 +99,7 @@ def test_a_summary_claims_optimality_only_when_it_was_proven(eleven):
     timed_out = optimal_solutions(Cube.from_moves(ELEVEN), 1, timeout=1e-4)
     assert timed_out.status == "timeout"
     text = _summary_text(_summary(eleven | {"stats": eleven["stats"] | {"optimal": timed_out.to_dict()}}), None)
-    assert "optimal search: timeout" in text and "proven optimal" not in text
+    assert "shortest found, not proven" in text and "proven optimal" not in text
     assert f"no solution is shorter than {timed_out.lower_bound} moves" in text
     older = {k: v for k, v in eleven["stats"].items() if k != "optimal"}   # a plan file from before the search
     text = _summary_text(_summary(eleven | {"stats": older}), None)

@@ -168,9 +168,9 @@ def _shortest_label(s: dict) -> str:
     if found and found["status"] == "optimal" and shortest:
         if shortest["length"] == found["length"]:
             return "shortest (proven optimal)"
-        return f"shortest executable (optimum {found['length']})"
+        return f"shortest executable (opt. {found['length']})"
     if found:
-        return f"shortest found (optimal search: {found['status']} in {found['budget_s']:g} s)"
+        return "shortest found, not proven"     # the line below gives the bound
     return "shortest candidate"
 
 
