@@ -8,12 +8,12 @@ import numpy as np
 
 def vector(value, length: int, what: str) -> np.ndarray:
     """A finite float vector of exactly ``length`` entries."""
-    arr = np.asarray(value, dtype=float)
+    arr = np.array(value, dtype=float)    # a copy, never the caller's array
     if arr.shape != (length,):
         raise ValueError(f"{what}: expected a vector of length {length}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{what}: contains NaN or infinite entries: {arr}")
-    return arr.copy()
+    return arr
 
 
 def pose(value, what: str) -> np.ndarray:

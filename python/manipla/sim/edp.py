@@ -30,7 +30,7 @@ import numpy as np
 
 from . import checks
 from .scene import DualArmScene
-from .sensors import wrist_wrench
+from .sensors import WristSensor
 from .task_frame import HybridGains, HybridLaw, TaskFrameCommand, to_task, to_world
 
 POSITION_MODE, TASK_MODE = "position", "task"
@@ -52,21 +52,27 @@ class ArmState:
 class _ServoTerms:
     """A joint order (q, q̇, q̈ at `time`; the reference qᵣ = q + q̇τ + q̈τ²/2 after τ s) in the
     form the servo needs: the law's commanded acceleration q̈ᵣ + Kd(q̇ᵣ − q̇) + Kp(qᵣ − q) is
-    c0 + τ(c1 + τ c2) − Kd q̇ − Kp q, with c0, c1, c2 computed once per order (the servo runs at
-    the physics rate, and each small numpy operation there costs about a microsecond)."""
+    c0 + τ(c1 + τ c2) − Kd q̇ − Kp q, with c0, c1, c2 computed once per order. The servo runs at
+    the physics rate on five or six joints, where a numpy operation costs more than the loop of
+    float operations it stands for (which round exactly as numpy's elementwise ones do), so the
+    terms are lists of floats."""
 
     time: float
-    c0: np.ndarray
-    c1: np.ndarray
-    c2: np.ndarray
+    c0: list[float]
+    c1: list[float]
+    c2: list[float]
 
     @classmethod
     def of(cls, time: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, kp: float, kd: float) -> _ServoTerms:
-        return cls(time, qdd + kd * qd + kp * q, kd * qdd + kp * qd, 0.5 * kp * qdd)
+        half_kp = 0.5 * kp
+        rows = list(zip(q.tolist(), qd.tolist(), qdd.tolist()))
+        return cls(time, [a + kd * v + kp * p for p, v, a in rows], [kd * a + kp * v for _, v, a in rows],
+                   [half_kp * a for _, _, a in rows])
 
-    def acceleration(self, t: float, q: np.ndarray, qd: np.ndarray, kp: float, kd: float) -> np.ndarray:
+    def acceleration(self, t: float, q: list[float], qd: list[float], kp: float, kd: float) -> list[float]:
         tau = t - self.time
-        return self.c0 + tau * (self.c1 + tau * self.c2) - kd * qd - kp * q
+        return [c0 + tau * (c1 + tau * c2) - kd * v - kp * p
+                for c0, c1, c2, v, p in zip(self.c0, self.c1, self.c2, qd, q)]
 
 
 def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
@@ -101,6 +107,7 @@ class EffectorDriver:
         self._qpos, self._dofs, self._actuators = (_as_slice(self.arm.qpos), _as_slice(self.arm.dof),
                                                    _as_slice(self.arm.actuators))
         self._jac = np.zeros((6, model.nv))
+        self.sensor = WristSensor(model, self.arm)
         self.hold()
         scene.add_servo(self._servo)
 
@@ -145,11 +152,15 @@ class EffectorDriver:
         return data.qpos[arm.qpos].copy(), data.qvel[arm.dof].copy()
 
     def state(self) -> ArmState:
-        model, data, arm = self.scene.model, self.scene.data, self.arm
-        return ArmState(time=self.scene.time, mode=self.mode,
+        data = self.scene.data
+        return ArmState(time=float(data.time), mode=self.mode,
                         q=data.qpos[self._qpos].copy(), qd=data.qvel[self._dofs].copy(),
-                        tool_pose=tool_pose(data, arm.tool_site),
-                        wrench=wrist_wrench(model, data, arm))
+                        tool_pose=tool_pose(data, self.arm.tool_site), wrench=self.sensor.read(data))
+
+    def wrench(self) -> np.ndarray:
+        """The wrist wrench alone ([F; τ], tool frame; see sensors): what an EDP publishes every
+        period besides the joints, without building the tool pose."""
+        return self.sensor.read(self.scene.data)
 
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         torque = self._joint_torque(model, data) if self._law is None else self._task_torque(model, data)
@@ -157,8 +168,8 @@ class EffectorDriver:
 
     def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         dof = self._dofs
-        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos], data.qvel[dof],
-                                                    self.kp, self.kd)
+        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos].tolist(),
+                                                    data.qvel[dof].tolist(), self.kp, self.kd)
         # The arm's rows of M couple only its own dofs, so M·a over the full
         # state (zero outside the arm) restricted to them is the arm's inertial torque.
         mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
@@ -178,7 +189,7 @@ class EffectorDriver:
         jac = self._jac[:, dof]
         rot = law.command.frame[:3, :3]
         pose = tool_pose(data, arm.tool_site)
-        tool_wrench = wrist_wrench(model, data, arm)
+        tool_wrench = self.sensor.read(data)
         measured = to_task(rot, to_world(pose[:3, :3], tool_wrench))
         accel, push = law.step(pose, jac @ data.qvel[dof], measured, model.opt.timestep)
         inertia = self._task_inertia(model, data, jac)

@@ -29,6 +29,7 @@ jam.)
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -229,10 +230,17 @@ class Gripper:
             touched = self._touched(data)
             if not all(touched):
                 return 0.0
-            self._anchor = [(k, body, self._in_finger(data, k, body)) for k, bodies in enumerate(touched)
-                            for body in bodies]
-        moved = [np.linalg.norm((self._in_finger(data, k, body) - where)[1:]) for k, body, where in self._anchor]
-        return float(max(moved, default=0.0))
+            self._anchor = [(k, np.array(sorted(bodies), int), np.array([self._in_finger(data, k, body) for body in
+                                                                         sorted(bodies)]).reshape(-1, 3))
+                            for k, bodies in enumerate(touched)]
+        moved = 0.0
+        for k, bodies, where in self._anchor:
+            # every touched body at once: (p − o)ᵀR is Rᵀ(p − o) row by row, as _in_finger takes it
+            frame = self._bodies[k]
+            now = np.vecmat(data.xpos[bodies] - data.xpos[frame], data.xmat[frame].reshape(3, 3))
+            for _, dy, dz in (now - where).tolist():
+                moved = max(moved, math.sqrt(dy * dy + dz * dz))    # the norm across the squeeze (x)
+        return moved
 
     def _touched(self, data: mujoco.MjData) -> list[set[int]]:
         """Per finger, the bodies its jaw touches now."""

@@ -21,27 +21,65 @@ from .gl import RenderingUnavailable, ensure_backend
 from .scene import CAMERA, Arm
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b for 3-vectors (numpy's cross costs ~15 µs, and an EDP reads the wrench every period)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+def _cross(a, b) -> list[float]:
+    """a × b for 3-vectors as floats (the same products and differences numpy's would take, at a
+    tenth of its cost on vectors this short)."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+class WristSensor:
+    """One arm's wrist force/torque reading, with the model's and the data's rows looked up once.
+
+    The EDP reads the wrench every period and its task-frame law every physics
+    step, so the per-read cost matters; the views taken here are MuJoCo's own
+    arrays (a change to the model's gravity shows through them). The rotation
+    by the sensor site's frame stays a numpy product (BLAS rounds that one its
+    own way); the rest is the same sums and products on floats, which round as
+    numpy's do, so the reading is the one numpy gives to the last bit."""
+
+    def __init__(self, model: mujoco.MjModel, arm: Arm):
+        self.arm = arm
+        self._gravity, self._mass = model.opt.gravity, model.body_subtreemass
+        self._data: mujoco.MjData | None = None
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        arm = self.arm
+        self._data = data
+        self._site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
+        self._force = data.sensordata[arm.force_adr:arm.force_adr + 3]
+        self._torque = data.sensordata[arm.torque_adr:arm.torque_adr + 3]
+        self._sensor, self._tool = data.site_xpos[arm.ft_site], data.site_xpos[arm.tool_site]
+        self._com = data.subtree_com[arm.gripper]
+        self._tool_rot = data.site_xmat[arm.tool_site]
+
+    def read(self, data: mujoco.MjData) -> np.ndarray:
+        """6-vector [F; τ]: the tool's wrench on the environment, tool frame, gravity compensated."""
+        if data is not self._data:
+            self._bind(data)
+        force = (self._site_rot @ self._force).tolist()
+        torque = (self._site_rot @ self._torque).tolist()
+        mass = float(self._mass[self.arm.gripper])
+        weight = [mass * g for g in self._gravity.tolist()]
+        sensor, tool, com = self._sensor.tolist(), self._tool.tolist(), self._com.tolist()
+        lever = [c - s for c, s in zip(com, sensor)]
+        # Statics of the gripper: wrist + weight + environment = 0, so the tool's
+        # push on the environment is (wrist force + weight), likewise for torques.
+        force = [f + w for f, w in zip(force, weight)]
+        torque = [t + c for t, c in zip(torque, _cross(lever, weight))]
+        torque = [t + c for t, c in zip(torque, _cross([s - t for s, t in zip(sensor, tool)], force))]
+        rot = self._tool_rot.tolist()
+        return np.array(_back(rot, force) + _back(rot, torque))
+
+
+def _back(rot: list[float], v: list[float]) -> list[float]:
+    """Rᵀv for R given row by row (9 floats): v's dot product with each column of R."""
+    return [rot[0] * v[0] + rot[3] * v[1] + rot[6] * v[2], rot[1] * v[0] + rot[4] * v[1] + rot[7] * v[2],
+            rot[2] * v[0] + rot[5] * v[1] + rot[8] * v[2]]
 
 
 def wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, arm: Arm) -> np.ndarray:
     """6-vector [F; τ]: the tool's wrench on the environment, tool frame, gravity compensated."""
-    site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
-    force = site_rot @ data.sensordata[arm.force_adr:arm.force_adr + 3]
-    torque = site_rot @ data.sensordata[arm.torque_adr:arm.torque_adr + 3]
-    weight = model.body_subtreemass[arm.gripper] * model.opt.gravity
-    sensor = data.site_xpos[arm.ft_site]
-    lever = data.subtree_com[arm.gripper] - sensor
-    # Statics of the gripper: wrist + weight + environment = 0, so the tool's
-    # push on the environment is (wrist force + weight), likewise for torques.
-    force = force + weight
-    torque = torque + _cross(lever, weight)
-    tool = data.site_xpos[arm.tool_site]
-    torque = torque + _cross(sensor - tool, force)
-    tool_rot = data.site_xmat[arm.tool_site].reshape(3, 3)
-    return np.concatenate([tool_rot.T @ force, tool_rot.T @ torque])
+    return WristSensor(model, arm).read(data)
 
 
 class Camera:
@@ -80,4 +118,4 @@ class Camera:
         self.close()
 
 
-__all__ = ["Camera", "RenderingUnavailable", "wrist_wrench"]
+__all__ = ["Camera", "RenderingUnavailable", "WristSensor", "wrist_wrench"]

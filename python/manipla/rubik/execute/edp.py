@@ -76,12 +76,12 @@ class Drive:
         return [self.state_message(ctx)]
 
     def state_message(self, ctx: Context):
-        arm = self.driver.state()
+        q, qd = self.driver.joints()
         fingers = self.gripper.read(self.data)
         edge, spread, taken = self._tactile(ctx)
-        return (f"{self.name_}/state", EffectorState(arm.q.tolist(), arm.qd.tolist(), fingers.gap, fingers.force,
-                                                     fingers.closed_on_nothing, fingers.slip, arm.wrench.tolist(),
-                                                     edge, spread, taken))
+        return (f"{self.name_}/state", EffectorState(q.tolist(), qd.tolist(), fingers.gap, fingers.force,
+                                                     fingers.closed_on_nothing, fingers.slip,
+                                                     self.driver.wrench().tolist(), edge, spread, taken))
 
     def _tactile(self, ctx: Context) -> tuple[float | None, float | None, float]:
         """The latest tactile frame's contact edge and spread and its time (a new frame every
