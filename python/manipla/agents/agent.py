@@ -103,6 +103,7 @@ class Agent:
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
+        self._topics: dict[str, tuple[bool, tuple[type, ...] | None]] = {}     # see _topic
         self.started = 0.0
         self.transport = None
         self.log = RunLog()
@@ -115,6 +116,7 @@ class Agent:
         self.transport, self.log = transport, log
         if clock is not None:
             self.clock = clock
+        self._topics.clear()
         for pattern in self.kernel.patterns:
             transport.subscribe(pattern, self.receive)
 
@@ -156,7 +158,8 @@ class Agent:
         sender, topic = envelope.sender, envelope.topic
         if origin is not None and origin != sender:
             return f"envelope from {sender} on {topic} came under {origin}'s name", "identity"
-        if not any(matches(p, topic) for p in self.kernel.subscriptions) and not topic.startswith("heartbeat/"):
+        listens, expected = self._topic(topic)
+        if not listens:
             return f"not subscribed to {topic}", "topic"
         if not math.isfinite(envelope.stamp):
             return f"{sender} on {topic} stamped {envelope.stamp}, not a time", "future"
@@ -165,10 +168,19 @@ class Agent:
                     f"{self.max_skew:g} s max_clock_skew)"), "future"
         if not self._sequences.fresh(sender, topic, envelope.session, envelope.seq):
             return f"stale sequence number {envelope.seq} from {sender} on {topic}", "stale"
-        if (expected := self.kernel.expected(topic)) and not isinstance(body, expected):
+        if expected and not isinstance(body, expected):
             return (f"{type(body).__name__} from {sender} on {topic}, which carries "
                     + " or ".join(t.__name__ for t in expected)), "type"
         return None, ""
+
+    def _topic(self, topic: str) -> tuple[bool, tuple[type, ...] | None]:
+        """(whether the kernel listens on `topic`, the message types accepted there), worked out
+        once per topic: every message is checked, and the patterns do not change once attached."""
+        known = self._topics.get(topic)
+        if known is None:
+            listens = any(matches(p, topic) for p in self.kernel.subscriptions) or topic.startswith("heartbeat/")
+            known = self._topics[topic] = (listens, self.kernel.expected(topic))
+        return known
 
     def _reject(self, key: tuple[str, str, str], reason: str) -> None:
         """Log a rejection, the same kind from the same sender at most once per REJECTION_LOG_PERIOD

@@ -52,6 +52,7 @@ skill never reports done.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,12 +161,18 @@ def grip_fault(memory: dict, state: EffectorState | None) -> str | None:
     return None
 
 
+def _norm(v: list[float]) -> float:
+    """|v| of a 3-vector: the sum of squares in order, as numpy's norm takes it (every period, on
+    floats, where numpy's costs ten times as much)."""
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
 def _track_peaks(memory: dict, state: EffectorState | None) -> None:
     if state is None or len(state.wrench) != 6:
         return
     peaks = memory.setdefault("peaks", {})
-    for key, value in (("peak_force_N", np.linalg.norm(state.wrench[:3])),
-                       ("peak_torque_Nm", np.linalg.norm(state.wrench[3:])),
+    for key, value in (("peak_force_N", _norm(state.wrench[:3])),
+                       ("peak_torque_Nm", _norm(state.wrench[3:])),
                        ("peak_axis_torque_Nm", abs(state.wrench[5])),     # about the tool's z: a Turn's axis
                        ("peak_slip_mm", state.slip * 1e3)):
         peaks[key] = max(peaks.get(key, 0.0), float(value))

@@ -62,11 +62,11 @@ class System:
     def run(self, duration: float, until=None) -> float:
         """Advance by duration (or until until(system) is true); returns the time."""
         end = self._cycles + int(round(duration / self.cycle))
+        ticking = [(name, agent, int(round(agent.period / self.cycle))) for name, agent in self.agents.items()]
         while self._cycles < end:
             self.now = self._cycles * self.cycle
-            for name, agent in self.agents.items():
-                every = int(round(agent.period / self.cycle))
-                if name not in self._stopped and self._cycles % every == 0:
+            for name, agent, every in ticking:
+                if self._cycles % every == 0 and name not in self._stopped:
                     agent.tick(self.now)
             self.bus.deliver()
             for world in self.worlds:

@@ -82,8 +82,11 @@ def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
     return slice(first, first + len(indices)) if consecutive else indices
 
 
+_IDENTITY = np.eye(4)
+
+
 def tool_pose(data: mujoco.MjData, site: int) -> np.ndarray:
-    pose = np.eye(4)
+    pose = _IDENTITY.copy()
     pose[:3, :3] = data.site_xmat[site].reshape(3, 3)
     pose[:3, 3] = data.site_xpos[site]
     return pose
@@ -148,8 +151,8 @@ class EffectorDriver:
 
     def joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) only: what an EDP publishes every period, without the pose and wrench."""
-        data, arm = self.scene.data, self.arm
-        return data.qpos[arm.qpos].copy(), data.qvel[arm.dof].copy()
+        data = self.scene.data
+        return data.qpos[self._qpos].copy(), data.qvel[self._dofs].copy()
 
     def state(self) -> ArmState:
         data = self.scene.data

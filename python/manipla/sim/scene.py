@@ -236,13 +236,19 @@ class DualArmScene:
         steps = round(checks.positive(dt, "dt") / self.timestep)
         if steps < 1 or abs(steps * self.timestep - dt) > 1e-9:
             raise ValueError(f"dt={dt} is not a multiple of the timestep {self.timestep}")
+        self.advance(steps)
+
+    def advance(self, steps: int) -> None:
+        """Advance `steps` physics steps (`step` without its check of dt, for a loop that has
+        checked it once)."""
+        model, data, servos = self.model, self.data, self._servos
         for _ in range(steps):
             # step1 brings kinematics, mass matrix and bias forces up to date with
             # qpos/qvel, so the servos compute torques on the current state.
-            mujoco.mj_step1(self.model, self.data)
-            for servo in self._servos:
-                servo(self.model, self.data)
-            mujoco.mj_step2(self.model, self.data)
+            mujoco.mj_step1(model, data)
+            for servo in servos:
+                servo(model, data)
+            mujoco.mj_step2(model, data)
 
 
 def grasp_name(arm: str, obj: str) -> str:

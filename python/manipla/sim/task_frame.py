@@ -77,12 +77,13 @@ def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 
 def to_task(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
-    """A [linear; angular] 6-vector from world axes into the axes of ``rot``."""
-    return np.concatenate([rot.T @ six[:3], rot.T @ six[3:]])
+    """A [linear; angular] 6-vector from world axes into the axes of ``rot`` (both halves in one
+    call, which rounds as the two products would)."""
+    return np.matvec(rot.T, np.reshape(six, (2, 3))).ravel()
 
 
 def to_world(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
-    return np.concatenate([rot @ six[:3], rot @ six[3:]])
+    return np.matvec(rot, np.reshape(six, (2, 3))).ravel()
 
 
 @dataclass
@@ -100,15 +101,25 @@ class HybridLaw:
 
     def step(self, pose: np.ndarray, twist: np.ndarray, measured: np.ndarray,
              dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes."""
+        """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes.
+
+        Axis by axis on floats (it runs every physics step, and on six numbers a
+        numpy operation costs more than the float operations it stands for,
+        which round as numpy's elementwise ones do)."""
         cmd, g = self.command, self.gains
-        rot, force_axes = cmd.frame[:3, :3], cmd.force_axes
-        error = to_task(rot, pose_error(cmd.target_pose, pose))
-        velocity = to_task(rot, twist)
-        spring = g.bandwidth**2 * error - 2.0 * g.bandwidth * velocity
-        accel = np.where(force_axes, -g.force_damping * velocity, spring)
-        force_error = np.where(force_axes, cmd.target_wrench - measured, 0.0)
-        self.integral = np.clip(self.integral + g.force_ki * force_error * dt,
-                                -g.integral_limit, g.integral_limit)
-        push = cmd.target_wrench + g.force_kp * force_error + self.integral
-        return accel, np.where(force_axes, push, 0.0)
+        rot = cmd.frame[:3, :3]
+        error = to_task(rot, pose_error(cmd.target_pose, pose)).tolist()
+        velocity = to_task(rot, twist).tolist()
+        damping, limit = -g.force_damping, g.integral_limit
+        accel, push, integral = [], [], []
+        for axis, b, e, v, target, felt, held in zip(cmd.selection, g.bandwidth.tolist(), error, velocity,
+                                                     cmd.target_wrench.tolist(), np.asarray(measured).tolist(),
+                                                     self.integral.tolist()):
+            force = axis == FORCE
+            accel.append(damping * v if force else (b * b) * e - (2.0 * b) * v)
+            force_error = target - felt if force else 0.0
+            held = min(max(held + g.force_ki * force_error * dt, -limit), limit)
+            integral.append(held)
+            push.append(target + g.force_kp * force_error + held if force else 0.0)
+        self.integral = np.array(integral)
+        return np.array(accel), np.array(push)

@@ -127,7 +127,7 @@ class CellWorld:
                 self.cube.detent(model, data)
                 self._detent_at = data.time
             chunk = min(steps, max(1, round((self._detent_at + DETENT_PERIOD - data.time) / timestep)))
-            self.scene.step(chunk * timestep)
+            self.scene.advance(chunk)
             steps -= chunk
 
 
