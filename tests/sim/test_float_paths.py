@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from manipla.sim import FORCE, POSITION, Box, HybridGains, TaskFrameCommand
-from manipla.sim.edp import _ServoTerms
-from manipla.sim.task_frame import HybridLaw
+from manipla.sim.edp import _pinv_symmetric, _ServoTerms
+from manipla.sim.task_frame import HybridLaw, pose_error
 
 from .conftest import one_arm, translation
 
@@ -95,3 +95,23 @@ def test_the_task_frame_law_gives_the_numpy_law(twist, measured, wrench, integra
     plain_accel, plain_push, plain_integral = numpy_law(command, gains, integral, pose, twist, measured, 0.001)
     assert np.array_equal(accel, plain_accel) and np.array_equal(push, plain_push)
     assert np.array_equal(law.integral, plain_integral)
+
+
+@settings(max_examples=300, deadline=None)
+@given(rank=st.sampled_from([5, 6]), seed=st.integers(0, 2**32 - 1), scale=st.floats(0.01, 100.0))
+def test_the_drivers_pseudo_inverse_is_numpys(rank, seed, scale):
+    basis = np.random.default_rng(seed).standard_normal((6, rank)) * scale
+    inertia = basis @ basis.T                 # a 5-DOF arm's task-space matrix is singular
+    assert np.array_equal(_pinv_symmetric(inertia, 1e-8), np.linalg.pinv(inertia, rcond=1e-8, hermitian=True))
+
+
+@settings(max_examples=300, deadline=None)
+@given(turn=st.lists(st.floats(-3.1, 3.1), min_size=3, max_size=3),
+       small=st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3))
+def test_the_pose_error_is_scipys_rotation_vector(turn, small):
+    pose = np.eye(4)
+    pose[:3, :3] = Rotation.from_rotvec(turn).as_matrix()
+    target = np.eye(4)
+    target[:3, :3] = Rotation.from_rotvec(small).as_matrix() @ pose[:3, :3]
+    plain = Rotation.from_matrix(target[:3, :3] @ pose[:3, :3].T).as_rotvec()
+    assert np.array_equal(pose_error(target, pose)[3:], plain)

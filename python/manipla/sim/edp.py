@@ -205,4 +205,21 @@ class EffectorDriver:
         full[:, self.arm.dof] = jac
         solved = np.zeros_like(full)
         mujoco.mj_solveM(model, data, solved, full)
-        return np.linalg.pinv(full @ solved.T, rcond=1e-8, hermitian=True)
+        return _pinv_symmetric(full @ solved.T, 1e-8)
+
+
+def _pinv_symmetric(a: np.ndarray, rcond: float) -> np.ndarray:
+    """``np.linalg.pinv(a, rcond, hermitian=True)`` for one real symmetric matrix, step for step
+    (the same eigendecomposition, ordering and products, so the same bits) without the general
+    function's checks and dispatch, which cost three times the decomposition at the physics rate."""
+    s, u = np.linalg.eigh(a.conjugate())
+    sign = np.copysign(1.0, s)
+    s = abs(s)
+    order = np.argsort(s)[::-1]
+    sign, s = sign[order], s[order]
+    u = np.take_along_axis(u, order[None, :], axis=-1)
+    vt = np.transpose(u * sign[None, :]).conjugate()
+    large = s > rcond * s.max()
+    s = np.divide(1, s, where=large, out=s)
+    s[~large] = 0
+    return np.matmul(np.transpose(vt), np.multiply(s[:, None], np.transpose(u)))

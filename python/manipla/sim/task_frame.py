@@ -72,8 +72,24 @@ class HybridGains:
 
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """[Δp; Δθ] in world axes taking ``pose`` to ``target`` (Δθ a rotation vector)."""
-    rotation = Rotation.from_matrix(target[:3, :3] @ pose[:3, :3].T).as_rotvec()
+    turn = target[:3, :3] @ pose[:3, :3].T
+    rotation = Rotation.from_matrix(turn, assume_valid=_surely_rotation(turn.tolist())).as_rotvec()
     return np.concatenate([target[:3, 3] - pose[:3, 3], rotation])
+
+
+def _surely_rotation(m: list[list[float]]) -> bool:
+    """Whether scipy's own check of a rotation matrix (determinant positive, M·Mᵀ within 1e-12 of
+    the identity off the diagonal and 1e-5 on it) must pass: checked here with margins far above
+    any rounding, so that `from_matrix` may skip it (three quarters of its time, at the physics
+    rate) and convert the very same matrix. A doubtful matrix gets scipy's full check."""
+    rows = [(r[0], r[1], r[2]) for r in m]
+    for i in range(3):
+        for j in range(i, 3):
+            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
+            if abs(dot - (i == j)) > (1e-7 if i == j else 1e-14):
+                return False
+    (a, b, c), (d, e, f), (g, h, k) = rows
+    return a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) > 0.5
 
 
 def to_task(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
