@@ -54,7 +54,7 @@ def test_the_wrist_sensor_reads_what_numpy_computes_and_follows_the_models_gravi
 @given(q=six, qd=six, qdd=six, t=st.floats(0.0, 0.01))
 def test_the_servo_terms_give_the_numpy_acceleration(q, qd, qdd, t):
     kp, kd = 1600.0, 80.0
-    terms = _ServoTerms.of(0.0, q, qd, qdd, kp, kd)
+    terms = _ServoTerms.of(0.0, q.tolist(), qd.tolist(), qdd.tolist(), kp, kd)
     measured_q, measured_qd = q[::-1] * 0.5, qd[::-1] * 0.5
     c0, c1, c2 = qdd + kd * qd + kp * q, kd * qdd + kp * qd, 0.5 * kp * qdd
     plain = c0 + t * (c1 + t * c2) - kd * measured_qd - kp * measured_q

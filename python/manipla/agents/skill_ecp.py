@@ -245,10 +245,10 @@ class Move(SkillBehaviour):
 
     def step(self, ctx: Context):
         path: JointPath = ctx.memory["path"]
-        q, qd, qdd = path.at(ctx.now - ctx.memory["moving_since"])
+        q, qd, qdd = path.sample(ctx.now - ctx.memory["moving_since"])
         out = [] if ctx.memory["stiff_sent"] else [(f"{self.edp}/compliance", ComplianceOrder([]))]
         ctx.memory["stiff_sent"] = True
-        return out + [(f"{self.edp}/target", JointTarget(q.tolist(), qd.tolist(), qdd.tolist()))]
+        return out + [(f"{self.edp}/target", JointTarget(q, qd, qdd))]
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -296,8 +296,8 @@ class BackOff(SkillBehaviour):
         ctx.memory["backing_since"] = ctx.now
 
     def step(self, ctx: Context):
-        q, qd, qdd = ctx.memory["back"].at(ctx.now - ctx.memory["backing_since"])
-        return [(f"{self.edp}/target", JointTarget(q.tolist(), qd.tolist(), qdd.tolist()))]
+        q, qd, qdd = ctx.memory["back"].sample(ctx.now - ctx.memory["backing_since"])
+        return [(f"{self.edp}/target", JointTarget(q, qd, qdd))]
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)

@@ -3,6 +3,8 @@ that names what was wrong, so a caller (or an agent's shell) can report it."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -14,6 +16,15 @@ def vector(value, length: int, what: str) -> np.ndarray:
     if not np.isfinite(arr).all():
         raise ValueError(f"{what}: contains NaN or infinite entries: {arr}")
     return arr
+
+
+def floats(value, length: int, what: str) -> list[float]:
+    """`vector` as a list of floats, at once for what most callers give (a list of ``length``
+    finite floats: an order decoded from a message, every period); anything else goes through
+    `vector`, with its errors."""
+    if type(value) is list and len(value) == length and all(type(v) is float and math.isfinite(v) for v in value):
+        return list(value)
+    return vector(value, length, what).tolist()
 
 
 def pose(value, what: str) -> np.ndarray:

@@ -63,9 +63,9 @@ class _ServoTerms:
     c2: list[float]
 
     @classmethod
-    def of(cls, time: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, kp: float, kd: float) -> _ServoTerms:
+    def of(cls, time: float, q: list[float], qd: list[float], qdd: list[float], kp: float, kd: float) -> _ServoTerms:
         half_kp = 0.5 * kp
-        rows = list(zip(q.tolist(), qd.tolist(), qdd.tolist()))
+        rows = list(zip(q, qd, qdd))
         return cls(time, [a + kd * v + kp * p for p, v, a in rows], [kd * a + kp * v for _, v, a in rows],
                    [half_kp * a for _, _, a in rows])
 
@@ -103,8 +103,7 @@ class EffectorDriver:
         self.kd = 2.0 * bandwidth  # critical damping
         self.gains = gains or HybridGains()
         model = scene.model
-        self._lower = model.jnt_range[self._joint_ids(), 0]
-        self._upper = model.jnt_range[self._joint_ids(), 1]
+        self._range = (model.jnt_range[self._joint_ids(), 0].tolist(), model.jnt_range[self._joint_ids(), 1].tolist())
         self._accel = np.zeros(model.nv)
         self._mass_accel = np.zeros(model.nv)
         self._qpos, self._dofs, self._actuators = (_as_slice(self.arm.qpos), _as_slice(self.arm.dof),
@@ -124,22 +123,21 @@ class EffectorDriver:
     def move_joints(self, q, qd=None, qdd=None) -> None:
         """Position order: reach ``q`` (with feed-forward ``qd``, ``qdd`` if given)."""
         n, name = self.arm.nq, self.arm.name
-        q = checks.vector(q, n, f"{name} joint target")
-        outside = (q < self._lower) | (q > self._upper)
-        if outside.any():
-            bad = [self.arm.joint_names[i] for i in np.flatnonzero(outside)]
+        q = checks.floats(q, n, f"{name} joint target")
+        bad = [joint for joint, v, low, high in zip(self.arm.joint_names, q, self._range[0], self._range[1])
+               if v < low or v > high]
+        if bad:
             raise ValueError(f"{name} joint target outside the joint range for {bad}")
-        qd = np.zeros(n) if qd is None else checks.vector(qd, n, f"{name} joint velocity")
-        qdd = np.zeros(n) if qdd is None else checks.vector(qdd, n, f"{name} joint acceleration")
+        qd = [0.0] * n if qd is None else checks.floats(qd, n, f"{name} joint velocity")
+        qdd = [0.0] * n if qdd is None else checks.floats(qdd, n, f"{name} joint acceleration")
         self._set_order(q, qd, qdd)
 
     def hold(self) -> None:
         """Position order: stay where the arm is now (the safe state)."""
-        q = self.scene.data.qpos[self.arm.qpos].copy()
         n = self.arm.nq
-        self._set_order(q, np.zeros(n), np.zeros(n))
+        self._set_order(self.scene.data.qpos[self._qpos].tolist(), [0.0] * n, [0.0] * n)
 
-    def _set_order(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+    def _set_order(self, q: list[float], qd: list[float], qdd: list[float]) -> None:
         self._terms = _ServoTerms.of(self.scene.time, q, qd, qdd, self.kp, self.kd)
         self._law = None
 

@@ -46,8 +46,12 @@ class WristSensor:
         arm = self.arm
         self._data = data
         self._site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
-        self._force = data.sensordata[arm.force_adr:arm.force_adr + 3]
-        self._torque = data.sensordata[arm.torque_adr:arm.torque_adr + 3]
+        readings = data.sensordata
+        # force and torque as two rows, a view when they lie side by side (as scene declares them)
+        self._pair = (readings[arm.force_adr:arm.force_adr + 6].reshape(2, 3) if arm.torque_adr == arm.force_adr + 3
+                      else None)
+        self._force = readings[arm.force_adr:arm.force_adr + 3]
+        self._torque = readings[arm.torque_adr:arm.torque_adr + 3]
         self._sensor, self._tool = data.site_xpos[arm.ft_site], data.site_xpos[arm.tool_site]
         self._com = data.subtree_com[arm.gripper]
         self._tool_rot = data.site_xmat[arm.tool_site]
@@ -56,8 +60,10 @@ class WristSensor:
         """6-vector [F; τ]: the tool's wrench on the environment, tool frame, gravity compensated."""
         if data is not self._data:
             self._bind(data)
-        force = (self._site_rot @ self._force).tolist()
-        torque = (self._site_rot @ self._torque).tolist()
+        if self._pair is not None:        # one call for both, which rounds as the two products do
+            force, torque = np.matvec(self._site_rot, self._pair).tolist()
+        else:
+            force, torque = (self._site_rot @ self._force).tolist(), (self._site_rot @ self._torque).tolist()
         mass = float(self._mass[self.arm.gripper])
         weight = [mass * g for g in self._gravity.tolist()]
         sensor, tool, com = self._sensor.tolist(), self._tool.tolist(), self._com.tolist()

@@ -32,6 +32,17 @@ class _Segment:
 
     def at(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, q̇, q̈ at time tau into the segment."""
+        s, sd, sdd = self._profile(tau)
+        return self.q0 + s * self.dq, sd * self.dq, sdd * self.dq
+
+    def sample(self, tau: float) -> tuple[list[float], list[float], list[float]]:
+        """`at` as lists of floats (the same products and sums), for a loop that sends them on."""
+        s, sd, sdd = self._profile(tau)
+        dq = self.dq.tolist()
+        return [q + s * d for q, d in zip(self.q0.tolist(), dq)], [sd * d for d in dq], [sdd * d for d in dq]
+
+    def _profile(self, tau: float) -> tuple[float, float, float]:
+        """s, ṡ, s̈ of the normalised trapezoid at time tau into the segment."""
         T, ta = self.duration, self.ramp
         tau = min(max(tau, 0.0), T)
         peak = 1.0 / (T - ta)              # normalised cruise speed: area under the trapezoid is 1
@@ -43,7 +54,7 @@ class _Segment:
         else:
             left = T - tau
             s, sd, sdd = 1.0 - 0.5 * accel * left ** 2, accel * left, -accel
-        return self.q0 + s * self.dq, sd * self.dq, sdd * self.dq
+        return float(s), float(sd), float(sdd)
 
 
 @dataclass(frozen=True)
@@ -86,3 +97,11 @@ class JointPath:
                 return segment.at(t - segment.start)
         zero = np.zeros_like(self.end)
         return self.end.copy(), zero, zero
+
+    def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
+        """`at` as lists of floats: what an ECP sends each period."""
+        for segment in self.segments:
+            if t < segment.start + segment.duration:
+                return segment.sample(t - segment.start)
+        zero = [0.0] * len(self.end)
+        return self.end.tolist(), zero, list(zero)
