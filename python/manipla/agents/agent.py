@@ -223,6 +223,8 @@ class Agent:
             self._switch(following)
 
     def _show_notes(self) -> None:
+        if not self.ctx.notes:
+            return
         for text in self.ctx.notes:
             self.log.write("note", self.ctx.now, agent=self.name, text=text)
             if self.on_note is not None:
@@ -259,6 +261,8 @@ class Agent:
 
     def _check_peers(self) -> None:
         for peer, deadline in self.kernel.watch.items():
+            if peer in self._lost:
+                continue
             age = self.ctx.age(f"heartbeat/{peer}")
             if peer in self._lost or age <= deadline:
                 continue

@@ -165,7 +165,10 @@ class EffectorDriver:
 
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         torque = self._joint_torque(model, data) if self._law is None else self._task_torque(model, data)
-        data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
+        if type(self._actuators) is slice:       # a view: the sum goes straight into ctrl
+            np.add(torque, data.qfrc_bias[self._dofs], out=data.ctrl[self._actuators])
+        else:
+            data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
 
     def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         dof = self._dofs

@@ -160,6 +160,10 @@ class DualArmScene:
     objects: list[str]
     blocks: list[str]
     _servos: list[Servo] = field(default_factory=list)
+    _option: mujoco.MjOption = field(init=False, repr=False)   # the model's options, looked up once (a live view)
+
+    def __post_init__(self):
+        self._option = self.model.opt
 
     @classmethod
     def build(cls, arms, objects: Sequence[Box] = (), blocks: Sequence[Box] = (),
@@ -210,7 +214,7 @@ class DualArmScene:
 
     @property
     def timestep(self) -> float:
-        return float(self.model.opt.timestep)
+        return float(self._option.timestep)
 
     @property
     def time(self) -> float:
