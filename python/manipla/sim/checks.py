@@ -3,17 +3,28 @@ that names what was wrong, so a caller (or an agent's shell) can report it."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def vector(value, length: int, what: str) -> np.ndarray:
     """A finite float vector of exactly ``length`` entries."""
-    arr = np.asarray(value, dtype=float)
+    arr = np.array(value, dtype=float)    # a copy, never the caller's array
     if arr.shape != (length,):
         raise ValueError(f"{what}: expected a vector of length {length}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{what}: contains NaN or infinite entries: {arr}")
-    return arr.copy()
+    return arr
+
+
+def floats(value, length: int, what: str) -> list[float]:
+    """`vector` as a list of floats, at once for what most callers give (a list of ``length``
+    finite floats: an order decoded from a message, every period); anything else goes through
+    `vector`, with its errors."""
+    if type(value) is list and len(value) == length and all(type(v) is float and math.isfinite(v) for v in value):
+        return list(value)
+    return vector(value, length, what).tolist()
 
 
 def pose(value, what: str) -> np.ndarray:

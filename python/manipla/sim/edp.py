@@ -30,7 +30,7 @@ import numpy as np
 
 from . import checks
 from .scene import DualArmScene
-from .sensors import wrist_wrench
+from .sensors import WristSensor
 from .task_frame import HybridGains, HybridLaw, TaskFrameCommand, to_task, to_world
 
 POSITION_MODE, TASK_MODE = "position", "task"
@@ -52,21 +52,27 @@ class ArmState:
 class _ServoTerms:
     """A joint order (q, q̇, q̈ at `time`; the reference qᵣ = q + q̇τ + q̈τ²/2 after τ s) in the
     form the servo needs: the law's commanded acceleration q̈ᵣ + Kd(q̇ᵣ − q̇) + Kp(qᵣ − q) is
-    c0 + τ(c1 + τ c2) − Kd q̇ − Kp q, with c0, c1, c2 computed once per order (the servo runs at
-    the physics rate, and each small numpy operation there costs about a microsecond)."""
+    c0 + τ(c1 + τ c2) − Kd q̇ − Kp q, with c0, c1, c2 computed once per order. The servo runs at
+    the physics rate on five or six joints, where a numpy operation costs more than the loop of
+    float operations it stands for (which round exactly as numpy's elementwise ones do), so the
+    terms are lists of floats."""
 
     time: float
-    c0: np.ndarray
-    c1: np.ndarray
-    c2: np.ndarray
+    c0: list[float]
+    c1: list[float]
+    c2: list[float]
 
     @classmethod
-    def of(cls, time: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, kp: float, kd: float) -> _ServoTerms:
-        return cls(time, qdd + kd * qd + kp * q, kd * qdd + kp * qd, 0.5 * kp * qdd)
+    def of(cls, time: float, q: list[float], qd: list[float], qdd: list[float], kp: float, kd: float) -> _ServoTerms:
+        half_kp = 0.5 * kp
+        rows = list(zip(q, qd, qdd))
+        return cls(time, [a + kd * v + kp * p for p, v, a in rows], [kd * a + kp * v for _, v, a in rows],
+                   [half_kp * a for _, _, a in rows])
 
-    def acceleration(self, t: float, q: np.ndarray, qd: np.ndarray, kp: float, kd: float) -> np.ndarray:
+    def acceleration(self, t: float, q: list[float], qd: list[float], kp: float, kd: float) -> list[float]:
         tau = t - self.time
-        return self.c0 + tau * (self.c1 + tau * self.c2) - kd * qd - kp * q
+        return [c0 + tau * (c1 + tau * c2) - kd * v - kp * p
+                for c0, c1, c2, v, p in zip(self.c0, self.c1, self.c2, qd, q)]
 
 
 def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
@@ -76,8 +82,11 @@ def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
     return slice(first, first + len(indices)) if consecutive else indices
 
 
+_IDENTITY = np.eye(4)
+
+
 def tool_pose(data: mujoco.MjData, site: int) -> np.ndarray:
-    pose = np.eye(4)
+    pose = _IDENTITY.copy()
     pose[:3, :3] = data.site_xmat[site].reshape(3, 3)
     pose[:3, 3] = data.site_xpos[site]
     return pose
@@ -94,13 +103,13 @@ class EffectorDriver:
         self.kd = 2.0 * bandwidth  # critical damping
         self.gains = gains or HybridGains()
         model = scene.model
-        self._lower = model.jnt_range[self._joint_ids(), 0]
-        self._upper = model.jnt_range[self._joint_ids(), 1]
+        self._range = (model.jnt_range[self._joint_ids(), 0].tolist(), model.jnt_range[self._joint_ids(), 1].tolist())
         self._accel = np.zeros(model.nv)
         self._mass_accel = np.zeros(model.nv)
         self._qpos, self._dofs, self._actuators = (_as_slice(self.arm.qpos), _as_slice(self.arm.dof),
                                                    _as_slice(self.arm.actuators))
         self._jac = np.zeros((6, model.nv))
+        self.sensor = WristSensor(model, self.arm)
         self.hold()
         scene.add_servo(self._servo)
 
@@ -114,22 +123,21 @@ class EffectorDriver:
     def move_joints(self, q, qd=None, qdd=None) -> None:
         """Position order: reach ``q`` (with feed-forward ``qd``, ``qdd`` if given)."""
         n, name = self.arm.nq, self.arm.name
-        q = checks.vector(q, n, f"{name} joint target")
-        outside = (q < self._lower) | (q > self._upper)
-        if outside.any():
-            bad = [self.arm.joint_names[i] for i in np.flatnonzero(outside)]
+        q = checks.floats(q, n, f"{name} joint target")
+        bad = [joint for joint, v, low, high in zip(self.arm.joint_names, q, self._range[0], self._range[1])
+               if v < low or v > high]
+        if bad:
             raise ValueError(f"{name} joint target outside the joint range for {bad}")
-        qd = np.zeros(n) if qd is None else checks.vector(qd, n, f"{name} joint velocity")
-        qdd = np.zeros(n) if qdd is None else checks.vector(qdd, n, f"{name} joint acceleration")
+        qd = [0.0] * n if qd is None else checks.floats(qd, n, f"{name} joint velocity")
+        qdd = [0.0] * n if qdd is None else checks.floats(qdd, n, f"{name} joint acceleration")
         self._set_order(q, qd, qdd)
 
     def hold(self) -> None:
         """Position order: stay where the arm is now (the safe state)."""
-        q = self.scene.data.qpos[self.arm.qpos].copy()
         n = self.arm.nq
-        self._set_order(q, np.zeros(n), np.zeros(n))
+        self._set_order(self.scene.data.qpos[self._qpos].tolist(), [0.0] * n, [0.0] * n)
 
-    def _set_order(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+    def _set_order(self, q: list[float], qd: list[float], qdd: list[float]) -> None:
         self._terms = _ServoTerms.of(self.scene.time, q, qd, qdd, self.kp, self.kd)
         self._law = None
 
@@ -141,24 +149,31 @@ class EffectorDriver:
 
     def joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) only: what an EDP publishes every period, without the pose and wrench."""
-        data, arm = self.scene.data, self.arm
-        return data.qpos[arm.qpos].copy(), data.qvel[arm.dof].copy()
+        data = self.scene.data
+        return data.qpos[self._qpos].copy(), data.qvel[self._dofs].copy()
 
     def state(self) -> ArmState:
-        model, data, arm = self.scene.model, self.scene.data, self.arm
-        return ArmState(time=self.scene.time, mode=self.mode,
+        data = self.scene.data
+        return ArmState(time=float(data.time), mode=self.mode,
                         q=data.qpos[self._qpos].copy(), qd=data.qvel[self._dofs].copy(),
-                        tool_pose=tool_pose(data, arm.tool_site),
-                        wrench=wrist_wrench(model, data, arm))
+                        tool_pose=tool_pose(data, self.arm.tool_site), wrench=self.sensor.read(data))
+
+    def wrench(self) -> np.ndarray:
+        """The wrist wrench alone ([F; τ], tool frame; see sensors): what an EDP publishes every
+        period besides the joints, without building the tool pose."""
+        return self.sensor.read(self.scene.data)
 
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         torque = self._joint_torque(model, data) if self._law is None else self._task_torque(model, data)
-        data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
+        if type(self._actuators) is slice:       # a view: the sum goes straight into ctrl
+            np.add(torque, data.qfrc_bias[self._dofs], out=data.ctrl[self._actuators])
+        else:
+            data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
 
     def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         dof = self._dofs
-        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos], data.qvel[dof],
-                                                    self.kp, self.kd)
+        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos].tolist(),
+                                                    data.qvel[dof].tolist(), self.kp, self.kd)
         # The arm's rows of M couple only its own dofs, so M·a over the full
         # state (zero outside the arm) restricted to them is the arm's inertial torque.
         mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
@@ -178,7 +193,7 @@ class EffectorDriver:
         jac = self._jac[:, dof]
         rot = law.command.frame[:3, :3]
         pose = tool_pose(data, arm.tool_site)
-        tool_wrench = wrist_wrench(model, data, arm)
+        tool_wrench = self.sensor.read(data)
         measured = to_task(rot, to_world(pose[:3, :3], tool_wrench))
         accel, push = law.step(pose, jac @ data.qvel[dof], measured, model.opt.timestep)
         inertia = self._task_inertia(model, data, jac)
@@ -191,4 +206,21 @@ class EffectorDriver:
         full[:, self.arm.dof] = jac
         solved = np.zeros_like(full)
         mujoco.mj_solveM(model, data, solved, full)
-        return np.linalg.pinv(full @ solved.T, rcond=1e-8, hermitian=True)
+        return _pinv_symmetric(full @ solved.T, 1e-8)
+
+
+def _pinv_symmetric(a: np.ndarray, rcond: float) -> np.ndarray:
+    """``np.linalg.pinv(a, rcond, hermitian=True)`` for one real symmetric matrix, step for step
+    (the same eigendecomposition, ordering and products, so the same bits) without the general
+    function's checks and dispatch, which cost three times the decomposition at the physics rate."""
+    s, u = np.linalg.eigh(a.conjugate())
+    sign = np.copysign(1.0, s)
+    s = abs(s)
+    order = np.argsort(s)[::-1]
+    sign, s = sign[order], s[order]
+    u = np.take_along_axis(u, order[None, :], axis=-1)
+    vt = np.transpose(u * sign[None, :]).conjugate()
+    large = s > rcond * s.max()
+    s = np.divide(1, s, where=large, out=s)
+    s[~large] = 0
+    return np.matmul(np.transpose(vt), np.multiply(s[:, None], np.transpose(u)))

@@ -160,6 +160,10 @@ class DualArmScene:
     objects: list[str]
     blocks: list[str]
     _servos: list[Servo] = field(default_factory=list)
+    _option: mujoco.MjOption = field(init=False, repr=False)   # the model's options, looked up once (a live view)
+
+    def __post_init__(self):
+        self._option = self.model.opt
 
     @classmethod
     def build(cls, arms, objects: Sequence[Box] = (), blocks: Sequence[Box] = (),
@@ -210,7 +214,7 @@ class DualArmScene:
 
     @property
     def timestep(self) -> float:
-        return float(self.model.opt.timestep)
+        return float(self._option.timestep)
 
     @property
     def time(self) -> float:
@@ -236,13 +240,19 @@ class DualArmScene:
         steps = round(checks.positive(dt, "dt") / self.timestep)
         if steps < 1 or abs(steps * self.timestep - dt) > 1e-9:
             raise ValueError(f"dt={dt} is not a multiple of the timestep {self.timestep}")
+        self.advance(steps)
+
+    def advance(self, steps: int) -> None:
+        """Advance `steps` physics steps (`step` without its check of dt, for a loop that has
+        checked it once)."""
+        model, data, servos = self.model, self.data, self._servos
         for _ in range(steps):
             # step1 brings kinematics, mass matrix and bias forces up to date with
             # qpos/qvel, so the servos compute torques on the current state.
-            mujoco.mj_step1(self.model, self.data)
-            for servo in self._servos:
-                servo(self.model, self.data)
-            mujoco.mj_step2(self.model, self.data)
+            mujoco.mj_step1(model, data)
+            for servo in servos:
+                servo(model, data)
+            mujoco.mj_step2(model, data)
 
 
 def grasp_name(arm: str, obj: str) -> str:

@@ -72,17 +72,34 @@ class HybridGains:
 
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """[Δp; Δθ] in world axes taking ``pose`` to ``target`` (Δθ a rotation vector)."""
-    rotation = Rotation.from_matrix(target[:3, :3] @ pose[:3, :3].T).as_rotvec()
+    turn = target[:3, :3] @ pose[:3, :3].T
+    rotation = Rotation.from_matrix(turn, assume_valid=_surely_rotation(turn.tolist())).as_rotvec()
     return np.concatenate([target[:3, 3] - pose[:3, 3], rotation])
 
 
+def _surely_rotation(m: list[list[float]]) -> bool:
+    """Whether scipy's own check of a rotation matrix (determinant positive, M·Mᵀ within 1e-12 of
+    the identity off the diagonal and 1e-5 on it) must pass: checked here with margins far above
+    any rounding, so that `from_matrix` may skip it (three quarters of its time, at the physics
+    rate) and convert the very same matrix. A doubtful matrix gets scipy's full check."""
+    rows = [(r[0], r[1], r[2]) for r in m]
+    for i in range(3):
+        for j in range(i, 3):
+            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
+            if abs(dot - (i == j)) > (1e-7 if i == j else 1e-14):
+                return False
+    (a, b, c), (d, e, f), (g, h, k) = rows
+    return a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) > 0.5
+
+
 def to_task(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
-    """A [linear; angular] 6-vector from world axes into the axes of ``rot``."""
-    return np.concatenate([rot.T @ six[:3], rot.T @ six[3:]])
+    """A [linear; angular] 6-vector from world axes into the axes of ``rot`` (both halves in one
+    call, which rounds as the two products would)."""
+    return np.matvec(rot.T, np.reshape(six, (2, 3))).ravel()
 
 
 def to_world(rot: np.ndarray, six: np.ndarray) -> np.ndarray:
-    return np.concatenate([rot @ six[:3], rot @ six[3:]])
+    return np.matvec(rot, np.reshape(six, (2, 3))).ravel()
 
 
 @dataclass
@@ -100,15 +117,25 @@ class HybridLaw:
 
     def step(self, pose: np.ndarray, twist: np.ndarray, measured: np.ndarray,
              dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes."""
+        """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes.
+
+        Axis by axis on floats (it runs every physics step, and on six numbers a
+        numpy operation costs more than the float operations it stands for,
+        which round as numpy's elementwise ones do)."""
         cmd, g = self.command, self.gains
-        rot, force_axes = cmd.frame[:3, :3], cmd.force_axes
-        error = to_task(rot, pose_error(cmd.target_pose, pose))
-        velocity = to_task(rot, twist)
-        spring = g.bandwidth**2 * error - 2.0 * g.bandwidth * velocity
-        accel = np.where(force_axes, -g.force_damping * velocity, spring)
-        force_error = np.where(force_axes, cmd.target_wrench - measured, 0.0)
-        self.integral = np.clip(self.integral + g.force_ki * force_error * dt,
-                                -g.integral_limit, g.integral_limit)
-        push = cmd.target_wrench + g.force_kp * force_error + self.integral
-        return accel, np.where(force_axes, push, 0.0)
+        rot = cmd.frame[:3, :3]
+        error = to_task(rot, pose_error(cmd.target_pose, pose)).tolist()
+        velocity = to_task(rot, twist).tolist()
+        damping, limit = -g.force_damping, g.integral_limit
+        accel, push, integral = [], [], []
+        for axis, b, e, v, target, felt, held in zip(cmd.selection, g.bandwidth.tolist(), error, velocity,
+                                                     cmd.target_wrench.tolist(), np.asarray(measured).tolist(),
+                                                     self.integral.tolist()):
+            force = axis == FORCE
+            accel.append(damping * v if force else (b * b) * e - (2.0 * b) * v)
+            force_error = target - felt if force else 0.0
+            held = min(max(held + g.force_ki * force_error * dt, -limit), limit)
+            integral.append(held)
+            push.append(target + g.force_kp * force_error + held if force else 0.0)
+        self.integral = np.array(integral)
+        return np.array(accel), np.array(push)
