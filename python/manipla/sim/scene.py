@@ -235,6 +235,10 @@ class DualArmScene:
     def add_servo(self, servo: Servo) -> None:
         self._servos.append(servo)
 
+    def remove_servo(self, servo: Servo) -> None:
+        """Stop calling `servo` (one added for a while: a run's observer on a world that outlives it)."""
+        self._servos.remove(servo)
+
     def step(self, dt: float) -> None:
         """Advance ``dt`` seconds (a whole number of physics steps)."""
         steps = round(checks.positive(dt, "dt") / self.timestep)

@@ -118,6 +118,18 @@ def test_a_four_move_scramble_put_down_off_centre_is_read_found_and_solved_in_th
         assert watch.spin_about(held, lambda _: axis, hold.started, hold.ended) < HOLD_SPIN_DEG
 
 
+def test_a_runs_observer_watches_that_run_only(one_move_plan, cell):
+    """A world outlives its runs (a recovery runs several plans on it): each run's observer is
+    called every physics step of that run and never after it."""
+    world = CellWorld.build(cell, one_move_plan["facelets"])
+    seen = []
+    execute(one_move_plan, cell, world=world, time_limit=0.1, observe=lambda w: seen.append(w.scene.time))
+    during = len(seen)
+    assert during == round(world.scene.time / world.scene.timestep) > 0     # every step of the run
+    world.scene.step(10 * world.scene.timestep)
+    assert len(seen) == during                                              # none after it
+
+
 def test_a_grasp_that_closes_on_nothing_stops_the_run_and_names_the_step(one_move_plan, cell):
     broken = json.loads(json.dumps(one_move_plan))
     del broken["steps"][1]                       # no Reach: the first Grasp closes at home, on air

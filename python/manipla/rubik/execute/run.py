@@ -206,22 +206,29 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
     `observe(world)` (a test's or a recorder's view of the simulation) every physics step."""
     started = time.perf_counter()
     system, world = build_system(plan, cell, world=world, vision=vision)
-    if observe is not None:
-        world.scene.add_servo(lambda model, data: observe(world))
     steps = orders(plan, cell)
     planned = max((s.start + s.duration for s in steps), default=0.0)
     limit = 1.5 * planned + 10.0 if time_limit is None else time_limit
-    system.start()
     mp = system.agents["mp"]
 
     def finished(_) -> bool:
         return mp.current is not None and mp.current.name in ("finished", "safe")
 
-    while system.now < limit and not finished(system):
-        system.run(1.0, until=finished)
-        if progress is not None:
-            progress(system.now, mp.ctx.memory.get("group", 0))
-    system.stop()
+    def watch(model, data):
+        observe(world)
+
+    if observe is not None:          # for this run only: the world may run further plans
+        world.scene.add_servo(watch)
+    system.start()
+    try:
+        while system.now < limit and not finished(system):
+            system.run(1.0, until=finished)
+            if progress is not None:
+                progress(system.now, mp.ctx.memory.get("group", 0))
+    finally:
+        system.stop()
+        if observe is not None:
+            world.scene.remove_servo(watch)
     return finish_result(plan, steps, mp, world, finished(system), planned, system.now,
                          time.perf_counter() - started)
 
