@@ -16,7 +16,7 @@ discretised domain as the Head-CSP (`SegmentPlacer.head_at`: anchors every
 minimising the number of heads: a loop through the chosen heads in tool
 order (one predecessor and one successor each, exactly one step across arc
 length 0, so it goes once round), a step only between heads that do not
-overlap, are within D_max (eq. 23–26) and leave at most max_unsupported of
+overlap, are within D_max (eq. 23–26) and leave at most search_gap of
 tool line between their support windows, and no two chosen heads overlap.
 CP-SAT runs on one worker (the machine is shared).
 """
@@ -193,7 +193,7 @@ def cpsat_fewest_heads(plan, time_limit: float) -> dict:
     overlap, gap = pair_geometry(tris[i], tris[j])
     shift = arcs[i] + ahead - arcs[j]                       # unwraps j's window next to i's
     follows = (ahead > 0) & (ahead < total / 2) & (win[j, 1] + shift > win[i, 1])
-    linked = follows & ~overlap & (gap <= p.D_max) & (win[j, 0] + shift - win[i, 1] <= p.max_unsupported)
+    linked = follows & ~overlap & (gap <= p.D_max) & (win[j, 0] + shift - win[i, 1] <= p.search_gap)
     model = cp_model.CpModel()
     x = [model.NewBoolVar(f"h{k}") for k in range(len(poses))]
     src, dst = i[linked], j[linked]
