@@ -2,7 +2,8 @@
 
     python benchmarks/fixture.py [--cpsat-time 60] [--no-cpsat]
 
-Per example: the time of each stage (Head-CSP alone, Base-CSP + PKM-CSP,
+Per example: unsupported cutting time by the validator and by the tests'
+independent re-check (tests/fixture/recheck.py), the time of each stage (Head-CSP alone, Base-CSP + PKM-CSP,
 timing, the whole hierarchy, the validator), nodes and backtracks per CSP
 level, heads, base moves, the length of the machining-support timeline and
 the tool's total wait in it, and
@@ -24,13 +25,14 @@ CP-SAT runs on one worker (the machine is shared).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import platform
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
-from ortools.sat.python import cp_model
 
 from manipla.fixture import coverage
 from manipla.fixture.geometry import head_vertices, point_segment_distances
@@ -46,6 +48,10 @@ from manipla.fixture.validate import check_plan
 from manipla.fixture.workpiece import load_workpiece
 
 EXAMPLES = ("stabiliser", "drilling", "acute")
+# the independent re-check of the tests (its own geometry, nothing from manipla): unsupported cutting time
+_spec = importlib.util.spec_from_file_location("recheck", Path(__file__).parents[1] / "tests/fixture/recheck.py")
+RECHECK = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(RECHECK)
 GRID = 5.0  # mm between anchors: the Head-CSP's coarse scan step
 
 
@@ -68,6 +74,7 @@ def measure(name: str) -> dict:
                             pkm.values, w.params)
     fp, t_all = timed(plan_fixture, w)
     data = fixture_to_dict(fp, name)
+    data["operation"] = vars(w.operation).copy()
     violations, t_check = timed(check_plan, data)
     nlp = place_heads_nlp(w.path, w.params, csp_plan=fp.heads)
     steps = [s for a in data["motion"]["agents"] for s in a["steps"]]
@@ -75,6 +82,8 @@ def measure(name: str) -> dict:
             "t_heads": t_heads, "t_motion": t_motion, "t_timing": t_timing, "t_all": t_all, "t_check": t_check,
             "levels": [_level(fp.heads.stats), _level(fp.base.stats), _level(fp.pkm.stats if fp.pkm else None)],
             "moves": sum(bool(s["b"]["pivots"]) for s in steps), "violations": len(violations),
+            "unsupported": sum(v.value for v in violations if v.kind == "unsupported"),
+            "recheck": RECHECK.unsupported_time(data),
             "timeline": data["motion"].get("tool", {}).get("end", float("nan")),
             "wait": sum(x["duration"] for x in data["motion"].get("tool", {}).get("waits", [])),
             "nlp": nlp, "plan": fp.heads}
@@ -180,6 +189,7 @@ def pair_geometry(ta: np.ndarray, tb: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def cpsat_fewest_heads(plan, time_limit: float) -> dict:
     """Fewest heads on the Head-CSP's domain, by CP-SAT (closed contour: one circuit through the heads)."""
+    from ortools.sat.python import cp_model  # only here: --no-cpsat runs without OR-Tools
     t0 = time.perf_counter()
     an, p = plan.analysis, plan.params
     poses, arcs = candidate_heads(plan)
@@ -230,14 +240,15 @@ def cpsat_fewest_heads(plan, time_limit: float) -> dict:
 
 # -- report ------------------------------------------------------------------------------------
 def table(rows: list[dict]) -> str:
-    head = ("| example | plan | heads | base moves | timeline s | wait s | Head-CSP s | Base+PKM s | timing s | all s "
+    head = ("| example | plan | heads | base moves | timeline s | wait s | unsupported s (check / re-check) | Head-CSP s | Base+PKM s | timing s | all s "
             "| check s | nodes/backtracks head · base · pkm | NLP vars / nonlin / lin | NLP iters | NLP build + solve s "
             "| NLP max d mm |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         n = r["nlp"]
         out.append(f"| {r['name']} | {r['status']} ({r['violations']} violations) | {r['heads']} | {r['moves']} "
-                   f"| {r['timeline']:.1f} | {r['wait']:.1f} | {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
+                   f"| {r['timeline']:.1f} | {r['wait']:.1f} | {r['unsupported']:.2f} / {r['recheck']:.2f} "
+                   f"| {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
                    f"| {r['t_all']:.2f} | {r['t_check']:.2f} | {' · '.join(r['levels'])} "
                    f"| {n.variables} / {n.nonlinear} / {n.linear} | {n.iterations} "
                    f"| {n.build_s:.2f} + {n.solve_s:.2f} | {n.max_distance:.2f}"
