@@ -82,8 +82,10 @@ def test_a_default_run_works_in_a_namespace_with_only_loopback(tmp_path):
     reason = namespaces_allowed()
     if reason:
         pytest.skip(reason)
+    # 10 s of run: the processes each import MuJoCo and Pinocchio (about 3 s of CPU each) on two cores
+    # before the arm ramps to its goal; 5 s once left the arm short of its goal in a fresh checkout
     done = subprocess.run(own_namespace(str(Path(sys.executable).with_name("manipla")), "agents", "run", str(SYSTEM),
-                                        "--transport", "zenoh", "--duration", "5", "--json", "--log-dir", str(tmp_path)),
+                                        "--transport", "zenoh", "--duration", "10", "--json", "--log-dir", str(tmp_path)),
                           capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
