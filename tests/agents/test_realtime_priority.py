@@ -172,3 +172,24 @@ def test_a_world_that_keeps_time_steps_the_cycles_an_overrun_skipped():
     assert runner.skipped >= 9
     assert runner.caught_up >= runner.skipped - 3        # all but an overrun past the run's end
     assert world.time == pytest.approx(0.002 * (len(runner.lateness) + runner.caught_up))
+
+
+class StallingWorld(SlowWorld):
+    """A SlowWorld that, at its 40th step, stalls 0.15 s (as a stopped and continued process does)."""
+
+    def step(self, dt: float) -> None:
+        super().step(dt)
+        if self.steps == 40:
+            time.sleep(0.15)
+
+
+def test_a_stall_is_logged_at_once_even_within_a_second_of_the_last_overrun_entry():
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.002)
+    log = RunLog()
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, worlds=[StallingWorld()], log=log)
+    runner.start()
+    runner.run(0.4)
+    overruns = [e for e in log.entries if e["kind"] == "overrun"]
+    assert len(overruns) >= 2 and overruns[1]["t"] - overruns[0]["t"] < 1.0
+    assert max(e["worst_ms"] for e in overruns) >= 150
+    assert sum(e["skipped"] for e in overruns) >= 0.15 / 0.002

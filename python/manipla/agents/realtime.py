@@ -6,7 +6,8 @@ next cycle. Agents see the host's clock (time.time()), so stamps from
 different processes compare. Lateness of every cycle is recorded, so the
 loop's jitter can be reported. A loop that overran (a cycle started a whole
 period or more late) skips the periods it missed rather than running them
-back to back, counts them, logs the overrun (at most once a second) and
+back to back, counts them, logs the overrun (at most once a second, but a
+stall of STALL_LOGGED_AT or more at once, as when the process was stopped) and
 tells its agents how long they stalled (so that a stall is not taken for
 their peers' silence: see Agent.stalled);
 messages a full inbox let go (a flood; see zenoh_transport) are logged the
@@ -49,6 +50,7 @@ from .wake_latency import WakeLatency
 
 SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
+STALL_LOGGED_AT = 0.1      # s late: a stall this long is logged at once (a deadline is 0.25 s), whatever the period
 CATCH_UP_CYCLES = 50       # most skipped cycles a world steps at once to keep up (worlds_keep_time)
 
 
@@ -167,7 +169,7 @@ class RealtimeRunner:
         count, worst = self._unlogged
         self._unlogged = (count + missed, max(worst, late))
         now = self.clock()
-        if now - self._logged_at >= OVERRUN_LOG_PERIOD:
+        if now - self._logged_at >= OVERRUN_LOG_PERIOD or late >= STALL_LOGGED_AT:
             self.log.write("overrun", now, agents=[a.name for a in self.agents], skipped=self._unlogged[0],
                            worst_ms=round(self._unlogged[1] * 1e3, 3))
             self._unlogged, self._logged_at = (0, 0.0), now
