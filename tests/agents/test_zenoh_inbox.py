@@ -3,12 +3,15 @@
 import time
 
 from manipla.agents.launcher import free_port
+from manipla.agents.rate_limit import BURST, SenderRateLimit
 from manipla.agents.zenoh_transport import INBOX_KEYS, INBOX_PER_KEY, ZenohTransport, session_config
 
 
-def _pair():
+def _pair(rate_limit=lambda: SenderRateLimit(rate=1e9, burst=1e9)):
+    """A receiver (by default without a rate limit to speak of, so that the inbox's own bounds show)
+    and a sender connected to it."""
     port = free_port()
-    receiver = ZenohTransport(session_config(listen=[f"tcp/127.0.0.1:{port}"]))
+    receiver = ZenohTransport(session_config(listen=[f"tcp/127.0.0.1:{port}"]), rate_limit=rate_limit)
     sender = ZenohTransport(session_config(connect=[f"tcp/127.0.0.1:{port}"]))
     return receiver, sender
 
@@ -64,10 +67,55 @@ def test_a_flood_of_new_keys_under_a_wildcard_is_capped():
         receiver.close()
 
 
+RATE_IN_TEST = 500.0   # messages a second
+
+
+def _settled(receiver, seconds: float = 10.0) -> float:
+    """Wait until the receiver's drop count has not changed for 0.3 s (every message arrived);
+    the time it last changed."""
+    last, changed, deadline = -1, time.monotonic(), time.monotonic() + seconds
+    while time.monotonic() < deadline and time.monotonic() - changed < 0.3:
+        if receiver.dropped != last:
+            last, changed = receiver.dropped, time.monotonic()
+        time.sleep(0.01)
+    return changed
+
+
+def test_a_flood_from_one_sender_on_many_topics_is_cut_to_the_rate_limit_and_others_still_get_through():
+    # a rate far below what Zenoh hands this process a second (several thousand, on a loaded machine),
+    # so the flood is cut however fast the machine is
+    receiver, sender = _pair(rate_limit=lambda: SenderRateLimit(rate=RATE_IN_TEST, burst=BURST))
+    got: list[tuple[bytes, str]] = []
+    receiver.subscribe("edp1/*", lambda data, origin: got.append((data, origin)))
+    try:
+        _connected(receiver, sender, "edp1/probe", got)
+        receiver.refused()
+        flood, topics = 5000, 20
+        started = time.monotonic()
+        for i in range(flood):
+            sender.publish(f"edp1/t{i % topics}", b"x", "spoof")
+        arrived = _settled(receiver) - started
+        refused = receiver.refused()
+        passed = flood - refused.get("spoof", 0)
+        assert passed <= BURST + RATE_IN_TEST * arrived     # the bucket's bound over the flood's arrival
+        assert refused["spoof"] > flood / 2 and set(refused) == {"spoof"}
+        receiver.deliver()
+        got.clear()
+        sender.publish("edp1/target", b"genuine", "ecp1")   # another sender has a bucket of its own
+        _wait_until(lambda: receiver.deliver() > 0)
+        assert got == [(b"genuine", "ecp1")]
+    finally:
+        sender.close()
+        receiver.close()
+
+
 class Flooded:
-    """A transport whose inbox has just let 40 messages go."""
+    """A transport whose inbox has just let 40 messages go, 30 of them refused by the rate limit."""
 
     dropped = 40
+
+    def refused(self) -> dict[str, int]:
+        return {"spoof": 30}
 
     def deliver(self) -> int:
         return 0
@@ -85,3 +133,4 @@ def test_the_loop_logs_what_a_full_inbox_dropped_once_a_second():
     runner.run(0.05)
     entries = [e for e in log.entries if e["kind"] == "dropped"]
     assert len(entries) == 1 and entries[0]["messages"] == 40 and entries[0]["total"] == 40
+    assert entries[0]["rate_limited"] == {"spoof": 30}

@@ -10,8 +10,8 @@ back to back, counts them, logs the overrun (at most once a second, but a
 stall of STALL_LOGGED_AT or more at once, as when the process was stopped) and
 tells its agents how long they stalled (so that a stall is not taken for
 their peers' silence: see Agent.stalled);
-messages a full inbox let go (a flood; see zenoh_transport) are logged the
-same way.
+messages a full inbox or the per-sender rate limit let go (a flood; see
+zenoh_transport) are logged the same way, with the ten senders refused most.
 
 The wait sleeps until SPIN before the due time and spins (yielding) from
 there: a sleep overshoots by tens to hundreds of microseconds, a spin does
@@ -157,11 +157,13 @@ class RealtimeRunner:
         self.caught_up += cycles
 
     def _report_drops(self, now: float) -> None:
-        """Log what a full inbox let go (a flood), at most once a second, with the count."""
+        """Log what a full inbox or the per-sender rate limit let go (a flood), at most once a second,
+        with the count and, for the rate limit, each sender's share."""
         dropped = getattr(self.transport, "dropped", 0)
         if dropped > self._drops_logged and now - self._drops_at >= OVERRUN_LOG_PERIOD:
+            refused = self.transport.refused() if hasattr(self.transport, "refused") else {}
             self.log.write("dropped", now, agents=[a.name for a in self.agents], messages=dropped - self._drops_logged,
-                           total=dropped)
+                           total=dropped, rate_limited=dict(sorted(refused.items(), key=lambda kv: -kv[1])[:10]))
             self._drops_logged, self._drops_at = dropped, now
 
     def _overran(self, missed: int, late: float) -> None:

@@ -47,7 +47,9 @@ def _line(e: dict) -> str | None:
     if kind == "message":
         return f"{e['sender']} → {e['topic']} #{e['seq']} {e['type']}"
     if kind == "dropped":
-        return f"inbox of {', '.join(e['agents'])} full: {e['messages']} message(s) dropped ({e['total']} in all)"
+        limited = ", ".join(f"{sender} {count}" for sender, count in e.get("rate_limited", {}).items())
+        return (f"inbox of {', '.join(e['agents'])} full or rate-limited: {e['messages']} message(s) dropped "
+                f"({e['total']} in all)" + (f"; over the rate limit: {limited}" if limited else ""))
     if kind == "overrun":
         return f"loop of {', '.join(e['agents'])} overran: {e['skipped']} cycle(s) skipped, up to {e['worst_ms']} ms late"
     if kind == "runner":

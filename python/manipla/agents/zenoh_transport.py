@@ -16,7 +16,10 @@ subscription and key, the INBOX_PER_KEY newest messages (an agent keeps
 only the latest of each topic anyway), for at most INBOX_KEYS keys per
 subscription; what a flood pushes past that is dropped and counted
 (`dropped`), so memory and the work of one deliver() stay bounded and the
-loop keeps its period. Queries are answered there too:
+loop keeps its period. Before that, each sender's messages pass a rate
+limit of their own, per subscription (rate_limit: a token bucket per
+sender, whatever the keys); what it refuses is dropped and counted per
+sender (`refused()`). Queries are answered there too:
 each served agent has a queryable "<prefix>/agent/<name>/state" (a JSON
 snapshot: lifecycle state, behaviour, last sequence numbers) and
 ".../request" (an encoded message handed to the agent as if published by
@@ -41,11 +44,13 @@ from __future__ import annotations
 import json
 import queue
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Sequence
 
 import zenoh
 
+from .rate_limit import SenderRateLimit
 from .zenoh_settings import ZenohSettings
 from .zenoh_tls import OPERATOR, TlsSettings
 
@@ -96,14 +101,19 @@ def settings_config(settings: ZenohSettings, access: dict | None = None) -> zeno
 
 
 class ZenohTransport:
-    def __init__(self, config: zenoh.Config, prefix: str = "manipla"):
+    def __init__(self, config: zenoh.Config, prefix: str = "manipla",
+                 rate_limit: Callable[[], SenderRateLimit] = SenderRateLimit):
+        """`rate_limit` makes each subscription's per-sender limit (the default: rate_limit's RATE
+        and BURST)."""
         self.prefix = prefix
+        self._rate_limit = rate_limit
         self.session = zenoh.open(config)
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()      # liveliness events: few, never flooded
         self._pending: dict[int, dict[str, deque]] = {}           # subscription → key → newest messages
         self._handlers: dict[int, Callable[[bytes, str], object]] = {}
         self._lock = threading.Lock()
-        self.dropped = 0                                          # messages a full inbox let go
+        self.dropped = 0                                          # messages a full inbox or the rate limit let go
+        self._limits: dict[int, SenderRateLimit] = {}            # subscription → its senders' buckets
         self._handles: list = []
         self._tokens: dict[str, object] = {}
         self._publishers: dict[tuple[str, str], zenoh.Publisher] = {}   # (sender, topic) ↦ its publisher
@@ -127,6 +137,7 @@ class ZenohTransport:
         index = len(self._handlers)
         self._handlers[index] = handler
         self._pending[index] = {}
+        self._limits[index] = self._rate_limit()
         skip = len(self.prefix) + len("/from/")
 
         def on_sample(sample, index=index):
@@ -137,6 +148,9 @@ class ZenohTransport:
 
     def _keep(self, index: int, key: str, message: tuple[str, bytes]) -> None:
         with self._lock:
+            if not self._limits[index].allow(message[0], time.monotonic()):
+                self.dropped += 1
+                return
             by_key = self._pending[index]
             kept = by_key.get(key)
             if kept is None:
@@ -147,6 +161,15 @@ class ZenohTransport:
             if len(kept) == INBOX_PER_KEY:
                 self.dropped += 1
             kept.append(message)
+
+    def refused(self) -> dict[str, int]:
+        """Messages the rate limit refused per sender since the last call."""
+        refused: dict[str, int] = {}
+        with self._lock:
+            for limit in self._limits.values():
+                for sender, count in limit.take_refused().items():
+                    refused[sender] = refused.get(sender, 0) + count
+        return refused
 
     def announce(self, name: str) -> None:
         """Declare that agent `name` lives here, for as long as this session does."""
