@@ -42,7 +42,7 @@ GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}
     ("agents: [{name: a, role: ECP, kernel: 'm:f', startup: soon}]\n", "agents[0].startup must be a positive"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', startup: 1e6}]\n", "agents[0].startup 1e6 s is longer than 600 s"),
     ("cycle: 1e-9\nagents: [" + GOOD_AGENT + "]\n", "'cycle' 1e-09 s is outside 1e-05..1.0 s"),
-    ("time_scale: 2\nagents: [" + GOOD_AGENT + "]\n", "'time_scale' 2.0 is more than 1"),
+    ("time_scale: 200\nagents: [" + GOOD_AGENT + "]\n", "'time_scale' 200.0 is more than 100"),
     ("time_scale: 0\nagents: [" + GOOD_AGENT + "]\n", "'time_scale' must be a positive number"),
     ("agents: &a [*a]\n", "not valid YAML (an alias refers to the list or mapping it is in)"),
     ("agents: [{name: a, role: ECP, kernel: 'm:f', args: &a {x: *a}}]\n", "an alias refers to the list or mapping"),
@@ -86,8 +86,8 @@ def test_the_wall_clock_runner_refuses_what_the_lock_stepped_system_refuses(cycl
         RealtimeRunner([agent], InProcessBus(), cycle=cycle)
 
 
-@pytest.mark.parametrize("scale", [0.0, -0.5, 1.5])
-def test_the_wall_clock_runner_refuses_a_time_scale_outside_0_to_1(scale):
+@pytest.mark.parametrize("scale", [0.0, -0.5, 150.0, float("nan")])
+def test_the_wall_clock_runner_refuses_a_time_scale_outside_0_to_100(scale):
     agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.001)
     with pytest.raises(ValueError, match="time scale must be in"):
         RealtimeRunner([agent], InProcessBus(), cycle=0.001, time_scale=scale)
@@ -106,6 +106,24 @@ def test_a_scaled_runner_ticks_its_agents_on_the_scaled_clock():
     elapsed = time.perf_counter() - before
     assert 0.19 <= elapsed < 1.0
     assert abs(agent.ctx.now - 0.5 * time.time()) < 0.05
+
+
+def test_a_faster_clock_runs_ahead_of_the_wall_clock_and_takes_its_own_stamps():
+    """At time_scale 4, 0.4 s of the agents' clock takes 0.1 s of wall time, and a message stamped on
+    that clock (four times the host's) is taken, not refused as stamped in the future."""
+    import time
+
+    from manipla.agents.messages import Command, encode
+
+    agent = Agent("ecp1", Role.ECP, joint_mover("edp1", [0.0] * 6), period=0.01)
+    runner = RealtimeRunner([agent], InProcessBus(), cycle=0.01, time_scale=4.0)
+    runner.start()
+    before = time.perf_counter()
+    runner.run(0.4)
+    elapsed = time.perf_counter() - before
+    assert 0.095 <= elapsed < 0.3
+    assert abs(agent.ctx.now - 4.0 * time.time()) < 0.2
+    assert agent.receive(encode("mp", "ecp/command", 1, runner.clock(), Command("go")))
 
 
 @pytest.mark.parametrize("duration", ["0", "-1", "inf", "nan"])

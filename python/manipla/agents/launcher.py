@@ -40,6 +40,7 @@ import yaml
 
 from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
+from .realtime import MAX_TIME_SCALE
 from .registry import is_kernel_factory
 from .system import System
 from .wake_latency import check as check_wake_latency
@@ -152,9 +153,9 @@ def load_system(path: str | Path) -> dict:
         raise SystemFileError(f"{path.name}: 'max_clock_skew' {data['max_clock_skew']} s is more than {SKEW_MAX:.0f} s")
     if "time_scale" in data:
         scale = _positive_seconds(data["time_scale"], f"{path.name}: 'time_scale'")
-        if scale > 1:
-            raise SystemFileError(f"{path.name}: 'time_scale' {scale} is more than 1 (the agents' clock may run "
-                                  "slower than the wall clock, for a simulation that cannot keep up, never faster)")
+        if scale > MAX_TIME_SCALE:
+            raise SystemFileError(f"{path.name}: 'time_scale' {scale} is more than {MAX_TIME_SCALE:g} (a 0.1 s "
+                                  "period would take less wall time than one cycle's work)")
     _check_zenoh(data, path)
     return data
 

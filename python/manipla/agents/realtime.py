@@ -23,10 +23,14 @@ the CPUs' wake-up latency is held down (see wake_latency), so messages from
 other processes wake it at once. Where the kernel refuses either, the
 runner says so and runs as before.
 
-With ``time_scale`` s < 1 the agents' clock runs at s times the wall
-clock (their time is s·time.time(), the same in every process of a
-system) and each cycle takes cycle/s of wall time: a simulated world that
-cannot step in real time still advances one cycle per cycle of the agents.
+With ``time_scale`` s the agents' clock runs at s times the wall clock
+(their time is s·time.time(), the same in every process of a system) and
+each cycle takes cycle/s of wall time: with s < 1 a simulated world that
+cannot step in real time still advances one cycle per cycle of the agents;
+with s > 1 (at most MAX_TIME_SCALE) one that steps much faster than real
+time — a kinematic one — runs ahead of the wall clock, and every deadline
+shrinks in wall time by s. Received stamps are checked against the same
+scaled clock.
 With ``worlds_keep_time`` the worlds also step the cycles an overrun
 skipped (at most CATCH_UP_CYCLES at once), so their time keeps up with the
 agents' clock — which agents in other processes read — instead of falling
@@ -52,6 +56,8 @@ SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
 OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
 STALL_LOGGED_AT = 0.1      # s late: a stall this long is logged at once (a deadline is 0.25 s), whatever the period
 CATCH_UP_CYCLES = 50       # most skipped cycles a world steps at once to keep up (worlds_keep_time)
+MAX_TIME_SCALE = 100.0     # the fastest clock: a 0.1 s control period then takes 1 ms of wall time, about what
+                           # one process's deliver and ticks take; beyond it every cycle would overrun
 
 
 class RealtimeRunner:
@@ -60,8 +66,8 @@ class RealtimeRunner:
                  time_scale: float = 1.0, worlds_keep_time: bool = False):
         if not 0 < cycle < float("inf"):
             raise ValueError(f"the cycle must be a positive number of seconds, got {cycle}")
-        if not 0 < time_scale <= 1:
-            raise ValueError(f"the time scale must be in (0, 1], got {time_scale}")
+        if not 0 < time_scale <= MAX_TIME_SCALE:
+            raise ValueError(f"the time scale must be in (0, {MAX_TIME_SCALE:g}], got {time_scale}")
         self.time_scale = time_scale
         self.worlds_keep_time = worlds_keep_time
         self.caught_up = 0         # skipped cycles the worlds stepped anyway (worlds_keep_time)
@@ -81,7 +87,7 @@ class RealtimeRunner:
         self._drops_logged, self._drops_at = 0, float("-inf")
         self._stop = False
         for a in agents:
-            a.attach(transport, self.log, clock=time.time)
+            a.attach(transport, self.log, clock=self.clock)
 
     def clock(self) -> float:
         """The agents' time: the host's clock (one for every process on the host), scaled."""
