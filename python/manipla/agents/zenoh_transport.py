@@ -152,6 +152,13 @@ class ZenohTransport:
         """Declare that agent `name` lives here, for as long as this session does."""
         self._tokens[name] = self.session.liveliness().declare_token(f"{self.prefix}/alive/{name}")
 
+    def withdraw(self, name: str) -> None:
+        """Take back agent `name`'s liveliness token: it has stopped dead, and its watchers learn it at once
+        (as when its process dies)."""
+        token = self._tokens.pop(name, None)
+        if token is not None:
+            token.undeclare()
+
     def watch(self, peers: Sequence[str], on_lost) -> None:
         """Call on_lost(peer) (from deliver) when a peer's liveliness token goes."""
         watched = set(peers)
