@@ -56,6 +56,29 @@ def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypat
             assert (runner["scheduling"], runner["wake_latency"]) == ("normal", "default")
 
 
+def test_an_mp_and_an_ecp_of_a_run_over_zenoh_replay_from_their_processes_logs(system_file, tmp_path, monkeypatch):
+    """Each process records its agents' inputs with every tick: fed again, the MP and the ECP
+    publish the same bytes at the same times; a changed input is noticed."""
+    from manipla.agents.replay import replay
+    from manipla.agents.runlog import read
+
+    monkeypatch.chdir(ROOT)
+    codes = run_zenoh(system_file, duration=3.0, log_dir=tmp_path / "logs", status=lambda _: None)
+    assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
+    for name in ("mp", "ecp1"):
+        result = replay(read(tmp_path / "logs" / f"{name}.jsonl"), name)
+        assert result.identical, result.mismatch
+        assert result.compared > (100 if name == "ecp1" else 20)     # targets at 500 Hz; heartbeats at 20 Hz
+    with pytest.raises(ValueError, match="reads the simulated world"):
+        replay(read(tmp_path / "logs" / "edp1.jsonl"), "edp1")
+    log = read(tmp_path / "logs" / "ecp1.jsonl")
+    tick = next(e for e in log.entries if e["kind"] == "tick" and any(i[0] == "message" for i in e.get("inputs", ())))
+    tick["inputs"] = [i for i in tick["inputs"] if i[0] != "message"]     # a state the ECP never got
+    for later in (e for e in log.entries if e["kind"] == "tick" and e["t"] > tick["t"]):
+        later.pop("inputs", None)
+    assert not replay(log, "ecp1").identical
+
+
 @pytest.mark.parametrize("mode", ["peer", "client"])
 def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, tmp_path, monkeypatch, mode):
     monkeypatch.chdir(ROOT)

@@ -16,6 +16,8 @@ state query answers; a behaviour's notes go to the log and to on_note.
 
 from __future__ import annotations
 
+import base64
+
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -112,6 +114,8 @@ class Agent:
         self.transport = None
         self.log = RunLog()
         self.on_note: Callable[[str], None] | None = None  # where notes are shown besides the log
+        self.recording = False      # log every input with each tick (see record_inputs)
+        self._inputs: list[list] = []   # inputs since the last tick, while recording
 
     # --- lifecycle -------------------------------------------------------
     def attach(self, transport, log: RunLog, clock: Callable[[], float] | None = None) -> None:
@@ -136,16 +140,33 @@ class Agent:
             self._switch(self.kernel.behaviours[0].name)
         return new
 
+    def record_inputs(self) -> None:
+        """From now on, log what this agent takes in — every message as it arrived (with the
+        clock its stamp was checked against and the sender the transport vouched for), every
+        liveliness loss and stall — with the time of each tick, so that a run on the wall
+        clock, whose inputs no other log holds in the order this agent saw them, can be
+        replayed (see replay). The first entry says what the replay needs besides."""
+        self.recording = True
+        self._inputs = []
+        self.log.write("recording", self.ctx.now, agent=self.name, session=self.session, max_skew=self.max_skew)
+
+    def _record(self, *item) -> None:
+        if self.recording:
+            self._inputs.append(list(item))
+
     # --- input -----------------------------------------------------------
     def receive(self, data: bytes, origin: str | None = None) -> bool:
         """Check and take one encoded message; `origin` is the sender the transport vouches for
         (over Zenoh, the one its key names; None in-process)."""
+        at = self.clock()
+        if self.recording:
+            self._inputs.append(["message", at, origin, base64.b64encode(data).decode("ascii")])
         try:
             envelope, body = decode(data)
         except MessageError as exc:
             self._reject(("", "", str(exc).split(":")[0].split(" from ")[0]), str(exc))
             return False
-        reason, kind = self._refusal(envelope, body, origin)
+        reason, kind = self._refusal(envelope, body, origin, at)
         if reason:
             self._reject((envelope.sender, envelope.topic, kind), reason)
             return False
@@ -157,8 +178,9 @@ class Agent:
             self.log.write("departed", self.ctx.now, agent=self.name, peer=envelope.sender)
         return True
 
-    def _refusal(self, envelope, body: Message, origin: str | None) -> tuple[str | None, str]:
-        """(why the message is refused, the kind of refusal), or (None, "") to take it."""
+    def _refusal(self, envelope, body: Message, origin: str | None, at: float) -> tuple[str | None, str]:
+        """(why the message is refused, the kind of refusal), or (None, "") to take it; `at` is the
+        receiver's clock, which stamps are checked against."""
         sender, topic = envelope.sender, envelope.topic
         if origin is not None and origin != sender:
             return f"envelope from {sender} on {topic} came under {origin}'s name", "identity"
@@ -167,7 +189,7 @@ class Agent:
             return f"not subscribed to {topic}", "topic"
         if not math.isfinite(envelope.stamp):
             return f"{sender} on {topic} stamped {envelope.stamp}, not a time", "future"
-        if (ahead := envelope.stamp - self.clock()) > self.max_skew:
+        if (ahead := envelope.stamp - at) > self.max_skew:
             return (f"{sender} on {topic} stamped {ahead:.3f} s ahead of this clock (more than the "
                     f"{self.max_skew:g} s max_clock_skew)"), "future"
         if not self._sequences.fresh(sender, topic, envelope.session, envelope.seq):
@@ -200,6 +222,9 @@ class Agent:
 
     # --- the loop ----------------------------------------------------------
     def tick(self, now: float) -> None:
+        if self.recording:
+            self.log.write("tick", now, agent=self.name, **({"inputs": self._inputs} if self._inputs else {}))
+            self._inputs = []
         self.ctx.now = now
         if self.state is not State.ACTIVE:
             return
@@ -271,6 +296,7 @@ class Agent:
         deadline took every peer it watches for lost the moment it continued. The grace is short
         and counts from each long stall's end, so a peer that really went silent is found out
         as soon as the loop has run STALL_GRACE without one."""
+        self._record("stalled", resumed, length)
         if length >= self.heartbeat_period:
             self._resumed = resumed
 
@@ -288,6 +314,11 @@ class Agent:
                     self.peer_lost(peer, f"{peer} did not start within {self.kernel.startup:.1f} s")
                 continue
             self.peer_lost(peer, f"no heartbeat from {peer} within {deadline * 1000:.0f} ms")
+
+    def token_lost(self, peer: str) -> None:
+        """The transport saw `peer`'s liveliness token go (its session closed, or its link)."""
+        self._record("token_lost", peer)
+        self.peer_lost(peer, f"{peer}'s liveliness token vanished")
 
     def peer_lost(self, peer: str, reason: str) -> None:
         """A watched peer is gone (deadline missed, or its liveliness token dropped)."""

@@ -38,8 +38,9 @@ def add_parser(sub) -> None:
     p.add_argument("log", help="a run log (JSON lines), e.g. agents-log/run.jsonl")
     p.add_argument("--agent", help="only this agent's events")
     p.add_argument("--messages", action="store_true", help="every message too, not only their counts")
-    p.add_argument("--check", metavar="AGENT", help="replay AGENT (MP, ECP or UI of an in-process run) and "
-                                                    "compare its outputs with the logged ones")
+    p.add_argument("--check", metavar="AGENT", help="replay AGENT (an MP, ECP or UI: from an in-process run's log, "
+                                                    "or from the log of the Zenoh process that ran it) and compare its "
+                                                    "outputs with the logged ones")
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
 

@@ -7,7 +7,9 @@ is its own group unless it names one). The group's agents share one
 wall-clock loop and the world of the arms their EDPs drive; each answers
 state queries and requests; a UI's lines are printed here. The process draws
 its session (messages.new_session) as it starts, so its agents' sequence
-numbers start afresh. With the system file's zenoh.tls the session presents
+numbers start afresh. Its log starts with the system file and holds
+every input of its MPs, ECPs and UIs with the time of each tick
+(Agent.record_inputs), so that any of them can be replayed. With the system file's zenoh.tls the session presents
 the group's certificate and enforces the system's access control (see
 access) on what it receives.
 """
@@ -71,6 +73,7 @@ def main() -> int:
         return 2
     transport = ZenohTransport(settings_config(settings, access), prefix=settings.prefix)
     try:   # a session left open keeps the interpreter alive: close it whatever happens
+        log.write("system", time.time(), spec=data, group=args.group)
         return _run(agents, transport, log, args.duration, runner_options)
     except ValueError as exc:
         print(f"process {args.group}: {exc}", file=sys.stderr)
@@ -96,8 +99,7 @@ def _run(agents, transport, log: RunLog, duration: float, runner_options: dict) 
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)
-        transport.watch(list(agent.kernel.watch),
-                        lambda peer, agent=agent: agent.peer_lost(peer, f"{peer}'s liveliness token vanished"))
+        transport.watch(list(agent.kernel.watch), agent.token_lost)
         if agent.role is Role.UI:
             agent.on_note = lambda text: print(text, flush=True)
     # SIGTERM from the launcher, SIGINT from a Ctrl-C at the terminal (it reaches every process of the
@@ -106,6 +108,9 @@ def _run(agents, transport, log: RunLog, duration: float, runner_options: dict) 
     signal.signal(signal.SIGINT, lambda *_: runner.stop())
     try:
         runner.start()
+        for agent in agents:
+            if agent.role not in (Role.EDP, Role.VSP):   # they read the world too: not replayable from a log
+                agent.record_inputs()
         uis = [a for a in agents if a.role is Role.UI]
         runner.run(duration, until=lambda _: bool(uis) and all(a.current is None for a in uis))
         for agent in agents:

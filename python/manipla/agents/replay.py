@@ -7,9 +7,13 @@ run was built from. So an agent whose only inputs are messages — an MP, an
 ECP, a UI — can be built again and fed exactly what it received, cycle by
 cycle; if its kernel is deterministic it publishes the same bytes. EDPs and
 VSPs read the simulated world as well, which the log does not hold: they
-are not replayed. Nor are the logs of a run over Zenoh: each process there
-runs on the wall clock and messages arrive between its cycles, so no log
-holds the order an agent saw them in (such a log is refused at once).
+are not replayed. A process of a run over Zenoh runs on the wall clock and
+messages arrive between its cycles, so the messages logged by their
+senders do not say in what order, or against which clock, an agent took
+them; such a process records its agents' inputs in its own log instead
+(Agent.record_inputs: each message as it arrived, liveliness losses and
+stalls, with the time of every tick), and an agent is replayed from that.
+A wall-clock log without that record is refused at once.
 
 The last logged cycle is left out of the comparison: a log cut short by a
 crash may hold only part of it.
@@ -114,10 +118,14 @@ def _system(log: LogFile, data: dict | None) -> dict:
 
 def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     """Feed agent `name` of the logged run its logged inputs again; compare what it publishes."""
-    if any(e["kind"] == "runner" for e in log.entries):
-        raise ValueError("this log was written by a process on the wall clock (a run over Zenoh): its messages "
-                         "arrived between cycles, in an order no log of one process holds; replay --check needs "
-                         "the log of an in-process run, which is lock-stepped")
+    wall_clock = any(e["kind"] == "runner" for e in log.entries)
+    recorded = next((e for e in log.entries if e["kind"] == "recording" and e["agent"] == name), None)
+    unrecorded = wall_clock and recorded is None
+    if unrecorded and data is None and not any(e["kind"] == "system" for e in log.entries):
+        raise ValueError(f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
+                         f"record {name}'s inputs: its messages arrived between cycles, in an order no other log "
+                         "holds; replay --check needs that process's own log (it records its agents' inputs), "
+                         "or the log of an in-process run, which is lock-stepped")
     data = _system(log, data)
     spec = next((s for s in data["agents"] if s["name"] == name), None)
     if spec is None:
@@ -125,6 +133,11 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     if spec["role"] in (Role.EDP.value, Role.VSP.value):
         raise ValueError(f"{name} is an {spec['role']}: it reads the simulated world, which a run log does not "
                          "hold; replay an MP, ECP or UI")
+    if unrecorded:
+        raise ValueError(f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
+                         f"record {name}'s inputs; replay --check needs the log of the process that ran {name}")
+    if recorded is not None:
+        return _replay_recorded(log, name, spec, recorded)
     cycle = float(data.get("cycle", 0.001))
     agent = build_agent(spec)
     bus = _ReplayBus()
@@ -171,3 +184,52 @@ def _compare(result: Replay, logged: list[dict], produced: list[tuple[float, str
         result.compared += 1
     if len(logged) != len(produced):
         result.mismatch = f"logged {len(logged)} outputs, replayed {len(produced)}"
+
+
+def _replay_recorded(log: LogFile, name: str, spec: dict, recorded: dict) -> Replay:
+    """Replay an agent whose process recorded its inputs (Agent.record_inputs): the same
+    start, then at each logged tick the inputs it took since the one before — each message
+    with the clock its stamp was checked against — and the tick at its logged time; then
+    its shutdown, if the log has it."""
+    agent = build_agent(spec, wall_clock=True)
+    agent.session, agent.max_skew = recorded["session"], recorded["max_skew"]
+    bus = _ReplayBus()
+    at = [0.0]
+    agent.attach(bus, RunLog(), clock=lambda: at[0])
+    lifecycle = {e["transition"]: e["t"] for e in log.entries if e["kind"] == "lifecycle" and e["agent"] == name}
+    produced: list[tuple[float, str, bytes]] = []
+    for transition in ("configure", "activate"):
+        agent.ctx.now = lifecycle.get(transition, recorded["t"])
+        agent.transition(transition)
+    produced += [(agent.ctx.now, topic, d) for topic, d in bus.outputs]
+    bus.outputs.clear()
+    for e in log.entries:
+        if e["kind"] != "tick" or e["agent"] != name:
+            continue
+        for item in e.get("inputs", ()):
+            _feed(agent, item, at)
+        agent.tick(e["t"])
+        produced += [(e["t"], topic, d) for topic, d in bus.outputs]
+        bus.outputs.clear()
+    if "shutdown" in lifecycle:                 # the goodbye on its heartbeat topic
+        agent.transition("shutdown")
+        produced += [(agent.ctx.now, topic, d) for topic, d in bus.outputs]
+    last_tick = max((e["t"] for e in log.entries if e["kind"] == "tick" and e["agent"] == name), default=0.0)
+    logged = [e for e in log.entries if e["kind"] == "message" and e["sender"] == name and e["t"] <= last_tick]
+    result = Replay(name)
+    _compare(result, logged, produced)
+    return result
+
+
+def _feed(agent, item: list, at: list[float]) -> None:
+    """One recorded input, as the live agent took it."""
+    kind = item[0]
+    if kind == "message":
+        at[0] = item[1]
+        agent.receive(base64.b64decode(item[3]), item[2])
+    elif kind == "token_lost":
+        agent.token_lost(item[1])
+    elif kind == "stalled":
+        agent.stalled(item[1], item[2])
+    else:
+        raise ValueError(f"the log records an input of unknown kind {kind!r}")

@@ -130,8 +130,7 @@ def _serve(agents: list[Agent], transport: ZenohTransport) -> None:
     for agent in agents:
         transport.announce(agent.name)
         transport.serve(agent)
-        transport.watch(list(agent.kernel.watch),
-                        lambda peer, agent=agent: agent.peer_lost(peer, f"{peer}'s liveliness token vanished"))
+        transport.watch(list(agent.kernel.watch), agent.token_lost)
 
 
 def _run(runner: RealtimeRunner, mp: Agent, limit: float, progress) -> tuple[bool, float]:
