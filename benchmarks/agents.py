@@ -131,13 +131,15 @@ def _zenoh_round_trip(n: int, scheduling, certs: Path | None = None) -> list[flo
     return out
 
 
-def tls_against_tcp(n: int = 2000) -> tuple[list[float], list[float]]:
-    """The Zenoh round trip on plain TCP, then on mutual TLS with the access control."""
+def tls_against_tcp(n: int = 2000, realtime: bool = False) -> tuple[list[float], list[float]]:
+    """The Zenoh round trip on plain TCP, then on mutual TLS with the access control; `realtime`:
+    every process under SCHED_FIFO and the CPUs' wake latency held at 0 µs (the target's settings)."""
     from manipla.agents.certs import make
 
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as folder, (WakeLatency(0) if realtime else contextlib.nullcontext()):
         make(Path(folder), list(GROUPS), 1)
-        return _zenoh_round_trip(n, None), _zenoh_round_trip(n, None, Path(folder))
+        scheduling = (lambda: RealtimeScheduling()) if realtime else (lambda: None)
+        return _zenoh_round_trip(n, scheduling()), _zenoh_round_trip(n, scheduling(), Path(folder))
 
 
 def tls_ratio(tcp: list[float], tls: list[float]) -> str:
@@ -388,10 +390,12 @@ def main() -> None:
     if only == "flood":
         print_flood()
         return
-    tcp, tls = tls_against_tcp()
-    print(f"Zenoh loopback round trip, tcp: {stats(tcp)}")
-    print(f"Zenoh loopback round trip, mutual TLS and access control: {stats(tls)}")
-    print(tls_ratio(tcp, tls))
+    for realtime in (False, True):
+        how = "SCHED_FIFO, wake latency held at 0 µs" if realtime else "normal scheduling"
+        tcp, tls = tls_against_tcp(realtime=realtime)
+        print(f"Zenoh loopback round trip, tcp, {how}: {stats(tcp)}")
+        print(f"Zenoh loopback round trip, mutual TLS and access control, {how}: {stats(tls)}")
+        print(tls_ratio(tcp, tls))
     if only == "tls":
         return
     print(f"in-process round trip MP→ECP→EDP→MP: {stats(in_process_round_trip())}")
