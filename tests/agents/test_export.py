@@ -26,10 +26,12 @@ def run_log(tmp_path_factory):
     return path
 
 
-def messages(path):
-    """(schema, channel, message) of an MCAP file, in file order."""
+def messages(path, ros: bool = False):
+    """(schema, channel, message) of an MCAP file, in file order: the run log's own (JSON), or with
+    `ros` the ROS 2 standard messages (CDR) written beside them."""
     with open(path, "rb") as f:
-        return list(make_reader(f).iter_messages(log_time_order=False))
+        return [m for m in make_reader(f).iter_messages(log_time_order=False)
+                if (m[1].message_encoding == "cdr") == ros]
 
 
 def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
@@ -57,7 +59,44 @@ def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
     assert {"message", "switch", "note", "lifecycle", "system"} <= set(kinds)
     per_channel = Counter(c.topic for _, c, _ in read_back)
     assert per_channel == Counter(e["topic"] if e["kind"] == "message" else f"runlog/{e['kind']}" for e in log.entries)
-    assert {topic: n for topic, (_, n) in counts.items()} == per_channel
+    ros = Counter(c.topic for _, c, _ in messages(out, ros=True))
+    assert {topic: n for topic, (_, n) in counts.items()} == per_channel + ros
+
+
+def test_joint_states_and_wrenches_are_also_ros2_standard_messages_equal_to_the_logs(run_log, tmp_path):
+    """Decoded by mcap_ros2 (its own CDR reader and ros2msg parser): each JointState and Wrench of
+    the log once more, under sensor_msgs/msg/JointState and geometry_msgs/msg/WrenchStamped."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    log = read(run_log)
+    out = tmp_path / "run.mcap"
+    export(log, out)
+    expected = []
+    for e in log.entries:
+        if e["kind"] == "message" and e["type"] in ("JointState", "Wrench"):
+            envelope = msgspec.msgpack.decode(base64.b64decode(e["data"]), type=Envelope)
+            expected.append((e, envelope, msgspec.msgpack.decode(envelope.body)))
+    decoders, got = DecoderFactory(), []
+    for schema, channel, message in messages(out, ros=True):
+        got.append((schema.name, channel.topic, message, decoders.decoder_for("cdr", schema)(message.data)))
+    assert len(got) == len(expected) > 100
+    kinds = Counter()
+    for (e, envelope, body), (schema, topic, message, ros) in zip(expected, got):
+        stamp = round(envelope.stamp * 1e9)
+        assert (ros.header.stamp.sec * 10**9 + ros.header.stamp.nanosec, message.publish_time) == (stamp, stamp)
+        if e["type"] == "JointState":
+            assert (schema, topic) == ("sensor_msgs/msg/JointState", f"/{e['topic']}/joint_states")
+            assert list(ros.position) == body["q"] and list(ros.velocity) == body["qd"]
+            assert list(ros.name) == [f"joint{i + 1}" for i in range(len(body["q"]))]
+            assert ros.header.frame_id == e["sender"]
+        else:
+            assert (schema, topic) == ("geometry_msgs/msg/WrenchStamped", f"/{e['topic']}/wrench")
+            w = ros.wrench
+            assert [w.force.x, w.force.y, w.force.z] == body["force"]
+            assert [w.torque.x, w.torque.y, w.torque.z] == body["torque"]
+            assert ros.header.frame_id == f"{e['sender']}/tool"
+        kinds[schema] += 1
+    assert set(kinds) == {"sensor_msgs/msg/JointState", "geometry_msgs/msg/WrenchStamped"}
 
 
 def test_schemas_are_json_schema_of_the_message_classes_and_the_messages_meet_them(run_log, tmp_path):
@@ -114,7 +153,9 @@ def test_the_command_prints_channels_as_json(run_log, tmp_path, capsys):
     code, stdout, _ = run_cli(capsys, run_log, "-o", out, "--json")
     summary = json.loads(stdout)
     assert code == 0 and summary["entries"] == len(read(run_log).entries)
-    assert sum(c["messages"] for c in summary["channels"]) == summary["entries"] == len(messages(out))
+    ros = [c for c in summary["channels"] if "/msg/" in c["schema"]]
+    assert sum(c["messages"] for c in summary["channels"] if c not in ros) == summary["entries"] == len(messages(out))
+    assert sum(c["messages"] for c in ros) == len(messages(out, ros=True)) > 0
     assert {"topic": "runlog/system", "schema": "foxglove.Log", "messages": 1} in summary["channels"]
 
 
@@ -155,3 +196,26 @@ def test_a_run_with_mcap_writes_its_log_as_mcap(tmp_path, capsys):
     assert code == 0 and summary["mcap"] == str(out)
     assert [json.loads(m.data).get("entry", {}).get("kind") for _, _, m in messages(out)][:2] == ["system", "lifecycle"]
     assert len(messages(out)) == len(entries) > 100
+
+
+def test_an_edps_effector_state_gives_both_a_joint_state_and_its_wrist_wrench(tmp_path):
+    from mcap_ros2.decoder import DecoderFactory
+
+    from manipla.agents.messages import EffectorState
+
+    log = RunLog(tmp_path / "run.jsonl")
+    state = EffectorState(q=[0.1, -0.2], qd=[0.0, 0.5], gap=0.01, grip_force=3.0, closed_on_nothing=False,
+                          wrench=[1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    log.message(1.5, "edp_left", "edp_left/state", 4, "EffectorState",
+                encode("edp_left", "edp_left/state", 4, 1.25, state))
+    log.close()
+    out = tmp_path / "run.mcap"
+    export(read(tmp_path / "run.jsonl"), out)
+    decoders = DecoderFactory()
+    ros = {c.topic: decoders.decoder_for("cdr", s)(m.data) for s, c, m in messages(out, ros=True)}
+    assert set(ros) == {"/edp_left/state/joint_states", "/edp_left/state/wrench"}
+    joints, wrench = ros["/edp_left/state/joint_states"], ros["/edp_left/state/wrench"].wrench
+    assert list(joints.position) == [0.1, -0.2] and list(joints.velocity) == [0.0, 0.5]
+    assert (joints.header.stamp.sec, joints.header.stamp.nanosec) == (1, 250_000_000)
+    assert [wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z] == \
+        [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]

@@ -18,6 +18,17 @@ The rule, one MCAP message per log entry, in the log's order:
   panel shows; its `entry` field holds the log entry verbatim, so nothing
   of it is lost.
 
+Besides, in ROS 2's standard messages (CDR, schemas in rosbag2's
+`ros2msg` format; see ros2_messages), which ROS tools and Foxglove's panels
+read: every joint state (a `JointState` or an EDP's `EffectorState`) also
+on `/<topic>/joint_states` as `sensor_msgs/msg/JointState` (joints named
+joint1…jointN, frame the sender), and every wrench (a `Wrench`, or an
+`EffectorState`'s wrist wrench) on `/<topic>/wrench` as
+`geometry_msgs/msg/WrenchStamped` (frame `<sender>/tool`), stamped with the
+envelope's stamp. Camera frames are not exported: a run log keeps only
+their size. Nor are transforms: the log holds joints, not the robots'
+kinematics.
+
 Log time is the entry's `t` (simulation seconds in-process, the host clock
 over Zenoh) in nanoseconds.
 """
@@ -34,12 +45,14 @@ from typing import BinaryIO, Callable, Union
 import msgspec
 from mcap.writer import CompressionType, Writer
 
-from .messages import MessageError, decode
+from . import ros2_messages as ros2
+from .messages import EffectorState, JointState, MessageError, Wrench, decode
 from .replay import _line
 from .runlog import LogFile
 
 EVENT_PREFIX = "runlog/"
-LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3}  # ERROR, WARNING; else INFO (2)
+LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3,   # ERROR, WARNING; else INFO (2)
+          "tick": 1, "recording": 1}                                          # DEBUG: the inputs' record
 _time = {"type": "object", "title": "time", "properties": {
     "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
 LOG_SCHEMA = {
@@ -156,6 +169,19 @@ class _Channels:
         return self._channel(("message", topic, sender, session), topic, lambda: _schema(self.classes[topic]),
                              {"sender": sender, "session": str(session)})
 
+    def of_ros(self, topic: str, sender: str, session: int, kind: tuple[str, bytes]) -> int:
+        """The channel of a topic's messages in a ROS 2 standard message (CDR)."""
+        suffix = "joint_states" if kind is ros2.JOINT_STATE else "wrench"
+        key = ("ros", topic, sender, session, suffix)
+        if key not in self.ids:
+            name, text = kind
+            if name not in self.schema_ids:
+                self.schema_ids[name] = self.writer.register_schema(name, "ros2msg", text)
+            self.ids[key] = self.writer.register_channel(f"/{topic}/{suffix}", "cdr", self.schema_ids[name],
+                                                         {"sender": sender, "session": str(session)})
+            self.described[self.ids[key]] = (f"/{topic}/{suffix}", name)
+        return self.ids[key]
+
     def of_event(self, kind: str) -> int:
         return self._channel(("event", kind), EVENT_PREFIX + kind,
                              lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()), {"kind": kind})
@@ -195,6 +221,9 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
             cid = channels.of_message(e["topic"], e["sender"], session)
             writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
                                sequence=seq)
+            for ros_cid, data in _as_ros2(channels, e, session, stamp_ns, body):
+                writer.add_message(ros_cid, log_time=t_ns, data=data, publish_time=stamp_ns, sequence=seq)
+                counts[channels.described[ros_cid]] += 1
         counts[channels.described[cid]] += 1
     writer.finish()
     return {topic: (schema, n) for (topic, schema), n in counts.items()}
@@ -216,3 +245,19 @@ def export(log: LogFile, out: str | Path, source: str = "", argument: str = "-o"
         part.unlink(missing_ok=True)
         raise
     return counts
+
+
+def _as_ros2(channels: _Channels, entry: dict, session: int, stamp_ns: int, body) -> list[tuple[int, bytes]]:
+    """(channel, CDR message) for each ROS 2 standard message the body also is: a joint state, a wrench."""
+    out = []
+    topic, sender = entry["topic"], entry["sender"]
+    if isinstance(body, (JointState, EffectorState)) and len(body.qd) == len(body.q):
+        names = [f"joint{i + 1}" for i in range(len(body.q))]
+        out.append((channels.of_ros(topic, sender, session, ros2.JOINT_STATE),
+                    ros2.joint_state(stamp_ns, sender, names, list(body.q), list(body.qd))))
+    wrench = (list(body.force) + list(body.torque) if isinstance(body, Wrench)
+              else list(body.wrench) if isinstance(body, EffectorState) else [])
+    if len(wrench) == 6:
+        out.append((channels.of_ros(topic, sender, session, ros2.WRENCH_STAMPED),
+                    ros2.wrench_stamped(stamp_ns, f"{sender}/tool", wrench[:3], wrench[3:])))
+    return out
