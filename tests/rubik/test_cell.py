@@ -29,6 +29,8 @@ def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
     (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
     (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
     (lambda d: d.__setitem__("colour", "red"), "colour"),
+    (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0), "cube/layer_hold_torque_Nm"),
+    (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), "cube/layer_hold_torque_Nm"),
     (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
 ])
 def test_bad_cells_name_the_field(edit, where):

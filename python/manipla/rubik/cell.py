@@ -37,7 +37,9 @@ SCHEMA = {
         "cube": {"type": "object", "additionalProperties": False,
                  "required": ["size", "handling_point", "stand"],
                  "properties": {"size": {"type": "number", "minimum": 0.01, "maximum": 0.5},
-                                "handling_point": _VEC3, "stand": _VEC3}},
+                                "handling_point": _VEC3, "stand": _VEC3,
+                                "layer_hold_torque_Nm": {"type": "number", "exclusiveMinimum": 0,
+                                                         "maximum": 10}}},
         "table": {"type": "object", "additionalProperties": False, "required": ["centre", "half_extents"],
                   "properties": {"centre": _VEC3, "half_extents": {
                       "type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3}}},
@@ -53,6 +55,12 @@ SCHEMA = {
         "clearance": {"type": "number", "minimum": 0},
     },
 }
+
+
+# The simulated cube's (sim.puzzle_cube), measured: a torque ramped up at 0.02 N·m/s on its U layer,
+# the core held, turns the layer 5° at 0.0074 N·m (tests/sim/test_carry.py). A real cube's is not
+# measured here; a cell file gives its own.
+LAYER_HOLD_TORQUE = 0.0074
 
 
 class CellError(ValueError):
@@ -102,6 +110,9 @@ class Cell:
     camera: np.ndarray        # ^wT_c
     gripper: Gripper
     clearance: float
+    # N·m about a layer's axis that turns a free layer ALIGNED_DEG out of line against the cube's
+    # own friction and detent: what keeps the layers a one-hand carry does not hold in line (see carry)
+    layer_hold_torque: float = LAYER_HOLD_TORQUE
     source: dict = field(default_factory=dict)
 
     def with_stand(self, position) -> Cell:
@@ -144,7 +155,7 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
                 table_half=np.array(data["table"]["half_extents"], float),
                 camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
                 gripper=gripper, clearance=float(data.get("clearance", 0.005)),
-                source=data)
+                layer_hold_torque=float(cube.get("layer_hold_torque_Nm", LAYER_HOLD_TORQUE)), source=data)
 
 
 def _check_gripper(g: Gripper, size: float) -> None:

@@ -19,6 +19,7 @@ from manipla.cube import Cube
 from manipla.skills import SkillPlan, SkillStep, position, replay
 
 from .choice import choose
+from .carry import carry_verdict
 from .cell import Cell, load_cell
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
@@ -135,6 +136,10 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         stats["seconds"][name] = round(now - clock, 4)
         clock = now
 
+    carry = carry_verdict(cell, options.costs)
+    stats["carry"] = carry.to_dict()
+    if not carry.follows:
+        return _failed("infeasible", carry.reason, cube, cell, stats)
     far = _out_of_reach(cell)
     if far:
         return _failed("infeasible", f"the two arms cannot hold the cube together at the handling point: {far}",
