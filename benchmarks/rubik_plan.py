@@ -11,7 +11,7 @@ planning time (total and per stage), skills, regrasps and estimated
 execution time, with medians and the ratio (b)/(a). The cell's grasp graph
 is loaded from (or built into) the user cache first and not timed.
 
-With --short N: first, N seeded short scrambles (5–12 random face turns),
+With --short N: first, N seeded short scrambles (5–15 random face turns),
 the choice of solution only (candidates and DP, no paths): its face turns
 against the optimum (IDA* without a budget), and its estimated execution
 time against the two-phase candidates alone (optimal_time 0).
@@ -56,7 +56,7 @@ def short_scrambles(cell, count: int, seed: int) -> None:
     start = start_costs(graph, stand_poses(cell, ROTATIONS[0]))[0]
     rng, rows = random.Random(seed), []
     for k in range(count):
-        cube = Cube.from_moves([rng.choice(FACE_TURNS) for _ in range(rng.randint(5, 12))])
+        cube = Cube.from_moves([rng.choice(FACE_TURNS) for _ in range(rng.randint(5, 15))])
         optimum = solve(cube, optimal=True, timeout=None, progress=False).length
         t0 = time.perf_counter()
         new = choose(cube, sequencer, start, RubikOptions())
