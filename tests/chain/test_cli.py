@@ -44,3 +44,6 @@ def test_bad_scene_and_bad_options(capsys, tmp_path, scene_file):
     assert code == 2 and "--intervals" in json.loads(out)["error"]["message"]
     code, _, err = run(capsys, "chain", "plan", scene_file("beam"), "--margin", "nan")
     assert code == 2 and "--margin" in err
+    for flag, where in (("--plot", tmp_path / "no" / "such" / "p.png"), ("--trajectory", tmp_path)):
+        code, _, err = run(capsys, "chain", "plan", scene_file("beam"), flag, where)  # refused before planning
+        assert code == 2 and err.startswith(f"error: {flag}: ") and "Traceback" not in err

@@ -55,6 +55,12 @@ def _broken(data, edit):
     (lambda d: d["obstacles"].append({"cylinder": {}}), "obstacles/2"),
     (lambda d: d["planner"].update(intervals=1), "planner/intervals"),
     (lambda d: d.update(weights=[1, 1, 1]), "weights"),
+    (lambda d: d["arms"][0]["spheres"][0].update(radius=float("nan")), "arms/0/spheres/0/radius: nan is not a finite"),
+    (lambda d: d["obstacles"][0]["box"].update(half_extents=[float("nan"), 0.1, 0.1]),
+     "obstacles/0/box/half_extents/0: nan"),
+    (lambda d: d.update(weights=[float("nan"), 1, 1, 1, 1, 1]), "weights/0: nan"),
+    (lambda d: d["arms"][1]["base"].update(xyz=[float("inf"), 0, 0]), "arms/1/base/xyz/0: inf"),
+    (lambda d: d["start"].update(q=[float("nan")] * 10), "start/q/0: nan"),
 ])
 def test_bad_scenes_are_rejected_with_the_reason(box_data, edit, message):
     with pytest.raises(SceneError, match=message):

@@ -30,6 +30,8 @@ def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
     (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
     (lambda d: d.__setitem__("colour", "red"), "colour"),
     (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0), "cube/layer_hold_torque_Nm"),
+    (lambda d: d["cube"].__setitem__("size", float("nan")), "cube/size: nan is not a finite number"),
+    (lambda d: d["gripper"].__setitem__("tip_gap", float("inf")), "gripper/tip_gap: inf"),
     (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), "cube/layer_hold_torque_Nm"),
     (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
 ])

@@ -48,6 +48,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         options = replace(options, compiled=True)
     if not 2 <= args.samples <= 100_000:
         raise ValueError(f"--samples must be between 2 and 100000, got {args.samples}")
+    for flag, path in (("--plot", args.plot), ("--trajectory", args.trajectory)):
+        _check_writable(flag, path)
     result = plan_closed_chain(problem, options)
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
     lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
@@ -87,5 +89,27 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         plot_plan(problem, result, args.plot, title=f"{out['scene']}: {result.status}")
         lines.append(f"  picture → {args.plot}")
-    print(json.dumps(out, indent=2) if args.json else "\n".join(lines))
+    print(json.dumps(_json_safe(out), indent=2, allow_nan=False) if args.json else "\n".join(lines))
     return 0 if result.success else 1
+
+
+def _check_writable(flag: str, path: str | None) -> None:
+    """An output the command cannot write is refused before planning, not after it."""
+    if path is None:
+        return
+    folder = Path(path).resolve().parent
+    if not folder.is_dir():
+        raise ValueError(f"{flag}: {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or Path(path).is_dir():
+        raise ValueError(f"{flag}: {path}: cannot be written")
+
+
+def _json_safe(value):
+    """NaN and infinity (a figure no NLP produced) as null: JSON has no such numbers."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value

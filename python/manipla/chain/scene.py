@@ -16,6 +16,7 @@ import pinocchio as pin
 import numpy as np
 import yaml
 
+from ..inputs import first_non_finite
 from ..robots.errors import RobotModelError, SceneError
 from ..robots.model import RobotModel
 from ..robots.transforms import pose, rpy_matrix
@@ -112,6 +113,9 @@ def load_scene(path: str | Path) -> tuple[ClosedChainProblem, PlannerOptions, di
 
 
 def scene_from_dict(data, base_dir: Path = Path(".")):
+    bad = first_non_finite(data)
+    if bad is not None:
+        raise SceneError(f"scene is invalid at {bad[0]}: {bad[1]} is not a finite number")
     try:
         jsonschema.validate(data, SCHEMA)
     except jsonschema.ValidationError as exc:

@@ -14,6 +14,7 @@ import jsonschema
 import numpy as np
 import yaml
 
+from manipla.inputs import first_non_finite
 from manipla.robots import RobotModel, RobotModelError
 from manipla.robots.model import MODELS_DIR
 from manipla.robots.transforms import inverse, pose, rpy_matrix
@@ -137,6 +138,9 @@ def load_cell(path: str | Path | None = None) -> Cell:
 
 
 def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
+    bad = first_non_finite(data)
+    if bad is not None:
+        raise CellError(f"cell is invalid at {bad[0]}: {bad[1]} is not a finite number")
     try:
         jsonschema.validate(data, SCHEMA)
     except jsonschema.ValidationError as exc:
