@@ -84,3 +84,12 @@ def test_missing_and_malformed_files(tmp_path):
     empty.write_text("")
     with pytest.raises(SceneError, match="invalid"):
         load_scene(empty)
+
+
+def test_a_scene_that_is_not_text_is_named(tmp_path):
+    from manipla.chain.scene import load_scene
+
+    bad = tmp_path / "scene.yaml"
+    bad.write_bytes(b"name: x\xff\xfe\n")
+    with pytest.raises(SceneError, match="scene.yaml: not a text file"):
+        load_scene(bad)

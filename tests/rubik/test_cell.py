@@ -61,3 +61,10 @@ def test_gripper_geometry_and_tool_frames_are_checked(edit, where):
     edit(data)
     with pytest.raises(CellError, match=where):
         cell_from_dict(data)
+
+
+def test_a_file_that_is_not_text_is_named(tmp_path):
+    bad = tmp_path / "cell.yaml"
+    bad.write_bytes(b"name: x\xff\xfe\n")
+    with pytest.raises(CellError, match="cell.yaml: not a text file"):
+        load_cell(bad)

@@ -106,7 +106,9 @@ def load_scene(path: str | Path) -> tuple[ClosedChainProblem, PlannerOptions, di
     if not path.is_file():
         raise SceneError(f"scene file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise SceneError(f"{path.name}: not a text file (UTF-8)") from None
     except yaml.YAMLError as exc:
         raise SceneError(f"{path.name}: not valid YAML/JSON: {exc}") from exc
     return scene_from_dict(data, base_dir=path.parent)

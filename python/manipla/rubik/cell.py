@@ -131,7 +131,9 @@ def load_cell(path: str | Path | None = None) -> Cell:
     if not path.is_file():
         raise CellError(f"cell file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise CellError(f"{path.name}: not a text file (UTF-8)") from None
     except yaml.YAMLError as exc:
         raise CellError(f"{path.name}: not valid YAML/JSON: {exc}") from None
     return cell_from_dict(data, path.parent)
