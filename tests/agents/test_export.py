@@ -6,6 +6,7 @@ from collections import Counter
 
 import jsonschema
 import msgspec
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -26,12 +27,16 @@ def run_log(tmp_path_factory):
     return path
 
 
-def messages(path, ros: bool = False):
-    """(schema, channel, message) of an MCAP file, in file order: the run log's own (JSON), or with
-    `ros` the ROS 2 standard messages (CDR) written beside them."""
+def _kind(channel) -> str:
+    return "ros" if channel.message_encoding == "cdr" else "tf" if channel.topic == "/tf" else "log"
+
+
+def messages(path, ros: bool = False, kind: str | None = None):
+    """(schema, channel, message) of an MCAP file, in file order: the run log's own (JSON), with
+    `ros` the ROS 2 standard messages (CDR) written beside them, with kind "tf" the link frames."""
+    kind = kind or ("ros" if ros else "log")
     with open(path, "rb") as f:
-        return [m for m in make_reader(f).iter_messages(log_time_order=False)
-                if (m[1].message_encoding == "cdr") == ros]
+        return [m for m in make_reader(f).iter_messages(log_time_order=False) if _kind(m[1]) == kind]
 
 
 def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
@@ -59,8 +64,8 @@ def test_every_entry_is_one_message_equal_to_it(run_log, tmp_path):
     assert {"message", "switch", "note", "lifecycle", "system"} <= set(kinds)
     per_channel = Counter(c.topic for _, c, _ in read_back)
     assert per_channel == Counter(e["topic"] if e["kind"] == "message" else f"runlog/{e['kind']}" for e in log.entries)
-    ros = Counter(c.topic for _, c, _ in messages(out, ros=True))
-    assert {topic: n for topic, (_, n) in counts.items()} == per_channel + ros
+    extra = Counter(c.topic for kind in ("ros", "tf") for _, c, _ in messages(out, kind=kind))
+    assert {topic: n for topic, (_, n) in counts.items()} == per_channel + extra
 
 
 def test_joint_states_and_wrenches_are_also_ros2_standard_messages_equal_to_the_logs(run_log, tmp_path):
@@ -154,8 +159,11 @@ def test_the_command_prints_channels_as_json(run_log, tmp_path, capsys):
     summary = json.loads(stdout)
     assert code == 0 and summary["entries"] == len(read(run_log).entries)
     ros = [c for c in summary["channels"] if "/msg/" in c["schema"]]
-    assert sum(c["messages"] for c in summary["channels"] if c not in ros) == summary["entries"] == len(messages(out))
+    tf = [c for c in summary["channels"] if c["topic"] == "/tf"]
+    own = [c for c in summary["channels"] if c not in ros + tf]
+    assert sum(c["messages"] for c in own) == summary["entries"] == len(messages(out))
     assert sum(c["messages"] for c in ros) == len(messages(out, ros=True)) > 0
+    assert sum(c["messages"] for c in tf) == len(messages(out, kind="tf")) > 0
     assert {"topic": "runlog/system", "schema": "foxglove.Log", "messages": 1} in summary["channels"]
 
 
@@ -219,3 +227,44 @@ def test_an_edps_effector_state_gives_both_a_joint_state_and_its_wrist_wrench(tm
     assert (joints.header.stamp.sec, joints.header.stamp.nanosec) == (1, 250_000_000)
     assert [wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z] == \
         [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+
+
+def test_the_link_frames_on_tf_put_each_body_where_mujoco_puts_it(run_log, tmp_path):
+    """Each EDP joint state's frames (Pinocchio, world → base → body), composed, against MuJoCo's own
+    forward kinematics of the same world at the same joints."""
+    import mujoco
+
+    from manipla.sim import World
+
+    log = read(run_log)
+    out = tmp_path / "run.mcap"
+    export(log, out)
+    spec = next(e["spec"] for e in log.entries if e["kind"] == "system")
+    world = World.from_spec(spec["world"])
+    scene = world.scene
+    states = [(e, msgspec.msgpack.decode(msgspec.msgpack.decode(base64.b64decode(e["data"]), type=Envelope).body))
+              for e in log.entries if e["kind"] == "message" and e["type"] == "JointState"]
+    frames = [json.loads(m.data)["transforms"] for _, _, m in messages(out, kind="tf")]
+    assert len(frames) == len(states) > 100
+    for (entry, body), transforms in list(zip(states, frames))[::50]:
+        edp = entry["sender"]
+        pose = {t["child_frame_id"]: (t["parent_frame_id"], t) for t in transforms}
+        scene.set_joints(edp, body["q"])
+        for link in ("upper_arm", "forearm", "gripper"):
+            T, frame = np.eye(4), f"{edp}/{link}"
+            while frame != "world":
+                parent, t = pose[frame]
+                local = np.eye(4)
+                r = t["rotation"]
+                local[:3, :3] = _matrix(r["w"], r["x"], r["y"], r["z"])
+                local[:3, 3] = [t["translation"][k] for k in "xyz"]
+                T, frame = local @ T, parent
+            expected = scene.data.xpos[mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, f"{edp}/{link}")]
+            assert np.allclose(T[:3, 3], expected, atol=1e-9), (edp, link)
+
+
+def _matrix(w, x, y, z) -> np.ndarray:
+    """The rotation of a unit quaternion (written out here, not taken from the exporter's library)."""
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])

@@ -25,9 +25,10 @@ on `/<topic>/joint_states` as `sensor_msgs/msg/JointState` (joints named
 joint1…jointN, frame the sender), and every wrench (a `Wrench`, or an
 `EffectorState`'s wrist wrench) on `/<topic>/wrench` as
 `geometry_msgs/msg/WrenchStamped` (frame `<sender>/tool`), stamped with the
-envelope's stamp. Camera frames are not exported: a run log keeps only
-their size. Nor are transforms: the log holds joints, not the robots'
-kinematics.
+envelope's stamp. And each joint state of an EDP whose robot the log's
+system names, as the arm's link frames on `/tf` (`foxglove.FrameTransforms`:
+world → `<edp>/base` → each body and the tool; mcap_transforms). Camera
+frames are not exported: a run log keeps only their size.
 
 Log time is the entry's `t` (simulation seconds in-process, the host clock
 over Zenoh) in nanoseconds.
@@ -46,6 +47,7 @@ import msgspec
 from mcap.writer import CompressionType, Writer
 
 from . import ros2_messages as ros2
+from .mcap_transforms import FRAME_TRANSFORMS_SCHEMA, arms_of
 from .messages import EffectorState, JointState, MessageError, Wrench, decode
 from .replay import _line
 from .runlog import LogFile
@@ -182,6 +184,10 @@ class _Channels:
             self.described[self.ids[key]] = (f"/{topic}/{suffix}", name)
         return self.ids[key]
 
+    def of_transforms(self) -> int:
+        return self._channel(("tf",), "/tf", lambda: ("foxglove.FrameTransforms",
+                                                     json.dumps(FRAME_TRANSFORMS_SCHEMA).encode()), {})
+
     def of_event(self, kind: str) -> int:
         return self._channel(("event", kind), EVENT_PREFIX + kind,
                              lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()), {"kind": kind})
@@ -209,6 +215,7 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
     writer = Writer(stream, compression=CompressionType.ZSTD)
     writer.start(profile="", library="manipla")
     channels = _Channels(writer, _classes(log, decoded))
+    arms = arms_of(next((e.get("spec") for e in log.entries if e["kind"] == "system"), None))
     counts: dict[tuple[str, str], int] = defaultdict(int)
     for number, (e, d) in enumerate(zip(log.entries, decoded), 1):
         t_ns = _nanoseconds(e["t"])
@@ -221,7 +228,8 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
             cid = channels.of_message(e["topic"], e["sender"], session)
             writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
                                sequence=seq)
-            for ros_cid, data in _as_ros2(channels, e, session, stamp_ns, body):
+            for ros_cid, data in _as_ros2(channels, e, session, stamp_ns, body) + _frames(channels, arms, e, stamp_ns,
+                                                                                           body):
                 writer.add_message(ros_cid, log_time=t_ns, data=data, publish_time=stamp_ns, sequence=seq)
                 counts[channels.described[ros_cid]] += 1
         counts[channels.described[cid]] += 1
@@ -261,3 +269,12 @@ def _as_ros2(channels: _Channels, entry: dict, session: int, stamp_ns: int, body
         out.append((channels.of_ros(topic, sender, session, ros2.WRENCH_STAMPED),
                     ros2.wrench_stamped(stamp_ns, f"{sender}/tool", wrench[:3], wrench[3:])))
     return out
+
+
+def _frames(channels: _Channels, arms: dict, entry: dict, stamp_ns: int, body) -> list[tuple[int, bytes]]:
+    """The sender's link frames at a joint state it published, if the system says which arm it drives."""
+    arm = arms.get(entry["sender"])
+    if arm is None or not isinstance(body, (JointState, EffectorState)):
+        return []
+    transforms = arm.transforms(body.q, stamp_ns)
+    return [] if transforms is None else [(channels.of_transforms(), json.dumps({"transforms": transforms}).encode())]
