@@ -28,7 +28,9 @@ def run_log(tmp_path_factory):
 
 
 def _kind(channel) -> str:
-    return "ros" if channel.message_encoding == "cdr" else "tf" if channel.topic == "/tf" else "log"
+    if channel.message_encoding == "cdr":
+        return "ros"
+    return "tf" if channel.topic == "/tf" else "image" if channel.topic.startswith("/") else "log"
 
 
 def messages(path, ros: bool = False, kind: str | None = None):
@@ -268,3 +270,25 @@ def _matrix(w, x, y, z) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def test_a_run_exported_as_mcap_keeps_its_camera_frames_and_they_are_raw_images(tmp_path, capsys):
+    out = tmp_path / "run.mcap"
+    system = ROOT / "examples" / "agents" / "dual_arm_push.yaml"
+    code = main(["agents", "run", str(system), "--duration", "0.5", "--log-dir", str(tmp_path / "logs"),
+                 "--mcap", str(out), "--json"])
+    assert code in (0, 1) and json.loads(capsys.readouterr().out)["mcap"] == str(out)   # 0.5 s: the task unfinished
+    frames = [e for e in read(tmp_path / "logs" / "run.jsonl").entries if e["kind"] == "message" and e["type"] == "Image"]
+    with open(out, "rb") as f:
+        images = [(s, c, m) for s, c, m in make_reader(f).iter_messages(log_time_order=False)
+                  if s.name == "foxglove.RawImage"]
+    assert len(images) == len(frames) >= 2
+    for entry, (schema, channel, message) in zip(frames, images):
+        body = msgspec.msgpack.decode(msgspec.msgpack.decode(base64.b64decode(entry["data"]), type=Envelope).body)
+        image = json.loads(message.data)
+        assert schema.name == "foxglove.RawImage" and channel.topic == f"/{entry['topic']}/image"
+        assert (image["width"], image["height"], image["encoding"], image["step"]) == \
+            (body["width"], body["height"], "rgb8", 3 * body["width"])
+        pixels = base64.b64decode(image["data"])
+        assert pixels == body["data"] and len(pixels) == image["step"] * image["height"]
+        assert len(set(pixels[::97])) > 3                 # a picture, not a blank frame

@@ -269,6 +269,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .launcher import load_system, run_in_process, run_zenoh
+    from .runlog import FRAME_PAYLOAD_LIMIT, PAYLOAD_LIMIT
     from .runlog import read as read_log
 
     if not 0 < args.duration < float("inf"):
@@ -281,7 +282,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     data = load_system(args.system)
     if args.transport == "inprocess":
         log_dir.mkdir(parents=True, exist_ok=True)
-        system = run_in_process(data, args.duration, log_dir / "run.jsonl")
+        # a run exported as MCAP keeps its camera frames whole, so the export can hold them
+        system = run_in_process(data, args.duration, log_dir / "run.jsonl",
+                                FRAME_PAYLOAD_LIMIT if args.mcap else PAYLOAD_LIMIT)
         summary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
                    "switches": len(system.log.of_kind("switch")), "faults": system.log.of_kind("fault"),
                    "messages": len(system.log.of_kind("message")), "log": str(log_dir / "run.jsonl")}

@@ -42,6 +42,7 @@ from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
 from .messages import Heartbeat, MessageError, decode
 from .realtime import MAX_TIME_SCALE
 from .registry import is_kernel_factory
+from .runlog import PAYLOAD_LIMIT
 from .system import System
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
@@ -295,15 +296,15 @@ def _check_numbers(spec: dict, signature: inspect.Signature, args: dict) -> None
                 raise SystemFileError(f"agent {spec['name']}: args.{name} must be a finite number, got {value!r}")
 
 
-def build_system(data: dict, log_path: Path | None = None) -> System:
+def build_system(data: dict, log_path: Path | None = None, payload_limit: int = PAYLOAD_LIMIT) -> System:
     """Every agent in one System, sharing one world; the log starts with the system itself
-    (what replay needs to build an agent again)."""
+    (what replay needs to build an agent again); it keeps bodies up to `payload_limit` bytes whole."""
     world = build_world(data)
     agents = [build_agent(s, world) for s in data["agents"]]
     for agent in agents:
         agent.max_skew = clock_skew(data)
     system = System(agents, cycle=float(data.get("cycle", 0.001)), log_path=log_path,
-                    worlds=[] if world is None else [world])
+                    worlds=[] if world is None else [world], payload_limit=payload_limit)
     system.log.write("system", 0.0, spec=data)
     return system
 
@@ -314,8 +315,9 @@ def ui_done(system: System) -> bool:
     return bool(uis) and all(a.current is None for a in uis)
 
 
-def run_in_process(data: dict, duration: float, log_path: Path | None = None) -> System:
-    system = build_system(data, log_path)
+def run_in_process(data: dict, duration: float, log_path: Path | None = None,
+                   payload_limit: int = PAYLOAD_LIMIT) -> System:
+    system = build_system(data, log_path, payload_limit)
     system.start()
     system.run(duration, until=ui_done)
     system.stop()

@@ -28,7 +28,9 @@ joint1…jointN, frame the sender), and every wrench (a `Wrench`, or an
 envelope's stamp. And each joint state of an EDP whose robot the log's
 system names, as the arm's link frames on `/tf` (`foxglove.FrameTransforms`:
 world → `<edp>/base` → each body and the tool; mcap_transforms). Camera
-frames are not exported: a run log keeps only their size.
+frames the log holds whole (`agents run --mcap` keeps them; a run log by
+default keeps only their size) also go on `/<topic>/image` as
+`foxglove.RawImage`.
 
 Log time is the entry's `t` (simulation seconds in-process, the host clock
 over Zenoh) in nanoseconds.
@@ -48,7 +50,7 @@ from mcap.writer import CompressionType, Writer
 
 from . import ros2_messages as ros2
 from .mcap_transforms import FRAME_TRANSFORMS_SCHEMA, arms_of
-from .messages import EffectorState, JointState, MessageError, Wrench, decode
+from .messages import EffectorState, Image, JointState, MessageError, Wrench, decode
 from .replay import _line
 from .runlog import LogFile
 
@@ -57,6 +59,15 @@ LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3,   
           "tick": 1, "recording": 1}                                          # DEBUG: the inputs' record
 _time = {"type": "object", "title": "time", "properties": {
     "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
+RAW_IMAGE_SCHEMA = {
+    "title": "foxglove.RawImage", "description": "A raw image", "type": "object",
+    "properties": {"timestamp": {**_time, "description": "Timestamp of image"},
+                   "frame_id": {"type": "string", "description": "Frame of reference for the image"},
+                   "width": {"type": "integer", "minimum": 0}, "height": {"type": "integer", "minimum": 0},
+                   "encoding": {"type": "string", "description": "Encoding of the raw image data"},
+                   "step": {"type": "integer", "minimum": 0, "description": "Byte length of a single row"},
+                   "data": {"type": "string", "contentEncoding": "base64", "description": "Raw image data"}},
+}
 LOG_SCHEMA = {
     "title": "foxglove.Log", "description": "A log message (a run log entry, verbatim in `entry`)",
     "type": "object",
@@ -188,6 +199,11 @@ class _Channels:
         return self._channel(("tf",), "/tf", lambda: ("foxglove.FrameTransforms",
                                                      json.dumps(FRAME_TRANSFORMS_SCHEMA).encode()), {})
 
+    def of_image(self, topic: str, sender: str, session: int) -> int:
+        return self._channel(("image", topic, sender, session), f"/{topic}/image",
+                             lambda: ("foxglove.RawImage", json.dumps(RAW_IMAGE_SCHEMA).encode()),
+                             {"sender": sender, "session": str(session)})
+
     def of_event(self, kind: str) -> int:
         return self._channel(("event", kind), EVENT_PREFIX + kind,
                              lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()), {"kind": kind})
@@ -228,8 +244,9 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
             cid = channels.of_message(e["topic"], e["sender"], session)
             writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
                                sequence=seq)
-            for ros_cid, data in _as_ros2(channels, e, session, stamp_ns, body) + _frames(channels, arms, e, stamp_ns,
-                                                                                           body):
+            extra = (_as_ros2(channels, e, session, stamp_ns, body) + _frames(channels, arms, e, stamp_ns, body)
+                     + _image(channels, e, session, stamp_ns, body))
+            for ros_cid, data in extra:
                 writer.add_message(ros_cid, log_time=t_ns, data=data, publish_time=stamp_ns, sequence=seq)
                 counts[channels.described[ros_cid]] += 1
         counts[channels.described[cid]] += 1
@@ -278,3 +295,13 @@ def _frames(channels: _Channels, arms: dict, entry: dict, stamp_ns: int, body) -
         return []
     transforms = arm.transforms(body.q, stamp_ns)
     return [] if transforms is None else [(channels.of_transforms(), json.dumps({"transforms": transforms}).encode())]
+
+
+def _image(channels: _Channels, entry: dict, session: int, stamp_ns: int, body) -> list[tuple[int, bytes]]:
+    """A camera frame as a foxglove.RawImage (rows top to bottom, 3 bytes a pixel for rgb8)."""
+    if not isinstance(body, Image) or body.encoding != "rgb8":
+        return []
+    message = {"timestamp": {"sec": stamp_ns // 10**9, "nsec": stamp_ns % 10**9},
+               "frame_id": body.camera or entry["sender"], "width": body.width, "height": body.height,
+               "encoding": "rgb8", "step": 3 * body.width, "data": base64.b64encode(body.data).decode("ascii")}
+    return [(channels.of_image(entry["topic"], entry["sender"], session), json.dumps(message).encode())]

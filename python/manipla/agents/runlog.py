@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 PAYLOAD_LIMIT = 16 * 1024
+FRAME_PAYLOAD_LIMIT = 2 * 1024 * 1024   # keeps a camera frame whole (640×480 rgb8 is 0.9 MB): for runs exported
+                                        # as MCAP, whose logs grow by the frames
 
 
 class RunLog:

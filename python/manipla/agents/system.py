@@ -13,13 +13,14 @@ from pathlib import Path
 
 from .agent import Agent
 from .lifecycle import State
-from .runlog import RunLog
+from .runlog import PAYLOAD_LIMIT, RunLog
 from .transport import InProcessBus
 
 
 class System:
     def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None,
-                 worlds: Sequence = (), log_messages: bool = True):
+                 worlds: Sequence = (), log_messages: bool = True, payload_limit: int = PAYLOAD_LIMIT):
+        """`payload_limit`: the largest message body the log keeps whole (see RunLog)."""
         names = [a.name for a in agents]
         if len(set(names)) != len(names):
             raise ValueError(f"agent names must be unique, got {names}")
@@ -31,7 +32,7 @@ class System:
         self.cycle = cycle
         self.worlds = list(worlds)  # anything with step(dt): the agents' shared simulation
         self.bus = InProcessBus()
-        self.log = RunLog(log_path, messages=log_messages)
+        self.log = RunLog(log_path, payload_limit=payload_limit, messages=log_messages)
         self.now = 0.0
         self._cycles = 0
         self._stopped: set[str] = set()
