@@ -59,6 +59,8 @@ class GraspGraph:
         self._transit_cache: dict = {}
         self._grasps: dict = {}
         self._posture_grasps: dict = {}
+        self._rolls: dict = {}       # (posture, quarters) → the posture a wrist roll leads to
+        self._turns: dict = {}       # (orientation, face, quarters) → the orientation after
         self.motions = MotionPlanner(cell)
         self._times = self._time_matrix()
         self.edges = self._build_edges(progress) if edges is None else edges
@@ -92,25 +94,38 @@ class GraspGraph:
         relative to the rest) with arm `turner`'s wrist roll, and the roll
         motion (Δq6); None when the wrist roll's limits forbid it."""
         r, a, b = self.nodes[node]
-        R = ROTATIONS[r]
-        postures = self.table.postures
-        p = postures[(a, b)[turner]]
-        theta = quarters * np.pi / 2
-        dq6 = -theta * self.table.roll_sign[turner]
-        jaw = np.rint(quarter_rotation(AXES[p.approach], -quarters) @ AXES[p.jaw]).astype(int)
-        target = None
-        for pid in self.table.by_key.get((p.arm, p.approach, _axis(jaw), p.depth), []):
-            q = postures[pid]
-            if q.branch == p.branch and abs(q.q[-1] - p.q[-1] - dq6) < 1e-6:
-                target = pid
+        dq6 = -quarters * np.pi / 2 * self.table.roll_sign[turner]
+        target = self._rolled((a, b)[turner], quarters, dq6)
         if target is None:
             return None
-        if turner == self.ready_for(node, face):
-            R_new = R
-        else:
-            R_new = quarter_rotation(R @ NORMALS[face], -quarters) @ R
-        new = (rotation_index(R_new), target if turner == 0 else a, target if turner == 1 else b)
+        r_new = r if turner == self.ready_for(node, face) else self._turned(r, face, quarters)
+        new = (r_new, target if turner == 0 else a, target if turner == 1 else b)
         return (self.index[new], dq6) if new in self.index else None
+
+    def _rolled(self, pid: int, quarters: int, dq6: float) -> int | None:
+        """The posture the wrist roll dq6 takes posture `pid` to (its jaws turned by quarters), if
+        any: it depends on the posture alone, so it is worked out once (turn asks it per node)."""
+        key = (pid, quarters)
+        if key not in self._rolls:
+            postures = self.table.postures
+            p = postures[pid]
+            jaw = np.rint(quarter_rotation(AXES[p.approach], -quarters) @ AXES[p.jaw]).astype(int)
+            target = None
+            for other in self.table.by_key.get((p.arm, p.approach, _axis(jaw), p.depth), []):
+                q = postures[other]
+                if q.branch == p.branch and abs(q.q[-1] - p.q[-1] - dq6) < 1e-6:
+                    target = other
+            self._rolls[key] = target
+        return self._rolls[key]
+
+    def _turned(self, r: int, face: str, quarters: int) -> int:
+        """The cube orientation after the layers other than `face` turn with it (the whole cube
+        rotates about the face's normal), once per orientation, face and quarters."""
+        key = (r, face, quarters)
+        if key not in self._turns:
+            R = ROTATIONS[r]
+            self._turns[key] = rotation_index(quarter_rotation(R @ NORMALS[face], -quarters) @ R)
+        return self._turns[key]
 
     # -- edges -------------------------------------------------------------
     def _build_edges(self, progress: bool) -> list[Edge]:

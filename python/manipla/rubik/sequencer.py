@@ -70,11 +70,20 @@ class Sequencer:
                     for quarters in QUARTER_OPTIONS[power]:
                         result = g.turn(int(m), face, quarters, turner)
                         if result is not None:
-                            v, a = self._roll[turner]
-                            t = float(g.costs.move_time(np.array([[result[1]]]), v, a)[0]) + g.costs.turn_settle_s
-                            out.append((int(m), turner, quarters, result[0], result[1], t))
+                            out.append((int(m), turner, quarters, result[0], result[1],
+                                        self._turn_time(turner, result[1])))
             self._turns[move] = out
         return self._turns[move]
+
+    def _turn_time(self, turner: int, dq6: float) -> float:
+        """s of a turn: the wrist roll dq6 under the roll joint's limits, then the settling time
+        (one of a few values: worked out once each)."""
+        key = ("time", turner, dq6)
+        if key not in self._turns:
+            v, a = self._roll[turner]
+            g = self.graph
+            self._turns[key] = float(g.costs.move_time(np.array([[dq6]]), v, a)[0]) + g.costs.turn_settle_s
+        return self._turns[key]
 
     def _turn_arrays(self, move: str):
         if ("arrays", move) not in self._turns:

@@ -11,6 +11,8 @@ arm's reach and grasp.
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,22 +45,29 @@ class StandPose:
 
 def stand_poses(cell: Cell, R: np.ndarray, depths=(2,)) -> list[StandPose]:
     """All collision-free grasps from above of a cube standing in orientation R."""
+    return [StandPose(arm, jaw, depth, q, pre, R) for depth in depths for arm, jaw, q, pre in _from_above(cell, depth)]
+
+
+@functools.lru_cache(maxsize=32)
+def _from_above(cell: Cell, depth: int) -> tuple[tuple[int, int, np.ndarray, np.ndarray], ...]:
+    """(arm, jaw, q, pregrasp) of every collision-free grasp from above `depth` layers deep. They do
+    not depend on how the cube is turned, only on where it stands, so the pick and each put-back
+    orientation share one set of IK solves (a Cell is compared by identity: with_stand makes another)."""
     out = []
     for arm_index, arm in enumerate(cell.arms):
         for jaw in HORIZONTAL:
-            for depth in depths:
-                T = [arm.to_base(tool_target(cell, AXES[DOWN], AXES[jaw], depth, retreat, cell.stand))
-                     for retreat in (0.0, cell.gripper.pregrasp_distance)]
-                q_sols, pre_sols = solve_ik(arm.robot, np.array(T))
-                for q in q_sols:
-                    pre = min(pre_sols, key=lambda p: np.abs(p - q).max(), default=None)
-                    if pre is None or np.abs(pre - q).max() > 1.0:
-                        continue
-                    caps = arm_capsules(cell, arm, q)
-                    if arm_clearance(cell, arm, caps, cell.stand, holding=True) >= cell.clearance:
-                        out.append(StandPose(arm_index, jaw, depth, q, pre, R))
-                        break
-    return out
+            T = [arm.to_base(tool_target(cell, AXES[DOWN], AXES[jaw], depth, retreat, cell.stand))
+                 for retreat in (0.0, cell.gripper.pregrasp_distance)]
+            q_sols, pre_sols = solve_ik(arm.robot, np.array(T))
+            for q in q_sols:
+                pre = min(pre_sols, key=lambda p: np.abs(p - q).max(), default=None)
+                if pre is None or np.abs(pre - q).max() > 1.0:
+                    continue
+                caps = arm_capsules(cell, arm, q)
+                if arm_clearance(cell, arm, caps, cell.stand, holding=True) >= cell.clearance:
+                    out.append((arm_index, jaw, _frozen(q), _frozen(pre)))
+                    break
+    return tuple(out)
 
 
 def start_costs(graph: GraspGraph, picks: list[StandPose]) -> tuple[np.ndarray, dict]:
@@ -89,3 +98,10 @@ def start_costs(graph: GraspGraph, picks: list[StandPose]) -> tuple[np.ndarray, 
 
 def _time(costs, lim, points) -> float:
     return costs.path_time(np.array(points), lim.velocity, lim.acceleration)
+
+
+def _frozen(q: np.ndarray) -> np.ndarray:
+    """A read-only copy: the cached joints are shared by every StandPose made from them."""
+    q = np.array(q, float)
+    q.setflags(write=False)
+    return q
