@@ -1,11 +1,13 @@
 """Fixture plans executed through the agents: executed vs planned makespan, feed hold, unsupported
 cutting, and per fault kind how long detection and the tool's stop took.
 
-    python benchmarks/fixture_run.py [--tolerance MM]
+    python benchmarks/fixture_run.py [--tolerance MM] [--zenoh]
 
 Runs the shipped plans (examples/fixture/*_plan.json) with the plan file's support rule and with
 `--tolerance` mm more (default 9: enough for the stabiliser's gaps, to see a whole run), then each
-fault kind on the drilling plan. The generated suite of the fixture benchmark is left out: its plans
+fault kind on the drilling plan. With --zenoh, each shipped plan also runs with each ECP in a
+process of its own over Zenoh on loopback (the agents' clock at 5 times the wall clock), beside
+the in-process run. The generated suite of the fixture benchmark is left out: its plans
 come from a planner that is being reworked (its figures would change with it).
 """
 
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "python"))
@@ -20,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "python"))
 from manipla.fixture.execute.faults import parse  # noqa: E402
 from manipla.fixture.execute.planread import load  # noqa: E402
 from manipla.fixture.execute.run import agent_names, execute  # noqa: E402
+from manipla.fixture.execute.zenoh_run import execute_over_zenoh  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "fixture"
 FAULTS = ("head-no-lock:0@33+6", "pkm-stall:0@32+3", "base-miss-pin:0@90+10", "lost-agent:ecp_head1@20")
@@ -34,6 +38,7 @@ def row(name: str, r) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--tolerance", type=float, default=9.0)
+    ap.add_argument("--zenoh", action="store_true", help="also run each shipped plan over Zenoh")
     args = ap.parse_args()
     print(f"{'plan':<24} {'status':<10} {'tool end':>9} {'planned':>9} {'hold s':>8} {'unsup s':>8} "
           f"{'mm done':>12} {'wall s':>6}")
@@ -41,6 +46,9 @@ def main() -> None:
         plan = load(path)
         for tol in (0.0, args.tolerance):
             print(row(f"{plan.name} +{tol:g} mm", execute(plan, tolerance=tol)))
+        if args.zenoh:
+            with tempfile.TemporaryDirectory() as folder:
+                print(row(f"{plan.name} +0 mm, Zenoh", execute_over_zenoh(plan, path, log_path=Path(folder) / "run.jsonl")))
     plan = load(EXAMPLES / "drilling_plan.json")
     print(f"\n{'fault (drilling)':<28} {'step':<10} {'detected s':>10} {'after onset':>11} {'tool stop':>9} "
           f"{'recovered':>9}")
