@@ -1,0 +1,83 @@
+"""The fixture planner on a seeded suite of generated outlines (tests/fixture/outlines.py).
+
+    python benchmarks/fixture_outlines.py [--seed 16] [--count 32] [--reverse]
+
+Why: the shipped examples are three; real CAD outlines bring chamfers,
+concave corners and arcs of many short segments. Per workpiece: the plan's
+status, heads per metre of tool line, planning time (the whole hierarchy),
+the tool line the plan leaves without a head within d_max, and unsupported
+cutting time by the validator (`check_plan`, exact) and by the tests'
+independent re-check (`tests/fixture/recheck.py`). --reverse plans each
+outline clockwise too and prints the head counts of both directions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import platform
+import sys
+import time
+from pathlib import Path
+
+from manipla.fixture.planfile import fixture_to_dict
+from manipla.fixture.system import plan_fixture
+from manipla.fixture.validate import check_plan
+from manipla.fixture.workpiece import workpiece_from_dict
+
+ROOT = Path(__file__).parents[1]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tests/fixture" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+RECHECK = _load("recheck")
+OUTLINES = _load("outlines")
+
+
+def measure(doc: dict) -> dict:
+    """One workpiece through the whole hierarchy, the validator and the re-check."""
+    w = workpiece_from_dict(doc)
+    t = time.perf_counter()
+    fp = plan_fixture(w)
+    t_plan = time.perf_counter() - t
+    data = fixture_to_dict(fp, w.name)
+    data["operation"] = vars(w.operation).copy()
+    violations = check_plan(data)
+    length = float(fp.heads.analysis.cum[-1])
+    return {"name": w.name, "status": fp.status, "heads": len(fp.heads.heads),
+            "per_m": 1000.0 * len(fp.heads.heads) / length, "t_plan": t_plan,
+            "gap_mm": sum(b - a for a, b in fp.heads.gaps),
+            "validator_s": sum(v.value for v in violations if v.kind == "unsupported"),
+            "recheck_s": RECHECK.unsupported_time(data), "reason": fp.reason}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=16)
+    ap.add_argument("--count", type=int, default=32)
+    ap.add_argument("--reverse", action="store_true", help="also plan each outline clockwise")
+    args = ap.parse_args()
+    print(f"machine: {platform.machine()}; seed {args.seed}, {args.count} outlines")
+    print("| outline | plan | heads | heads/m | plan s | no head within d_max mm | validator s | re-check s |"
+          + (" heads cw |" if args.reverse else ""))
+    print("|---|---|---|---|---|---|---|---|" + ("---|" if args.reverse else ""))
+    rows = []
+    for o in OUTLINES.outlines(args.seed, args.count):
+        r = measure(o.workpiece())
+        rows.append(r)
+        back = f" {measure(o.workpiece(reverse=True))['heads']} |" if args.reverse else ""
+        print(f"| {r['name']} | {r['status']} | {r['heads']} | {r['per_m']:.2f} | {r['t_plan']:.1f} | "
+              f"{r['gap_mm']:.1f} | {r['validator_s']:.2f} | {r['recheck_s']:.2f} |{back}", flush=True)
+    complete = sum(r["status"] == "complete" for r in rows)
+    print(f"\ncomplete {complete} of {len(rows)}; planning time {sum(r['t_plan'] for r in rows):.0f} s in all, "
+          f"longest {max(r['t_plan'] for r in rows):.1f} s")
+
+
+if __name__ == "__main__":
+    main()
