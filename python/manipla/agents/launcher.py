@@ -39,6 +39,7 @@ from pathlib import Path
 import yaml
 
 from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
+from .lifecycle import State
 from .messages import Heartbeat, MessageError, decode
 from .realtime import MAX_TIME_SCALE
 from .registry import is_kernel_factory
@@ -368,6 +369,20 @@ def stop_children(children: dict[str, subprocess.Popen]) -> None:
         except subprocess.TimeoutExpired:
             child.kill()
             child.wait()
+
+
+def end_parent_run(children: dict[str, subprocess.Popen], error_files: dict, agents, transport, log) -> None:
+    """The end of a run whose parent process hosts some agents and started the others: the children
+    stopped, their error files closed, the parent's agents shut down in order (each says goodbye),
+    then its session and its log closed."""
+    stop_children(children)
+    for handle in error_files.values():
+        handle.close()
+    for agent in agents:
+        if agent.state is not State.FINALIZED:
+            agent.transition("shutdown")
+    transport.close()
+    log.close()
 
 
 def share(data: dict, only: Sequence[str] | None, where: str) -> dict[str, list[dict]]:

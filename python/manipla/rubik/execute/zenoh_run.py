@@ -26,8 +26,7 @@ from pathlib import Path
 import yaml
 
 from ...agents import Agent, Role
-from ...agents.launcher import die_with_parent, free_port, process_argv, stop_children, zenoh_settings
-from ...agents.lifecycle import State
+from ...agents.launcher import die_with_parent, free_port, process_argv, end_parent_run, zenoh_settings
 from ...agents.messages import new_session
 from ...agents.realtime import RealtimeRunner
 from ...agents.runlog import RunLog
@@ -93,14 +92,7 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
                                            stdout=subprocess.DEVNULL, stderr=errors[g])
         finished, clock = _run(runner, mp, limit, progress)
     finally:
-        stop_children(children)
-        for handle in errors.values():
-            handle.close()
-        for agent in agents:
-            if agent.state is not State.FINALIZED:
-                agent.transition("shutdown")
-        transport.close()
-        log.close()
+        end_parent_run(children, errors, agents, transport, log)
     origin = _origin(mp, steps)
     return finish_result(plan, steps, mp, world, finished, planned, clock - (origin or clock),
                          time.perf_counter() - started, origin or 0.0)
