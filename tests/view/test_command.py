@@ -52,6 +52,7 @@ def test_a_port_out_of_range_is_refused(capsys):
         "error: --port: 70000 is not a port number (0–65535)\n"
 
 
+@pytest.mark.wall_clock   # a server process against deadlines: its stop took over 20 s once beside the workers
 def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c():
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "python"),
                                                         os.environ.get("PYTHONPATH", "")])}

@@ -42,8 +42,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
         viewer = open_viewer(args.file, host=args.host, port=args.port)
         what = f"{viewer.kind} view of {args.file}"
-    print(f"{what}: {viewer.url}  (Ctrl-C to stop)", flush=True)
-    try:
+    try:   # from the line on: a Ctrl-C that comes as soon as it is read still closes the server
+        print(f"{what}: {viewer.url}  (Ctrl-C to stop)", flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:
         print("stopped", file=sys.stderr)
