@@ -4,8 +4,11 @@ serve the viewer until Ctrl-C."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
+
+CLOSE_WITHIN = 3.0   # s a Ctrl-C waits for the viewer's server to close before the process ends anyway
 
 
 def add_parser(sub) -> None:
@@ -48,5 +51,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("stopped", file=sys.stderr)
     finally:
-        viewer.close()
+        _close_within(viewer, CLOSE_WITHIN)
     return 0
+
+
+def _close_within(viewer, seconds: float) -> None:
+    """Close the viewer; if its server is still closing after `seconds` (a websocket server waits
+    for the handshakes and closes of its connections, up to 10 s each), end the process without it,
+    so that a Ctrl-C always ends the command promptly."""
+    closer = threading.Thread(target=viewer.close, name="viewer-close", daemon=True)
+    closer.start()
+    closer.join(seconds)
+    if closer.is_alive():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
