@@ -52,12 +52,14 @@ def test_a_port_out_of_range_is_refused(capsys):
         "error: --port: 70000 is not a port number (0–65535)\n"
 
 
-@pytest.mark.wall_clock   # a server process against deadlines: its stop took over 20 s once beside the workers
+@pytest.mark.wall_clock   # a server process against deadlines
 def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c():
+    """Started as a shell starts a background job — SIGINT ignored — Ctrl-C still stops it."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "python"),
                                                         os.environ.get("PYTHONPATH", "")])}
     process = subprocess.Popen([sys.executable, "-m", "manipla.cli", "view", str(FIXTURE_PLAN), "--port", "0"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
         line = process.stdout.readline()
         assert line.startswith(f"fixture view of {FIXTURE_PLAN}: http://127.0.0.1:"), line

@@ -4,11 +4,10 @@ serve the viewer until Ctrl-C."""
 from __future__ import annotations
 
 import argparse
-import os
+import signal
 import sys
 import threading
 
-CLOSE_WITHIN = 3.0   # s a Ctrl-C waits for the viewer's server to close before the process ends anyway
 
 
 def add_parser(sub) -> None:
@@ -45,24 +44,16 @@ def cmd_view(args: argparse.Namespace) -> int:
 
         viewer = open_viewer(args.file, host=args.host, port=args.port)
         what = f"{viewer.kind} view of {args.file}"
+    # Ctrl-C (SIGINT) and SIGTERM stop the viewer whatever this process inherited: a shell that
+    # starts a command in the background has it ignore SIGINT, and Python then raises nothing on it
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:   # from the line on: a Ctrl-C that comes as soon as it is read still closes the server
         print(f"{what}: {viewer.url}  (Ctrl-C to stop)", flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:
         print("stopped", file=sys.stderr)
     finally:
-        _close_within(viewer, CLOSE_WITHIN)
+        viewer.close()
     return 0
 
-
-def _close_within(viewer, seconds: float) -> None:
-    """Close the viewer; if its server is still closing after `seconds` (a websocket server waits
-    for the handshakes and closes of its connections, up to 10 s each), end the process without it,
-    so that a Ctrl-C always ends the command promptly."""
-    closer = threading.Thread(target=viewer.close, name="viewer-close", daemon=True)
-    closer.start()
-    closer.join(seconds)
-    if closer.is_alive():
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(0)
