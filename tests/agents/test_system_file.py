@@ -108,6 +108,7 @@ def test_a_scaled_runner_ticks_its_agents_on_the_scaled_clock():
     assert abs(agent.ctx.now - 0.5 * time.time()) < 0.05
 
 
+@pytest.mark.wall_clock   # a real-time loop against the wall clock: beside the workers it once took 0.316 s
 def test_a_faster_clock_runs_ahead_of_the_wall_clock_and_takes_its_own_stamps():
     """At time_scale 4, 0.4 s of the agents' clock takes 0.1 s of wall time, and a message stamped on
     that clock (four times the host's) is taken, not refused as stamped in the future."""
