@@ -9,10 +9,11 @@ import pytest
 from manipla.chain import load_scene, plan_closed_chain, scene_from_dict
 from manipla.chain.checker import PathChecker
 from manipla.chain.generated import generated_scene, tilted_6dof_scene
-from manipla.chain.initial import (TRACKING_TOLERANCE, detour_directions, initial_path, min_clearance,
+from manipla.chain.detours import detour_directions
+from manipla.chain.initial import (TRACKING_TOLERANCE, InitialStatus, Source, initial_path, min_clearance,
                                    reach_poses, sampled_initial_path)
 from manipla.robots import SceneError
-from manipla.robots.transforms import pose, rot_x
+from manipla.robots.transforms import interpolate_pose, pose, rot_x
 
 DATA = Path(__file__).parent / "data"
 
@@ -24,10 +25,10 @@ def _initial(problem, options, **kw):
 
 def _assert_admissible(problem, options, init):
     m = problem.mechanism
-    assert init.admissible, init.reason
+    assert init.admissible and init.status is InitialStatus.FOUND, init.reason
     assert np.abs(init.Q[0] - problem.q_start).max() == 0 and np.abs(init.Q[-1] - problem.q_goal).max() == 0
     assert np.linalg.norm(np.asarray(m.closure_fn.map(init.Q.shape[0])(init.Q.T)), axis=0).max() < 1e-9
-    assert min_clearance(m, init.Q).min() >= (options.margin if init.source != "sampled" else 0.0)
+    assert min_clearance(m, init.Q).min() >= (options.margin if init.source is not Source.SAMPLED else 0.0)
     assert np.all(init.Q >= m.lower - 1e-12) and np.all(init.Q <= m.upper + 1e-12)
 
 
@@ -92,14 +93,62 @@ def test_every_generated_scene_gets_an_initial_path():
     assert dofs == {5, 6}
 
 
+def test_detours_that_miss_their_poses_fail_the_tracking_check_and_the_reason_says_so(box_scene, monkeypatch):
+    """5-DOF arms cannot roll the beam: asked to, every detour clears but misses its poses.
+    The reason then names tracking with its figure, not a clearance."""
+    import manipla.chain.initial as initial
+
+    problem, options, _ = box_scene
+    m = problem.mechanism
+    A, B = m.object_pose(problem.q_start), m.object_pose(problem.q_goal)
+
+    def rolled(s):
+        T = interpolate_pose(A, B, s)
+        T[:3, :3] = T[:3, :3] @ rot_x(np.radians(30) * np.sin(np.pi * s))
+        return T
+
+    candidates = initial.detour_candidates
+    monkeypatch.setattr(initial, "detour_candidates", lambda *a: candidates(*a)[:4])  # fast: the first four
+    init = initial_path(m, rolled, problem.q_start, problem.q_goal, problem.weights, options.margin,
+                        points=21, sampling_time=0.0)
+    assert init.status is InitialStatus.TRACKING and not init.admissible
+    assert init.reason.startswith("the tracking check failed: the straight path has clearance -0.")
+    assert "those that clear miss their poses (best tracking error" in init.reason
+    assert "none reaches its poses" in init.reason and "best clearance" not in init.reason
+    assert init.min_clearance >= options.margin > init.max_tracking_error * 0  # it clears; it does not track
+    assert init.max_tracking_error >= TRACKING_TOLERANCE
+
+
+def test_a_straight_path_outside_the_joint_limits_is_not_admissible(box_scene, monkeypatch):
+    """A straight path that leaves the joint limits (and collides): the limits check is named first."""
+    import manipla.chain.initial as initial
+
+    problem, options, _ = box_scene
+    m = problem.mechanism
+    narrow = copy.copy(m)  # the same functions; narrower limits
+    Q, _ = reach_poses(narrow, [problem.desired_pose(0.5)], ((problem.q_start + problem.q_goal) / 2)[None, :],
+                       problem.weights)
+    beyond = Q[0] - np.maximum(problem.q_start, problem.q_goal)
+    joint = int(np.argmax(beyond))  # the joint that overshoots both ends most on the way
+    assert beyond[joint] > 0.01
+    narrow.upper = narrow.upper.copy()
+    narrow.upper[joint] = max(problem.q_start[joint], problem.q_goal[joint]) + 1e-6
+    candidates = initial.detour_candidates
+    monkeypatch.setattr(initial, "detour_candidates", lambda *a: candidates(*a)[:2])  # fast: the first two
+    init = initial_path(narrow, problem.desired_pose, problem.q_start, problem.q_goal, problem.weights,
+                        options.margin, points=21, sampling_time=0.0)
+    assert not init.admissible
+    assert "the straight path leaves the joint limits by" in init.reason
+
+
 def test_a_shelf_above_the_start_side_needs_a_detour_off_the_axes():
     """Every axis-aligned bend of the desired path collides here (as found before the circle of
     directions existed); a bend 30° off the vertical clears."""
     problem, options, _ = load_scene(DATA / "shelf_over_wall.yaml")
     init = _initial(problem, options, sampling_time=0.0)
     _assert_admissible(problem, options, init)
-    assert init.source == "detour"
-    direction = init.detour[0]
+    assert init.source is Source.DETOUR
+    direction = init.detour.direction
     assert np.abs(direction).max() < 0.99  # not along a world axis
 
 
@@ -108,7 +157,7 @@ def test_the_sampling_planner_gives_an_admissible_initial_path():
     init, why = sampled_initial_path(problem.mechanism, problem.q_start, problem.q_goal, options.margin,
                                      10.0, 51)
     assert why == ""
-    assert init.source == "sampled"
+    assert init.source is Source.SAMPLED
     _assert_admissible(problem, options, init)
 
 

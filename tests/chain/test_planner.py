@@ -101,7 +101,8 @@ def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
     result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal),
                                replace(options, sampling_time=0.5))
     assert result.status == "no_initial_path"
-    assert "no collision-free initial path" in result.reason
+    assert result.reason.startswith("no admissible initial path found: the clearance check failed: ")
+    assert result.stats.initial_status == "clearance"
     # The reason names the checks that failed, with figures: clearance, and the sampling planner's end.
     assert "the straight path has clearance -0." in result.reason
     assert "no detour of up to 1 m lets the object alone clear" in result.reason

@@ -2,58 +2,147 @@
 
 Every point of the desired object path is reached by a damped Gauss–Newton
 solve of closure plus weighted tracking (all points at once, vectorised),
-then projected onto the closure manifold exactly. When the desired path
-runs through an obstacle, the planner bends it with a smooth bump over the
-blocked stretch. The bump's direction is tried among the world axes and
-the directions perpendicular to the straight path (a circle of them), each
-with the smallest amplitudes at which the object alone clears, smallest
-first and, among equal ones, the direction with more free space first. A
-bent path is reached from several seeds (the straight-path solution, the
-joint interpolation of start and goal, the last bent path in the same
-direction), because Gauss–Newton started far from the bent poses can stall
-at the joint limits. The first detour that is collision-free with the
-margin and tracks its poses is kept. The optimisation that follows tracks
-the original desired path again, so the detour only chooses the way around.
+then projected onto the closure manifold exactly. A path of such points is
+tried in a cascade, each stage only when the ones before it failed:
 
-When no detour works, OMPL's projected-state-space BKPIECE1 plans a
-collision-free path on the closure manifold (`sampling.py`), resampled
-by arc length: a feasible problem then still gets an initial path, which
-the Ritz NLP refines like any other.
+1. the desired path itself, reached from the joint interpolation of start
+   and goal;
+2. detours (`detours.py`): the desired path bent over its blocked stretch,
+   along the world axes and a circle of directions perpendicular to it,
+   smallest amplitude first; each bent path is reached from several seeds
+   (`seeds()`: the straight-path solution, the joint interpolation, the
+   last bent path of the same direction that reached its poses), because
+   Gauss–Newton started far from the bent poses can stall at the joint
+   limits. The first that closes, stays within the limits, reaches its
+   poses and clears the obstacles by the margin is kept;
+3. OMPL's projected-state-space BKPIECE1 (`sampling.py`): a collision-free
+   path on the closure manifold, resampled by arc length.
 
-When nothing is found, the reason names the check that failed, with the
-best figures reached: the clearance of the paths that did track their
-poses, and the tracking error of the paths that did clear.
+Whichever stage gives it, the Ritz NLP then refines the path, tracking the
+original desired path again, so a detour only chooses the way around.
+
+When nothing is found, the status names the check that the best path
+failed (closure, tracking, limits or clearance) and the reason gives the
+figures of each: the straight path's, the best clearance of the detours
+that did reach their poses, the best tracking error of those that did
+clear, and the sampling planner's end.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from enum import Enum
 from typing import Callable
 
 import numpy as np
 
+from .detours import DETOUR_AMPLITUDES, Detour, bump, detour_candidates
 from .mechanism import Mechanism
 
-AXES = np.vstack([np.eye(3), -np.eye(3)])
-CIRCLE = 12  # directions perpendicular to the straight path, 30° apart
-DETOUR_AMPLITUDES = np.arange(0.05, 1.01, 0.05)
-AMPLITUDES_PER_DIRECTION = 4  # from the smallest at which the object alone clears
 TRACKING_TOLERANCE = 1e-3  # weighted pose error a detour's points must reach
+CLOSURE_TOLERANCE = 1e-9  # ‖h(q)‖ of every point
+LIMIT_TOLERANCE = 1e-9  # rad (or m) a projected point may lie outside the joint limits
 MAX_STEP = 0.5  # rad per joint and Gauss–Newton iteration
 SAMPLING_TIME = 5.0  # s of OMPL's constrained planner when no detour works
 
 
+class Source(str, Enum):
+    """Which stage of the cascade gave the initial path (or the best partial one)."""
+
+    STRAIGHT = "straight"  # the desired path itself
+    DETOUR = "detour"  # the desired path bent around the obstacles
+    SAMPLED = "sampled"  # OMPL's constrained planner
+
+
+class InitialStatus(str, Enum):
+    """Found, or the first check that the best path tried failed."""
+
+    FOUND = "found"
+    CLOSURE = "closure"  # some point does not close the chain (‖h‖ > CLOSURE_TOLERANCE)
+    TRACKING = "tracking"  # some point misses its bent pose (weighted error ≥ TRACKING_TOLERANCE)
+    LIMITS = "limits"  # some point lies outside the joint limits
+    CLEARANCE = "clearance"  # some point comes closer to an obstacle than the margin
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One path of configurations and, per point, the figure of every check."""
+
+    Q: np.ndarray  # points × nq, the ends exactly start and goal
+    clearance: np.ndarray  # m, the smallest sphere clearance
+    error: np.ndarray  # weighted pose error to the point's target (inf where the solve broke down)
+    closure: np.ndarray  # ‖h(q)‖
+    outside: np.ndarray  # how far outside the joint limits (0 inside)
+
+    def status(self, margin: float, tracking: bool = True) -> InitialStatus:
+        """The first failed check, in the order closure, tracking, limits, clearance."""
+        if not self.closure.max() <= CLOSURE_TOLERANCE:
+            return InitialStatus.CLOSURE
+        if tracking and not self.error.max() < TRACKING_TOLERANCE:
+            return InitialStatus.TRACKING
+        if not self.outside.max() <= LIMIT_TOLERANCE:
+            return InitialStatus.LIMITS
+        if not self.clearance.min() >= margin:
+            return InitialStatus.CLEARANCE
+        return InitialStatus.FOUND
+
+    def failing(self, margin: float) -> np.ndarray:
+        """Points that fail closure, limits or clearance (where to bend the path)."""
+        return ((self.closure > CLOSURE_TOLERANCE) | (self.outside > LIMIT_TOLERANCE)
+                | (self.clearance < margin))
+
+    def rank(self, margin: float) -> tuple:
+        """Larger is better among failures: closed, tracking, within limits, then clearance."""
+        return (self.closure.max() <= CLOSURE_TOLERANCE, self.error.max() < TRACKING_TOLERANCE,
+                self.outside.max() <= LIMIT_TOLERANCE, float(self.clearance.min()))
+
+
 @dataclass
 class InitialPath:
+    """Configurations at s, and how they came about: status, source, reason."""
+
     s: np.ndarray
     Q: np.ndarray
+    status: InitialStatus
+    source: Source
     min_clearance: float
-    max_tracking_error: float
-    detour: tuple[np.ndarray, float] | None  # (direction, amplitude) if bent
-    admissible: bool
-    reason: str = ""  # why not admissible: the check that failed, with figures
-    tried: int = 0  # detours reached (candidates × seeds)
-    source: str = "straight"  # "straight", "detour" or "sampled" (OMPL, when no detour worked)
+    max_tracking_error: float  # NaN for a sampled path (it tracks nothing)
+    detour: Detour | None = None  # the bend, if the path (or the best partial one) is a detour
+    reason: str = ""  # why not found: the check that failed, with the figures of every stage
+    tried: int = 0  # detour solves (candidates × seeds)
+
+    @property
+    def admissible(self) -> bool:
+        return self.status is InitialStatus.FOUND
+
+    @classmethod
+    def of(cls, s, attempt: Attempt, status: InitialStatus, source: Source, detour: Detour | None = None,
+           tried: int = 0) -> InitialPath:
+        return cls(s, attempt.Q, status, source, float(attempt.clearance.min()), float(attempt.error.max()),
+                   detour, tried=tried)
+
+
+@dataclass
+class Tally:
+    """The best figure of each check among the detours tried (for the reason)."""
+
+    candidates: int = 0
+    tried: int = 0
+    tracked_clearance: float = -np.inf  # best clearance of the paths that reached their poses
+    cleared_error: float = np.inf  # best tracking error of the paths that cleared
+    outside: list[float] = field(default_factory=list)  # limit violations of paths that reached their poses
+
+    def add(self, attempt: Attempt, margin: float) -> None:
+        self.tried += 1
+        closed = attempt.closure.max() <= CLOSURE_TOLERANCE
+        tracks = closed and attempt.error.max() < TRACKING_TOLERANCE
+        inside = attempt.outside.max() <= LIMIT_TOLERANCE
+        if tracks and inside:
+            self.tracked_clearance = max(self.tracked_clearance, float(attempt.clearance.min()))
+        if tracks and not inside:
+            self.outside.append(float(attempt.outside.max()))
+        if closed and inside and attempt.clearance.min() >= margin:
+            self.cleared_error = min(self.cleared_error, float(attempt.error.max()))
 
 
 def reach_poses(mech: Mechanism, targets: list[np.ndarray], Q0: np.ndarray, W: np.ndarray,
@@ -114,14 +203,25 @@ def min_clearance(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
     return np.asarray(mech.clearances_fn.map(Q.shape[0])(Q.T)).min(axis=0)
 
 
-def bump(s: np.ndarray, blocked: np.ndarray) -> np.ndarray:
-    """1 over the blocked stretch, smooth ramps to 0 before and after it."""
-    a, b = s[blocked].min(), s[blocked].max()
-    width = max(1e-3, min(0.2, a, 1 - b))
-    rise = np.clip((s - (a - width)) / width, 0, 1)
-    fall = np.clip(((b + width) - s) / width, 0, 1)
-    ramp = np.minimum(rise, fall)
-    return ramp * ramp * (3 - 2 * ramp)
+def checked(mech: Mechanism, Q: np.ndarray, error: np.ndarray) -> Attempt:
+    """Q (its ends already pinned) with the figures of every check."""
+    closure = np.linalg.norm(np.asarray(mech.closure_fn.map(Q.shape[0])(Q.T)), axis=0)
+    outside = np.maximum(np.maximum(Q - mech.upper, mech.lower - Q).max(axis=1), 0.0)
+    return Attempt(Q, min_clearance(mech, Q), error, closure, outside)
+
+
+def reach(mech: Mechanism, targets: list[np.ndarray], seed: np.ndarray, W: np.ndarray,
+          q_start: np.ndarray, q_goal: np.ndarray) -> Attempt:
+    """The targets reached from seed (points × nq), the ends pinned to start and goal, checked."""
+    Q, error = reach_poses(mech, targets, seed, W)
+    Q[0], Q[-1] = q_start, q_goal
+    return checked(mech, Q, error)
+
+
+def seeds(straight: Attempt, interpolation: np.ndarray, last: Attempt | None) -> list[np.ndarray]:
+    """Where to start reaching a bent path: the straight-path solution, the joint
+    interpolation of start and goal, and the last bent path of the same direction."""
+    return [straight.Q, interpolation] + ([last.Q] if last is not None else [])
 
 
 def initial_path(mech: Mechanism, desired: Callable[[float], np.ndarray], q_start: np.ndarray,
@@ -129,55 +229,56 @@ def initial_path(mech: Mechanism, desired: Callable[[float], np.ndarray], q_star
                  sampling_time: float = SAMPLING_TIME) -> InitialPath:
     """Admissible configurations at `points` values of s, or the best found and why not.
 
-    Tried in turn: the desired path itself, bent detours of it, and (for
-    up to sampling_time s of OMPL; 0 turns it off) a sampling-based
-    constrained planner.
+    The cascade: the desired path itself, detours of it, and (for up to
+    sampling_time s of OMPL; 0 turns it off) a sampling-based constrained
+    planner. Returns an InitialPath whose status is FOUND, or names the
+    check that the best partial path failed.
     """
     s = np.linspace(0.0, 1.0, points)
     targets = [desired(si) for si in s]
-    Q0 = (1 - s)[:, None] * q_start + s[:, None] * q_goal
-    Q, err = _pin_ends(*reach_poses(mech, targets, Q0, W), q_start, q_goal)
-    clear = min_clearance(mech, Q)
-    if clear.min() >= margin:
-        return InitialPath(s, Q, float(clear.min()), float(err.max()), None, True)
-    blocked = clear < margin
-    straight = (f"the straight path has clearance {clear.min():.4f} m < margin {margin:g} m "
-                f"on s ∈ [{s[blocked].min():.2f}, {s[blocked].max():.2f}]")
-    best = InitialPath(s, Q, float(clear.min()), float(err.max()), None, False)
-    best_score = (bool(err.max() < TRACKING_TOLERANCE), best.min_clearance)
-    shape = bump(s, blocked)
-    candidates = detour_candidates(mech, targets, shape)
-    tracked_clear, cleared_err, tried = -np.inf, np.inf, 0  # best of each check among the others
-    last: dict[int, np.ndarray] = {}  # direction index ↦ its last bent path that tracked
-    for index, direction, amplitude in candidates:
-        bent = [_shifted(T, amplitude * k * direction) for T, k in zip(targets, shape)]
-        seeds = [Q, Q0] + ([last[index]] if index in last else [])
-        for seed in seeds:
-            tried += 1
-            Qb, errb = _pin_ends(*reach_poses(mech, bent, seed, W), q_start, q_goal)
-            clear_b = min_clearance(mech, Qb)
-            c, e = float(clear_b.min()), float(errb.max())
-            tracks, clears = e < TRACKING_TOLERANCE, c >= margin
-            if tracks:
-                last[index] = Qb
-                tracked_clear = max(tracked_clear, c)
-            if clears:
-                cleared_err = min(cleared_err, e)
-            if tracks and clears:
-                return InitialPath(s, Qb, c, e, (direction, amplitude), True, tried=tried, source="detour")
-            if (tracks, c) > best_score:  # the best failure: tracking, then the most clearance
-                best, best_score = InitialPath(s, Qb, c, e, (direction, amplitude), False), (tracks, c)
-            if tracks:
-                break  # tracked but collides: another seed reaches the same poses
-    best.tried = tried
-    best.reason = _reason(straight, len(candidates), tried, tracked_clear, cleared_err, margin)
+    interpolation = (1 - s)[:, None] * q_start + s[:, None] * q_goal
+    straight = reach(mech, targets, interpolation, W, q_start, q_goal)
+    status = straight.status(margin, tracking=False)  # the desired path needs no tracking to be usable
+    if status is InitialStatus.FOUND:
+        return InitialPath.of(s, straight, status, Source.STRAIGHT)
+    found, best, tally = detour_search(mech, targets, s, straight, interpolation, W, margin)
+    if found is not None:
+        return found
+    best.reason = _reason(best.status, straight, s, margin, tally)
     if sampling_time > 0:
         sampled, why = sampled_initial_path(mech, q_start, q_goal, margin, sampling_time, points)
         if sampled is not None:
-            sampled.tried = tried
+            sampled.tried = tally.tried
             return sampled
         best.reason += f"; {why}"
     return best
+
+
+def detour_search(mech: Mechanism, targets, s, straight: Attempt, interpolation, W, margin: float):
+    """(the first admissible detour or None, the best partial path, the tally of every check)."""
+    q_start, q_goal = straight.Q[0], straight.Q[-1]
+    shape = bump(s, straight.failing(margin))
+    candidates = detour_candidates(mech, targets, shape)
+    tally = Tally(candidates=len(candidates))
+    best = InitialPath.of(s, straight, straight.status(margin, tracking=False), Source.STRAIGHT)
+    best_rank = straight.rank(margin)
+    last: dict[int, Attempt] = {}  # direction index ↦ its last bent path that reached its poses
+    for detour in candidates:
+        bent = detour.poses(targets, shape)
+        for seed in seeds(straight, interpolation, last.get(detour.index)):
+            attempt = reach(mech, bent, seed, W, q_start, q_goal)
+            tally.add(attempt, margin)
+            status = attempt.status(margin)
+            if status is InitialStatus.FOUND:
+                return InitialPath.of(s, attempt, status, Source.DETOUR, detour, tally.tried), best, tally
+            if attempt.rank(margin) > best_rank:
+                best_rank = attempt.rank(margin)
+                best = InitialPath.of(s, attempt, status, Source.DETOUR, detour)
+            if status is InitialStatus.CLEARANCE:
+                last[detour.index] = attempt
+                break  # reached its poses but collides: another seed reaches the same poses
+    best.tried = tally.tried
+    return None, best, tally
 
 
 def sampled_initial_path(mech: Mechanism, q_start, q_goal, margin: float, time_limit: float, points: int):
@@ -190,81 +291,44 @@ def sampled_initial_path(mech: Mechanism, q_start, q_goal, margin: float, time_l
     length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
     t = np.linspace(0.0, 1.0, points) * length[-1]
     Q = np.column_stack([np.interp(t, length, Q[:, j]) for j in range(Q.shape[1])])
-    Q, residual = mech.project(Q)  # OMPL's states are closed to 1e-4; these exactly
+    Q, _ = mech.project(Q)  # OMPL's states are closed to 1e-4; these exactly
     Q[0], Q[-1] = q_start, q_goal
-    clear = min_clearance(mech, Q)
-    if not (residual.max() < 1e-9 and clear.min() >= 0 and np.all(Q >= mech.lower) and np.all(Q <= mech.upper)):
-        return None, (f"the sampling-based planner's path, resampled, is not admissible "
-                      f"(clearance {clear.min():.4f} m, closure {residual.max():.1e})")
-    s = np.linspace(0.0, 1.0, points)
-    return InitialPath(s, Q, float(clear.min()), float("nan"), None, True, source="sampled"), ""
+    attempt = checked(mech, Q, np.full(points, np.nan))
+    status = attempt.status(0.0, tracking=False)  # between OMPL's states the margin may shrink
+    if status is not InitialStatus.FOUND:
+        return None, (f"the sampling-based planner's path, resampled, fails the {status.value} check "
+                      f"(clearance {attempt.clearance.min():.4f} m, closure {attempt.closure.max():.1e}, "
+                      f"outside the limits by {attempt.outside.max():.1e})")
+    return InitialPath.of(np.linspace(0.0, 1.0, points), attempt, status, Source.SAMPLED), ""
 
 
-def _reason(straight: str, candidates: int, tried: int, tracked_clear: float, cleared_err: float,
-            margin: float) -> str:
-    if not candidates:
-        return f"{straight}, and no detour of up to {DETOUR_AMPLITUDES[-1]:g} m lets the object alone clear"
-    parts = [f"{straight}; {candidates} detours ({tried} solves from several seeds) tried"]
-    if np.isfinite(tracked_clear):
-        parts.append(f"those that reach their poses collide (best clearance {tracked_clear:.4f} m "
-                     f"< margin {margin:g} m)")
+def _reason(status: InitialStatus, straight: Attempt, s: np.ndarray, margin: float, tally: Tally) -> str:
+    """The check the best path failed, then the figures: the straight path's, the detours' best."""
+    parts = [f"the {status.value} check failed: {_straight_reason(straight, s, margin)}"]
+    if not tally.candidates:
+        parts.append(f"no detour of up to {DETOUR_AMPLITUDES[-1]:g} m lets the object alone clear")
+        return "; ".join(parts)
+    detours = f"{tally.candidates} detours tried ({tally.tried} solves from several seeds): "
+    if np.isfinite(tally.tracked_clearance):
+        parts.append(detours + f"those that reach their poses collide (best clearance "
+                     f"{tally.tracked_clearance:.4f} m < margin {margin:g} m)")
+    elif tally.outside:
+        parts.append(detours + f"those that reach their poses leave the joint limits "
+                     f"(by {min(tally.outside):.1e} at best)")
     else:
-        parts.append("none reaches its poses")
-    if np.isfinite(cleared_err):
-        parts.append(f"those that clear miss their poses (best tracking error {cleared_err:.2e} "
-                     f"> {TRACKING_TOLERANCE:g})")
+        parts.append(detours + f"none reaches its poses (tracking error < {TRACKING_TOLERANCE:g})")
+    if np.isfinite(tally.cleared_error):
+        parts.append(f"those that clear miss their poses (best tracking error "
+                     f"{tally.cleared_error:.2e} ≥ {TRACKING_TOLERANCE:g})")
     return "; ".join(parts)
 
 
-def _pin_ends(Q, err, q_start, q_goal):
-    Q[0], Q[-1] = q_start, q_goal
-    return Q, err
-
-
-def _shifted(T: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    T = T.copy()
-    T[:3, 3] += offset
-    return T
-
-
-def detour_directions(chord: np.ndarray) -> np.ndarray:
-    """Unit directions to bend along: the world axes and a circle perpendicular to chord."""
-    directions = list(AXES)
-    n = np.linalg.norm(chord)
-    if n > 1e-9:
-        t = chord / n
-        u = np.cross(t, [0.0, 0.0, 1.0])
-        if np.linalg.norm(u) < 1e-6:  # a vertical path: any horizontal u
-            u = np.cross(t, [1.0, 0.0, 0.0])
-        u /= np.linalg.norm(u)
-        v = np.cross(t, u)
-        for angle in 2 * np.pi * np.arange(CIRCLE) / CIRCLE:
-            d = np.cos(angle) * u + np.sin(angle) * v
-            if all(d @ e < 0.999 for e in directions):  # not a repeat of an axis
-                directions.append(d)
-    return np.array(directions)
-
-
-def detour_candidates(mech: Mechanism, targets, shape) -> list[tuple[int, np.ndarray, float]]:
-    """(direction index, direction, amplitude) whose object alone clears.
-
-    Per direction, the AMPLITUDES_PER_DIRECTION smallest amplitudes at which
-    the object alone clears every obstacle; all sorted by amplitude, then by
-    the object's clearance there (more free space first).
-    """
-    found = []
-    moved = [(T, k) for T, k in zip(targets, shape) if k > 0]
-    check = mech.object_clearance_fn.map(len(moved))
-    R = np.hstack([T[:3, :3] for T, _ in moved])
-    p = np.stack([T[:3, 3] for T, _ in moved], axis=1)
-    k = np.array([k for _, k in moved])
-    chord = targets[-1][:3, 3] - targets[0][:3, 3]
-    for index, direction in enumerate(detour_directions(chord)):
-        for amplitude in DETOUR_AMPLITUDES:
-            clear = np.asarray(check(R, p + amplitude * direction[:, None] * k[None, :])).min()
-            if clear >= 0:
-                found += [(amplitude, -clear, index, direction, a)
-                          for a in DETOUR_AMPLITUDES if a >= amplitude][:AMPLITUDES_PER_DIRECTION]
-                break
-    found.sort(key=lambda c: (round(c[4], 9), c[1], c[2]))
-    return [(index, direction, a) for _, _, index, direction, a in found]
+def _straight_reason(straight: Attempt, s: np.ndarray, margin: float) -> str:
+    """What the straight path fails, with its figure and where."""
+    bad = straight.failing(margin)
+    where = f" on s ∈ [{s[bad].min():.2f}, {s[bad].max():.2f}]" if bad.any() else ""
+    if not straight.closure.max() <= CLOSURE_TOLERANCE:
+        return f"the straight path does not close (residual {straight.closure.max():.1e}){where}"
+    if not straight.outside.max() <= LIMIT_TOLERANCE:
+        return f"the straight path leaves the joint limits by {straight.outside.max():.1e}{where}"
+    return f"the straight path has clearance {straight.clearance.min():.4f} m < margin {margin:g} m{where}"

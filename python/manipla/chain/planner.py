@@ -69,7 +69,8 @@ class PlanStats:
     max_correction: float = float("nan")
     min_clearance: float = float("nan")
     detour: list | None = None
-    initial_path: str = ""  # straight, detour or sampled
+    initial_path: str = ""  # where it came from: straight, detour or sampled
+    initial_status: str = ""  # found, or the check its best try failed: closure, tracking, limits, clearance
     solver: str = ""  # how the NLP functions ran: interpreted, or the compiled library
 
 
@@ -132,14 +133,14 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin,
                         sampling_time=options.sampling_time)
     stats.initial_path_time = time.process_time() - t0
-    stats.initial_path = init.source
-    stats.detour = None if init.detour is None else [init.detour[0].tolist(), float(init.detour[1])]
+    stats.initial_path, stats.initial_status = init.source.value, init.status.value
+    stats.detour = None if init.detour is None else [init.detour.direction.tolist(), init.detour.amplitude]
     C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
     if not init.admissible:
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = time.process_time() - started
-        return ClosedChainResult("no_initial_path", f"no collision-free initial path found: {init.reason}",
+        return ClosedChainResult("no_initial_path", f"no admissible initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
     extra: tuple[float, ...] = ()
