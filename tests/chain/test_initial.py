@@ -1,6 +1,8 @@
 """The initial path: detours in any direction, several seeds, a sampling fallback, honest reasons."""
 
 import copy
+import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -80,17 +82,28 @@ def test_goal_tilted_about_the_beam_axis_plans():
     assert report.ok(), report
 
 
-def test_every_generated_scene_gets_an_initial_path():
-    """Walls of 1–8 cm, second boxes, goals tilted up to 25°, 5- and 6-DOF arms (seeded)."""
-    dofs = set()
-    for seed in range(3):
-        scene = generated_scene(seed)
+def test_every_witnessed_generated_scene_plans_densely_admissible():
+    """Walls of 1–8 cm, a second box, goals tilted up to 25°, 5- and 6-DOF arms (seeded).
+
+    Each scene is feasible: OMPL's BKPIECE1 found a collision-free closed path
+    for it (`benchmarks/closed_chain.py --suite generated --witness`, fixed in
+    the data file with the scene's digest, so a changed generator shows here)."""
+    witnessed = json.loads((DATA / "generated_witnessed.json").read_text())
+    assert {w["dof"] for w in witnessed} == {5, 6} and max(abs(w["tilt_deg"]) for w in witnessed) > 20
+    assert any(w["obstacles"] == 2 for w in witnessed)  # a wall and a second box (and the floor)
+    for w in witnessed:
+        assert all(o["success"] for o in w["ompl"].values())
+        scene = generated_scene(w["seed"])
+        assert hashlib.sha256(json.dumps(scene, sort_keys=True).encode()).hexdigest() == w["digest"]
         problem, options, _ = scene_from_dict(scene)
-        dofs.add(problem.mechanism.arms[0].robot.nq)
-        init = _initial(problem, options, sampling_time=0.0)
-        _assert_admissible(problem, options, init)
-        assert init.max_tracking_error < TRACKING_TOLERANCE
-    assert dofs == {5, 6}
+        result = plan_closed_chain(problem, options)
+        assert result.status == "success", (w["seed"], result.reason)
+        # Densely (the planner's check, 40 samples per interval), then independently (Pinocchio + coal,
+        # fewer samples: its Python loop over spheres costs ≈ 0.1 s a sample here).
+        assert result.s.size >= 1000 and result.stats.dense_residual <= 1e-9 and result.stats.min_clearance >= 0
+        Q = result.path(np.linspace(0, 1, 41))
+        report = PathChecker(problem.mechanism).check(Q, problem.q_start, problem.q_goal)
+        assert report.ok(), (w["seed"], report)
 
 
 def test_detours_that_miss_their_poses_fail_the_tracking_check_and_the_reason_says_so(box_scene, monkeypatch):
