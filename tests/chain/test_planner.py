@@ -114,11 +114,32 @@ def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
 
 def test_solver_stopped_early_is_reported_not_hidden(box_scene):
     problem, options, _ = box_scene
-    result = plan_closed_chain(problem, replace(options, max_iter=2))
+    result = plan_closed_chain(problem, replace(options, max_iter=2, sampling_time=30.0))  # OMPL stops when found
     assert result.status == "solver_failed"
-    assert "Maximum_Iterations_Exceeded" in result.reason
+    assert result.reason.startswith("IPOPT stopped: Maximum_Iterations_Exceeded")
+    assert "refined from OMPL's path instead: solver_failed" in result.reason  # the retry stopped too
     assert result.path is not None  # the best path found is returned
-    assert result.stats.iterations == 2
+    assert result.stats.iterations == 2  # the first try's figures
+
+
+def test_a_failed_refinement_is_retried_from_the_sampling_planners_path(scene_file, monkeypatch):
+    """IPOPT made to fail once (from the straight path): the plan is refined again from OMPL's path."""
+    from manipla.chain.nlp import NLPSolution, RitzNLP
+
+    problem, options, _ = load_scene(scene_file("beam"))
+    solve, calls = RitzNLP.solve, []
+
+    def fails_first(self, C0, *args):
+        calls.append(1)
+        if len(calls) == 1:
+            return NLPSolution(np.asarray(C0), float("nan"), 0, "Injected_Failure", False, 0.0)
+        return solve(self, C0, *args)
+
+    monkeypatch.setattr(RitzNLP, "solve", fails_first)
+    result = plan_closed_chain(problem, replace(options, sampling_time=30.0))  # OMPL stops when found
+    assert result.status == "success", result.reason
+    assert result.stats.initial_path == "sampled" and result.stats.iterations > 0
+    assert result.stats.dense_residual <= 1e-9 and result.stats.min_clearance >= 0
 
 
 def test_result_serialises(box_scene):

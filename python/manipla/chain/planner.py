@@ -5,24 +5,28 @@ every evaluation (a minimum-norm Newton step, converged to 1e-13), so
 closure holds everywhere by construction; the size of that correction is
 reported. Clearance is enforced at collocation points and then checked on
 the executed path at dense samples; where the check fails, collocation
-points are added there and the problem is solved again.
+points are added there and the problem is solved again. When the NLP
+fails from the desired path or a detour, it is solved once more from
+OMPL's constrained path (`initial.sampled_initial_path`), so every initial
+path the cascade can give is refined before the plan is given up.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
 from . import bspline
-from .initial import initial_path, min_clearance
+from .initial import InitialPath, Source, initial_path, min_clearance, sampled_initial_path
 from .mechanism import Mechanism
 from .nlp import RitzNLP, Transcription
 from ..robots.transforms import interpolate_pose
 
 CLOSURE_TOLERANCE = 1e-6  # start/goal residual accepted (then projected exactly)
+INITIAL_POINTS = 51  # configurations of the initial path
 
 
 @dataclass
@@ -130,19 +134,31 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     W = np.asarray(problem.weights, dtype=float)
 
     t0 = time.process_time()
-    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin,
+    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS,
                         sampling_time=options.sampling_time)
     stats.initial_path_time = time.process_time() - t0
     stats.initial_path, stats.initial_status = init.source.value, init.status.value
     stats.detour = None if init.detour is None else [init.detour.direction.tolist(), init.detour.amplitude]
-    C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
     if not init.admissible:
+        C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = time.process_time() - started
         return ClosedChainResult("no_initial_path", f"no admissible initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
+    result = _refine(problem, init, options, stats, q_start, q_goal)
+    if not result.success and init.source is not Source.SAMPLED and options.sampling_time > 0:
+        result = _retry_from_sampled(problem, result, options, q_start, q_goal)
+    result.stats.cpu_time = time.process_time() - started
+    return result
+
+
+def _refine(problem: ClosedChainProblem, init: InitialPath, options: PlannerOptions, stats: PlanStats,
+            q_start: np.ndarray, q_goal: np.ndarray) -> ClosedChainResult:
+    """The Ritz NLP from an admissible initial path, checked densely, refined where it collides."""
+    m, W = problem.mechanism, np.asarray(problem.weights, dtype=float)
+    C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
     extra: tuple[float, ...] = ()
     end_clear = min_clearance(m, np.vstack([q_start, q_goal])).min()
     margin = min(options.margin, end_clear)
@@ -164,7 +180,6 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
         step = 0.5 / (options.intervals * options.dense_per_interval)
         extra = tuple(np.unique(np.round(np.concatenate(
             [extra, *[np.array([c - step, c, c + step]) for c in collisions]]).clip(0, 1), 9)))
-    stats.cpu_time = time.process_time() - started
     if not sol.success:
         return ClosedChainResult("solver_failed", f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations)
     if violations:
@@ -172,6 +187,29 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
         return ClosedChainResult("path_invalid", f"executed path violates: {', '.join(kinds)} "
                                  f"at {len(violations)} of {s.size} samples", path, s, Q, stats, violations)
     return ClosedChainResult("success", "", path, s, Q, stats)
+
+
+def _retry_from_sampled(problem: ClosedChainProblem, first: ClosedChainResult, options: PlannerOptions,
+                        q_start: np.ndarray, q_goal: np.ndarray) -> ClosedChainResult:
+    """The NLP failed from the desired path or a detour: once more from OMPL's path.
+
+    Returns the retry if it succeeds, else the first result with the retry's
+    outcome added to its reason (and the first's statistics).
+    """
+    t0 = time.process_time()
+    sampled, why = sampled_initial_path(problem.mechanism, q_start, q_goal, options.margin,
+                                        options.sampling_time, INITIAL_POINTS)
+    if sampled is None:
+        first.reason += f"; no other initial path to refine: {why}"
+        return first
+    stats = replace(first.stats, iterations=0, refinements=0, initial_path=sampled.source.value,
+                    initial_status=sampled.status.value, detour=None,
+                    initial_path_time=first.stats.initial_path_time + time.process_time() - t0)
+    retry = _refine(problem, sampled, options, stats, q_start, q_goal)
+    if retry.success:
+        return retry
+    first.reason += f"; refined from OMPL's path instead: {retry.status} ({retry.reason})"
+    return first
 
 
 def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:
