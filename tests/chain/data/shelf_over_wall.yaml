@@ -68,5 +68,5 @@ obstacles:
 - box:
     centre: [0.7580944017439188, -0.1578635798942999, 0.848725519113344]
     half_extents: [0.24025917896210372, 0.08246209545879343, 0.05]
-description: 'A thin wall under the straight path and a shelf above the start side: no bent detour of the desired
-  path is admissible.'
+description: 'A thin wall under the straight path and a shelf above the start side: no bend of the desired
+  path along a world axis is admissible; one off the axes is.'
