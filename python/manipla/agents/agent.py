@@ -21,14 +21,14 @@ import base64
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Callable
+from typing import Callable, TypedDict
 
 from .behaviour import DONE, Behaviour, Context
 from .lifecycle import State, next_state
 from .messages import Heartbeat, Message, MessageError, Report, decode, encode
 from .runlog import RunLog
 from .sequence import Sequences
-from .transport import matches
+from .transport import Transport, matches
 
 REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
                              # logged at most this often; those in between are counted in the next entry
@@ -77,8 +77,15 @@ class Kernel:
         if isinstance(self.subscriptions, dict):
             for pattern, types in self.subscriptions.items():
                 if matches(pattern, topic):
-                    return types
+                    return types if isinstance(types, tuple) else (types,)   # a tuple since __post_init__
         return None
+
+
+class Watching(TypedDict, total=False):
+    """Kernel's arguments for the peers it watches, as a kernel factory passes them on (**)."""
+
+    watch: dict[str, float]
+    on_peer_lost: Callable[[Context, str], str | None]
 
 
 def _message_types(pattern: str, types) -> tuple[type, ...]:
@@ -111,14 +118,14 @@ class Agent:
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
         self._topics: dict[str, tuple[bool, tuple[type, ...] | None]] = {}     # see _topic
         self.started = 0.0
-        self.transport = None
+        self.transport: Transport | None = None
         self.log = RunLog()
         self.on_note: Callable[[str], None] | None = None  # where notes are shown besides the log
         self.recording = False      # log every input with each tick (see record_inputs)
         self._inputs: list[list] = []   # inputs since the last tick, while recording
 
     # --- lifecycle -------------------------------------------------------
-    def attach(self, transport, log: RunLog, clock: Callable[[], float] | None = None) -> None:
+    def attach(self, transport: Transport, log: RunLog, clock: Callable[[], float] | None = None) -> None:
         """Take messages from `transport`; `clock` is the time received stamps are checked against
         (the system's time at delivery: an agent's own `now` lags by up to its period)."""
         self.transport, self.log = transport, log
@@ -241,12 +248,15 @@ class Agent:
         return "" if self.current is None else self.current.name
 
     def _step(self) -> None:
+        current = self.current
+        if current is None:
+            return
         try:
-            for topic, message in self.current.step(self.ctx):
+            for topic, message in current.step(self.ctx):
                 self.publish(topic, message)
-            following = self.current.terminal(self.ctx)
+            following = current.terminal(self.ctx)
         except Exception as exc:  # a kernel bug must not take the shell down
-            self._fault(f"{type(exc).__name__} in {self.current.name}: {exc}")
+            self._fault(f"{type(exc).__name__} in {current.name}: {exc}")
             return
         if following is not None:
             self._switch(following)
@@ -273,6 +283,8 @@ class Agent:
     def publish(self, topic: str, message: Message) -> None:
         self._seq += 1
         data = encode(self.name, topic, self._seq, self.ctx.now, message, self.session)
+        if self.transport is None:
+            raise RuntimeError(f"agent {self.name} publishes before it is attached to a transport")
         self.transport.publish(topic, data, self.name)
         self.log.message(self.ctx.now, self.name, topic, self._seq, type(message).__name__, data)
 

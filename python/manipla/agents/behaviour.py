@@ -9,11 +9,13 @@ framework owns the loop; a step never blocks.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 from .messages import Envelope, Message
 
 DONE = "done"  # the name a terminal condition returns to end the agent's work
+
+M = TypeVar("M", bound=Message)
 
 
 @dataclass
@@ -36,10 +38,24 @@ class Context:
         got = self.inputs.get(topic)
         return None if got is None else got[1]
 
+    def latest_of(self, topic: str, kind: type[M]) -> M | None:
+        """The latest message on topic (None if none yet) as the type the kernel's subscriptions
+        accept there (see carried)."""
+        got = self.latest(topic)
+        return None if got is None else carried(got, kind)
+
     def age(self, topic: str) -> float:
         """Seconds since the latest message on topic was stamped (inf if none)."""
         got = self.inputs.get(topic)
         return float("inf") if got is None else self.now - got[0].stamp
+
+
+def carried(message: Message, kind: type[M]) -> M:
+    """`message` as the type its topic's subscription accepts: another type is a kernel bug
+    (TypeError, the behaviour's fault)."""
+    if not isinstance(message, kind):
+        raise TypeError(f"expected a {kind.__name__}, got a {type(message).__name__}")
+    return message
 
 
 class Behaviour(Protocol):

@@ -9,6 +9,7 @@ import json
 import re
 import sys
 from pathlib import Path
+from typing import Any, TypedDict
 
 
 DEMO = Path(__file__).resolve().parents[3] / "examples" / "agents" / "dual_arm_push.yaml"
@@ -92,8 +93,8 @@ def _run_options(p, duration: float) -> None:
                         "others run elsewhere, every group a client of the system file's router")
 
 
-def _realtime_overrides(args: argparse.Namespace) -> dict:
-    overrides = {}
+def _realtime_overrides(args: argparse.Namespace) -> dict[str, bool | int]:
+    overrides: dict[str, bool | int] = {}
     if args.realtime:
         overrides["realtime_priority"] = True
     if args.wake_latency_us is not None:
@@ -267,6 +268,22 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return code
 
 
+class RunSummary(TypedDict, total=False):
+    """What `agents run` prints (as JSON with --json): in-process, the agents' states and the log's
+    counts; over Zenoh, the processes' exit codes and the endpoints listened on."""
+
+    transport: str
+    agents: dict[str, str]
+    switches: int
+    messages: int
+    exit_codes: dict[str, int]
+    listening: list[str]
+    faults: list[dict[str, Any]]   # the run log's fault entries, as logged
+    problems: list[str]
+    log: str
+    mcap: str
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .launcher import load_system, run_in_process, run_zenoh
     from .runlog import FRAME_PAYLOAD_LIMIT, PAYLOAD_LIMIT
@@ -285,7 +302,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         # a run exported as MCAP keeps its camera frames whole, so the export can hold them
         system = run_in_process(data, args.duration, log_dir / "run.jsonl",
                                 FRAME_PAYLOAD_LIMIT if args.mcap else PAYLOAD_LIMIT)
-        summary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
+        summary: RunSummary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
                    "switches": len(system.log.of_kind("switch")), "faults": system.log.of_kind("fault"),
                    "messages": len(system.log.of_kind("message")), "log": str(log_dir / "run.jsonl")}
         if args.mcap:
@@ -310,7 +327,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                           on_listen=on_listen, only=_groups(args))
         if not args.json:
             print(file=sys.stderr)
-        faults, problems = [], []
+        faults: list[dict[str, Any]] = []
+        problems: list[str] = []
         for name, code in codes.items():
             path = log_dir / f"{name}.jsonl"
             if path.exists():

@@ -14,13 +14,17 @@ The VSPs are in vsp.py, the UI in ui.py.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from .agent import Kernel
-from .behaviour import Context, Quiet
+from .agent import Kernel, Watching
+from .behaviour import Behaviour, Context, Quiet, carried
 from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 from .registry import kernel_factory
+
+if TYPE_CHECKING:                   # the simulation (MuJoCo) is imported only where an EDP is made
+    from ..sim import EffectorDriver, TaskFrameCommand
 
 
 @dataclass
@@ -74,7 +78,7 @@ class Ramp:
         ctx.memory["target"] = None
 
     def step(self, ctx: Context):
-        state = ctx.latest(f"{self.edp}/state")
+        state = ctx.latest_of(f"{self.edp}/state", JointState)
         if state is None:
             return []
         if ctx.memory["target"] is None:
@@ -86,10 +90,10 @@ class Ramp:
 
     def terminal(self, ctx: Context):
         ctx.memory["held_by_mp"] = False
-        if isinstance(ctx.latest("ecp/command"), Command) and ctx.latest("ecp/command").name == "hold":
+        if _hold_ordered(ctx):
             ctx.memory["held_by_mp"] = True
             return "hold"
-        state = ctx.latest(f"{self.edp}/state")
+        state = ctx.latest_of(f"{self.edp}/state", JointState)
         if state is not None and np.abs(np.asarray(state.q) - self.goal).max() < 1e-3:
             return "hold"
         return None
@@ -112,7 +116,7 @@ class Orphaned(Quiet):
         ctx.memory["orphan_sent"] = False
 
     def step(self, ctx: Context):
-        state = ctx.latest(f"{self.edp}/state")
+        state = ctx.latest_of(f"{self.edp}/state", JointState)
         if ctx.memory["orphan_sent"] or state is None:
             return []
         ctx.memory["orphan_sent"] = True
@@ -120,7 +124,7 @@ class Orphaned(Quiet):
         return [(f"{self.edp}/target", JointTarget(list(state.q)))]
 
 
-def _watching(peer: str | None, deadline: float, safe: str, who: str) -> dict:
+def _watching(peer: str | None, deadline: float, safe: str, who: str) -> Watching:
     """A kernel's watch and reaction for one supervising or supervised peer (none: nothing)."""
     if peer is None:
         return {}
@@ -152,7 +156,7 @@ class Servo:
     feedback is the force VSP's (vsp.py)."""
 
     name_: str
-    driver: object
+    driver: EffectorDriver
     period: float
     steps_world: bool = False
     name: str = "servo"
@@ -172,13 +176,15 @@ class Servo:
         got = ctx.inputs.get(f"{self.name_}/target")
         if got is not None and got[0].seq != ctx.memory["order_seq"]:
             ctx.memory["order_seq"] = got[0].seq
-            self._obey(ctx, got[0].sender, lambda: self.driver.move_joints(got[1].q))
+            target = carried(got[1], JointTarget)
+            self._obey(ctx, got[0].sender, lambda: self.driver.move_joints(target.q))
         task = ctx.inputs.get(f"{self.name_}/force_task")
         if task is not None and task[0].seq != ctx.memory.get("task_seq"):
             ctx.memory["task_seq"] = task[0].seq
-            self._obey(ctx, task[0].sender, lambda: self.driver.task(_push_order(self.driver.state().tool_pose, task[1])))
+            push = carried(task[1], ForceTask)
+            self._obey(ctx, task[0].sender, lambda: self.driver.task(_push_order(self.driver.state().tool_pose, push)))
 
-    def _obey(self, ctx: Context, sender: str, order) -> None:
+    def _obey(self, ctx: Context, sender: str, order: Callable[[], None]) -> None:
         """Carry out an order, or refuse it: a non-finite, wrong-shape or out-of-range order is
         logged (at most once a second, with how many since) and the arm keeps its last good order
         — bad data must not take the EDP out of service."""
@@ -226,7 +232,7 @@ class Stopped:
         return None
 
 
-def _push_order(pose: np.ndarray, task: ForceTask):
+def _push_order(pose: np.ndarray, task: ForceTask) -> TaskFrameCommand:
     """Task-frame order: force on one axis of the current tool frame, the rest held."""
     from ..sim import FORCE, POSITION, TaskFrameCommand
 
@@ -304,7 +310,7 @@ class Reach(Ramp):
         if following is None:
             return None
         if ctx.memory["held_by_mp"]:           # stopped on the way: never "done"
-            state = ctx.latest(f"{self.edp}/state")
+            state = ctx.latest_of(f"{self.edp}/state", JointState)
             away = "" if state is None else f" {np.abs(np.asarray(state.q) - self.goal).max():.3f} rad from the goal"
             ctx.memory["report"] = Report("reach", "interrupted", f"stopped by the MP's hold{away}")
         else:
@@ -349,7 +355,7 @@ class Push:
         return [(f"{self.edp}/force_task", ForceTask(self.axis, self.force))]
 
     def terminal(self, ctx: Context):
-        wrench = ctx.latest(self.force_topic)
+        wrench = ctx.latest_of(self.force_topic, Wrench)
         value = None if wrench is None else [*wrench.force, *wrench.torque][self.axis]
         if value is None or abs(value - self.force) > self.tolerance:
             ctx.memory["within_since"] = None
@@ -370,9 +376,11 @@ def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
     force_topic: where the force VSP publishes this arm's wrist wrench (the feedback). With `mp`
     it watches the MP (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     topic = f"{me}/command"
-    behaviours = [Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
-                  Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
-    subscriptions = {topic: Command, f"{edp}/state": JointState, "ecp/command": Command}
+    behaviours: list[Behaviour] = [
+        Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
+        Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
+    subscriptions: dict[str, type | tuple[type, ...]] = {topic: Command, f"{edp}/state": JointState,
+                                                         "ecp/command": Command}
     if push_force is not None:
         if not force_topic:
             raise ValueError(f"ECP {me}: a push needs force feedback; name the force VSP's topic (force_topic)")
@@ -450,9 +458,9 @@ def coordinator(ecps: list[str], pusher: str | list[str], watch: list[str], dead
 
     control = f"{me}/command"
     pushers = [pusher] if isinstance(pusher, str) else list(pusher)
-    behaviours = [Stage(ecps, "reach", "push", "reach", control=control),
-                  Stage(pushers, "push", "conclude", "push", control=control),
-                  Conclude(me, "finished"), HoldStill("finished"), Safe(me)]
+    behaviours: list[Behaviour] = [Stage(ecps, "reach", "push", "reach", control=control),
+                                   Stage(pushers, "push", "conclude", "push", control=control),
+                                   Conclude(me, "finished"), HoldStill("finished"), Safe(me)]
     if start_on is not None:
         behaviours.insert(0, AwaitReady(control, start_on, "reach", "wait_start", peers=tuple(watch)))
     return Kernel(behaviours, subscriptions={"report/*": Report, control: Command},

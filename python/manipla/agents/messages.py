@@ -24,7 +24,10 @@ import msgspec
 
 
 class Message(msgspec.Struct, tag=True, frozen=True):
-    """Base of every message body; subclasses register themselves."""
+    """Base of every message body; subclasses register themselves.
+
+    A subclass is frozen like its base at run time; it says frozen=True again for the type
+    checker, which does not carry a Struct's options down to subclasses."""
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -84,14 +87,14 @@ def decode(data: bytes) -> tuple[Envelope, Message]:
 
 # --- the messages the roles exchange ----------------------------------------
 
-class Heartbeat(Message):
+class Heartbeat(Message, frozen=True):
     """Anyone → watchers and the UI: alive, in this lifecycle state, running this behaviour."""
 
     state: str
     behaviour: str = ""
 
 
-class JointTarget(Message):
+class JointTarget(Message, frozen=True):
     """ECP → EDP: desired joint positions (rad) for the next period, with the reference's velocity
     (rad/s) and acceleration (rad/s²) as feed-forward when the ECP follows a trajectory."""
 
@@ -100,21 +103,21 @@ class JointTarget(Message):
     qdd: list[float] = []
 
 
-class JointState(Message):
+class JointState(Message, frozen=True):
     """EDP → ECP/MP: measured joint positions and velocities."""
 
     q: list[float]
     qd: list[float]
 
 
-class Wrench(Message):
+class Wrench(Message, frozen=True):
     """VSP → ECP: force (N) and torque (N·m) in the tool frame."""
 
     force: list[float]
     torque: list[float]
 
 
-class Image(Message):
+class Image(Message, frozen=True):
     """Camera VSP → anyone: one frame, rows top to bottom, ``encoding`` "rgb8" (3 bytes a pixel).
 
     The pixels travel in the message, not as a path to a file: a file would
@@ -130,14 +133,14 @@ class Image(Message):
     camera: str = ""
 
 
-class Command(Message):
+class Command(Message, frozen=True):
     """MP → ECP, UI → MP: start a named task with arguments."""
 
     name: str
     args: dict[str, float] = {}
 
 
-class Report(Message):
+class Report(Message, frozen=True):
     """Anyone → MP/UI: a task finished, failed or was interrupted; `values` carries what it
     measured (named with their units, e.g. "peak_force_N")."""
 
@@ -147,7 +150,7 @@ class Report(Message):
     values: dict[str, float] = {}
 
 
-class ForceTask(Message):
+class ForceTask(Message, frozen=True):
     """ECP → EDP: push along one task-frame axis of the current tool pose with a force (N);
     the other five axes hold the pose."""
 
@@ -155,7 +158,7 @@ class ForceTask(Message):
     force: float
 
 
-class SkillOrder(Message):
+class SkillOrder(Message, frozen=True):
     """MP → ECP: carry out step `step` of a skill plan, with what that skill needs.
 
     path: joint waypoints (rad) for a motion (Reach, Transfer, Turn);
@@ -174,7 +177,7 @@ class SkillOrder(Message):
     contact_edge: float = 0.0
 
 
-class CubeSeen(Message):
+class CubeSeen(Message, frozen=True):
     """Cube camera VSP → MP: what Localize read when asked (`request`, the asker's number):
     `status` "ok" (a legal state, every sticker confident) or why not (low_confidence, invalid,
     not_found) with `reason`; the facelets (URFDLB, as the cube stands; "" when not found), the
@@ -190,20 +193,20 @@ class CubeSeen(Message):
     looks: int = 1
 
 
-class GripOrder(Message):
+class GripOrder(Message, frozen=True):
     """ECP → EDP: close the fingers with `force` N each (positive), or open them (negative)."""
 
     force: float
 
 
-class ComplianceOrder(Message):
+class ComplianceOrder(Message, frozen=True):
     """ECP → EDP: from the current tool pose, yield with zero force along `axes` (of x, y, z, rx,
     ry, rz, tool frame) and hold the others; no axes: hold the current joints (position control)."""
 
     axes: list[str] = []
 
 
-class EffectorState(Message):
+class EffectorState(Message, frozen=True):
     """EDP → ECP: joints (rad, rad/s), the wrist wrench ([F; τ], N and N·m, tool frame; see
     sim.sensors) and the gripper: the gap between the fingers (m), their closing force (N),
     whether they closed on nothing, and the jaws' tactile slip since the grip took hold (m);
@@ -224,7 +227,7 @@ class EffectorState(Message):
     tactile_time: float = -1.0
 
 
-class ToolShift(Message):
+class ToolShift(Message, frozen=True):
     """ECP → EDP: move the tool by `shift` (m, x y z of the tool frame) and hold it there
     (task-frame position control on all six axes), as a re-grasp's correction."""
 

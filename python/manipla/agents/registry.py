@@ -9,11 +9,14 @@ do; a user's own kernel module does the same).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TypeVar
 
 MARK = "__manipla_kernel_factory__"
 
+F = TypeVar("F", bound=Callable)
 
-def kernel_factory(function: Callable) -> Callable:
+
+def kernel_factory(function: F) -> F:
     """Declare `function` a kernel factory that system files may name."""
     setattr(function, MARK, True)
     return function

@@ -63,7 +63,8 @@ def _line(e: dict) -> str | None:
 
 def timeline(log: LogFile, agent: str | None = None, messages: bool = False) -> list[str]:
     """One line per event (messages only if asked), then message counts and the log's problems."""
-    lines, counts = [], defaultdict(int)
+    lines: list[str] = []
+    counts: defaultdict[tuple[str, str], int] = defaultdict(int)
     for e in log.entries:
         if agent is not None and agent not in (e.get("agent"), e.get("sender")):
             continue

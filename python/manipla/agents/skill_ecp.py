@@ -59,7 +59,7 @@ import numpy as np
 
 from ..skills.trajectory import JointPath
 from .agent import Kernel
-from .behaviour import Context, Quiet
+from .behaviour import Behaviour, Context, Quiet, carried
 from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointTarget, Report, SkillOrder, ToolShift
 from .registry import kernel_factory
 
@@ -95,7 +95,7 @@ class AwaitOrder(Quiet):
         ctx.memory.setdefault("done_steps", set())
 
     def terminal(self, ctx: Context):
-        fault = grip_fault(ctx.memory, ctx.latest(f"{self.edp}/state"))
+        fault = grip_fault(ctx.memory, ctx.latest_of(f"{self.edp}/state", EffectorState))
         if fault is not None:                      # between steps, the grasp is still watched
             ctx.memory.pop("held")
             ctx.memory["report"] = Report("monitor", "failed", fault)
@@ -103,7 +103,7 @@ class AwaitOrder(Quiet):
         got = ctx.inputs.get(f"{self.me}/skill")
         if got is None:
             return None
-        order = got[1]
+        order = carried(got[1], SkillOrder)
         if order.step in ctx.memory["done_steps"] or order.step == ctx.memory.get("step"):
             return None                            # a repeat of an order already carried out
         if order.skill not in BEHAVIOUR:
@@ -186,7 +186,7 @@ class SkillBehaviour(Quiet):
     edp: str
 
     def state(self, ctx: Context) -> EffectorState | None:
-        return ctx.latest(f"{self.edp}/state")
+        return ctx.latest_of(f"{self.edp}/state", EffectorState)
 
     def finish(self, ctx: Context, status: str, detail: str) -> str:
         values = {k: round(v, 4) for k, v in ctx.memory.get("peaks", {}).items()}
@@ -202,7 +202,8 @@ class SkillBehaviour(Quiet):
         order = ctx.memory["order"]
         state = self.state(ctx)
         _track_peaks(ctx.memory, state)
-        if command is not None and command[1].name == "hold" and command[0].stamp >= ctx.memory["started"]:
+        if command is not None and carried(command[1], Command).name == "hold" \
+                and command[0].stamp >= ctx.memory["started"]:
             return self.finish(ctx, "interrupted", f"{order.skill} stopped by the MP's hold")
         allowed = order.timeout * (1 + len(ctx.memory.get("jams", ())))     # each retry has the order's time again
         if ctx.now - ctx.memory["started"] > allowed:
@@ -450,7 +451,8 @@ class Hold(SkillBehaviour):
         if stop:
             return stop
         command = ctx.inputs.get(f"{self.me}/command")
-        if command is None or command[1].name != "end_hold" or command[0].stamp < ctx.memory["started"]:
+        if command is None or carried(command[1], Command).name != "end_hold" \
+                or command[0].stamp < ctx.memory["started"]:
             return None
         axes = " ".join(ctx.memory["order"].compliant) or "none"
         return self.finish(ctx, "done", f"held, compliant along {axes}, for "
@@ -482,8 +484,9 @@ def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths; it watches
     `mp` (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
-    behaviours = [AwaitOrder(me, edp), Move(me, edp, limits), BackOff(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
-                  Release(me, edp, limits), Hold(me, edp), Tell(me, edp), Orphaned(me, edp)]
+    behaviours: list[Behaviour] = [
+        AwaitOrder(me, edp), Move(me, edp, limits), BackOff(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
+        Release(me, edp, limits), Hold(me, edp), Tell(me, edp), Orphaned(me, edp)]
 
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"lost the MP ({peer})"

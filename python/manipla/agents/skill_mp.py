@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 from .agent import Kernel
-from .behaviour import Context, Quiet
+from .behaviour import Behaviour, Context, Quiet
 from .kernels import HoldStill
 from .messages import Command, CubeSeen, Report, SkillOrder
 
@@ -140,6 +140,8 @@ class Sequence:
     def _looked(self, ctx: Context, i: int) -> None:
         """Record the MP's own Localize step once the camera has answered it (or has not, in time)."""
         memory, step = ctx.memory, self.steps[i]
+        if step.expect is None:     # never asked: step() records a Localize without an expectation at once
+            return
         seen, asked = ctx.latest(f"{self.vision}/seen"), memory["sent"][("first", i)]
         if isinstance(seen, CubeSeen) and seen.request == i + 1:
             status, detail, values = judge_seen(seen, step.expect)
@@ -229,8 +231,10 @@ def plan_sequencer(steps: list[PlanStep], ecps: dict[int, str], watch: list[str]
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    behaviours = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me, vision=vision),
-                  Conclude(me), HoldStill("finished"), Safe(me)]
-    subscriptions: dict = {"report/*": Report} | ({f"{vision}/seen": CubeSeen} if vision else {})
+    behaviours: list[Behaviour] = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me, vision=vision),
+                                   Conclude(me), HoldStill("finished"), Safe(me)]
+    subscriptions: dict[str, type | tuple[type, ...]] = {"report/*": Report}
+    if vision:
+        subscriptions[f"{vision}/seen"] = CubeSeen
     return Kernel(behaviours, subscriptions=subscriptions, watch={p: deadline for p in watch},
                   on_peer_lost=lost)

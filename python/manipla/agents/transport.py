@@ -9,9 +9,24 @@ a trailing "/*" wildcard.
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Callable
+from typing import Callable, Protocol
 
-Handler = Callable[[bytes], None]
+Handler = Callable[[bytes], object]
+
+
+class Receiver(Protocol):
+    """What takes a transport's messages: the encoded message and the sender the transport
+    vouches for (None where it vouches for none: in-process)."""
+
+    def __call__(self, data: bytes, origin: str | None = None) -> object: ...
+
+
+class Transport(Protocol):
+    """What an agent needs of a transport (the in-process bus, Zenoh)."""
+
+    def subscribe(self, pattern: str, handler: Receiver) -> None: ...
+
+    def publish(self, topic: str, data: bytes, sender: str) -> None: ...
 
 
 def matches(pattern: str, topic: str) -> bool:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .agent import Kernel
+from .agent import Kernel, Watching
 from .behaviour import DONE, Context, Quiet
 from .messages import Command, Heartbeat, Report
 from .registry import kernel_factory
@@ -45,9 +45,10 @@ def _show(ctx: Context) -> None:
 def _outcome(ctx: Context, mp: str) -> Report | None:
     """The MP's final report (task done, or interrupted), if it has come."""
     report = ctx.latest(f"report/{mp}")
-    final = isinstance(report, Report) and (report.status == "interrupted" or
-                                            (report.name == "task" and report.status == "done"))
-    return report if final else None
+    if isinstance(report, Report) and (report.status == "interrupted" or
+                                       (report.name == "task" and report.status == "done")):
+        return report
+    return None
 
 
 @dataclass
@@ -130,7 +131,7 @@ def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: 
         ctx.memory["why"] = f"{me}: lost the MP ({peer})"
         return "mp_lost"
 
-    watching = {} if deadline is None else {"watch": {mp: deadline}, "on_peer_lost": lost}
+    watching: Watching = {} if deadline is None else {"watch": {mp: deadline}, "on_peer_lost": lost}
     return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat),
                    LostMP()],
                   subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command},

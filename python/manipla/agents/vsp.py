@@ -11,14 +11,19 @@ the arm it senses (`process:` in the system file; see launcher).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .agent import Kernel
 from .behaviour import DONE, Context, Quiet
 from .messages import Image, Report, Wrench
 from .registry import kernel_factory
 
+if TYPE_CHECKING:                   # the simulation (MuJoCo) is imported only where a VSP is made
+    from ..sim.render_thread import InlineRender, RenderThread
+    from ..sim.world import World
 
-def _needs(world, me: str, what: str):
+
+def _needs(world: World | None, me: str, what: str) -> World:
     if world is None:
         raise ValueError(f"VSP {me}: {what} needs the system's simulated world "
                          "(a 'world' section in the system file)")
@@ -30,7 +35,7 @@ class SenseWrench(Quiet):
     """Publish the arm's wrist wrench (tool frame, gravity compensated: sim.sensors) each period."""
 
     topic: str
-    world: object
+    world: World
     arm: str
     name: str = "sense"
 
@@ -43,7 +48,7 @@ class SenseWrench(Quiet):
 
 
 @kernel_factory
-def force_vsp(me: str, arm: str, world=None) -> Kernel:
+def force_vsp(me: str, arm: str, world: World | None = None) -> Kernel:
     """The F/T sensor at `arm`'s wrist, published on `<me>/wrench`."""
     world = _needs(world, me, "a wrist force sensor")
     world.driver(arm)  # fails here, at start-up, if the arm is not in this world
@@ -59,8 +64,8 @@ class Snap(Quiet):
     and the loop never waits for it; on simulated time it draws at once."""
 
     topic: str
-    world: object
-    renderer: object
+    world: World
+    renderer: RenderThread | InlineRender
     name: str = "snap"
 
     def step(self, ctx: Context):
@@ -90,7 +95,7 @@ class Unavailable(Quiet):
 
 
 @kernel_factory
-def camera_vsp(me: str, world=None, width: int = 160, height: int = 120, camera: str = "overview",
+def camera_vsp(me: str, world: World | None = None, width: int = 160, height: int = 120, camera: str = "overview",
                wall_clock: bool = False) -> Kernel:
     """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`; drawn on a
     thread of their own when the loop runs on the wall clock (the launcher says so)."""

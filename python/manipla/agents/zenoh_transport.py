@@ -115,9 +115,10 @@ class ZenohTransport:
         self.dropped = 0                                          # messages a full inbox or the rate limit let go
         self._limits: dict[int, SenderRateLimit] = {}            # subscription → its senders' buckets
         self._handles: list = []
-        self._tokens: dict[str, object] = {}
+        self._tokens: dict[str, zenoh.LivelinessToken] = {}
         self._publishers: dict[tuple[str, str], zenoh.Publisher] = {}   # (sender, topic) ↦ its publisher
-        self._queryables: list[tuple[object, str, object]] = []  # (queryable, reply key, answer)
+        # (queryable, reply key, answer)
+        self._queryables: list[tuple[zenoh.Queryable, str, Callable[[zenoh.Query], bytes]]] = []
 
     def key(self, topic: str, sender: str = "*") -> str:
         """The key of `sender`'s messages on `topic` (any sender's, by default); a trailing "/*"
@@ -198,10 +199,10 @@ class ZenohTransport:
         """Answer `agent`'s state queries and requests (from deliver, in the agent's loop)."""
         base = f"{self.prefix}/agent/{agent.name}"
 
-        def state(query) -> bytes:
+        def state(query: zenoh.Query) -> bytes:
             return json.dumps(agent.snapshot()).encode()
 
-        def request(query) -> bytes:
+        def request(query: zenoh.Query) -> bytes:
             payload = None if query.payload is None else query.payload.to_bytes()
             accepted = payload is not None and agent.receive(payload, OPERATOR)
             return b"accepted" if accepted else b"rejected (the agent's run log says why)"
