@@ -159,8 +159,11 @@ def _read_extras(path: Path, nq: int):
             (velocity if numeric.get("name") == "velocity_limit" else acceleration)[:] = data
     for body in root.iter("body"):
         for geom in body.findall("geom"):
-            if geom.get("type") == "capsule" and geom.get("fromto"):
-                ft = np.array([float(x) for x in geom.get("fromto").split()])
-                capsules.append(Capsule(body.get("name"), ft[:3], ft[3:],
-                                        float(geom.get("size").split()[0])))
+            if geom.get("type") == "capsule" and (fromto := geom.get("fromto")):
+                name, size = body.get("name"), geom.get("size")
+                if name is None or size is None:
+                    raise RobotModelError(f"{path.name}: a capsule needs a size and a named body "
+                                          f"(body {name!r}, size {size!r})")
+                ft = np.array([float(x) for x in fromto.split()])
+                capsules.append(Capsule(name, ft[:3], ft[3:], float(size.split()[0])))
     return velocity, acceleration, capsules

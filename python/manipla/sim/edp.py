@@ -110,6 +110,7 @@ class EffectorDriver:
                                                    _as_slice(self.arm.actuators))
         self._jac = np.zeros((6, model.nv))
         self.sensor = WristSensor(model, self.arm)
+        self._law: HybridLaw | None = None      # the task-frame order; None under position control
         self.hold()
         scene.add_servo(self._servo)
 
@@ -164,7 +165,8 @@ class EffectorDriver:
         return self.sensor.read(self.scene.data)
 
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        torque = self._joint_torque(model, data) if self._law is None else self._task_torque(model, data)
+        law = self._law
+        torque = self._joint_torque(model, data) if law is None else self._task_torque(model, data, law)
         if type(self._actuators) is slice:       # a view: the sum goes straight into ctrl
             np.add(torque, data.qfrc_bias[self._dofs], out=data.ctrl[self._actuators])
         else:
@@ -179,7 +181,7 @@ class EffectorDriver:
         mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
         return self._mass_accel[dof]
 
-    def _task_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    def _task_torque(self, model: mujoco.MjModel, data: mujoco.MjData, law: HybridLaw) -> np.ndarray:
         """Operational-space hybrid control: τ = Jᵀ R (Λ_T a_T + f_T).
 
         Λ, the task-space inertia, makes the commanded accelerations come out
@@ -188,7 +190,7 @@ class EffectorDriver:
         the 5-DOF arm Λ is a pseudo-inverse: the one direction it cannot move
         in gets no command.
         """
-        arm, dof, law = self.arm, self.arm.dof, self._law
+        arm, dof = self.arm, self.arm.dof
         mujoco.mj_jacSite(model, data, self._jac[:3], self._jac[3:], arm.tool_site)
         jac = self._jac[:, dof]
         rot = law.command.frame[:3, :3]

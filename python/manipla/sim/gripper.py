@@ -176,7 +176,8 @@ class Gripper:
         self._geoms = np.array([model.geom(n).id for n in names])
         self._bodies = [int(model.geom_bodyid[g]) for g in self._geoms]
         self._body_of_geom = np.asarray(model.geom_bodyid)
-        self._anchor: list[tuple[int, int, np.ndarray]] | None = None   # (finger, body, position in finger frame)
+        # (finger, its touched bodies, their positions in the finger frame)
+        self._anchor: list[tuple[int, np.ndarray, np.ndarray]] | None = None
         self._closing = False
 
     @property

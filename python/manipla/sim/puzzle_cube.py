@@ -104,7 +104,7 @@ class PuzzleCube:
     edge: float
     core: int
     cubies: tuple[Cubie, ...]
-    _bodies: np.ndarray = field(default=None, repr=False, compare=False)   # the cubies' body ids, in order
+    _bodies: np.ndarray = field(init=False, repr=False, compare=False)   # the cubies' body ids, in order
     _dofs: tuple | None = field(default=None, repr=False, compare=False)   # detent's index arrays, made once
 
     def __post_init__(self):
@@ -172,10 +172,10 @@ def detent_torques(rotations: np.ndarray, stiffness: float) -> np.ndarray:
 
 
 def _grid() -> list[tuple[int, int, int]]:
-    return [p for p in itertools.product((-1, 0, 1), repeat=3) if p != (0, 0, 0)]
+    return [(x, y, z) for x, y, z in itertools.product((-1, 0, 1), repeat=3) if (x, y, z) != (0, 0, 0)]
 
 
-def _outward(home) -> list[tuple[int, int, int]]:
+def _outward(home) -> list[tuple[int, ...]]:
     return [tuple(int(i == axis) * home[axis] for i in range(3)) for axis in range(3) if home[axis]]
 
 
@@ -275,7 +275,8 @@ class CubeReading:
 
 def _snap(rotation: np.ndarray) -> np.ndarray:
     """The nearest rotation with entries in {−1, 0, 1}."""
-    best, best_trace = None, -np.inf
+    best: np.ndarray | None = None
+    best_trace = -np.inf
     for perm in itertools.permutations(range(3)):
         for signs in itertools.product((1, -1), repeat=3):
             candidate = np.zeros((3, 3))
@@ -283,6 +284,8 @@ def _snap(rotation: np.ndarray) -> np.ndarray:
                 candidate[row, col] = sign
             if np.linalg.det(candidate) > 0 and np.trace(candidate.T @ rotation) > best_trace:
                 best, best_trace = candidate, np.trace(candidate.T @ rotation)
+    if best is None:          # every comparison false: a NaN in the rotation
+        raise ValueError(f"cannot snap a rotation that is not finite: {rotation.tolist()}")
     return best
 
 

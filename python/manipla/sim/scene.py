@@ -35,7 +35,7 @@ class Box:
     """A box: ``half_size`` (m) at ``pose`` (4×4, world). ``mass`` None = fixed block."""
 
     name: str
-    half_size: Sequence[float]
+    half_size: Sequence[float] | np.ndarray
     pose: np.ndarray
     mass: float | None = None
     rgba: Sequence[float] = (0.6, 0.6, 0.7, 1.0)
@@ -131,8 +131,9 @@ def _add_camera(spec: mujoco.MjSpec, eye: np.ndarray, target: np.ndarray) -> Non
     spec.worldbody.add_camera(name=CAMERA, pos=eye, xyaxes=np.concatenate([right, up]))
 
 
-def _arm_entries(arms) -> list[tuple[str, str, np.ndarray]]:
-    entries = []
+def _arm_entries(arms) -> list[tuple[str, np.ndarray, str]]:
+    """(robot, base pose, name) of each arm."""
+    entries: list[tuple[str, np.ndarray, str]] = []
     for i, entry in enumerate(arms):
         if len(entry) not in (2, 3):
             raise ValueError(f"arm {i}: expected (robot, base_pose) or (robot, base_pose, name)")
@@ -167,8 +168,8 @@ class DualArmScene:
 
     @classmethod
     def build(cls, arms, objects: Sequence[Box] = (), blocks: Sequence[Box] = (),
-              timestep: float = 1e-3, camera_eye=(3.0, -3.0, 2.5),
-              camera_target=(0.0, 0.0, 0.6), customise: Callable[[mujoco.MjSpec], None] | None = None
+              timestep: float = 1e-3, camera_eye: Sequence[float] | np.ndarray = (3.0, -3.0, 2.5),
+              camera_target: Sequence[float] | np.ndarray = (0.0, 0.0, 0.6), customise: Callable[[mujoco.MjSpec], None] | None = None
               ) -> DualArmScene:
         """Compile a scene: ``arms`` is a list of ``(robot, base_pose[, name])``; ``customise``
         adds what a task needs (fingers, a puzzle cube) to the spec before it compiles."""

@@ -68,7 +68,7 @@ class VideoRecorder:
         if self.path.suffix.lower() == ".mp4":
             import cv2
 
-            self._mp4 = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
+            self._mp4 = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (width, height))
             if not self._mp4.isOpened():
                 raise RenderingUnavailable(f"OpenCV cannot write MP4 to {self.path}")
         self._fps = fps

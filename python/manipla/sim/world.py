@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
+from typing import TypedDict
 
 import numpy as np
 
@@ -36,6 +37,13 @@ BOX_KEYS = {"name", "centre", "half_extents", "mass"}
 
 class WorldSpecError(ValueError):
     """A world section that cannot be built; the message names the entry and field."""
+
+
+class _View(TypedDict, total=False):
+    """The scene camera, where the section places it (DualArmScene.build's defaults otherwise)."""
+
+    camera_eye: list[float]
+    camera_target: list[float]
 
 
 def _numbers(value, length: int, where: str) -> list[float]:
@@ -98,7 +106,7 @@ class World:
         blocks = [_box(b, f"world.blocks[{i}]", False) for i, b in enumerate(_entries(spec, "blocks", BOX_KEYS))]
         objects = [_box(o, f"world.objects[{i}]", True) for i, o in enumerate(_entries(spec, "objects", BOX_KEYS))]
         camera = spec.get("camera", {})
-        view = {} if not camera else {
+        view: _View = {} if not camera else {
             "camera_eye": _numbers(camera.get("eye"), 3, "world.camera.eye"),
             "camera_target": _numbers(camera.get("target"), 3, "world.camera.target")}
         scene = DualArmScene.build([(a.get("robot", "irp6_5dof"), _base(a, f"world.arms[{a['name']}]"), a["name"])
