@@ -69,12 +69,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
 def cmd_random(args: argparse.Namespace) -> int:
     seed = args.seed if args.seed is not None else time.time_ns() % 2**63
     cube = Cube.random(seed)
-    data = {"seed": seed, "facelets": cube.facelets}
+    data: dict[str, int | str] = {"seed": seed, "facelets": cube.facelets}
     text = cube.facelets
     if args.scramble:
-        scramble = random_scramble(seed)
-        data["scramble"] = " ".join(scramble)
-        text += "\n" + data["scramble"]
+        scramble = " ".join(random_scramble(seed))
+        data["scramble"] = scramble
+        text += "\n" + scramble
     _emit(args, data, text)
     return 0
 

@@ -127,13 +127,14 @@ def closed_chain_demo(out_dir: Path = OUT) -> dict:
 
     problem, options, _ = load_scene(scene)
     result = plan_closed_chain(problem, options)
-    if not result.success:
+    path = result.path
+    if not result.success or path is None:
         return {"status": result.status, "reason": result.reason}
-    Q = result.path(np.linspace(0.0, 1.0, 1000))
+    Q = path(np.linspace(0.0, 1.0, 1000))
     report = PathChecker(problem.mechanism).check(Q, problem.q_start, problem.q_goal)
     out_dir.mkdir(exist_ok=True)
     picture = plot_plan(problem, result, out_dir / "beam_over_box.png")
     return {"status": result.status if report.ok() else "check_failed", "iterations": result.stats.iterations,
             "cpu_time": result.stats.cpu_time, "dense_residual": report.max_closure_residual,
-            "dense_clearance": report.min_clearance, "duration": time_scale(result.path).duration,
+            "dense_clearance": report.min_clearance, "duration": time_scale(path).duration,
             "picture": str(picture)}
