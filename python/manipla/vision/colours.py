@@ -61,6 +61,7 @@ def classify(lab: np.ndarray) -> Classification:
             break
         classes = new
         means = np.array([colours[classes == k].mean(axis=0) for k in range(6)])
+    assert classes is not None      # MAX_ROUNDS ≥ 1
     distances = np.linalg.norm(colours[:, None, :] - means[None, :, :], axis=2)
     own = distances[np.arange(54), classes]
     others = np.where(np.eye(6, dtype=bool)[classes], np.inf, distances).min(axis=1)

@@ -48,8 +48,8 @@ class CubeGeometry:
         for face in FACES:
             axis = np.array(pc.AXES[face])
             cells = []
-            for p in itertools.product((-1, 0, 1), repeat=3):
-                p = np.array(p)
+            for cell in itertools.product((-1, 0, 1), repeat=3):
+                p = np.array(cell)
                 if p @ axis == 1:
                     cells.append((pc.facelet_index(face, p), p))
             out[face] = sorted(cells, key=lambda c: c[0])

@@ -33,9 +33,9 @@ def localize(frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(),
         detection = detect_face(frame.image)
         if detection is not None:
             found.append(frame)
-            face = pose_from_face(detection, frame.camera, geometry)
-            if face is not None:
-                poses.append(face)
+            face_pose = pose_from_face(detection, frame.camera, geometry)
+            if face_pose is not None:
+                poses.append(face_pose)
     if not poses:
         return _failed(Status.NOT_FOUND, "no view shows a face of the cube", None, {})
     pose = refine(poses, fuse([p.cube for p in poses]), geometry)
@@ -79,7 +79,7 @@ def _faces_seen(frames: Sequence[Frame], pose: np.ndarray) -> dict[str, str]:
         toward = frame.camera.position - pose[:3, 3]
         toward /= np.linalg.norm(toward)
         facing = {face: float((pose[:3, :3] @ face_axes(face)[2]) @ toward) for face in FACES}
-        face = max(facing, key=facing.get)
+        face = max(facing, key=facing.__getitem__)
         if face not in best or facing[face] > best[face][0]:
             best[face] = (facing[face], frame.view)
     return {face: view for face, (_, view) in sorted(best.items(), key=lambda kv: FACES.index(kv[0]))}

@@ -11,10 +11,12 @@ before: repeated exposures of a still cube average the sensor noise down
 from __future__ import annotations
 
 import dataclasses
+from typing import Protocol
 
+import mujoco
 import numpy as np
 
-from ..rubik.execute.world import CellWorld
+from ..rubik.cell import Cell
 from .geometry import FACES, CubeGeometry
 from .lighting import LIGHTINGS, Lighting
 from .localize import MIN_MARGIN, localize
@@ -24,7 +26,26 @@ from .views import Frame, render_views
 LOOKS = 3
 
 
-def look(world: CellWorld, lighting: Lighting = LIGHTINGS["bright"], noise: float = 4.0,
+class SceneState(Protocol):
+    @property
+    def model(self) -> mujoco.MjModel: ...
+
+    @property
+    def data(self) -> mujoco.MjData: ...
+
+
+class Viewed(Protocol):
+    """What looking reads of a world: its scene's model and state, and its cell (a CellWorld, or a
+    copy of one frozen at an instant)."""
+
+    @property
+    def scene(self) -> SceneState: ...
+
+    @property
+    def cell(self) -> Cell: ...
+
+
+def look(world: Viewed, lighting: Lighting = LIGHTINGS["bright"], noise: float = 4.0,
          size: tuple[int, int] = (320, 240), rng: np.random.Generator | None = None,
          faces: str = FACES) -> list[Frame]:
     """The frames of the vision cameras aimed at `faces`, of the cube on the cell's stand."""
@@ -33,7 +54,7 @@ def look(world: CellWorld, lighting: Lighting = LIGHTINGS["bright"], noise: floa
                         lighting, noise, rng, faces)
 
 
-def see(world: CellWorld, looks: int = LOOKS, min_margin: float = MIN_MARGIN, lighting: Lighting = LIGHTINGS["bright"],
+def see(world: Viewed, looks: int = LOOKS, min_margin: float = MIN_MARGIN, lighting: Lighting = LIGHTINGS["bright"],
         noise: float = 4.0, size: tuple[int, int] = (320, 240),
         rng: np.random.Generator | None = None) -> tuple[list[Frame], LocalizeResult]:
     """Frames of the cell's cube and what Localize reads in them, looking again (up to `looks`

@@ -39,8 +39,8 @@ def _candidates(value: np.ndarray, threshold: float, margin: float) -> list[np.n
     `margin` darker than their neighbourhood (the thin lines between stickers, which blur toward
     them)."""
     local = cv2.blur(value.astype(np.float32), (LOCAL_WINDOW, LOCAL_WINDOW))
-    bright = np.where((value > threshold) & (value > local - margin), 255, 0).astype(np.uint8)
-    bright = cv2.morphologyEx(bright, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    mask = np.where((value > threshold) & (value > local - margin), 255, 0).astype(np.uint8)
+    bright = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     contours, _ = cv2.findContours(bright, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
     quads = []
     for contour in contours:
@@ -120,7 +120,7 @@ def _grid_around(hub: np.ndarray, quads: list[np.ndarray]) -> FaceDetection | No
     if abs(u[0] * v[1] - u[1] * v[0]) < MIN_AREA:
         return None
     hub_area = cv2.contourArea(hub.astype(np.float32))
-    scale = np.linalg.norm(u) / _grid_step(np.linalg.norm(u), hub, quads)
+    scale = np.linalg.norm(u) / _grid_step(float(np.linalg.norm(u)), hub, quads)
     cells: dict[tuple[int, int], np.ndarray] = {}
     for quad in quads:
         if not 0.5 < cv2.contourArea(quad.astype(np.float32)) / hub_area < 2.0:
@@ -137,7 +137,7 @@ def _grid_around(hub: np.ndarray, quads: list[np.ndarray]) -> FaceDetection | No
 def _grid_step(side: float, hub: np.ndarray, quads: list[np.ndarray]) -> float:
     """The distance between neighbouring stickers' centres: the hub's nearest neighbour's."""
     centre = hub.mean(axis=0)
-    distances = sorted(np.linalg.norm(q.mean(axis=0) - centre) for q in quads)
+    distances = sorted(float(np.linalg.norm(q.mean(axis=0) - centre)) for q in quads)
     near = [d for d in distances if 0.9 * side < d < 2.0 * side]
     return near[0] if near else side
 

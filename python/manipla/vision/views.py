@@ -74,7 +74,7 @@ def _exposed(renderer: mujoco.Renderer, model: mujoco.MjModel, data: mujoco.MjDa
     return image
 
 
-def render_views(model: mujoco.MjModel, data: mujoco.MjData, target: Sequence[float], edge: float,
+def render_views(model: mujoco.MjModel, data: mujoco.MjData, target: Sequence[float] | np.ndarray, edge: float,
                  size: tuple[int, int] = (320, 240), lighting: Lighting = LIGHTINGS["bright"],
                  noise: float = 0.0, rng: np.random.Generator | None = None,
                  faces: str = "URFDLB") -> list[Frame]:

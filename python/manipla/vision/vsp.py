@@ -20,8 +20,10 @@ import mujoco
 from ..agents.agent import Kernel
 from ..agents.behaviour import Context, Quiet
 from ..agents.messages import Command, CubeSeen
+from ..rubik.cell import Cell
+from ..rubik.execute.world import CellWorld
 from .lighting import LIGHTINGS, Lighting
-from .look import see
+from .look import Viewed, see
 from .result import LocalizeResult
 
 REPEAT = 0.1     # s between repeats of the latest answer
@@ -38,7 +40,7 @@ class _Still:
     """What `see` reads of a world: its scene and its cell, frozen at one instant."""
 
     scene: _Scene
-    cell: object
+    cell: Cell
 
 
 def seen_message(request: int, result: LocalizeResult) -> CubeSeen:
@@ -52,7 +54,7 @@ def seen_message(request: int, result: LocalizeResult) -> CubeSeen:
 @dataclass
 class LookOnRequest(Quiet):
     me: str
-    world: object
+    world: CellWorld
     lighting: Lighting
     noise: float
     threaded: bool
@@ -86,12 +88,12 @@ class LookOnRequest(Quiet):
                                         name=f"{self.me}-look", daemon=True)
         self._worker.start()
 
-    def _read(self, world, request: int) -> CubeSeen:
+    def _read(self, world: Viewed, request: int) -> CubeSeen:
         _, result = see(world, lighting=self.lighting, noise=self.noise)
         return seen_message(request, result)
 
 
-def cube_camera_vsp(me: str, world, lighting: str = "bright", noise: float = 4.0,
+def cube_camera_vsp(me: str, world: CellWorld, lighting: str = "bright", noise: float = 4.0,
                     wall_clock: bool = False) -> Kernel:
     """The vision cameras of `world`'s cell, read on request (see the module)."""
     if lighting not in LIGHTINGS:
