@@ -102,6 +102,12 @@ def _write(path: Path, graph: GraspGraph) -> None:
     os.replace(partial, path)
 
 
+def _posture_ints(ints: np.ndarray) -> tuple[int, int, int, int, int]:
+    """(arm, approach, jaw, depth, branch) of a cached posture."""
+    arm, approach, jaw, depth, branch = (int(v) for v in ints)
+    return arm, approach, jaw, depth, branch
+
+
 def _read(path: Path, cell: Cell, costs: CostModel) -> GraspGraph | None:
     checksum = path.with_suffix(".sha256")
     if not (path.is_file() and checksum.is_file()):
@@ -113,13 +119,14 @@ def _read(path: Path, cell: Cell, costs: CostModel) -> GraspGraph | None:
         with np.load(path) as z:
             if int(z["version"]) != VERSION:
                 return None
-            postures = [Posture(*map(int, ints), q, pre) for ints, q, pre in
+            postures = [Posture(*_posture_ints(ints), q, pre) for ints, q, pre in
                         zip(z["posture_ints"], z["posture_q"], z["posture_pre"])]
             table = PostureTable(cell, postures)
             for i, p in enumerate(postures):
                 table.by_key.setdefault((p.arm, p.approach, p.jaw, p.depth), []).append(i)
             table.pair_ok = z["pair_ok"]
-            table.roll_sign = tuple(float(x) for x in z["roll_sign"])
+            first, second = (float(x) for x in z["roll_sign"])
+            table.roll_sign = (first, second)
             edges = [Edge(s, t, m, bool(r), c, bool(st)) for (s, t, m, r, st), c in
                      zip(z["edge_ints"].tolist(), z["edge_cost"].tolist())]
             cached = (z["dist_to"], z["succ"])

@@ -57,6 +57,8 @@ def optimal_solutions(cube: Cube, within: int, timeout: float, max_solutions: in
     result = solve(cube, optimal=True, all_solutions=True, within=within, max_solutions=max_solutions,
                    timeout=timeout, threads=None, progress=False)
     if result.status != "optimal":
+        if result.lower_bound is None:      # an optimal search always proves one
+            raise RuntimeError(f"the optimal search ended {result.status} without a lower bound")
         return OptimalSearch(result.status, None, result.lower_bound, within, (), False, result.time_s, timeout)
     found: dict[tuple[str, ...], None] = {}
     for solution in result.alternatives:

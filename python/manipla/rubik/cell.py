@@ -148,7 +148,8 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
     except jsonschema.ValidationError as exc:
         where = "/".join(map(str, exc.absolute_path)) or "(top level)"
         raise CellError(f"cell is invalid at {where}: {exc.message}") from None
-    arms = tuple(_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))
+    first, second = (_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))   # two, by the schema
+    arms = (first, second)
     gripper = Gripper(**data["gripper"])
     _check_gripper(gripper, float(data["cube"]["size"]))
     if arms[0].name == arms[1].name:

@@ -113,11 +113,11 @@ class _Geometry:
         arm = self.cell.arms[arm_index]
         robot = arm.robot
         T_tool = arm.base @ robot.tool_pose(q)
-        parts = []
+        parts: list[tuple[coal.CollisionGeometry, coal.Transform3s, bool]] = []
         for c in robot.capsules:
             T = arm.base @ robot.data.oMf[robot.frame_id(c.body)].homogeneous
             a, b = T[:3, :3] @ c.a + T[:3, 3], T[:3, :3] @ c.b + T[:3, 3]
-            palm = np.linalg.norm(b - T_tool[:3, 3]) < 1e-9
+            palm = bool(np.linalg.norm(b - T_tool[:3, 3]) < 1e-9)
             if palm:
                 b = b - c.radius * (b - a) / np.linalg.norm(b - a)
             parts.append((*_capsule(a, b, c.radius), palm))
@@ -141,7 +141,7 @@ def _tf(T: np.ndarray) -> coal.Transform3s:
     return tf
 
 
-def _capsule(a, b, radius):
+def _capsule(a, b, radius) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
     """A coal capsule from a to b (coal's capsules lie along their frame's z)."""
     axis = b - a
     length = math.sqrt(axis @ axis)

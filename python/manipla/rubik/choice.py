@@ -52,7 +52,10 @@ def choose(cube: Cube, sequencer: Sequencer, start: np.ndarray, options: RubikOp
 
 def _first_solution(cube: Cube) -> tuple[str, ...]:
     """The two-phase solver's first solution (found in well under a millisecond)."""
-    return tuple(solve(cube, max_length=None, timeout=None, threads=1).moves)
+    moves = solve(cube, max_length=None, timeout=None, threads=1).moves
+    if moves is None:       # without a length target or a budget the search ends with one
+        raise RuntimeError("the two-phase solver found no solution")
+    return tuple(moves)
 
 
 def _candidates(cube: Cube, first, options: RubikOptions) -> tuple[list[tuple[str, ...]], OptimalSearch | None]:
@@ -64,7 +67,8 @@ def _candidates(cube: Cube, first, options: RubikOptions) -> tuple[list[tuple[st
     if optimum and optimum.proven and optimum.complete:
         return list(found), optimum
     best = solve(cube, max_length=18, timeout=options.solver_time / 2, threads=None).moves or first
-    shortest = min(len(best), optimum.length) if optimum and optimum.proven else len(best)
+    proven = optimum.length if optimum and optimum.proven else None
+    shortest = len(best) if proven is None else min(len(best), proven)
     limit = shortest + options.length_budget
     found.setdefault(tuple(best))
     per_view = options.solver_time / 4 / options.variants

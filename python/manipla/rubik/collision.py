@@ -151,8 +151,8 @@ def capsule_box_clearance(c: Capsules, centre, half, mask=None) -> float:
 def capsule_pair_clearance(x: Capsules, y: Capsules, links_only: bool = False) -> float:
     """Smallest distance between any capsule of x and any capsule of y
     (links_only: leave out gripper-against-gripper pairs)."""
-    i, j = np.meshgrid(np.arange(len(x.radius)), np.arange(len(y.radius)), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    grid_i, grid_j = np.meshgrid(np.arange(len(x.radius)), np.arange(len(y.radius)), indexing="ij")
+    i, j = grid_i.ravel(), grid_j.ravel()
     if links_only:
         keep = ~(x.finger[i] & y.finger[j])
         i, j = i[keep], j[keep]

@@ -167,6 +167,8 @@ def _face_up(s: CubeWorld) -> str:
 def _turn_effect(s: CubeWorld, arm, p) -> CubeWorld:
     face, quarters = p["face"], int(p["quarters"])
     holder = _face_holder(s, face)
+    if holder is None:      # _turn_violations refuses such a turn before its effect is taken
+        raise ValueError(f"no arm holds face {face} to turn it")
     power = {-1: 1, -2: 2, 2: 2, 1: 3}[quarters]
     cube = Cube.from_facelets(s.facelets).apply(face + POWER_NAME[power])
     out = replace(s, facelets=cube.facelets).with_hold(holder, s.holds[holder].rolled(quarters))

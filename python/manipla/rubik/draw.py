@@ -17,6 +17,7 @@ import numpy as np
 
 from manipla.cube import Cube
 from manipla.skills import replay
+from manipla.skills.plan import SkillStep
 
 from .cell import Cell
 from .collision import arm_capsules
@@ -33,7 +34,7 @@ def _state_at(data: dict, cell: Cell, index: int):
     steps = skills_from_dict(data).steps
     q = [a.home.copy() for a in cell.arms]
     for s in steps[:index]:
-        if s.path is not None:
+        if s.path is not None and s.arm is not None:     # a step with a path has its arm
             q[s.arm] = np.asarray(s.path[-1])
     world = replay(steps[:index], SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets,
                                                    cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width))
@@ -166,7 +167,7 @@ def steps_with_states(data: dict, cell: Cell):
         after = replay([s], SKILLS, world)
         if s.skill != "Hold":
             out.append((s, [x.copy() for x in q], world, after))
-        if s.path is not None:
+        if s.path is not None and s.arm is not None:     # a step with a path has its arm
             q[s.arm] = np.asarray(s.path[-1])
         world = after
     return out
@@ -215,7 +216,7 @@ class Moment:
     layer turns, of that layer (`face`, in the cube frame), each carried by the gripper that
     holds it."""
 
-    step: object
+    step: SkillStep
     fraction: float
     q: list
     before: CubeWorld
@@ -299,6 +300,6 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=84)
         plt.close(fig)
-        frames.append(Image.open(buffer).convert("P", palette=Image.ADAPTIVE))
+        frames.append(Image.open(buffer).convert("P", palette=Image.Palette.ADAPTIVE))
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
     return len(frames)

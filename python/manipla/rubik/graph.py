@@ -158,7 +158,7 @@ class GraspGraph:
 
     def _partners(self, holder: int, mover: int) -> list[int]:
         ok = self.table.pair_ok[holder]
-        return [i for i in np.flatnonzero(ok) if self.table.postures[i].arm == mover]
+        return [int(i) for i in np.flatnonzero(ok) if self.table.postures[i].arm == mover]
 
     def _edge(self, u, v, mover, m1, m2, h1, h2) -> Edge:
         P = self.table.postures

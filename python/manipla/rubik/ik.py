@@ -10,7 +10,9 @@ deduplicated; every returned configuration meets the pose to ``tol``.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from functools import lru_cache
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
@@ -22,6 +24,13 @@ SEEDS = 12
 ITERATIONS = 60
 DAMPING = 1e-4
 NEARLY = 0.05     # residual below which a missed target is worth a retry
+
+
+class Seeds(Protocol):
+    """Where the seed configurations come from: a numpy Generator, or a stand-in that gives
+    chosen seeds (then no retry draws new ones)."""
+
+    def uniform(self, low: np.ndarray, high: np.ndarray, size: tuple[int, int]) -> np.ndarray: ...
 
 
 @lru_cache(maxsize=None)
@@ -42,7 +51,7 @@ def _step_function(robot: RobotModel) -> ca.Function:
 
 
 def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: float = 1e-7,
-             rng: np.random.Generator | None = None, retries: int = 2) -> list[list[np.ndarray]]:
+             rng: np.random.Generator | Seeds | None = None, retries: int = 2) -> list[list[np.ndarray]]:
     """All distinct within-limit configurations found for each 4×4 target
     (given in the robot's base frame); an empty list means none was found
     (a target with none whose best seed came close — convergence is slow near
@@ -98,7 +107,7 @@ def _within_limits(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.nda
     return [np.array(v) for v in zip(*(g.ravel() for g in grids))]
 
 
-def _distinct(Q: np.ndarray, tol: float = 1e-4) -> list[np.ndarray]:
+def _distinct(Q: Iterable[np.ndarray], tol: float = 1e-4) -> list[np.ndarray]:
     kept: list[np.ndarray] = []
     for q in Q:
         if all(np.abs(q - k).max() > tol for k in kept):

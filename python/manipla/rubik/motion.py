@@ -204,8 +204,8 @@ def _pair_clearance(A, B, r, grip, other, links_only: bool) -> np.ndarray:
     """Per configuration, the smallest distance to the other arm's capsules."""
     n, k, _ = A.shape
     m = len(other.radius)
-    i, j = np.meshgrid(np.arange(k), np.arange(m), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    grid_i, grid_j = np.meshgrid(np.arange(k), np.arange(m), indexing="ij")
+    i, j = grid_i.ravel(), grid_j.ravel()
     if links_only:
         keep = ~(grip[i] & other.finger[j])
         i, j = i[keep], j[keep]

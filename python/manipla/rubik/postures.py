@@ -55,7 +55,8 @@ class PostureTable:
     cell: Cell
     postures: list[Posture]
     by_key: dict = field(default_factory=dict)        # (arm, approach, jaw, depth) -> [posture ids]
-    pair_ok: np.ndarray = None                          # both-holding coexistence, ids × ids
+    pair_ok: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), bool))   # both-holding coexistence,
+                                                                                  # ids × ids (set once built)
     roll_sign: tuple[float, float] = (1.0, 1.0)         # dq6 per radian of tool rotation about +z
 
     def lookup(self, arm: int, R: np.ndarray, grasp: Grasp) -> list[int]:
@@ -112,7 +113,8 @@ def build_posture_table(cell: Cell) -> PostureTable:
     for i, p in enumerate(postures):
         table.by_key.setdefault((p.arm, p.approach, p.jaw, p.depth), []).append(i)
     table.pair_ok = _pairs(cell, postures)
-    table.roll_sign = tuple(_roll_sign(arm) for arm in cell.arms)
+    first, second = cell.arms
+    table.roll_sign = (_roll_sign(first), _roll_sign(second))
     return table
 
 

@@ -75,7 +75,7 @@ def plan_put_down(plan: dict, finished: int, joints: Sequence[np.ndarray], cell:
                        plan["facelets"], SkillPlan())
     graph, _ = cell_graph(cell, costs)
     expansion = _expansion_at(graph, site, joints)
-    holding = tuple(g is not None for g in state.holds)
+    holding = (state.holds[0] is not None, state.holds[1] is not None)
     if state.place == "stand":
         try:
             expansion.let_go_on_stand(holding)

@@ -107,6 +107,7 @@ def _step_svg(i: int, step: dict, label, lane: int, gap: int, left: int, scale: 
                      '</rect>')
         if widest is None or w > widest[2]:
             widest = (x, y, w, h)
+    assert widest is not None       # _pieces gives every step at least one piece
     text = _fitting(label, widest[2])
     if text:
         x, y, w, h = widest

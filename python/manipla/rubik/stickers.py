@@ -395,7 +395,7 @@ def _judge_end(cube: _Cube, stand: np.ndarray, result: GeometryResult) -> None:
     if not cube.axis_aligned():
         result.findings.append((None, "the cube ends with its faces not aligned with the world's axes"))
         return
-    faces = {}
+    faces: dict[tuple[int, ...], list[str]] = {}
     for n, colour in zip(np.rint(cube.normals).astype(int), cube.colours):
         faces.setdefault(tuple(n), []).append(colour)
     mixed = sorted("".join(sorted(set(v))) for v in faces.values() if len(set(v)) > 1)

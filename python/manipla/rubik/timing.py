@@ -127,7 +127,8 @@ def grasp_intervals(steps, arm: int) -> list[tuple[int, float]]:
     """When the arm's gripper is closed (µs): from the end of each Grasp to the start of the next Release."""
     events = sorted(((_start(s), i) for i, s in enumerate(steps)
                      if s["arm"] == arm and s["skill"] in ("Grasp", "Release")))
-    out, closed_at = [], None
+    out: list[tuple[int, float]] = []
+    closed_at = None
     for _, i in events:
         s = steps[i]
         if s["skill"] == "Grasp" and closed_at is None:

@@ -19,13 +19,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from ...agents.agent import Kernel
-from ...agents.behaviour import Context
+from ...agents.behaviour import M, Context, carried
 from ...agents.messages import ComplianceOrder, EffectorState, GripOrder, JointTarget, ToolShift
-from ...sim import AXES, FORCE, POSITION, HybridGains, TaskFrameCommand
 from ...agents.registry import kernel_factory
+from ...sim import AXES, FORCE, POSITION, EffectorDriver, HybridGains, TaskFrameCommand
+from ...sim.gripper import Gripper
+from .world import CellWorld
 
 # The compliant hold: the law's position axes at 30 rad/s, but the turning axis (rz) stiffer, since
 # it takes the turning torque through the arm's light wrist.
@@ -37,37 +40,38 @@ MAX_SHIFT = 0.01         # m: a re-grasp corrects millimetres; a longer shift is
 @dataclass
 class Drive:
     name_: str
-    driver: object
-    gripper: object
-    model: object
-    data: object
+    driver: EffectorDriver
+    gripper: Gripper
+    model: mujoco.MjModel
+    data: mujoco.MjData
     name: str = "drive"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["seen"] = {}
         ctx.memory["tactile"] = (None, None, -1.0)
 
-    def _new(self, ctx: Context, topic: str):
+    def _new(self, ctx: Context, topic: str, kind: type[M]) -> M | None:
+        """The order on `topic` if it is new since the last period (None if not)."""
         got = ctx.inputs.get(f"{self.name_}/{topic}")
         if got is None or ctx.memory["seen"].get(topic) == got[0].seq:
             return None
         ctx.memory["seen"][topic] = got[0].seq
-        return got[1]
+        return carried(got[1], kind)
 
     def step(self, ctx: Context):
-        compliance = self._new(ctx, "compliance")
+        compliance = self._new(ctx, "compliance", ComplianceOrder)
         if compliance is not None:
             self._comply(compliance.axes)
-        target = self._new(ctx, "target")
+        target = self._new(ctx, "target", JointTarget)
         if target is not None:
             try:
                 self.driver.move_joints(target.q, target.qd or None, target.qdd or None)
             except ValueError as exc:
                 ctx.note(f"{self.name_}: target refused: {exc}")
-        shift = self._new(ctx, "shift")
+        shift = self._new(ctx, "shift", ToolShift)
         if shift is not None:
             self._shift(ctx, shift.shift)
-        grip = self._new(ctx, "grip")
+        grip = self._new(ctx, "grip", GripOrder)
         if grip is not None:
             try:
                 self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
@@ -138,7 +142,7 @@ class Stopped:
 
 
 @kernel_factory
-def cell_edp(name: str, arm: int, world, ecp: str | None = None, deadline: float = 0.2) -> Kernel:
+def cell_edp(name: str, arm: int, world: CellWorld, ecp: str | None = None, deadline: float = 0.2) -> Kernel:
     """The EDP of arm `arm` (0 or 1) of a CellWorld; with `ecp`, it watches that ECP (heartbeat
     `deadline`, s) and holds by itself when the ECP is lost."""
     drive = Drive(name, world.drivers[arm], world.grippers[arm], world.scene.model, world.scene.data)

@@ -133,8 +133,8 @@ def orders(plan: dict, cell: Cell) -> list[PlanStep]:
 def _expectation(plan: dict, cell: Cell) -> CubeExpectation:
     """What the plan's Localize must see: its cube, where it expects it (the cell's stand for a plan
     that does not say)."""
-    position = planned_cube_position(plan) or cell.stand.tolist()
-    return CubeExpectation(plan["facelets"], tuple(float(v) for v in position), MOVED_TOLERANCE)
+    x, y, z = (float(v) for v in planned_cube_position(plan) or cell.stand.tolist())
+    return CubeExpectation(plan["facelets"], (x, y, z), MOVED_TOLERANCE)
 
 
 def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
@@ -238,12 +238,12 @@ def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, ori
     the plan's time 0 (0 in-process; over Zenoh the clock is the host's)."""
     memory = mp.ctx.memory
     results, values, sent = memory.get("results", {}), memory.get("values", {}), memory.get("sent", {})
-    unfinished = (None, "interrupted", "sent, but the run stopped before it reported")
+    unfinished: tuple[None, str, str] = (None, "interrupted", "sent, but the run stopped before it reported")
 
-    def since(t):
+    def since(t: float | None) -> float | None:
         return None if t is None else t - origin
 
-    def outcome(i: int) -> tuple:
+    def outcome(i: int) -> tuple[float | None, float | None, str, str]:
         if i in results:
             started, ended, status, detail = results[i]
             return since(started), since(ended), status, detail

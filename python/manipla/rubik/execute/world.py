@@ -80,12 +80,13 @@ class CellWorld:
                                    customise=customise)
         for arm in cell.arms:
             scene.set_joints(arm.name, arm.home)
-        drivers = tuple(EffectorDriver(scene, arm.name) for arm in cell.arms)
-        grippers = tuple(Gripper(scene.model, f"{arm.name}/", fingers) for arm in cell.arms)
+        first, second = cell.arms
+        drivers = (EffectorDriver(scene, first.name), EffectorDriver(scene, second.name))
+        grippers = (Gripper(scene.model, f"{first.name}/", fingers), Gripper(scene.model, f"{second.name}/", fingers))
         for gripper in grippers:
             gripper.open(scene.data)
         cube = pc.PuzzleCube.find(scene.model, CUBE)
-        world = cls(cell, scene, drivers, grippers, cube)   # type: ignore[arg-type]
+        world = cls(cell, scene, drivers, grippers, cube)
         if facelets is not None:
             world.scramble_to(facelets)
         return world
@@ -93,7 +94,10 @@ class CellWorld:
     def scramble_to(self, facelets: str) -> None:
         """Set the cube to `facelets` (as seen U up on the stand) by turning its layers."""
         target = Cube.from_facelets(facelets)
-        moves = invert(solve(target, max_length=22).moves)
+        solution = solve(target, max_length=22)
+        if solution.moves is None:      # every state has one of 20 moves or fewer
+            raise ValueError(f"no way to scramble the cube to {facelets} found")
+        moves = invert(solution.moves)
         model, data = self.scene.model, self.scene.data
         for move in moves:
             pc.set_layer_turned(model, data, self.cube, move[0], {"": -1, "'": 1, "2": 2}[move[1:]] * np.pi / 2)

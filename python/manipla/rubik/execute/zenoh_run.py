@@ -128,16 +128,18 @@ def _serve(agents: list[Agent], transport: ZenohTransport) -> None:
 def _run(runner: RealtimeRunner, mp: Agent, limit: float, progress) -> tuple[bool, float]:
     """Run until the MP has finished (or is safe) or the limit has passed since the MP began
     the plan; (finished, the agents' clock at the end)."""
-    state = {"shown": -1.0, "began": None}
+    shown = -1.0                  # when progress was last shown
+    began: float | None = None    # when the MP began the plan
 
     def done(_) -> bool:
+        nonlocal shown, began
         now = mp.ctx.now
-        if state["began"] is None and mp.current is not None and mp.current.name != "wait_ready":
-            state["began"] = now
-        if progress is not None and now - state["shown"] >= 1.0:
-            state["shown"] = now
-            progress(now - (state["began"] or now), mp.ctx.memory.get("group", 0))
-        over = state["began"] is not None and now - state["began"] > limit
+        if began is None and mp.current is not None and mp.current.name != "wait_ready":
+            began = now
+        if progress is not None and now - shown >= 1.0:
+            shown = now
+            progress(now - (began or now), mp.ctx.memory.get("group", 0))
+        over = began is not None and now - began > limit
         return over or (mp.current is not None and mp.current.name in ("finished", "safe"))
 
     runner.run(STARTUP + limit, until=done)
