@@ -14,6 +14,7 @@ import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Union
 
 WHAT = "a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log"
 
@@ -87,11 +88,23 @@ def kind_of(path: str | Path) -> str:
     return load(path)[0]
 
 
+if TYPE_CHECKING:                   # each kind's scene is imported when a file of that kind is opened
+    import viser
+
+    from .chain import ChainScene
+    from .fixture import FixtureScene
+    from .rubik import RubikScene
+    from .runlog import RunLogScene
+    from .timeline import Timeline
+
+Scene = Union["RubikScene", "FixtureScene", "ChainScene", "RunLogScene"]
+
+
 @dataclass
 class Viewer:
-    server: object
-    scene: object
-    timeline: object
+    server: viser.ViserServer
+    scene: Scene
+    timeline: Timeline
     kind: str
 
     @property
@@ -145,9 +158,10 @@ class _QuietHandshakes(logging.Filter):
     spare connections ahead of need and close them unused, which is no error of the viewer's."""
 
     def filter(self, record: logging.LogRecord) -> bool:
-        if record.getMessage() != "opening handshake failed" or record.exc_info is None:
+        info = record.exc_info
+        if record.getMessage() != "opening handshake failed" or not info:
             return True
-        cause = record.exc_info[1]
+        cause = info[1]
         while cause is not None and not isinstance(cause, EOFError):
             cause = cause.__cause__
         return cause is None
@@ -171,7 +185,7 @@ def _no_share(server) -> None:
     server.request_share_url = lambda verbose=True: None
 
 
-def _scene(kind: str, server, content, path: Path):
+def _scene(kind: str, server: viser.ViserServer, content, path: Path) -> Scene:
     if kind == "rubik":
         from .rubik import RubikScene
 

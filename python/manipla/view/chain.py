@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from .mjscene import MujocoScene
+from .mjscene import MujocoScene, merged
 from .timeline import Step
 
 
@@ -54,9 +54,9 @@ class ChainScene:
                    for c, r in mech.object_spheres]
         self.object = server.scene.add_frame("/object", show_axes=False)
         if spheres:
-            merged = trimesh.util.concatenate(spheres)
-            server.scene.add_mesh_simple("/object/spheres", np.asarray(merged.vertices, np.float32),
-                                         np.asarray(merged.faces, np.uint32), color=(70, 130, 180))
+            whole = merged(spheres)
+            server.scene.add_mesh_simple("/object/spheres", np.asarray(whole.vertices, np.float32),
+                                         np.asarray(whole.faces, np.uint32), color=(70, 130, 180))
         self.duration = float(self.t[-1])
         name = data.get("object", {}).get("name", "the object")
         self.steps = [Step(f"carry {name} from start to goal", 0.0, self.duration,

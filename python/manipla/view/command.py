@@ -7,7 +7,11 @@ import argparse
 import signal
 import sys
 import threading
+from typing import TYPE_CHECKING
 
+if TYPE_CHECKING:
+    from . import Viewer
+    from .live import LiveViewer
 
 
 def add_parser(sub) -> None:
@@ -34,6 +38,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise ValueError(f"--live: give a system file to attach to or FILE to view, not both (FILE {args.file})")
     if args.live is None and args.file is None:
         raise ValueError("FILE: give a plan or run log to view, or --live SYSTEM_FILE for a running system")
+    viewer: LiveViewer | Viewer
     if args.live is not None:
         from .live import open_live
 

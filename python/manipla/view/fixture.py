@@ -28,6 +28,7 @@ import trimesh
 from manipla.fixture.animate import tool_keys
 from manipla.fixture.draw import AGENT_COLOURS, bench_pins
 
+from .mjscene import merged
 from .timeline import Step
 
 MM = 1e-3
@@ -35,7 +36,7 @@ CONFIG_KEYS = ("phi", "rho", "tau", "z", "q6")
 
 
 def _hex(colour: str) -> tuple[int, int, int]:
-    return tuple(int(colour[i:i + 2], 16) for i in (1, 3, 5))
+    return int(colour[1:3], 16), int(colour[3:5], 16), int(colour[5:7], 16)
 
 
 def _wrap(a: float) -> float:
@@ -228,7 +229,7 @@ class FixtureScene:
         centre, size = (lo + hi) / 2 * MM, (hi - lo) * MM
         scene.add_box("/bench", color=(205, 205, 210), dimensions=(size[0], size[1], 0.02),
                       position=(centre[0], centre[1], -0.01))
-        studs = trimesh.util.concatenate([trimesh.creation.cylinder(radius=0.02, height=0.012, sections=12,
+        studs = merged([trimesh.creation.cylinder(radius=0.02, height=0.012, sections=12,
                                                                     transform=_translate(x * MM, y * MM, 0.006))
                                           for x, y in pins])
         scene.add_mesh_simple("/pins", np.asarray(studs.vertices, np.float32),

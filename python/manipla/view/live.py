@@ -40,8 +40,15 @@ import time
 from collections import deque
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:                   # viser and Zenoh are imported only once a live view opens
+    import viser
+
+    from manipla.agents.status import Reach
+    from manipla.agents.zenoh_transport import ZenohTransport
 
 REPORTS_KEPT = 8
 FRAME_S = 1 / 25          # s between frames: the scene and panel are refreshed at ~25 Hz
@@ -175,7 +182,8 @@ def world_spec(data: dict) -> dict | None:
     builds it); None when neither says where an arm is."""
     if data.get("world"):
         return data["world"]
-    arms, blocks = [], []
+    arms: list[dict[str, Any]] = []
+    blocks: list[dict[str, Any]] = []
     for spec in data.get("agents", []):
         args = spec.get("args") or {}
         if spec.get("role") != "EDP" or spec.get("kernel") != EDP_KERNEL:
@@ -237,7 +245,7 @@ class LiveScene:
             self._shown = (status, text)
 
 
-def find_run(system_file: Path, data: dict, log_dir: Path) -> tuple[object | None, str]:
+def find_run(system_file: Path, data: dict, log_dir: Path) -> tuple[Reach | None, str]:
     """(how to reach the running system, where that came from) — or (None, why not yet).
 
     The run recorded in `log_dir` (the launcher's zenoh.json, written before any agent starts and
@@ -285,10 +293,10 @@ class LiveFeed:
         self.state, self.on_frame, self.frame_s = state, on_frame, frame_s
         self.prefix = ""
         self.status = "looking for the run…"
-        self.transport = None
+        self.transport: ZenohTransport | None = None
         self.attached = threading.Event()      # set while a session to a run is open
         self.frames = 0
-        self._reach = None
+        self._reach: Reach | None = None
         self._ended = False          # a run was attached to and has gone since
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="viewer-live", daemon=True)
@@ -348,7 +356,7 @@ class LiveFeed:
         self.status = f"attached to {where}, as a read-only peer that listens nowhere"
         self.attached.set()
 
-    def _open(self, reach):
+    def _open(self, reach: Reach) -> ZenohTransport:
         from manipla.agents.zenoh_tls import OPERATOR
         from manipla.agents.zenoh_transport import ZenohTransport, settings_config
 
@@ -378,7 +386,7 @@ class LiveFeed:
 
 @dataclass
 class LiveViewer:
-    server: object
+    server: viser.ViserServer
     scene: LiveScene
     feed: LiveFeed
     kind: str = "live"

@@ -10,6 +10,8 @@ poses that changed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 import trimesh
@@ -46,8 +48,17 @@ def geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
     return mesh
 
 
+def merged(meshes: Sequence[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """One mesh of several (trimesh's concatenate, whose result is a mesh when they all are)."""
+    mesh = trimesh.util.concatenate(meshes)
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise TypeError(f"concatenating {len(meshes)} meshes gave a {type(mesh).__name__}")
+    return mesh
+
+
 def _rgb(rgba) -> tuple[int, int, int]:
-    return tuple(int(v) for v in np.clip(np.round(255 * np.asarray(rgba[:3])), 0, 255))
+    r, g, b = (int(v) for v in np.clip(np.round(255 * np.asarray(rgba[:3])), 0, 255))
+    return r, g, b
 
 
 class MujocoScene:
@@ -61,15 +72,15 @@ class MujocoScene:
                 continue
             mesh = geom_mesh(model, g)
             if mesh is not None:
-                body = parts.setdefault(int(model.geom_bodyid[g]), {})
-                body.setdefault(_rgb(model.geom_rgba[g]), []).append(mesh)
+                by_colour = parts.setdefault(int(model.geom_bodyid[g]), {})
+                by_colour.setdefault(_rgb(model.geom_rgba[g]), []).append(mesh)
         self.nodes = {}
         for body, colours in parts.items():
             self.nodes[body] = server.scene.add_frame(self.path(body), show_axes=False)
             for k, (colour, meshes) in enumerate(colours.items()):
-                mesh = trimesh.util.concatenate(meshes)
-                server.scene.add_mesh_simple(f"{self.path(body)}/m{k}", np.asarray(mesh.vertices, np.float32),
-                                             np.asarray(mesh.faces, np.uint32), color=colour)
+                whole = merged(meshes)
+                server.scene.add_mesh_simple(f"{self.path(body)}/m{k}", np.asarray(whole.vertices, np.float32),
+                                             np.asarray(whole.faces, np.uint32), color=colour)
         self._sent: dict[int, np.ndarray] = {}
 
     def path(self, body: int) -> str:

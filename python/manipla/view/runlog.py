@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import base64
 import bisect
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .mjscene import MujocoScene
 from .timeline import Step
+
+if TYPE_CHECKING:                   # the simulation is imported only for a log with a world
+    from manipla.sim import World
 
 
 def _messages(entries: list[dict]):
@@ -64,7 +68,7 @@ class RunLogScene:
         spec = header["spec"] if header else {}
         self.entries = entries
         self.duration = max([float(e["t"]) for e in entries if "t" in e] + [0.0])
-        self.world = None
+        self.world: World | None = None
         self.joints: dict[str, _Series] = {}
         self.wrenches: dict[str, _Series] = {}
         if spec.get("world"):
@@ -97,6 +101,9 @@ class RunLogScene:
         self.views = _views(spec)
 
     def pose(self, t: float) -> None:
+        """Set the world's arms to their joints at t (a log without a world has none to set)."""
+        if self.world is None:
+            return
         scene = self.world.scene
         for name, series in self.joints.items():
             q = series.at(t)
@@ -136,7 +143,7 @@ def _steps(entries: list[dict], spec: dict) -> list[Step]:
     if not switches:
         end = max([float(e["t"]) for e in entries if "t" in e] + [0.0])
         return [Step("the run", 0.0, end, f"{len(entries)} log entries, no behaviour switch")]
-    steps = []
+    steps: list[Step] = []
     for i, e in enumerate(switches):
         end = float(switches[i + 1]["t"]) if i + 1 < len(switches) else max(float(e["t"]), steps[-1].end if steps else 0)
         steps.append(Step(f"{e['agent']}: {e['after']}", float(e["t"]), end,
