@@ -17,6 +17,7 @@ demo: $(STAMP)
 
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check python tests benchmarks
+	$(VENV)/bin/mypy    # python/manipla, as pyproject.toml's [tool.mypy] says (three packages not yet clean)
 	cargo test --release -p manipla-cube
 	$(PY) -m pytest -n 2 --dist worksteal -m "not wall_clock"
 	$(PY) -m pytest -m wall_clock
