@@ -63,8 +63,8 @@ def test_tables_listing(capsys, tables_dir):
 
 
 def test_source_must_be_unique(capsys):
-    with pytest.raises(SystemExit, match="exactly one"):
-        main(["cube", "show", SOLVED, "--moves", "R"])
+    code, _, err = run(capsys, "cube", "show", SOLVED, "--moves", "R")
+    assert code == 2 and err.startswith("error: FACELETS: give exactly one of")
 
 
 @pytest.mark.parametrize("argv", [[], ["cube"], ["cube", "solve"], ["cube", "tables"], ["demo"],
@@ -91,7 +91,38 @@ def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
     assert (tmp_path / chain["picture"]).stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("argv", [["cube", "random", "--seed", "-1"], ["cube", "solve", "--random", "1", "--threads", "0"]])
-def test_bad_numbers_are_errors_not_tracebacks(capsys, argv):
+HUGE = "1180591620717411303424"  # 2**70: no machine integer
+
+
+@pytest.mark.parametrize("flag, argv", [
+    ("--seed", ["cube", "random", "--seed", "-1"]),
+    ("--seed", ["cube", "random", "--seed", HUGE]),
+    ("--threads", ["cube", "solve", "--random", "1", "--threads", "0"]),
+    ("--threads", ["cube", "solve", "--random", "1", "--threads", HUGE]),
+    ("--within", ["cube", "solve", "--random", "1", "--optimal", "--all", "--within", HUGE]),
+    ("--max-length", ["cube", "solve", "--random", "1", "--max-length", HUGE]),
+    ("--timeout", ["cube", "solve", "--random", "1", "--timeout", "nan"]),
+    ("--random", ["cube", "solve", "--random", HUGE]),
+    ("--random", ["cube", "show", "--random", "-5"]),
+])
+def test_bad_numbers_are_errors_not_tracebacks(capsys, flag, argv):
     code, _, err = run(capsys, *argv)
-    assert code == 2 and err.startswith("error:")
+    assert code == 2 and err.startswith(f"error: {flag}: must be "), err
+
+
+def test_bad_cube_input_names_its_field_and_stays_short(capsys):
+    code, _, err = run(capsys, "cube", "show", "\udcff" * 54)  # undecodable bytes on a command line
+    assert code == 2 and err.startswith("error: FACELETS: sticker U1 is '\\udcff'"), err
+    code, _, err = run(capsys, "cube", "solve", "--moves", "R U " + "x" * 1_000_000)
+    assert code == 2 and err.startswith("error: --moves: move 3 'xxx") and "(1000000 characters)" in err
+    assert len(err) < 300
+
+
+def test_svg_output_is_checked_before_any_work(capsys, tmp_path):
+    missing = tmp_path / "no" / "such" / "net.svg"
+    # the output is refused first, even with a cube that is bad too
+    code, _, err = run(capsys, "cube", "show", "UUU", "--svg", str(missing))
+    assert code == 2 and err.startswith(f"error: --svg: {missing}: the folder") and "does not exist" in err
+    code, _, err = run(capsys, "cube", "show", "--moves", "R", "--svg", str(tmp_path))
+    assert code == 2 and err.strip() == f"error: --svg: {tmp_path}: is a folder"
+    assert not missing.parent.exists()

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from manipla.cube import Cube, CubeError, random_scramble, solve
+from manipla.cube import solver as cube_solver
 from manipla.cube import tables as cube_tables
+from manipla.cube.errors import brief
 from manipla.cube.net import svg_net, text_net
 
 
@@ -17,15 +22,51 @@ def _emit(args: argparse.Namespace, data: dict, text: str) -> None:
     print(json.dumps(data, indent=2) if args.json else text)
 
 
+def _field(name: str, e: CubeError) -> CubeError:
+    """The same error, its message prefixed with the option it came from."""
+    e.args = (f"{name}: {e}",)
+    return e
+
+
+def _check_int(flag: str, value: int | None, low: int, high: int, extra: str = "") -> None:
+    if value is not None and not low <= value <= high:
+        raise ValueError(f"{flag}: must be in {low}..{high}{extra}, got {brief(value)}")
+
+
+def _check_seed(flag: str, seed: int | None) -> None:
+    if seed is not None and not 0 <= seed < 2**64:
+        raise ValueError(f"{flag}: must be in 0..2**64 - 1, got {brief(seed)}")
+
+
 def _cube_from_args(args: argparse.Namespace) -> Cube:
     given = [x is not None for x in (args.facelets, args.moves, args.random)]
     if sum(given) != 1:
-        raise SystemExit("error: give exactly one of FACELETS, --moves or --random")
+        raise ValueError("FACELETS: give exactly one of FACELETS, --moves or --random")
+    _check_seed("--random", args.random)
     if args.facelets is not None:
-        return Cube.from_facelets(args.facelets)
+        try:
+            return Cube.from_facelets(args.facelets)
+        except CubeError as e:
+            raise _field("FACELETS", e) from None
     if args.moves is not None:
-        return Cube.from_moves(args.moves)
+        try:
+            return Cube.from_moves(args.moves)
+        except CubeError as e:
+            raise _field("--moves", e) from None
     return Cube.random(args.random)
+
+
+def _check_writable(flag: str, path: str | None) -> None:
+    """An output the command cannot write is refused before any work."""
+    if path is None:
+        return
+    folder = Path(path).resolve().parent
+    if not folder.is_dir():
+        raise ValueError(f"{flag}: {path}: the folder {folder} does not exist")
+    if Path(path).is_dir():
+        raise ValueError(f"{flag}: {path}: is a folder")
+    if not os.access(folder, os.W_OK) or (Path(path).exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"{flag}: {path}: cannot be written")
 
 
 def _add_cube_source(p: argparse.ArgumentParser) -> None:
@@ -35,6 +76,11 @@ def _add_cube_source(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    _check_int("--max-length", args.max_length, -1, cube_solver.MAX_LENGTH, " (-1: first solution)")
+    _check_int("--threads", args.threads, 1, cube_solver.MAX_THREADS)
+    _check_int("--within", args.within, 0, cube_solver.MAX_WITHIN)
+    if math.isnan(args.timeout) or (args.timeout < 0 and args.timeout != -1):
+        raise ValueError(f"--timeout: must be a number of seconds >= 0 (-1: no limit), got {args.timeout}")
     cube = _cube_from_args(args)
     max_length = None if args.max_length < 0 else args.max_length
     sol = solve(
@@ -67,6 +113,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_random(args: argparse.Namespace) -> int:
+    _check_seed("--seed", args.seed)
     seed = args.seed if args.seed is not None else time.time_ns() % 2**63
     cube = Cube.random(seed)
     data = {"seed": seed, "facelets": cube.facelets}
@@ -80,10 +127,14 @@ def cmd_random(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    _check_writable("--svg", args.svg)
     cube = _cube_from_args(args)
     if args.svg:
-        with open(args.svg, "w", encoding="utf-8") as f:
-            f.write(svg_net(cube, numbers=args.numbers))
+        try:
+            with open(args.svg, "w", encoding="utf-8") as f:
+                f.write(svg_net(cube, numbers=args.numbers))
+        except OSError as e:
+            raise ValueError(f"--svg: {args.svg}: {e.strerror or e}") from None
     data = {"facelets": cube.coloured_facelets, "orientation": cube.orientation, "solved": cube.is_solved, **cube.cubies}
     _emit(args, data, text_net(cube, colour=args.colour))
     return 0
@@ -134,7 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = csub.add_parser("solve", help="solve a cube with the two-phase algorithm")
     _add_cube_source(p)
     p.add_argument("--max-length", type=int, default=20, help="stop at the first solution this short (-1: first solution)")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds; then return the best found (-1: no limit)")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="seconds of search, after the tables are loaded; then return the best found (-1: no limit)")
     p.add_argument("--optimal", action="store_true", help="prove the shortest solution (IDA* with pattern databases)")
     p.add_argument("--all", action="store_true", help="with --optimal: list every optimal solution")
     p.add_argument("--within", type=int, default=0, help="with --all: also solutions up to this many moves longer")

@@ -101,3 +101,36 @@ def test_fuzz_garbage_never_crashes():
             moves.parse(s)
         except CubeError as e:
             assert str(e)
+
+
+@pytest.mark.parametrize("facelets, where", [("\ud800" * 54, "sticker U1"), (SOLVED[:14] + "\udcff" + SOLVED[15:], "sticker R6"),
+                                              ("  " + SOLVED[:53] + "\udcff", "sticker B9")])
+def test_a_lone_surrogate_is_a_cube_error(facelets, where):
+    # what an undecodable byte on a command line becomes; the core reads only text
+    with pytest.raises(errors.FaceletCharacterError, match=f"^{where} is '\\\\ud[89abcdef]..', a lone surrogate"):
+        Cube.from_facelets(facelets)
+    with pytest.raises(errors.FaceletLengthError, match="this one has 60"):
+        Cube.from_facelets("\ud800" * 60)
+    with pytest.raises(errors.MoveSyntaxError, match="move 2 '\ufffd'"):
+        moves.parse("R \ud800 U")
+
+
+def test_messages_quote_long_input_short():
+    with pytest.raises(errors.MoveSyntaxError) as e:
+        moves.parse("R " + "x" * 1_000_000)
+    assert len(str(e.value)) < 200 and "(1000000 characters)" in str(e.value)
+    with pytest.raises(errors.CubieArrayError) as e:
+        Cube.from_cubies(range(10**5), [0] * 8, range(12), [0] * 12)
+    assert len(str(e.value)) < 200 and "cp must hold 8" in str(e.value)
+    with pytest.raises(ValueError) as e:
+        Cube.random(10**4000)
+    assert len(str(e.value)) < 100
+
+
+def test_documented_lenient_forms():
+    # docs/cube.md and manipla.cube.moves: commas separate, ’ and a backtick are primes, 2' is 2,
+    # separators around a sequence and whitespace around a facelet string are ignored
+    assert moves.parse(" ,R,U`, F2' \n") == moves.parse("R U' F2") == moves.parse("RU’F2")
+    assert Cube.from_facelets(f"\t{SOLVED}\n ").is_solved
+    with pytest.raises(errors.UnknownColourError, match="sticker U4 has colour ' '"):
+        Cube.from_facelets(SOLVED[:3] + " " + SOLVED[4:])

@@ -87,7 +87,10 @@ def test_random_scramble_reaches_the_random_state(tables_dir):
 
 @pytest.mark.parametrize(
     "kwargs, message",
-    [({"max_length": -1}, "max_length"), ({"timeout": -1}, "timeout"), ({"threads": 0}, "threads"), ({"max_length": "20"}, "max_length")],
+    [({"max_length": -1}, "max_length"), ({"timeout": -1}, "timeout"), ({"threads": 0}, "threads"), ({"max_length": "20"}, "max_length"),
+     # past any machine integer: a ValueError naming the argument, not an OverflowError
+     ({"threads": 2**70}, "threads must be an int in 1..1024"), ({"max_length": 2**70}, "max_length"),
+     ({"preset": "\ud800"}, "preset"), ({"threads": 10**5000}, "an int of 16610 bits")],
 )
 def test_bad_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -134,6 +137,8 @@ def test_ctrl_c_stops_a_long_search(tables_dir, call):
 
 def test_infinite_timeout_means_no_budget(tables_dir):
     sol = solve(Cube.random(4), max_length=20, timeout=float("inf"), threads=1)
+    assert sol.target_met
+    sol = solve(Cube.random(4), max_length=20, timeout=10**400, threads=1)  # too large for a float
     assert sol.target_met
     with pytest.raises(ValueError, match="timeout"):
         solve(Cube.random(4), timeout=float("nan"))

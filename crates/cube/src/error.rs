@@ -98,8 +98,9 @@ impl fmt::Display for CubeError {
             ),
             CubeError::MoveSyntax { token, index } => write!(
                 f,
-                "move {} '{token}' is not a face turn: use U R F D L B, optionally followed by ' or 2",
-                index + 1
+                "move {} {} is not a face turn: use U R F D L B, optionally followed by ' or 2",
+                index + 1,
+                quoted(token)
             ),
             CubeError::CubieArray { reason } => write!(f, "invalid cubie arrays: {reason}"),
             CubeError::Cache { reason } => write!(f, "table cache: {reason}"),
@@ -108,3 +109,16 @@ impl fmt::Display for CubeError {
 }
 
 impl std::error::Error for CubeError {}
+
+/// The most characters of the user's input that a message quotes.
+pub const QUOTE_LIMIT: usize = 40;
+
+/// A token quoted for a message: whole when short, else its start and its length.
+fn quoted(token: &str) -> String {
+    let n = token.chars().count();
+    if n <= QUOTE_LIMIT {
+        format!("'{token}'")
+    } else {
+        format!("'{}…' ({n} characters)", token.chars().take(QUOTE_LIMIT).collect::<String>())
+    }
+}

@@ -70,9 +70,10 @@ pub struct MoveSeq(pub Vec<Move>);
 
 impl MoveSeq {
     /// Parse Singmaster notation: tokens such as `R`, `U'`, `F2`, separated
-    /// by any whitespace (or written together, `RU'F2`). `2'` and `’` are
-    /// accepted as common variants; anything else is rejected with the
-    /// offending token and its position.
+    /// by whitespace or commas (or written together, `RU'F2`); whitespace and
+    /// commas around them are ignored. `’` and a backtick are read as `'`,
+    /// `2'` as `2`; anything else is rejected with the offending token (cut
+    /// in the message when long) and its move number.
     pub fn parse(text: &str) -> Result<MoveSeq, CubeError> {
         let chars: Vec<char> = text.chars().collect();
         let mut moves = Vec::new();
@@ -178,6 +179,22 @@ mod tests {
                 other => panic!("{text}: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn commas_backticks_and_surrounding_separators_are_read() {
+        let plain = MoveSeq::parse("R U' F2").unwrap();
+        for text in ["R,U',F2", " ,R, U`  F2'\n", "RU’F2", "\tR U' F2 ,"] {
+            assert_eq!(MoveSeq::parse(text).unwrap(), plain, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn a_long_bad_token_is_quoted_short() {
+        let long = "x".repeat(1 << 20);
+        let message = MoveSeq::parse(&format!("R {long}")).unwrap_err().to_string();
+        assert!(message.len() < 200, "{} characters", message.len());
+        assert!(message.starts_with("move 2 'xxxx") && message.contains("(1048576 characters)"), "{message}");
     }
 
     #[test]

@@ -1,8 +1,24 @@
 """Why a cube or a move sequence was rejected: one class per check.
 
 Every class derives from :class:`CubeError` (a ``ValueError``); the message
-names what is wrong and where. The Rust core raises these by name.
+names what is wrong and where, and stays short however long the input (a
+long token or value is cut, with its length given). The Rust core raises
+these by name.
 """
+
+#: The most characters of the user's input that a message quotes.
+QUOTE_LIMIT = 40
+
+
+def brief(value: object, limit: int = QUOTE_LIMIT) -> str:
+    """``repr(value)`` for an error message, cut to about ``limit`` characters
+    (an int too long to print is named by its size)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 3 * limit:
+        return f"an int of {value.bit_length()} bits"
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text)} characters)"
 
 
 class CubeError(ValueError):
@@ -15,6 +31,11 @@ class InvalidCube(CubeError):
 
 class FaceletLengthError(InvalidCube):
     """The facelet string does not have 54 characters."""
+
+
+class FaceletCharacterError(InvalidCube):
+    """The facelet string holds something that is not a character: a lone
+    surrogate (which is what an undecodable byte on a command line becomes)."""
 
 
 class RepeatedCentreError(InvalidCube):

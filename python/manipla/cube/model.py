@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from manipla import _cube
 from manipla.cube import moves as _moves
+from manipla.cube.errors import CubieArrayError, FaceletCharacterError, FaceletLengthError, brief
 
 STANDARD_COLOURS = "URFDLB"
 
@@ -52,10 +53,21 @@ class Cube:
     @classmethod
     def from_facelets(cls, facelets: str) -> Cube:
         """Read Kociemba's 54-character facelet string (URFDLB order, any six
-        colour letters); raises a specific :class:`InvalidCube` subclass."""
+        colour letters; whitespace around it is ignored, whitespace inside is
+        a sticker); raises a specific :class:`InvalidCube` subclass."""
         if not isinstance(facelets, str):
             raise TypeError(f"facelets must be a str, not {type(facelets).__name__}")
-        state, colours = _cube.CubeState.from_facelets(facelets)
+        try:
+            state, colours = _cube.CubeState.from_facelets(facelets)
+        except UnicodeEncodeError as e:  # a lone surrogate: the core reads only text
+            stripped = facelets.strip()
+            if len(stripped) != 54:  # the core's first check
+                raise FaceletLengthError(f"a facelet string has 54 characters, this one has {len(stripped)}") from None
+            i = e.start - (len(facelets) - len(facelets.lstrip()))
+            raise FaceletCharacterError(
+                f"sticker {'URFDLB'[i // 9]}{i % 9 + 1} is {facelets[e.start]!r}, a lone surrogate, "
+                "not a character (an undecodable byte?)"
+            ) from None
         return cls(state, colours)
 
     @classmethod
@@ -69,16 +81,14 @@ class Cube:
         arrays = [list(map(int, a)) for a in (cp, co, ep, eo)]
         for name, a, n in zip(("cp", "co", "ep", "eo"), arrays, (8, 8, 12, 12)):
             if len(a) != n or any(not 0 <= x < 256 for x in a):
-                from manipla.cube.errors import CubieArrayError
-
-                raise CubieArrayError(f"invalid cubie arrays: {name} must hold {n} small non-negative integers, got {a}")
+                raise CubieArrayError(f"invalid cubie arrays: {name} must hold {n} small non-negative integers, got {brief(a)}")
         return cls(_cube.CubeState.from_cubies(*arrays))
 
     @classmethod
     def random(cls, seed: int) -> Cube:
         """A uniformly random reachable state, reproducible from ``seed``."""
         if not 0 <= seed < 2**64:
-            raise ValueError(f"seed must be in 0..2**64, got {seed}")
+            raise ValueError(f"seed must be in 0..2**64, got {brief(seed)}")
         return cls(_cube.CubeState.random(seed))
 
     def apply(self, moves: str | Iterable[str]) -> Cube:

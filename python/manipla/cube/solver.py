@@ -2,18 +2,38 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from dataclasses import dataclass
 
 from manipla import _cube
 from manipla.cube import moves as _moves
+from manipla.cube.errors import brief
 from manipla.cube.model import Cube
-from manipla.cube.tables import _ProgressBar, cache_dir
+from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
 
 CancelToken = _cube.CancelToken
 
 STATUSES = ("target_met", "optimal", "timeout", "exhausted", "cancelled")
+
+#: Bounds of the numeric arguments of :func:`solve` (inclusive). More threads
+#: than cores only add overhead (the core uses at most 256); ``within`` and
+#: ``max_length`` are move counts; ``max_solutions`` solutions are kept in memory.
+MAX_LENGTH = 100
+MAX_THREADS = 1024
+MAX_WITHIN = 100
+MAX_SOLUTIONS = 10**9
+
+
+def _check_int(name: str, value: object, low: int, high: int) -> None:
+    if not (isinstance(value, int) and not isinstance(value, bool) and low <= value <= high):
+        raise ValueError(f"{name} must be an int in {low}..{high}, got {brief(value)}")
+
+
+def _check_preset(preset: object) -> None:
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {PRESETS}, got {brief(preset)}")
 
 
 @dataclass(frozen=True)
@@ -112,20 +132,36 @@ def solve(
     the two-phase ones included) or ``"large"`` (886 MiB; several times
     faster on hard states; its extra table is built once, in about 80 s).
 
-    ``threads`` defaults to all cores; with one thread the two-phase result
-    is deterministic. The GIL is released while searching; Ctrl-C or
-    ``cancel.cancel()`` stops the search.
+    ``threads`` defaults to all cores (at most ``MAX_THREADS``); with one
+    thread the two-phase result is deterministic. The GIL is released while
+    searching; Ctrl-C or ``cancel.cancel()`` stops the search.
+
+    The ``timeout`` budget is the search's own: it starts once the tables
+    are in memory. Loading them (about a second; the large preset's, about
+    ten) or building them on first use (9 s; the large table, 80 s) comes
+    before it and is not counted; call :func:`manipla.cube.tables.load`
+    first to keep it out of a timed section.
+
+    Bad arguments raise ``ValueError`` naming the argument, never
+    ``OverflowError``: ``max_length`` is in 0..``MAX_LENGTH``, ``within``
+    in 0..``MAX_WITHIN``, ``max_solutions`` in 0..``MAX_SOLUTIONS``; a
+    ``timeout`` too large for a float is no budget.
     """
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
-    if max_length is not None and not (isinstance(max_length, int) and 0 <= max_length <= 100):
-        raise ValueError(f"max_length must be an int in 0..100 or None, got {max_length!r}")
-    if timeout is not None and not (isinstance(timeout, (int, float)) and timeout >= 0):
-        raise ValueError(f"timeout must be a non-negative number of seconds or None, got {timeout!r}")
+    if max_length is not None:
+        _check_int("max_length", max_length, 0, MAX_LENGTH)
+    if timeout is not None:
+        if not (isinstance(timeout, (int, float)) and not isinstance(timeout, bool) and timeout >= 0):
+            raise ValueError(f"timeout must be a non-negative number of seconds or None, got {brief(timeout)}")
+        try:
+            timeout = float(timeout)
+        except OverflowError:  # an int past any float: no budget
+            timeout = math.inf
     if threads is None:
-        threads = os.cpu_count() or 1
-    if not (isinstance(threads, int) and threads >= 1):
-        raise ValueError(f"threads must be a positive int, got {threads!r}")
+        threads = min(os.cpu_count() or 1, MAX_THREADS)
+    _check_int("threads", threads, 1, MAX_THREADS)
+    _check_preset(preset)
     if (all_solutions or within) and not optimal:
         raise ValueError("all_solutions and within apply to optimal=True searches only")
     if progress is None:
@@ -146,9 +182,8 @@ def solve(
 
 
 def _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset) -> Solution:
-    for name, value in (("within", within), ("max_solutions", max_solutions)):
-        if not (isinstance(value, int) and value >= 0):
-            raise ValueError(f"{name} must be a non-negative int, got {value!r}")
+    _check_int("within", within, 0, MAX_WITHIN)
+    _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
     status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
         cube.state,
         str(cache_dir(cache)),
@@ -177,12 +212,16 @@ def _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solution
 
 def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset: str = "small") -> int:
     """The optimal solver's heuristic for ``cube``: no solution is shorter."""
+    if not isinstance(cube, Cube):
+        raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
+    _check_preset(preset)
     return _cube.optimal_lower_bound(cube.state, str(cache_dir(cache)), preset)
 
 
 def random_scramble(seed: int, threads: int = 1) -> tuple[str, ...]:
     """A random-state scramble: the inverse of a solution of a uniformly
-    random state (the way competition scrambles are made)."""
+    random state (the way competition scrambles are made). ``seed`` is in
+    0..2**64."""
     solution = solve(Cube.random(seed), max_length=20, timeout=None, threads=threads)
     assert solution.moves is not None
     return _moves.invert(solution.moves)
