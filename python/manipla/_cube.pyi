@@ -31,6 +31,8 @@ class CancelToken:
     @property
     def cancelled(self) -> bool: ...
 
+# (table, done, total), every 50 ms while a table builds; an exception it
+# raises stops the build and is raised by the load (nothing is cached).
 Progress = Callable[[str, int, int], None]
 
 def parse_moves(text: str) -> list[int]: ...

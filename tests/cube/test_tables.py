@@ -1,20 +1,54 @@
 """The table cache: damaged files are detected and rebuilt, never used."""
 
+import functools
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
+import zlib
 
 import pytest
 
 from manipla.cube import Cube, solve
 from manipla.cube import tables
+from manipla.cube.errors import TableCacheError
+
+
+@functools.cache
+def _valid_files(tables_dir) -> dict:
+    """The shared cache's valid files (checked once: reading them all takes seconds)."""
+    return {f.name: f.path for f in tables.table_files(tables_dir) if f.state == "valid"}
+
+
+def _copy(tables_dir, folder, names=tables.PRESET_FILES["small"]):
+    """The shared cache's valid files of these tables, copied into ``folder``."""
+    for name, path in _valid_files(tables_dir).items():
+        if name in names:
+            shutil.copy(path, folder / path.name)
 
 
 @pytest.fixture
 def copied_cache(tables_dir, tmp_path):
-    for f in tables.table_files(tables_dir):
-        if f.state == "valid":
-            shutil.copy(f.path, tmp_path / f.path.name)
+    _copy(tables_dir, tmp_path)
     yield tmp_path
     tables.load(tables_dir, progress=False)  # back to the shared tables
+
+
+def _file(folder, name):
+    return next(f for f in tables.table_files(folder) if f.name == name)
+
+
+def _temporaries(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
+
+
+def _default_sigint():
+    # A child inherits ignored signals and the signal mask; start it as a
+    # terminal would, whatever its parent (a background job, say) set.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _cornslice(folder):
@@ -59,3 +93,114 @@ def test_unwritable_folder_gives_a_clear_error(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(TableCacheError, match="table cache"):
         tables.load(blocker / "sub", progress=False)
+
+
+def test_an_unwritable_folder_is_reported_before_any_table_is_built(tmp_path, monkeypatch):
+    from manipla import _cube
+
+    calls = []
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(TableCacheError, match="cannot create"):
+        _cube.load_tables(str(blocker / "sub"), lambda *report: calls.append(report))
+    assert calls == []  # no build started
+
+
+def test_an_error_in_the_progress_callback_stops_the_build_at_once(copied_cache, monkeypatch):
+    # A Ctrl-C while a progress bar draws raises KeyboardInterrupt in the bar's callback.
+    (copied_cache / _file(copied_cache, "corners_pdb").path.name).unlink(missing_ok=True)
+    calls = []
+
+    def interrupted_bar(self, name, done, total):
+        calls.append((name, done))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(tables._ProgressBar, "__call__", interrupted_bar)
+    with pytest.raises(KeyboardInterrupt):
+        tables.load(copied_cache, progress=True, optimal=True)
+    assert len(calls) == 2 and calls[0][0] == "corners_pdb"  # not one report more
+    assert _file(copied_cache, "corners_pdb").state == "missing" and _temporaries(copied_cache) == []
+
+
+def test_ctrl_c_stops_tables_build_while_its_bars_show(tables_dir, tmp_path):
+    _copy(tables_dir, tmp_path, ("phase1_prune", "cornslice_prune"))  # phase 2 is left to build (seconds)
+    code = ("import sys\nfrom manipla.cli import main\n"
+            f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(tmp_path)!r}]))")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_default_sigint)
+    seen = b""
+    while b"building phase2_prune" not in seen:  # the bar is drawn: the build is under way
+        chunk = proc.stderr.read1(4096)
+        assert chunk, f"the build ended before its bar showed: {seen.decode(errors='replace')}"
+        seen += chunk
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("Ctrl-C did not stop the build")
+    stopped_in = time.monotonic() - t0
+    assert proc.returncode == 130 and b"interrupted" in err and b"ready in" not in out, (out, err[-500:])
+    assert stopped_in < 30  # the build itself takes longer on a loaded machine; normally 0.1 s
+    assert _file(tmp_path, "phase2_prune").state == "missing" and _temporaries(tmp_path) == []
+
+
+def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):
+    path = _file(copied_cache, "cornslice_prune").path
+    path.unlink()
+    os.mkfifo(path)
+    # in a child process: the old behaviour was to wait for a writer forever
+    code = ("import sys\nfrom manipla.cli import main\n"
+            f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(copied_cache)!r}]))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr[-500:]
+    assert done.stderr.startswith(f"error: table cache: {path} is a FIFO, not a regular file: remove it")
+    assert path.is_fifo()  # refused, not replaced
+    assert _file(copied_cache, "cornslice_prune").state == f"invalid: {path} is a FIFO, not a regular file"
+
+
+def _with_checksum(data: bytearray) -> bytearray:
+    data[60:64] = zlib.crc32(bytes(data[64:])).to_bytes(4, "little")
+    return data
+
+
+@pytest.mark.parametrize("name, offset", [("cornslice_prune", 5000), ("phase1_prune", 10**6), ("phase2_prune", 10**6),
+                                          ("corners_pdb", 10**5)])
+def test_a_table_altered_under_a_recomputed_checksum_is_not_trusted(copied_cache, name, offset):
+    path = _file(copied_cache, name).path
+    good = path.read_bytes()
+    data = bytearray(good)
+    data[64 + offset] ^= 0x01  # one entry's distance changed (by 1, or 1 <-> 0 mod 3)
+    path.write_bytes(_with_checksum(data))
+    assert _file(copied_cache, name).state.startswith("invalid: depth histogram differs from the committed one")
+    if name == "cornslice_prune":  # the small one: rebuilt, and the same as before
+        tables.load(copied_cache, progress=False)
+        assert _file(copied_cache, name).state == "valid" and path.read_bytes() == good
+
+
+def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
+    _copy(tables_dir, tmp_path, ("phase1_prune", "cornslice_prune"))
+    code = f"from manipla.cube import tables\ntables.load({str(tmp_path)!r}, progress=False)"
+    writer = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.monotonic() + 60
+    while not _temporaries(tmp_path):  # made before the build starts
+        assert writer.poll() is None and time.monotonic() < deadline, "no temporary file while building"
+        time.sleep(0.05)
+    writer.kill()  # mid-build: the temporary file stays behind
+    writer.wait()
+    left = _temporaries(tmp_path)
+    assert left and left[0].startswith(f".phase2_prune.{writer.pid}-")
+    # one of a live writer is kept
+    sleeper = subprocess.Popen(["sleep", "60"])
+    live = tmp_path / f".phase2_prune.{sleeper.pid}-0.tmp"
+    live.write_bytes(b"partial")
+    try:
+        _copy(tables_dir, tmp_path, ("phase2_prune",))  # so that loading builds nothing
+        tables.load(tmp_path, progress=False)
+        assert _temporaries(tmp_path) == [live.name]
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+        tables.load(tables_dir, progress=False)

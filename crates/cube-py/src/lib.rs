@@ -15,6 +15,7 @@ use manipla_cube::CubeError;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -167,14 +168,39 @@ fn budget(timeout: Option<f64>) -> PyResult<Option<Duration>> {
     }
 }
 
-/// Calls a Python progress callback (taking the GIL for each report).
-fn reporter(progress: Option<PyObject>) -> impl Fn(&str, u64, u64) + Sync {
-    move |name: &str, done: u64, total: u64| {
-        if let Some(cb) = &progress {
-            Python::with_gil(|py| {
-                let _ = cb.call1(py, (name, done, total));
-            });
-        }
+/// The first error of a table build's progress reports, kept for the caller.
+type Failed = Arc<Mutex<Option<PyErr>>>;
+
+/// Reports table-build progress to a Python callback (taking the GIL for
+/// each report) and looks for Ctrl-C. The first error, the callback's own
+/// or the KeyboardInterrupt of a signal, stops the build and is kept.
+fn reporter(progress: Option<PyObject>) -> (impl Fn(&str, u64, u64) -> ControlFlow<()> + Sync, Failed) {
+    let failed: Failed = Arc::new(Mutex::new(None));
+    let keep = failed.clone();
+    let report = move |name: &str, done: u64, total: u64| {
+        Python::with_gil(|py| {
+            let result = match &progress {
+                Some(cb) => cb.call1(py, (name, done, total)).map(|_| ()),
+                None => Ok(()),
+            };
+            match result.and_then(|()| py.check_signals()) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    keep.lock().expect("progress error slot").get_or_insert(e);
+                    ControlFlow::Break(())
+                }
+            }
+        })
+    };
+    (report, failed)
+}
+
+/// A failed load as a Python error: the progress report's own error when it
+/// stopped the build.
+fn load_error(err: CubeError, failed: &Failed) -> PyErr {
+    match failed.lock().expect("progress error slot").take() {
+        Some(e) => e,
+        None => to_py(err),
     }
 }
 
@@ -182,13 +208,13 @@ fn reporter(progress: Option<PyObject>) -> impl Fn(&str, u64, u64) + Sync {
 /// The loader lock is only ever taken with the GIL released, so a second
 /// Python thread waiting for it cannot block the first one's progress reports.
 fn tables(py: Python<'_>, dir: PathBuf, progress: Option<PyObject>) -> PyResult<Arc<Tables>> {
-    let report = reporter(progress);
+    let (report, failed) = reporter(progress);
     py.allow_threads(|| {
         let mut slot = TABLES.lock().map_err(|_| PyValueError::new_err("table loader poisoned"))?;
         if let Some(t) = slot.as_ref().filter(|t| t.dir == dir) {
             return Ok(t.clone());
         }
-        let loaded = Arc::new(Tables::load_or_build(&dir, &report).map_err(to_py)?);
+        let loaded = Arc::new(Tables::load_or_build(&dir, &report).map_err(|e| load_error(e, &failed))?);
         *slot = Some(loaded.clone());
         Ok(loaded)
     })
@@ -212,7 +238,7 @@ fn table_files(dir: PathBuf) -> Vec<(String, String, Option<u64>, String)> {
             let state = match cache::state(&dir, f) {
                 FileState::Valid => "valid".to_string(),
                 FileState::Missing => "missing".to_string(),
-                FileState::Invalid(why) => format!("invalid: {why}"),
+                FileState::Invalid(why) | FileState::NotAFile(why) => format!("invalid: {why}"),
             };
             (f.name.to_string(), path.display().to_string(), size, state)
         })
@@ -252,14 +278,15 @@ fn parse_preset(name: &str) -> PyResult<Preset> {
 fn optimal_tables(py: Python<'_>, dir: PathBuf, preset: &str, progress: Option<PyObject>) -> PyResult<Arc<OptimalTables>> {
     let preset = parse_preset(preset)?;
     let base = tables(py, dir.clone(), progress.as_ref().map(|p| p.clone_ref(py)))?;
-    let report = reporter(progress);
+    let (report, failed) = reporter(progress);
     py.allow_threads(|| {
         let mut slots = OPTIMAL_TABLES.lock().map_err(|_| PyValueError::new_err("table loader poisoned"))?;
         let slot = &mut slots[preset as usize];
         if let Some(t) = slot.as_ref().filter(|t| Arc::ptr_eq(&t.base, &base)) {
             return Ok(t.clone());
         }
-        let loaded = Arc::new(OptimalTables::load_or_build(base, &dir, preset, &report).map_err(to_py)?);
+        let loaded =
+            Arc::new(OptimalTables::load_or_build(base, &dir, preset, &report).map_err(|e| load_error(e, &failed))?);
         *slot = Some(loaded.clone());
         Ok(loaded)
     })

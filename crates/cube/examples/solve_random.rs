@@ -3,7 +3,7 @@
 //! cargo run --release --example solve_random -- [states] [max_length|none]
 
 use manipla_cube::random::random_cube;
-use manipla_cube::tables::{default_cache_dir, Tables};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables};
 use manipla_cube::twophase::{solve, SolveOptions};
 use std::time::Instant;
 
@@ -12,7 +12,7 @@ fn main() {
     let states: u64 = args.next().map_or(200, |s| s.parse().expect("states: a number"));
     let max_length = args.next().and_then(|s| s.parse().ok());
     let t0 = Instant::now();
-    let tables = Tables::load_or_build(&default_cache_dir(), &|_, _, _| {}).expect("tables");
+    let tables = Tables::load_or_build(&default_cache_dir(), &no_progress).expect("tables");
     eprintln!("tables ready in {:?}", t0.elapsed());
     let options = SolveOptions { max_length, threads: 1, ..Default::default() };
     let mut times = Vec::new();

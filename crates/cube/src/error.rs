@@ -32,6 +32,8 @@ pub enum CubeError {
     CubieArray { reason: String },
     /// A table file cannot be read or written.
     Cache { reason: String },
+    /// A table build was stopped by its progress callback (Ctrl-C); nothing was cached.
+    Interrupted { table: String },
 }
 
 impl CubeError {
@@ -51,6 +53,7 @@ impl CubeError {
             CubeError::MoveSyntax { .. } => "MoveSyntaxError",
             CubeError::CubieArray { .. } => "CubieArrayError",
             CubeError::Cache { .. } => "TableCacheError",
+            CubeError::Interrupted { .. } => "TableBuildInterrupted",
         }
     }
 }
@@ -104,6 +107,7 @@ impl fmt::Display for CubeError {
             ),
             CubeError::CubieArray { reason } => write!(f, "invalid cubie arrays: {reason}"),
             CubeError::Cache { reason } => write!(f, "table cache: {reason}"),
+            CubeError::Interrupted { table } => write!(f, "table cache: building {table} was interrupted; nothing was cached"),
         }
     }
 }

@@ -4,7 +4,7 @@ use manipla_cube::cubie::CubieCube;
 use manipla_cube::moves::{Move, MoveSeq};
 use manipla_cube::optimal::{lower_bound, solve_optimal, OptimalOptions, OptimalStatus, OptimalTables, Preset};
 use manipla_cube::random::random_cube;
-use manipla_cube::tables::{default_cache_dir, Tables};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables};
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
@@ -13,8 +13,8 @@ fn tables() -> &'static OptimalTables {
     static T: OnceLock<OptimalTables> = OnceLock::new();
     T.get_or_init(|| {
         let dir = default_cache_dir();
-        let base = Arc::new(Tables::load_or_build(&dir, &|_, _, _| {}).unwrap());
-        OptimalTables::load_or_build(base, &dir, Preset::Small, &|_, _, _| {}).unwrap()
+        let base = Arc::new(Tables::load_or_build(&dir, &no_progress).unwrap());
+        OptimalTables::load_or_build(base, &dir, Preset::Small, &no_progress).unwrap()
     })
 }
 
@@ -187,7 +187,7 @@ fn timeout_never_claims_optimality() {
 
 fn large_tables() -> &'static OptimalTables {
     static T: OnceLock<OptimalTables> = OnceLock::new();
-    T.get_or_init(|| OptimalTables::load_or_build(tables().base.clone(), &default_cache_dir(), Preset::Large, &|_, _, _| {}).unwrap())
+    T.get_or_init(|| OptimalTables::load_or_build(tables().base.clone(), &default_cache_dir(), Preset::Large, &no_progress).unwrap())
 }
 
 #[test]

@@ -11,7 +11,10 @@ fn tables() -> &'static Tables {
     static T: OnceLock<Tables> = OnceLock::new();
     T.get_or_init(|| {
         let t0 = std::time::Instant::now();
-        let t = Tables::load_or_build(&default_cache_dir(), &|name, done, total| eprintln!("{name}: {done}/{total}")).unwrap();
+        let t = Tables::load_or_build(&default_cache_dir(), &|name, done, total| {
+            eprintln!("{name}: {done}/{total}");
+            std::ops::ControlFlow::Continue(())
+        }).unwrap();
         eprintln!("tables ready in {:?}", t0.elapsed());
         t
     })

@@ -2,8 +2,13 @@
 
 Tables are built on first use (about 9 s on 2 cores) and cached under
 ``$MANIPLA_CACHE`` (default: the user cache folder, ``~/.cache/manipla``).
-Each file carries a format version and a checksum; a missing, truncated,
-corrupt or stale file is rebuilt, never used.
+Each file carries a format version and a checksum, and its values must be
+counted as the committed depth histogram says; a missing, truncated,
+corrupt, altered or stale file is rebuilt, never used. A table path that is
+not a regular file (a FIFO, say) raises
+:class:`~manipla.cube.errors.TableCacheError`, as does a
+folder that cannot be written (before any build). Ctrl-C stops a build;
+nothing is cached then. Temporary files of writers that died are removed.
 """
 
 from __future__ import annotations

@@ -2,14 +2,22 @@
 //!
 //! One file per table: a 64-byte header (magic, format version, table name,
 //! entry count, payload length, CRC-32 of the payload), then the payload.
-//! Files are written to a temporary name and renamed, so a reader never sees
-//! half a file; a file whose header or checksum does not match is rebuilt.
+//! A file whose header or checksum does not match is rebuilt; so is one
+//! whose values are not counted as the committed depth histogram says (a
+//! file altered under a recomputed checksum). A table path that is not a
+//! regular file (a FIFO, a device, a folder) is refused, never read.
+//!
+//! A table is written to a temporary file in the same folder, which is
+//! created (so the folder is known to be writable) before the build starts,
+//! locked while its writer lives, and renamed when complete: a reader never
+//! sees half a file. Temporary files left by writers that died are removed.
 
 use super::Progress;
 use crate::error::CubeError;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 /// Bump whenever a table's content or layout changes.
 pub const FORMAT_VERSION: u32 = 2;
@@ -23,11 +31,26 @@ pub trait Cached: Sized {
     fn from_bytes(bytes: &[u8], entries: usize) -> Option<Self>;
 }
 
-/// Name and size of one cached table.
+/// How many entries a valid table holds at each distance (the committed
+/// depth histogram), in the layout its payload stores them.
+#[derive(Debug, Clone, Copy)]
+pub enum Golden {
+    /// Nothing to count (unit tests).
+    None,
+    /// Two bits per entry, the distance mod 3; the histogram is by distance.
+    Mod3(&'static [u64]),
+    /// Four bits per entry, the distance (15: 15 or more).
+    Depth4(&'static [u64]),
+    /// One byte per entry, the distance.
+    Depth8(&'static [u64]),
+}
+
+/// Name, size and depth histogram of one cached table.
 #[derive(Debug, Clone, Copy)]
 pub struct TableFile {
     pub name: &'static str,
     pub entries: usize,
+    pub golden: Golden,
 }
 
 impl TableFile {
@@ -42,6 +65,8 @@ pub enum FileState {
     Valid,
     Missing,
     Invalid(String),
+    /// Something other than a regular file is at the table's path.
+    NotAFile(String),
 }
 
 fn header(file: &TableFile, payload: &[u8]) -> [u8; HEADER_LEN] {
@@ -56,14 +81,165 @@ fn header(file: &TableFile, payload: &[u8]) -> [u8; HEADER_LEN] {
     h
 }
 
-/// Read and check a cache file; the payload when every check passes.
-pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
-    let path = file.path(dir);
-    let mut bytes = match fs::read(&path) {
-        Ok(b) => b,
+/// How many of the first `entries` entries of a packed payload (`bits` bits
+/// each, little-endian) hold each value.
+pub fn value_counts(payload: &[u8], entries: usize, bits: usize) -> Vec<u64> {
+    let mut counts = vec![0u64; 1 << bits];
+    let per_byte = 8 / bits;
+    let full = (entries / per_byte).min(payload.len());
+    let body = &payload[..full];
+    match bits {
+        2 => {
+            let words = body.chunks_exact(8);
+            let rest = words.remainder();
+            let [ones, twos, threes] = mod3_popcounts(&body[..body.len() - rest.len()]);
+            let n = (body.len() - rest.len()) as u64 * 4;
+            counts[0] += n - ones - twos - threes;
+            counts[1] += ones;
+            counts[2] += twos;
+            counts[3] += threes;
+            for &b in rest {
+                for k in 0..4 {
+                    counts[((b >> (2 * k)) & 3) as usize] += 1;
+                }
+            }
+        }
+        _ => {
+            // A byte histogram (eight of them, so that runs of equal bytes
+            // do not wait on one counter), then its values split.
+            let mut by_byte = vec![[0u64; 256]; 8];
+            let words = body.chunks_exact(8);
+            let rest = words.remainder();
+            for w in words {
+                let w = u64::from_le_bytes(w.try_into().unwrap());
+                for (k, h) in by_byte.iter_mut().enumerate() {
+                    h[((w >> (8 * k)) & 0xff) as usize] += 1;
+                }
+            }
+            for &b in rest {
+                by_byte[0][b as usize] += 1;
+            }
+            let mask = (1usize << bits) - 1;
+            for h in &by_byte {
+                for (b, &n) in h.iter().enumerate() {
+                    for k in 0..per_byte {
+                        counts[(b >> (bits * k)) & mask] += n;
+                    }
+                }
+            }
+        }
+    }
+    // The entries of a last, partly used byte.
+    if let Some(&b) = payload.get(full) {
+        for k in 0..entries - full * per_byte {
+            counts[((b as usize) >> (bits * k)) & ((1 << bits) - 1)] += 1;
+        }
+    }
+    counts
+}
+
+/// How many 2-bit values are 1, 2 and 3 in whole little-endian words:
+/// three popcounts a word of 32 values.
+#[inline(always)]
+fn mod3_popcounts_portable(words: &[u8]) -> [u64; 3] {
+    const LOW: u64 = 0x5555_5555_5555_5555;
+    let (mut ones, mut twos, mut threes) = (0u64, 0u64, 0u64);
+    for w in words.chunks_exact(8) {
+        let w = u64::from_le_bytes(w.try_into().unwrap());
+        let (lo, hi) = (w & LOW, (w >> 1) & LOW);
+        ones += lo.count_ones() as u64;
+        twos += hi.count_ones() as u64;
+        threes += (lo & hi).count_ones() as u64;
+    }
+    [ones - threes, twos - threes, threes]
+}
+
+fn mod3_popcounts(words: &[u8]) -> [u64; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("popcnt") {
+        #[target_feature(enable = "popcnt")]
+        unsafe fn with_popcnt(words: &[u8]) -> [u64; 3] {
+            mod3_popcounts_portable(words)
+        }
+        // SAFETY: the CPU has the instruction (checked just above).
+        return unsafe { with_popcnt(words) };
+    }
+    mod3_popcounts_portable(words)
+}
+
+/// Whether a payload holds as many entries at each value as its committed
+/// depth histogram says; the first disagreement when not.
+fn check_histogram(file: &TableFile, payload: &[u8]) -> Result<(), String> {
+    let (bits, expected): (usize, Vec<u64>) = match file.golden {
+        Golden::None => return Ok(()),
+        Golden::Mod3(depths) => {
+            let c = super::pruning::mod3_counts(depths);
+            (2, vec![c[0], c[1], c[2], 0])
+        }
+        Golden::Depth4(depths) => (4, depths.to_vec()),
+        Golden::Depth8(depths) => (8, depths.to_vec()),
+    };
+    let found = value_counts(payload, file.entries, bits);
+    let at = |v: &Vec<u64>, i: usize| v.get(i).copied().unwrap_or(0);
+    match (0..found.len()).find(|&i| at(&found, i) != at(&expected, i)) {
+        None => Ok(()),
+        Some(i) => Err(format!(
+            "depth histogram differs from the committed one ({} entries hold {i}, {} should): altered or built wrong",
+            at(&found, i),
+            at(&expected, i)
+        )),
+    }
+}
+
+/// Open a table path for reading without blocking (a FIFO at the path would
+/// block a plain open) and refuse anything but a regular file.
+fn open_regular(path: &Path) -> Result<fs::File, FileState> {
+    let mut options = fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let f = match options.open(path) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(FileState::Missing),
         Err(e) => return Err(FileState::Invalid(format!("unreadable: {e}"))),
     };
+    let meta = f.metadata().map_err(|e| FileState::Invalid(format!("unreadable: {e}")))?;
+    if !meta.is_file() {
+        return Err(FileState::NotAFile(format!("{} is {}, not a regular file", path.display(), kind_of(&meta))));
+    }
+    Ok(f)
+}
+
+fn kind_of(meta: &fs::Metadata) -> &'static str {
+    if meta.is_dir() {
+        return "a folder";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+    }
+    "a special file"
+}
+
+/// Read and check a cache file; the payload when every check passes.
+pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
+    let path = file.path(dir);
+    let mut f = open_regular(&path)?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut f, &mut bytes).map_err(|e| FileState::Invalid(format!("unreadable: {e}")))?;
     if bytes.len() < HEADER_LEN {
         return Err(FileState::Invalid("truncated header".into()));
     }
@@ -84,6 +260,7 @@ pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
     if head[60..64] != expected[60..64] {
         return Err(FileState::Invalid("checksum mismatch".into()));
     }
+    check_histogram(file, payload).map_err(FileState::Invalid)?;
     bytes.drain(..HEADER_LEN); // in place: no second copy of a large table
     Ok(bytes)
 }
@@ -95,43 +272,151 @@ pub fn state(dir: &Path, file: &TableFile) -> FileState {
     }
 }
 
-/// Write atomically: a temporary file in the same folder, then a rename.
-pub fn write(dir: &Path, file: &TableFile, payload: &[u8]) -> Result<(), CubeError> {
-    let err = |what: &str, e: std::io::Error| CubeError::Cache {
-        reason: format!("{what} {}: {e} (set MANIPLA_CACHE to a writable folder)", dir.display()),
-    };
-    fs::create_dir_all(dir).map_err(|e| err("cannot create", e))?;
-    let final_path = file.path(dir);
-    let tmp = dir.join(format!(".{}.{}.tmp", file.name, std::process::id()));
-    let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(&header(file, payload))?;
-        f.write_all(payload)?;
-        f.sync_all()?;
-        fs::rename(&tmp, &final_path)
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(err("cannot write a table in", e));
-    }
-    Ok(())
+fn cache_error(what: &str, dir: &Path, e: impl std::fmt::Display) -> CubeError {
+    CubeError::Cache { reason: format!("{what} {}: {e} (set MANIPLA_CACHE to a writable folder)", dir.display()) }
 }
 
-/// The table from the cache, or built (with progress) and cached.
+/// A temporary file in the cache folder for one table: created before the
+/// table is built, locked while its writer lives, renamed into place when
+/// complete and removed otherwise.
+pub struct TempFile {
+    path: PathBuf,
+    file: fs::File,
+    done: bool,
+}
+
+/// The temporary files of one process are told apart by a sequence number.
+static TEMP_SEQ: AtomicU64 = AtomicU64::new(0);
+
+impl TempFile {
+    /// `.NAME.PID-SEQ.tmp` in `dir` (created if needed), new and locked.
+    pub fn create(dir: &Path, file: &TableFile) -> Result<TempFile, CubeError> {
+        fs::create_dir_all(dir).map_err(|e| cache_error("cannot create", dir, e))?;
+        loop {
+            let seq = TEMP_SEQ.fetch_add(1, Relaxed);
+            let path = dir.join(format!(".{}.{}-{seq}.tmp", file.name, std::process::id()));
+            match fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(file) => {
+                    // The lock tells cleaners in other process namespaces that the
+                    // writer lives. Where locks are not offered (some network file
+                    // systems), the process id in the name still does.
+                    let _ = file.try_lock();
+                    return Ok(TempFile { path, file, done: false });
+                }
+                // Left by an earlier process of the same id: take the next name.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && seq < 1000 => continue,
+                Err(e) => return Err(cache_error("cannot write a table in", dir, e)),
+            }
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Write the header and payload, flush them to disk and rename the file
+    /// to the table's own name.
+    pub fn commit(mut self, dir: &Path, file: &TableFile, payload: &[u8]) -> Result<(), CubeError> {
+        let result = (|| {
+            self.file.write_all(&header(file, payload))?;
+            self.file.write_all(payload)?;
+            self.file.sync_all()?;
+            fs::rename(&self.path, file.path(dir))
+        })();
+        result.map_err(|e| cache_error("cannot write a table in", dir, e))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Whether process `pid` may still be running (on this machine's process
+/// table); true when that cannot be told.
+fn process_alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        // SAFETY: signal 0 only asks whether the process exists.
+        let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
+
+/// Remove the temporary files of `file` in `dir` whose writers are gone:
+/// the process named in the file name no longer runs and nobody holds the
+/// file's lock (a writer in another process namespace does). Returns the
+/// files removed.
+pub fn remove_stale_temporaries(dir: &Path, file: &TableFile) -> Vec<PathBuf> {
+    let prefix = format!(".{}.", file.name);
+    let mut removed = Vec::new();
+    let Ok(entries) = fs::read_dir(dir) else { return removed };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(middle) = name.strip_prefix(&prefix).and_then(|n| n.strip_suffix(".tmp")) else { continue };
+        // `PID-SEQ` (or `PID`, as earlier versions named them).
+        let Ok(pid) = middle.split('-').next().unwrap_or("").parse::<u32>() else { continue };
+        if pid == std::process::id() || process_alive(pid) {
+            continue;
+        }
+        let path = entry.path();
+        if !fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+            continue;
+        }
+        let Ok(f) = fs::OpenOptions::new().read(true).open(&path) else { continue };
+        if f.try_lock().is_ok() && fs::remove_file(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
+}
+
+/// Why a table build stopped early: the progress callback asked it to.
+pub fn interrupted(file: &TableFile) -> CubeError {
+    CubeError::Interrupted { table: file.name.to_string() }
+}
+
+/// The table from the cache, or built (with progress) and cached. The
+/// folder is checked writable before the build; a build that the progress
+/// callback stops leaves nothing behind.
 pub fn load_or_build<T: Cached>(
     dir: &Path,
     file: &TableFile,
     progress: Progress,
-    build: impl FnOnce(Progress) -> T,
+    build: impl FnOnce(Progress) -> Option<T>,
 ) -> Result<T, CubeError> {
-    if let Ok(payload) = read(dir, file) {
-        if let Some(table) = T::from_bytes(&payload, file.entries) {
-            return Ok(table);
+    remove_stale_temporaries(dir, file);
+    match read(dir, file) {
+        Ok(payload) => {
+            if let Some(table) = T::from_bytes(&payload, file.entries) {
+                return Ok(table);
+            }
         }
+        Err(FileState::NotAFile(why)) => {
+            return Err(CubeError::Cache { reason: format!("{why}: remove it, or set MANIPLA_CACHE to another folder") })
+        }
+        Err(_) => {}
     }
-    let table = build(progress);
-    write(dir, file, &table.to_bytes())?;
+    let temp = TempFile::create(dir, file)?;
+    let table = build(progress).ok_or_else(|| interrupted(file))?;
+    temp.commit(dir, file, &table.to_bytes())?;
     Ok(table)
+}
+
+/// Write a payload as a table file (atomically, through a temporary file).
+pub fn write(dir: &Path, file: &TableFile, payload: &[u8]) -> Result<(), CubeError> {
+    TempFile::create(dir, file)?.commit(dir, file, payload)
 }
 
 #[cfg(test)]
@@ -144,7 +429,7 @@ mod tests {
         d
     }
 
-    const FILE: TableFile = TableFile { name: "unit", entries: 5 };
+    const FILE: TableFile = TableFile { name: "unit", entries: 5, golden: Golden::None };
 
     #[test]
     fn round_trip_and_damage_detection() {
@@ -170,6 +455,169 @@ mod tests {
 
         fs::write(&path, &good[..10]).unwrap();
         assert_eq!(state(&dir, &FILE), FileState::Invalid("truncated header".into()));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Entry by entry, the slow way.
+    fn naive_counts(payload: &[u8], entries: usize, bits: usize) -> Vec<u64> {
+        let mut counts = vec![0u64; 1 << bits];
+        for i in 0..entries {
+            let bit = i * bits;
+            counts[(payload[bit / 8] as usize >> (bit % 8)) & ((1 << bits) - 1)] += 1;
+        }
+        counts
+    }
+
+    #[test]
+    fn value_counts_agree_with_entry_by_entry_counts() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let payload: Vec<u8> = (0..1003)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x as u8
+            })
+            .collect();
+        for bits in [2, 4, 8] {
+            for entries in [0, 1, 3, 5, 31, 32, 33, 64 * 8 / bits + 1, payload.len() * 8 / bits - 1, payload.len() * 8 / bits] {
+                assert_eq!(value_counts(&payload, entries, bits), naive_counts(&payload, entries, bits), "{bits} bits, {entries}");
+            }
+        }
+    }
+
+    /// Two-bit entries 0, 1, 2, 0, 1, 2, ...: depths 0..2 mod 3 held 4, 3, 3 times.
+    const DEPTHS: &[u64] = &[4, 3, 3];
+    const COUNTED: TableFile = TableFile { name: "counted", entries: 10, golden: Golden::Mod3(DEPTHS) };
+
+    fn counted_payload() -> Vec<u8> {
+        let mut p = vec![0u8; 8];
+        for i in 0..10 {
+            p[i / 4] |= ((i % 3) as u8) << (2 * (i % 4));
+        }
+        p
+    }
+
+    #[test]
+    fn an_altered_table_under_a_valid_checksum_is_invalid() {
+        let dir = temp_dir("histogram");
+        write(&dir, &COUNTED, &counted_payload()).unwrap();
+        assert_eq!(state(&dir, &COUNTED), FileState::Valid);
+        let mut altered = counted_payload();
+        altered[0] ^= 0b0100; // entry 1: distance 1 becomes 0
+        write(&dir, &COUNTED, &altered).unwrap(); // a fresh header: the checksum matches
+        match state(&dir, &COUNTED) {
+            FileState::Invalid(why) => assert!(why.contains("depth histogram"), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    struct Bytes(Vec<u8>);
+    impl Cached for Bytes {
+        fn to_bytes(&self) -> Vec<u8> {
+            self.0.clone()
+        }
+        fn from_bytes(bytes: &[u8], _: usize) -> Option<Self> {
+            Some(Bytes(bytes.to_vec()))
+        }
+    }
+
+    fn temporaries(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".tmp"))
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn a_stopped_build_leaves_nothing_behind() {
+        let dir = temp_dir("stopped");
+        let stop = |_: &str, _: u64, _: u64| std::ops::ControlFlow::Break(());
+        let r = load_or_build::<Bytes>(&dir, &FILE, &stop, |p| p("unit", 0, 5).is_continue().then(|| Bytes(b"hello".to_vec())));
+        assert!(matches!(r, Err(CubeError::Interrupted { .. })), "{:?}", r.err());
+        assert_eq!(state(&dir, &FILE), FileState::Missing);
+        assert!(temporaries(&dir).is_empty());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_unwritable_folder_is_reported_before_the_build() {
+        let dir = temp_dir("unwritable");
+        fs::create_dir_all(&dir).unwrap();
+        let blocker = dir.join("file");
+        fs::write(&blocker, "not a folder").unwrap();
+        let built = std::cell::Cell::new(false);
+        let r = load_or_build::<Bytes>(&blocker.join("sub"), &FILE, &super::super::no_progress, |_| {
+            built.set(true);
+            Some(Bytes(b"hello".to_vec()))
+        });
+        assert!(matches!(r, Err(CubeError::Cache { .. })));
+        assert!(!built.get(), "the table was built before the folder was found unwritable");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_at_a_table_path_is_refused_without_blocking() {
+        let dir = temp_dir("fifo");
+        fs::create_dir_all(&dir).unwrap();
+        let path = std::ffi::CString::new(FILE.path(&dir).to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(path.as_ptr(), 0o600) }, 0);
+        match state(&dir, &FILE) {
+            FileState::NotAFile(why) => assert!(why.contains("a FIFO, not a regular file"), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        let r = load_or_build::<Bytes>(&dir, &FILE, &super::super::no_progress, |_| Some(Bytes(b"hello".to_vec())));
+        match r {
+            Err(CubeError::Cache { reason }) => assert!(reason.contains("a FIFO") && reason.contains("remove it"), "{reason}"),
+            other => panic!("{:?}", other.err()),
+        }
+        use std::os::unix::fs::FileTypeExt;
+        assert!(FILE.path(&dir).symlink_metadata().unwrap().file_type().is_fifo(), "the FIFO was replaced");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn temporaries_of_dead_writers_are_removed_and_live_ones_kept() {
+        let dir = temp_dir("stale");
+        fs::create_dir_all(&dir).unwrap();
+        // A process that has ended (its id is not reused this soon).
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        // A live writer in another process (it holds no lock, but it runs).
+        let mut sleeper = std::process::Command::new("sleep").arg("30").spawn().unwrap();
+        let live = sleeper.id();
+        let names = [
+            format!(".unit.{dead}-0.tmp"), // this version's name
+            format!(".unit.{dead}.tmp"),   // earlier versions' name
+            format!(".unit.{live}-0.tmp"),
+            format!(".other.{dead}-0.tmp"), // another table's: not this table's business
+        ];
+        for n in &names {
+            fs::write(dir.join(n), "partial").unwrap();
+        }
+        // A dead writer's file that someone still holds locked (a writer in another pid namespace).
+        let locked = dir.join(format!(".unit.{dead}-1.tmp"));
+        fs::write(&locked, "partial").unwrap();
+        let holder = fs::File::open(&locked).unwrap();
+        holder.lock().unwrap();
+
+        let removed = remove_stale_temporaries(&dir, &FILE);
+        sleeper.kill().unwrap();
+        sleeper.wait().unwrap();
+        assert_eq!(removed.len(), 2, "{removed:?}");
+        let mut kept = vec![names[2].clone(), names[3].clone(), format!(".unit.{dead}-1.tmp")];
+        kept.sort();
+        assert_eq!(temporaries(&dir), kept);
+        drop(holder);
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -9,14 +9,22 @@ pub mod pruning;
 pub mod sym_classes;
 
 use crate::error::CubeError;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 pub use move_tables::MoveTables;
 pub use pruning::{CornSliceTable, DepthTable, Mod3Table};
 pub use sym_classes::SymClasses;
 
-/// Called with (table name, work done, work total) while tables are built.
-pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+/// Called with (table name, work done, work total) while tables are built,
+/// from the thread that asked for them, at least every 50 ms; `Break`
+/// stops the build at once (the Python layer breaks on Ctrl-C).
+pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) -> ControlFlow<()> + Sync);
+
+/// A progress callback that reports nothing and never stops a build.
+pub fn no_progress(_: &str, _: u64, _: u64) -> ControlFlow<()> {
+    ControlFlow::Continue(())
+}
 
 /// Every table of the two-phase solver.
 pub struct Tables {
@@ -34,7 +42,8 @@ pub struct Tables {
 
 impl Tables {
     /// Load the pruning tables from `dir`, building (and caching) any that is
-    /// missing, truncated, corrupt or of another format version.
+    /// missing, truncated, corrupt or of another format version. Fails with
+    /// [`CubeError::Interrupted`] when `progress` stops a build.
     pub fn load_or_build(dir: &Path, progress: Progress) -> Result<Tables, CubeError> {
         let moves = MoveTables::build();
         let syms = SymClasses::build();
@@ -45,7 +54,7 @@ impl Tables {
             pruning::build_phase2(&moves, &syms, p)
         })?;
         let cornslice = cache::load_or_build(dir, &pruning::CORNSLICE_FILE, progress, |_| {
-            pruning::build_cornslice(&moves)
+            Some(pruning::build_cornslice(&moves))
         })?;
         Ok(Tables { moves, syms, phase1, phase2, cornslice, dir: dir.to_path_buf() })
     }

@@ -9,37 +9,51 @@
 //! symmetry classes that runs forwards while the frontier is small and
 //! backwards once most entries are known, on all cores.
 
-use super::cache::{Cached, TableFile};
+use super::cache::{Cached, Golden, TableFile};
 use super::move_tables::{MoveTables, PHASE2_MOVES};
 use super::sym_classes::{SymClass, SymClasses, N_CORNER_CLASS, N_FLIPSLICE_CLASS};
 use super::Progress;
 use crate::coord::*;
 use crate::moves::N_MOVE;
 use crate::symmetry::N_SYM_D4H;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// How often the thread that builds a table reports progress (and hears a stop).
+const REPORT_EVERY: Duration = Duration::from_millis(50);
 
 pub const N_PHASE1_ENTRIES: usize = N_FLIPSLICE_CLASS * N_TWIST;
 pub const N_PHASE2_ENTRIES: usize = N_CORNER_CLASS * N_UD_EDGES;
 pub const N_CORNSLICE_ENTRIES: usize = N_CORNERS * N_PERM_4;
 
-pub const PHASE1_FILE: TableFile = TableFile { name: "phase1_prune", entries: N_PHASE1_ENTRIES };
-pub const PHASE2_FILE: TableFile = TableFile { name: "phase2_prune", entries: N_PHASE2_ENTRIES };
-pub const CORNSLICE_FILE: TableFile = TableFile { name: "cornslice_prune", entries: N_CORNSLICE_ENTRIES };
+pub const PHASE1_FILE: TableFile =
+    TableFile { name: "phase1_prune", entries: N_PHASE1_ENTRIES, golden: Golden::Mod3(PHASE1_DEPTHS) };
+pub const PHASE2_FILE: TableFile =
+    TableFile { name: "phase2_prune", entries: N_PHASE2_ENTRIES, golden: Golden::Depth4(PHASE2_DEPTHS) };
+pub const CORNSLICE_FILE: TableFile =
+    TableFile { name: "cornslice_prune", entries: N_CORNSLICE_ENTRIES, golden: Golden::Depth8(CORNSLICE_DEPTHS) };
 /// Flip-slice classes with the slice edges' order (optimal solver, large preset).
 pub const N_FLIPSLICESORTED_CLASS: usize = 1_523_864;
 pub const N_LARGE_ENTRIES: usize = N_FLIPSLICESORTED_CLASS * N_TWIST;
-pub const LARGE_FILE: TableFile = TableFile { name: "optimal_large_prune", entries: N_LARGE_ENTRIES };
+pub const LARGE_FILE: TableFile =
+    TableFile { name: "optimal_large_prune", entries: N_LARGE_ENTRIES, golden: Golden::Mod3(LARGE_DEPTHS) };
 pub const N_CORNER_PDB_ENTRIES: usize = N_CORNER_CLASS * N_TWIST;
-pub const CORNER_PDB_FILE: TableFile = TableFile { name: "corners_pdb", entries: N_CORNER_PDB_ENTRIES };
+pub const CORNER_PDB_FILE: TableFile =
+    TableFile { name: "corners_pdb", entries: N_CORNER_PDB_ENTRIES, golden: Golden::Depth4(CORNER_PDB_DEPTHS) };
 
 /// Number of entries at each exact distance, as the build found them.
-/// Committed golden values: a build that disagrees is rejected.
+/// Committed golden values: a build that disagrees is rejected, and so is a
+/// cached file whose values are not counted so (`cache::read`).
 pub const PHASE1_DEPTHS: &[u64] =
     &[1, 1, 5, 44, 487, 5841, 68364, 776568, 7950748, 52098876, 76236234, 3771112, 129];
 pub const LARGE_DEPTHS: &[u64] = &[
     1, 2, 12, 115, 1346, 16634, 206208, 2506441, 29213223, 295422663, 1642511261, 1351952393, 10860248, 21,
 ];
 pub const CORNER_PDB_DEPTHS: &[u64] = &[1, 4, 23, 213, 1974, 13968, 79267, 370042, 1422664, 3106728, 1052624, 6108];
+pub const CORNSLICE_DEPTHS: &[u64] = &[
+    1, 10, 67, 404, 2023, 8504, 28545, 69734, 127540, 179700, 189120, 199200, 116112, 44416, 2304,
+];
 /// Distances 0..14, then the count of entries 15 or more away.
 pub const PHASE2_DEPTHS: &[u64] = &[
     1, 3, 10, 52, 285, 1318, 5671, 26502, 115467, 470846, 1853056, 6535823, 18349792, 32843350, 34118883,
@@ -249,15 +263,17 @@ impl SymSpace<'_> {
     }
 
     /// Breadth-first fill; returns the table and the count at each depth
-    /// (with four bits, the last count is of the entries 15 or more away).
-    fn fill<const BITS: usize>(&self, name: &str, progress: Progress) -> (PackedTable<BITS>, Vec<u64>) {
+    /// (with four bits, the last count is of the entries 15 or more away),
+    /// or None when `progress` stopped it. Workers sweep the classes of a
+    /// depth while the calling thread reports progress every 50 ms.
+    fn fill<const BITS: usize>(&self, name: &str, progress: Progress) -> Option<(PackedTable<BITS>, Vec<u64>)> {
         let total = self.entries() as u64;
         let table = Building::<BITS>::new(self.entries());
         let mut done = self.reach_with_symmetric(&table, 0, 0, 0);
         let mut depths = vec![done];
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let mut depth = 0;
-        progress(name, done, total);
+        progress(name, done, total).is_continue().then_some(())?;
         while done < total {
             if BITS == 4 && depth + 1 == Building::<BITS>::EMPTY as usize {
                 depths.push(total - done);
@@ -265,34 +281,49 @@ impl SymSpace<'_> {
             }
             let frontier = *depths.last().unwrap();
             let backwards = total - done < 4 * frontier;
-            let next_class = AtomicUsize::new(0);
-            let reached: u64 = std::thread::scope(|scope| {
-                let workers: Vec<_> = (0..threads)
-                    .map(|_| {
-                        scope.spawn(|| {
-                            let mut reached = 0;
-                            loop {
-                                let start = next_class.fetch_add(64, Relaxed);
-                                if start >= self.n_class {
-                                    return reached;
-                                }
-                                for class in start..(start + 64).min(self.n_class) {
-                                    reached += self.sweep_class(&table, class, depth, backwards);
-                                }
+            let (next_class, reached, stop) = (AtomicUsize::new(0), AtomicU64::new(0), AtomicBool::new(false));
+            std::thread::scope(|scope| {
+                let (alive, finished) = mpsc::channel::<()>();
+                for _ in 0..threads {
+                    let alive = alive.clone();
+                    let (table, next_class, reached, stop) = (&table, &next_class, &reached, &stop);
+                    scope.spawn(move || {
+                        let _alive = alive; // dropped when this worker ends, however it ends
+                        loop {
+                            let start = next_class.fetch_add(64, Relaxed);
+                            if start >= self.n_class {
+                                return;
                             }
-                        })
-                    })
-                    .collect();
-                workers.into_iter().map(|w| w.join().expect("table worker")).sum()
+                            let mut n = 0;
+                            for class in start..(start + 64).min(self.n_class) {
+                                if stop.load(Relaxed) {
+                                    return;
+                                }
+                                n += self.sweep_class(table, class, depth, backwards);
+                            }
+                            reached.fetch_add(n, Relaxed);
+                        }
+                    });
+                }
+                drop(alive);
+                while let Err(mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(REPORT_EVERY) {
+                    if !stop.load(Relaxed) && progress(name, done + reached.load(Relaxed), total).is_break() {
+                        stop.store(true, Relaxed);
+                    }
+                }
             });
+            if stop.into_inner() {
+                return None;
+            }
+            let reached = reached.into_inner();
             assert!(reached > 0, "{name}: breadth-first fill stalled at depth {depth}");
             done += reached;
             depths.push(reached);
             depth += 1;
-            progress(name, done, total);
+            progress(name, done, total).is_continue().then_some(())?;
         }
-        progress(name, total, total);
-        (table.finish(self.entries()), depths)
+        progress(name, total, total).is_continue().then_some(())?;
+        Some((table.finish(self.entries()), depths))
     }
 }
 
@@ -304,7 +335,8 @@ fn corner_step<'a>(moves: &'a MoveTables, cs: &'a SymClass) -> impl Fn(usize, us
 }
 
 /// Phase 1: reach the subgroup H (no twist, no flip, slice edges in the slice).
-pub fn build_phase1(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> Mod3Table {
+/// Each builder returns None when `progress` stopped it.
+pub fn build_phase1(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> Option<Mod3Table> {
     let fs = &syms.flipslice;
     let step = |class: usize, m: usize| {
         let rep = fs.rep[class] as usize;
@@ -323,13 +355,13 @@ pub fn build_phase1(moves: &MoveTables, syms: &SymClasses, progress: Progress) -
         inner_conj: &syms.twist_conj,
         self_sym: &fs.self_sym,
     };
-    let (table, depths) = space.fill::<2>(PHASE1_FILE.name, progress);
+    let (table, depths) = space.fill::<2>(PHASE1_FILE.name, progress)?;
     check_depths(PHASE1_FILE.name, &depths, PHASE1_DEPTHS);
-    table
+    Some(table)
 }
 
 /// Phase 2: solve corners and U/D edges with moves of H.
-pub fn build_phase2(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> DepthTable {
+pub fn build_phase2(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> Option<DepthTable> {
     let cs = &syms.corners;
     let step = corner_step(moves, cs);
     let space = SymSpace {
@@ -341,16 +373,15 @@ pub fn build_phase2(moves: &MoveTables, syms: &SymClasses, progress: Progress) -
         inner_conj: &syms.ud_edges_conj,
         self_sym: &cs.self_sym,
     };
-    let (table, depths) = space.fill::<4>(PHASE2_FILE.name, progress);
+    let (table, depths) = space.fill::<4>(PHASE2_FILE.name, progress)?;
     check_depths(PHASE2_FILE.name, &depths, PHASE2_DEPTHS);
-    table
+    Some(table)
 }
 
-/// A table whose depth histogram is not the golden one is a bug: never cache it.
 /// Distance to solved edge orientation, twist and ordered slice edges, over
 /// (flip-sorted-slice class, conjugated twist): the phase-1 table refined by
 /// the order of the four slice edges, 24 times larger (795 MiB).
-pub fn build_large(moves: &MoveTables, syms: &SymClasses, classes: &SymClass, progress: Progress) -> Mod3Table {
+pub fn build_large(moves: &MoveTables, syms: &SymClasses, classes: &SymClass, progress: Progress) -> Option<Mod3Table> {
     let step = |class: usize, m: usize| {
         let rep = classes.rep[class] as usize;
         let (flip, slice) = (rep % N_FLIP, rep / N_FLIP);
@@ -366,14 +397,14 @@ pub fn build_large(moves: &MoveTables, syms: &SymClasses, classes: &SymClass, pr
         inner_conj: &syms.twist_conj,
         self_sym: &classes.self_sym,
     };
-    let (table, depths) = space.fill::<2>(LARGE_FILE.name, progress);
+    let (table, depths) = space.fill::<2>(LARGE_FILE.name, progress)?;
     check_depths(LARGE_FILE.name, &depths, LARGE_DEPTHS);
-    table
+    Some(table)
 }
 
 /// The corner pattern database (Korf 1997), symmetry-reduced: exact
 /// distance to solved corners over (corner class, conjugated twist).
-pub fn build_corner_pdb(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> DepthTable {
+pub fn build_corner_pdb(moves: &MoveTables, syms: &SymClasses, progress: Progress) -> Option<DepthTable> {
     let cs = &syms.corners;
     let step = corner_step(moves, cs);
     let space = SymSpace {
@@ -385,11 +416,12 @@ pub fn build_corner_pdb(moves: &MoveTables, syms: &SymClasses, progress: Progres
         inner_conj: &syms.twist_conj,
         self_sym: &cs.self_sym,
     };
-    let (table, depths) = space.fill::<4>(CORNER_PDB_FILE.name, progress);
+    let (table, depths) = space.fill::<4>(CORNER_PDB_FILE.name, progress)?;
     check_depths(CORNER_PDB_FILE.name, &depths, CORNER_PDB_DEPTHS);
-    table
+    Some(table)
 }
 
+/// A table whose depth histogram is not the golden one is a bug: never cache it.
 fn check_depths(name: &str, found: &[u64], golden: &[u64]) {
     assert_eq!(found, golden, "{name}: depth histogram differs from the golden one");
 }
@@ -440,6 +472,11 @@ pub fn build_cornslice(moves: &MoveTables) -> CornSliceTable {
             }
         }
     }
+    let mut depths = vec![0u64; *depth.iter().max().unwrap() as usize + 1];
+    for &d in &depth {
+        depths[d as usize] += 1;
+    }
+    check_depths(CORNSLICE_FILE.name, &depths, CORNSLICE_DEPTHS);
     CornSliceTable { depth }
 }
 
@@ -459,5 +496,21 @@ mod tests {
         }
         assert_eq!(hist[0], 1);
         assert_eq!(hist[1], 10);
+        assert_eq!(hist, CORNSLICE_DEPTHS);
+    }
+
+    #[test]
+    fn a_build_stops_when_its_progress_callback_says_so() {
+        use std::ops::ControlFlow;
+        let (moves, syms) = (MoveTables::build(), SymClasses::build());
+        let calls = AtomicUsize::new(0);
+        let stop_at_third = |_: &str, _: u64, _: u64| match calls.fetch_add(1, Relaxed) {
+            0 | 1 => ControlFlow::Continue(()),
+            _ => ControlFlow::Break(()),
+        };
+        assert!(build_corner_pdb(&moves, &syms, &stop_at_third).is_none());
+        assert_eq!(calls.load(Relaxed), 3, "the build went on reporting after it was told to stop");
+        let all = |_: &str, _: u64, _: u64| ControlFlow::Continue(());
+        assert!(build_corner_pdb(&moves, &syms, &all).is_some());
     }
 }
