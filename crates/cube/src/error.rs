@@ -32,6 +32,8 @@ pub enum CubeError {
     CubieArray { reason: String },
     /// A table file cannot be read or written.
     Cache { reason: String },
+    /// A table build was stopped by its progress callback (Ctrl-C); nothing was cached.
+    Interrupted { table: String },
 }
 
 impl CubeError {
@@ -51,6 +53,7 @@ impl CubeError {
             CubeError::MoveSyntax { .. } => "MoveSyntaxError",
             CubeError::CubieArray { .. } => "CubieArrayError",
             CubeError::Cache { .. } => "TableCacheError",
+            CubeError::Interrupted { .. } => "TableBuildInterrupted",
         }
     }
 }
@@ -98,13 +101,28 @@ impl fmt::Display for CubeError {
             ),
             CubeError::MoveSyntax { token, index } => write!(
                 f,
-                "move {} '{token}' is not a face turn: use U R F D L B, optionally followed by ' or 2",
-                index + 1
+                "move {} {} is not a face turn: use U R F D L B, optionally followed by ' or 2",
+                index + 1,
+                quoted(token)
             ),
             CubeError::CubieArray { reason } => write!(f, "invalid cubie arrays: {reason}"),
             CubeError::Cache { reason } => write!(f, "table cache: {reason}"),
+            CubeError::Interrupted { table } => write!(f, "table cache: building {table} was interrupted; nothing was cached"),
         }
     }
 }
 
 impl std::error::Error for CubeError {}
+
+/// The most characters of the user's input that a message quotes.
+pub const QUOTE_LIMIT: usize = 40;
+
+/// A token quoted for a message: whole when short, else its start and its length.
+fn quoted(token: &str) -> String {
+    let n = token.chars().count();
+    if n <= QUOTE_LIMIT {
+        format!("'{token}'")
+    } else {
+        format!("'{}…' ({n} characters)", token.chars().take(QUOTE_LIMIT).collect::<String>())
+    }
+}
