@@ -2,10 +2,12 @@
 
 from dataclasses import replace
 
+import casadi
 import numpy as np
 import pytest
 
 from manipla.chain import ClosedChainProblem, load_scene, plan_closed_chain
+from manipla.chain import compiled
 from manipla.chain.checker import PathChecker
 from manipla.chain.timing import time_scale
 
@@ -152,14 +154,22 @@ def test_result_serialises(box_scene):
 
 def test_compiled_solver_gives_the_interpreted_plan(scene_file, tmp_path, monkeypatch):
     monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
+    generated, built = [], []  # C generated; solvers built (the interpreted one is named "ritz")
+    generate_c, nlpsol = compiled.generate_c, casadi.nlpsol
+    monkeypatch.setattr(compiled, "generate_c", lambda *a, **k: generated.append(1) or generate_c(*a, **k))
+    monkeypatch.setattr(casadi, "nlpsol", lambda name, *a: built.append(name) or nlpsol(name, *a))
     problem, options, _ = load_scene(scene_file("beam"))
     interpreted = plan_closed_chain(problem, replace(options, intervals=4))
-    compiled = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert compiled.stats.solver.startswith("compiled ritz-"), compiled.stats.solver
-    assert compiled.status == interpreted.status == "success"
-    C1, C2 = compiled.path.spline.control_points, interpreted.path.spline.control_points
+    compiled_plan = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
+    assert compiled_plan.stats.solver.startswith("compiled ritz-"), compiled_plan.stats.solver
+    assert compiled_plan.status == interpreted.status == "success"
+    C1, C2 = compiled_plan.path.spline.control_points, interpreted.path.spline.control_points
     assert np.abs(C1 - C2).max() < 1e-8
-    assert len(list((tmp_path / "chain").glob("ritz-*.so"))) == 1
+    assert len(list((tmp_path / "chain").glob("ritz-*.so"))) == 1 and len(generated) == 1
     problem.mechanism.solver_cache.clear()  # as a new process would start
+    built.clear()
     again = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert again.stats.solver.startswith("cached ritz-")
+    assert again.stats.solver == compiled_plan.stats.solver.replace("compiled", "cached")
+    # found by the shape's key: no C generated again, no interpreted solver built
+    assert len(generated) == 1 and built == ["ritz_compiled"]
+    assert np.abs(again.path.spline.control_points - C1).max() < 1e-12

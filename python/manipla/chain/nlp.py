@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -22,6 +23,9 @@ import numpy as np
 from .bspline import basis_matrix
 from .compiled import CompileError, compiled_solver
 from .mechanism import Mechanism
+
+# The modules whose code writes the NLP: their source is part of a compiled library's key.
+FORMULATION_MODULES = ("nlp.py", "bspline.py")
 
 
 @dataclass(frozen=True)
@@ -114,16 +118,31 @@ class RitzNLP:
         options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                    "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
                    "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive"}
-        self.solver = ca.nlpsol("ritz", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}, options)
+        problem = {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
         self.compiled, self.compile_note = False, ""
         if shape.compiled:
-            try:
-                self.solver, library, cached = compiled_solver(self.solver, options)
+            try:  # the interpreted solver is built only when no library of this shape is cached
+                self.solver, library, cached = compiled_solver(
+                    self.key_parts(), lambda: ca.nlpsol("ritz", "ipopt", problem, options), options)
                 self.compiled = True
                 self.compile_note = f"{'cached' if cached else 'compiled'} {library.name}"
             except CompileError as exc:
                 self.compile_note = f"interpreted: {exc}"
+        if not self.compiled:
+            self.solver = ca.nlpsol("ritz", "ipopt", problem, options)
         self.setup_time = time.perf_counter() - started
+
+    def key_parts(self) -> list[str | bytes]:
+        """What the generated C depends on, cheap to compute: the mechanism's functions in the NLP
+        (serialised: kinematics, bases, grasps, spheres, obstacles), the transcription's structural
+        fields (not the solver options, which are given when the library is loaded), the source of
+        the modules that write the formulation, and NumPy's version (quadrature nodes, bases)."""
+        m, t = self.mechanism, self.shape
+        here = Path(__file__).parent
+        return [*(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
+                repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points),
+                      float(t.smoothness_weight))),
+                *((here / name).read_bytes() for name in FORMULATION_MODULES), f"numpy {np.__version__}"]
 
     def solve(self, C0: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray,
               desired: list[np.ndarray], W: np.ndarray, margin: float) -> NLPSolution:
