@@ -173,3 +173,24 @@ def test_compiled_solver_gives_the_interpreted_plan(scene_file, tmp_path, monkey
     # found by the shape's key: no C generated again, no interpreted solver built
     assert len(generated) == 1 and built == ["ritz_compiled"]
     assert np.abs(again.path.spline.control_points - C1).max() < 1e-12
+
+
+def test_a_failed_compile_leaves_no_file_and_falls_back(scene_file, tmp_path, monkeypatch):
+    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # a compiler that fails at once
+    problem, options, _ = load_scene(scene_file("beam"))
+    result = plan_closed_chain(problem, replace(options, intervals=3, compiled=True))
+    assert result.success and result.stats.solver.startswith("interpreted: "), result.stats.solver
+    assert "failed" in result.stats.solver
+    assert list((tmp_path / "chain").iterdir()) == []  # neither a library nor its temporary folder
+
+
+def test_the_cache_folder(monkeypatch, tmp_path):
+    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path / "a"))
+    assert compiled.cache_folder() == tmp_path / "a" and compiled.cache_folder(tmp_path) == tmp_path
+    monkeypatch.setenv("MANIPLA_CACHE", "")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert compiled.cache_folder() == tmp_path / "xdg" / "manipla"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert compiled.cache_folder() == tmp_path / "home" / ".cache" / "manipla"

@@ -10,23 +10,25 @@ the transcription's structural fields and the source of the modules that
 write the formulation), plus this module's format, CasADi's version and the
 compiler flags. A problem of the same shape then loads the library in
 milliseconds, without building the interpreted solver or generating its C.
-Written atomically: compiled under a temporary name, then renamed.
+Written atomically: generated and compiled in a temporary folder beside the
+library, then renamed into place.
 """
 
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Callable, Iterable
 
 import casadi as ca
 
-from ..cube.tables import cache_dir
+log = logging.getLogger(__name__)
 
 COMPILER_FLAGS = ["-fPIC", "-shared", "-O1"]
 FORMAT = 2  # bump when the generated interface or the key changes
@@ -34,6 +36,22 @@ FORMAT = 2  # bump when the generated interface or the key changes
 
 class CompileError(RuntimeError):
     """No C compiler, or it failed: the caller falls back to the interpreter."""
+
+
+def cache_folder(cache: str | os.PathLike[str] | None = None) -> Path:
+    """The manipla cache folder: ``cache``, else ``$MANIPLA_CACHE``, else the user cache.
+
+    python/manipla has no shared helper for this (``cube.tables.cache_dir``
+    asks the cube's Rust core), so the rule is read here, the same as the
+    Rust core's: ``$MANIPLA_CACHE``, else ``$XDG_CACHE_HOME/manipla``, else
+    ``~/.cache/manipla``.
+    """
+    if cache is not None:
+        return Path(cache)
+    if os.environ.get("MANIPLA_CACHE"):
+        return Path(os.environ["MANIPLA_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "manipla"
 
 
 def shape_key(parts: Iterable[str | bytes]) -> str:
@@ -46,14 +64,16 @@ def shape_key(parts: Iterable[str | bytes]) -> str:
 
 
 def generate_c(solver: ca.Function, folder: Path, name: str = "ritz") -> Path:
-    """The C of an NLP solver's functions (the oracle and every function derived from it), in folder."""
-    cwd = os.getcwd()
-    try:
-        os.chdir(folder)  # generate_dependencies writes into the working directory
-        solver.generate_dependencies(f"{name}.c")
-    finally:
-        os.chdir(cwd)
-    return folder / f"{name}.c"
+    """The C of an NLP solver's functions, written into folder by path.
+
+    What ``solver.generate_dependencies`` writes (the oracle and every
+    function derived from it), without its writing into the working folder.
+    """
+    gen = ca.CodeGenerator(f"{name}.c")
+    gen.add(solver.oracle())
+    for function in solver.get_function():
+        gen.add(solver.get_function(function))
+    return Path(gen.generate(f"{folder}{os.sep}"))
 
 
 def compiled_solver(key_parts: Iterable[str | bytes], build: Callable[[], ca.Function], options: dict,
@@ -63,24 +83,26 @@ def compiled_solver(key_parts: Iterable[str | bytes], build: Callable[[], ca.Fun
     key_parts: everything the generated C depends on; build: the
     interpreted solver, called only when the library is not cached.
     """
-    folder = cache_dir(cache) / "chain"
+    folder = cache_folder(cache) / "chain"
     library = folder / f"ritz-{shape_key(key_parts)}.so"
     if library.is_file():
         try:
             return ca.nlpsol("ritz_compiled", "ipopt", str(library), options), library, True
         except RuntimeError as exc:
-            print(f"manipla: cannot load {library} ({str(exc).strip()[:200]}); compiling it again", file=sys.stderr)
+            log.warning("cannot load %s (%s); compiling it again", library, str(exc).strip()[:200])
     compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if compiler is None:
         raise CompileError("no C compiler found (set CC or install gcc)")
     folder.mkdir(parents=True, exist_ok=True)
-    print(f"manipla: compiling the NLP for this problem shape (once, ~30 s) → {library.name}", file=sys.stderr)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+    log.info("compiling the NLP for this problem shape (once; tens of seconds) into %s", library)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".ritz-") as tmp:
         source = generate_c(build(), Path(tmp))
         partial = Path(tmp) / "ritz.so"
         run = subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial)],
                              capture_output=True, text=True)
         if run.returncode != 0:
             raise CompileError(f"{compiler} failed: {run.stderr.strip()[:500]}")
-        os.replace(partial, library)
+        os.replace(partial, library)  # same folder: atomic, a reader sees no part-written library
+    log.info("compiled %s in %.1f s", library.name, time.perf_counter() - started)
     return ca.nlpsol("ritz_compiled", "ipopt", str(library), options), library, False
