@@ -152,26 +152,33 @@ def test_result_serialises(box_scene):
     assert data["stats"]["iterations"] > 0
 
 
-def test_compiled_solver_gives_the_interpreted_plan(scene_file, tmp_path, monkeypatch):
-    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
+def test_compiled_solver_gives_the_interpreted_plan(scene_file, monkeypatch):
+    """In the suite's cache (the user cache, or $MANIPLA_CACHE, as the cube tables): the library of
+    this shape is compiled here once per fresh cache, and found by its key after that, in this test
+    and in later runs (seconds instead of about 30)."""
     generated, built = [], []  # C generated; solvers built (the interpreted one is named "ritz")
     generate_c, nlpsol = compiled.generate_c, casadi.nlpsol
     monkeypatch.setattr(compiled, "generate_c", lambda *a, **k: generated.append(1) or generate_c(*a, **k))
     monkeypatch.setattr(casadi, "nlpsol", lambda name, *a: built.append(name) or nlpsol(name, *a))
     problem, options, _ = load_scene(scene_file("beam"))
     interpreted = plan_closed_chain(problem, replace(options, intervals=4))
-    compiled_plan = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert compiled_plan.stats.solver.startswith("compiled ritz-"), compiled_plan.stats.solver
-    assert compiled_plan.status == interpreted.status == "success"
-    C1, C2 = compiled_plan.path.spline.control_points, interpreted.path.spline.control_points
-    assert np.abs(C1 - C2).max() < 1e-8
-    assert len(list((tmp_path / "chain").glob("ritz-*.so"))) == 1 and len(generated) == 1
-    problem.mechanism.solver_cache.clear()  # as a new process would start
     built.clear()
+    first = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
+    how, name = first.stats.solver.split()
+    if how == "compiled":  # a fresh cache: the C generated and compiled, once
+        assert generated == [1] and built == ["ritz", "ritz_compiled"], first.stats.solver
+    else:  # compiled by an earlier run: loaded by the key alone
+        assert how == "cached" and generated == [] and built == ["ritz_compiled"], first.stats.solver
+    assert name.startswith("ritz-") and (compiled.cache_folder() / "chain" / name).is_file()
+    assert first.status == interpreted.status == "success"
+    C1, C2 = first.path.spline.control_points, interpreted.path.spline.control_points
+    assert np.abs(C1 - C2).max() < 1e-8
+    problem.mechanism.solver_cache.clear()  # as a new process would start
+    generated.clear(), built.clear()
     again = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert again.stats.solver == compiled_plan.stats.solver.replace("compiled", "cached")
-    # found by the shape's key: no C generated again, no interpreted solver built
-    assert len(generated) == 1 and built == ["ritz_compiled"]
+    assert again.stats.solver == f"cached {name}"
+    # found by the shape's key: no C generated, no interpreted solver built
+    assert generated == [] and built == ["ritz_compiled"]
     assert np.abs(again.path.spline.control_points - C1).max() < 1e-12
 
 
