@@ -1,5 +1,6 @@
 """Planning the shipped scenarios, and the documented failure statuses."""
 
+import time
 from dataclasses import replace
 
 import casadi
@@ -167,6 +168,8 @@ def test_compiled_solver_gives_the_interpreted_plan(scene_file, monkeypatch):
     how, name = first.stats.solver.split()
     if how == "compiled":  # a fresh cache: the C generated and compiled, once
         assert generated == [1] and built == ["ritz", "ritz_compiled"], first.stats.solver
+        # the compiler's CPU is counted, in the set-up and so in the total
+        assert 1.0 < first.stats.setup_time <= first.stats.cpu_time, first.stats
     else:  # compiled by an earlier run: loaded by the key alone
         assert how == "cached" and generated == [] and built == ["ritz_compiled"], first.stats.solver
     assert name.startswith("ritz-") and (compiled.cache_folder() / "chain" / name).is_file()
@@ -201,3 +204,14 @@ def test_the_cache_folder(monkeypatch, tmp_path):
     monkeypatch.delenv("XDG_CACHE_HOME")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert compiled.cache_folder() == tmp_path / "home" / ".cache" / "manipla"
+
+
+def test_set_up_is_timed_on_the_cpu_clock(scene_file, monkeypatch):
+    """The set-up is a part of the CPU time, on the same clock: a wall clock that runs fast (a
+    loaded machine) changes neither."""
+    problem, options, _ = load_scene(scene_file("beam"))
+    wall = iter(range(0, 10**9, 1000))
+    monkeypatch.setattr(time, "perf_counter", lambda: float(next(wall)))
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(wall)))
+    result = plan_closed_chain(problem, replace(options, intervals=5))
+    assert result.success and 0 < result.stats.setup_time <= result.stats.cpu_time < 100, result.stats

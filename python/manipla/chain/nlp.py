@@ -13,7 +13,6 @@ bound, so one solver object serves every plan of the same shape.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .bspline import basis_matrix
+from .clock import cpu_time
 from .compiled import CompileError, compiled_solver
 from .mechanism import Mechanism
 
@@ -80,7 +80,7 @@ class RitzNLP:
     """
 
     def __init__(self, mechanism: Mechanism, shape: Transcription):
-        started = time.perf_counter()
+        started = cpu_time()
         self.mechanism, self.shape = mechanism, shape
         N, n = shape.intervals, mechanism.nq
         self.quad_s, self.quad_w = gauss_points(N, shape.quadrature)
@@ -130,7 +130,7 @@ class RitzNLP:
                 self.compile_note = f"interpreted: {exc}"
         if not self.compiled:
             self.solver = ca.nlpsol("ritz", "ipopt", problem, options)
-        self.setup_time = time.perf_counter() - started
+        self.setup_time = cpu_time() - started
 
     def key_parts(self) -> list[str | bytes]:
         """What the generated C depends on, cheap to compute: the mechanism's functions in the NLP
@@ -161,9 +161,9 @@ class RitzNLP:
         C0 = np.asarray(C0, dtype=float)
         Q0 = basis_matrix(self.points, N) @ C0
         x0 = np.clip(np.concatenate([C0.ravel(order="F"), Q0.ravel()]), lbx, ubx)
-        started = time.process_time()
+        started = cpu_time()
         out = self.solver(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
-        cpu = time.process_time() - started
+        cpu = cpu_time() - started
         stats = self.solver.stats()
         C = np.asarray(out["x"])[:self.n_c].reshape(N + 3, m.nq, order="F")
         return NLPSolution(C, float(out["f"]), int(stats["iter_count"]), stats["return_status"],

@@ -13,13 +13,13 @@ path the cascade can give is refined before the plan is given up.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
 from . import bspline
+from .clock import cpu_time
 from .initial import InitialPath, Source, initial_path, min_clearance, sampled_initial_path
 from .mechanism import Mechanism
 from .nlp import RitzNLP, Transcription
@@ -60,6 +60,7 @@ class ClosedChainPath:
 
 @dataclass
 class PlanStats:
+    # CPU seconds, all on one clock (chain.clock): the set-up and the initial path are parts of cpu_time
     setup_time: float = 0.0
     cpu_time: float = 0.0
     initial_path_time: float = 0.0
@@ -123,7 +124,7 @@ class PlannerOptions:
 
 def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = PlannerOptions()) -> ClosedChainResult:
     """Plan a closed-chain path; never raises for an infeasible problem."""
-    started = time.process_time()
+    started = cpu_time()
     m, stats = problem.mechanism, PlanStats()
     empty = np.zeros((0, m.nq))
     checked = [_check_end(m, problem.q_start, "start"), _check_end(m, problem.q_goal, "goal")]
@@ -133,24 +134,24 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     q_start, q_goal = checked[0][2], checked[1][2]
     W = np.asarray(problem.weights, dtype=float)
 
-    t0 = time.process_time()
+    t0 = cpu_time()
     init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS,
                         sampling_time=options.sampling_time)
-    stats.initial_path_time = time.process_time() - t0
+    stats.initial_path_time = cpu_time() - t0
     stats.initial_path, stats.initial_status = init.source.value, init.status.value
     stats.detour = None if init.detour is None else [init.detour.direction.tolist(), init.detour.amplitude]
     if not init.admissible:
         C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
-        stats.cpu_time = time.process_time() - started
+        stats.cpu_time = cpu_time() - started
         return ClosedChainResult("no_initial_path", f"no admissible initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
     result = _refine(problem, init, options, stats, q_start, q_goal)
     if not result.success and init.source is not Source.SAMPLED and options.sampling_time > 0:
         result = _retry_from_sampled(problem, result, options, q_start, q_goal)
-    result.stats.cpu_time = time.process_time() - started
+    result.stats.cpu_time = cpu_time() - started
     return result
 
 
@@ -196,7 +197,7 @@ def _retry_from_sampled(problem: ClosedChainProblem, first: ClosedChainResult, o
     Returns the retry if it succeeds, else the first result with the retry's
     outcome added to its reason (and the first's statistics).
     """
-    t0 = time.process_time()
+    t0 = cpu_time()
     sampled, why = sampled_initial_path(problem.mechanism, q_start, q_goal, options.margin,
                                         options.sampling_time, INITIAL_POINTS)
     if sampled is None:
@@ -204,7 +205,7 @@ def _retry_from_sampled(problem: ClosedChainProblem, first: ClosedChainResult, o
         return first
     stats = replace(first.stats, iterations=0, refinements=0, initial_path=sampled.source.value,
                     initial_status=sampled.status.value, detour=None,
-                    initial_path_time=first.stats.initial_path_time + time.process_time() - t0)
+                    initial_path_time=first.stats.initial_path_time + cpu_time() - t0)
     retry = _refine(problem, sampled, options, stats, q_start, q_goal)
     if retry.success:
         return retry
