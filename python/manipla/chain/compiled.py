@@ -57,7 +57,7 @@ def cache_folder(cache: str | os.PathLike[str] | None = None) -> Path:
 def shape_key(parts: Iterable[str | bytes]) -> str:
     """A digest of the parts (each length-prefixed), this module's format and CasADi's version."""
     h = hashlib.sha256()
-    for part in (f"format {FORMAT}", f"casadi {ca.__version__}", f"flags {COMPILER_FLAGS}", *parts):
+    for part in (f"format {FORMAT}", f"casadi {ca.CasadiMeta.version()}", f"flags {COMPILER_FLAGS}", *parts):
         data = part.encode() if isinstance(part, str) else part
         h.update(len(data).to_bytes(8, "little") + data)
     return h.hexdigest()[:20]

@@ -83,11 +83,11 @@ def _draw(rng: np.random.Generator, seed: int, dof: int | None) -> dict:
     scene = _base(dof, f"generated_{seed}_{dof}dof")
     thickness = rng.uniform(0.01, 0.08)
     height = rng.uniform(0.35, 0.6)
-    wall = {"name": "wall", "centre": [_r(1.0 + rng.uniform(-0.05, 0.05)), _r(rng.uniform(-0.05, 0.05)),
-                                       _r(height / 2)],
-            "half_extents": [_r(rng.uniform(0.2, 0.35)), _r(thickness / 2), _r(height / 2)],
-            "rpy_deg": [0, 0, _r(rng.uniform(-10, 10), 2)]}
-    obstacles = [{"box": wall}]
+    wall: dict[str, object] = {
+        "name": "wall", "centre": [_r(1.0 + rng.uniform(-0.05, 0.05)), _r(rng.uniform(-0.05, 0.05)), _r(height / 2)],
+        "half_extents": [_r(rng.uniform(0.2, 0.35)), _r(thickness / 2), _r(height / 2)],
+        "rpy_deg": [0, 0, _r(rng.uniform(-10, 10), 2)]}
+    obstacles: list[dict[str, dict[str, object]]] = [{"box": wall}]
     if rng.random() < 0.5:  # a second, lower box beside the wall, on either side
         side = rng.choice([-1.0, 1.0])
         h2 = rng.uniform(0.08, 0.2)

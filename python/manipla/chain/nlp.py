@@ -115,7 +115,7 @@ class RitzNLP:
         self.n_c = (N + 3) * n
         p = ca.vertcat(ca.vec(p_Rd), ca.vec(p_pd), p_W)
         x = ca.vertcat(c, ca.vec(qp))
-        options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+        options: dict[str, bool | int | float | str] = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                    "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
                    "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive"}
         problem = {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}

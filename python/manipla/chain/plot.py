@@ -16,7 +16,9 @@ from .planner import ClosedChainProblem, ClosedChainResult  # noqa: E402
 
 def plot_plan(problem: ClosedChainProblem, result: ClosedChainResult, out: str | Path, title: str = "") -> Path:
     """Write a 2×3 figure (PNG or SVG by the file's suffix)."""
-    m, s, Q = problem.mechanism, result.s, result.Q
+    if result.path is None:
+        raise ValueError(f"no path to draw: {result.status}")
+    m, s, Q, path = problem.mechanism, result.s, result.Q, result.path
     fig, ax = plt.subplots(2, 3, figsize=(17, 8), constrained_layout=True)
     for k, sl in enumerate(m.arm_slices):
         for j in range(sl.start, sl.stop):
@@ -33,12 +35,12 @@ def plot_plan(problem: ClosedChainProblem, result: ClosedChainResult, out: str |
     ax[0, 1].set(title="object position: planned vs desired", xlabel="s", ylabel="m")
     ax[0, 1].legend(fontsize=7, ncol=3)
 
-    raw = result.path.spline(s)
+    raw = path.spline(s)
     spline_res = np.linalg.norm(np.asarray(m.closure_fn.map(s.size)(raw.T)), axis=0)
     exec_res = np.linalg.norm(np.asarray(m.closure_fn.map(s.size)(Q.T)), axis=0)
     ax[1, 0].semilogy(s, np.maximum(spline_res, 1e-17), label="spline before projection")
     ax[1, 0].semilogy(s, np.maximum(exec_res, 1e-17), label="executed (projected)")
-    for knot in result.path.spline.knots:
+    for knot in path.spline.knots:
         ax[1, 0].axvline(knot, color="0.85", lw=0.5, zorder=0)
     ax[1, 0].set(title="closure residual ‖h(q(s))‖", xlabel="s")
     ax[1, 0].legend(fontsize=8)

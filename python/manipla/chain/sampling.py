@@ -47,9 +47,11 @@ class Buffered:
         self.q = np.zeros(nq)
         self.out = [np.zeros(e.numel()) for e in expressions]
         self._buffer, self._evaluate = ca.Function("f", [q], expressions).buffer()
-        self._buffer.set_arg(0, memoryview(self.q))
+        # CasADi's stub asks for the size in bytes too; its binding takes it from the buffer (and refuses a third
+        # argument), so the stub is overridden on these two calls.
+        self._buffer.set_arg(0, self.q.data)  # type: ignore[call-arg]
         for i, out in enumerate(self.out):
-            self._buffer.set_res(i, memoryview(out))
+            self._buffer.set_res(i, out.data)  # type: ignore[call-arg]
 
     def __call__(self, q) -> list[np.ndarray]:
         self.q[:] = q

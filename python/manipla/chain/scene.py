@@ -125,7 +125,7 @@ def scene_from_dict(data, base_dir: Path = Path(".")):
         raise SceneError(f"scene is invalid at {where}: {exc.message}") from None
     arms = [_arm(spec, base_dir) for spec in data["arms"]]
     object_spheres = [(c, r) for _, c, r in _spheres(data.get("object", {}).get("spheres", []))]
-    obstacles = []
+    obstacles: list[Box | Floor] = []
     for ob in data.get("obstacles", []):
         if "box" in ob:
             b = ob["box"]

@@ -10,6 +10,7 @@ the closure manifold again when sampled.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import toppra
@@ -22,12 +23,18 @@ PASSIVE_LIMIT = 1e3  # passive joints are driven by the chain, not limited
 SAFETY = 0.999  # TOPP-RA meets limits at its grid points; keep a hair below between them
 
 
+class TimeLaw(Protocol):
+    """TOPP-RA's trajectory: q(t) and its derivatives (order 1, 2) at the times t."""
+
+    def __call__(self, t: np.ndarray, order: int = 0) -> np.ndarray: ...
+
+
 @dataclass
 class Trajectory:
     """q(t) for t ∈ [0, duration]: TOP-RA's law along the projected path."""
 
     path: ClosedChainPath
-    toppra_trajectory: object
+    toppra_trajectory: TimeLaw
     duration: float
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
