@@ -1,11 +1,14 @@
 """Planning the shipped scenarios, and the documented failure statuses."""
 
+import time
 from dataclasses import replace
 
+import casadi
 import numpy as np
 import pytest
 
 from manipla.chain import ClosedChainProblem, load_scene, plan_closed_chain
+from manipla.chain import compiled
 from manipla.chain.checker import PathChecker
 from manipla.chain.timing import time_scale
 
@@ -150,16 +153,65 @@ def test_result_serialises(box_scene):
     assert data["stats"]["iterations"] > 0
 
 
-def test_compiled_solver_gives_the_interpreted_plan(scene_file, tmp_path, monkeypatch):
-    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
+def test_compiled_solver_gives_the_interpreted_plan(scene_file, monkeypatch):
+    """In the suite's cache (the user cache, or $MANIPLA_CACHE, as the cube tables): the library of
+    this shape is compiled here once per fresh cache, and found by its key after that, in this test
+    and in later runs (seconds instead of about 30)."""
+    generated, built = [], []  # C generated; solvers built (the interpreted one is named "ritz")
+    generate_c, nlpsol = compiled.generate_c, casadi.nlpsol
+    monkeypatch.setattr(compiled, "generate_c", lambda *a, **k: generated.append(1) or generate_c(*a, **k))
+    monkeypatch.setattr(casadi, "nlpsol", lambda name, *a: built.append(name) or nlpsol(name, *a))
     problem, options, _ = load_scene(scene_file("beam"))
     interpreted = plan_closed_chain(problem, replace(options, intervals=4))
-    compiled = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert compiled.stats.solver.startswith("compiled ritz-"), compiled.stats.solver
-    assert compiled.status == interpreted.status == "success"
-    C1, C2 = compiled.path.spline.control_points, interpreted.path.spline.control_points
+    built.clear()
+    first = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
+    how, name = first.stats.solver.split()
+    if how == "compiled":  # a fresh cache: the C generated and compiled, once
+        assert generated == [1] and built == ["ritz", "ritz_compiled"], first.stats.solver
+        # the compiler's CPU is counted, in the set-up and so in the total
+        assert 1.0 < first.stats.setup_time <= first.stats.cpu_time, first.stats
+    else:  # compiled by an earlier run: loaded by the key alone
+        assert how == "cached" and generated == [] and built == ["ritz_compiled"], first.stats.solver
+    assert name.startswith("ritz-") and (compiled.cache_folder() / "chain" / name).is_file()
+    assert first.status == interpreted.status == "success"
+    C1, C2 = first.path.spline.control_points, interpreted.path.spline.control_points
     assert np.abs(C1 - C2).max() < 1e-8
-    assert len(list((tmp_path / "chain").glob("ritz-*.so"))) == 1
     problem.mechanism.solver_cache.clear()  # as a new process would start
+    generated.clear(), built.clear()
     again = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
-    assert again.stats.solver.startswith("cached ritz-")
+    assert again.stats.solver == f"cached {name}"
+    # found by the shape's key: no C generated, no interpreted solver built
+    assert generated == [] and built == ["ritz_compiled"]
+    assert np.abs(again.path.spline.control_points - C1).max() < 1e-12
+
+
+def test_a_failed_compile_leaves_no_file_and_falls_back(scene_file, tmp_path, monkeypatch):
+    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # a compiler that fails at once
+    problem, options, _ = load_scene(scene_file("beam"))
+    result = plan_closed_chain(problem, replace(options, intervals=3, compiled=True))
+    assert result.success and result.stats.solver.startswith("interpreted: "), result.stats.solver
+    assert "failed" in result.stats.solver
+    assert list((tmp_path / "chain").iterdir()) == []  # neither a library nor its temporary folder
+
+
+def test_the_cache_folder(monkeypatch, tmp_path):
+    monkeypatch.setenv("MANIPLA_CACHE", str(tmp_path / "a"))
+    assert compiled.cache_folder() == tmp_path / "a" and compiled.cache_folder(tmp_path) == tmp_path
+    monkeypatch.setenv("MANIPLA_CACHE", "")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert compiled.cache_folder() == tmp_path / "xdg" / "manipla"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert compiled.cache_folder() == tmp_path / "home" / ".cache" / "manipla"
+
+
+def test_set_up_is_timed_on_the_cpu_clock(scene_file, monkeypatch):
+    """The set-up is a part of the CPU time, on the same clock: a wall clock that runs fast (a
+    loaded machine) changes neither."""
+    problem, options, _ = load_scene(scene_file("beam"))
+    wall = iter(range(0, 10**9, 1000))
+    monkeypatch.setattr(time, "perf_counter", lambda: float(next(wall)))
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(wall)))
+    result = plan_closed_chain(problem, replace(options, intervals=5))
+    assert result.success and 0 < result.stats.setup_time <= result.stats.cpu_time < 100, result.stats

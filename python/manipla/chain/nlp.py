@@ -13,15 +13,19 @@ bound, so one solver object serves every plan of the same shape.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from .bspline import basis_matrix
+from .clock import cpu_time
 from .compiled import CompileError, compiled_solver
 from .mechanism import Mechanism
+
+# The modules whose code writes the NLP: their source is part of a compiled library's key.
+FORMULATION_MODULES = ("nlp.py", "bspline.py")
 
 
 @dataclass(frozen=True)
@@ -76,7 +80,7 @@ class RitzNLP:
     """
 
     def __init__(self, mechanism: Mechanism, shape: Transcription):
-        started = time.perf_counter()
+        started = cpu_time()
         self.mechanism, self.shape = mechanism, shape
         N, n = shape.intervals, mechanism.nq
         self.quad_s, self.quad_w = gauss_points(N, shape.quadrature)
@@ -111,19 +115,34 @@ class RitzNLP:
         self.n_c = (N + 3) * n
         p = ca.vertcat(ca.vec(p_Rd), ca.vec(p_pd), p_W)
         x = ca.vertcat(c, ca.vec(qp))
-        options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+        options: dict[str, bool | int | float | str] = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                    "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
                    "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive"}
-        self.solver = ca.nlpsol("ritz", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}, options)
+        problem = {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
         self.compiled, self.compile_note = False, ""
         if shape.compiled:
-            try:
-                self.solver, library, cached = compiled_solver(self.solver, options)
+            try:  # the interpreted solver is built only when no library of this shape is cached
+                self.solver, library, cached = compiled_solver(
+                    self.key_parts(), lambda: ca.nlpsol("ritz", "ipopt", problem, options), options)
                 self.compiled = True
                 self.compile_note = f"{'cached' if cached else 'compiled'} {library.name}"
             except CompileError as exc:
                 self.compile_note = f"interpreted: {exc}"
-        self.setup_time = time.perf_counter() - started
+        if not self.compiled:
+            self.solver = ca.nlpsol("ritz", "ipopt", problem, options)
+        self.setup_time = cpu_time() - started
+
+    def key_parts(self) -> list[str | bytes]:
+        """What the generated C depends on, cheap to compute: the mechanism's functions in the NLP
+        (serialised: kinematics, bases, grasps, spheres, obstacles), the transcription's structural
+        fields (not the solver options, which are given when the library is loaded), the source of
+        the modules that write the formulation, and NumPy's version (quadrature nodes, bases)."""
+        m, t = self.mechanism, self.shape
+        here = Path(__file__).parent
+        return [*(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
+                repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points),
+                      float(t.smoothness_weight))),
+                *((here / name).read_bytes() for name in FORMULATION_MODULES), f"numpy {np.__version__}"]
 
     def solve(self, C0: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray,
               desired: list[np.ndarray], W: np.ndarray, margin: float) -> NLPSolution:
@@ -142,9 +161,9 @@ class RitzNLP:
         C0 = np.asarray(C0, dtype=float)
         Q0 = basis_matrix(self.points, N) @ C0
         x0 = np.clip(np.concatenate([C0.ravel(order="F"), Q0.ravel()]), lbx, ubx)
-        started = time.process_time()
+        started = cpu_time()
         out = self.solver(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
-        cpu = time.process_time() - started
+        cpu = cpu_time() - started
         stats = self.solver.stats()
         C = np.asarray(out["x"])[:self.n_c].reshape(N + 3, m.nq, order="F")
         return NLPSolution(C, float(out["f"]), int(stats["iter_count"]), stats["return_status"],
