@@ -14,6 +14,11 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
+# The repository, and its examples: tests find files from here, not from the working directory, so that
+# pytest may start in any folder.
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "examples"
+
 # Test modules whose every test runs on the wall clock (one test elsewhere may carry the mark itself).
 WALL_CLOCK_MODULES = ("agents/test_zenoh", "agents/test_tls.py", "agents/test_exposure.py", "agents/test_faults.py",
                       "agents/test_partition.py", "agents/test_launcher_death.py", "agents/test_realtime_priority.py",
