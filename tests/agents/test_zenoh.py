@@ -24,7 +24,11 @@ def system_file():
 
 
 def entries(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    """A run log's entries so far: a last line its process is still writing is left for later."""
+    if not path.exists():
+        return []
+    text = path.read_text()
+    return [json.loads(line) for line in text[:text.rfind("\n") + 1].splitlines()]
 
 
 def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeypatch):
@@ -206,9 +210,14 @@ def test_ctrl_c_or_sigterm_stops_every_process_in_order(tmp_path, how):
                                  "zenoh", "--duration", "60", "--log-dir", str(tmp_path), "--json"],
                                 stdout=subprocess.PIPE, text=True, cwd=ROOT, start_new_session=True)
     try:
+        # Every process has taken its stop signals over: it does so just before its agents activate,
+        # and one still starting (importing MuJoCo, say) dies of a SIGTERM or a Ctrl-C. A message in
+        # the EDP's log says only that the EDP runs: it logs what it publishes too.
         started = time.time()
-        while not any(e["kind"] == "message" for e in entries(tmp_path / "edp1.jsonl")):
-            assert time.time() - started < 30, "the EDP process did not start"
+        while not all(any(e["kind"] == "lifecycle" and e["transition"] == "activate"
+                          for e in entries(tmp_path / f"{name}.jsonl")) for name in ("mp", "ecp1", "edp1")):
+            assert time.time() - started < 30, "the processes did not all start"
+            assert launcher.poll() is None, "the launcher ended before its processes started"
             time.sleep(0.1)
         if how == "ctrl-c":
             os.killpg(launcher.pid, signal.SIGINT)   # a terminal's Ctrl-C reaches the whole group
