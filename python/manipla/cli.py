@@ -114,7 +114,7 @@ def cmd_tables(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from manipla.demo import main as demo_main
 
-    return demo_main(seed=args.seed, as_json=args.json, execute=not args.no_execute)
+    return demo_main(seed=args.seed, as_json=args.json, execute=not args.no_execute, chain_scene=args.chain_scene)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -126,6 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--json", action="store_true", help="machine-readable output")
     demo.add_argument("--no-execute", action="store_true",
                       help="plan only: skip executing a scramble in the simulated cell (about a minute)")
+    demo.add_argument("--chain-scene", default=None, metavar="FILE",
+                      help="the closed chain's scene (default: examples/chain/beam_over_box.yaml, from "
+                           "$MANIPLA_EXAMPLES or the checkout; skipped when not found)")
     demo.set_defaults(func=cmd_demo)
 
     cube = sub.add_parser("cube", help="Rubik's cube model and solvers")

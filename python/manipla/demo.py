@@ -27,13 +27,19 @@ from manipla.cube.net import text_net
 OUT = Path("demo-out")
 
 
-def main(seed: int | None = None, as_json: bool = False, execute: bool = True) -> int:
+def main(seed: int | None = None, as_json: bool = False, execute: bool = True, chain_scene: str | None = None) -> int:
+    """`chain_scene`: the closed chain's scene file (default: examples/chain/beam_over_box.yaml, skipped
+    when manipla is installed without the examples)."""
+    if chain_scene is not None:       # a file the user names must be there before minutes of planning
+        from manipla.examples import example
+
+        example("chain/beam_over_box.yaml", chain_scene, "--chain-scene")
     seed = time.time_ns() % 2**32 if seed is None else seed
     cube_tables.load(progress=not as_json)
     cube = Cube.random(seed)
     rubik = rubik_demo(cube, progress=not as_json and sys.stderr.isatty())
     run = run_demo("U") if execute else {"status": "skipped", "solved": None}
-    chain = closed_chain_demo()
+    chain = closed_chain_demo(scene=chain_scene)
     ok = rubik["status"] == "success" and run["solved"] is not False and chain.get("status") in ("success", "skipped")
     if as_json:
         print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "run": run,
@@ -47,7 +53,10 @@ def main(seed: int | None = None, as_json: bool = False, execute: bool = True) -
               f"read {run['seen_facelets']}; {run['status']} — {run['reason']}"
               + (f"; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s planned, "
                  f"{run['wall_time_s']:.0f} s of wall time" if "wall_time_s" in run else ""))
-    print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
+    if chain_scene is None:
+        print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
+    else:
+        print(f"\nclosed chain: {chain_scene}")
     if chain["status"] == "skipped":
         print(f"  skipped: {chain['reason']}")
     elif chain["status"] != "success":
@@ -113,11 +122,17 @@ def run_demo(scramble: str) -> dict:
                                       "planned_duration_s", "wall_time_s")}}
 
 
-def closed_chain_demo(out_dir: Path = OUT) -> dict:
-    """Plan, check, time-scale and draw the reference closed-chain scenario."""
-    scene = Path(__file__).resolve().parents[2] / "examples" / "chain" / "beam_over_box.yaml"
-    if not scene.is_file():
-        return {"status": "skipped", "reason": "examples/ not found (installed without the repository)"}
+def closed_chain_demo(out_dir: Path = OUT, scene: str | Path | None = None) -> dict:
+    """Plan, check, time-scale and draw the reference closed-chain scenario (or the scene file given);
+    skipped when the reference scene is not found (manipla installed without the repository's examples)."""
+    from manipla.examples import ExampleNotFound, example
+
+    try:
+        scene = example("chain/beam_over_box.yaml", scene, "--chain-scene")
+    except ExampleNotFound as exc:
+        if scene is not None:
+            raise
+        return {"status": "skipped", "reason": str(exc)}
     import numpy as np
 
     from manipla.chain import load_scene, plan_closed_chain

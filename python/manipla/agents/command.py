@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 
-DEMO = Path(__file__).resolve().parents[3] / "examples" / "agents" / "dual_arm_push.yaml"
+DEMO = "agents/dual_arm_push.yaml"   # under examples/ (see manipla.examples)
 
 
 def add_parser(sub) -> None:
@@ -22,6 +22,8 @@ def add_parser(sub) -> None:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
+    p.add_argument("--system", default=None,
+                   help=f"the demo's system file (default: examples/{DEMO}, from $MANIPLA_EXAMPLES or the checkout)")
     _run_options(p, duration=30.0)
     p.set_defaults(func=cmd_demo)
 
@@ -257,9 +259,9 @@ def _unfinished_task(data: dict, log_dir: Path, transport: str, only: list[str] 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """The run command on the shipped dual-arm system, with its timeline."""
-    if not DEMO.is_file():
-        raise ValueError(f"the demo system file is missing: {DEMO}")
-    args.system = str(DEMO)
+    from manipla.examples import example
+
+    args.system = str(example(DEMO, args.system, "--system"))
     code = cmd_run(args)
     if not args.json and args.transport == "inprocess":  # over Zenoh the UI's process printed them
         for e in map(json.loads, (Path(args.log_dir) / "run.jsonl").read_text().splitlines()):
