@@ -10,7 +10,9 @@ into skills with collision-free paths; the symbolic replay as a check.
 
 from __future__ import annotations
 
+import functools
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +26,7 @@ from .cell import Cell, load_cell
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
 from .expand import Expansion, localize_params
-from .cache import load_graph
+from .cache import fingerprint, load_graph
 from .graph import GraspGraph, may_hold_alone
 from .motion import MotionError, MotionPlanner
 from .orientation import NORMALS, ROTATIONS
@@ -88,16 +90,25 @@ class RubikPlan:
         return self.status in ("success", "solved_already")
 
 
-_GRAPHS: dict = {}
+# Grasp graphs in memory, keyed by what they are built from (cache.fingerprint: the cell's arms,
+# robot models, cube, handling point, table, gripper and clearance, and the cost model), so that
+# equal cells share one however many Cell objects there are (with_stand, a cell file read again);
+# the most recently used few are kept.
+_GRAPHS: OrderedDict[str, tuple[GraspGraph, Sequencer]] = OrderedDict()
+GRAPHS_KEPT = 4
 
 
 def cell_graph(cell: Cell, costs: CostModel, cache=None, progress: bool = False) -> tuple[GraspGraph, Sequencer]:
     """The grasp graph of a cell and cost model: from memory, the disk cache, or built."""
-    key = (id(cell), costs)
-    if key not in _GRAPHS:
+    key = fingerprint(cell, costs)
+    if key in _GRAPHS:
+        _GRAPHS.move_to_end(key)
+    else:
         graph, _ = load_graph(cell, costs, cache, progress)
-        _GRAPHS[key] = (cell, graph, Sequencer(graph))
-    return _GRAPHS[key][1:]
+        _GRAPHS[key] = (graph, Sequencer(graph))
+        while len(_GRAPHS) > GRAPHS_KEPT:
+            _GRAPHS.popitem(last=False)
+    return _GRAPHS[key]
 
 
 def _out_of_reach(cell: Cell) -> str:
@@ -192,10 +203,10 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
                      _estimate(graph, shortest), _estimate(graph, fixed), skills, stats)
 
 
+@functools.cache
 def _default_cell() -> Cell:
-    if "default" not in _GRAPHS:
-        _GRAPHS["default"] = load_cell()
-    return _GRAPHS["default"]
+    """The shipped cell, read once."""
+    return load_cell()
 
 
 def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
