@@ -6,10 +6,10 @@
 use manipla_cube::cubie::CubieCube;
 use manipla_cube::facelet::{Facelets, STANDARD_COLOURS};
 use manipla_cube::moves::{Move, MoveSeq};
+use manipla_cube::optimal::{self, OptimalOptions, OptimalStatus, OptimalTables, Preset};
 use manipla_cube::tables::cache::{self, FileState};
 use manipla_cube::tables::pruning::{CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE2_FILE};
 use manipla_cube::tables::Tables;
-use manipla_cube::optimal::{self, OptimalOptions, OptimalStatus, OptimalTables, Preset};
 use manipla_cube::twophase::{self, Interrupt, SolveOptions, SolveStatus};
 use manipla_cube::CubeError;
 use pyo3::exceptions::PyValueError;
@@ -163,7 +163,9 @@ static TABLES: Mutex<Option<Arc<Tables>>> = Mutex::new(None);
 fn budget(timeout: Option<f64>) -> PyResult<Option<Duration>> {
     match timeout {
         None => Ok(None),
-        Some(t) if t.is_nan() || t < 0.0 => Err(PyValueError::new_err(format!("timeout must be a non-negative number of seconds, got {t}"))),
+        Some(t) if t.is_nan() || t < 0.0 => {
+            Err(PyValueError::new_err(format!("timeout must be a non-negative number of seconds, got {t}")))
+        }
         Some(t) => Ok(Duration::try_from_secs_f64(t).ok()),
     }
 }
@@ -275,7 +277,12 @@ fn parse_preset(name: &str) -> PyResult<Preset> {
     }
 }
 
-fn optimal_tables(py: Python<'_>, dir: PathBuf, preset: &str, progress: Option<PyObject>) -> PyResult<Arc<OptimalTables>> {
+fn optimal_tables(
+    py: Python<'_>,
+    dir: PathBuf,
+    preset: &str,
+    progress: Option<PyObject>,
+) -> PyResult<Arc<OptimalTables>> {
     let preset = parse_preset(preset)?;
     let base = tables(py, dir.clone(), progress.as_ref().map(|p| p.clone_ref(py)))?;
     let (report, failed) = reporter(progress);

@@ -19,9 +19,10 @@ fn main() {
     let dir = default_cache_dir();
     let base = Arc::new(Tables::load_or_build(&dir, &no_progress).expect("tables"));
     let t = OptimalTables::load_or_build(base, &dir, preset, &|name, done, total| {
-            eprintln!("{name}: {done}/{total}");
-            std::ops::ControlFlow::Continue(())
-        }).expect("tables");
+        eprintln!("{name}: {done}/{total}");
+        std::ops::ControlFlow::Continue(())
+    })
+    .expect("tables");
     for seed in 0..states {
         let cube = match scramble {
             None => random_cube(seed),

@@ -15,8 +15,7 @@ pub const N_EDGE: usize = 12;
 /// Corner positions and cubies.
 pub const CORNER_NAMES: [&str; N_CORNER] = ["URF", "UFL", "ULB", "UBR", "DFR", "DLF", "DBL", "DRB"];
 /// Edge positions and cubies; FR, FL, BL, BR form the UD slice.
-pub const EDGE_NAMES: [&str; N_EDGE] =
-    ["UR", "UF", "UL", "UB", "DR", "DF", "DL", "DB", "FR", "FL", "BL", "BR"];
+pub const EDGE_NAMES: [&str; N_EDGE] = ["UR", "UF", "UL", "UB", "DR", "DF", "DL", "DB", "FR", "FL", "BL", "BR"];
 
 pub mod corner {
     pub const URF: u8 = 0;
@@ -102,22 +101,22 @@ pub const BASIC_MOVES: [CubieCube; 6] = [
 ];
 
 impl CubieCube {
-    pub const SOLVED: CubieCube = CubieCube {
-        cp: [0, 1, 2, 3, 4, 5, 6, 7],
-        co: [0; 8],
-        ep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11],
-        eo: [0; 12],
-    };
+    pub const SOLVED: CubieCube =
+        CubieCube { cp: [0, 1, 2, 3, 4, 5, 6, 7], co: [0; 8], ep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], eo: [0; 12] };
 
     /// Build from arrays, checking ranges, permutations, orientation sums and parity.
     pub fn from_arrays(cp: [u8; 8], co: [u8; 8], ep: [u8; 12], eo: [u8; 12]) -> Result<CubieCube, CubeError> {
         check_permutation(&cp, "corner permutation", &CORNER_NAMES)?;
         check_permutation(&ep, "edge permutation", &EDGE_NAMES)?;
         if let Some(i) = co.iter().position(|&o| o > 2) {
-            return Err(CubeError::CubieArray { reason: format!("corner orientation {} at position {} is not 0, 1 or 2", co[i], CORNER_NAMES[i]) });
+            return Err(CubeError::CubieArray {
+                reason: format!("corner orientation {} at position {} is not 0, 1 or 2", co[i], CORNER_NAMES[i]),
+            });
         }
         if let Some(i) = eo.iter().position(|&o| o > 1) {
-            return Err(CubeError::CubieArray { reason: format!("edge orientation {} at position {} is not 0 or 1", eo[i], EDGE_NAMES[i]) });
+            return Err(CubeError::CubieArray {
+                reason: format!("edge orientation {} at position {} is not 0 or 1", eo[i], EDGE_NAMES[i]),
+            });
         }
         let cube = CubieCube { cp, co, ep, eo };
         cube.verify()?;
@@ -233,7 +232,9 @@ fn check_permutation(p: &[u8], what: &str, names: &[&str]) -> Result<(), CubeErr
     let mut seen = vec![false; p.len()];
     for (i, &x) in p.iter().enumerate() {
         if x as usize >= p.len() {
-            return Err(CubeError::CubieArray { reason: format!("{what}: value {x} at position {} is out of range 0..{}", names[i], p.len()) });
+            return Err(CubeError::CubieArray {
+                reason: format!("{what}: value {x} at position {} is out of range 0..{}", names[i], p.len()),
+            });
         }
         if seen[x as usize] {
             return Err(CubeError::DuplicatePiece {

@@ -68,37 +68,32 @@ impl fmt::Display for CubeError {
                 let faces: String = faces.iter().collect();
                 write!(f, "colour '{colour}' is on the centres of faces {faces}; the six centres must differ")
             }
-            CubeError::UnknownColour { colour, position } => write!(
-                f,
-                "sticker {position} has colour '{colour}', which is on no centre"
-            ),
+            CubeError::UnknownColour { colour, position } => {
+                write!(f, "sticker {position} has colour '{colour}', which is on no centre")
+            }
             CubeError::ColourCount { colour, count } => {
                 write!(f, "colour '{colour}' appears {count} times, it must appear 9 times")
             }
-            CubeError::InvalidCorner { position, colours } => write!(
-                f,
-                "the stickers at corner {position} show {colours}, which is no corner of the cube"
-            ),
-            CubeError::InvalidEdge { position, colours } => write!(
-                f,
-                "the stickers at edge {position} show {colours}, which is no edge of the cube"
-            ),
+            CubeError::InvalidCorner { position, colours } => {
+                write!(f, "the stickers at corner {position} show {colours}, which is no corner of the cube")
+            }
+            CubeError::InvalidEdge { position, colours } => {
+                write!(f, "the stickers at edge {position} show {colours}, which is no edge of the cube")
+            }
             CubeError::DuplicatePiece { piece, positions } => write!(
                 f,
                 "cubie {piece} appears more than once (at {}) and another cubie is missing",
                 positions.join(", ")
             ),
-            CubeError::TwistedCorner { twist } => write!(
-                f,
-                "a corner is twisted: corner orientations sum to {twist} mod 3, they must sum to 0"
-            ),
+            CubeError::TwistedCorner { twist } => {
+                write!(f, "a corner is twisted: corner orientations sum to {twist} mod 3, they must sum to 0")
+            }
             CubeError::FlippedEdge => {
                 write!(f, "an edge is flipped: edge orientations have an odd sum")
             }
-            CubeError::Parity => write!(
-                f,
-                "parity error: corner and edge permutations have different parity (two pieces are swapped)"
-            ),
+            CubeError::Parity => {
+                write!(f, "parity error: corner and edge permutations have different parity (two pieces are swapped)")
+            }
             CubeError::MoveSyntax { token, index } => write!(
                 f,
                 "move {} {} is not a face turn: use U R F D L B, optionally followed by ' or 2",
@@ -107,7 +102,9 @@ impl fmt::Display for CubeError {
             ),
             CubeError::CubieArray { reason } => write!(f, "invalid cubie arrays: {reason}"),
             CubeError::Cache { reason } => write!(f, "table cache: {reason}"),
-            CubeError::Interrupted { table } => write!(f, "table cache: building {table} was interrupted; nothing was cached"),
+            CubeError::Interrupted { table } => {
+                write!(f, "table cache: building {table} was interrupted; nothing was cached")
+            }
         }
     }
 }

@@ -134,10 +134,8 @@ impl Facelets {
         };
         let ori = f.iter().position(|&x| x == 0 || x == 3).ok_or_else(invalid)?;
         let (c1, c2) = (f[(ori + 1) % 3], f[(ori + 2) % 3]);
-        let piece = CORNER_COLOURS
-            .iter()
-            .position(|cc| cc[0] == f[ori] && cc[1] == c1 && cc[2] == c2)
-            .ok_or_else(invalid)?;
+        let piece =
+            CORNER_COLOURS.iter().position(|cc| cc[0] == f[ori] && cc[1] == c1 && cc[2] == c2).ok_or_else(invalid)?;
         Ok((piece as u8, ori as u8))
     }
 
@@ -230,7 +228,17 @@ mod tests {
 
     #[test]
     fn any_colour_letters() {
-        let s: String = SOLVED.chars().map(|c| match c { 'U' => 'w', 'R' => 'r', 'F' => 'g', 'D' => 'y', 'L' => 'o', _ => 'b' }).collect();
+        let s: String = SOLVED
+            .chars()
+            .map(|c| match c {
+                'U' => 'w',
+                'R' => 'r',
+                'F' => 'g',
+                'D' => 'y',
+                'L' => 'o',
+                _ => 'b',
+            })
+            .collect();
         assert!(Facelets::parse(&s).unwrap().to_cubie().unwrap().is_solved());
     }
 
@@ -242,7 +250,10 @@ mod tests {
         assert!(matches!(Facelets::parse(&s.iter().collect::<String>()), Err(CubeError::RepeatedCentre { .. })));
         let mut s: Vec<char> = SOLVED.chars().collect();
         s[0] = 'X';
-        assert!(matches!(Facelets::parse(&s.iter().collect::<String>()), Err(CubeError::UnknownColour { colour: 'X', .. })));
+        assert!(matches!(
+            Facelets::parse(&s.iter().collect::<String>()),
+            Err(CubeError::UnknownColour { colour: 'X', .. })
+        ));
         let mut s: Vec<char> = SOLVED.chars().collect();
         s[0] = 'R';
         assert!(matches!(Facelets::parse(&s.iter().collect::<String>()), Err(CubeError::ColourCount { .. })));

@@ -98,10 +98,8 @@ impl MoveSeq {
                 power = 3;
                 i += 1;
             }
-            let followed_ok = i >= chars.len()
-                || chars[i].is_whitespace()
-                || chars[i] == ','
-                || FACE_NAMES.contains(&chars[i]);
+            let followed_ok =
+                i >= chars.len() || chars[i].is_whitespace() || chars[i] == ',' || FACE_NAMES.contains(&chars[i]);
             match face {
                 Some(face) if followed_ok => moves.push(Move::new(face, power)),
                 _ => {

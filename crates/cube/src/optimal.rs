@@ -14,13 +14,13 @@
 //! pattern databases", AAAI 1997; M. Reid, "Superflip requires 20 face
 //! turns" (1995) and his optimal solver.
 
-use crate::cubie::CubieCube;
 use crate::coord::*;
+use crate::cubie::CubieCube;
 use crate::moves::{redundant, Move, MoveSeq, N_MOVE};
 use crate::symmetry::{symmetries, N_SYM_D4H, SYM_URF3};
+use crate::tables::axis::AxisTable;
 use crate::tables::cache;
 use crate::tables::pruning::{self, neighbour_distance, DepthTable, Mod3Table, CORNER_PDB_FILE, LARGE_FILE};
-use crate::tables::axis::AxisTable;
 use crate::tables::sym_classes::{reduce_flipslicesorted, SymClass};
 use crate::tables::{Progress, Tables};
 use crate::twophase::{self, Interrupt, SolveOptions};
@@ -59,7 +59,12 @@ pub struct OptimalTables {
 }
 
 impl OptimalTables {
-    pub fn load_or_build(base: Arc<Tables>, dir: &Path, preset: Preset, progress: Progress) -> Result<OptimalTables, CubeError> {
+    pub fn load_or_build(
+        base: Arc<Tables>,
+        dir: &Path,
+        preset: Preset,
+        progress: Progress,
+    ) -> Result<OptimalTables, CubeError> {
         let corners = cache::load_or_build(dir, &CORNER_PDB_FILE, progress, |p| {
             pruning::build_corner_pdb(&base.moves, &base.syms, p)
         })?;
@@ -178,7 +183,6 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
-
     fn corner_index(&self, corners: usize, twist: usize) -> usize {
         let cs = &self.t.base.syms.corners;
         let (class, sym) = cs.class_sym(corners);
@@ -343,7 +347,8 @@ impl Search<'_> {
         let prefixes = root_prefixes(depth.min(2));
         let next = AtomicUsize::new(0);
         let work = |calling_thread: bool| {
-            let mut worker = Worker { path: Vec::with_capacity(MAX_OPTIMAL + 2), nodes: 0, next_check: 0, calling_thread };
+            let mut worker =
+                Worker { path: Vec::with_capacity(MAX_OPTIMAL + 2), nodes: 0, next_check: 0, calling_thread };
             while !self.stop.load(Relaxed) {
                 let i = next.fetch_add(1, Relaxed);
                 let Some(prefix) = prefixes.get(i) else { break };
@@ -446,7 +451,13 @@ pub fn solve_optimal(t: &OptimalTables, cube: &CubieCube, options: &OptimalOptio
     let quick = twophase::solve(
         &t.base,
         cube,
-        &SolveOptions { max_length: Some(bound), timeout: Some(Duration::from_millis(5)), threads: 1, cancel: options.cancel.clone(), interrupt: None },
+        &SolveOptions {
+            max_length: Some(bound),
+            timeout: Some(Duration::from_millis(5)),
+            threads: 1,
+            cancel: options.cancel.clone(),
+            interrupt: None,
+        },
     );
     let upper = quick.moves.clone();
     let upper_len = upper.as_ref().map_or(usize::MAX, |m| m.len());

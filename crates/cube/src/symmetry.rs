@@ -79,8 +79,9 @@ fn build() -> Symmetries {
     for s in 0..N_SYM {
         for m in Move::all() {
             let target = cubes[s].then(&crate::cubie::move_cube(m)).then(&cubes[inverse[s]]);
-            conj_move[s][m.index()] =
-                Move::all().find(|&n| crate::cubie::move_cube(n) == target).expect("a symmetry maps face turns to face turns");
+            conj_move[s][m.index()] = Move::all()
+                .find(|&n| crate::cubie::move_cube(n) == target)
+                .expect("a symmetry maps face turns to face turns");
         }
     }
     Symmetries { cubes, inverse, conj_move }

@@ -14,9 +14,9 @@ use crate::coord::*;
 use crate::cubie::CubieCube;
 use crate::moves::{redundant, Move, MoveSeq, N_MOVE};
 use crate::symmetry::{symmetries, N_SYM_D4H, SYM_URF3};
+use crate::tables::axis::AxisTable;
 use crate::tables::move_tables::{is_phase2_move, PHASE2_MOVES};
 use crate::tables::pruning::neighbour_distance;
-use crate::tables::axis::AxisTable;
 use crate::tables::Tables;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
@@ -77,7 +77,12 @@ impl SolveResult {
 pub fn solve(tables: &Tables, cube: &CubieCube, options: &SolveOptions) -> SolveResult {
     let start = Instant::now();
     if cube.is_solved() {
-        return SolveResult { status: SolveStatus::TargetMet, moves: Some(MoveSeq::default()), nodes: 0, elapsed: start.elapsed() };
+        return SolveResult {
+            status: SolveStatus::TargetMet,
+            moves: Some(MoveSeq::default()),
+            nodes: 0,
+            elapsed: start.elapsed(),
+        };
     }
     let shared = Shared {
         best_len: AtomicUsize::new(usize::MAX),
@@ -226,9 +231,17 @@ fn directions(tables: &Tables, cube: &CubieCube) -> Vec<Direction> {
                 continue;
             }
             seen.push(c);
-            let root = Phase1Node { flip: flip(&c), twist: twist(&c), slice_sorted: slice_sorted(&c), corners: corners(&c) };
+            let root =
+                Phase1Node { flip: flip(&c), twist: twist(&c), slice_sorted: slice_sorted(&c), corners: corners(&c) };
             let lower_bound = phase1_depth(tables, root.flip, root.twist, root.slice_sorted);
-            dirs.push(Direction { sym, inverse, root, u_edges: edge4(&c, U_EDGES), d_edges: edge4(&c, D_EDGES), lower_bound });
+            dirs.push(Direction {
+                sym,
+                inverse,
+                root,
+                u_edges: edge4(&c, U_EDGES),
+                d_edges: edge4(&c, D_EDGES),
+                lower_bound,
+            });
         }
     }
     // Interleave normal and inverse directions so that threads get a mix.

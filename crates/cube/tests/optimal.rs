@@ -113,11 +113,13 @@ fn canonical_sequences(len: usize) -> Vec<MoveSeq> {
         out = out
             .iter()
             .flat_map(|p| {
-                Move::all().filter(|m| p.0.last().is_none_or(|l| l.face() != m.face() && l.face() != m.face() + 3)).map(|m| {
-                    let mut q = p.clone();
-                    q.0.push(m);
-                    q
-                })
+                Move::all().filter(|m| p.0.last().is_none_or(|l| l.face() != m.face() && l.face() != m.face() + 3)).map(
+                    |m| {
+                        let mut q = p.clone();
+                        q.0.push(m);
+                        q
+                    },
+                )
             })
             .collect();
     }
@@ -161,9 +163,14 @@ fn enumeration_matches_brute_force() {
     }
     assert_eq!(by_state.len(), 43239, "positions at distance 4 (with 43254 canonical sequences)");
     let depth4 = bfs(4);
-    let (c, _) = by_state.iter().filter(|(c, &n)| n >= 2 && depth4[c] == 4).min_by_key(|(c, _)| c.cp).expect("depth 4 has duplicates");
+    let (c, _) = by_state
+        .iter()
+        .filter(|(c, &n)| n >= 2 && depth4[c] == 4)
+        .min_by_key(|(c, _)| c.cp)
+        .expect("depth 4 has duplicates");
     let c = c.inverse();
-    let r = solve_optimal(tables(), &c, &OptimalOptions { threads: 2, enumerate: true, within: 1, ..Default::default() });
+    let r =
+        solve_optimal(tables(), &c, &OptimalOptions { threads: 2, enumerate: true, within: 1, ..Default::default() });
     assert!(r.enumeration_complete);
     let mut texts: Vec<String> = r.solutions.iter().map(|s| s.to_string()).collect();
     texts.sort();
@@ -175,7 +182,11 @@ fn enumeration_matches_brute_force() {
 #[test]
 fn timeout_never_claims_optimality() {
     let c = random_cube(1);
-    let r = solve_optimal(tables(), &c, &OptimalOptions { threads: 2, timeout: Some(Duration::from_millis(300)), ..Default::default() });
+    let r = solve_optimal(
+        tables(),
+        &c,
+        &OptimalOptions { threads: 2, timeout: Some(Duration::from_millis(300)), ..Default::default() },
+    );
     assert_eq!(r.status, OptimalStatus::Timeout);
     let best = &r.solutions[0];
     assert!(best.len() > r.lower_bound || best.len() >= 17);
@@ -187,7 +198,9 @@ fn timeout_never_claims_optimality() {
 
 fn large_tables() -> &'static OptimalTables {
     static T: OnceLock<OptimalTables> = OnceLock::new();
-    T.get_or_init(|| OptimalTables::load_or_build(tables().base.clone(), &default_cache_dir(), Preset::Large, &no_progress).unwrap())
+    T.get_or_init(|| {
+        OptimalTables::load_or_build(tables().base.clone(), &default_cache_dir(), Preset::Large, &no_progress).unwrap()
+    })
 }
 
 #[test]

@@ -14,7 +14,8 @@ fn tables() -> &'static Tables {
         let t = Tables::load_or_build(&default_cache_dir(), &|name, done, total| {
             eprintln!("{name}: {done}/{total}");
             std::ops::ControlFlow::Continue(())
-        }).unwrap();
+        })
+        .unwrap();
         eprintln!("tables ready in {:?}", t0.elapsed());
         t
     })
@@ -121,7 +122,12 @@ fn single_thread_search_is_deterministic() {
 fn time_budget_returns_best_and_does_not_claim_the_target() {
     let t = tables();
     let c = random_cube(3);
-    let opts = SolveOptions { max_length: Some(12), timeout: Some(std::time::Duration::from_millis(200)), threads: 2, ..Default::default() };
+    let opts = SolveOptions {
+        max_length: Some(12),
+        timeout: Some(std::time::Duration::from_millis(200)),
+        threads: 2,
+        ..Default::default()
+    };
     let r = solve(t, &c, &opts);
     assert_eq!(r.status, SolveStatus::Timeout);
     assert!(r.elapsed < std::time::Duration::from_secs(2));
@@ -143,7 +149,8 @@ fn cancellation_stops_the_search() {
         std::thread::sleep(std::time::Duration::from_millis(100));
         flag.store(true, Ordering::Relaxed);
     });
-    let opts = SolveOptions { max_length: Some(12), timeout: None, threads: 1, cancel: Some(cancel), ..Default::default() };
+    let opts =
+        SolveOptions { max_length: Some(12), timeout: None, threads: 1, cancel: Some(cancel), ..Default::default() };
     let r = solve(t, &random_cube(5), &opts);
     stopper.join().unwrap();
     assert_eq!(r.status, SolveStatus::Cancelled);

@@ -51,7 +51,13 @@ impl<'a> AxisTable<'a> {
         while !(flip == 0 && twist == 0 && goal_slice(slice)) {
             let want = (value + 2) % 3;
             let next = (0..N_MOVE)
-                .map(|m| (mv.flip[N_MOVE * flip + m] as usize, mv.twist[N_MOVE * twist + m] as usize, mv.slice_sorted[N_MOVE * slice + m] as usize))
+                .map(|m| {
+                    (
+                        mv.flip[N_MOVE * flip + m] as usize,
+                        mv.twist[N_MOVE * twist + m] as usize,
+                        mv.slice_sorted[N_MOVE * slice + m] as usize,
+                    )
+                })
                 .find(|&(f, tw, s)| self.table.get(self.index(t, f, tw, s)) == want)
                 .expect("every state has a neighbour closer to the goal");
             (flip, twist, slice) = next;

@@ -404,7 +404,9 @@ pub fn load_or_build<T: Cached>(
             }
         }
         Err(FileState::NotAFile(why)) => {
-            return Err(CubeError::Cache { reason: format!("{why}: remove it, or set MANIPLA_CACHE to another folder") })
+            return Err(CubeError::Cache {
+                reason: format!("{why}: remove it, or set MANIPLA_CACHE to another folder"),
+            })
         }
         Err(_) => {}
     }
@@ -480,8 +482,14 @@ mod tests {
             })
             .collect();
         for bits in [2, 4, 8] {
-            for entries in [0, 1, 3, 5, 31, 32, 33, 64 * 8 / bits + 1, payload.len() * 8 / bits - 1, payload.len() * 8 / bits] {
-                assert_eq!(value_counts(&payload, entries, bits), naive_counts(&payload, entries, bits), "{bits} bits, {entries}");
+            for entries in
+                [0, 1, 3, 5, 31, 32, 33, 64 * 8 / bits + 1, payload.len() * 8 / bits - 1, payload.len() * 8 / bits]
+            {
+                assert_eq!(
+                    value_counts(&payload, entries, bits),
+                    naive_counts(&payload, entries, bits),
+                    "{bits} bits, {entries}"
+                );
             }
         }
     }
@@ -538,7 +546,9 @@ mod tests {
     fn a_stopped_build_leaves_nothing_behind() {
         let dir = temp_dir("stopped");
         let stop = |_: &str, _: u64, _: u64| std::ops::ControlFlow::Break(());
-        let r = load_or_build::<Bytes>(&dir, &FILE, &stop, |p| p("unit", 0, 5).is_continue().then(|| Bytes(b"hello".to_vec())));
+        let r = load_or_build::<Bytes>(&dir, &FILE, &stop, |p| {
+            p("unit", 0, 5).is_continue().then(|| Bytes(b"hello".to_vec()))
+        });
         assert!(matches!(r, Err(CubeError::Interrupted { .. })), "{:?}", r.err());
         assert_eq!(state(&dir, &FILE), FileState::Missing);
         assert!(temporaries(&dir).is_empty());
@@ -575,7 +585,9 @@ mod tests {
         }
         let r = load_or_build::<Bytes>(&dir, &FILE, &super::super::no_progress, |_| Some(Bytes(b"hello".to_vec())));
         match r {
-            Err(CubeError::Cache { reason }) => assert!(reason.contains("a FIFO") && reason.contains("remove it"), "{reason}"),
+            Err(CubeError::Cache { reason }) => {
+                assert!(reason.contains("a FIFO") && reason.contains("remove it"), "{reason}")
+            }
             other => panic!("{:?}", other.err()),
         }
         use std::os::unix::fs::FileTypeExt;

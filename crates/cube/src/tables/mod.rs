@@ -47,15 +47,12 @@ impl Tables {
     pub fn load_or_build(dir: &Path, progress: Progress) -> Result<Tables, CubeError> {
         let moves = MoveTables::build();
         let syms = SymClasses::build();
-        let phase1 = cache::load_or_build(dir, &pruning::PHASE1_FILE, progress, |p| {
-            pruning::build_phase1(&moves, &syms, p)
-        })?;
-        let phase2 = cache::load_or_build(dir, &pruning::PHASE2_FILE, progress, |p| {
-            pruning::build_phase2(&moves, &syms, p)
-        })?;
-        let cornslice = cache::load_or_build(dir, &pruning::CORNSLICE_FILE, progress, |_| {
-            Some(pruning::build_cornslice(&moves))
-        })?;
+        let phase1 =
+            cache::load_or_build(dir, &pruning::PHASE1_FILE, progress, |p| pruning::build_phase1(&moves, &syms, p))?;
+        let phase2 =
+            cache::load_or_build(dir, &pruning::PHASE2_FILE, progress, |p| pruning::build_phase2(&moves, &syms, p))?;
+        let cornslice =
+            cache::load_or_build(dir, &pruning::CORNSLICE_FILE, progress, |_| Some(pruning::build_cornslice(&moves)))?;
         Ok(Tables { moves, syms, phase1, phase2, cornslice, dir: dir.to_path_buf() })
     }
 }

@@ -23,7 +23,12 @@ pub struct MoveTables {
 }
 
 /// Tabulate a coordinate: `set` puts a value on a cube, `get` reads it back.
-fn tabulate(n: usize, only_phase2: bool, set: impl Fn(&mut CubieCube, usize), get: impl Fn(&CubieCube) -> usize) -> Vec<u16> {
+fn tabulate(
+    n: usize,
+    only_phase2: bool,
+    set: impl Fn(&mut CubieCube, usize),
+    get: impl Fn(&CubieCube) -> usize,
+) -> Vec<u16> {
     let mut table = vec![0u16; n * N_MOVE];
     for value in 0..n {
         let mut c = CubieCube::SOLVED;
@@ -77,7 +82,10 @@ mod tests {
             ue = t.u_edges[18 * ue + i] as usize;
             de = t.d_edges[18 * de + i] as usize;
         }
-        assert_eq!((tw, fl, sl, co, ue, de), (twist(&c), flip(&c), slice_sorted(&c), corners(&c), edge4(&c, U_EDGES), edge4(&c, D_EDGES)));
+        assert_eq!(
+            (tw, fl, sl, co, ue, de),
+            (twist(&c), flip(&c), slice_sorted(&c), corners(&c), edge4(&c, U_EDGES), edge4(&c, D_EDGES))
+        );
     }
 
     #[test]

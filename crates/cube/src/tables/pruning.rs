@@ -45,20 +45,15 @@ pub const CORNER_PDB_FILE: TableFile =
 /// Number of entries at each exact distance, as the build found them.
 /// Committed golden values: a build that disagrees is rejected, and so is a
 /// cached file whose values are not counted so (`cache::read`).
-pub const PHASE1_DEPTHS: &[u64] =
-    &[1, 1, 5, 44, 487, 5841, 68364, 776568, 7950748, 52098876, 76236234, 3771112, 129];
-pub const LARGE_DEPTHS: &[u64] = &[
-    1, 2, 12, 115, 1346, 16634, 206208, 2506441, 29213223, 295422663, 1642511261, 1351952393, 10860248, 21,
-];
+pub const PHASE1_DEPTHS: &[u64] = &[1, 1, 5, 44, 487, 5841, 68364, 776568, 7950748, 52098876, 76236234, 3771112, 129];
+pub const LARGE_DEPTHS: &[u64] =
+    &[1, 2, 12, 115, 1346, 16634, 206208, 2506441, 29213223, 295422663, 1642511261, 1351952393, 10860248, 21];
 pub const CORNER_PDB_DEPTHS: &[u64] = &[1, 4, 23, 213, 1974, 13968, 79267, 370042, 1422664, 3106728, 1052624, 6108];
-pub const CORNSLICE_DEPTHS: &[u64] = &[
-    1, 10, 67, 404, 2023, 8504, 28545, 69734, 127540, 179700, 189120, 199200, 116112, 44416, 2304,
-];
+pub const CORNSLICE_DEPTHS: &[u64] =
+    &[1, 10, 67, 404, 2023, 8504, 28545, 69734, 127540, 179700, 189120, 199200, 116112, 44416, 2304];
 /// Distances 0..14, then the count of entries 15 or more away.
-pub const PHASE2_DEPTHS: &[u64] = &[
-    1, 3, 10, 52, 285, 1318, 5671, 26502, 115467, 470846, 1853056, 6535823, 18349792, 32843350, 34118883,
-    17284701,
-];
+pub const PHASE2_DEPTHS: &[u64] =
+    &[1, 3, 10, 52, 285, 1318, 5671, 26502, 115467, 470846, 1853056, 6535823, 18349792, 32843350, 34118883, 17284701];
 
 /// The distance of a neighbour of a node at distance `d` whose mod-3 table
 /// value is `v`: a move changes the distance by at most one, so it is the
@@ -210,7 +205,13 @@ impl SymSpace<'_> {
     }
 
     /// Sweep the classes `class` of one depth; returns entries reached.
-    fn sweep_class<const BITS: usize>(&self, table: &Building<BITS>, class: usize, depth: usize, backwards: bool) -> u64 {
+    fn sweep_class<const BITS: usize>(
+        &self,
+        table: &Building<BITS>,
+        class: usize,
+        depth: usize,
+        backwards: bool,
+    ) -> u64 {
         let steps: Vec<(usize, usize)> = self.moves.iter().map(|&m| (self.step_class)(class, m)).collect();
         let (current, next) = (Building::<BITS>::value_of(depth), Building::<BITS>::value_of(depth + 1));
         let base = class * self.n_inner;
@@ -247,7 +248,13 @@ impl SymSpace<'_> {
 
     /// Reach (class, inner) and the entries that name the same cube through
     /// a symmetry of the class representative.
-    fn reach_with_symmetric<const BITS: usize>(&self, table: &Building<BITS>, class: usize, inner: usize, value: u64) -> u64 {
+    fn reach_with_symmetric<const BITS: usize>(
+        &self,
+        table: &Building<BITS>,
+        class: usize,
+        inner: usize,
+        value: u64,
+    ) -> u64 {
         let mut reached = table.reach(class * self.n_inner + inner, value) as u64;
         let mut mask = self.self_sym[class] >> 1;
         let mut s = 1;
