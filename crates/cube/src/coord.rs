@@ -137,19 +137,19 @@ pub fn set_edge4(c: &mut CubieCube, first: u8, idx: usize) {
     let mut comb = idx / N_PERM_4;
     let mut placed = [false; N_EDGE];
     let mut found = 4;
-    for pos in 0..N_EDGE {
+    for (pos, (ep, placed)) in c.ep.iter_mut().zip(&mut placed).enumerate() {
         let rest = binomial(N_EDGE - 1 - pos, found);
         if found > 0 && comb >= rest {
             comb -= rest;
             found -= 1;
-            c.ep[pos] = first + order[3 - found];
-            placed[pos] = true;
+            *ep = first + order[3 - found];
+            *placed = true;
         }
     }
     let mut others = (0..N_EDGE as u8).filter(|&e| e < first || e >= first + 4);
-    for pos in 0..N_EDGE {
-        if !placed[pos] {
-            c.ep[pos] = others.next().unwrap();
+    for (ep, &placed) in c.ep.iter_mut().zip(&placed) {
+        if !placed {
+            *ep = others.next().unwrap();
         }
     }
 }
@@ -218,8 +218,8 @@ mod tests {
                 set_edge4(&mut c, first, idx);
                 assert_eq!(edge4(&c, first), idx);
                 let pos = edge4_positions(first, idx);
-                for k in 0..4 {
-                    assert_eq!(c.ep[pos[k] as usize], first + k as u8);
+                for (k, &p) in pos.iter().enumerate() {
+                    assert_eq!(c.ep[p as usize], first + k as u8);
                 }
             }
         }

@@ -98,10 +98,10 @@ impl Facelets {
                 None => return Err(CubeError::UnknownColour { colour: c, position: facelet_name(i) }),
             }
         }
-        for f in 0..6 {
+        for (f, &colour) in colours.iter().enumerate() {
             let count = faces.iter().filter(|&&x| x as usize == f).count();
             if count != 9 {
-                return Err(CubeError::ColourCount { colour: colours[f], count });
+                return Err(CubeError::ColourCount { colour, count });
             }
         }
         Ok(Facelets { faces, colours })

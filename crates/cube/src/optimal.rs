@@ -210,6 +210,9 @@ impl Search<'_> {
     /// read at once) shows that `togo` moves cannot solve it. Returns the raw
     /// edge coordinates of the three axes, whose class entries are prefetched
     /// for `locate`.
+    // The hot IDA* node step: one axis index `a` runs over parallel [_; 3]
+    // arrays; the constant-bound loop unrolls with no bounds checks.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn child(&self, node: &Node, m: usize, togo: usize) -> Option<(Node, [usize; 3])> {
         let mv = &self.t.base.moves;
@@ -234,6 +237,9 @@ impl Search<'_> {
     }
 
     /// Turn raw coordinates into table indices and prefetch the entries.
+    // The hot IDA* node step: one axis index `a` runs over parallel [_; 3]
+    // arrays; the constant-bound loop unrolls with no bounds checks.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn locate(&self, child: &Node, idx: &mut [usize; 3]) {
         for a in 0..3 {
@@ -244,6 +250,9 @@ impl Search<'_> {
 
     /// Read the child's edge distances, stopping as soon as one shows that
     /// `togo` moves are not enough; true if the child is kept.
+    // The hot IDA* node step: one axis index `a` runs over parallel [_; 3]
+    // arrays; the constant-bound loop unrolls with no bounds checks.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn finish(&self, parent: &Node, child: &mut Node, idx: &[usize; 3], togo: usize) -> bool {
         for a in 0..3 {
