@@ -126,11 +126,11 @@ impl CubieCube {
     /// Check the three laws of the cube group: twist, flip and parity.
     pub fn verify(&self) -> Result<(), CubeError> {
         let twist: u32 = self.co.iter().map(|&o| o as u32).sum();
-        if twist % 3 != 0 {
+        if !twist.is_multiple_of(3) {
             return Err(CubeError::TwistedCorner { twist: (twist % 3) as u8 });
         }
         let flip: u32 = self.eo.iter().map(|&o| o as u32).sum();
-        if flip % 2 != 0 {
+        if !flip.is_multiple_of(2) {
             return Err(CubeError::FlippedEdge);
         }
         if self.corner_parity() != self.edge_parity() {

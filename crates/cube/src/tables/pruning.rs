@@ -220,7 +220,7 @@ impl SymSpace<'_> {
         while inner < self.n_inner {
             let idx = base + inner;
             let per = Building::<BITS>::PER;
-            if !backwards && idx % per == 0 && inner + per <= self.n_inner && table.word_is_empty(idx) {
+            if !backwards && idx.is_multiple_of(per) && inner + per <= self.n_inner && table.word_is_empty(idx) {
                 inner += per;
                 continue;
             }
