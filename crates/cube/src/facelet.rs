@@ -22,6 +22,7 @@
 use crate::cubie::{CubieCube, CORNER_NAMES, EDGE_NAMES, N_CORNER, N_EDGE};
 use crate::error::CubeError;
 use crate::moves::FACE_NAMES;
+use std::fmt::{self, Write};
 
 pub const N_FACELET: usize = 54;
 /// Index of the centre sticker of each face.
@@ -177,9 +178,12 @@ impl Facelets {
         }
         Facelets { faces, colours }
     }
+}
 
-    pub fn to_string(&self) -> String {
-        self.faces.iter().map(|&f| self.colours[f as usize]).collect()
+/// The 54 stickers in the user's colours, in the order `parse` reads them.
+impl fmt::Display for Facelets {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.faces.iter().try_for_each(|&face| f.write_char(self.colours[face as usize]))
     }
 }
 
