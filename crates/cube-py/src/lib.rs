@@ -314,10 +314,15 @@ fn optimal_lower_bound(py: Python<'_>, state: &CubeState, dir: PathBuf, preset: 
     Ok(optimal::lower_bound(&t, &state.inner))
 }
 
+/// What `solve_optimal` returns to Python: (status, solutions as move-index
+/// lists, lower bound, enumeration complete, nodes, seconds).
+type OptimalReply = (String, Vec<Vec<usize>>, usize, bool, u64, f64);
+
 /// Optimal IDA* search. Returns (status, solutions as move-index lists,
 /// lower bound, enumeration complete, nodes, seconds).
 #[pyfunction]
 #[pyo3(signature = (state, dir, preset = "small", timeout = None, threads = 1, cancel = None, enumerate = false, within = 0, max_solutions = 0, progress = None))]
+// Each argument is one of the Python function's keyword arguments.
 #[allow(clippy::too_many_arguments)]
 fn solve_optimal(
     py: Python<'_>,
@@ -331,7 +336,7 @@ fn solve_optimal(
     within: usize,
     max_solutions: usize,
     progress: Option<PyObject>,
-) -> PyResult<(String, Vec<Vec<usize>>, usize, bool, u64, f64)> {
+) -> PyResult<OptimalReply> {
     let t = optimal_tables(py, dir, preset, progress)?;
     let (interrupt, interrupted) = ctrl_c_hook();
     let options = OptimalOptions {
@@ -362,6 +367,7 @@ fn solve_optimal(
 /// calling thread searches too and looks for Ctrl-C every 20 ms.
 #[pyfunction]
 #[pyo3(signature = (state, dir, max_length = None, timeout = None, threads = 1, cancel = None, progress = None))]
+// Each argument is one of the Python function's keyword arguments.
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
