@@ -18,6 +18,8 @@ demo: $(STAMP)
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check python tests benchmarks
 	$(VENV)/bin/mypy    # python/manipla, as pyproject.toml's [tool.mypy] says (three packages not yet clean)
+	cargo fmt --check
+	cargo clippy --workspace --all-targets --release -- -D warnings
 	cargo test --release -p manipla-cube
 	$(PY) -m pytest -n 2 --dist worksteal -m "not wall_clock"
 	$(PY) -m pytest -m wall_clock
