@@ -40,17 +40,24 @@ RECHECK = _load("recheck")
 OUTLINES = _load("outlines")
 
 
-def measure(doc: dict) -> dict:
-    """One workpiece through the whole hierarchy, the validator and the re-check."""
+def plan_workpiece(doc: dict):
+    """One workpiece document through the whole hierarchy: the FixturePlan, its plan file's dict (as
+    `manipla fixture plan` writes it) and the planning time (s)."""
     w = workpiece_from_dict(doc)
     t = time.perf_counter()
     fp = plan_fixture(w)
     t_plan = time.perf_counter() - t
     data = fixture_to_dict(fp, w.name)
     data["operation"] = vars(w.operation).copy()
+    return fp, data, t_plan
+
+
+def measure(doc: dict) -> dict:
+    """One workpiece through the whole hierarchy, the validator and the re-check."""
+    fp, data, t_plan = plan_workpiece(doc)
     violations = check_plan(data)
     length = float(fp.heads.analysis.cum[-1])
-    return {"name": w.name, "status": fp.status, "heads": len(fp.heads.heads),
+    return {"name": data["name"], "status": fp.status, "heads": len(fp.heads.heads),
             "per_m": 1000.0 * len(fp.heads.heads) / length, "t_plan": t_plan,
             "gap_mm": sum(b - a for a, b in fp.heads.gaps),
             "validator_s": sum(v.value for v in violations if v.kind == "unsupported"),
