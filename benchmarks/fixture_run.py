@@ -15,9 +15,10 @@ benchmarks/fixture_outlines.py does), writes each plan file to a temporary folde
 with the run's plan reader and runs it in this process with the plan file's support rule. Per
 workpiece: the plan's status and planning time, then the run as for the shipped plans; then how
 many runs finished, the median executed / planned tool end of those, and the unsupported cutting
-in all. Then each fault kind on the first --fault-plans plans that finished, timed from the
-plan's own steps as the drilling plan's faults are (`faults_for`). Planning takes most of the
-time; the figures change with the planner.
+in all. Then each fault kind on --fault-plans of the plans (those that finished first, then those
+whose run went on longest), timed from the plan's own steps as the drilling plan's faults are
+(`faults_for`), each only if it comes 6 s or more before the unfaulted run ended (a stall's hold
+is 5 s). Planning takes most of the time; the figures change with the planner.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def fault_rows(title: str, plan: Plan, specs) -> None:
             print(f"{spec:<28} not detected: run {r.status.value} at {r.end:.1f} s")
         for f in r.faults:
             back = "never" if f.recovered is None else f"{f.recovered:.1f}"
-            stop = "—" if f.stop_delay is None else f"{f.stop_delay:.2f}"
+            stop = "—" if f.stop_delay is None else f"{max(f.stop_delay, 0.0):.2f}"   # -1e-9: truth times within 1e-9 s
             print(f"{spec:<28} {f.step:<10} {f.detected:>10.1f} {f.detected - fault.at:>11.1f} "
                   f"{stop:>9} {back:>9}")
 
@@ -103,7 +104,7 @@ def generated(seed: int, count: int, fault_plans: int) -> None:
 
     print(f"machine: {platform.machine()}; seed {seed}, {count} outlines; plan s: planning wall time")
     print(f"{HEADER} {'plan':<9} {'plan s':>6} stall at")
-    runs, finished, places = [], [], []
+    runs, places = [], []
     plan_status: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as folder:
         for o in fixture_outlines.OUTLINES.outlines(seed, count):
@@ -117,22 +118,24 @@ def generated(seed: int, count: int, fault_plans: int) -> None:
                 print(f"{o.name:<24} not run: {e}  {fp.status:<9} {t_plan:>6.1f}", flush=True)
                 continue
             r = execute(plan)
-            runs.append(r)
-            if r.status is RunStatus.FINISHED:
-                finished.append(plan)
+            runs.append((plan, r))
             place = stall_place(r, data)
             places.append(place)
             print(f"{row(o.name, r)} {fp.status:<9} {t_plan:>6.1f} {place}", flush=True)
-    ratios = [r.tool_end / r.planned_tool_end for r in runs if r.status is RunStatus.FINISHED and r.tool_end]
-    by = {s.value: sum(r.status is s for r in runs) for s in RunStatus}
+    results = [r for _, r in runs]
+    ratios = [r.tool_end / r.planned_tool_end for r in results if r.status is RunStatus.FINISHED and r.tool_end]
+    by = {s.value: sum(r.status is s for r in results) for s in RunStatus}
     print("\nplans: " + ", ".join(f"{n} {k}" for k, n in plan_status.items()))
     print(f"ran {len(runs)} of {count} plans: " + ", ".join(f"{n} {k}" for k, n in by.items() if n)
           + (f"; executed / planned tool end of the finished: median {statistics.median(ratios):.3f}, "
              f"{min(ratios):.3f}–{max(ratios):.3f}" if ratios else "")
-          + f"; unsupported cutting {sum(r.unsupported for r in runs):.1f} s in all; stalls where the plan "
+          + f"; unsupported cutting {sum(r.unsupported for r in results):.1f} s in all; stalls where the plan "
           f"lists no gap: {places.count('SUPPORTED')}")
-    for plan in finished[:fault_plans]:
-        fault_rows(f"fault ({plan.name})", plan, faults_for(plan))
+    # faults on the runs that finished, then on those that went on longest, each fault before the run ended
+    for plan, r in sorted(runs, key=lambda pr: (pr[1].status is not RunStatus.FINISHED, -pr[1].end))[:fault_plans]:
+        specs = [f for f in faults_for(plan) if parse(f, plan.robots, agent_names(plan)).at < r.end - 6.0]
+        if specs:
+            fault_rows(f"fault ({plan.name})", plan, specs)
 
 
 def main() -> None:
