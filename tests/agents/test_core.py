@@ -227,3 +227,37 @@ def test_a_message_of_the_wrong_type_for_its_topic_is_rejected_and_the_agent_car
     assert "JointState from evil on heartbeat/edp1, which carries Heartbeat" in reasons
     system.run(0.05)
     assert ecp.state is State.ACTIVE and not system.log.of_kind("fault")
+
+
+def test_a_restarted_peer_is_back_and_a_thawed_one_is_not():
+    """A lost peer heard again from a new session (System.restart) is back, once; the same session heard
+    again (a process that froze and thawed) stays lost: its state is not to be trusted."""
+    from manipla.agents.behaviour import Quiet
+
+    @dataclass
+    class Wait(Quiet):
+        name: str = "wait"
+
+    backs: list[tuple[float, str]] = []
+
+    def peer() -> Agent:
+        return Agent("p", Role.EDP, Kernel([Wait()]), period=0.01, heartbeat_period=0.05)
+
+    watcher = Agent("w", Role.MP, Kernel([Wait()], watch={"p": 0.2}, on_peer_lost=lambda ctx, p: None,
+                                         on_peer_back=lambda ctx, p: backs.append((ctx.now, p))),
+                    period=0.01, heartbeat_period=0.05)
+    system = System([watcher, peer()], cycle=0.01)
+    system.start()
+    system.run(0.2)
+    system.kill("p")
+    system.run(0.4)
+    assert watcher.snapshot()["lost"] == ["p"]
+    system._stopped.discard("p")           # thawed: ticking again in its old session
+    system.run(0.3)
+    assert backs == [] and watcher.snapshot()["lost"] == ["p"]
+    system.kill("p")
+    restarted_at = system.now
+    system.restart(peer())
+    system.run(0.3)
+    assert [p for _, p in backs] == ["p"] and restarted_at <= backs[0][0] <= restarted_at + 0.06
+    assert watcher.snapshot()["lost"] == []

@@ -59,6 +59,8 @@ class Kernel:
     watch: dict[str, float] = field(default_factory=dict)  # peer ↦ heartbeat deadline (s)
     startup: float = 5.0  # how long a watched peer may take to send its first heartbeat
     on_peer_lost: Callable[[Context, str], str | None] | None = None
+    # a lost peer heard again from a new session (its process restarted): the behaviour to switch to, or None
+    on_peer_back: Callable[[Context, str], str | None] | None = None
 
     def __post_init__(self):
         if isinstance(self.subscriptions, dict):
@@ -114,6 +116,7 @@ class Agent:
         self.max_skew = MAX_CLOCK_SKEW
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
+        self._lost_sessions: dict[str, int | None] = {}   # lost peer ↦ the session it was lost in (see _back)
         self._resumed = -float("inf")   # when the loop last ran again after a stall (see stalled)
         self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
         self._topics: dict[str, tuple[bool, tuple[type, ...] | None]] = {}     # see _topic
@@ -179,6 +182,9 @@ class Agent:
             return False
         self._sequences.accept(envelope.sender, envelope.topic, envelope.session, envelope.seq)
         self.ctx.inputs[envelope.topic] = (envelope, body)
+        if isinstance(body, Heartbeat) and envelope.sender in self._lost_sessions \
+                and body.state == State.ACTIVE.value and envelope.session != self._lost_sessions[envelope.sender]:
+            self._back(envelope.sender, envelope.session)
         if isinstance(body, Heartbeat) and body.state == State.FINALIZED.value \
                 and envelope.sender in self.kernel.watch and envelope.sender not in self._lost:
             self._lost.add(envelope.sender)  # an orderly departure is not a fault
@@ -337,9 +343,23 @@ class Agent:
         if peer in self._lost or peer not in self.kernel.watch:
             return
         self._lost.add(peer)
+        heard = self.ctx.inputs.get(f"heartbeat/{peer}")
+        self._lost_sessions[peer] = None if heard is None else heard[0].session
         self.log.write("fault", self.ctx.now, agent=self.name, peer=peer, reason=reason)
         if self.kernel.on_peer_lost is not None and self.state is State.ACTIVE:
             following = self.kernel.on_peer_lost(self.ctx, peer)
+            if following is not None:
+                self._switch(following)
+
+    def _back(self, peer: str, session: int) -> None:
+        """A lost peer is active again in a new session: a restarted process, which knows nothing of what
+        its predecessor did (the same session heard again is a peer that froze and thawed, still lost: what
+        it does next is not to be trusted)."""
+        self._lost.discard(peer)
+        del self._lost_sessions[peer]
+        self.log.write("peer_back", self.ctx.now, agent=self.name, peer=peer, session=session)
+        if self.kernel.on_peer_back is not None and self.state is State.ACTIVE:
+            following = self.kernel.on_peer_back(self.ctx, peer)
             if following is not None:
                 self._switch(following)
 

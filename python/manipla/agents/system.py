@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .agent import Agent
 from .lifecycle import State
+from .messages import new_session
 from .runlog import PAYLOAD_LIMIT, RunLog
 from .transport import InProcessBus
 
@@ -55,6 +56,20 @@ class System:
         """Stop an agent dead: no more ticks, no heartbeats, no goodbye."""
         self._stopped.add(name)
         self.log.write("killed", self.now, agent=name)
+
+    def restart(self, agent: Agent) -> None:
+        """Replace the (killed) agent of that name by `agent`, a fresh one in a new session, as a restarted
+        process would be: it starts from its first behaviour and knows only what it senses and is told."""
+        old = self.agents[agent.name]
+        self.bus.unsubscribe(old.receive)
+        agent.session = new_session()
+        agent.ctx.now = self.now
+        agent.attach(self.bus, self.log, clock=lambda: self.now)
+        self.agents[agent.name] = agent
+        self._stopped.discard(agent.name)
+        self.log.write("restarted", self.now, agent=agent.name, session=agent.session)
+        agent.transition("configure")
+        agent.transition("activate")
 
     def snapshot(self) -> dict[str, dict]:
         """Every agent's state snapshot: in-process, the state query is a direct call."""

@@ -44,6 +44,13 @@ class InProcessBus:
         self._subscribers[pattern].append(handler)
         self._routes.clear()
 
+    def unsubscribe(self, handler: Handler) -> None:
+        """Take `handler` off every pattern (an agent replaced by its restarted self)."""
+        for handlers in self._subscribers.values():
+            while handler in handlers:
+                handlers.remove(handler)
+        self._routes.clear()
+
     def publish(self, topic: str, data: bytes, sender: str = "") -> None:
         """Queue for the end of the cycle (the sender is in the envelope; one process trusts itself)."""
         self._pending.append((topic, data))
