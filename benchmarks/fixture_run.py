@@ -40,7 +40,8 @@ from manipla.fixture.execute.zenoh_run import execute_over_zenoh  # noqa: E402
 from manipla.fixture.planfile import save_plan  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "fixture"
-FAULTS = ("head-no-lock:0@33+6", "pkm-stall:0@32+3", "base-miss-pin:0@90+10", "lost-agent:ecp_head1@20")
+FAULTS = ("head-no-lock:0@33+6", "pkm-stall:0@32+3", "base-miss-pin:0@90+10", "lost-agent:ecp_head1@20",
+          "lost-agent:ecp_pkm0@32+4")
 
 
 def row(name: str, r) -> str:
@@ -64,7 +65,7 @@ def fault_rows(title: str, plan: Plan, specs) -> None:
             print(f"{spec:<28} not detected: run {r.status.value} at {r.end:.1f} s")
         for f in r.faults:
             back = "never" if f.recovered is None else f"{f.recovered:.1f}"
-            stop = "—" if f.stop_delay is None else f"{max(f.stop_delay, 0.0):.2f}"   # -1e-9: truth times within 1e-9 s
+            stop = "—" if f.stop_delay is None else f"{f.stop_delay:.2f}"
             print(f"{spec:<28} {f.step:<10} {f.detected:>10.1f} {f.detected - fault.at:>11.1f} "
                   f"{stop:>9} {back:>9}")
 
@@ -73,7 +74,8 @@ def faults_for(plan: Plan) -> list[str]:
     """One fault per kind, timed from robot 0's steps as FAULTS is on the drilling plan (where this gives
     FAULTS): the head's second lock failing from 2 s before it begins, for 6 s; the PKM stalled from 0.5 s
     after it leaves its first support, for 3 s; the base's first landing after a move off its pin from
-    4 s before it docks, for 10 s; the last robot's head ECP lost at 20 s."""
+    4 s before it docks, for 10 s; the last robot's head ECP lost at 20 s; robot 0's PKM ECP lost as its PKM
+    leaves its first support and started again 4 s later."""
     own = plan.of_robot(0)
     specs = []
     if len(own) > 1:
@@ -82,7 +84,8 @@ def faults_for(plan: Plan) -> list[str]:
     moved = next((s for s in own if s.pivots), None)
     if moved is not None:
         specs.append(f"base-miss-pin:0@{round(moved.b[0] - 4.0):g}+10")
-    return specs + [f"lost-agent:ecp_head{plan.robots - 1}@20"]
+    restart = [f"lost-agent:ecp_pkm0@{round(own[0].p[1] + 0.5):g}+4"] if own else []
+    return specs + [f"lost-agent:ecp_head{plan.robots - 1}@20"] + restart
 
 
 def stall_place(r, data: dict) -> str:
