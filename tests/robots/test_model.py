@@ -41,7 +41,7 @@ def test_shipped_5dof_has_the_reference_limits():
 @given(st.lists(st.floats(-3, 3), min_size=5, max_size=5))
 def test_5dof_model_is_the_reference_dh_arm(q):
     r = RobotModel.shipped("irp6_5dof")
-    assert np.abs(r.tool_pose(np.array(q)) - dh_tool_pose(q)).max() < 1e-12
+    assert np.abs(r.kinematics().tool_pose(np.array(q)) - dh_tool_pose(q)).max() < 1e-12
 
 
 def test_casadi_tool_pose_equals_pinocchio(robot):
@@ -50,7 +50,7 @@ def test_casadi_tool_pose_equals_pinocchio(robot):
     for _ in range(50):
         q = rng.uniform(robot.limits.lower, robot.limits.upper)
         R, p = f(q)
-        T = robot.tool_pose(q)
+        T = robot.kinematics().tool_pose(q)
         assert np.abs(np.asarray(R) - T[:3, :3]).max() < 1e-12
         assert np.abs(np.asarray(p).ravel() - T[:3, 3]).max() < 1e-12
 
@@ -59,19 +59,19 @@ def test_casadi_body_points_equal_pinocchio(robot):
     points = [(c.body, c.b) for c in robot.capsules]
     f = points_function(robot, points)
     q = np.random.default_rng(3).uniform(robot.limits.lower, robot.limits.upper)
-    poses = robot.body_poses(q)
+    poses = robot.kinematics().body_poses(q)
     expected = np.column_stack([poses[b][:3, :3] @ p + poses[b][:3, 3] for b, p in points])
     assert np.abs(np.asarray(f(q)) - expected).max() < 1e-12
 
 
 def test_tool_jacobian_matches_finite_differences(robot):
     q = np.random.default_rng(5).uniform(robot.limits.lower, robot.limits.upper)
-    J = robot.tool_jacobian(q)
+    J = robot.kinematics().tool_jacobian(q)
     eps = 1e-7
     for j in range(robot.nq):
         dq = np.zeros(robot.nq)
         dq[j] = eps
-        dp = (robot.tool_pose(q + dq)[:3, 3] - robot.tool_pose(q - dq)[:3, 3]) / (2 * eps)
+        dp = (robot.kinematics().tool_pose(q + dq)[:3, 3] - robot.kinematics().tool_pose(q - dq)[:3, 3]) / (2 * eps)
         assert np.abs(dp - J[:3, j]).max() < 1e-6
 
 
@@ -101,7 +101,7 @@ def test_casadi_fk_handles_prismatic_unaligned_and_fixed_joints(tmp_path):
     f = tool_pose_function(robot)
     for q in np.random.default_rng(1).uniform(-0.5, 0.5, (20, robot.nq)):
         R, p = f(q)
-        T = robot.tool_pose(q)
+        T = robot.kinematics().tool_pose(q)
         assert np.abs(np.asarray(R) - T[:3, :3]).max() < 1e-12
         assert np.abs(np.asarray(p).ravel() - T[:3, 3]).max() < 1e-12
 
@@ -147,9 +147,39 @@ def test_velocity_limit_with_wrong_count_is_rejected(tmp_path):
 def test_no_configuration_puts_the_tool_beyond_the_reach_bound(robot):
     rng = np.random.default_rng(7)
     bound = robot.reach_bound
-    reached = max(float(np.linalg.norm(robot.tool_pose(rng.uniform(robot.limits.lower, robot.limits.upper))[:3, 3]))
+    reached = max(float(np.linalg.norm(robot.kinematics().tool_pose(rng.uniform(robot.limits.lower, robot.limits.upper))[:3, 3]))
                   for _ in range(2000))
     assert reached <= bound
     # the 5-DOF arm's DH chain laid straight: 0.70 + 0.455 + 0.67 + 0.25 m, the bound is that sum
     if robot.nq == 5:
         assert bound == pytest.approx(0.70 + 0.455 + 0.67 + 0.25, abs=1e-6)
+
+
+def test_the_model_is_immutable_and_each_user_has_its_own_workspace():
+    """Pinocchio's Model/Data split: the RobotModel is frozen (its limits read-only), and the scratch
+    space of one user's kinematics is not another's."""
+    import dataclasses
+    import threading
+
+    from manipla.robots import Workspaces
+
+    robot = RobotModel.shipped("irp6_6dof")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        robot.name = "other"
+    with pytest.raises(ValueError):
+        robot.limits.lower[0] = 0.0
+    rng = np.random.default_rng(3)
+    q1, q2 = (rng.uniform(robot.limits.lower, robot.limits.upper) for _ in range(2))
+    planner, checker = robot.kinematics(), robot.kinematics()
+    planner.forward(q1)
+    T1 = planner.frame(robot.tool_id).copy()
+    checker.forward(q2)
+    assert np.array_equal(planner.frame(robot.tool_id), T1)
+    assert not np.allclose(checker.frame(robot.tool_id), T1)
+    spaces = Workspaces()
+    assert spaces.of(robot) is spaces.of(robot) and Workspaces().of(robot) is not spaces.of(robot)
+    other: list = []
+    thread = threading.Thread(target=lambda: other.append(spaces.of(robot)))
+    thread.start()
+    thread.join()
+    assert other[0] is not spaces.of(robot)

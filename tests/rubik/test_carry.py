@@ -21,7 +21,7 @@ unit = st.floats(min_value=-1.0, max_value=1.0)
 def _tool_angular_acceleration(robot, q, qd, qdd, h=1e-6) -> np.ndarray:
     """d/dt (J_ω(q) q̇), by a central difference along the motion: the truth the bound must cover."""
     def omega(t):
-        return robot.tool_jacobian(q + qd * t + qdd * t * t / 2)[3:] @ (qd + qdd * t)
+        return robot.kinematics().tool_jacobian(q + qd * t + qdd * t * t / 2)[3:] @ (qd + qdd * t)
     return (omega(h) - omega(-h)) / (2 * h)
 
 

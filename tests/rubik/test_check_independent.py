@@ -94,7 +94,7 @@ def test_the_geometry_uses_mujoco_kinematics_that_agree_with_the_planners(cell):
         assert np.allclose(fk.lower, arm.robot.limits.lower) and np.allclose(fk.upper, arm.robot.limits.upper)
         for _ in range(5):
             q = rng.uniform(arm.robot.limits.lower, arm.robot.limits.upper)
-            assert np.abs(fk.tool(q) - arm.base @ arm.robot.tool_pose(q)).max() < 1e-12
+            assert np.abs(fk.tool(q) - arm.base @ arm.robot.kinematics().tool_pose(q)).max() < 1e-12
 
 
 def test_a_turn_without_its_partner_hold_is_rejected(plan, cell):

@@ -61,12 +61,12 @@ def test_ik_reaches_poses_of_random_configurations_within_limits(seed):
     robot = RobotModel.shipped("irp6_6dof")
     q = np.random.default_rng(seed).uniform(robot.limits.lower, robot.limits.upper)
     q[4] = np.clip(q[4], -np.radians(75), np.radians(75))
-    target = robot.tool_pose(q)
+    target = robot.kinematics().tool_pose(q)
     found = solve_ik(robot, target[None])[0]
     assert found, "a pose of a configuration within the limits must be reachable"
     for sol in found:
         assert robot.within_limits(sol)
-        assert np.abs(robot.tool_pose(sol) - target).max() < 1e-6
+        assert np.abs(robot.kinematics().tool_pose(sol) - target).max() < 1e-6
 
 
 def test_ik_reports_an_unreachable_pose_as_empty():

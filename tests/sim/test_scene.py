@@ -31,7 +31,7 @@ def test_arms_have_the_planners_kinematics_at_their_base_pose(pair):
         robot = RobotModel.shipped(arm.robot)
         q = rng.uniform(robot.limits.lower, robot.limits.upper)
         pair.set_joints(name, q)
-        expected = arm.base @ robot.tool_pose(q)
+        expected = arm.base @ robot.kinematics().tool_pose(q)
         assert np.allclose(pair.data.site_xpos[arm.tool_site], expected[:3, 3], atol=1e-9)
         assert np.allclose(pair.data.site_xmat[arm.tool_site].reshape(3, 3), expected[:3, :3],
                            atol=1e-9)

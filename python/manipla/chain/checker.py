@@ -38,13 +38,14 @@ class PathChecker:
         self.m = mechanism
         self._obstacles = [_coal_obstacle(o) for o in mechanism.obstacles]
         self._request = coal.DistanceRequest()
+        self._kinematics = [arm.robot.kinematics() for arm in mechanism.arms]   # the checker's own workspaces
 
     def object_poses(self, q: np.ndarray) -> list[np.ndarray]:
         """The object pose seen through each arm (passive joints applied)."""
         m, out = self.m, []
         passive_at = sum(a.robot.nq for a in m.arms)
-        for arm, sl in zip(m.arms, m.arm_slices):
-            T = arm.base @ arm.robot.tool_pose(q[sl]) @ inverse(arm.grasp)
+        for arm, sl, kin in zip(m.arms, m.arm_slices, self._kinematics):
+            T = arm.base @ kin.tool_pose(q[sl]) @ inverse(arm.grasp)
             if arm.passive is not None:
                 theta = q[passive_at + m.passive.index(arm.passive)]
                 c = arm.passive.point
@@ -58,11 +59,10 @@ class PathChecker:
 
     def sphere_centres(self, q: np.ndarray) -> list[tuple[np.ndarray, float]]:
         m, out = self.m, []
-        for arm, sl in zip(m.arms, m.arm_slices):
-            robot = arm.robot
-            robot.tool_pose(q[sl])  # runs forward kinematics of every frame
+        for arm, sl, kin in zip(m.arms, m.arm_slices, self._kinematics):
+            kin.forward(q[sl])
             for body, local, radius in arm.spheres:
-                T = arm.base @ robot.data.oMf[robot.frame_id(body)].homogeneous
+                T = arm.base @ kin.frame(arm.robot.frame_id(body))
                 out.append((T[:3, :3] @ local + T[:3, 3], radius))
         T_obj = self.object_poses(q)[0]
         out += [(T_obj[:3, :3] @ c + T_obj[:3, 3], r) for c, r in m.object_spheres]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -43,26 +43,37 @@ class JointLimits:
     acceleration: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
 class RobotModel:
-    """One arm: Pinocchio model, tool frame, limits, collision capsules."""
+    """One arm: Pinocchio model, tool frame, limits, collision capsules. Immutable and shared freely: the
+    computations' scratch space (Pinocchio's Data) is a `Kinematics` workspace each user makes for
+    itself (`kinematics()`, or `workspace.Workspaces` per module), so a planner and its checker never
+    share mutable state."""
 
-    def __init__(self, model: pin.Model, tool_frame: str, limits: JointLimits,
-                 capsules: list[Capsule], name: str):
-        for joint in model.joints[1:]:
+    model: pin.Model
+    tool_frame: str
+    limits: JointLimits
+    capsules: tuple[Capsule, ...]
+    name: str
+    source_digest: str | None = None   # SHA-256 of the file it was read from
+    tool_id: int = field(init=False)
+
+    def __post_init__(self):
+        for joint in self.model.joints[1:]:
             if joint.shortname() not in SUPPORTED_JOINTS:
                 raise RobotModelError(
-                    f"{name}: joint type {joint.shortname()} is not supported "
+                    f"{self.name}: joint type {joint.shortname()} is not supported "
                     f"(revolute and prismatic joints only)")
-        if not model.existFrame(tool_frame):
-            raise RobotModelError(f"{name}: no frame named {tool_frame!r}")
-        self.model = model
-        self.data = model.createData()
-        self.tool_frame = tool_frame
-        self.tool_id = model.getFrameId(tool_frame)
-        self.limits = limits
-        self.capsules = capsules
-        self.name = name
-        self.source_digest: str | None = None   # SHA-256 of the file it was read from
+        if not self.model.existFrame(self.tool_frame):
+            raise RobotModelError(f"{self.name}: no frame named {self.tool_frame!r}")
+        object.__setattr__(self, "capsules", tuple(self.capsules))
+        object.__setattr__(self, "tool_id", self.model.getFrameId(self.tool_frame))
+        for limit in (self.limits.lower, self.limits.upper, self.limits.velocity, self.limits.acceleration):
+            limit.setflags(write=False)
+
+    def kinematics(self) -> Kinematics:
+        """A fresh workspace for this robot's forward kinematics and Jacobians (its own Pinocchio Data)."""
+        return Kinematics(self)
 
     @classmethod
     def from_file(cls, path: str | Path, tool_frame: str = "tool") -> RobotModel:
@@ -80,9 +91,7 @@ class RobotModel:
         velocity, acceleration, capsules = _read_extras(path, model.nq)
         limits = JointLimits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(),
                              velocity, acceleration)
-        robot = cls(model, tool_frame, limits, capsules, path.stem)
-        robot.source_digest = hashlib.sha256(path.read_bytes()).hexdigest()
-        return robot
+        return cls(model, tool_frame, limits, tuple(capsules), path.stem, hashlib.sha256(path.read_bytes()).hexdigest())
 
     @classmethod
     def shipped(cls, name: str, tool_frame: str = "tool") -> RobotModel:
@@ -121,25 +130,41 @@ class RobotModel:
                 total += max(abs(self.limits.lower[joint.idx_q]), abs(self.limits.upper[joint.idx_q]))
         return total + float(np.linalg.norm(model.frames[self.tool_id].placement.translation))
 
-    def tool_pose(self, q: np.ndarray) -> np.ndarray:
-        """4×4 pose of the tool frame in the robot's base frame."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
-        return self.data.oMf[self.tool_id].homogeneous.copy()
-
-    def tool_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """6×nq Jacobian of the tool: [linear; angular] in base-frame axes."""
-        return pin.computeFrameJacobian(self.model, self.data, np.asarray(q, dtype=float),
-                                        self.tool_id, pin.LOCAL_WORLD_ALIGNED).copy()
-
-    def body_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """4×4 pose of every body that carries a capsule."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
-        return {c.body: self.data.oMf[self.frame_id(c.body)].homogeneous.copy()
-                for c in self.capsules}
-
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         q = np.asarray(q)
         return bool(np.all(q >= self.limits.lower - tol) and np.all(q <= self.limits.upper + tol))
+
+
+class Kinematics:
+    """One user's workspace for a RobotModel: Pinocchio's Data, written by every call. Not to be shared
+    between threads or between a planner and what checks it."""
+
+    def __init__(self, robot: RobotModel):
+        self.robot = robot
+        self.data = robot.model.createData()
+
+    def forward(self, q: np.ndarray) -> None:
+        """Forward kinematics of every frame at q (read them with `frame`)."""
+        pin.framesForwardKinematics(self.robot.model, self.data, np.asarray(q, dtype=float))
+
+    def frame(self, frame_id: int) -> np.ndarray:
+        """4×4 pose in the robot's base frame of a frame, as the last `forward` left it (a view: copy to keep)."""
+        return self.data.oMf[frame_id].homogeneous
+
+    def tool_pose(self, q: np.ndarray) -> np.ndarray:
+        """4×4 pose of the tool frame in the robot's base frame."""
+        self.forward(q)
+        return self.frame(self.robot.tool_id).copy()
+
+    def tool_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """6×nq Jacobian of the tool: [linear; angular] in base-frame axes."""
+        return pin.computeFrameJacobian(self.robot.model, self.data, np.asarray(q, dtype=float),
+                                        self.robot.tool_id, pin.LOCAL_WORLD_ALIGNED).copy()
+
+    def body_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """4×4 pose of every body that carries a capsule."""
+        self.forward(q)
+        return {c.body: self.frame(self.robot.frame_id(c.body)).copy() for c in self.robot.capsules}
 
 
 def _read_extras(path: Path, nq: int):

@@ -30,6 +30,7 @@ import coal
 import numpy as np
 
 from manipla.cube import Cube
+from manipla.robots import Workspaces
 from manipla.robots.transforms import inverse, pose
 from manipla.skills import PlanViolation, replay
 
@@ -41,6 +42,7 @@ from .planfile import plan_cell, skills_from_dict
 from .stickers import arm_kinematics, replay_geometry
 from .timing import check_timing
 
+_KINEMATICS = Workspaces()   # the checker's own kinematics workspaces (it shares none with the planner)
 CLOSURE_TOL = 1e-8   # the plan file keeps joint values to 1e-12 rad
 
 
@@ -112,10 +114,11 @@ class _Geometry:
         """(shape, placement, is_gripper) of each link capsule and finger."""
         arm = self.cell.arms[arm_index]
         robot = arm.robot
-        T_tool = arm.base @ robot.tool_pose(q)
+        kin = _KINEMATICS.of(robot)
+        T_tool = arm.base @ kin.tool_pose(q)
         parts: list[tuple[coal.CollisionGeometry, coal.Transform3s, bool]] = []
         for c in robot.capsules:
-            T = arm.base @ robot.data.oMf[robot.frame_id(c.body)].homogeneous
+            T = arm.base @ kin.frame(robot.frame_id(c.body))
             a, b = T[:3, :3] @ c.a + T[:3, 3], T[:3, :3] @ c.b + T[:3, 3]
             palm = bool(np.linalg.norm(b - T_tool[:3, 3]) < 1e-9)
             if palm:
@@ -249,7 +252,7 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
         carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
         _check_turn(i, cell, arm, path, T_cube, report)
         _check_turn_closure(i, cell, step, q, T_cube, 1 - carrier, report)
-    T_rel = inverse(cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q[carrier])) @ T_cube \
+    T_rel = inverse(cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q[carrier])) @ T_cube \
         if carrier is not None else None
     for qs in _samples(path, resolution):
         report.samples += 1
@@ -257,7 +260,7 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
         q_now = list(q)
         q_now[arm] = qs
         if carrier is not None:
-            T_cube = cell.arms[carrier].base @ cell.arms[carrier].robot.tool_pose(q_now[carrier]) @ T_rel
+            T_cube = cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q_now[carrier]) @ T_rel
         _check_sample(i, step.skill, geo, arm, q_now, T_cube, holds, report)
     q[arm] = path[-1].copy()
     return T_cube
@@ -323,7 +326,7 @@ def _check_sample(i, skill, geo: _Geometry, arm, q_now, T_cube, holds, report):
 def _check_turn(i, cell, arm, path, T_cube, report):
     if np.abs(path[:, :-1] - path[0, :-1]).max() > 1e-9:
         report.add("dense", i, "Turn", "joints other than the wrist roll move")
-    T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(path[0])
+    T = cell.arms[arm].base @ _KINEMATICS.of(cell.arms[arm].robot).tool_pose(path[0])
     off_axis = np.linalg.norm(np.cross(T[:3, 2], T_cube[:3, 3] - T[:3, 3]))
     if off_axis > 1e-6:
         report.add("dense", i, "Turn", f"the wrist axis misses the cube centre by {off_axis:.2e} m")
@@ -338,7 +341,7 @@ def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
 
     face, quarters = step.params["face"], int(step.params["quarters"])
     layer = PassiveJoint("layer", NORMALS[face].astype(float), np.zeros(3), -np.pi, np.pi)
-    arms = [Arm(a.robot, a.base, inverse(T_cube) @ a.base @ a.robot.tool_pose(q[k]),
+    arms = [Arm(a.robot, a.base, inverse(T_cube) @ a.base @ _KINEMATICS.of(a.robot).tool_pose(q[k]),
                 layer if k == layer_holder else None) for k, a in enumerate(cell.arms)]
     chain = Mechanism(arms, [], [])
     path = np.asarray(step.path)
@@ -359,7 +362,7 @@ def _check_grasp(i, cell, arm, q, T_cube, grasp: Grasp, report, skill="Grasp"):
     of the gripped layers (tip gap)."""
     g, s = cell.gripper, cell.cube_size
     expected = T_cube @ grasp_frame(grasp, s) @ pose([0, 0, -(g.finger_length - grasp.depth * s / 6 + g.tip_gap)])
-    T = cell.arms[arm].base @ cell.arms[arm].robot.tool_pose(q)
+    T = cell.arms[arm].base @ _KINEMATICS.of(cell.arms[arm].robot).tool_pose(q)
     err = max(np.abs(T[:3, 3] - expected[:3, 3]).max(), np.abs(T[:3, :3] - expected[:3, :3]).max())
     if err > 1e-6:
         report.add("dense", i, skill, f"arm {arm} is {err:.2e} away from grasp {grasp.name}")

@@ -15,8 +15,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..robots import Workspaces
 from .cell import Cell, CellArm
 
+_KINEMATICS = Workspaces()   # the planner's collision checks' own workspaces
 
 
 @dataclass(frozen=True)
@@ -48,17 +50,16 @@ def _link_capsules(arm: CellArm):
 
 def arm_capsules(cell: Cell, arm: CellArm, q: np.ndarray) -> Capsules:
     """The arm's capsules in the world at configuration q (fingers open)."""
-    import pinocchio as pin
-
     robot = arm.robot
-    pin.framesForwardKinematics(robot.model, robot.data, np.asarray(q, float))
+    kin = _KINEMATICS.of(robot)
+    kin.forward(q)
     ids, A, B, r, palm = _link_capsules(arm)
     out_a, out_b = [], []
     for fid, a, b in zip(ids, A, B):
-        T = arm.base @ robot.data.oMf[fid].homogeneous
+        T = arm.base @ kin.frame(fid)
         out_a.append(T[:3, :3] @ a + T[:3, 3])
         out_b.append(T[:3, :3] @ b + T[:3, 3])
-    tool = arm.base @ robot.data.oMf[robot.tool_id].homogeneous
+    tool = arm.base @ kin.frame(robot.tool_id)
     g = cell.gripper
     offset = cell.cube_size / 2 + g.finger_radius + g.finger_opening
     for side in (1, -1):
@@ -73,16 +74,15 @@ def arm_capsules(cell: Cell, arm: CellArm, q: np.ndarray) -> Capsules:
 def arm_capsules_batch(cell: Cell, arm: CellArm, Q: np.ndarray):
     """Capsule ends of the arm at many configurations: (A, B) of shape n×k×3,
     radii (k) and the gripper mask (k), in the order of arm_capsules."""
-    import pinocchio as pin
-
     robot = arm.robot
     ids, A, B, r, palm = _link_capsules(arm)
     frames = list(ids) + [robot.tool_id]
     T = np.empty((len(Q), len(frames), 4, 4))
+    kin = _KINEMATICS.of(robot)
     for i, q in enumerate(np.asarray(Q, float)):
-        pin.framesForwardKinematics(robot.model, robot.data, q)
+        kin.forward(q)
         for j, fid in enumerate(frames):
-            T[i, j] = robot.data.oMf[fid].homogeneous
+            T[i, j] = kin.frame(fid)
     T = arm.base @ T
     R, p = T[:, :-1, :3, :3], T[:, :-1, :3, 3]
     links_a = np.einsum("nkij,kj->nki", R, A) + p

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from manipla.cube import Cube
+from manipla.robots import Workspaces
 from manipla.skills import replay
 from manipla.skills.plan import SkillStep
 
@@ -24,6 +25,8 @@ from .collision import arm_capsules
 from .domain import SKILLS, CubeWorld
 from .orientation import _POSITIONS, _STICKER_NORMALS, NORMALS as NORMALS_GRID, ROTATIONS
 from .planfile import skills_from_dict
+
+_KINEMATICS = Workspaces()   # the drawing's own kinematics workspaces
 
 STICKER = {"U": "#f5f5f5", "R": "#c62828", "F": "#2e7d32", "D": "#fdd835", "L": "#ef6c00", "B": "#1565c0"}
 ARM_COLOURS = ("#455a64", "#6d4c41")
@@ -206,7 +209,7 @@ def frame_pose(cell: Cell, arm: int, q, q0, T_cube0) -> np.ndarray:
     from manipla.robots.transforms import inverse
 
     a = cell.arms[arm]
-    return a.base @ a.robot.tool_pose(q) @ inverse(a.base @ a.robot.tool_pose(q0)) @ T_cube0
+    return a.base @ _KINEMATICS.of(a.robot).tool_pose(q) @ inverse(a.base @ _KINEMATICS.of(a.robot).tool_pose(q0)) @ T_cube0
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..robots import Workspaces
 from .cell import Cell
 from .collision import arm_capsules, arm_capsules_batch, segment_box_distances, segment_distances
+
+_KINEMATICS = Workspaces()   # the motion planner's own kinematics workspaces
 
 RESOLUTION = 0.02      # rad: largest joint step between checked samples
 PLAN_TIME = 1.0        # s of RRTConnect per motion
@@ -221,7 +224,7 @@ def _carried_cube(cell: Cell, mover: int, Q: np.ndarray, q_grasp: np.ndarray):
     from manipla.robots.transforms import inverse
 
     arm = cell.arms[mover]
-    T_grasp = arm.base @ arm.robot.tool_pose(q_grasp)
+    T_grasp = arm.base @ _KINEMATICS.of(arm.robot).tool_pose(q_grasp)
     centre = min((cell.handling_point, cell.stand), key=lambda p: np.linalg.norm(T_grasp[:3, 3] - p))
     half = cell.cube_size / 2
     points = np.vstack([centre, centre + half * np.array(
@@ -229,7 +232,7 @@ def _carried_cube(cell: Cell, mover: int, Q: np.ndarray, q_grasp: np.ndarray):
     local = (inverse(T_grasp) @ np.c_[points, np.ones(9)].T)[:3].T
     out = np.empty((len(Q), 9, 3))
     for i, q in enumerate(Q):
-        T = arm.base @ arm.robot.tool_pose(q)
+        T = arm.base @ _KINEMATICS.of(arm.robot).tool_pose(q)
         out[i] = local @ T[:3, :3].T + T[:3, 3]
     return out[:, 0], out[:, 1:]
 

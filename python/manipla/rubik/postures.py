@@ -18,11 +18,14 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..robots import Workspaces
 from .cell import Cell, CellArm, CellError
 from .collision import arm_capsules, arm_clearance, holding_pair_clearance
 from .grasps import Grasp, compatible
 from .ik import solve_ik
 from .orientation import NORMALS, face_towards
+
+_KINEMATICS = Workspaces()   # the posture search's own kinematics workspaces
 
 AXES = [np.array(v) for v in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))]
 BRANCH_TOL = 1e-3
@@ -172,9 +175,9 @@ def _roll_sign(arm: CellArm) -> float:
     planner needs the wrist roll to turn the gripper about its approach axis."""
     robot = arm.robot
     q = arm.home.copy()
-    T0 = robot.tool_pose(q)
+    T0 = _KINEMATICS.of(robot).tool_pose(q)
     q[-1] += 1e-3
-    T1 = robot.tool_pose(q)
+    T1 = _KINEMATICS.of(robot).tool_pose(q)
     w = T0[:3, :3].T @ T1[:3, :3]
     axis = np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]]) / 2e-3
     if abs(abs(axis[2]) - 1) > 1e-3 or np.linalg.norm(T1[:3, 3] - T0[:3, 3]) > 1e-6:
