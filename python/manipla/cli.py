@@ -14,6 +14,7 @@ from pathlib import Path
 from manipla.cube import Cube, CubeError, random_scramble, solve
 from manipla.cube import solver as cube_solver
 from manipla.cube import tables as cube_tables
+from manipla.core import log_to_stderr
 from manipla.cube.errors import brief
 from manipla.cube.net import svg_net, text_net
 
@@ -252,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    log_to_stderr()   # the packages' notes (a library compiled, real-time settings refused) as manipla: lines
     try:
         return args.func(args)
     except (CubeError, ValueError) as e:

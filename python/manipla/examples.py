@@ -4,6 +4,7 @@ The demos read a few of them (the dual-arm agents system, the closed-chain
 scene). They are not part of the installed package, so they are looked for in
 ``$MANIPLA_EXAMPLES`` (a copy of the repository's ``examples/`` folder), then in
 the source checkout this package runs from; a demo also takes the file itself
+from .core import InputError
 from its user (``--system``, ``--scene``).
 """
 
@@ -12,10 +13,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from .core import InputError
+
 ENV = "MANIPLA_EXAMPLES"
 
 
-class ExampleNotFound(FileNotFoundError, ValueError):
+class ExampleNotFound(InputError, FileNotFoundError):
     """An example file that is in none of the places it is looked for; the message says where it was
     looked for and how to give it (a ValueError too: the command line reports it as its bad input)."""
 

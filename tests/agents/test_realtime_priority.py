@@ -72,11 +72,12 @@ def test_the_wake_latency_is_held_while_the_context_lasts_and_released_after():
     assert not hold.held
 
 
-def test_a_wake_latency_that_cannot_be_held_says_why_and_changes_nothing(tmp_path, capsys):
+def test_a_wake_latency_that_cannot_be_held_says_why_and_changes_nothing(tmp_path, caplog):
     with WakeLatency(0, device=tmp_path / "no-such-device") as hold:
         assert not hold.held
     assert hold.status.startswith("not held") and "No such file" in hold.status
-    assert "wake latency: not held" in capsys.readouterr().err
+    assert [r.getMessage() for r in caplog.records if r.name == "manipla.agents.wake_latency"] == [
+        f"wake latency: {hold.status}"]
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, True, "0", 2**31])

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import yaml
 
+from ..core import InputError
 from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
 from .lifecycle import State
 from .messages import Heartbeat, MessageError, decode
@@ -67,7 +68,7 @@ MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias 
 SKEW_MAX = 60.0                  # s: the most max_clock_skew may allow
 
 
-class SystemFileError(ValueError):
+class SystemFileError(InputError):
     """A system file that cannot be used: the message names the agent and field."""
 
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from enum import Enum
 
+from ..core import ManiplaError
+
 
 class State(str, Enum):
     UNCONFIGURED = "unconfigured"
@@ -27,7 +29,7 @@ TRANSITIONS: dict[str, dict[State, State]] = {
 }
 
 
-class IllegalTransition(RuntimeError):
+class IllegalTransition(ManiplaError, RuntimeError):
     """A lifecycle transition asked for in a state that does not allow it."""
 
 

@@ -22,6 +22,8 @@ from typing import Union
 
 import msgspec
 
+from ..core import InputError
+
 
 class Message(msgspec.Struct, tag=True, frozen=True):
     """Base of every message body; subclasses register themselves.
@@ -44,7 +46,7 @@ class Envelope(msgspec.Struct, frozen=True, omit_defaults=True):
     session: int = 0  # the sender process's session (0: in-process)
 
 
-class MessageError(ValueError):
+class MessageError(InputError):
     """A message that cannot be accepted: malformed, unknown type, stale."""
 
 

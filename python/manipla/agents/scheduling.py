@@ -14,9 +14,11 @@ thread goes back to the policy the process had. Where the kernel refuses
 from __future__ import annotations
 
 import ctypes
+import logging
 import os
 import resource
-import sys
+
+log = logging.getLogger(__name__)
 
 PRIORITY = 50   # mid-range: above normal tasks, below the kernel's own real-time threads
 MCL_CURRENT_AND_FUTURE = 3
@@ -47,13 +49,13 @@ class RealtimeScheduling:
         except (AttributeError, OSError) as exc:
             self._restore(started_inside=False)
             self.status = f"normal (real-time scheduling refused: {exc})"
-            print(f"realtime: {self.status}", file=sys.stderr)
+            log.warning("realtime: %s", self.status)
             return self
         self.status = f"SCHED_FIFO {self.priority}"
         why_not = self._lock_memory()
         if why_not:
             self.status += f" (memory not locked: {why_not})"
-            print(f"realtime: {self.status}", file=sys.stderr)
+            log.warning("realtime: %s", self.status)
         return self
 
     def _lock_memory(self) -> str | None:

@@ -13,10 +13,12 @@ price is power, since idle CPUs then poll instead of halting.
 
 from __future__ import annotations
 
+import logging
 import os
 import struct
-import sys
 from pathlib import Path
+
+log = logging.getLogger(__name__)
 
 DEVICE = Path("/dev/cpu_dma_latency")
 MAX_US = 2**31 - 1   # the kernel reads a signed 32-bit value
@@ -52,7 +54,7 @@ class WakeLatency:
                 os.close(self._fd)
                 self._fd = None
             self.status = f"not held ({self.device}: {exc.strerror or exc})"
-            print(f"wake latency: {self.status}", file=sys.stderr)
+            log.warning("wake latency: %s", self.status)
             return self
         self.status = f"held at {self.microseconds} µs"
         return self

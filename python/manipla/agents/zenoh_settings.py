@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..core import InputError
 from .zenoh_tls import OPERATOR, TlsSettings, TlsSettingsError
 
 MODES = ("peer", "client")
@@ -38,7 +39,7 @@ _UNIX = re.compile(r"^unixsock-stream/.+$")
 _ANY_HOST = {"0.0.0.0": "127.0.0.1", "[::]": "[::1]"}
 
 
-class ZenohSettingsError(ValueError):
+class ZenohSettingsError(InputError):
     """A `zenoh` section that cannot be used; the message names the field and the fix."""
 
 

@@ -30,12 +30,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core import InputError
+
 KEYS = ("ca", "certificate", "key")
 GROUP = "{group}"
 ROUTER, OPERATOR = "router", "operator"   # the identities beside the process groups
 
 
-class TlsSettingsError(ValueError):
+class TlsSettingsError(InputError):
     """A `zenoh.tls` section that cannot be used; the message names the field."""
 
 

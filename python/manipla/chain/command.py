@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import os
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -37,7 +35,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .planner import plan_closed_chain
     from .scene import load_scene
 
-    _log_to_stderr()
     problem, options, data = load_scene(args.scene)
     if args.intervals is not None:
         if not 2 <= args.intervals <= 400:
@@ -94,17 +91,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         lines.append(f"  picture → {args.plot}")
     print(json.dumps(_json_safe(out), indent=2, allow_nan=False) if args.json else "\n".join(lines))
     return 0 if result.success else 1
-
-
-def _log_to_stderr() -> None:
-    """The chain package's notes (a library being compiled, and how long it took) on stderr, unless
-    the program configured logging itself."""
-    logger = logging.getLogger("manipla.chain")
-    if not logger.handlers and not logging.getLogger().handlers:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("manipla: %(message)s"))
-        logger.addHandler(handler)
-        logger.setLevel(logging.INFO)
 
 
 def _check_writable(flag: str, path: str | None) -> None:

@@ -28,30 +28,16 @@ from typing import Callable, Iterable
 
 import casadi as ca
 
+from ..core import ManiplaError, cache_folder
+
 log = logging.getLogger(__name__)
 
 COMPILER_FLAGS = ["-fPIC", "-shared", "-O1"]
 FORMAT = 2  # bump when the generated interface or the key changes
 
 
-class CompileError(RuntimeError):
+class CompileError(ManiplaError, RuntimeError):
     """No C compiler, or it failed: the caller falls back to the interpreter."""
-
-
-def cache_folder(cache: str | os.PathLike[str] | None = None) -> Path:
-    """The manipla cache folder: ``cache``, else ``$MANIPLA_CACHE``, else the user cache.
-
-    python/manipla has no shared helper for this (``cube.tables.cache_dir``
-    asks the cube's Rust core), so the rule is read here, the same as the
-    Rust core's: ``$MANIPLA_CACHE``, else ``$XDG_CACHE_HOME/manipla``, else
-    ``~/.cache/manipla``.
-    """
-    if cache is not None:
-        return Path(cache)
-    if os.environ.get("MANIPLA_CACHE"):
-        return Path(os.environ["MANIPLA_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "manipla"
 
 
 def shape_key(parts: Iterable[str | bytes]) -> str:

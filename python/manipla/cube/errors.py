@@ -1,10 +1,12 @@
 """Why a cube or a move sequence was rejected: one class per check.
 
-Every class derives from :class:`CubeError` (a ``ValueError``); the message
+Every class derives from :class:`CubeError` (an ``InputError``, so a ``ValueError``); the message
 names what is wrong and where, and stays short however long the input (a
 long token or value is cut, with its length given). The Rust core raises
 these by name.
 """
+
+from ..core import InputError
 
 #: The most characters of the user's input that a message quotes.
 QUOTE_LIMIT = 40
@@ -21,7 +23,7 @@ def brief(value: object, limit: int = QUOTE_LIMIT) -> str:
     return f"{text[:limit]}… ({len(text)} characters)"
 
 
-class CubeError(ValueError):
+class CubeError(InputError):
     """Base class of every error about a cube description or moves."""
 
 

@@ -19,11 +19,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from manipla import _cube
+from manipla.core import cache_folder
 
 
 def cache_dir(path: str | os.PathLike[str] | None = None) -> Path:
-    """The table folder: ``path``, else ``$MANIPLA_CACHE``, else the user cache."""
-    return Path(path) if path is not None else Path(_cube.default_cache_dir())
+    """The table folder: ``path``, else ``$MANIPLA_CACHE``, else the user cache (`core.cache_folder`,
+    whose rule the Rust core's default follows)."""
+    return cache_folder(path)
 
 
 @dataclass(frozen=True)

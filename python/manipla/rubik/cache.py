@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from manipla.cube.tables import cache_dir
+from manipla.core import cache_folder
 
 from .cell import Cell
 from .costs import CostModel
@@ -66,7 +66,7 @@ def fingerprint(cell: Cell, costs: CostModel) -> str:
 def load_graph(cell: Cell, costs: CostModel, cache: str | os.PathLike | None = None,
                progress: bool = False) -> tuple[GraspGraph, bool]:
     """The cell's graph, from the cache when a valid copy is there; (graph, was_cached)."""
-    folder = cache_dir(cache) / "rubik"
+    folder = cache_folder(cache) / "rubik"
     path = folder / f"{fingerprint(cell, costs)}.npz"
     graph = _read(path, cell, costs)
     if graph is not None:

@@ -19,6 +19,8 @@ from manipla.robots import RobotModel, RobotModelError
 from manipla.robots.model import MODELS_DIR
 from manipla.robots.transforms import inverse, pose, rpy_matrix
 
+from ..core import InputError
+
 SHIPPED = Path(__file__).parent / "cells" / "irp6_dual.yaml"
 
 _VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
@@ -64,7 +66,7 @@ SCHEMA = {
 LAYER_HOLD_TORQUE = 0.0074
 
 
-class CellError(ValueError):
+class CellError(InputError):
     """A cell file that cannot describe a working cell; the message names the field."""
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import ManiplaError
 from ..robots import Workspaces
 from .cell import Cell
 from .collision import arm_capsules, arm_capsules_batch, segment_box_distances, segment_distances
@@ -27,7 +28,7 @@ PLAN_TIME = 1.0        # s of RRTConnect per motion
 SIMPLIFY_TIME = 0.1    # s of shortcutting per planned path
 
 
-class MotionError(RuntimeError):
+class MotionError(ManiplaError, RuntimeError):
     """No collision-free path was found for a motion; the message says which."""
 
 

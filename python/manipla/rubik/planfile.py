@@ -13,6 +13,8 @@ import numpy as np
 
 from manipla.skills import ControlMode, SkillPlan, SkillStep
 
+from ..core import InputError
+
 FORMAT = "manipla-rubik-plan"
 VERSION = 1
 
@@ -50,7 +52,7 @@ SCHEMA = {"type": "object", "required": ["format", "version", "status", "facelet
                          "cell_file": {"type": ["string", "null"]}}}
 
 
-class PlanFileError(ValueError):
+class PlanFileError(InputError):
     """A file that is not a readable Rubik plan; the message says why."""
 
 

@@ -15,6 +15,8 @@ import os
 import subprocess
 import sys
 
+from ..core import ManiplaError
+
 CANDIDATES = ("egl", "osmesa")
 _PROBE = """
 import mujoco
@@ -26,7 +28,7 @@ with mujoco.Renderer(model, 8, 8) as renderer:
 """
 
 
-class RenderingUnavailable(RuntimeError):
+class RenderingUnavailable(ManiplaError, RuntimeError):
     """No GL backend can render offscreen here; the message says why for each."""
 
 

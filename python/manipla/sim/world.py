@@ -28,6 +28,7 @@ from typing import TypedDict
 
 import numpy as np
 
+from ..core import InputError
 from .edp import EffectorDriver
 from .scene import Box, DualArmScene
 
@@ -35,7 +36,7 @@ ARM_KEYS = {"name", "robot", "base", "yaw", "q0"}
 BOX_KEYS = {"name", "centre", "half_extents", "mass"}
 
 
-class WorldSpecError(ValueError):
+class WorldSpecError(InputError):
     """A world section that cannot be built; the message names the entry and field."""
 
 

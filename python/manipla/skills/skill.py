@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from ..core import InputError
+
 State = Any   # a domain's immutable symbolic state
 
 
-class PlanViolation(ValueError):
+class PlanViolation(InputError):
     """A plan step whose preconditions do not hold in the state it meets."""
 
     def __init__(self, index: int, skill: str, reason: str):

@@ -16,10 +16,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
 
+from ..core import InputError
+
 WHAT = "a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log"
 
 
-class ViewError(ValueError):
+class ViewError(InputError):
     """A file the viewer cannot show; the message is `FILE: reason`."""
 
 
