@@ -55,3 +55,34 @@ def test_the_command_line_shows_the_packages_notes_on_stderr(capsys, monkeypatch
         assert capsys.readouterr().err == "manipla: once\n"
     finally:
         logger.handlers[:], logger.level = saved
+
+
+def test_every_status_family_says_which_of_its_statuses_succeed():
+    """One result convention: each family's status enum derives from core.Status and has `.ok`; a status
+    is its string (compares, prints and goes to JSON as it)."""
+    import json
+
+    from manipla.core import Status
+
+    families = {obj for module in _modules() for _, obj in inspect.getmembers(module, inspect.isclass)
+                if issubclass(obj, Status) and obj is not Status}
+    names = {f.__qualname__ for f in families}
+    assert {"SolveStatus", "ChainStatus", "RubikStatus", "FixtureStatus", "RunStatus", "PlanStatus"} <= names
+    for family in families:
+        oks = {member for member in family if member.ok}
+        assert oks and oks != set(family), family          # something succeeds, and something does not
+        for member in family:
+            assert member == member.value and str(member) == member.value and f"{member}" == member.value
+            assert json.loads(json.dumps({"s": member})) == {"s": member.value}
+
+
+def test_the_statuses_that_succeed():
+    from manipla.chain.planner import ChainStatus
+    from manipla.cube import SolveStatus
+    from manipla.fixture.system import FixtureStatus
+    from manipla.rubik.planner import RubikStatus
+
+    assert {s for s in SolveStatus if s.ok} == {SolveStatus.TARGET_MET, SolveStatus.OPTIMAL}
+    assert {s for s in ChainStatus if s.ok} == {ChainStatus.SUCCESS}
+    assert {s for s in RubikStatus if s.ok} == {RubikStatus.SUCCESS, RubikStatus.SOLVED_ALREADY}
+    assert {s for s in FixtureStatus if s.ok} == {FixtureStatus.COMPLETE}

@@ -36,6 +36,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..core import Status
 from .detours import DETOUR_AMPLITUDES, Detour, bump, detour_candidates
 from .mechanism import Mechanism
 
@@ -54,7 +55,7 @@ class Source(str, Enum):
     SAMPLED = "sampled"  # OMPL's constrained planner
 
 
-class InitialStatus(str, Enum):
+class InitialStatus(Status):
     """Found, or the first check that the best path tried failed."""
 
     FOUND = "found"
@@ -62,6 +63,10 @@ class InitialStatus(str, Enum):
     TRACKING = "tracking"  # some point misses its bent pose (weighted error ≥ TRACKING_TOLERANCE)
     LIMITS = "limits"  # some point lies outside the joint limits
     CLEARANCE = "clearance"  # some point comes closer to an obstacle than the margin
+
+    @classmethod
+    def successes(cls) -> frozenset[Status]:
+        return frozenset({cls.FOUND})
 
 
 @dataclass(frozen=True)

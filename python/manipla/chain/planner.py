@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..core import Status
 from . import bspline
 from .clock import cpu_time
 from .initial import InitialPath, Source, initial_path, min_clearance, sampled_initial_path
@@ -86,9 +87,24 @@ class Violation:
     value: float
 
 
+class ChainStatus(Status):
+    """How a closed-chain plan ended."""
+
+    SUCCESS = "success"
+    INVALID_START = "invalid_start"       # the start configuration cannot be used (the reason says which check)
+    INVALID_GOAL = "invalid_goal"
+    NO_INITIAL_PATH = "no_initial_path"   # no admissible initial path for the NLP
+    SOLVER_FAILED = "solver_failed"       # IPOPT did not converge
+    PATH_INVALID = "path_invalid"         # the executed path breaks a dense check
+
+    @classmethod
+    def successes(cls) -> frozenset[Status]:
+        return frozenset({cls.SUCCESS})
+
+
 @dataclass
 class ClosedChainResult:
-    status: str
+    status: ChainStatus
     reason: str
     path: ClosedChainPath | None
     s: np.ndarray
@@ -98,7 +114,7 @@ class ClosedChainResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "success"
+        return self.status.ok
 
     def to_dict(self) -> dict:
         return {"status": self.status, "reason": self.reason,
@@ -145,7 +161,7 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = cpu_time() - started
-        return ClosedChainResult("no_initial_path", f"no admissible initial path found: {init.reason}",
+        return ClosedChainResult(ChainStatus.NO_INITIAL_PATH, f"no admissible initial path found: {init.reason}",
                                  path, s, Q, stats, violations)
 
     result = _refine(problem, init, options, stats, q_start, q_goal)
@@ -182,12 +198,12 @@ def _refine(problem: ClosedChainProblem, init: InitialPath, options: PlannerOpti
         extra = tuple(np.unique(np.round(np.concatenate(
             [extra, *[np.array([c - step, c, c + step]) for c in collisions]]).clip(0, 1), 9)))
     if not sol.success:
-        return ClosedChainResult("solver_failed", f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations)
+        return ClosedChainResult(ChainStatus.SOLVER_FAILED, f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations)
     if violations:
         kinds = sorted({v.kind for v in violations})
-        return ClosedChainResult("path_invalid", f"executed path violates: {', '.join(kinds)} "
+        return ClosedChainResult(ChainStatus.PATH_INVALID, f"executed path violates: {', '.join(kinds)} "
                                  f"at {len(violations)} of {s.size} samples", path, s, Q, stats, violations)
-    return ClosedChainResult("success", "", path, s, Q, stats)
+    return ClosedChainResult(ChainStatus.SUCCESS, "", path, s, Q, stats)
 
 
 def _retry_from_sampled(problem: ClosedChainProblem, first: ClosedChainResult, options: PlannerOptions,
@@ -223,22 +239,22 @@ def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:
     return cache[shape]
 
 
-def _check_end(m: Mechanism, q, which: str):
-    """(status, reason, projected q) — status empty when the end is usable."""
+def _check_end(m: Mechanism, q, which: str) -> tuple[ChainStatus | None, str, np.ndarray]:
+    """(status, reason, projected q) — status None when the end is usable."""
     q = np.asarray(q, dtype=float)
     if q.shape != (m.nq,) or not np.all(np.isfinite(q)):
-        return f"invalid_{which}", f"{which} must be {m.nq} finite joint values, got shape {q.shape}", q
+        return ChainStatus(f"invalid_{which}"), f"{which} must be {m.nq} finite joint values, got shape {q.shape}", q
     residual = float(np.linalg.norm(m.closure(q)))
     if residual > CLOSURE_TOLERANCE:
-        return f"invalid_{which}", f"{which} does not close the chain (residual {residual:.2e})", q
+        return ChainStatus(f"invalid_{which}"), f"{which} does not close the chain (residual {residual:.2e})", q
     q = m.project(q[None, :])[0][0]
     outside = np.flatnonzero((q < m.lower - 1e-9) | (q > m.upper + 1e-9))
     if outside.size:
-        return f"invalid_{which}", f"{which} violates the limits of joints {outside.tolist()}", q
+        return ChainStatus(f"invalid_{which}"), f"{which} violates the limits of joints {outside.tolist()}", q
     clear = float(min_clearance(m, q[None, :])[0])
     if clear < 0:
-        return f"invalid_{which}", f"{which} is in collision (clearance {clear:.4f} m)", q
-    return "", "", q
+        return ChainStatus(f"invalid_{which}"), f"{which} is in collision (clearance {clear:.4f} m)", q
+    return None, "", q
 
 
 def _dense_check(m: Mechanism, path: ClosedChainPath, options: PlannerOptions, stats: PlanStats):

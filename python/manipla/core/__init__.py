@@ -3,5 +3,6 @@
 from .cache import cache_folder
 from .errors import InputError, ManiplaError
 from .log import log_to_stderr
+from .outcome import Status
 
-__all__ = ["InputError", "ManiplaError", "cache_folder", "log_to_stderr"]
+__all__ = ["InputError", "ManiplaError", "Status", "cache_folder", "log_to_stderr"]

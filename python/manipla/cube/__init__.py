@@ -10,7 +10,8 @@ True
 from manipla.cube import errors, moves
 from manipla.cube.errors import CubeError, InvalidCube, MoveSyntaxError
 from manipla.cube.model import Cube
-from manipla.cube.solver import CancelToken, Solution, lower_bound, random_scramble, solve
+from manipla.cube.solver import (CancelToken, Solution, SolveStatus, lower_bound, random_scramble, solve, solve_optimal,
+                                 solve_twophase)
 
 __all__ = [
     "CancelToken",
@@ -19,9 +20,12 @@ __all__ = [
     "InvalidCube",
     "MoveSyntaxError",
     "Solution",
+    "SolveStatus",
     "errors",
     "lower_bound",
     "moves",
     "random_scramble",
     "solve",
+    "solve_optimal",
+    "solve_twophase",
 ]

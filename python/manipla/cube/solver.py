@@ -8,6 +8,7 @@ import sys
 from dataclasses import dataclass
 
 from manipla import _cube
+from manipla.core import Status
 from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
@@ -15,7 +16,20 @@ from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
 
 CancelToken = _cube.CancelToken
 
-STATUSES = ("target_met", "optimal", "timeout", "exhausted", "cancelled")
+class SolveStatus(Status):
+    """How a search ended (the Rust core's status, by its name)."""
+
+    TARGET_MET = "target_met"   # a solution within max_length, or the first one when there is no target
+    OPTIMAL = "optimal"         # optimal search: no shorter solution exists
+    TIMEOUT = "timeout"         # the budget ran out; the best solution found is given
+    EXHAUSTED = "exhausted"     # two-phase: no phase-1 length could still give a shorter solution
+    CANCELLED = "cancelled"
+
+    @classmethod
+    def successes(cls) -> frozenset[Status]:
+        return frozenset({cls.TARGET_MET, cls.OPTIMAL})
+
+
 
 #: Bounds of the numeric arguments of :func:`solve` (inclusive). More threads
 #: than cores only add overhead (the core uses at most 256); ``within`` and
@@ -52,7 +66,7 @@ class Solution:
     """
 
     moves: tuple[str, ...] | None
-    status: str
+    status: SolveStatus
     max_length: int | None
     time_s: float
     nodes: int
@@ -68,7 +82,7 @@ class Solution:
     @property
     def target_met(self) -> bool:
         """The length target was met (for optimal searches: optimality proven)."""
-        return self.status in ("target_met", "optimal")
+        return self.status.ok
 
     @property
     def length(self) -> int:
@@ -114,7 +128,8 @@ def solve(
     max_solutions: int = 10000,
     preset: str = "small",
 ) -> Solution:
-    """Find a short face-turn sequence that solves ``cube``.
+    """Find a short face-turn sequence that solves ``cube``: :func:`solve_twophase`, or
+    :func:`solve_optimal` with ``optimal=True`` (one entry point for both, as the command line has).
 
     Two-phase (default): stops at the first solution of at most
     ``max_length`` moves (None: at the first solution), or after ``timeout``
@@ -147,27 +162,23 @@ def solve(
     in 0..``MAX_WITHIN``, ``max_solutions`` in 0..``MAX_SOLUTIONS``; a
     ``timeout`` too large for a float is no budget.
     """
-    if not isinstance(cube, Cube):
-        raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
+    if optimal:
+        return solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions,
+                             preset)
+    _check_preset(preset)
+    if all_solutions or within:
+        raise ValueError("all_solutions and within apply to optimal=True searches only")
+    return solve_twophase(cube, max_length, timeout, threads, cancel, cache, progress)
+
+
+def solve_twophase(cube: Cube, max_length: int | None = 20, timeout: float | None = 10.0, threads: int | None = None,
+                   cancel: CancelToken | None = None, cache: str | os.PathLike[str] | None = None,
+                   progress: bool | None = None) -> Solution:
+    """Kociemba's two-phase search: the first solution of at most ``max_length`` moves (None: the first
+    solution), or the best found within ``timeout`` s (None: no budget). The arguments as in :func:`solve`."""
+    timeout, threads, progress = _common(cube, timeout, threads, progress)
     if max_length is not None:
         _check_int("max_length", max_length, 0, MAX_LENGTH)
-    if timeout is not None:
-        if not (isinstance(timeout, (int, float)) and not isinstance(timeout, bool) and timeout >= 0):
-            raise ValueError(f"timeout must be a non-negative number of seconds or None, got {brief(timeout)}")
-        try:
-            timeout = float(timeout)
-        except OverflowError:  # an int past any float: no budget
-            timeout = math.inf
-    if threads is None:
-        threads = min(os.cpu_count() or 1, MAX_THREADS)
-    _check_int("threads", threads, 1, MAX_THREADS)
-    _check_preset(preset)
-    if (all_solutions or within) and not optimal:
-        raise ValueError("all_solutions and within apply to optimal=True searches only")
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if optimal:
-        return _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset)
     status, indices, nodes, seconds = _cube.solve(
         cube.state,
         str(cache_dir(cache)),
@@ -178,7 +189,36 @@ def solve(
         progress=_ProgressBar(progress).callback(),
     )
     moves = tuple(_cube.format_moves(indices).split()) if indices is not None else None
-    return Solution(moves, status, max_length, seconds, nodes)
+    return Solution(moves, SolveStatus(status), max_length, seconds, nodes)
+
+
+def solve_optimal(cube: Cube, timeout: float | None = 10.0, threads: int | None = None,
+                  cancel: CancelToken | None = None, cache: str | os.PathLike[str] | None = None,
+                  progress: bool | None = None, all_solutions: bool = False, within: int = 0,
+                  max_solutions: int = 10000, preset: str = "small") -> Solution:
+    """IDA*: the shortest solution, proven (or, when the budget runs out, the best found and the proven
+    ``lower_bound``); with ``all_solutions``, every canonical one up to optimal + ``within``. The arguments
+    as in :func:`solve`."""
+    timeout, threads, progress = _common(cube, timeout, threads, progress)
+    _check_preset(preset)
+    return _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset)
+
+
+def _common(cube, timeout, threads, progress) -> tuple[float | None, int, bool]:
+    """The checked cube and the arguments both searches take: (timeout, threads, progress)."""
+    if not isinstance(cube, Cube):
+        raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
+    if timeout is not None:
+        if not (isinstance(timeout, (int, float)) and not isinstance(timeout, bool) and timeout >= 0):
+            raise ValueError(f"timeout must be a non-negative number of seconds or None, got {brief(timeout)}")
+        try:
+            timeout = float(timeout)
+        except OverflowError:  # an int past any float: no budget
+            timeout = math.inf
+    if threads is None:
+        threads = min(os.cpu_count() or 1, MAX_THREADS)
+    _check_int("threads", threads, 1, MAX_THREADS)
+    return timeout, threads, sys.stderr.isatty() if progress is None else progress
 
 
 def _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset) -> Solution:
@@ -199,7 +239,7 @@ def _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solution
     solutions = tuple(tuple(_cube.format_moves(s).split()) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,
-        status=status,
+        status=SolveStatus(status),
         max_length=None,
         time_s=seconds,
         nodes=nodes,

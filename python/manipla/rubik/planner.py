@@ -20,13 +20,14 @@ import numpy as np
 from manipla.cube import Cube
 from manipla.skills import SkillPlan, SkillStep, position, replay
 
-from .choice import choose
+from ..core import Status
+from .cache import fingerprint, load_graph
 from .carry import carry_verdict
 from .cell import Cell, load_cell
+from .choice import choose
 from .costs import CostModel
 from .domain import SKILLS, CubeWorld
 from .expand import Expansion, localize_params
-from .cache import fingerprint, load_graph
 from .graph import GraspGraph, may_hold_alone
 from .motion import MotionError, MotionPlanner
 from .orientation import NORMALS, ROTATIONS
@@ -73,9 +74,22 @@ class Estimate:
                 "seconds": round(self.seconds, 3), "regrasps": self.regrasps}
 
 
+class RubikStatus(Status):
+    """How a Rubik plan ended."""
+
+    SUCCESS = "success"
+    SOLVED_ALREADY = "solved_already"   # nothing to do but look at the cube
+    INFEASIBLE = "infeasible"           # the cell cannot do it (the reason says what fails)
+    MOTION_FAILED = "motion_failed"     # no collision-free path for some motion (best partial plan kept)
+
+    @classmethod
+    def successes(cls) -> frozenset[Status]:
+        return frozenset({cls.SUCCESS, cls.SOLVED_ALREADY})
+
+
 @dataclass
 class RubikPlan:
-    status: str                       # success | solved_already | infeasible | motion_failed
+    status: RubikStatus
     reason: str
     facelets: str
     cell: str
@@ -87,7 +101,7 @@ class RubikPlan:
 
     @property
     def ok(self) -> bool:
-        return self.status in ("success", "solved_already")
+        return self.status.ok
 
 
 # Grasp graphs in memory, keyed by what they are built from (cache.fingerprint: the cell's arms,
@@ -138,7 +152,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         look = SkillPlan([SkillStep("Localize", None, localize_params(site), position(), 0.0, options.costs.localize_s,
                                     note="the cube is already solved")])
         none = Estimate((), options.costs.localize_s, 0)
-        return RubikPlan("solved_already", "", cube.facelets, cell.name, none, none, none, look, stats)
+        return RubikPlan(RubikStatus.SOLVED_ALREADY, "", cube.facelets, cell.name, none, none, none, look, stats)
     clock = time.perf_counter()
 
     def lap(name):
@@ -150,10 +164,10 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     carry = carry_verdict(cell, options.costs)
     stats["carry"] = carry.to_dict()
     if not carry.follows:
-        return _failed("infeasible", carry.reason, cube, cell, stats)
+        return _failed(RubikStatus.INFEASIBLE, carry.reason, cube, cell, stats)
     far = _out_of_reach(cell)
     if far:
-        return _failed("infeasible", f"the two arms cannot hold the cube together at the handling point: {far}",
+        return _failed(RubikStatus.INFEASIBLE, f"the two arms cannot hold the cube together at the handling point: {far}",
                        cube, cell, stats)
     graph, sequencer = cell_graph(cell, options.costs, cache, progress)
     picks = stand_poses(site, ROTATIONS[0])
@@ -162,12 +176,12 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
                       "regrasp_edges": len(graph.edges)}
     lap("cell")
     if not graph.nodes:
-        return _failed("infeasible", "the two arms cannot hold the cube together at the handling point "
+        return _failed(RubikStatus.INFEASIBLE, "the two arms cannot hold the cube together at the handling point "
                        "(no pair of grasps is reachable and collision-free)", cube, cell, stats)
     if not picks:
-        return _failed("infeasible", "no arm can reach the cube on its stand from above", cube, cell, stats)
+        return _failed(RubikStatus.INFEASIBLE, "no arm can reach the cube on its stand from above", cube, cell, stats)
     if not np.isfinite(start).any():
-        return _failed("infeasible", "no arm can carry the cube from its stand into a two-handed hold",
+        return _failed(RubikStatus.INFEASIBLE, "no arm can carry the cube from its stand into a two-handed hold",
                        cube, cell, stats)
     choice = choose(cube, sequencer, start, options)
     stats["candidates"] = choice.candidates
@@ -177,7 +191,7 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     stats["seconds"] |= choice.seconds       # solve, sequence
     clock = time.perf_counter()
     if not ranked:
-        return _failed("infeasible", "no candidate solution can be executed in this cell", cube, cell, stats)
+        return _failed(RubikStatus.INFEASIBLE, "no candidate solution can be executed in this cell", cube, cell, stats)
     motions = MotionPlanner(site)
     for tried, chosen in enumerate(ranked[:MOTION_CANDIDATES], start=1):
         stats["motion_candidates"] = tried
@@ -189,13 +203,13 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
             failure = exc
     else:
         which = "the only candidate" if tried == 1 else f"each of the {tried} cheapest candidates"
-        return _failed("motion_failed", f"{failure} (in {which})", cube, cell, stats, partial=expansion.plan)
+        return _failed(RubikStatus.MOTION_FAILED, f"{failure} (in {which})", cube, cell, stats, partial=expansion.plan)
     stats["motions"] = dict(motions.stats)
     lap("motion")
     final = _replay(cube, cell, skills)
     lap("replay")
     stats["seconds"]["total"] = round(sum(stats["seconds"].values()), 4)
-    status = "success" if final.cube.is_solved else "infeasible"
+    status = RubikStatus.SUCCESS if final.cube.is_solved else RubikStatus.INFEASIBLE
     reason = "" if final.cube.is_solved else "the replayed plan does not solve the cube"
     if status == "success" and not placed:
         reason = "the cube is solved but stays in the hands: no arm can put it back on its stand"
@@ -239,7 +253,7 @@ def _estimate(graph: GraspGraph, s: Sequence | None) -> Estimate | None:
     return None if s is None else Estimate(s.moves, s.cost, s.regrasps(graph))
 
 
-def _failed(status, reason, cube, cell, stats, partial: SkillPlan | None = None) -> RubikPlan:
+def _failed(status: RubikStatus, reason: str, cube, cell, stats, partial: SkillPlan | None = None) -> RubikPlan:
     return RubikPlan(status, reason, cube.facelets, cell.name, None, None, None, partial or SkillPlan(), stats)
 
 

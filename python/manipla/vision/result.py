@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import Status as CoreStatus
 
-class Status(enum.Enum):
+
+class Status(CoreStatus):
     OK = "ok"                           # a legal state, every sticker confidently read
     LOW_CONFIDENCE = "low_confidence"   # a legal state, but some stickers are doubtful
     INVALID = "invalid"                 # the reading is no legal cube state
     NOT_FOUND = "not_found"             # some face was not found in its view
+
+    @classmethod
+    def successes(cls) -> frozenset[CoreStatus]:
+        return frozenset({cls.OK})       # only a confident reading is a state to act on
 
 
 @dataclass(frozen=True)
@@ -34,7 +39,7 @@ class LocalizeResult:
 
     @property
     def accepted(self) -> bool:
-        return self.status is Status.OK
+        return self.status.ok
 
     def to_dict(self) -> dict:
         return {"status": self.status.value, "reason": self.reason, "facelets": self.facelets,

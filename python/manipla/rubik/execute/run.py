@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from enum import Enum
 
 from ...agents import Agent, Role, System
 from ...agents.messages import SkillOrder
 from ...agents.skill_ecp import skill_ecp
 from ...agents.skill_mp import CubeExpectation, PlanStep, plan_sequencer
+from ...core import Status
 from ...cube import Cube
 from ...sim import puzzle_cube as pc
 from ...sim.gripper import TAXEL_PITCH
@@ -43,11 +43,15 @@ VISION = "vision"      # the cube camera VSP's name
 LOOK_TIMEOUT = 30.0
 
 
-class RunStatus(str, Enum):
+class RunStatus(Status):
     SOLVED = "solved"              # every step done, the simulated cube reads solved
     UNSOLVED = "unsolved"          # every step done, but the cube is not solved
     FAILED = "failed"              # a step failed or was interrupted; the arms hold
     TIMED_OUT = "timed_out"        # the plan did not finish in the time allowed
+
+    @classmethod
+    def successes(cls) -> frozenset[Status]:
+        return frozenset({cls.SOLVED})
 
 
 @dataclass(frozen=True)
