@@ -5,16 +5,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
+from manipla.core import log_to_stderr
+from manipla.core.outputs import check_writable
 from manipla.cube import Cube, CubeError, random_scramble, solve
 from manipla.cube import solver as cube_solver
 from manipla.cube import tables as cube_tables
-from manipla.core import log_to_stderr
 from manipla.cube.errors import brief
 from manipla.cube.net import svg_net, text_net
 
@@ -55,19 +54,6 @@ def _cube_from_args(args: argparse.Namespace) -> Cube:
         except CubeError as e:
             raise _field("--moves", e) from None
     return Cube.random(args.random)
-
-
-def _check_writable(flag: str, path: str | None) -> None:
-    """An output the command cannot write is refused before any work."""
-    if path is None:
-        return
-    folder = Path(path).resolve().parent
-    if not folder.is_dir():
-        raise ValueError(f"{flag}: {path}: the folder {folder} does not exist")
-    if Path(path).is_dir():
-        raise ValueError(f"{flag}: {path}: is a folder")
-    if not os.access(folder, os.W_OK) or (Path(path).exists() and not os.access(path, os.W_OK)):
-        raise ValueError(f"{flag}: {path}: cannot be written")
 
 
 def _add_cube_source(p: argparse.ArgumentParser) -> None:
@@ -128,7 +114,7 @@ def cmd_random(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    _check_writable("--svg", args.svg)
+    check_writable("--svg", args.svg)
     cube = _cube_from_args(args)
     if args.svg:
         try:

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.outputs import check_writable
+
 TRAJECTORY_FORMAT = "manipla.chain.trajectory/1"
 
 
@@ -49,7 +51,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not 2 <= args.samples <= 100_000:
         raise ValueError(f"--samples must be between 2 and 100000, got {args.samples}")
     for flag, path in (("--plot", args.plot), ("--trajectory", args.trajectory)):
-        _check_writable(flag, path)
+        check_writable(flag, path)
     result = plan_closed_chain(problem, options)
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
     lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
@@ -91,17 +93,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         lines.append(f"  picture → {args.plot}")
     print(json.dumps(_json_safe(out), indent=2, allow_nan=False) if args.json else "\n".join(lines))
     return 0 if result.success else 1
-
-
-def _check_writable(flag: str, path: str | None) -> None:
-    """An output the command cannot write is refused before planning, not after it."""
-    if path is None:
-        return
-    folder = Path(path).resolve().parent
-    if not folder.is_dir():
-        raise ValueError(f"{flag}: {path}: the folder {folder} does not exist")
-    if not os.access(folder, os.W_OK) or Path(path).is_dir():
-        raise ValueError(f"{flag}: {path}: cannot be written")
 
 
 def _json_safe(value):
