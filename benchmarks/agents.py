@@ -50,7 +50,7 @@ from manipla.agents.zenoh_tls import TlsSettings
 from manipla.agents.zenoh_transport import ZenohTransport, session_config, settings_config
 
 ROOT = Path(__file__).resolve().parents[1]
-GROUPS = {"mp": ["mp"], "ecp": ["ecp"], "edp": ["edp"]}   # the round trip's agents, each a group of its own
+GROUPS = {"mp": ["mp"], "ecp": ["ecp"], "edp": ["edp"]}  # the round trip's agents, each a group of its own
 RELAY = """
 import contextlib, json, sys, time
 from pathlib import Path
@@ -87,16 +87,19 @@ def in_process_round_trip(n: int = 5000) -> list[float]:
     return out
 
 
-def zenoh_round_trip(n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None,
-                     certs: Path | None = None) -> tuple[list[float], str]:
+def zenoh_round_trip(
+    n: int = 2000, realtime: bool = False, wake_latency_us: int | None = None, certs: Path | None = None
+) -> tuple[list[float], str]:
     """Round trips, and how they ran: the hub's scheduling (each relay asks for the same) and the
     system-wide wake latency."""
     scheduling = RealtimeScheduling() if realtime else None
     wake = None if wake_latency_us is None else WakeLatency(wake_latency_us)
     with wake or contextlib.nullcontext():
         samples = _zenoh_round_trip(n, scheduling, certs)
-    return samples, (f"{'normal' if scheduling is None else scheduling.status}, "
-                     f"wake latency {'default' if wake is None else wake.status}")
+    return samples, (
+        f"{'normal' if scheduling is None else scheduling.status}, "
+        f"wake latency {'default' if wake is None else wake.status}"
+    )
 
 
 def _zenoh_round_trip(n: int, scheduling, certs: Path | None = None) -> list[float]:
@@ -109,16 +112,37 @@ def _zenoh_round_trip(n: int, scheduling, certs: Path | None = None) -> list[flo
     hub = ZenohTransport(session_config([endpoint], (), "peer", tls, "mp", access))
     flag = "0" if scheduling is None else "1"
     first, second = (f"{protocol}/127.0.0.1:{free_port()}" for _ in range(2))
-    relays = [subprocess.Popen([sys.executable, "-c", RELAY, src, dst, listen, connect, "60", flag, name,
-                                "" if certs is None else str(certs), json.dumps(GROUPS)],
-                               stdout=subprocess.PIPE, text=True, cwd=ROOT)
-              for src, dst, listen, connect, name in (("ecp/in", "edp/in", first, endpoint, "ecp"),
-                                                      ("edp/in", "mp/in", second, f"{endpoint},{first}", "edp"))]
+    relays = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                RELAY,
+                src,
+                dst,
+                listen,
+                connect,
+                "60",
+                flag,
+                name,
+                "" if certs is None else str(certs),
+                json.dumps(GROUPS),
+            ],
+            stdout=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
+        for src, dst, listen, connect, name in (
+            ("ecp/in", "edp/in", first, endpoint, "ecp"),
+            ("edp/in", "mp/in", second, f"{endpoint},{first}", "edp"),
+        )
+    ]
     for r in relays:
         r.stdout.readline()
     out = []
-    hub.session.declare_subscriber(hub.key("mp/in"),
-                                   lambda s: out.append(time.perf_counter() - decode(bytes(s.payload.to_bytes()))[1].args["t"]))
+    hub.session.declare_subscriber(
+        hub.key("mp/in"), lambda s: out.append(time.perf_counter() - decode(bytes(s.payload.to_bytes()))[1].args["t"])
+    )
     time.sleep(0.5)
     with scheduling or contextlib.nullcontext():
         for i in range(n):
@@ -136,7 +160,7 @@ def tls_against_tcp(n: int = 2000, realtime: bool = False) -> tuple[list[float],
     every process under SCHED_FIFO and the CPUs' wake latency held at 0 µs (the target's settings)."""
     from manipla.agents.certs import make
 
-    with tempfile.TemporaryDirectory() as folder, (WakeLatency(0) if realtime else contextlib.nullcontext()):
+    with tempfile.TemporaryDirectory() as folder, WakeLatency(0) if realtime else contextlib.nullcontext():
         make(Path(folder), list(GROUPS), 1)
         scheduling = (lambda: RealtimeScheduling()) if realtime else (lambda: None)
         return _zenoh_round_trip(n, scheduling()), _zenoh_round_trip(n, scheduling(), Path(folder))
@@ -144,16 +168,20 @@ def tls_against_tcp(n: int = 2000, realtime: bool = False) -> tuple[list[float],
 
 def tls_ratio(tcp: list[float], tls: list[float]) -> str:
     p = {name: (np.median(a), np.percentile(a, 99)) for name, a in (("tcp", np.asarray(tcp)), ("tls", np.asarray(tls)))}
-    return (f"TLS/TCP round trip: p50 {p['tls'][0] * 1e3:.3f} / {p['tcp'][0] * 1e3:.3f} ms = {p['tls'][0] / p['tcp'][0]:.2f}×, "
-            f"p99 {p['tls'][1] * 1e3:.3f} / {p['tcp'][1] * 1e3:.3f} ms = {p['tls'][1] / p['tcp'][1]:.2f}×")
+    return (
+        f"TLS/TCP round trip: p50 {p['tls'][0] * 1e3:.3f} / {p['tcp'][0] * 1e3:.3f} ms = {p['tls'][0] / p['tcp'][0]:.2f}×, "
+        f"p99 {p['tls'][1] * 1e3:.3f} / {p['tcp'][1] * 1e3:.3f} ms = {p['tls'][1] / p['tcp'][1]:.2f}×"
+    )
 
 
-def loop_jitter(rate: float, seconds: float = 3.0, realtime_priority: bool = False,
-                wake_latency_us: int | None = None) -> dict:
+def loop_jitter(
+    rate: float, seconds: float = 3.0, realtime_priority: bool = False, wake_latency_us: int | None = None
+) -> dict:
     period = 1.0 / rate
     agent = Agent("edp1", Role.EDP, mujoco_edp("edp1", period=period), period=period)
-    runner = RealtimeRunner([agent], InProcessBus(), cycle=period, realtime_priority=realtime_priority,
-                            wake_latency_us=wake_latency_us)
+    runner = RealtimeRunner(
+        [agent], InProcessBus(), cycle=period, realtime_priority=realtime_priority, wake_latency_us=wake_latency_us
+    )
     runner.start()
     runner.run(seconds)
     wake = "default" if runner.wake_latency is None else runner.wake_latency.status
@@ -179,8 +207,9 @@ def throughput(count: int = 20000) -> tuple[float, float]:
     in_process = received[0] / (time.perf_counter() - t0)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = ZenohTransport(session_config(listen=[endpoint]))
-    counter = subprocess.Popen([sys.executable, "-c", COUNTER, endpoint, str(count)], stdout=subprocess.PIPE,
-                               text=True, cwd=ROOT)
+    counter = subprocess.Popen(
+        [sys.executable, "-c", COUNTER, endpoint, str(count)], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    )
     counter.stdout.readline()
     time.sleep(0.3)
     key = hub.key("x", "a")
@@ -192,7 +221,7 @@ def throughput(count: int = 20000) -> tuple[float, float]:
     hub.close()
     try:
         counter.wait(timeout=5)
-    except subprocess.TimeoutExpired:   # a Zenoh session can keep the interpreter from exiting
+    except subprocess.TimeoutExpired:  # a Zenoh session can keep the interpreter from exiting
         counter.kill()
         counter.wait()
     return in_process, got / elapsed
@@ -224,8 +253,9 @@ def detection_times(runs: int = 5) -> list[float]:
             logs = {n: Path(tmp) / f"{n}.jsonl" for n in ("mp", "ecp1", "edp1")}
             sessions = ZenohSettings().sessions(free_port, list(logs))
             hub = ZenohTransport(settings_config(sessions.launcher))
-            procs = {n: subprocess.Popen(process_argv(system, n, sessions.groups[n], 6, logs[n]), cwd=ROOT)
-                     for n in logs}
+            procs = {
+                n: subprocess.Popen(process_argv(system, n, sessions.groups[n], 6, logs[n]), cwd=ROOT) for n in logs
+            }
             while not (logs["edp1"].exists() and '"message"' in logs["edp1"].read_text()):
                 time.sleep(0.05)
             time.sleep(0.5)
@@ -286,11 +316,16 @@ def flood(seconds: float = 10.0, sending: bool = True, realtime: bool = False) -
     with tempfile.TemporaryDirectory() as folder:
         log = RunLog(Path(folder) / "edp1.jsonl")
         edp = Agent("edp1", Role.EDP, mujoco_edp("edp1", period=0.002, ecp="ecp1", deadline=1e9), period=0.002)
-        edp.kernel.subscriptions["heartbeat/*"] = (Heartbeat,)   # it listens where the flood's new names go
-        runner = RealtimeRunner([edp], transport, cycle=0.002, log=log, realtime_priority=realtime,
-                                wake_latency_us=0 if realtime else None)
-        flooder = subprocess.Popen([sys.executable, "-c", FLOODER, endpoint, str(seconds), "1" if sending else "0"], stdout=subprocess.PIPE,
-                                   text=True, cwd=ROOT)
+        edp.kernel.subscriptions["heartbeat/*"] = (Heartbeat,)  # it listens where the flood's new names go
+        runner = RealtimeRunner(
+            [edp], transport, cycle=0.002, log=log, realtime_priority=realtime, wake_latency_us=0 if realtime else None
+        )
+        flooder = subprocess.Popen(
+            [sys.executable, "-c", FLOODER, endpoint, str(seconds), "1" if sending else "0"],
+            stdout=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
         marks: dict[str, object] = {}
         ticks: list[float] = []
         os.set_blocking(flooder.stdout.fileno(), False)
@@ -314,14 +349,21 @@ def flood(seconds: float = 10.0, sending: bool = True, realtime: bool = False) -
         log.close()
         period = np.diff(ticks) * 1e3
         kinds = [json.loads(x)["kind"] for x in (Path(folder) / "edp1.jsonl").read_text().splitlines()]
-        return {"sent": marks["sent"], "dropped": transport.dropped, "cycles": len(ticks),
-                "skipped": marks["skipped"] - marks["skipped_before"],
-                "period_p50_ms": round(float(np.median(period)), 3), "period_p99_ms": round(float(np.percentile(period, 99)), 3),
-                "period_max_ms": round(float(period.max()), 3), "cpu_s": round(marks["cpu"], 2),
-                "rss_growth_mb": round(marks["peak"] - marks["rss_before"], 1), "state": edp.state.value,
-                "rejections_logged": kinds.count("rejected"),
-                "log_kb": round((Path(folder) / "edp1.jsonl").stat().st_size / 1e3),
-                "scheduling": runner.scheduling}
+        return {
+            "sent": marks["sent"],
+            "dropped": transport.dropped,
+            "cycles": len(ticks),
+            "skipped": marks["skipped"] - marks["skipped_before"],
+            "period_p50_ms": round(float(np.median(period)), 3),
+            "period_p99_ms": round(float(np.percentile(period, 99)), 3),
+            "period_max_ms": round(float(period.max()), 3),
+            "cpu_s": round(marks["cpu"], 2),
+            "rss_growth_mb": round(marks["peak"] - marks["rss_before"], 1),
+            "state": edp.state.value,
+            "rejections_logged": kinds.count("rejected"),
+            "log_kb": round((Path(folder) / "edp1.jsonl").stat().st_size / 1e3),
+            "scheduling": runner.scheduling,
+        }
 
 
 def partition_times(runs: int = 3, deadline: float = 0.25) -> list[dict]:
@@ -346,12 +388,23 @@ def partition_times(runs: int = 3, deadline: float = 0.25) -> list[dict]:
             a.link(b, "10.99.0.1/24", "10.99.0.2/24")
             cli = [sys.executable, "-m", "manipla.cli"]
             share = ["agents", "run", str(path), "--transport", "zenoh", "--duration", "60", "--json"]
-            started = [subprocess.Popen(a.inside(*cli, "agents", "router", str(path), "--listen", "tcp/10.99.0.1:7447"),
-                                        stdout=subprocess.DEVNULL, cwd=ROOT)]
+            started = [
+                subprocess.Popen(
+                    a.inside(*cli, "agents", "router", str(path), "--listen", "tcp/10.99.0.1:7447"),
+                    stdout=subprocess.DEVNULL,
+                    cwd=ROOT,
+                )
+            ]
             time.sleep(1.0)
-            started += [subprocess.Popen(host.inside(*cli, *share, "--groups", groups, "--log-dir", str(folder / name)),
-                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
-                        for host, groups, name in ((b, "cell", "b"), (a, "mp,ecp1", "a"))]
+            started += [
+                subprocess.Popen(
+                    host.inside(*cli, *share, "--groups", groups, "--log-dir", str(folder / name)),
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                    cwd=ROOT,
+                )
+                for host, groups, name in ((b, "cell", "b"), (a, "mp,ecp1", "a"))
+            ]
             cell, mp, ecp = folder / "b" / "cell.jsonl", folder / "a" / "mp.jsonl", folder / "a" / "ecp1.jsonl"
             waited = time.time()
             while not (len(q := joints(entries(cell))) > 1 and abs(q[-1][1] - q[0][1]).max() > 0.01):
@@ -370,18 +423,25 @@ def partition_times(runs: int = 3, deadline: float = 0.25) -> list[dict]:
                 process.wait(timeout=30)
             a.close()
             b.close()
-            out.append({"arm_side_safe_s": first(entries(cell), "switch", agent="edp1", after="stopped")["t"] - cut,
-                        "mp_side_safe_s": first(entries(mp), "switch", agent="mp", after="safe")["t"] - cut,
-                        "ecp_held_s": first(entries(ecp), "switch", since=cut, agent="ecp1", after="hold")["t"] - cut,
-                        "moved_after_rejoin_rad": moved(entries(cell), joined, end)})
+            out.append(
+                {
+                    "arm_side_safe_s": first(entries(cell), "switch", agent="edp1", after="stopped")["t"] - cut,
+                    "mp_side_safe_s": first(entries(mp), "switch", agent="mp", after="safe")["t"] - cut,
+                    "ecp_held_s": first(entries(ecp), "switch", since=cut, agent="ecp1", after="hold")["t"] - cut,
+                    "moved_after_rejoin_rad": moved(entries(cell), joined, end),
+                }
+            )
     return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--only", choices=["tls", "flood", "partition"],
-                        help="measure only this: tls, the round trip on TLS against TCP; flood, an EDP under a "
-                             "10 s flood; partition, two hosts cut apart")
+    parser.add_argument(
+        "--only",
+        choices=["tls", "flood", "partition"],
+        help="measure only this: tls, the round trip on TLS against TCP; flood, an EDP under a "
+        "10 s flood; partition, two hosts cut apart",
+    )
     only = parser.parse_args().only
     sys.stdout.reconfigure(line_buffering=True)
     if only == "partition":
@@ -406,8 +466,10 @@ def main() -> None:
     for realtime, wake in settings:
         for rate in (500, 1000):
             j = loop_jitter(rate, realtime_priority=realtime, wake_latency_us=wake)
-            print(f"EDP on MuJoCo at {rate} Hz (wall-clock runner, {j['scheduling']}): lateness p99 "
-                  f"{j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms over {j['cycles']} cycles")
+            print(
+                f"EDP on MuJoCo at {rate} Hz (wall-clock runner, {j['scheduling']}): lateness p99 "
+                f"{j['p99_ms']:.3f} ms, max {j['max_ms']:.3f} ms over {j['cycles']} cycles"
+            )
     local, remote = throughput()
     print(f"messages per second: in-process {local:,.0f}; Zenoh to another process {remote:,.0f}")
     print(f"dead EDP process seen by the MP after: {stats(detection_times())}")

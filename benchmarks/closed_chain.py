@@ -62,8 +62,7 @@ def perturbed(problem, rng):
             T[:3, 3] += rng.uniform(-0.02, 0.02, 3)
             T[:3, :3] = rot_z(np.radians(rng.uniform(-3, 3))) @ T[:3, :3]
             Q, err = reach_poses(m, [T], q[None, :], np.ones(6), iterations=100)
-            if err[0] < 1e-9 and min_clearance(m, Q)[0] > 0.005 and np.all(Q[0] >= m.lower) \
-                    and np.all(Q[0] <= m.upper):
+            if err[0] < 1e-9 and min_clearance(m, Q)[0] > 0.005 and np.all(Q[0] >= m.lower) and np.all(Q[0] <= m.upper):
                 ends.append(Q[0])
                 break
         else:
@@ -113,37 +112,56 @@ def run_scenario(name: str, runs: int, time_limit: float, methods: list[str]) ->
 def summarise(scenario: str, method: str, entries: list[dict]) -> dict:
     ok = [e for e in entries if e["success"]]
     cpu = np.array([e["cpu"] for e in ok]) if ok else np.array([np.nan])
-    row = {"scenario": scenario, "method": method, "success": f"{len(ok)}/{len(entries)}",
-           "cpu_median": float(np.median(cpu)), "cpu_p90": float(np.percentile(cpu, 90))}
-    for key, agg in [("length", np.median), ("S2", np.median), ("acc_proxy", np.median),
-                     ("dense_residual", np.max), ("dense_clearance", np.min), ("tracking_J", np.median)]:
+    row = {
+        "scenario": scenario,
+        "method": method,
+        "success": f"{len(ok)}/{len(entries)}",
+        "cpu_median": float(np.median(cpu)),
+        "cpu_p90": float(np.percentile(cpu, 90)),
+    }
+    for key, agg in [
+        ("length", np.median),
+        ("S2", np.median),
+        ("acc_proxy", np.median),
+        ("dense_residual", np.max),
+        ("dense_clearance", np.min),
+        ("tracking_J", np.median),
+    ]:
         row[key] = float(agg([e[key] for e in ok])) if ok else float("nan")
     return row
 
 
 def table(rows: list[dict]) -> str:
-    head = ("| scenario | method | success | CPU median / p90 (s) | length | S2 | acc proxy | "
-            "dense res (max) | dense clr (min, m) | J (median) |")
+    head = (
+        "| scenario | method | success | CPU median / p90 (s) | length | S2 | acc proxy | "
+        "dense res (max) | dense clr (min, m) | J (median) |"
+    )
     lines = [head, "|" + "---|" * 10]
     for r in rows:
         setup = f" (+{r['setup']:.2f} set-up)" if "setup" in r else ""
-        lines.append(f"| {r['scenario']} | {r['method']} | {r['success']} | {r['cpu_median']:.3f} / "
-                     f"{r['cpu_p90']:.3f}{setup} | {r['length']:.2f} | {r['S2']:.2e} | {r['acc_proxy']:.1f} | "
-                     f"{r['dense_residual']:.1e} | {r['dense_clearance']:.4f} | {r['tracking_J']:.4f} |")
+        lines.append(
+            f"| {r['scenario']} | {r['method']} | {r['success']} | {r['cpu_median']:.3f} / "
+            f"{r['cpu_p90']:.3f}{setup} | {r['length']:.2f} | {r['S2']:.2e} | {r['acc_proxy']:.1f} | "
+            f"{r['dense_residual']:.1e} | {r['dense_clearance']:.4f} | {r['tracking_J']:.4f} |"
+        )
     return "\n".join(lines)
 
 
 def ratios(rows: list[dict]) -> str:
-    lines = ["| scenario | vs method | CPU median ratio (manipla compiled / OMPL) | S2 ratio | acc proxy ratio | J ratio |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| scenario | vs method | CPU median ratio (manipla compiled / OMPL) | S2 ratio | acc proxy ratio | J ratio |",
+        "|---|---|---|---|---|---|",
+    ]
     ours = {r["scenario"]: r for r in rows if r["method"] == "manipla compiled"}
     for r in rows:
         if r["method"].startswith("manipla"):
             continue
         m = ours[r["scenario"]]
-        lines.append(f"| {r['scenario']} | {r['method']} | {m['cpu_median'] / r['cpu_median']:.3f} | "
-                     f"{m['S2'] / r['S2']:.4f} | {m['acc_proxy'] / r['acc_proxy']:.4f} | "
-                     f"{m['tracking_J'] / r['tracking_J']:.3f} |")
+        lines.append(
+            f"| {r['scenario']} | {r['method']} | {m['cpu_median'] / r['cpu_median']:.3f} | "
+            f"{m['S2'] / r['S2']:.4f} | {m['acc_proxy'] / r['acc_proxy']:.4f} | "
+            f"{m['tracking_J'] / r['tracking_J']:.3f} |"
+        )
     return "\n".join(lines)
 
 
@@ -157,21 +175,33 @@ def plan_generated(seed: int, methods: list[str], time_limit: float) -> dict:
     scene = generated_scene(seed)
     problem, options, _ = scene_from_dict(scene)
     m = problem.mechanism
-    row = {"seed": seed, "digest": scene_digest(scene), "dof": m.arms[0].robot.nq,
-           "obstacles": len(m.obstacles) - 1, "tilt_deg": scene["goal"]["object"]["rpy_deg"][0]}
+    row = {
+        "seed": seed,
+        "digest": scene_digest(scene),
+        "dof": m.arms[0].robot.nq,
+        "obstacles": len(m.obstacles) - 1,
+        "tilt_deg": scene["goal"]["object"]["rpy_deg"][0],
+    }
     r = plan_closed_chain(problem, options)
     ok = r.success
     if ok:
         report = PathChecker(m).check(r.path(np.linspace(0, 1, 1000)), problem.q_start, problem.q_goal)
         ok = report.ok()
-    row["manipla"] = {"success": bool(ok), "cpu": r.stats.cpu_time, "initial_path": r.stats.initial_path,
-                      "status": r.status if ok or not r.success else "check_failed", "reason": r.reason}
+    row["manipla"] = {
+        "success": bool(ok),
+        "cpu": r.stats.cpu_time,
+        "initial_path": r.stats.initial_path,
+        "status": r.status if ok or not r.success else "check_failed",
+        "reason": r.reason,
+    }
     for method in methods:
         o = plan_ompl(problem, method, seed, time_limit=time_limit)
         row[method] = {"success": o["success"], "cpu": o["cpu_time"], "status": o["status"]}
-    print(f"  seed {seed} ({row['dof']}-DOF): manipla {row['manipla']['status']} {r.stats.cpu_time:.2f} s "
-          f"({r.stats.initial_path}); " + ", ".join(f"{k} {row[k]['cpu']:.2f} s" for k in methods),
-          file=sys.stderr)
+    print(
+        f"  seed {seed} ({row['dof']}-DOF): manipla {row['manipla']['status']} {r.stats.cpu_time:.2f} s "
+        f"({r.stats.initial_path}); " + ", ".join(f"{k} {row[k]['cpu']:.2f} s" for k in methods),
+        file=sys.stderr,
+    )
     return row
 
 
@@ -182,8 +212,10 @@ def suite_table(rows: list[dict], methods: list[str]) -> str:
         for method in ["manipla", *methods]:
             cpu = np.array([r[method]["cpu"] for r in group if r[method]["success"]] or [np.nan])
             ok = sum(r[method]["success"] for r in group)
-            lines.append(f"| {dof}-DOF | {method} | {ok}/{len(group)} | {np.median(cpu):.2f} / "
-                         f"{np.percentile(cpu, 90):.2f} / {cpu.max():.2f} |")
+            lines.append(
+                f"| {dof}-DOF | {method} | {ok}/{len(group)} | {np.median(cpu):.2f} / "
+                f"{np.percentile(cpu, 90):.2f} / {cpu.max():.2f} |"
+            )
     failed = [r for r in rows if not r["manipla"]["success"]]
     for r in failed:
         verdicts = ", ".join(f"{k}: {r[k]['status']}" for k in methods)
@@ -196,10 +228,17 @@ def run_suite(args) -> None:
     rows = [plan_generated(seed, args.methods, args.time_limit) for seed in seeds]
     print(suite_table(rows, args.methods))
     if args.witness:
-        witnessed = [{"seed": r["seed"], "digest": r["digest"], "dof": r["dof"], "obstacles": r["obstacles"],
-                      "tilt_deg": r["tilt_deg"],
-                      "ompl": {k: {"success": r[k]["success"], "cpu": round(r[k]["cpu"], 3)} for k in args.methods}}
-                     for r in rows]
+        witnessed = [
+            {
+                "seed": r["seed"],
+                "digest": r["digest"],
+                "dof": r["dof"],
+                "obstacles": r["obstacles"],
+                "tilt_deg": r["tilt_deg"],
+                "ompl": {k: {"success": r[k]["success"], "cpu": round(r[k]["cpu"], 3)} for k in args.methods},
+            }
+            for r in rows
+        ]
         Path(args.witness).write_text(json.dumps(witnessed, indent=1) + "\n")
 
 
@@ -209,8 +248,12 @@ def main() -> None:
     parser.add_argument("--scenarios", nargs="+", default=SCENARIOS, choices=SCENARIOS)
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
     parser.add_argument("--time-limit", type=float, default=20.0, help="OMPL seconds per query")
-    parser.add_argument("--suite", choices=["scenarios", "generated"], default="scenarios",
-                        help="the shipped scenarios with perturbed ends, or the seeded generated scenes")
+    parser.add_argument(
+        "--suite",
+        choices=["scenarios", "generated"],
+        default="scenarios",
+        help="the shipped scenarios with perturbed ends, or the seeded generated scenes",
+    )
     parser.add_argument("--scenes", type=int, default=40, help="with --suite generated: how many seeds")
     parser.add_argument("--first", type=int, default=0, help="with --suite generated: the first seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="with --suite generated: these seeds instead")

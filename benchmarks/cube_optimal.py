@@ -68,7 +68,9 @@ def random_states(count: int, threads: int, timeout: float, preset: str) -> list
 
 
 def run_nxopt(command: str, scrambles: list[str]) -> list[float]:
-    out = subprocess.run(shlex.split(command), input="".join(s + "\n" for s in scrambles), capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        shlex.split(command), input="".join(s + "\n" for s in scrambles), capture_output=True, text=True, check=True
+    ).stdout
     rows = [line.split(maxsplit=2) for line in out.splitlines() if line.strip() and not line.startswith("#")]
     times = []
     for text, row in zip(scrambles, rows, strict=True):
@@ -132,8 +134,12 @@ def main() -> int:
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    print(f"optimal solver, preset {args.preset} ({optimal_bytes / 2**20:.0f} MiB of tables, loaded in {load_s:.2f} s), {args.threads} threads\n")
-    head = "| states | n | optimal lengths | proven | median (s) | p90 (s) | max (s) | median nodes |" + (" nxopt median (s) | ratio |" if nxopt else "")
+    print(
+        f"optimal solver, preset {args.preset} ({optimal_bytes / 2**20:.0f} MiB of tables, loaded in {load_s:.2f} s), {args.threads} threads\n"
+    )
+    head = "| states | n | optimal lengths | proven | median (s) | p90 (s) | max (s) | median nodes |" + (
+        " nxopt median (s) | ratio |" if nxopt else ""
+    )
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     for r in rows:

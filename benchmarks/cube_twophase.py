@@ -36,7 +36,9 @@ def percentile(values: list[float], q: float) -> float:
     return s[min(len(s) - 1, int(round(q * (len(s) - 1))))]
 
 
-def summarise(name: str, times: list[float], lengths: list[int], init_cold: float | None, init_cached: float | None) -> dict:
+def summarise(
+    name: str, times: list[float], lengths: list[int], init_cold: float | None, init_cached: float | None
+) -> dict:
     return {
         "solver": name,
         "init_cold_s": init_cold,
@@ -144,7 +146,11 @@ def main() -> int:
     k_init = kociemba_init()
     drivers = {"min2phase": os.environ.get("MIN2PHASE_DRIVER"), "rob-twophase": os.environ.get("ROB_TWOPHASE_DRIVER")}
 
-    report = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}", "states": args.states, "results": {}}
+    report = {
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
+        "states": args.states,
+        "results": {},
+    }
     for target_text in args.targets.split(","):
         target = None if target_text == "none" else int(target_text)
         rows = []
@@ -166,7 +172,9 @@ def main() -> int:
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(f"\nmanipla process peak RSS: {report['manipla_max_rss_mib']:.0f} MiB (includes the kociemba module); machine: {report['machine']}")
+        print(
+            f"\nmanipla process peak RSS: {report['manipla_max_rss_mib']:.0f} MiB (includes the kociemba module); machine: {report['machine']}"
+        )
     return 0
 
 

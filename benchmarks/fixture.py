@@ -70,23 +70,34 @@ def measure(name: str) -> dict:
     pkm = base.lower
     t_timing = 0.0
     if base.solved and pkm is not None and pkm.solved:
-        _, t_timing = timed(time_plan, hp.analysis, hp.heads, hp.segment, hp.breaks, w.operation, base.values,
-                            pkm.values, w.params)
+        _, t_timing = timed(
+            time_plan, hp.analysis, hp.heads, hp.segment, hp.breaks, w.operation, base.values, pkm.values, w.params
+        )
     fp, t_all = timed(plan_fixture, w)
     data = fixture_to_dict(fp, name)
     data["operation"] = vars(w.operation).copy()
     violations, t_check = timed(check_plan, data)
     nlp = place_heads_nlp(w.path, w.params, csp_plan=fp.heads)
     steps = [s for a in data["motion"]["agents"] for s in a["steps"]]
-    return {"name": name, "status": fp.status, "heads": len(fp.heads.heads),
-            "t_heads": t_heads, "t_motion": t_motion, "t_timing": t_timing, "t_all": t_all, "t_check": t_check,
-            "levels": [_level(fp.heads.stats), _level(fp.base.stats), _level(fp.pkm.stats if fp.pkm else None)],
-            "moves": sum(bool(s["b"]["pivots"]) for s in steps), "violations": len(violations),
-            "unsupported": sum(v.value for v in violations if v.kind == "unsupported"),
-            "recheck": RECHECK.unsupported_time(data),
-            "timeline": data["motion"].get("tool", {}).get("end", float("nan")),
-            "wait": sum(x["duration"] for x in data["motion"].get("tool", {}).get("waits", [])),
-            "nlp": nlp, "plan": fp.heads}
+    return {
+        "name": name,
+        "status": fp.status,
+        "heads": len(fp.heads.heads),
+        "t_heads": t_heads,
+        "t_motion": t_motion,
+        "t_timing": t_timing,
+        "t_all": t_all,
+        "t_check": t_check,
+        "levels": [_level(fp.heads.stats), _level(fp.base.stats), _level(fp.pkm.stats if fp.pkm else None)],
+        "moves": sum(bool(s["b"]["pivots"]) for s in steps),
+        "violations": len(violations),
+        "unsupported": sum(v.value for v in violations if v.kind == "unsupported"),
+        "recheck": RECHECK.unsupported_time(data),
+        "timeline": data["motion"].get("tool", {}).get("end", float("nan")),
+        "wait": sum(x["duration"] for x in data["motion"].get("tool", {}).get("waits", [])),
+        "nlp": nlp,
+        "plan": fp.heads,
+    }
 
 
 def _level(stats) -> str:
@@ -116,7 +127,7 @@ def candidate_heads(plan) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _arc_of(an, heads: np.ndarray) -> np.ndarray:
-    a, b = an.points[:an.n_edges], an.points[(np.arange(an.n_edges) + 1) % len(an.points)]
+    a, b = an.points[: an.n_edges], an.points[(np.arange(an.n_edges) + 1) % len(an.points)]
     e = np.argmin(point_segment_distances(heads[:, :2], a, b), axis=1)
     t = np.einsum("kd,kd->k", heads[:, :2] - a[e], an.tangents[e])
     return an.cum[e] + np.clip(t, 0.0, np.linalg.norm(b[e] - a[e], axis=1))
@@ -129,7 +140,7 @@ def support_windows(plan, poses: np.ndarray, arcs: np.ndarray) -> np.ndarray:
     out = np.full((len(poses), 2), np.nan)
     for k, (pose, s) in enumerate(zip(poses, arcs)):
         rel = np.arange(-reach, reach + 1e-9, coverage.STEP)
-        ok = coverage.supported(coverage.sample(an, s - reach, s + reach)[:len(rel)], pose[None], p.head.side, p.d_max)
+        ok = coverage.supported(coverage.sample(an, s - reach, s + reach)[: len(rel)], pose[None], p.head.side, p.d_max)
         if ok.any():
             out[k] = s + rel[np.flatnonzero(ok)[[0, -1]]]
     return out
@@ -159,7 +170,7 @@ def close_pairs(c: np.ndarray, radius: float, chunk: int = 512) -> tuple[np.ndar
     """Ordered index pairs (i ≠ j) of points within radius (row blocks keep the memory small)."""
     out_i, out_j = [], []
     for start in range(0, len(c), chunk):
-        d = np.linalg.norm(c[start:start + chunk, None] - c[None], axis=-1)
+        d = np.linalg.norm(c[start : start + chunk, None] - c[None], axis=-1)
         i, j = np.nonzero(d <= radius)
         keep = i + start != j
         out_i.append(i[keep] + start)
@@ -180,7 +191,7 @@ def pair_geometry(ta: np.ndarray, tb: np.ndarray) -> tuple[np.ndarray, np.ndarra
     for s, t in ((ta, tb), (tb, ta)):
         a, b = t, np.roll(t, -1, axis=1)
         for v in range(3):
-            pt = s[:, v:v + 1]
+            pt = s[:, v : v + 1]
             ab, ap = b - a, pt - a
             u = np.clip((ap * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
             gap = np.minimum(gap, np.linalg.norm(ap - u[..., None] * ab, axis=-1).min(-1))
@@ -190,6 +201,7 @@ def pair_geometry(ta: np.ndarray, tb: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def cpsat_fewest_heads(plan, time_limit: float) -> dict:
     """Fewest heads on the Head-CSP's domain, by CP-SAT (closed contour: one circuit through the heads)."""
     from ortools.sat.python import cp_model  # only here: --no-cpsat runs without OR-Tools
+
     t0 = time.perf_counter()
     an, p = plan.analysis, plan.params
     poses, arcs = candidate_heads(plan)
@@ -201,7 +213,7 @@ def cpsat_fewest_heads(plan, time_limit: float) -> dict:
     i, j = close_pairs(poses[:, :2], 2 * p.head.circumradius + p.D_max)
     ahead = (arcs[j] - arcs[i]) % total
     overlap, gap = pair_geometry(tris[i], tris[j])
-    shift = arcs[i] + ahead - arcs[j]                       # unwraps j's window next to i's
+    shift = arcs[i] + ahead - arcs[j]  # unwraps j's window next to i's
     follows = (ahead > 0) & (ahead < total / 2) & (win[j, 1] + shift > win[i, 1])
     linked = follows & ~overlap & (gap <= p.D_max) & (win[j, 0] + shift - win[i, 1] <= p.search_gap)
     model = cp_model.CpModel()
@@ -229,30 +241,42 @@ def cpsat_fewest_heads(plan, time_limit: float) -> dict:
     solver.parameters.max_time_in_seconds = time_limit
     status = solver.Solve(model)
     chosen = _loop(solver, x, y, src, dst)
-    data = plan_to_dict(replace(plan, heads=poses[chosen], fragment=np.zeros(len(chosen), int),
-                                segment=np.zeros(len(chosen), int)))
-    return {"status": solver.StatusName(status), "clauses": int(clash.sum()),
-            "violations": len(check_plan(data)) if chosen else None, "heads": int(solver.ObjectiveValue()),
-            "bound": int(math.ceil(solver.BestObjectiveBound() - 1e-6)), "candidates": len(poses),
-            "arcs": len(y), "build_s": built, "solve_s": solver.WallTime(),
-            "time_s": time.perf_counter() - t0}
+    data = plan_to_dict(
+        replace(plan, heads=poses[chosen], fragment=np.zeros(len(chosen), int), segment=np.zeros(len(chosen), int))
+    )
+    return {
+        "status": solver.StatusName(status),
+        "clauses": int(clash.sum()),
+        "violations": len(check_plan(data)) if chosen else None,
+        "heads": int(solver.ObjectiveValue()),
+        "bound": int(math.ceil(solver.BestObjectiveBound() - 1e-6)),
+        "candidates": len(poses),
+        "arcs": len(y),
+        "build_s": built,
+        "solve_s": solver.WallTime(),
+        "time_s": time.perf_counter() - t0,
+    }
 
 
 # -- report ------------------------------------------------------------------------------------
 def table(rows: list[dict]) -> str:
-    head = ("| example | plan | heads | base moves | timeline s | wait s | unsupported s (check / re-check) | Head-CSP s | Base+PKM s | timing s | all s "
-            "| check s | nodes/backtracks head · base · pkm | NLP vars / nonlin / lin | NLP iters | NLP build + solve s "
-            "| NLP max d mm |")
+    head = (
+        "| example | plan | heads | base moves | timeline s | wait s | unsupported s (check / re-check) | Head-CSP s | Base+PKM s | timing s | all s "
+        "| check s | nodes/backtracks head · base · pkm | NLP vars / nonlin / lin | NLP iters | NLP build + solve s "
+        "| NLP max d mm |"
+    )
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         n = r["nlp"]
-        out.append(f"| {r['name']} | {r['status']} ({r['violations']} violations) | {r['heads']} | {r['moves']} "
-                   f"| {r['timeline']:.1f} | {r['wait']:.1f} | {r['unsupported']:.2f} / {r['recheck']:.2f} "
-                   f"| {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
-                   f"| {r['t_all']:.2f} | {r['t_check']:.2f} | {' · '.join(r['levels'])} "
-                   f"| {n.variables} / {n.nonlinear} / {n.linear} | {n.iterations} "
-                   f"| {n.build_s:.2f} + {n.solve_s:.2f} | {n.max_distance:.2f}"
-                   f"{'' if n.success else ' (' + n.status + ')'} |")
+        out.append(
+            f"| {r['name']} | {r['status']} ({r['violations']} violations) | {r['heads']} | {r['moves']} "
+            f"| {r['timeline']:.1f} | {r['wait']:.1f} | {r['unsupported']:.2f} / {r['recheck']:.2f} "
+            f"| {r['t_heads']:.2f} | {r['t_motion']:.2f} | {r['t_timing']:.3f} "
+            f"| {r['t_all']:.2f} | {r['t_check']:.2f} | {' · '.join(r['levels'])} "
+            f"| {n.variables} / {n.nonlinear} / {n.linear} | {n.iterations} "
+            f"| {n.build_s:.2f} + {n.solve_s:.2f} | {n.max_distance:.2f}"
+            f"{'' if n.success else ' (' + n.status + ')'} |"
+        )
     return "\n".join(out)
 
 
@@ -261,18 +285,22 @@ def main() -> None:
     ap.add_argument("--cpsat-time", type=float, default=60.0, help="CP-SAT time limit, s (default 60)")
     ap.add_argument("--no-cpsat", action="store_true", help="skip the CP-SAT reference (while iterating)")
     args = ap.parse_args()
-    print(f"machine: {platform.machine()}, {platform.processor() or platform.system()}, "
-          f"{__import__('os').cpu_count()} cores (shared); Python {platform.python_version()}\n")
+    print(
+        f"machine: {platform.machine()}, {platform.processor() or platform.system()}, "
+        f"{__import__('os').cpu_count()} cores (shared); Python {platform.python_version()}\n"
+    )
     rows = [measure(name) for name in EXAMPLES]
     print(table(rows))
     stab = rows[0]
     if args.no_cpsat:
         return
     ref = cpsat_fewest_heads(stab["plan"], args.cpsat_time)
-    print(f"\nCP-SAT, stabiliser, fewest heads on the Head-CSP's domain: {ref['status']}, {ref['heads']} heads "
-          f"(bound {ref['bound']}; the validator finds {ref['violations']} violations in its heads); "
-          f"{ref['candidates']} candidate heads, {ref['arcs']} arcs, {ref['clauses']} overlap clauses; "
-          f"build {ref['build_s']:.2f} s, solve {ref['solve_s']:.2f} s (1 worker)\n")
+    print(
+        f"\nCP-SAT, stabiliser, fewest heads on the Head-CSP's domain: {ref['status']}, {ref['heads']} heads "
+        f"(bound {ref['bound']}; the validator finds {ref['violations']} violations in its heads); "
+        f"{ref['candidates']} candidate heads, {ref['arcs']} arcs, {ref['clauses']} overlap clauses; "
+        f"build {ref['build_s']:.2f} s, solve {ref['solve_s']:.2f} s (1 worker)\n"
+    )
     print("| stabiliser | heads | time s |\n|---|---|---|")
     print(f"| manipla (Head-CSP) | {stab['heads']} | {stab['t_heads']:.2f} |")
     print(f"| CP-SAT ({ref['status'].lower()}) | {ref['heads']} | {ref['time_s']:.2f} |")

@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
-L, D_MIN, D_MAX = 100.0, 5.0, 20.0   # the shipped defaults (docs/fixture.md, "Parameters")
-EDGE = 200.0   # mm of each edge considered (a neighbour's support starts well within it)
-DS = 0.5       # mm between samples along an edge
+L, D_MIN, D_MAX = 100.0, 5.0, 20.0  # the shipped defaults (docs/fixture.md, "Parameters")
+EDGE = 200.0  # mm of each edge considered (a neighbour's support starts well within it)
+DS = 0.5  # mm between samples along an edge
 
 
 def triangles(poses: np.ndarray) -> np.ndarray:
@@ -55,7 +55,7 @@ def point_triangle(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
 def edge_distance(tri: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Distance from each triangle to the edge from the origin along unit u (EDGE + 2 L long), for triangles
     inside the corner (they do not cross the edge): a vertex and the edge, or an end of the edge and a side."""
-    length = EDGE + 2.0 * L   # the tool line goes on past the stretch where support is sampled
+    length = EDGE + 2.0 * L  # the tool line goes on past the stretch where support is sampled
     t = np.clip(tri @ u, 0.0, length)
     to_vertex = np.linalg.norm(tri - t[..., None] * u, axis=-1).min(axis=1)
     ends = np.stack([np.zeros(2), length * u])
@@ -70,8 +70,10 @@ def candidates(alpha: float, step: float, turn: float, box: list | None = None) 
     X, Y = np.meshgrid(xs, xs)
     headings = np.arange(0.0, 120.0, turn)
     if box is not None:
-        X, Y = np.meshgrid(np.arange(box[0] - box[3], box[0] + box[3] + 1e-9, step),
-                           np.arange(box[1] - box[3], box[1] + box[3] + 1e-9, step))
+        X, Y = np.meshgrid(
+            np.arange(box[0] - box[3], box[0] + box[3] + 1e-9, step),
+            np.arange(box[1] - box[3], box[1] + box[3] + 1e-9, step),
+        )
         headings = np.arange(box[2] - box[3], box[2] + box[3] + 1e-9, turn)
     c = np.column_stack([X.ravel(), Y.ravel()])
     inside = (c[:, 1] > 0) & (c[:, 0] * u2[1] - c[:, 1] * u2[0] > 0)
@@ -92,17 +94,18 @@ def runs(poses: np.ndarray, u: np.ndarray) -> np.ndarray:
     s = np.arange(0.0, EDGE, DS)
     out = np.zeros((len(poses), len(s)), bool)
     for a in range(0, len(poses), 4000):
-        out[a:a + 4000] = point_triangle(s[:, None] * u, triangles(poses[a:a + 4000])) <= D_MAX
+        out[a : a + 4000] = point_triangle(s[:, None] * u, triangles(poses[a : a + 4000])) <= D_MAX
     return out
 
 
 def overlap(t1: np.ndarray, many: np.ndarray) -> np.ndarray:
     """Interiors of t1 (3, 2) and each of many (k, 3, 2) intersect (separating axes; touching is allowed)."""
+
     def normals(tri: np.ndarray) -> np.ndarray:
         e = np.roll(tri, -1, axis=-2) - tri
         return np.stack([e[..., 1], -e[..., 0]], axis=-1)
 
-    def apart(p: np.ndarray, q: np.ndarray) -> np.ndarray:   # (k, 3 points, 3 axes) projections
+    def apart(p: np.ndarray, q: np.ndarray) -> np.ndarray:  # (k, 3 points, 3 axes) projections
         return np.any((p.max(1) <= q.min(1) + 1e-6) | (q.max(1) <= p.min(1) + 1e-6), axis=1)
 
     a1, a2 = normals(t1), normals(many)
@@ -126,7 +129,7 @@ def corner_gap(alpha: float, step: float, turn: float, around: list | None = Non
     corner = corner[runs(corner, u1)[:, 0]]
     best, arg = math.inf, None
     sides = []
-    for u in (u1, u2):   # neighbours: heads near the edge, their support along it
+    for u in (u1, u2):  # neighbours: heads near the edge, their support along it
         along, off = poses[:, :2] @ u, np.abs(poses[:, 0] * u[1] - poses[:, 1] * u[0])
         near = poses[(along > 0.0) & (off < r_corner)]
         r = runs(near, u)
@@ -140,7 +143,7 @@ def corner_gap(alpha: float, step: float, turn: float, around: list | None = Non
     for i in range(len(corner)):
         worst, picked = -math.inf, [corner[i]]
         for (u, near, start), rc in zip(sides, runs_c):
-            f = int(np.argmin(rc[i])) if not rc[i].all() else rc.shape[1]   # first sample C leaves
+            f = int(np.argmin(rc[i])) if not rc[i].all() else rc.shape[1]  # first sample C leaves
             gap, pose = _first_free([tris_c[i]] + [triangles(h[None])[0] for h in picked[1:]], near, start, f)
             worst, picked = max(worst, gap * DS), picked + [pose]
             if worst >= best or pose is None:
@@ -155,9 +158,9 @@ def _first_free(placed: list, near: np.ndarray, start: np.ndarray, f: int) -> tu
     (negative: the two supports overlap)."""
     tris = triangles(near)
     for a in range(0, len(tris), 20000):
-        clash = np.zeros(len(tris[a:a + 20000]), bool)
+        clash = np.zeros(len(tris[a : a + 20000]), bool)
         for tri in placed:
-            clash |= overlap(tri, tris[a:a + 20000])
+            clash |= overlap(tri, tris[a : a + 20000])
         free = np.flatnonzero(~clash)
         if len(free):
             return float(start[a + free[0]] - f), near[a + free[0]]
@@ -173,17 +176,18 @@ def check(alpha: float, heads: list) -> list:
     u2 = np.array([math.cos(math.radians(alpha)), math.sin(math.radians(alpha))])
     arm = EDGE + 2.0 * L
     p = FixtureParameters()
-    plan = {"path": {"kind": "open", "part_side": "left", "points": [list(arm * u2), [0.0, 0.0], [arm, 0.0]]},
-            "parameters": {"head": {"side": L}, "d_min": D_MIN, "d_max": D_MAX, "D_max": p.D_max,
-                           "max_unsupported": 0.0},
-            "heads": [{"x": float(h[0]), "y": float(h[1]), "theta": float(h[2]), "fragment": 0} for h in heads],
-            "breaks": []}
+    plan = {
+        "path": {"kind": "open", "part_side": "left", "points": [list(arm * u2), [0.0, 0.0], [arm, 0.0]]},
+        "parameters": {"head": {"side": L}, "d_min": D_MIN, "d_max": D_MAX, "D_max": p.D_max, "max_unsupported": 0.0},
+        "heads": [{"x": float(h[0]), "y": float(h[1]), "theta": float(h[2]), "fragment": 0} for h in heads],
+        "breaks": [],
+    }
     out = []
     for v in check_plan(plan):
         if v.kind == "support":
             start = float(v.message.split("arc length ")[1])
             if start + v.value < arm - 0.5 * EDGE or start > arm + 0.5 * EDGE:
-                continue   # beyond the three heads: the rest of the line is not this corner's
+                continue  # beyond the three heads: the rest of the line is not this corner's
         out.append(v)
     return out
 
@@ -195,23 +199,32 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=1.0, help="grid of head centroids (mm)")
     ap.add_argument("--turn", type=float, default=1.0, help="grid of head headings (degrees)")
     ap.add_argument("--edge", type=float, default=EDGE, help="mm of each edge where neighbours are sought")
-    ap.add_argument("--around", type=float, nargs=4, metavar=("X", "Y", "DEG", "R"),
-                    help="refine: corner heads within R mm and R degrees of this pose only, grid twice as fine")
+    ap.add_argument(
+        "--around",
+        type=float,
+        nargs=4,
+        metavar=("X", "Y", "DEG", "R"),
+        help="refine: corner heads within R mm and R degrees of this pose only, grid twice as fine",
+    )
     args = ap.parse_args()
     EDGE = args.edge
     print(f"L = {L:g} mm, d_min = {D_MIN:g} mm, d_max = {D_MAX:g} mm; grid {args.step:g} mm, {args.turn:g}°")
     for alpha in args.alpha:
         gap, heads = corner_gap(alpha, args.step, args.turn, args.around)
-        print(f"alpha {alpha:5.1f}°: least unsupported stretch beside the corner {max(gap, 0.0):5.2f} mm"
-              + (f" (the supports overlap by {-gap:.2f} mm on the tighter edge)" if gap < 0 else ""))
+        print(
+            f"alpha {alpha:5.1f}°: least unsupported stretch beside the corner {max(gap, 0.0):5.2f} mm"
+            + (f" (the supports overlap by {-gap:.2f} mm on the tighter edge)" if gap < 0 else "")
+        )
         if heads is None or any(h is None for h in heads):
             continue
         names = ("corner head", "next head along edge 1", "next head along edge 2")
         for name, h in zip(names, heads):
             print(f"  {name}: x {h[0]:.1f}, y {h[1]:.1f}, θ {math.degrees(h[2]):.1f}°")
         found = check(alpha, [heads[2], heads[0], heads[1]])
-        print("  the validator (manipla fixture check's rules) near the corner: "
-              + ("no violation" if not found else "; ".join(v.message for v in found)))
+        print(
+            "  the validator (manipla fixture check's rules) near the corner: "
+            + ("no violation" if not found else "; ".join(v.message for v in found))
+        )
 
 
 if __name__ == "__main__":

@@ -57,11 +57,17 @@ def measure(doc: dict) -> dict:
     fp, data, t_plan = plan_workpiece(doc)
     violations = check_plan(data)
     length = float(fp.heads.analysis.cum[-1])
-    return {"name": data["name"], "status": fp.status, "heads": len(fp.heads.heads),
-            "per_m": 1000.0 * len(fp.heads.heads) / length, "t_plan": t_plan,
-            "gap_mm": sum(b - a for a, b in fp.heads.gaps),
-            "validator_s": sum(v.value for v in violations if v.kind == "unsupported"),
-            "recheck_s": RECHECK.unsupported_time(data), "reason": fp.reason}
+    return {
+        "name": data["name"],
+        "status": fp.status,
+        "heads": len(fp.heads.heads),
+        "per_m": 1000.0 * len(fp.heads.heads) / length,
+        "t_plan": t_plan,
+        "gap_mm": sum(b - a for a, b in fp.heads.gaps),
+        "validator_s": sum(v.value for v in violations if v.kind == "unsupported"),
+        "recheck_s": RECHECK.unsupported_time(data),
+        "reason": fp.reason,
+    }
 
 
 def main() -> None:
@@ -71,19 +77,26 @@ def main() -> None:
     ap.add_argument("--reverse", action="store_true", help="also plan each outline clockwise")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}; seed {args.seed}, {args.count} outlines")
-    print("| outline | plan | heads | heads/m | plan s | no head within d_max mm | validator s | re-check s |"
-          + (" heads cw |" if args.reverse else ""))
+    print(
+        "| outline | plan | heads | heads/m | plan s | no head within d_max mm | validator s | re-check s |"
+        + (" heads cw |" if args.reverse else "")
+    )
     print("|---|---|---|---|---|---|---|---|" + ("---|" if args.reverse else ""))
     rows = []
     for o in OUTLINES.outlines(args.seed, args.count):
         r = measure(o.workpiece())
         rows.append(r)
         back = f" {measure(o.workpiece(reverse=True))['heads']} |" if args.reverse else ""
-        print(f"| {r['name']} | {r['status']} | {r['heads']} | {r['per_m']:.2f} | {r['t_plan']:.1f} | "
-              f"{r['gap_mm']:.1f} | {r['validator_s']:.2f} | {r['recheck_s']:.2f} |{back}", flush=True)
+        print(
+            f"| {r['name']} | {r['status']} | {r['heads']} | {r['per_m']:.2f} | {r['t_plan']:.1f} | "
+            f"{r['gap_mm']:.1f} | {r['validator_s']:.2f} | {r['recheck_s']:.2f} |{back}",
+            flush=True,
+        )
     complete = sum(r["status"] == "complete" for r in rows)
-    print(f"\ncomplete {complete} of {len(rows)}; planning time {sum(r['t_plan'] for r in rows):.0f} s in all, "
-          f"longest {max(r['t_plan'] for r in rows):.1f} s")
+    print(
+        f"\ncomplete {complete} of {len(rows)}; planning time {sum(r['t_plan'] for r in rows):.0f} s in all, "
+        f"longest {max(r['t_plan'] for r in rows):.1f} s"
+    )
 
 
 if __name__ == "__main__":

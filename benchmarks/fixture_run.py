@@ -40,18 +40,27 @@ from manipla.fixture.execute.zenoh_run import execute_over_zenoh  # noqa: E402
 from manipla.fixture.planfile import save_plan  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "fixture"
-FAULTS = ("head-no-lock:0@33+6", "pkm-stall:0@32+3", "base-miss-pin:0@90+10", "lost-agent:ecp_head1@20",
-          "lost-agent:ecp_pkm0@32+4")
+FAULTS = (
+    "head-no-lock:0@33+6",
+    "pkm-stall:0@32+3",
+    "base-miss-pin:0@90+10",
+    "lost-agent:ecp_head1@20",
+    "lost-agent:ecp_pkm0@32+4",
+)
 
 
 def row(name: str, r) -> str:
     end = "—" if r.tool_end is None else f"{r.tool_end:.1f}"
-    return (f"{name:<24} {r.status.value:<10} {end:>9} {r.planned_tool_end:>9.1f} {r.feed_hold:>8.1f} "
-            f"{r.unsupported:>8.1f} {r.tool_u:>7.0f}/{r.path_length:.0f} {r.wall_time:>6.1f}")
+    return (
+        f"{name:<24} {r.status.value:<10} {end:>9} {r.planned_tool_end:>9.1f} {r.feed_hold:>8.1f} "
+        f"{r.unsupported:>8.1f} {r.tool_u:>7.0f}/{r.path_length:.0f} {r.wall_time:>6.1f}"
+    )
 
 
-HEADER = (f"{'plan':<24} {'status':<10} {'tool end':>9} {'planned':>9} {'hold s':>8} {'unsup s':>8} "
-          f"{'mm done':>12} {'wall s':>6}")
+HEADER = (
+    f"{'plan':<24} {'status':<10} {'tool end':>9} {'planned':>9} {'hold s':>8} {'unsup s':>8} "
+    f"{'mm done':>12} {'wall s':>6}"
+)
 
 
 def fault_rows(title: str, plan: Plan, specs) -> None:
@@ -66,8 +75,7 @@ def fault_rows(title: str, plan: Plan, specs) -> None:
         for f in r.faults:
             back = "never" if f.recovered is None else f"{f.recovered:.1f}"
             stop = "—" if f.stop_delay is None else f"{f.stop_delay:.2f}"
-            print(f"{spec:<28} {f.step:<10} {f.detected:>10.1f} {f.detected - fault.at:>11.1f} "
-                  f"{stop:>9} {back:>9}")
+            print(f"{spec:<28} {f.step:<10} {f.detected:>10.1f} {f.detected - fault.at:>11.1f} {stop:>9} {back:>9}")
 
 
 def faults_for(plan: Plan) -> list[str]:
@@ -79,8 +87,10 @@ def faults_for(plan: Plan) -> list[str]:
     own = plan.of_robot(0)
     specs = []
     if len(own) > 1:
-        specs += [f"head-no-lock:0@{round(own[1].h[0] - plan.lock_time - 2.0):g}+6",
-                  f"pkm-stall:0@{round(own[0].p[1] + 0.5):g}+3"]
+        specs += [
+            f"head-no-lock:0@{round(own[1].h[0] - plan.lock_time - 2.0):g}+6",
+            f"pkm-stall:0@{round(own[0].p[1] + 0.5):g}+3",
+        ]
     moved = next((s for s in own if s.pivots), None)
     if moved is not None:
         specs.append(f"base-miss-pin:0@{round(moved.b[0] - 4.0):g}+10")
@@ -95,8 +105,10 @@ def stall_place(r, data: dict) -> str:
     where the run found none)."""
     if r.status is not RunStatus.STALLED:
         return ""
-    near = any(m.get("from_u", m.get("u", 0.0)) - 3.0 <= r.tool_u <= m.get("to_u", m.get("u", 0.0)) + 3.0
-               for m in data["motion"].get("tool", {}).get("missing", []))
+    near = any(
+        m.get("from_u", m.get("u", 0.0)) - 3.0 <= r.tool_u <= m.get("to_u", m.get("u", 0.0)) + 3.0
+        for m in data["motion"].get("tool", {}).get("missing", [])
+    )
     return "gap" if near else "SUPPORTED"
 
 
@@ -129,11 +141,18 @@ def generated(seed: int, count: int, fault_plans: int) -> None:
     ratios = [r.tool_end / r.planned_tool_end for r in results if r.status is RunStatus.FINISHED and r.tool_end]
     by = {s.value: sum(r.status is s for r in results) for s in RunStatus}
     print("\nplans: " + ", ".join(f"{n} {k}" for k, n in plan_status.items()))
-    print(f"ran {len(runs)} of {count} plans: " + ", ".join(f"{n} {k}" for k, n in by.items() if n)
-          + (f"; executed / planned tool end of the finished: median {statistics.median(ratios):.3f}, "
-             f"{min(ratios):.3f}–{max(ratios):.3f}" if ratios else "")
-          + f"; unsupported cutting {sum(r.unsupported for r in results):.1f} s in all; stalls where the plan "
-          f"lists no gap: {places.count('SUPPORTED')}")
+    print(
+        f"ran {len(runs)} of {count} plans: "
+        + ", ".join(f"{n} {k}" for k, n in by.items() if n)
+        + (
+            f"; executed / planned tool end of the finished: median {statistics.median(ratios):.3f}, "
+            f"{min(ratios):.3f}–{max(ratios):.3f}"
+            if ratios
+            else ""
+        )
+        + f"; unsupported cutting {sum(r.unsupported for r in results):.1f} s in all; stalls where the plan "
+        f"lists no gap: {places.count('SUPPORTED')}"
+    )
     # faults on the runs that finished, then on those that went on longest, each fault before the run ended
     for plan, r in sorted(runs, key=lambda pr: (pr[1].status is not RunStatus.FINISHED, -pr[1].end))[:fault_plans]:
         specs = [f for f in faults_for(plan) if parse(f, plan.robots, agent_names(plan)).at < r.end - 6.0]
@@ -160,7 +179,11 @@ def main() -> None:
             print(row(f"{plan.name} +{tol:g} mm", execute(plan, tolerance=tol)))
         if args.zenoh:
             with tempfile.TemporaryDirectory() as folder:
-                print(row(f"{plan.name} +0 mm, Zenoh", execute_over_zenoh(plan, path, log_path=Path(folder) / "run.jsonl")))
+                print(
+                    row(
+                        f"{plan.name} +0 mm, Zenoh", execute_over_zenoh(plan, path, log_path=Path(folder) / "run.jsonl")
+                    )
+                )
     fault_rows("fault (drilling)", load(EXAMPLES / "drilling_plan.json"), FAULTS)
 
 

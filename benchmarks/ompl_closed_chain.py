@@ -86,8 +86,12 @@ def plan_ompl(problem, method: str, seed: int, time_limit: float = 10.0, simplif
     if isinstance(result, Exception):
         raise result
     if result is None:
-        return {"success": False, "Q": np.zeros((0, problem.mechanism.nq)), "cpu_time": float("nan"),
-                "status": f"crashed (exit code {child.exitcode})"}
+        return {
+            "success": False,
+            "Q": np.zeros((0, problem.mechanism.nq)),
+            "cpu_time": float("nan"),
+            "status": f"crashed (exit code {child.exitcode})",
+        }
     return result
 
 
@@ -102,9 +106,11 @@ def main() -> None:
             Q = r["Q"]
             residual = max((np.linalg.norm(m.closure(q)) for q in Q), default=np.nan)
             clearance = min((np.asarray(m.clearances_fn(q)).min() for q in Q), default=np.nan)
-            print(f"{method:21s} seed {seed}  success {r['success']!s:5s}  cpu {r['cpu_time']:5.2f} s  "
-                  f"waypoints {len(Q):4d}  max ‖h‖ {residual:.1e}  "
-                  f"min clearance {1000 * clearance:5.1f} mm  ({r['status']})")
+            print(
+                f"{method:21s} seed {seed}  success {r['success']!s:5s}  cpu {r['cpu_time']:5.2f} s  "
+                f"waypoints {len(Q):4d}  max ‖h‖ {residual:.1e}  "
+                f"min clearance {1000 * clearance:5.1f} mm  ({r['status']})"
+            )
 
 
 if __name__ == "__main__":

@@ -45,9 +45,16 @@ def run(cube: Cube, cell, policy: str) -> dict:
     plan = plan_rubik(cube, cell, RubikOptions(policy=policy))
     wall = time.perf_counter() - t0
     assert plan.status == "success", plan.reason
-    return {"wall": wall, "stages": plan.stats["seconds"], "skills": len(plan.skills.steps),
-            "regrasps": plan.chosen.regrasps, "estimate": plan.chosen.seconds, "moves": len(plan.chosen.moves),
-            "realised": plan.skills.duration, "planned_paths": plan.stats["motions"]["planned"]}
+    return {
+        "wall": wall,
+        "stages": plan.stats["seconds"],
+        "skills": len(plan.skills.steps),
+        "regrasps": plan.chosen.regrasps,
+        "estimate": plan.chosen.seconds,
+        "moves": len(plan.chosen.moves),
+        "realised": plan.skills.duration,
+        "planned_paths": plan.stats["motions"]["planned"],
+    }
 
 
 def short_scrambles(cell, count: int, seed: int) -> None:
@@ -64,15 +71,20 @@ def short_scrambles(cell, count: int, seed: int) -> None:
         old = choose(cube, sequencer, start, RubikOptions(optimal_time=0))
         a, b = old.ranked[0], new.ranked[0]
         rows.append((optimum, len(a.moves), len(b.moves), a.cost, b.cost, wall))
-        print(f"short {k:2d}: optimum {optimum:2d} | two-phase only {len(a.moves):2d} moves ~{a.cost:.0f} s | "
-              f"with the optimal search {len(b.moves):2d} moves ~{b.cost:.0f} s ({new.optimum.status}), "
-              f"chosen in {wall:.2f} s", flush=True)
+        print(
+            f"short {k:2d}: optimum {optimum:2d} | two-phase only {len(a.moves):2d} moves ~{a.cost:.0f} s | "
+            f"with the optimal search {len(b.moves):2d} moves ~{b.cost:.0f} s ({new.optimum.status}), "
+            f"chosen in {wall:.2f} s",
+            flush=True,
+        )
     extra = {label: [r[i] - r[0] for r in rows] for label, i in (("two-phase only", 1), ("with optimal", 2))}
     for label, e in extra.items():
         print(f"{label}: {sum(x > 0 for x in e)}/{count} above the optimum, {sum(e)} extra face turns in all")
-    print(f"estimated execution, sum: {sum(r[3] for r in rows):.0f} s two-phase only, "
-          f"{sum(r[4] for r in rows):.0f} s with the optimal search; choice time median "
-          f"{statistics.median(r[5] for r in rows):.2f} s\n")
+    print(
+        f"estimated execution, sum: {sum(r[3] for r in rows):.0f} s two-phase only, "
+        f"{sum(r[4] for r in rows):.0f} s with the optimal search; choice time median "
+        f"{statistics.median(r[5] for r in rows):.2f} s\n"
+    )
 
 
 def main() -> None:
@@ -100,32 +112,50 @@ def random_cubes(cell, cubes: int, seed: int) -> None:
         for policy in rows:
             rows[policy].append(run(cube, cell, policy))
         a, b = rows["fixed"][-1], rows["execution-aware"][-1]
-        print(f"cube {seed + k:3d}: (a) {a['moves']} moves {a['regrasps']} regrasps {a['estimate']:.0f} s | "
-              f"(b) {b['moves']} moves {b['regrasps']} regrasps {b['estimate']:.0f} s, planned in {b['wall']:.2f} s",
-              flush=True)
-    print(f"\n{cubes} random cubes, {platform.machine()}, {platform.processor() or 'cpu'}, "
-          f"one process (the solver's first search uses all cores)\n")
+        print(
+            f"cube {seed + k:3d}: (a) {a['moves']} moves {a['regrasps']} regrasps {a['estimate']:.0f} s | "
+            f"(b) {b['moves']} moves {b['regrasps']} regrasps {b['estimate']:.0f} s, planned in {b['wall']:.2f} s",
+            flush=True,
+        )
+    print(
+        f"\n{cubes} random cubes, {platform.machine()}, {platform.processor() or 'cpu'}, "
+        f"one process (the solver's first search uses all cores)\n"
+    )
     print("| | (a) first solution, fixed policy | (b) execution-aware | (b)/(a) |")
     print("|---|---|---|---|")
-    med = {p: {k: statistics.median(r[k] for r in rs) for k in
-               ("wall", "skills", "regrasps", "estimate", "moves", "realised")} for p, rs in rows.items()}
+    med = {
+        p: {
+            k: statistics.median(r[k] for r in rs)
+            for k in ("wall", "skills", "regrasps", "estimate", "moves", "realised")
+        }
+        for p, rs in rows.items()
+    }
     p90 = {p: float(np.percentile([r["wall"] for r in rs], 90)) for p, rs in rows.items()}
     mean = {p: {k: statistics.mean(r[k] for r in rs) for k in ("regrasps", "estimate")} for p, rs in rows.items()}
     a, b = med["fixed"], med["execution-aware"]
-    for label, key, fmt in (("planning time, median s", "wall", "{:.2f}"), ("face turns, median", "moves", "{:.0f}"),
-                            ("skill steps, median", "skills", "{:.0f}"), ("regrasps, median", "regrasps", "{:.0f}"),
-                            ("estimated execution s, median", "estimate", "{:.1f}"),
-                            ("realised plan s, median", "realised", "{:.1f}")):
+    for label, key, fmt in (
+        ("planning time, median s", "wall", "{:.2f}"),
+        ("face turns, median", "moves", "{:.0f}"),
+        ("skill steps, median", "skills", "{:.0f}"),
+        ("regrasps, median", "regrasps", "{:.0f}"),
+        ("estimated execution s, median", "estimate", "{:.1f}"),
+        ("realised plan s, median", "realised", "{:.1f}"),
+    ):
         print(f"| {label} | {fmt.format(a[key])} | {fmt.format(b[key])} | {b[key] / a[key]:.2f} |")
     print(f"| planning time, p90 s | {p90['fixed']:.2f} | {p90['execution-aware']:.2f} | |")
     for key, label in (("regrasps", "regrasps, mean"), ("estimate", "estimated execution s, mean")):
-        print(f"| {label} | {mean['fixed'][key]:.1f} | {mean['execution-aware'][key]:.1f} | "
-              f"{mean['execution-aware'][key] / mean['fixed'][key]:.2f} |")
+        print(
+            f"| {label} | {mean['fixed'][key]:.1f} | {mean['execution-aware'][key]:.1f} | "
+            f"{mean['execution-aware'][key] / mean['fixed'][key]:.2f} |"
+        )
     for policy in rows:
         stage = {s: statistics.median(r["stages"].get(s, 0.0) for r in rows[policy]) for s in STAGES}
         planned = sum(r["planned_paths"] for r in rows[policy])
-        print(f"\n{policy}: median per stage " + ", ".join(f"{s} {v:.2f} s" for s, v in stage.items())
-              + f"; {planned} transits planned by RRTConnect in all")
+        print(
+            f"\n{policy}: median per stage "
+            + ", ".join(f"{s} {v:.2f} s" for s, v in stage.items())
+            + f"; {planned} transits planned by RRTConnect in all"
+        )
 
 
 if __name__ == "__main__":

@@ -45,21 +45,37 @@ def main() -> None:
         truth, true_pose = world.read_cube().facelets, world.cube_pose()
         for name, lighting in LIGHTINGS.items():
             start = time.perf_counter()
-            frames, result = see(world, looks=args.looks, lighting=lighting, noise=args.noise,
-                                 rng=np.random.default_rng(seed))
+            frames, result = see(
+                world, looks=args.looks, lighting=lighting, noise=args.noise, rng=np.random.default_rng(seed)
+            )
             seen = time.perf_counter()
             localize(frames, geometry)
             localized = time.perf_counter() - seen
             error = pose_error(result.pose, true_pose) if result.pose is not None else (None, None)
             right = sum(a == b for a, b in zip(result.facelets or "", truth))
-            rows.append({"seed": seed, "lighting": name, "status": result.status.value,
-                         "correct": result.facelets == truth, "stickers_right": right,
-                         "pose_mm": error[0], "pose_deg": error[1],
-                         "min_margin": min(result.confidence) if result.confidence else None,
-                         "looks": result.looks, "seconds": seen - start, "localize_s": localized})
-        print(f"cube {seed}: " + ", ".join(f"{r['lighting']} {r['status']}"
-                                          f"{' (read wrong)' if r['status'] == 'ok' and not r['correct'] else ''}"
-                                          for r in rows[-len(LIGHTINGS):]), flush=True)
+            rows.append(
+                {
+                    "seed": seed,
+                    "lighting": name,
+                    "status": result.status.value,
+                    "correct": result.facelets == truth,
+                    "stickers_right": right,
+                    "pose_mm": error[0],
+                    "pose_deg": error[1],
+                    "min_margin": min(result.confidence) if result.confidence else None,
+                    "looks": result.looks,
+                    "seconds": seen - start,
+                    "localize_s": localized,
+                }
+            )
+        print(
+            f"cube {seed}: "
+            + ", ".join(
+                f"{r['lighting']} {r['status']}{' (read wrong)' if r['status'] == 'ok' and not r['correct'] else ''}"
+                for r in rows[-len(LIGHTINGS) :]
+            ),
+            flush=True,
+        )
     print()
     print(summary(rows))
     if args.json:
@@ -71,8 +87,10 @@ def summary(rows: list[dict]) -> str:
     by_lighting = defaultdict(list)
     for row in rows:
         by_lighting[row["lighting"]].append(row)
-    lines = [f"{'lighting':<10} {'states':>6} {'accepted':>8} {'acc.wrong':>9} {'flagged':>7} {'fl.right':>8} "
-             f"{'stickers':>8} {'pose mm':>7} {'pose °':>6} {'margin':>6} {'looks':>5} {'total s':>7} {'localize s':>10}"]
+    lines = [
+        f"{'lighting':<10} {'states':>6} {'accepted':>8} {'acc.wrong':>9} {'flagged':>7} {'fl.right':>8} "
+        f"{'stickers':>8} {'pose mm':>7} {'pose °':>6} {'margin':>6} {'looks':>5} {'total s':>7} {'localize s':>10}"
+    ]
     for name, group in [*by_lighting.items(), ("all", rows)]:
         accepted = [r for r in group if r["status"] == "ok"]
         flagged = [r for r in group if r["status"] != "ok"]
@@ -80,11 +98,13 @@ def summary(rows: list[dict]) -> str:
         mm = max((r["pose_mm"] for r in accepted), default=float("nan"))
         deg = max((r["pose_deg"] for r in accepted), default=float("nan"))
         margin = min((r["min_margin"] for r in accepted), default=float("nan"))
-        lines.append(f"{name:<10} {len(group):>6} {len(accepted):>8} {sum(not r['correct'] for r in accepted):>9} "
-                     f"{len(flagged):>7} {sum(r['correct'] for r in flagged):>8} {100 * stickers:>7.2f}% "
-                     f"{mm:>7.2f} {deg:>6.2f} {margin:>6.1f} {np.mean([r['looks'] for r in group]):>5.2f} "
-                     f"{np.median([r['seconds'] for r in group]):>7.2f} "
-                     f"{np.median([r['localize_s'] for r in group]):>10.3f}")
+        lines.append(
+            f"{name:<10} {len(group):>6} {len(accepted):>8} {sum(not r['correct'] for r in accepted):>9} "
+            f"{len(flagged):>7} {sum(r['correct'] for r in flagged):>8} {100 * stickers:>7.2f}% "
+            f"{mm:>7.2f} {deg:>6.2f} {margin:>6.1f} {np.mean([r['looks'] for r in group]):>5.2f} "
+            f"{np.median([r['seconds'] for r in group]):>7.2f} "
+            f"{np.median([r['localize_s'] for r in group]):>10.3f}"
+        )
     return "\n".join(lines)
 
 

@@ -20,10 +20,19 @@ REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
 
 # Test modules whose every test runs on the wall clock (one test elsewhere may carry the mark itself).
-WALL_CLOCK_MODULES = ("agents/test_zenoh", "agents/test_tls.py", "agents/test_exposure.py", "agents/test_faults.py",
-                      "agents/test_partition.py", "agents/test_launcher_death.py", "agents/test_realtime_priority.py",
-                      "agents/test_settings.py", "agents/test_certs.py", "view/test_live.py",
-                      "fixture/execute/test_zenoh.py")
+WALL_CLOCK_MODULES = (
+    "agents/test_zenoh",
+    "agents/test_tls.py",
+    "agents/test_exposure.py",
+    "agents/test_faults.py",
+    "agents/test_partition.py",
+    "agents/test_launcher_death.py",
+    "agents/test_realtime_priority.py",
+    "agents/test_settings.py",
+    "agents/test_certs.py",
+    "view/test_live.py",
+    "fixture/execute/test_zenoh.py",
+)
 
 settings.register_profile("manipla", deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("manipla")

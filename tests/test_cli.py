@@ -59,7 +59,9 @@ def test_random_scramble(capsys, tables_dir):
 def test_tables_listing(capsys, tables_dir):
     code, out, _ = run(capsys, "cube", "tables", "--json")
     data = json.loads(out)
-    assert code == 0 and all(f["state"] == "valid" for f in data["files"] if f["name"] in ("phase1_prune", "phase2_prune", "cornslice_prune"))
+    assert code == 0 and all(
+        f["state"] == "valid" for f in data["files"] if f["name"] in ("phase1_prune", "phase2_prune", "cornslice_prune")
+    )
 
 
 def test_source_must_be_unique(capsys):
@@ -67,8 +69,21 @@ def test_source_must_be_unique(capsys):
     assert code == 2 and err.startswith("error: FACELETS: give exactly one of")
 
 
-@pytest.mark.parametrize("argv", [[], ["cube"], ["cube", "solve"], ["cube", "tables"], ["demo"],
-                                  ["chain"], ["chain", "plan"], ["rubik"], ["rubik", "plan"], ["rubik", "check"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["cube"],
+        ["cube", "solve"],
+        ["cube", "tables"],
+        ["demo"],
+        ["chain"],
+        ["chain", "plan"],
+        ["rubik"],
+        ["rubik", "plan"],
+        ["rubik", "check"],
+    ],
+)
 def test_help_everywhere(argv):
     result = subprocess.run([sys.executable, "-m", "manipla.cli", *argv, "--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "usage: manipla" in result.stdout
@@ -94,17 +109,20 @@ def test_demo_json(capsys, tables_dir, tmp_path, monkeypatch):
 HUGE = "1180591620717411303424"  # 2**70: no machine integer
 
 
-@pytest.mark.parametrize("flag, argv", [
-    ("--seed", ["cube", "random", "--seed", "-1"]),
-    ("--seed", ["cube", "random", "--seed", HUGE]),
-    ("--threads", ["cube", "solve", "--random", "1", "--threads", "0"]),
-    ("--threads", ["cube", "solve", "--random", "1", "--threads", HUGE]),
-    ("--within", ["cube", "solve", "--random", "1", "--optimal", "--all", "--within", HUGE]),
-    ("--max-length", ["cube", "solve", "--random", "1", "--max-length", HUGE]),
-    ("--timeout", ["cube", "solve", "--random", "1", "--timeout", "nan"]),
-    ("--random", ["cube", "solve", "--random", HUGE]),
-    ("--random", ["cube", "show", "--random", "-5"]),
-])
+@pytest.mark.parametrize(
+    "flag, argv",
+    [
+        ("--seed", ["cube", "random", "--seed", "-1"]),
+        ("--seed", ["cube", "random", "--seed", HUGE]),
+        ("--threads", ["cube", "solve", "--random", "1", "--threads", "0"]),
+        ("--threads", ["cube", "solve", "--random", "1", "--threads", HUGE]),
+        ("--within", ["cube", "solve", "--random", "1", "--optimal", "--all", "--within", HUGE]),
+        ("--max-length", ["cube", "solve", "--random", "1", "--max-length", HUGE]),
+        ("--timeout", ["cube", "solve", "--random", "1", "--timeout", "nan"]),
+        ("--random", ["cube", "solve", "--random", HUGE]),
+        ("--random", ["cube", "show", "--random", "-5"]),
+    ],
+)
 def test_bad_numbers_are_errors_not_tracebacks(capsys, flag, argv):
     code, _, err = run(capsys, *argv)
     assert code == 2 and err.startswith(f"error: {flag}: must be "), err

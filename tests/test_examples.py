@@ -32,7 +32,7 @@ def test_the_folder_in_the_environment_comes_first(tmp_path, monkeypatch):
     (tmp_path / DEMO).write_text((EXAMPLES / DEMO).read_text())
     monkeypatch.setenv(ENV, str(tmp_path))
     assert example(DEMO) == tmp_path / DEMO
-    monkeypatch.setenv(ENV, str(tmp_path / "elsewhere"))   # not there: the checkout's
+    monkeypatch.setenv(ENV, str(tmp_path / "elsewhere"))  # not there: the checkout's
     assert example(DEMO) == EXAMPLES / DEMO
 
 

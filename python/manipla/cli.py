@@ -122,7 +122,12 @@ def cmd_show(args: argparse.Namespace) -> int:
                 f.write(svg_net(cube, numbers=args.numbers))
         except OSError as e:
             raise ValueError(f"--svg: {args.svg}: {e.strerror or e}") from None
-    data = {"facelets": cube.coloured_facelets, "orientation": cube.orientation, "solved": cube.is_solved, **cube.cubies}
+    data = {
+        "facelets": cube.coloured_facelets,
+        "orientation": cube.orientation,
+        "solved": cube.is_solved,
+        **cube.cubies,
+    }
     _emit(args, data, text_net(cube, colour=args.colour))
     return 0
 
@@ -156,17 +161,26 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="manipla", description="Planning robot manipulation tasks and running the plans.")
+    parser = argparse.ArgumentParser(
+        prog="manipla", description="Planning robot manipulation tasks and running the plans."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     demo = sub.add_parser("demo", help="run the main demonstration")
     demo.add_argument("--seed", type=int, default=None, help="seed of the random cube (default: from the clock)")
     demo.add_argument("--json", action="store_true", help="machine-readable output")
-    demo.add_argument("--no-execute", action="store_true",
-                      help="plan only: skip executing a scramble in the simulated cell (about a minute)")
-    demo.add_argument("--chain-scene", default=None, metavar="FILE",
-                      help="the closed chain's scene (default: examples/chain/beam_over_box.yaml, from "
-                           "$MANIPLA_EXAMPLES or the checkout; skipped when not found)")
+    demo.add_argument(
+        "--no-execute",
+        action="store_true",
+        help="plan only: skip executing a scramble in the simulated cell (about a minute)",
+    )
+    demo.add_argument(
+        "--chain-scene",
+        default=None,
+        metavar="FILE",
+        help="the closed chain's scene (default: examples/chain/beam_over_box.yaml, from "
+        "$MANIPLA_EXAMPLES or the checkout; skipped when not found)",
+    )
     demo.set_defaults(func=cmd_demo)
 
     cube = sub.add_parser("cube", help="Rubik's cube model and solvers")
@@ -174,13 +188,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = csub.add_parser("solve", help="solve a cube with the two-phase algorithm")
     _add_cube_source(p)
-    p.add_argument("--max-length", type=int, default=20, help="stop at the first solution this short (-1: first solution)")
-    p.add_argument("--timeout", type=float, default=10.0,
-                   help="seconds of search, after the tables are loaded; then return the best found (-1: no limit)")
+    p.add_argument(
+        "--max-length", type=int, default=20, help="stop at the first solution this short (-1: first solution)"
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        help="seconds of search, after the tables are loaded; then return the best found (-1: no limit)",
+    )
     p.add_argument("--optimal", action="store_true", help="prove the shortest solution (IDA* with pattern databases)")
     p.add_argument("--all", action="store_true", help="with --optimal: list every optimal solution")
     p.add_argument("--within", type=int, default=0, help="with --all: also solutions up to this many moves longer")
-    p.add_argument("--preset", choices=["small", "large"], default="small", help="optimal solver's tables (large: 800 MiB, faster)")
+    p.add_argument(
+        "--preset", choices=["small", "large"], default="small", help="optimal solver's tables (large: 800 MiB, faster)"
+    )
     p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
     p.add_argument("--cache", default=None, help="table folder (default: $MANIPLA_CACHE or the user cache)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -239,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    log_to_stderr()   # the packages' notes (a library compiled, real-time settings refused) as manipla: lines
+    log_to_stderr()  # the packages' notes (a library compiled, real-time settings refused) as manipla: lines
     try:
         return args.func(args)
     except (CubeError, ValueError) as e:

@@ -30,7 +30,7 @@ OUT = Path("demo-out")
 def main(seed: int | None = None, as_json: bool = False, execute: bool = True, chain_scene: str | None = None) -> int:
     """`chain_scene`: the closed chain's scene file (default: examples/chain/beam_over_box.yaml, skipped
     when manipla is installed without the examples)."""
-    if chain_scene is not None:       # a file the user names must be there before minutes of planning
+    if chain_scene is not None:  # a file the user names must be there before minutes of planning
         from manipla.examples import example
 
         example("chain/beam_over_box.yaml", chain_scene, "--chain-scene")
@@ -42,17 +42,26 @@ def main(seed: int | None = None, as_json: bool = False, execute: bool = True, c
     chain = closed_chain_demo(scene=chain_scene)
     ok = rubik["status"] == "success" and run["solved"] is not False and chain.get("status") in ("success", "skipped")
     if as_json:
-        print(json.dumps({"seed": seed, "facelets": cube.facelets, "rubik": rubik, "run": run,
-                          "closed_chain": chain}, indent=2))
+        print(
+            json.dumps(
+                {"seed": seed, "facelets": cube.facelets, "rubik": rubik, "run": run, "closed_chain": chain}, indent=2
+            )
+        )
         return 0 if ok else 1
     print(f"random cube (seed {seed}):  {cube.facelets}\n")
     print(text_net(cube))
     print(f"\ndual-arm solve (manipla.rubik, shipped cell): {rubik['text']}")
     if execute:
-        print(f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): the cameras "
-              f"read {run['seen_facelets']}; {run['status']} — {run['reason']}"
-              + (f"; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s planned, "
-                 f"{run['wall_time_s']:.0f} s of wall time" if "wall_time_s" in run else ""))
+        print(
+            f"\nexecuted in the simulated cell (scramble {run['scramble']!r}; manipla rubik run): the cameras "
+            f"read {run['seen_facelets']}; {run['status']} — {run['reason']}"
+            + (
+                f"; {run['executed_duration_s']:.1f} s simulated for {run['planned_duration_s']:.1f} s planned, "
+                f"{run['wall_time_s']:.0f} s of wall time"
+                if "wall_time_s" in run
+                else ""
+            )
+        )
     if chain_scene is None:
         print("\nclosed chain: two 5-DOF arms carry a 1 m beam over a box (examples/chain/beam_over_box.yaml)")
     else:
@@ -62,10 +71,12 @@ def main(seed: int | None = None, as_json: bool = False, execute: bool = True, c
     elif chain["status"] != "success":
         print(f"  {chain['status']}: {chain.get('reason', '')}")
     else:
-        print(f"  {chain['status']}: IPOPT {chain['iterations']} iterations, {chain['cpu_time']:.2f} s CPU; "
-              f"executed path closed to {chain['dense_residual']:.1e}, clearance ≥ "
-              f"{chain['dense_clearance'] * 1000:.1f} mm (checked by Pinocchio + coal); "
-              f"time-scaled to {chain['duration']:.2f} s")
+        print(
+            f"  {chain['status']}: IPOPT {chain['iterations']} iterations, {chain['cpu_time']:.2f} s CPU; "
+            f"executed path closed to {chain['dense_residual']:.1e}, clearance ≥ "
+            f"{chain['dense_clearance'] * 1000:.1f} mm (checked by Pinocchio + coal); "
+            f"time-scaled to {chain['duration']:.2f} s"
+        )
         print(f"  picture: {chain['picture']}")
     return 0 if ok else 1
 
@@ -93,8 +104,7 @@ def rubik_demo(cube: Cube, progress: bool = False) -> dict:
     text = _summary_text(summary, str(files["plan"])) + "\n\n" + timeline_text(data, arms, 12)
     if plan.status == "success":
         text += f"\n  pictures: {files['timeline']}, {files['cell']}"
-    return {"status": plan.status, "summary": summary, "files": {k: str(v) for k, v in files.items()},
-            "text": text}
+    return {"status": plan.status, "summary": summary, "files": {k: str(v) for k, v in files.items()}, "text": text}
 
 
 def run_demo(scramble: str) -> dict:
@@ -109,17 +119,40 @@ def run_demo(scramble: str) -> dict:
     world = CellWorld.build(cell, Cube.from_moves(scramble).facelets)
     _, seen = vision.look(world)
     if not seen.accepted:
-        return {"scramble": scramble, "status": "not_localized", "reason": seen.reason, "solved": False,
-                "seen_facelets": seen.facelets}
+        return {
+            "scramble": scramble,
+            "status": "not_localized",
+            "reason": seen.reason,
+            "solved": False,
+            "seen_facelets": seen.facelets,
+        }
     plan = plan_for_seen(seen, cell)
     if plan["status"] not in ("success", "solved_already"):
-        return {"scramble": scramble, "status": plan["status"], "reason": plan["reason"], "solved": False,
-                "seen_facelets": seen.facelets}
+        return {
+            "scramble": scramble,
+            "status": plan["status"],
+            "reason": plan["reason"],
+            "solved": False,
+            "seen_facelets": seen.facelets,
+        }
     attempts = run_replanning(plan, cell, world, lambda data: execute(data, cell, world=world, vision=vision), vision)
     result = attempts[-1].result.to_dict()
-    return {"scramble": scramble, "seen_facelets": seen.facelets,
-            **{k: result[k] for k in ("status", "reason", "solved", "final_facelets", "executed_duration_s",
-                                      "planned_duration_s", "wall_time_s")}}
+    return {
+        "scramble": scramble,
+        "seen_facelets": seen.facelets,
+        **{
+            k: result[k]
+            for k in (
+                "status",
+                "reason",
+                "solved",
+                "final_facelets",
+                "executed_duration_s",
+                "planned_duration_s",
+                "wall_time_s",
+            )
+        },
+    }
 
 
 def closed_chain_demo(out_dir: Path = OUT, scene: str | Path | None = None) -> dict:
@@ -149,7 +182,12 @@ def closed_chain_demo(out_dir: Path = OUT, scene: str | Path | None = None) -> d
     report = PathChecker(problem.mechanism).check(Q, problem.q_start, problem.q_goal)
     out_dir.mkdir(exist_ok=True)
     picture = plot_plan(problem, result, out_dir / "beam_over_box.png")
-    return {"status": result.status if report.ok() else "check_failed", "iterations": result.stats.iterations,
-            "cpu_time": result.stats.cpu_time, "dense_residual": report.max_closure_residual,
-            "dense_clearance": report.min_clearance, "duration": time_scale(path).duration,
-            "picture": str(picture)}
+    return {
+        "status": result.status if report.ok() else "check_failed",
+        "iterations": result.stats.iterations,
+        "cpu_time": result.stats.cpu_time,
+        "dense_residual": report.max_closure_residual,
+        "dense_clearance": report.min_clearance,
+        "duration": time_scale(path).duration,
+        "picture": str(picture),
+    }

@@ -53,5 +53,7 @@ def example(name: str, given: str | os.PathLike[str] | None = None, option: str 
             return path
     where = f" (looked in {', '.join(str(p) for p in tried)})" if tried else ""
     advice = f"give the file with {option}, or " if option else ""
-    raise ExampleNotFound(f"example file examples/{name} not found{where}: manipla is installed without the "
-                          f"repository's examples/; {advice}set {ENV} to a copy of that folder")
+    raise ExampleNotFound(
+        f"example file examples/{name} not found{where}: manipla is installed without the "
+        f"repository's examples/; {advice}set {ENV} to a copy of that folder"
+    )

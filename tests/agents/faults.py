@@ -24,25 +24,55 @@ from manipla.agents.launcher import free_port, process_argv
 from manipla.agents.zenoh_settings import ZenohSettings
 from manipla.agents.zenoh_transport import ZenohTransport, settings_config
 
-Q0, GOAL, SPEED = [0.0, 1.0, -1.5, 0.5, 0.0], [1.2, 1.2, -1.2, 0.3, 0.2], 0.25   # 4.8 s on the way
+Q0, GOAL, SPEED = [0.0, 1.0, -1.5, 0.5, 0.0], [1.2, 1.2, -1.2, 0.3, 0.2], 0.25  # 4.8 s on the way
 GROUPS = ("ui", "mp", "ecp1", "cell")
 
 
 def system(deadline: float) -> dict:
     """The system data, every watcher on heartbeat deadline `deadline` (s)."""
-    return {"cycle": 0.002,
-            "world": {"arms": [{"name": "edp1", "robot": "irp6_5dof", "q0": Q0}]},
-            "agents": [
-                {"name": "ui", "role": "UI", "kernel": "manipla.agents.ui:ui", "period": 0.01,
-                 "args": {"me": "ui", "mp": "mp", "deadline": deadline}},
-                {"name": "mp", "role": "MP", "kernel": "manipla.agents.kernels:supervisor", "period": 0.002,
-                 "args": {"watch": ["ecp1", "edp1", "force1"], "deadline": deadline, "task": "reach"}},
-                {"name": "ecp1", "role": "ECP", "kernel": "manipla.agents.kernels:joint_mover", "period": 0.002,
-                 "args": {"edp": "edp1", "goal": GOAL, "speed": SPEED, "mp": "mp", "deadline": deadline}},
-                {"name": "edp1", "role": "EDP", "kernel": "manipla.agents.kernels:mujoco_edp", "period": 0.002,
-                 "process": "cell", "args": {"name": "edp1", "period": 0.002, "ecp": "ecp1", "deadline": deadline}},
-                {"name": "force1", "role": "VSP", "kernel": "manipla.agents.vsp:force_vsp", "period": 0.002,
-                 "process": "cell", "args": {"me": "force1", "arm": "edp1"}}]}
+    return {
+        "cycle": 0.002,
+        "world": {"arms": [{"name": "edp1", "robot": "irp6_5dof", "q0": Q0}]},
+        "agents": [
+            {
+                "name": "ui",
+                "role": "UI",
+                "kernel": "manipla.agents.ui:ui",
+                "period": 0.01,
+                "args": {"me": "ui", "mp": "mp", "deadline": deadline},
+            },
+            {
+                "name": "mp",
+                "role": "MP",
+                "kernel": "manipla.agents.kernels:supervisor",
+                "period": 0.002,
+                "args": {"watch": ["ecp1", "edp1", "force1"], "deadline": deadline, "task": "reach"},
+            },
+            {
+                "name": "ecp1",
+                "role": "ECP",
+                "kernel": "manipla.agents.kernels:joint_mover",
+                "period": 0.002,
+                "args": {"edp": "edp1", "goal": GOAL, "speed": SPEED, "mp": "mp", "deadline": deadline},
+            },
+            {
+                "name": "edp1",
+                "role": "EDP",
+                "kernel": "manipla.agents.kernels:mujoco_edp",
+                "period": 0.002,
+                "process": "cell",
+                "args": {"name": "edp1", "period": 0.002, "ecp": "ecp1", "deadline": deadline},
+            },
+            {
+                "name": "force1",
+                "role": "VSP",
+                "kernel": "manipla.agents.vsp:force_vsp",
+                "period": 0.002,
+                "process": "cell",
+                "args": {"me": "force1", "arm": "edp1"},
+            },
+        ],
+    }
 
 
 def write_system(folder: Path, data: dict) -> Path:
@@ -71,9 +101,10 @@ class Processes:
     def __init__(self, system_file: Path, folder: Path, groups=GROUPS, duration: float = 60.0):
         self.logs = {g: folder / f"{g}.jsonl" for g in groups}
         mesh = ZenohSettings().sessions(free_port, list(groups))
-        self.hub = ZenohTransport(settings_config(mesh.launcher))   # the launcher's place in the mesh
-        self.procs = {g: subprocess.Popen(process_argv(system_file, g, mesh.groups[g], duration, self.logs[g]))
-                      for g in groups}
+        self.hub = ZenohTransport(settings_config(mesh.launcher))  # the launcher's place in the mesh
+        self.procs = {
+            g: subprocess.Popen(process_argv(system_file, g, mesh.groups[g], duration, self.logs[g])) for g in groups
+        }
 
     def wait_until_moving(self, edp_group: str = "cell", seconds: float = 40.0) -> None:
         """Until the arm has moved off its start (every process up and the ECP ramping)."""
@@ -130,5 +161,7 @@ def moved(log: list[dict], since: float, until: float = float("inf")) -> float:
 
 def first(log: list[dict], kind: str, since: float = -float("inf"), **fields) -> dict | None:
     """The first entry of `kind` at or after `since` whose fields have the values given."""
-    return next((e for e in log if e["kind"] == kind and e["t"] >= since
-                 and all(e.get(k) == v for k, v in fields.items())), None)
+    return next(
+        (e for e in log if e["kind"] == kind and e["t"] >= since and all(e.get(k) == v for k, v in fields.items())),
+        None,
+    )

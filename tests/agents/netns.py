@@ -33,7 +33,7 @@ class Namespace:
     def __init__(self):
         self._holder = subprocess.Popen(own_namespace("sleep", "600"))
         deadline = time.time() + 10
-        while Path(f"/proc/{self._holder.pid}/comm").read_text() != "sleep\n":   # loopback is up
+        while Path(f"/proc/{self._holder.pid}/comm").read_text() != "sleep\n":  # loopback is up
             assert self._holder.poll() is None and time.time() < deadline, "the namespace's holder did not start"
             time.sleep(0.01)
         # never configure this host's own namespace by mistake
@@ -49,8 +49,7 @@ class Namespace:
     def link(self, other: Namespace, mine: str, theirs: str) -> None:
         """A virtual cable between the two: veth0 here with address `mine`, veth1 there with
         `theirs` (both CIDR, e.g. 10.99.0.1/24), both up."""
-        self.run("ip", "link", "add", "veth0", "type", "veth", "peer", "name", "veth1", "netns",
-                 str(other._holder.pid))
+        self.run("ip", "link", "add", "veth0", "type", "veth", "peer", "name", "veth1", "netns", str(other._holder.pid))
         for side, device, address in ((self, "veth0", mine), (other, "veth1", theirs)):
             side.run("ip", "addr", "add", address, "dev", device)
             side.run("ip", "link", "set", device, "up")

@@ -19,24 +19,26 @@ LISTEN, ESTABLISHED = "0A", "01"
 @dataclass(frozen=True)
 class Socket:
     pid: int
-    protocol: str        # tcp, tcp6, udp, udp6
+    protocol: str  # tcp, tcp6, udp, udp6
     local: tuple[ipaddress.IPv4Address | ipaddress.IPv6Address, int]
     remote: tuple[ipaddress.IPv4Address | ipaddress.IPv6Address, int]
-    state: str           # the kernel's state code: 0A listen, 01 established, 07 (udp) unconnected
+    state: str  # the kernel's state code: 0A listen, 01 established, 07 (udp) unconnected
 
     @property
     def listening(self) -> bool:
         return self.state == LISTEN or (self.protocol.startswith("udp") and self.remote[1] == 0)
 
     def __str__(self) -> str:
-        return f"pid {self.pid} {self.protocol} {self.local[0]}:{self.local[1]} -> {self.remote[0]}:{self.remote[1]} " \
-               f"state {self.state}"
+        return (
+            f"pid {self.pid} {self.protocol} {self.local[0]}:{self.local[1]} -> {self.remote[0]}:{self.remote[1]} "
+            f"state {self.state}"
+        )
 
 
 def _address(text: str):
     host, port = text.split(":")
     raw = bytes.fromhex(host)
-    words = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
     address = ipaddress.ip_address(words)
     if isinstance(address, ipaddress.IPv6Address) and address.ipv4_mapped is not None:
         address = address.ipv4_mapped
@@ -60,7 +62,7 @@ def _link(path: str) -> str:
 
 def sockets(pid: int) -> list[Socket]:
     """The process's internet sockets (an empty list once it has gone)."""
-    inodes = {target[len("socket:["):-1] for target in map(_link, _fds(pid)) if target.startswith("socket:[")}
+    inodes = {target[len("socket:[") : -1] for target in map(_link, _fds(pid)) if target.startswith("socket:[")}
     found = []
     for protocol in ("tcp", "tcp6", "udp", "udp6"):
         try:

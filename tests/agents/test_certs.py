@@ -34,7 +34,7 @@ def test_certs_makes_a_ca_and_group_certificates_that_verify(capsys, tmp_path):
     ca = load(folder / "ca.pem")
     for name in ("mp", "cell"):
         certificate = load(folder / f"{name}.pem")
-        certificate.verify_directly_issued_by(ca)            # raises unless the CA signed it
+        certificate.verify_directly_issued_by(ca)  # raises unless the CA signed it
         assert certificate.subject.get_attributes_for_oid(NameOID.COMMON_NAME)[0].value == name
         usages = certificate.extensions.get_extension_for_class(x509.ExtendedKeyUsage).value
         assert {ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH} <= set(usages)
@@ -43,7 +43,7 @@ def test_certs_makes_a_ca_and_group_certificates_that_verify(capsys, tmp_path):
         assert key.public_key() == certificate.public_key()
         assert stat.S_IMODE((folder / f"{name}.key").stat().st_mode) == 0o600
     assert stat.S_IMODE((folder / "ca.key").stat().st_mode) == 0o600
-    assert not [p for p in folder.iterdir() if p.name.startswith(".")]    # no temporary file left behind
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no temporary file left behind
 
 
 def test_an_existing_ca_is_kept_and_signs_new_groups_unless_a_new_one_is_asked_for(capsys, tmp_path):
@@ -60,13 +60,16 @@ def test_an_existing_ca_is_kept_and_signs_new_groups_unless_a_new_one_is_asked_f
     assert code == 2 and err.startswith("error: --out: the CA in") and "--new-ca" in err
 
 
-@pytest.mark.parametrize("argv, says", [
-    (["--group", "a b"], "error: --group: 'a b' must be letters, digits"),
-    (["--group", "mp", "--group", "mp"], "error: --group: 'mp' is given more than once"),
-    (["--group", "ca"], "error: --group: 'ca' names the CA's own files"),
-    ([], "error: --group: name at least one agent group"),
-    (["--group", "mp", "--days", "0"], "error: --days: 0 is not a whole number of days"),
-])
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["--group", "a b"], "error: --group: 'a b' must be letters, digits"),
+        (["--group", "mp", "--group", "mp"], "error: --group: 'mp' is given more than once"),
+        (["--group", "ca"], "error: --group: 'ca' names the CA's own files"),
+        ([], "error: --group: name at least one agent group"),
+        (["--group", "mp", "--days", "0"], "error: --days: 0 is not a whole number of days"),
+    ],
+)
 def test_bad_certs_arguments_exit_2_naming_the_field(capsys, tmp_path, argv, says):
     code, out, err = certs(capsys, "--out", str(tmp_path / "certs"), *argv)
     assert code == 2 and err.startswith(says) and out == ""
@@ -93,17 +96,20 @@ def with_ca(tmp_path, capsys):
     return tmp_path
 
 
-@pytest.mark.parametrize("zenoh, says", [
-    ({"tls": {**TLS, "ca": "certs/none.pem"}}, "zenoh.tls.ca: .*none.pem: No such file"),
-    ({"tls": {**TLS, "ca": "certs/mp.key"}}, "zenoh.tls.ca: .*mp.key is not a PEM certificate"),
-    ({"tls": {"ca": "certs/ca.pem", "certificate": "certs/{group}.pem"}}, "zenoh.tls.key: missing"),
-    ({"tls": {**TLS, "certificate": "certs/mp.pem"}}, r"zenoh.tls.certificate: 'certs/mp.pem' must name \{group\}"),
-    ({"tls": {**TLS, "key": 7}}, "zenoh.tls.key: expected a path, got 7"),
-    ({"tls": {**TLS, "password": "x"}}, r"zenoh.tls: unknown field\(s\) \['password'\]"),
-    ({"tls": "certs"}, "zenoh.tls: expected a mapping"),
-    ({"tls": TLS, "connect": ["tcp/10.0.0.5:7447"]}, "zenoh.connect: 'tcp/10.0.0.5:7447' is not a tls/HOST:PORT"),
-    ({"tls": TLS, "listen": ["tcp/0.0.0.0:7447"]}, "zenoh.listen: 'tcp/0.0.0.0:7447' is not a tls/HOST:PORT"),
-])
+@pytest.mark.parametrize(
+    "zenoh, says",
+    [
+        ({"tls": {**TLS, "ca": "certs/none.pem"}}, "zenoh.tls.ca: .*none.pem: No such file"),
+        ({"tls": {**TLS, "ca": "certs/mp.key"}}, "zenoh.tls.ca: .*mp.key is not a PEM certificate"),
+        ({"tls": {"ca": "certs/ca.pem", "certificate": "certs/{group}.pem"}}, "zenoh.tls.key: missing"),
+        ({"tls": {**TLS, "certificate": "certs/mp.pem"}}, r"zenoh.tls.certificate: 'certs/mp.pem' must name \{group\}"),
+        ({"tls": {**TLS, "key": 7}}, "zenoh.tls.key: expected a path, got 7"),
+        ({"tls": {**TLS, "password": "x"}}, r"zenoh.tls: unknown field\(s\) \['password'\]"),
+        ({"tls": "certs"}, "zenoh.tls: expected a mapping"),
+        ({"tls": TLS, "connect": ["tcp/10.0.0.5:7447"]}, "zenoh.connect: 'tcp/10.0.0.5:7447' is not a tls/HOST:PORT"),
+        ({"tls": TLS, "listen": ["tcp/0.0.0.0:7447"]}, "zenoh.listen: 'tcp/0.0.0.0:7447' is not a tls/HOST:PORT"),
+    ],
+)
 def test_bad_tls_settings_are_refused_naming_the_field(with_ca, zenoh, says):
     with pytest.raises(SystemFileError, match=f"system.yaml: {says}"):
         load_system(system_file(with_ca, zenoh))
@@ -118,7 +124,7 @@ def test_tls_paths_are_relative_to_the_system_file_and_reserved_names_are_refuse
     assert settings.tls.files("mp") == (with_ca / "certs" / "mp.pem", with_ca / "certs" / "mp.key")
     settings.tls.check("mp")
     with pytest.raises(ValueError, match="zenoh.tls.certificate: .*ecp1.pem: No such file"):
-        settings.tls.check("ecp1")                                 # checked when a session presents it
+        settings.tls.check("ecp1")  # checked when a session presents it
     router = {**AGENT, "name": "router"}
     with pytest.raises(SystemFileError, match="process group 'router': with zenoh.tls the name is the router's"):
         load_system(system_file(with_ca, {"tls": TLS}, [router]))

@@ -5,8 +5,21 @@ from dataclasses import dataclass
 import msgspec
 import pytest
 
-from manipla.agents import (DONE, Agent, Command, Context, IllegalTransition, JointState, JointTarget,
-                            Kernel, Report, Role, State, System, encode)
+from manipla.agents import (
+    DONE,
+    Agent,
+    Command,
+    Context,
+    IllegalTransition,
+    JointState,
+    JointTarget,
+    Kernel,
+    Report,
+    Role,
+    State,
+    System,
+    encode,
+)
 
 
 @dataclass
@@ -32,11 +45,14 @@ class Ramp:
 class Hold:
     name: str = "hold"
 
-    def initialise(self, ctx): ctx.memory["held_at"] = ctx.now
+    def initialise(self, ctx):
+        ctx.memory["held_at"] = ctx.now
 
-    def step(self, ctx): return []
+    def step(self, ctx):
+        return []
 
-    def terminal(self, ctx): return DONE if ctx.now - ctx.memory["held_at"] >= 0.01 else None
+    def terminal(self, ctx):
+        return DONE if ctx.now - ctx.memory["held_at"] >= 0.01 else None
 
 
 @dataclass
@@ -45,7 +61,8 @@ class Follow:
 
     name: str = "follow"
 
-    def initialise(self, ctx): ctx.memory["q"] = 0.0
+    def initialise(self, ctx):
+        ctx.memory["q"] = 0.0
 
     def step(self, ctx):
         target = ctx.latest("edp/target")
@@ -54,7 +71,8 @@ class Follow:
             ctx.memory["q"] += dq
         return [("edp/state", JointState([ctx.memory["q"]], [0.0]))]
 
-    def terminal(self, ctx): return None
+    def terminal(self, ctx):
+        return None
 
 
 @dataclass
@@ -63,29 +81,38 @@ class Supervise:
 
     name: str = "supervise"
 
-    def initialise(self, ctx): pass
+    def initialise(self, ctx):
+        pass
 
-    def step(self, ctx): return []
+    def step(self, ctx):
+        return []
 
-    def terminal(self, ctx): return None
+    def terminal(self, ctx):
+        return None
 
 
 @dataclass
 class Safe:
     name: str = "safe"
 
-    def initialise(self, ctx): ctx.memory["safe_since"] = ctx.now
+    def initialise(self, ctx):
+        ctx.memory["safe_since"] = ctx.now
 
-    def step(self, ctx): return [("ecp/command", Command("hold"))]
+    def step(self, ctx):
+        return [("ecp/command", Command("hold"))]
 
-    def terminal(self, ctx): return None
+    def terminal(self, ctx):
+        return None
 
 
 def make_system(tmp_path=None, goal=0.05):
     ecp = Agent("ecp", Role.ECP, Kernel([Ramp(goal), Hold()], subscriptions=["edp/state"]), period=0.002)
     edp = Agent("edp", Role.EDP, Kernel([Follow()], subscriptions=["edp/target"]))
-    mp = Agent("mp", Role.MP, Kernel([Supervise(), Safe()], watch={"edp": 0.1, "ecp": 0.1},
-                                     on_peer_lost=lambda ctx, peer: "safe"))
+    mp = Agent(
+        "mp",
+        Role.MP,
+        Kernel([Supervise(), Safe()], watch={"edp": 0.1, "ecp": 0.1}, on_peer_lost=lambda ctx, peer: "safe"),
+    )
     log = None if tmp_path is None else tmp_path / "run.jsonl"
     return System([mp, ecp, edp], cycle=0.001, log_path=log)
 
@@ -99,9 +126,13 @@ def test_lifecycle_transitions_and_illegal_ones():
     from manipla.agents.runlog import RunLog
 
     agent.attach(InProcessBus(), RunLog())
-    for name, state in [("configure", State.INACTIVE), ("activate", State.ACTIVE),
-                        ("deactivate", State.INACTIVE), ("cleanup", State.UNCONFIGURED),
-                        ("shutdown", State.FINALIZED)]:
+    for name, state in [
+        ("configure", State.INACTIVE),
+        ("activate", State.ACTIVE),
+        ("deactivate", State.INACTIVE),
+        ("cleanup", State.UNCONFIGURED),
+        ("shutdown", State.FINALIZED),
+    ]:
         assert agent.transition(name) is state
     with pytest.raises(IllegalTransition):
         agent.transition("configure")
@@ -155,8 +186,15 @@ def test_bad_messages_are_rejected_with_a_reason_and_nothing_breaks():
     assert not edp.receive(good)  # the same sequence number again: stale
     assert not edp.receive(b"\x00garbage")
     assert not edp.receive(encode("ecp", "edp/unknown", 11, 0.0, JointTarget([0.0])))
-    wrong_body = msgspec.msgpack.encode({"sender": "ecp", "topic": "edp/target", "seq": 12, "stamp": 0.0,
-                                         "body": msgspec.Raw(msgspec.msgpack.encode({"type": "Nope"}))})
+    wrong_body = msgspec.msgpack.encode(
+        {
+            "sender": "ecp",
+            "topic": "edp/target",
+            "seq": 12,
+            "stamp": 0.0,
+            "body": msgspec.Raw(msgspec.msgpack.encode({"type": "Nope"})),
+        }
+    )
     assert not edp.receive(wrong_body)
     reasons = [e["reason"] for e in system.log.of_kind("rejected")]
     assert any("stale sequence number 10" in r for r in reasons)
@@ -172,11 +210,11 @@ def test_a_flood_of_bad_messages_is_logged_once_a_second_with_counts():
     system.start()
     edp = system.agents["edp"]
     assert edp.receive(encode("replayer", "edp/target", 10**6, 0.0, JointTarget([0.01])))
-    for seq in range(1000):                       # then its old messages again: every one stale
+    for seq in range(1000):  # then its old messages again: every one stale
         assert not edp.receive(encode("replayer", "edp/target", seq, 0.0, JointTarget([0.0])))
-    system.run(1.1)                               # the agents' clock past the log period
+    system.run(1.1)  # the agents' clock past the log period
     assert not edp.receive(encode("replayer", "edp/target", 7, 0.0, JointTarget([0.0])))
-    assert not edp.receive(encode("spoof", "edp/unknown", 1, 0.0, JointTarget([0.0])))   # another kind: its own entry
+    assert not edp.receive(encode("spoof", "edp/unknown", 1, 0.0, JointTarget([0.0])))  # another kind: its own entry
     stale = [e for e in system.log.of_kind("rejected") if "stale" in e["reason"] and "replayer" in e["reason"]]
     assert len(stale) == 2 and "repeated" not in stale[0] and stale[1]["repeated"] == 999
     assert any("not subscribed" in e["reason"] for e in system.log.of_kind("rejected"))
@@ -187,11 +225,14 @@ def test_a_behaviour_that_raises_is_a_fault_not_a_crash():
     class Broken:
         name: str = "broken"
 
-        def initialise(self, ctx): pass
+        def initialise(self, ctx):
+            pass
 
-        def step(self, ctx): raise ZeroDivisionError("division by zero")
+        def step(self, ctx):
+            raise ZeroDivisionError("division by zero")
 
-        def terminal(self, ctx): return None
+        def terminal(self, ctx):
+            return None
 
     watcher = Agent("mp", Role.MP, Kernel([Supervise()], subscriptions=["report/*"]))
     broken = Agent("vsp", Role.VSP, Kernel([Broken()]))
@@ -243,16 +284,25 @@ def test_a_restarted_peer_is_back_and_a_thawed_one_is_not():
     def peer() -> Agent:
         return Agent("p", Role.EDP, Kernel([Wait()]), period=0.01, heartbeat_period=0.05)
 
-    watcher = Agent("w", Role.MP, Kernel([Wait()], watch={"p": 0.2}, on_peer_lost=lambda ctx, p: None,
-                                         on_peer_back=lambda ctx, p: backs.append((ctx.now, p))),
-                    period=0.01, heartbeat_period=0.05)
+    watcher = Agent(
+        "w",
+        Role.MP,
+        Kernel(
+            [Wait()],
+            watch={"p": 0.2},
+            on_peer_lost=lambda ctx, p: None,
+            on_peer_back=lambda ctx, p: backs.append((ctx.now, p)),
+        ),
+        period=0.01,
+        heartbeat_period=0.05,
+    )
     system = System([watcher, peer()], cycle=0.01)
     system.start()
     system.run(0.2)
     system.kill("p")
     system.run(0.4)
     assert watcher.snapshot()["lost"] == ["p"]
-    system._stopped.discard("p")           # thawed: ticking again in its old session
+    system._stopped.discard("p")  # thawed: ticking again in its old session
     system.run(0.3)
     assert backs == [] and watcher.snapshot()["lost"] == ["p"]
     system.kill("p")

@@ -137,8 +137,9 @@ def test_bodies_the_log_lacks_and_faults_are_logs_with_their_entry(tmp_path):
     out = tmp_path / "run.mcap"
     export(read(path), out)
     got = messages(out)
-    assert [c.topic for _, c, _ in got] == (["ecp/order"] * 2 + ["runlog/message"] * 2
-                                            + ["runlog/fault", "runlog/rejected", "runlog/switch"])
+    assert [c.topic for _, c, _ in got] == (
+        ["ecp/order"] * 2 + ["runlog/message"] * 2 + ["runlog/fault", "runlog/rejected", "runlog/switch"]
+    )
     union = json.loads(got[0][0].data)
     assert got[0][0].name == "manipla.agents.Command|Report" and got[0][0].id == got[1][0].id
     jsonschema.validate(json.loads(got[1][2].data), union)
@@ -177,8 +178,10 @@ def test_a_damaged_line_is_refused_naming_it_and_the_output_is_left_as_it_was(ru
     out.write_bytes(b"earlier")
     code, stdout, err = run_cli(capsys, damaged, "-o", out)
     assert code == 2 and err.startswith("error: LOG: damaged.jsonl line 8: unreadable") and not stdout
-    assert out.read_bytes() == b"earlier" and sorted(p.name for p in tmp_path.iterdir()) == ["damaged.jsonl",
-                                                                                             "run.mcap"]
+    assert out.read_bytes() == b"earlier" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "damaged.jsonl",
+        "run.mcap",
+    ]
 
 
 @pytest.mark.parametrize("case", ["missing", "not a run log", "unwritable"])
@@ -199,8 +202,20 @@ def test_bad_inputs_give_an_error_naming_the_argument(run_log, tmp_path, capsys,
 def test_a_run_with_mcap_writes_its_log_as_mcap(tmp_path, capsys):
     out = tmp_path / "run.mcap"
     system = ROOT / "examples" / "agents" / "supervised_arm.yaml"
-    code = main(["agents", "run", str(system), "--duration", "0.2", "--log-dir", str(tmp_path / "logs"),
-                 "--mcap", str(out), "--json"])
+    code = main(
+        [
+            "agents",
+            "run",
+            str(system),
+            "--duration",
+            "0.2",
+            "--log-dir",
+            str(tmp_path / "logs"),
+            "--mcap",
+            str(out),
+            "--json",
+        ]
+    )
     summary = json.loads(capsys.readouterr().out)
     entries = read(tmp_path / "logs" / "run.jsonl").entries
     assert code == 0 and summary["mcap"] == str(out)
@@ -214,10 +229,17 @@ def test_an_edps_effector_state_gives_both_a_joint_state_and_its_wrist_wrench(tm
     from manipla.agents.messages import EffectorState
 
     log = RunLog(tmp_path / "run.jsonl")
-    state = EffectorState(q=[0.1, -0.2], qd=[0.0, 0.5], gap=0.01, grip_force=3.0, closed_on_nothing=False,
-                          wrench=[1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
-    log.message(1.5, "edp_left", "edp_left/state", 4, "EffectorState",
-                encode("edp_left", "edp_left/state", 4, 1.25, state))
+    state = EffectorState(
+        q=[0.1, -0.2],
+        qd=[0.0, 0.5],
+        gap=0.01,
+        grip_force=3.0,
+        closed_on_nothing=False,
+        wrench=[1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
+    )
+    log.message(
+        1.5, "edp_left", "edp_left/state", 4, "EffectorState", encode("edp_left", "edp_left/state", 4, 1.25, state)
+    )
     log.close()
     out = tmp_path / "run.mcap"
     export(read(tmp_path / "run.jsonl"), out)
@@ -227,8 +249,14 @@ def test_an_edps_effector_state_gives_both_a_joint_state_and_its_wrist_wrench(tm
     joints, wrench = ros["/edp_left/state/joint_states"], ros["/edp_left/state/wrench"].wrench
     assert list(joints.position) == [0.1, -0.2] and list(joints.velocity) == [0.0, 0.5]
     assert (joints.header.stamp.sec, joints.header.stamp.nanosec) == (1, 250_000_000)
-    assert [wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z] == \
-        [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+    assert [wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z] == [
+        1.0,
+        2.0,
+        3.0,
+        0.1,
+        0.2,
+        0.3,
+    ]
 
 
 def test_the_link_frames_on_tf_put_each_body_where_mujoco_puts_it(run_log, tmp_path):
@@ -244,8 +272,11 @@ def test_the_link_frames_on_tf_put_each_body_where_mujoco_puts_it(run_log, tmp_p
     spec = next(e["spec"] for e in log.entries if e["kind"] == "system")
     world = World.from_spec(spec["world"])
     scene = world.scene
-    states = [(e, msgspec.msgpack.decode(msgspec.msgpack.decode(base64.b64decode(e["data"]), type=Envelope).body))
-              for e in log.entries if e["kind"] == "message" and e["type"] == "JointState"]
+    states = [
+        (e, msgspec.msgpack.decode(msgspec.msgpack.decode(base64.b64decode(e["data"]), type=Envelope).body))
+        for e in log.entries
+        if e["kind"] == "message" and e["type"] == "JointState"
+    ]
     frames = [json.loads(m.data)["transforms"] for _, _, m in messages(out, kind="tf")]
     assert len(frames) == len(states) > 100
     for (entry, body), transforms in list(zip(states, frames))[::50]:
@@ -267,28 +298,51 @@ def test_the_link_frames_on_tf_put_each_body_where_mujoco_puts_it(run_log, tmp_p
 
 def _matrix(w, x, y, z) -> np.ndarray:
     """The rotation of a unit quaternion (written out here, not taken from the exporter's library)."""
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def test_a_run_exported_as_mcap_keeps_its_camera_frames_and_they_are_raw_images(tmp_path, capsys):
     out = tmp_path / "run.mcap"
     system = ROOT / "examples" / "agents" / "dual_arm_push.yaml"
-    code = main(["agents", "run", str(system), "--duration", "0.5", "--log-dir", str(tmp_path / "logs"),
-                 "--mcap", str(out), "--json"])
-    assert code in (0, 1) and json.loads(capsys.readouterr().out)["mcap"] == str(out)   # 0.5 s: the task unfinished
-    frames = [e for e in read(tmp_path / "logs" / "run.jsonl").entries if e["kind"] == "message" and e["type"] == "Image"]
+    code = main(
+        [
+            "agents",
+            "run",
+            str(system),
+            "--duration",
+            "0.5",
+            "--log-dir",
+            str(tmp_path / "logs"),
+            "--mcap",
+            str(out),
+            "--json",
+        ]
+    )
+    assert code in (0, 1) and json.loads(capsys.readouterr().out)["mcap"] == str(out)  # 0.5 s: the task unfinished
+    frames = [
+        e for e in read(tmp_path / "logs" / "run.jsonl").entries if e["kind"] == "message" and e["type"] == "Image"
+    ]
     with open(out, "rb") as f:
-        images = [(s, c, m) for s, c, m in make_reader(f).iter_messages(log_time_order=False)
-                  if s.name == "foxglove.RawImage"]
+        images = [
+            (s, c, m) for s, c, m in make_reader(f).iter_messages(log_time_order=False) if s.name == "foxglove.RawImage"
+        ]
     assert len(images) == len(frames) >= 2
     for entry, (schema, channel, message) in zip(frames, images):
         body = msgspec.msgpack.decode(msgspec.msgpack.decode(base64.b64decode(entry["data"]), type=Envelope).body)
         image = json.loads(message.data)
         assert schema.name == "foxglove.RawImage" and channel.topic == f"/{entry['topic']}/image"
-        assert (image["width"], image["height"], image["encoding"], image["step"]) == \
-            (body["width"], body["height"], "rgb8", 3 * body["width"])
+        assert (image["width"], image["height"], image["encoding"], image["step"]) == (
+            body["width"],
+            body["height"],
+            "rgb8",
+            3 * body["width"],
+        )
         pixels = base64.b64decode(image["data"])
         assert pixels == body["data"] and len(pixels) == image["step"] * image["height"]
-        assert len(set(pixels[::97])) > 3                 # a picture, not a blank frame
+        assert len(set(pixels[::97])) > 3  # a picture, not a blank frame

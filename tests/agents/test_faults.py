@@ -23,11 +23,11 @@ from .faults import Processes, entries, first, moved, system, write_system
 
 DEADLINE = 0.25
 SLACK = 0.25
-FROZEN = 0.7        # s a stopped process stays stopped: well past every deadline
-STILL = 2e-3        # rad: an arm told to hold settles within this of where it stood
-MIDWAY = 0.02       # rad an arm stopped mid-motion may travel on: it was moving at up to 0.25 rad/s,
-                    # its targets leading it; braking, it overshot the hold point by up to 0.0105 rad
-                    # and came back (a jump onto targets that ran on would be 0.06 rad and stay)
+FROZEN = 0.7  # s a stopped process stays stopped: well past every deadline
+STILL = 2e-3  # rad: an arm told to hold settles within this of where it stood
+MIDWAY = 0.02  # rad an arm stopped mid-motion may travel on: it was moving at up to 0.25 rad/s,
+# its targets leading it; braking, it overshot the hold point by up to 0.0105 rad
+# and came back (a jump onto targets that ran on would be 0.06 rad and stay)
 
 
 @pytest.fixture()
@@ -70,7 +70,7 @@ def test_a_stopped_or_killed_process_of_each_role_is_noticed_and_nothing_moves_a
     time.sleep(0.3)
     killed = run.signal("ui", signal.SIGKILL)
     time.sleep(0.3)
-    assert moved(run.entries("cell"), stopped, killed + 0.3) > 5 * STILL   # it kept going (slower when loops skip)
+    assert moved(run.entries("cell"), stopped, killed + 0.3) > 5 * STILL  # it kept going (slower when loops skip)
     assert not any(first(run.entries(g), "fault") for g in ("mp", "ecp1", "cell"))
     assert run.procs["ui"].wait(timeout=5) == -signal.SIGKILL
     # the arm's process (EDP and VSP) mid-motion: the MP goes safe and the ECP holds; continued,
@@ -81,7 +81,7 @@ def test_a_stopped_or_killed_process_of_each_role_is_noticed_and_nothing_moves_a
     assert first(run.entries("mp"), "switch", agent="mp", after="safe")["t"] == safe
     assert first(run.entries("ecp1"), "switch", since=stopped, agent="ecp1", after="hold")
     assert first(run.entries("cell"), "switch", since=resumed, agent="edp1", after="stopped")
-    assert not first(run.entries("cell"), "fault", agent="edp1")     # its own stop is not its ECP's silence
+    assert not first(run.entries("cell"), "fault", agent="edp1")  # its own stop is not its ECP's silence
     _no_burst(run, "cell", resumed, agents=2)
     held = time.time()
     assert moved(run.entries("cell"), stopped, held) < MIDWAY
@@ -90,7 +90,7 @@ def test_a_stopped_or_killed_process_of_each_role_is_noticed_and_nothing_moves_a
     time.sleep(0.4)
     _seen(run, "cell", "edp1", "ecp1", stopped)
     _seen(run, "mp", "mp", "ecp1", stopped)
-    assert not first(run.entries("ecp1"), "fault", agent="ecp1")     # nor is the ECP's the MP's
+    assert not first(run.entries("ecp1"), "fault", agent="ecp1")  # nor is the ECP's the MP's
     _no_burst(run, "ecp1", resumed, agents=1)
     # the MP: its ECP holds by itself
     stopped, resumed = _freeze(run, "mp")
@@ -99,7 +99,7 @@ def test_a_stopped_or_killed_process_of_each_role_is_noticed_and_nothing_moves_a
     assert first(run.entries("ecp1"), "switch", agent="ecp1", after="orphaned")["t"] == orphaned["t"]
     _no_burst(run, "mp", resumed, agents=1)
     end = time.time()
-    assert moved(run.entries("cell"), held, end) < STILL               # nothing has moved since
+    assert moved(run.entries("cell"), held, end) < STILL  # nothing has moved since
     assert not first(run.entries("ecp1"), "message", since=orphaned["t"] + 0.05, topic="edp1/target")
 
 

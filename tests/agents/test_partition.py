@@ -29,7 +29,7 @@ from .sockets import children
 
 DEADLINE = 0.25
 SAFE_WITHIN = 3 * DEADLINE
-STILL = 2e-3        # rad: an arm told to hold settles within this of where it stood
+STILL = 2e-3  # rad: an arm told to hold settles within this of where it stood
 ROUTER = "tcp/10.99.0.1:7447"
 
 
@@ -50,18 +50,25 @@ def hosts():
 
 # the launcher's and the router's own functions, as `agents run --groups` and `agents router` call
 # them (those commands are tested in test_zenoh and test_tls): the CLI's imports take seconds here
-SHARE = ("import json, sys; from pathlib import Path; from manipla.agents.launcher import run_zenoh; "
-         "print(json.dumps(run_zenoh(Path(sys.argv[1]), 60.0, Path(sys.argv[2]), status=lambda _: None, "
-         "only=sys.argv[3].split(','))))")
-ASK = ("import json, sys; from pathlib import Path; from manipla.agents.status import load_settings, query_states; "
-       "print(json.dumps(query_states(load_settings(Path(sys.argv[1])), timeout=10.0, expect=('edp1',))))")
-ROUTE = ("import sys; from pathlib import Path; from manipla.agents.router import router_entries, run_router; "
-         "run_router(router_entries(Path(sys.argv[1]), [sys.argv[2]]), [sys.argv[2]])")
+SHARE = (
+    "import json, sys; from pathlib import Path; from manipla.agents.launcher import run_zenoh; "
+    "print(json.dumps(run_zenoh(Path(sys.argv[1]), 60.0, Path(sys.argv[2]), status=lambda _: None, "
+    "only=sys.argv[3].split(','))))"
+)
+ASK = (
+    "import json, sys; from pathlib import Path; from manipla.agents.status import load_settings, query_states; "
+    "print(json.dumps(query_states(load_settings(Path(sys.argv[1])), timeout=10.0, expect=('edp1',))))"
+)
+ROUTE = (
+    "import sys; from pathlib import Path; from manipla.agents.router import router_entries, run_router; "
+    "run_router(router_entries(Path(sys.argv[1]), [sys.argv[2]]), [sys.argv[2]])"
+)
 
 
 def _python(host: Namespace, code: str, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(host.inside(sys.executable, "-c", code, *args), stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
+    return subprocess.Popen(
+        host.inside(sys.executable, "-c", code, *args), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
+    )
 
 
 def _stop(process: subprocess.Popen) -> str:
@@ -101,18 +108,20 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
             time.sleep(0.05)
         cut = time.time()
         a.run("ip", "link", "set", "veth0", "down")
-        while not (first(entries(cell), "switch", agent="edp1", after="stopped")
-                   and first(entries(mp), "switch", agent="mp", after="safe")):
+        while not (
+            first(entries(cell), "switch", agent="edp1", after="stopped")
+            and first(entries(mp), "switch", agent="mp", after="safe")
+        ):
             assert time.time() - cut < 5, "a side of the partition never went safe"
             time.sleep(0.02)
         time.sleep(0.5)
         joined = time.time()
         a.run("ip", "link", "set", "veth0", "up")
-        asked = _python(a, ASK, str(tmp_path / "a"))   # an operator on host A asks the EDP on host B
+        asked = _python(a, ASK, str(tmp_path / "a"))  # an operator on host A asks the EDP on host B
         far = json.loads(asked.communicate(timeout=30)[0])["edp1"]
-        time.sleep(0.5)                               # what was queued meanwhile has arrived
+        time.sleep(0.5)  # what was queued meanwhile has arrived
         end = time.time()
-        killed = time.time()                          # and then the MP dies: its ECP holds by itself
+        killed = time.time()  # and then the MP dies: its ECP holds by itself
         os.kill(_process_of(brains, "mp"), signal.SIGKILL)
         while not first(entries(ecp), "switch", agent="ecp1", after="orphaned"):
             assert time.time() - killed < 5, "the ECP never noticed its MP's death"
@@ -122,13 +131,13 @@ def test_both_sides_of_a_partition_hold_and_the_link_coming_back_moves_nothing(h
     stopped = first(entries(cell), "switch", agent="edp1", after="stopped")
     safe = first(entries(mp), "switch", agent="mp", after="safe")
     assert cut < stopped["t"] <= cut + SAFE_WITHIN and cut < safe["t"] <= cut + SAFE_WITHIN
-    assert first(entries(cell), "fault", agent="edp1", peer="ecp1")              # each side says why
+    assert first(entries(cell), "fault", agent="edp1", peer="ecp1")  # each side says why
     assert first(entries(mp), "fault", agent="mp", peer="edp1")
     assert first(entries(ecp), "switch", since=cut, agent="ecp1", after="hold")  # the MP's own side holds
-    assert moved(entries(cell), stopped["t"] + 0.4, end) < STILL                # nothing moved since,
-    assert moved(entries(cell), joined, end) < STILL                            # the link's return included
-    assert far["time"] > joined and (far["state"], far["behaviour"]) == ("active", "stopped")   # linked again
+    assert moved(entries(cell), stopped["t"] + 0.4, end) < STILL  # nothing moved since,
+    assert moved(entries(cell), joined, end) < STILL  # the link's return included
+    assert far["time"] > joined and (far["state"], far["behaviour"]) == ("active", "stopped")  # linked again
     lost = first(entries(ecp), "fault", agent="ecp1", peer="mp")
-    assert killed < lost["t"] <= killed + DEADLINE                             # its token vanished at once
+    assert killed < lost["t"] <= killed + DEADLINE  # its token vanished at once
     assert moved(entries(cell), end, time.time()) < STILL
     assert json.loads(outs["arm"]) == {"cell": 0} and json.loads(outs["brains"]) == {"mp": -9, "ecp1": 0}

@@ -19,7 +19,7 @@ def test_no_window_lets_through_more_than_the_burst_and_the_rate(gaps):
         t += gap
         times.append(t)
     passed = [at for at in times if limit.allow("s", at)]
-    for i, start in enumerate(passed):           # every window that opens at a passed message
+    for i, start in enumerate(passed):  # every window that opens at a passed message
         for end in passed[i:]:
             count = sum(start <= at <= end for at in passed)
             assert count <= BURST + RATE * (end - start) + 1e-9
@@ -43,13 +43,13 @@ def test_one_senders_flood_leaves_another_sender_its_own_bucket():
     assert flood == BURST
     assert all(limit.allow("ecp1", k * 0.002) for k in range(100))
     assert limit.take_refused() == {"spoof": 1000 - BURST}
-    assert limit.take_refused() == {}                # counted once, then from zero
+    assert limit.take_refused() == {}  # counted once, then from zero
 
 
 def test_senders_past_the_cap_are_refused():
     limit = SenderRateLimit(max_senders=3)
     assert [limit.allow(f"s{i}", 0.0) for i in range(5)] == [True, True, True, False, False]
-    assert limit.allow("s0", 0.0)                    # the ones known keep their buckets
+    assert limit.allow("s0", 0.0)  # the ones known keep their buckets
 
 
 @pytest.mark.parametrize("kwargs", [{"rate": 0.0}, {"burst": 0.5}, {"max_senders": 0}, {"rate": float("nan")}])

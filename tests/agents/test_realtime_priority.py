@@ -24,7 +24,7 @@ def test_the_runner_asks_for_real_time_scheduling_and_restores_the_old_policy():
     runner.start()
     runner.run(0.05)
     assert runner.scheduling == "SCHED_FIFO 50" or runner.scheduling.startswith(REFUSED)
-    assert len(runner.lateness) + runner.skipped == 25      # every cycle run, or skipped after an overrun
+    assert len(runner.lateness) + runner.skipped == 25  # every cycle run, or skipped after an overrun
     assert os.sched_getscheduler(0) == before
 
 
@@ -46,7 +46,7 @@ def test_every_thread_of_the_process_runs_fifo_inside_and_goes_back_after():
         else:
             assert realtime.status == "SCHED_FIFO 50"
             assert set(inside.values()) == {os.SCHED_FIFO} and len(inside) >= 2
-            assert late_policy == os.SCHED_FIFO   # inherited from the thread that started it
+            assert late_policy == os.SCHED_FIFO  # inherited from the thread that started it
         after = {tid: os.sched_getscheduler(tid) for tid in before}
         assert after == before
         assert os.sched_getscheduler(late) == before[os.getpid()]
@@ -56,7 +56,7 @@ def test_every_thread_of_the_process_runs_fifo_inside_and_goes_back_after():
             t.join()
 
 
-PERMITTED = os.access(DEVICE, os.W_OK)   # where it is not, the hold must say so
+PERMITTED = os.access(DEVICE, os.W_OK)  # where it is not, the hold must say so
 
 
 def test_the_wake_latency_is_held_while_the_context_lasts_and_released_after():
@@ -77,7 +77,8 @@ def test_a_wake_latency_that_cannot_be_held_says_why_and_changes_nothing(tmp_pat
         assert not hold.held
     assert hold.status.startswith("not held") and "No such file" in hold.status
     assert [r.getMessage() for r in caplog.records if r.name == "manipla.agents.wake_latency"] == [
-        f"wake latency: {hold.status}"]
+        f"wake latency: {hold.status}"
+    ]
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, True, "0", 2**31])
@@ -102,14 +103,17 @@ def test_the_runner_holds_the_wake_latency_only_while_it_runs():
     assert current() == before
 
 
-@pytest.mark.parametrize("text, field", [
-    ("realtime_priority: maybe", "realtime_priority"),
-    ("wake_latency_us: -5", "wake_latency_us"),
-    ("wake_latency_us: fast", "wake_latency_us"),
-    ("wake_latency_us: true", "wake_latency_us"),
-    ("wake_latency_us: 2.5", "wake_latency_us"),
-    ("wake_latency_us: 3000000000", "from 0 to 2147483647"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("realtime_priority: maybe", "realtime_priority"),
+        ("wake_latency_us: -5", "wake_latency_us"),
+        ("wake_latency_us: fast", "wake_latency_us"),
+        ("wake_latency_us: true", "wake_latency_us"),
+        ("wake_latency_us: 2.5", "wake_latency_us"),
+        ("wake_latency_us: 3000000000", "from 0 to 2147483647"),
+    ],
+)
 def test_a_bad_realtime_setting_is_rejected(tmp_path, text, field):
     bad = tmp_path / "s.yaml"
     bad.write_text(f"{text}\nagents: [{{name: a, role: ECP, kernel: 'm:f'}}]\n")
@@ -142,10 +146,10 @@ def test_a_loop_that_overran_skips_the_periods_it_missed_and_logs_it():
     runner = RealtimeRunner([agent], InProcessBus(), cycle=0.002, worlds=[world], log=log)
     runner.start()
     runner.run(0.2)
-    assert runner.skipped >= 9                          # ≥ 2 cycles missed at each of the slow steps
+    assert runner.skipped >= 9  # ≥ 2 cycles missed at each of the slow steps
     assert len(runner.lateness) + runner.skipped == 100
-    assert world.steps == len(runner.lateness)          # skipped cycles are not run late, back to back
-    assert max(runner.lateness) < 0.0025                # so no cycle starts much over a period late
+    assert world.steps == len(runner.lateness)  # skipped cycles are not run late, back to back
+    assert max(runner.lateness) < 0.0025  # so no cycle starts much over a period late
     overruns = [e for e in log.entries if e["kind"] == "overrun"]
     assert overruns and overruns[0]["skipped"] >= 1 and overruns[0]["worst_ms"] >= 2.0
 
@@ -171,7 +175,7 @@ def test_a_world_that_keeps_time_steps_the_cycles_an_overrun_skipped():
     runner.start()
     runner.run(0.2)
     assert runner.skipped >= 9
-    assert runner.caught_up >= runner.skipped - 3        # all but an overrun past the run's end
+    assert runner.caught_up >= runner.skipped - 3  # all but an overrun past the run's end
     assert world.time == pytest.approx(0.002 * (len(runner.lateness) + runner.caught_up))
 
 

@@ -25,7 +25,7 @@ def cut(path, tmp_path, keep: float):
     text = path.read_bytes()
     short = tmp_path / "cut.jsonl"
     end = int(len(text) * keep)
-    while text[end - 1:end] in (b"\n", b"}"):  # make sure the last line is broken
+    while text[end - 1 : end] in (b"\n", b"}"):  # make sure the last line is broken
         end -= 1
     short.write_bytes(text[:end])
     return short
@@ -37,7 +37,7 @@ def test_a_truncated_log_is_read_and_the_cut_is_reported(run_log, tmp_path):
     short = read(cut(run_log, tmp_path, 0.6))
     assert short.truncated and len(short.problems) == 1 and "truncated" in short.problems[0]
     assert 0 < len(short.entries) < len(whole.entries)
-    assert short.entries == whole.entries[:len(short.entries)]  # everything before the cut survives
+    assert short.entries == whole.entries[: len(short.entries)]  # everything before the cut survives
     lines = timeline(short)
     assert any("ecp1: behaviour wait_reach → reach" in line for line in lines)
     assert lines[-1].startswith("problem: cut.jsonl line") and "truncated" in lines[-1]
@@ -59,8 +59,9 @@ def test_replay_notices_when_the_inputs_differ(run_log, tmp_path):
         entry = json.loads(line)
         if entry["kind"] == "message" and entry["topic"] == "force2/wrench" and entry["t"] > 1.2:
             envelope, _ = decode(base64.b64decode(entry["data"]))
-            forged = encode(envelope.sender, envelope.topic, envelope.seq, envelope.stamp,
-                            Wrench([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
+            forged = encode(
+                envelope.sender, envelope.topic, envelope.seq, envelope.stamp, Wrench([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+            )
             entry["data"] = base64.b64encode(forged).decode()
             lines[i] = json.dumps(entry, sort_keys=True)
             break
@@ -78,9 +79,12 @@ def test_world_readers_are_not_replayed(run_log):
 def test_a_wall_clock_log_is_refused_at_once(run_log, tmp_path, capsys):
     from manipla.cli import main
 
-    zenoh_log = tmp_path / "zenoh.jsonl"        # what a Zenoh process writes first: its wall-clock loop
-    zenoh_log.write_text(json.dumps({"t": 1.8e9, "kind": "runner", "agents": ["mp"], "scheduling": "normal",
-                                     "wake_latency": "default"}) + "\n" + run_log.read_text())
+    zenoh_log = tmp_path / "zenoh.jsonl"  # what a Zenoh process writes first: its wall-clock loop
+    zenoh_log.write_text(
+        json.dumps({"t": 1.8e9, "kind": "runner", "agents": ["mp"], "scheduling": "normal", "wake_latency": "default"})
+        + "\n"
+        + run_log.read_text()
+    )
     with pytest.raises(ValueError, match="wall clock"):
         replay(read(zenoh_log), "mp")
     assert main(["agents", "replay", str(zenoh_log), "--check", "mp"]) == 2

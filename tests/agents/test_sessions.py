@@ -30,9 +30,9 @@ def test_a_huge_sequence_number_from_a_forged_session_does_not_lock_out_the_genu
     system, edp = edp_alone()
     genuine, forged = new_session(), new_session()
     assert edp.receive(target(5, genuine))
-    assert edp.receive(target(2**62, forged, q=0.3))      # without TLS a forger gets this far ...
-    assert edp.receive(target(6, genuine))                 # ... but the genuine session goes on
-    assert not edp.receive(target(6, genuine))             # a replay within a session is stale
+    assert edp.receive(target(2**62, forged, q=0.3))  # without TLS a forger gets this far ...
+    assert edp.receive(target(6, genuine))  # ... but the genuine session goes on
+    assert not edp.receive(target(6, genuine))  # a replay within a session is stale
     assert not edp.receive(target(2**62, forged))
     assert any("stale sequence number 6 from ecp" in r for r in rejected(system))
 
@@ -40,11 +40,11 @@ def test_a_huge_sequence_number_from_a_forged_session_does_not_lock_out_the_genu
 def test_a_restarted_sender_counts_from_one_again_and_is_accepted():
     _, edp = edp_alone()
     before, after = new_session(), new_session()
-    assert edp.receive(target(2**62, before))              # its former self ended on a huge number
-    assert edp.receive(target(1, after))                   # restarted: a new session, from 1
+    assert edp.receive(target(2**62, before))  # its former self ended on a huge number
+    assert edp.receive(target(1, after))  # restarted: a new session, from 1
     assert edp.receive(target(2, after))
-    assert not edp.receive(target(2**62, before))          # the old session's numbers stay stale
-    assert edp.snapshot()["received_seq"] == {"ecp edp/target": 2}   # from the session accepted last
+    assert not edp.receive(target(2**62, before))  # the old session's numbers stay stale
+    assert edp.snapshot()["received_seq"] == {"ecp edp/target": 2}  # from the session accepted last
 
 
 def test_only_a_few_sessions_per_sender_are_remembered():
@@ -52,8 +52,8 @@ def test_only_a_few_sessions_per_sender_are_remembered():
     sessions = [new_session() for _ in range(SESSIONS_KEPT + 1)]
     for session in sessions:
         assert edp.receive(target(10, session))
-    assert edp.receive(target(10, sessions[0]))            # the oldest was forgotten: it starts afresh
-    assert not edp.receive(target(10, sessions[-1]))       # the newest is still remembered
+    assert edp.receive(target(10, sessions[0]))  # the oldest was forgotten: it starts afresh
+    assert not edp.receive(target(10, sessions[-1]))  # the newest is still remembered
 
 
 def test_a_heartbeat_stamped_an_hour_ahead_is_rejected_and_the_frozen_peer_is_lost():
@@ -65,9 +65,9 @@ def test_a_heartbeat_stamped_an_hour_ahead_is_rejected_and_the_frozen_peer_is_lo
     assert not mp.receive(encode("edp", "heartbeat/edp", 2, system.now + 3600.0, Heartbeat("active")))
     assert not mp.receive(encode("edp", "heartbeat/edp", 3, float("nan"), Heartbeat("active")))
     assert mp.receive(encode("edp", "heartbeat/edp", 4, system.now + 0.5, Heartbeat("active")))  # within 1 s
-    system.run(0.7)                                       # no more heartbeats: edp froze
+    system.run(0.7)  # no more heartbeats: edp froze
     faults = [e for e in system.log.of_kind("fault") if e.get("peer") == "edp"]
-    assert faults and faults[0]["t"] <= 0.05 + 0.5 + 0.1 + 0.002   # seen at the latest stamp accepted + deadline
+    assert faults and faults[0]["t"] <= 0.05 + 0.5 + 0.1 + 0.002  # seen at the latest stamp accepted + deadline
     assert any("stamped 3600.000 s ahead of this clock" in r for r in rejected(system))
 
 
@@ -80,7 +80,7 @@ def test_the_skew_allowed_comes_from_the_system_file(tmp_path):
     spec = {"name": "mp", "role": "MP", "kernel": "manipla.agents.kernels:supervisor", "args": {"watch": []}}
     path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew": 0.01}))
     mp = build_system(load_system(path)).agents["mp"]
-    assert not mp.receive(encode("edp", "heartbeat/edp", 1, 0.05, Heartbeat("active")))   # 50 ms ahead: too far
+    assert not mp.receive(encode("edp", "heartbeat/edp", 1, 0.05, Heartbeat("active")))  # 50 ms ahead: too far
     path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew": "soon"}))
     try:
         load_system(path)

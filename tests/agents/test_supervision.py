@@ -31,10 +31,10 @@ def test_an_arm_whose_mp_or_ecp_dies_mid_motion_holds_where_it_stands(killed, wa
     system.run(0.5)
     moving = _joints(system, "edp1")
     system.kill(killed)
-    system.run(0.3)                                            # the deadline is 0.2 s
+    system.run(0.3)  # the deadline is 0.2 s
     assert system.agents[watcher].current.name == safe
     held = _joints(system, "edp1")
-    assert np.abs(held - moving).max() > 1e-3                  # it was moving when its supervisor died
+    assert np.abs(held - moving).max() > 1e-3  # it was moving when its supervisor died
     system.run(1.0)
     assert np.abs(_joints(system, "edp1") - held).max() < 2e-3  # and now it holds
     notes = [e["text"] for e in system.log.of_kind("note")]
@@ -43,14 +43,15 @@ def test_an_arm_whose_mp_or_ecp_dies_mid_motion_holds_where_it_stands(killed, wa
 
 
 def test_the_ui_that_loses_the_mp_says_so_and_the_run_ends():
-    system = build_system(_supervised("dual_arm_push.yaml", {"ui": {"deadline": 0.5}, "ecp1": {"mp": "mp"},
-                                                             "ecp2": {"mp": "mp"}}))
+    system = build_system(
+        _supervised("dual_arm_push.yaml", {"ui": {"deadline": 0.5}, "ecp1": {"mp": "mp"}, "ecp2": {"mp": "mp"}})
+    )
     system.start()
     system.run(0.5)
     system.kill("mp")
     system.run(1.0)
     ui = system.agents["ui"]
-    assert ui.current is None                                   # its work is over
+    assert ui.current is None  # its work is over
     notes = [e["text"] for e in system.log.of_kind("note")]
     assert any("ui: lost the MP (mp)" in n for n in notes)
     assert {system.agents[e].current.name for e in ("ecp1", "ecp2")} == {"orphaned"}

@@ -39,8 +39,10 @@ def certs(tmp_path_factory) -> tuple[TlsSettings, TlsSettings]:
     base = tmp_path_factory.mktemp("tls")
     make(base / "ours", ["mp", "ecp1", "edp1", "router", "operator"], 1)
     make(base / "theirs", ["ecp1"], 1)
-    return tuple(TlsSettings(base / d / "ca.pem", str(base / d / "{group}.pem"), str(base / d / "{group}.key"))
-                 for d in ("ours", "theirs"))
+    return tuple(
+        TlsSettings(base / d / "ca.pem", str(base / d / "{group}.pem"), str(base / d / "{group}.key"))
+        for d in ("ours", "theirs")
+    )
 
 
 def session(tls, identity: str, mode: str, listen=(), connect=()) -> ZenohTransport:
@@ -49,8 +51,9 @@ def session(tls, identity: str, mode: str, listen=(), connect=()) -> ZenohTransp
 
 def edp(transport) -> tuple[Agent, list[tuple[str, object]]]:
     """An EDP on `transport`, and (origin, message) for each message its transport handed it."""
-    agent = Agent("edp1", Role.EDP, Kernel([Follow()], subscriptions={"edp1/target": JointTarget},
-                                           watch={"ecp1": 10.0}))
+    agent = Agent(
+        "edp1", Role.EDP, Kernel([Follow()], subscriptions={"edp1/target": JointTarget}, watch={"ecp1": 10.0})
+    )
     handed: list[tuple[str, object]] = []
     receive = agent.receive
     agent.receive = lambda data, origin=None: (handed.append((origin, decode(data)[1])), receive(data, origin))[1]
@@ -75,8 +78,11 @@ def until(condition, seconds: float = 5.0) -> bool:
 
 def alive(transport) -> set[str]:
     """The liveliness tokens `transport` sees."""
-    return {str(r.ok.key_expr) for r in transport.session.liveliness().get("manipla/alive/*", timeout=1.0)
-            if r.ok is not None}
+    return {
+        str(r.ok.key_expr)
+        for r in transport.session.liveliness().get("manipla/alive/*", timeout=1.0)
+        if r.ok is not None
+    }
 
 
 @pytest.mark.parametrize("layout", ["peer", "router"])
@@ -93,49 +99,64 @@ def test_only_the_genuine_group_gets_through(certs, layout):
     opened.append(receiver)
     agent, handed = edp(receiver)
     try:
-        genuine, intruder, operator = (session(ours, name, mode, connect=[endpoint])
-                                       for name in ("ecp1", "mp", "operator"))
+        genuine, intruder, operator = (
+            session(ours, name, mode, connect=[endpoint]) for name in ("ecp1", "mp", "operator")
+        )
         opened += [genuine, intruder, operator]
         strangers = []
-        for tls in (None, theirs):              # no certificate; one the CA never signed
-            if layout == "router":              # a client that reaches no router is not even opened
+        for tls in (None, theirs):  # no certificate; one the CA never signed
+            if layout == "router":  # a client that reaches no router is not even opened
                 with pytest.raises(zenoh.ZError):
                     session(tls, "ecp1", mode, connect=[endpoint])
             else:
                 strangers.append(session(tls, "ecp1", mode, connect=[endpoint]))
         opened += strangers
-        assert all(not s.session.info.links() for s in strangers)   # the handshake refused them
+        assert all(not s.session.info.links() for s in strangers)  # the handshake refused them
         forged, numbers = new_session(), itertools.count(1)
-        assert until(lambda: (genuine.publish("edp1/target", target("ecp1", next(numbers), 0.1, 7), "ecp1"),
-                              receiver.deliver())[1] > 0)            # the link is up
+        assert until(
+            lambda: (
+                (genuine.publish("edp1/target", target("ecp1", next(numbers), 0.1, 7), "ecp1"), receiver.deliver())[1]
+                > 0
+            )
+        )  # the link is up
         for rogue in (intruder, *strangers):
-            rogue.publish("edp1/target", target("ecp1", 2**62, 0.9, forged), "ecp1")   # under ecp1's name
-            rogue.publish("heartbeat/ecp1", encode("ecp1", "heartbeat/ecp1", 2**62, time.time(),
-                                                   Heartbeat("finalized"), forged), "ecp1")  # a false goodbye
-        intruder.publish("edp1/target", target("ecp1", 2**62, 0.8, forged), "mp")   # its own key, ecp1's envelope
+            rogue.publish("edp1/target", target("ecp1", 2**62, 0.9, forged), "ecp1")  # under ecp1's name
+            rogue.publish(
+                "heartbeat/ecp1",
+                encode("ecp1", "heartbeat/ecp1", 2**62, time.time(), Heartbeat("finalized"), forged),
+                "ecp1",
+            )  # a false goodbye
+        intruder.publish("edp1/target", target("ecp1", 2**62, 0.8, forged), "mp")  # its own key, ecp1's envelope
         intruder.announce("mp")
-        intruder.announce("ecp2")                     # a liveliness token under a name not its own
+        intruder.announce("ecp2")  # a liveliness token under a name not its own
         time.sleep(0.3)
         genuine.publish("edp1/target", target("ecp1", next(numbers), 0.2, 7), "ecp1")
         assert until(lambda: (receiver.deliver(), agent.ctx.latest("edp1/target").q == [0.2])[1])
-        assert until(lambda: (receiver.deliver(), ("mp", JointTarget([0.8])) in handed)[1])   # sent before
+        assert until(lambda: (receiver.deliver(), ("mp", JointTarget([0.8])) in handed)[1])  # sent before
         forgeries = [(o, m) for o, m in handed if isinstance(m, Heartbeat) or m.q != [0.1] and m.q != [0.2]]
-        assert forgeries == [("mp", JointTarget([0.8]))]   # only what the intruder put under its own name
+        assert forgeries == [("mp", JointTarget([0.8]))]  # only what the intruder put under its own name
         assert {o for o, _ in handed} == {"ecp1", "mp"} and not agent.log.of_kind("departed")
         seen: set[str] = set()
         assert until(lambda: "manipla/alive/mp" in (seen.update(alive(receiver)) or seen))
-        assert seen == {"manipla/alive/mp"}            # its own token; none under a name not its own
-        assert [e["reason"] for e in agent.log.of_kind("rejected")] == \
-            ["envelope from ecp1 on edp1/target came under mp's name"]
-        linked = {link.auth_identifier for link in receiver.session.info.links()}   # who the receiver talks to
+        assert seen == {"manipla/alive/mp"}  # its own token; none under a name not its own
+        assert [e["reason"] for e in agent.log.of_kind("rejected")] == [
+            "envelope from ecp1 on edp1/target came under mp's name"
+        ]
+        linked = {link.auth_identifier for link in receiver.session.info.links()}  # who the receiver talks to
         assert linked == ({"ecp1", "mp", "operator"} if layout == "peer" else {"router"})
         replies: dict[str, list[str]] = {"mp": [], "operator": []}
-        for name, asker in (("mp", intruder), ("operator", operator)):   # only the operator may ask an agent
+        for name, asker in (("mp", intruder), ("operator", operator)):  # only the operator may ask an agent
             stop = encode("operator", "edp1/request", 1, time.time(), Command("stop"), new_session())
-            asker.session.get("manipla/agent/edp1/request", lambda r, name=name: replies[name].append(
-                r.ok.payload.to_bytes().decode() if r.ok is not None else "error"), payload=stop, timeout=1.0)
+            asker.session.get(
+                "manipla/agent/edp1/request",
+                lambda r, name=name: replies[name].append(
+                    r.ok.payload.to_bytes().decode() if r.ok is not None else "error"
+                ),
+                payload=stop,
+                timeout=1.0,
+            )
         assert until(lambda: (receiver.deliver(), replies["operator"])[1])
-        assert replies["operator"][0].startswith("rejected") and replies["mp"] == []   # edp1 takes no requests
+        assert replies["operator"][0].startswith("rejected") and replies["mp"] == []  # edp1 takes no requests
     finally:
         for s in reversed(opened):
             s.close()
@@ -159,7 +180,7 @@ def test_a_system_on_tls_runs_under_the_launcher_and_answers_the_operator(tmp_pa
     system.write_text(yaml.safe_dump(data))
     listening, states = [], {}
 
-    def answered() -> bool:      # every agent, and the EDP has had the ECP's orders
+    def answered() -> bool:  # every agent, and the EDP has had the ECP's orders
         states.update(query_states(load_settings(tmp_path / "logs"), timeout=2.0, expect=("mp", "ecp1", "edp1")))
         return len(states) == 3 and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0
 
@@ -169,13 +190,14 @@ def test_a_system_on_tls_runs_under_the_launcher_and_answers_the_operator(tmp_pa
 
     asker = threading.Thread(target=ask)
     asker.start()
-    codes = run_zenoh(system, duration=5.0, log_dir=tmp_path / "logs", status=lambda _: None,
-                      on_listen=listening.extend)
+    codes = run_zenoh(
+        system, duration=5.0, log_dir=tmp_path / "logs", status=lambda _: None, on_listen=listening.extend
+    )
     asker.join()
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
     assert listening and all(e.startswith("tls/127.0.0.1:") for e in listening)
     logs = {n: [json.loads(x) for x in (tmp_path / "logs" / f"{n}.jsonl").read_text().splitlines()] for n in codes}
-    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in logs["ecp1"])   # the EDP's states arrived
+    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in logs["ecp1"])  # the EDP's states arrived
     assert not any(e["kind"] in ("fault", "rejected") for n in codes for e in logs[n])
     assert set(states) == {"mp", "ecp1", "edp1"} and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0
     assert len({s["session"] for s in states.values()}) == 3 and 0 not in {s["session"] for s in states.values()}
@@ -190,8 +212,9 @@ def test_the_router_command_gives_the_systems_configuration_and_it_opens(tmp_pat
     spec = {"name": "mp", "role": "MP", "kernel": "manipla.agents.kernels:supervisor", "args": {"watch": []}}
     tls = {"ca": "certs/ca.pem", "certificate": "certs/{group}.pem", "key": "certs/{group}.key"}
     system = tmp_path / "system.yaml"
-    system.write_text(yaml.safe_dump({"agents": [spec], "zenoh": {"mode": "client", "connect": ["tls/r:7447"],
-                                                                    "tls": tls}}))
+    system.write_text(
+        yaml.safe_dump({"agents": [spec], "zenoh": {"mode": "client", "connect": ["tls/r:7447"], "tls": tls}})
+    )
     endpoint = f"tls/127.0.0.1:{free_port()}"
     assert main(["agents", "router", str(system), "--listen", endpoint, "--print-config"]) == 0
     config = json.loads(capsys.readouterr().out)
@@ -201,8 +224,16 @@ def test_the_router_command_gives_the_systems_configuration_and_it_opens(tmp_pat
     assert {"id": "group-mp", "cert_common_names": ["mp"]} in config["access_control"]["subjects"]
     router = zenoh.open(zenoh.Config.from_json5(json.dumps(config)))
     try:
-        client = session(TlsSettings(tmp_path / "certs" / "ca.pem", str(tmp_path / "certs" / "{group}.pem"),
-                                     str(tmp_path / "certs" / "{group}.key")), "mp", "client", connect=[endpoint])
+        client = session(
+            TlsSettings(
+                tmp_path / "certs" / "ca.pem",
+                str(tmp_path / "certs" / "{group}.pem"),
+                str(tmp_path / "certs" / "{group}.key"),
+            ),
+            "mp",
+            "client",
+            connect=[endpoint],
+        )
         assert [link.auth_identifier for link in client.session.info.links()] == ["router"]
         client.close()
     finally:

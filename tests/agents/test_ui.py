@@ -36,7 +36,7 @@ def test_the_ui_stops_the_task_after_its_time():
     assert report.status == "interrupted" and report.name == "reach" and "stop requested by ui" in report.detail
     assert system.agents["ecp1"].ctx.latest("ecp/command").name == "hold"
     assert any("mp reports reach interrupted" in line for line in notes(system))
-    for ecp in ("ecp1", "ecp2"):                  # held on the way, an ECP never says "reach done"
+    for ecp in ("ecp1", "ecp2"):  # held on the way, an ECP never says "reach done"
         own = mp.ctx.latest(f"report/{ecp}")
         assert own.name == "reach" and own.status == "interrupted" and "rad from the goal" in own.detail
     assert system.agents["ui"].current is None and system.now < 1.0
@@ -70,7 +70,7 @@ def test_a_run_whose_task_did_not_finish_fails_and_says_so(capsys, tmp_path, mon
     from manipla.cli import main
 
     monkeypatch.chdir(tmp_path)
-    assert main(["agents", "demo", "--duration", "1", "--log-dir", str(tmp_path / "short")]) == 1   # reach only
+    assert main(["agents", "demo", "--duration", "1", "--log-dir", str(tmp_path / "short")]) == 1  # reach only
     assert "the task did not finish: the UI never saw the MP report it done" in capsys.readouterr().out
-    assert main(["agents", "demo", "--log-dir", str(tmp_path / "whole")]) == 0     # ends with the task
+    assert main(["agents", "demo", "--log-dir", str(tmp_path / "whole")]) == 0  # ends with the task
     assert "mp reports task done" in capsys.readouterr().out

@@ -16,8 +16,14 @@ def test_the_force_vsp_publishes_what_the_wrist_sensor_reads():
     world.scene.set_joints("edp2", [0.0, np.pi / 2, -np.pi / 2, 0.0, 0.0])  # tool down, 5 cm above the block
     driver = world.driver("edp2")
     pose = driver.state().tool_pose
-    driver.task(TaskFrameCommand(frame=pose, selection=(POSITION,) * 2 + (FORCE,) + (POSITION,) * 3,
-                                 target_pose=pose, target_wrench=[0, 0, 20.0, 0, 0, 0]))
+    driver.task(
+        TaskFrameCommand(
+            frame=pose,
+            selection=(POSITION,) * 2 + (FORCE,) + (POSITION,) * 3,
+            target_pose=pose,
+            target_wrench=[0, 0, 20.0, 0, 0, 0],
+        )
+    )
     vsp = Agent("force2", Role.VSP, force_vsp("force2", "edp2", world=world), period=0.002)
     system = System([vsp], cycle=0.002, worlds=[world])
     got = []
@@ -57,8 +63,10 @@ def test_without_the_vsp_the_push_cannot_finish_and_the_mp_goes_safe():
 
 
 def test_both_arms_push_the_common_block_each_with_its_own_sensor():
-    data = demo(ecp1={"push_force": 20.0, "push_axis": 2, "force_topic": "force1/wrench"},
-                mp={"pusher": ["ecp1", "ecp2"], "watch": ["ecp1", "ecp2", "edp1", "edp2", "force1", "force2"]})
+    data = demo(
+        ecp1={"push_force": 20.0, "push_axis": 2, "force_topic": "force1/wrench"},
+        mp={"pusher": ["ecp1", "ecp2"], "watch": ["ecp1", "ecp2", "edp1", "edp2", "force1", "force2"]},
+    )
     force1 = next(a for a in data["agents"] if a["name"] == "force2").copy()
     data["agents"].append({**force1, "name": "force1", "args": {"me": "force1", "arm": "edp1"}})
     system = run_in_process(data, duration=3.0)
@@ -109,7 +117,7 @@ def test_a_camera_on_its_own_thread_draws_the_state_it_was_handed_and_holds_no_o
     started = time.perf_counter()
     assert threaded.submit(data)
     handing_over = time.perf_counter() - started
-    data.qpos[:5] -= 0.8          # the loop goes on changing the world while the frame is drawn
+    data.qpos[:5] -= 0.8  # the loop goes on changing the world while the frame is drawn
     mujoco.mj_forward(world.scene.model, data)
     frame, deadline = None, time.time() + 30
     while frame is None and time.time() < deadline:
@@ -119,8 +127,8 @@ def test_a_camera_on_its_own_thread_draws_the_state_it_was_handed_and_holds_no_o
     inline.submit(handed)
     drawing = time.perf_counter() - started
     expected = inline.take()
-    assert frame is not None and np.array_equal(frame, expected)   # the state handed over, not the later one
-    assert threaded.take() is None                                  # each frame is taken once
-    assert handing_over < drawing / 5   # the caller waits for a copy of the state, not for a frame
+    assert frame is not None and np.array_equal(frame, expected)  # the state handed over, not the later one
+    assert threaded.take() is None  # each frame is taken once
+    assert handing_over < drawing / 5  # the caller waits for a copy of the state, not for a frame
     threaded.close()
     inline.close()

@@ -28,7 +28,7 @@ def entries(path: Path) -> list[dict]:
     if not path.exists():
         return []
     text = path.read_text()
-    return [json.loads(line) for line in text[:text.rfind("\n") + 1].splitlines()]
+    return [json.loads(line) for line in text[: text.rfind("\n") + 1].splitlines()]
 
 
 def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeypatch):
@@ -43,14 +43,13 @@ def test_in_process_run_of_the_same_system_reaches_the_goal(system_file, monkeyp
 def test_processes_exchange_messages_over_zenoh(system_file, tmp_path, monkeypatch, realtime):
     monkeypatch.chdir(ROOT)
     overrides = {"realtime_priority": True, "wake_latency_us": 0} if realtime else {}
-    codes = run_zenoh(system_file, duration=4.0, log_dir=tmp_path / "logs", status=lambda _: None,
-                      overrides=overrides)
+    codes = run_zenoh(system_file, duration=4.0, log_dir=tmp_path / "logs", status=lambda _: None, overrides=overrides)
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
     ecp = entries(tmp_path / "logs" / "ecp1.jsonl")
     assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)  # saw the EDP reach the goal
     assert sum(e["kind"] == "message" and e["topic"] == "edp1/target" for e in ecp) > 50
     assert not [e for e in entries(tmp_path / "logs" / "mp.jsonl") if e["kind"] == "fault"]
-    for name in codes:   # each process says how its loop ran
+    for name in codes:  # each process says how its loop ran
         (runner,) = [e for e in entries(tmp_path / "logs" / f"{name}.jsonl") if e["kind"] == "runner"]
         assert runner["agents"] == [name]
         if realtime:
@@ -72,12 +71,12 @@ def test_an_mp_and_an_ecp_of_a_run_over_zenoh_replay_from_their_processes_logs(s
     for name in ("mp", "ecp1"):
         result = replay(read(tmp_path / "logs" / f"{name}.jsonl"), name)
         assert result.identical, result.mismatch
-        assert result.compared > (100 if name == "ecp1" else 20)     # targets at 500 Hz; heartbeats at 20 Hz
+        assert result.compared > (100 if name == "ecp1" else 20)  # targets at 500 Hz; heartbeats at 20 Hz
     with pytest.raises(ValueError, match="reads the simulated world"):
         replay(read(tmp_path / "logs" / "edp1.jsonl"), "edp1")
     log = read(tmp_path / "logs" / "ecp1.jsonl")
     tick = next(e for e in log.entries if e["kind"] == "tick" and any(i[0] == "message" for i in e.get("inputs", ())))
-    tick["inputs"] = [i for i in tick["inputs"] if i[0] != "message"]     # a state the ECP never got
+    tick["inputs"] = [i for i in tick["inputs"] if i[0] != "message"]  # a state the ECP never got
     for later in (e for e in log.entries if e["kind"] == "tick" and e["t"] > tick["t"]):
         later.pop("inputs", None)
     assert not replay(log, "ecp1").identical
@@ -92,8 +91,9 @@ def test_killing_the_edp_process_is_detected_and_the_mp_goes_safe(system_file, t
     router = f"tcp/127.0.0.1:{free_port()}"
     settings = ZenohSettings() if mode == "peer" else ZenohSettings("client", (), (router,))
     sessions = settings.sessions(free_port, list(logs))
-    hub = ZenohTransport(session_config(listen=sessions.launcher.listen or [router],
-                                        mode="peer" if mode == "peer" else "router"))
+    hub = ZenohTransport(
+        session_config(listen=sessions.launcher.listen or [router], mode="peer" if mode == "peer" else "router")
+    )
     procs = {n: subprocess.Popen(process_argv(system_file, n, sessions.groups[n], 8, logs[n])) for n in logs}
     try:
         started = time.time()
@@ -130,12 +130,15 @@ def test_agents_run_command(capsys, tmp_path, monkeypatch):
     assert "not found" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("flags, says", [
-    (["--realtime"], "apply to --transport zenoh only"),
-    (["--wake-latency-us", "0"], "apply to --transport zenoh only"),
-    (["--transport", "zenoh", "--wake-latency-us", "-3"], "--wake-latency-us: wake latency must be"),
-    (["--transport", "zenoh", "--wake-latency-us", "3000000000"], "from 0 to 2147483647"),
-])
+@pytest.mark.parametrize(
+    "flags, says",
+    [
+        (["--realtime"], "apply to --transport zenoh only"),
+        (["--wake-latency-us", "0"], "apply to --transport zenoh only"),
+        (["--transport", "zenoh", "--wake-latency-us", "-3"], "--wake-latency-us: wake latency must be"),
+        (["--transport", "zenoh", "--wake-latency-us", "3000000000"], "from 0 to 2147483647"),
+    ],
+)
 def test_real_time_flags_are_checked_before_anything_runs(capsys, tmp_path, monkeypatch, flags, says):
     from manipla.cli import main
 
@@ -167,8 +170,9 @@ def test_a_process_that_cannot_start_fails_the_run_and_an_old_log_is_not_read(ca
     logs = tmp_path / "logs"
     logs.mkdir()
     (logs / "edp1.jsonl").write_text('{"t": 1.0, "kind": "fault", "agent": "edp1", "reason": "an old run"}\n')
-    code = main(["agents", "run", str(bad), "--transport", "zenoh", "--duration", "1.5", "--log-dir", str(logs),
-                 "--json"])
+    code = main(
+        ["agents", "run", str(bad), "--transport", "zenoh", "--duration", "1.5", "--log-dir", str(logs), "--json"]
+    )
     summary = json.loads(capsys.readouterr().out)
     assert code == 1
     assert summary["exit_codes"]["edp1"] == 2 and summary["exit_codes"]["mp"] == 0
@@ -189,15 +193,31 @@ def test_the_launcher_ignores_what_is_not_a_heartbeat_on_a_heartbeat_topic_or_no
     assert states == {"edp1": "active"}
 
 
-@pytest.mark.parametrize("group, flags, says", [
-    ("nobody", [], "process nobody: no process group or agent 'nobody'"),
-    ("ecp1", ["--wake-latency-us", "-1"], "process ecp1: wake latency must be a whole number"),
-    ("ecp1", ["--log", "/proc/no/such/dir/log.jsonl"], "process ecp1: "),
-])
+@pytest.mark.parametrize(
+    "group, flags, says",
+    [
+        ("nobody", [], "process nobody: no process group or agent 'nobody'"),
+        ("ecp1", ["--wake-latency-us", "-1"], "process ecp1: wake latency must be a whole number"),
+        ("ecp1", ["--log", "/proc/no/such/dir/log.jsonl"], "process ecp1: "),
+    ],
+)
 def test_a_process_that_cannot_start_says_why_and_exits(group, flags, says):
-    done = subprocess.run([sys.executable, "-m", "manipla.agents.process", str(EXAMPLE), group,
-                           "--connect", f"tcp/127.0.0.1:{free_port()}", *flags], capture_output=True, text=True,
-                          timeout=60, cwd=ROOT)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "manipla.agents.process",
+            str(EXAMPLE),
+            group,
+            "--connect",
+            f"tcp/127.0.0.1:{free_port()}",
+            *flags,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
     assert done.returncode == 2
     assert says in done.stderr and "Traceback" not in done.stderr
 
@@ -206,32 +226,54 @@ def test_a_process_that_cannot_start_says_why_and_exits(group, flags, says):
 def test_ctrl_c_or_sigterm_stops_every_process_in_order(tmp_path, how):
     import os
 
-    launcher = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(EXAMPLE), "--transport",
-                                 "zenoh", "--duration", "60", "--log-dir", str(tmp_path), "--json"],
-                                stdout=subprocess.PIPE, text=True, cwd=ROOT, start_new_session=True)
+    launcher = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "manipla.cli",
+            "agents",
+            "run",
+            str(EXAMPLE),
+            "--transport",
+            "zenoh",
+            "--duration",
+            "60",
+            "--log-dir",
+            str(tmp_path),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        start_new_session=True,
+    )
     try:
         # Every process has taken its stop signals over: it does so just before its agents activate,
         # and one still starting (importing MuJoCo, say) dies of a SIGTERM or a Ctrl-C. A message in
         # the EDP's log says only that the EDP runs: it logs what it publishes too.
         started = time.time()
-        while not all(any(e["kind"] == "lifecycle" and e["transition"] == "activate"
-                          for e in entries(tmp_path / f"{name}.jsonl")) for name in ("mp", "ecp1", "edp1")):
+        while not all(
+            any(e["kind"] == "lifecycle" and e["transition"] == "activate" for e in entries(tmp_path / f"{name}.jsonl"))
+            for name in ("mp", "ecp1", "edp1")
+        ):
             assert time.time() - started < 30, "the processes did not all start"
             assert launcher.poll() is None, "the launcher ended before its processes started"
             time.sleep(0.1)
         if how == "ctrl-c":
-            os.killpg(launcher.pid, signal.SIGINT)   # a terminal's Ctrl-C reaches the whole group
+            os.killpg(launcher.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole group
         else:
-            launcher.send_signal(signal.SIGTERM)     # only the launcher
+            launcher.send_signal(signal.SIGTERM)  # only the launcher
         out, _ = launcher.communicate(timeout=30)
     finally:
         if launcher.poll() is None:
             os.killpg(launcher.pid, signal.SIGKILL)
     summary = json.loads(out)
     assert summary["exit_codes"] == {"mp": 0, "ecp1": 0, "edp1": 0} and summary["problems"] == []
-    for name in ("mp", "ecp1", "edp1"):   # each left through the lifecycle, not by being killed
-        assert any(e["kind"] == "lifecycle" and e["transition"] == "shutdown" for e in entries(tmp_path / f"{name}.jsonl"))
-    assert not summary["faults"]   # a peer that says goodbye has departed, not failed
+    for name in ("mp", "ecp1", "edp1"):  # each left through the lifecycle, not by being killed
+        assert any(
+            e["kind"] == "lifecycle" and e["transition"] == "shutdown" for e in entries(tmp_path / f"{name}.jsonl")
+        )
+    assert not summary["faults"]  # a peer that says goodbye has departed, not failed
 
 
 def test_the_dual_arm_demo_runs_over_zenoh_too(capsys, tmp_path, monkeypatch):
@@ -243,7 +285,7 @@ def test_the_dual_arm_demo_runs_over_zenoh_too(capsys, tmp_path, monkeypatch):
     assert code == 0 and set(summary["exit_codes"].values()) == {0} and not summary["faults"]
     notes = [e["text"] for e in entries(tmp_path / "ui.jsonl") if e["kind"] == "note"]
     assert any("ecp1 reports reach done" in n for n in notes) and any("ecp2 reports reach done" in n for n in notes)
-    assert any("ecp2 reports push done" in n for n in notes)   # the force held with the VSP's feedback
+    assert any("ecp2 reports push done" in n for n in notes)  # the force held with the VSP's feedback
     assert any("mp reports task done" in n for n in notes)
 
 
@@ -255,37 +297,56 @@ def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_pat
     data = load_system(EXAMPLE)
     data["zenoh"] = {"mode": "client", "connect": [router]}
     for spec in data["agents"]:
-        spec["startup"] = 30.0          # the hosts' shares start one after the other
+        spec["startup"] = 30.0  # the hosts' shares start one after the other
     system = tmp_path / "two_hosts.yaml"
     system.write_text(yaml.safe_dump(data))
     hub = ZenohTransport(session_config(listen=[router], mode="router"))
-    other = subprocess.Popen([sys.executable, "-m", "manipla.cli", "agents", "run", str(system), "--transport",
-                              "zenoh", "--groups", "edp1", "--duration", "60", "--log-dir", str(tmp_path / "b"),
-                              "--json"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    other = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "manipla.cli",
+            "agents",
+            "run",
+            str(system),
+            "--transport",
+            "zenoh",
+            "--groups",
+            "edp1",
+            "--duration",
+            "60",
+            "--log-dir",
+            str(tmp_path / "b"),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
     try:
-        started = time.time()        # the arms' host first
+        started = time.time()  # the arms' host first
         while not any(e["kind"] == "message" for e in entries(tmp_path / "b" / "edp1.jsonl")):
             assert time.time() - started < 40, "the EDP's launcher did not start"
             time.sleep(0.1)
         codes = run_zenoh(system, duration=4.0, log_dir=tmp_path / "a", status=lambda _: None, only=["mp", "ecp1"])
-        other.send_signal(signal.SIGTERM)     # its share stops in order too
+        other.send_signal(signal.SIGTERM)  # its share stops in order too
         out, _ = other.communicate(timeout=30)
     finally:
         if other.poll() is None:
             other.kill()
         hub.close()
     assert codes == {"mp": 0, "ecp1": 0} and json.loads(out)["exit_codes"] == {"edp1": 0}
-    assert not (tmp_path / "a" / "edp1.jsonl").exists()              # the EDP ran in the other launcher
+    assert not (tmp_path / "a" / "edp1.jsonl").exists()  # the EDP ran in the other launcher
     ecp = entries(tmp_path / "a" / "ecp1.jsonl")
-    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)   # it saw the far EDP arrive
+    assert any(e["kind"] == "switch" and e["after"] == "hold" for e in ecp)  # it saw the far EDP arrive
     assert not [e for e in entries(tmp_path / "a" / "mp.jsonl") if e["kind"] == "fault"]
 
 
-@pytest.mark.parametrize("groups, says", [("edp9", "no process group 'edp9'"),
-                                          ("edp1", "clients of a router"), (",", "name at least one")])
+@pytest.mark.parametrize(
+    "groups, says", [("edp9", "no process group 'edp9'"), ("edp1", "clients of a router"), (",", "name at least one")]
+)
 def test_a_share_that_cannot_run_is_refused_with_the_reason(groups, says, capsys, tmp_path):
     from manipla.cli import main
 
-    code = main(["agents", "run", str(EXAMPLE), "--transport", "zenoh", "--groups", groups,
-                 "--log-dir", str(tmp_path)])
+    code = main(["agents", "run", str(EXAMPLE), "--transport", "zenoh", "--groups", groups, "--log-dir", str(tmp_path)])
     assert code == 2 and says in capsys.readouterr().err

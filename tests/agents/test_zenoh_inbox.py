@@ -42,10 +42,10 @@ def test_a_flood_on_one_topic_keeps_only_the_newest_and_counts_the_rest():
         _wait_until(lambda: receiver.dropped >= flood - INBOX_PER_KEY)
         assert receiver.deliver() == INBOX_PER_KEY and len(got) == INBOX_PER_KEY
         assert [int.from_bytes(g, "big") for g in got] == list(range(flood - INBOX_PER_KEY, flood))  # the newest
-        assert receiver.dropped == flood - INBOX_PER_KEY                                           # the rest counted
+        assert receiver.dropped == flood - INBOX_PER_KEY  # the rest counted
         sender.publish("edp1/target", b"after", "ecp1")
         _wait_until(lambda: receiver.deliver() > 0)
-        assert got[-1] == b"after"                                                 # and it still takes messages
+        assert got[-1] == b"after"  # and it still takes messages
     finally:
         sender.close()
         receiver.close()
@@ -67,7 +67,7 @@ def test_a_flood_of_new_keys_under_a_wildcard_is_capped():
         receiver.close()
 
 
-RATE_IN_TEST = 500.0   # messages a second
+RATE_IN_TEST = 500.0  # messages a second
 
 
 def _settled(receiver, seconds: float = 10.0) -> float:
@@ -97,11 +97,11 @@ def test_a_flood_from_one_sender_on_many_topics_is_cut_to_the_rate_limit_and_oth
         arrived = _settled(receiver) - started
         refused = receiver.refused()
         passed = flood - refused.get("spoof", 0)
-        assert passed <= BURST + RATE_IN_TEST * arrived     # the bucket's bound over the flood's arrival
+        assert passed <= BURST + RATE_IN_TEST * arrived  # the bucket's bound over the flood's arrival
         assert refused["spoof"] > flood / 2 and set(refused) == {"spoof"}
         receiver.deliver()
         got.clear()
-        sender.publish("edp1/target", b"genuine", "ecp1")   # another sender has a bucket of its own
+        sender.publish("edp1/target", b"genuine", "ecp1")  # another sender has a bucket of its own
         _wait_until(lambda: receiver.deliver() > 0)
         assert got == [(b"genuine", "ecp1")]
     finally:

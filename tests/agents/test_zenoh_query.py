@@ -19,8 +19,10 @@ def test_every_agent_answers_a_state_query(tmp_path, monkeypatch):
     sessions = ZenohSettings().sessions(free_port, ["mp", "ecp1", "edp1"])
     hub = ZenohTransport(settings_config(sessions.launcher))
     agents = operator(sessions.operator)
-    procs = [subprocess.Popen(process_argv(SYSTEM, name, sessions.groups[name], 20, tmp_path / f"{name}.jsonl"))
-             for name in ("mp", "ecp1", "edp1")]
+    procs = [
+        subprocess.Popen(process_argv(SYSTEM, name, sessions.groups[name], 20, tmp_path / f"{name}.jsonl"))
+        for name in ("mp", "ecp1", "edp1")
+    ]
     try:
         states, deadline = {}, time.time() + 40
         while time.time() < deadline:  # until each is up and the EDP has taken orders

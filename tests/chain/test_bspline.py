@@ -29,8 +29,8 @@ def test_c2_continuity_at_every_knot(n, seed):
     jumps = []
     for i in range(1, n):
         for k in range(4):
-            left = _local(one, k)[0] @ C[i - 1:i + 3]
-            right = _local(zero, k)[0] @ C[i:i + 4]
+            left = _local(one, k)[0] @ C[i - 1 : i + 3]
+            right = _local(zero, k)[0] @ C[i : i + 4]
             if k < 3:
                 assert np.abs(left - right).max() < 1e-12
             else:

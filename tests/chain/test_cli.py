@@ -14,8 +14,9 @@ def run(capsys, *argv):
 
 def test_plan_json_with_plot_and_trajectory(capsys, tmp_path, scene_file):
     png, traj = tmp_path / "plan.png", tmp_path / "traj.json"
-    code, out, _ = run(capsys, "chain", "plan", scene_file("beam_over_box"), "--json",
-                       "--plot", png, "--trajectory", traj)
+    code, out, _ = run(
+        capsys, "chain", "plan", scene_file("beam_over_box"), "--json", "--plot", png, "--trajectory", traj
+    )
     data = json.loads(out)
     assert code == 0 and data["status"] == "success"
     assert data["metrics"]["dense_residual"] < 1e-9 and data["metrics"]["dense_clearance"] >= 0

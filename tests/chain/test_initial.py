@@ -12,8 +12,15 @@ from manipla.chain import load_scene, plan_closed_chain, scene_from_dict
 from manipla.chain.checker import PathChecker
 from manipla.chain.generated import generated_scene, tilted_6dof_scene
 from manipla.chain.detours import detour_directions
-from manipla.chain.initial import (TRACKING_TOLERANCE, InitialStatus, Source, initial_path, min_clearance,
-                                   reach_poses, sampled_initial_path)
+from manipla.chain.initial import (
+    TRACKING_TOLERANCE,
+    InitialStatus,
+    Source,
+    initial_path,
+    min_clearance,
+    reach_poses,
+    sampled_initial_path,
+)
 from manipla.robots import SceneError
 from manipla.robots.transforms import interpolate_pose, pose, rot_x
 
@@ -21,8 +28,9 @@ DATA = Path(__file__).parent / "data"
 
 
 def _initial(problem, options, **kw):
-    return initial_path(problem.mechanism, problem.desired_pose, problem.q_start, problem.q_goal,
-                        problem.weights, options.margin, **kw)
+    return initial_path(
+        problem.mechanism, problem.desired_pose, problem.q_start, problem.q_goal, problem.weights, options.margin, **kw
+    )
 
 
 def _assert_admissible(problem, options, init):
@@ -58,8 +66,20 @@ def test_unreachable_poses_give_an_infinite_or_large_error_not_an_exception(box_
 def test_a_guess_that_made_the_ik_raise_loads_or_is_a_scene_error():
     """This guess once ended in numpy's LinAlgError ("Singular matrix") inside the goal's IK."""
     scene = tilted_6dof_scene(20)
-    scene["goal"]["guess_deg"] = [74.82, 96.68, -80.49, 61.91, 49.84, -74.71,
-                                  -81.17, 48.44, -85.74, 46.09, -0.41, -10.37]
+    scene["goal"]["guess_deg"] = [
+        74.82,
+        96.68,
+        -80.49,
+        61.91,
+        49.84,
+        -74.71,
+        -81.17,
+        48.44,
+        -85.74,
+        46.09,
+        -0.41,
+        -10.37,
+    ]
     try:
         problem, _, _ = scene_from_dict(scene)
     except SceneError as exc:
@@ -77,8 +97,7 @@ def test_goal_tilted_about_the_beam_axis_plans():
     assert roll == pytest.approx(20, abs=1e-6) and abs(np.arctan2(start[2, 1], start[2, 2])) < 1e-9
     result = plan_closed_chain(problem, options)
     assert result.status == "success", result.reason
-    report = PathChecker(problem.mechanism).check(result.path(np.linspace(0, 1, 400)), problem.q_start,
-                                                  problem.q_goal)
+    report = PathChecker(problem.mechanism).check(result.path(np.linspace(0, 1, 400)), problem.q_start, problem.q_goal)
     assert report.ok(), report
 
 
@@ -122,8 +141,9 @@ def test_detours_that_miss_their_poses_fail_the_tracking_check_and_the_reason_sa
 
     candidates = initial.detour_candidates
     monkeypatch.setattr(initial, "detour_candidates", lambda *a: candidates(*a)[:4])  # fast: the first four
-    init = initial_path(m, rolled, problem.q_start, problem.q_goal, problem.weights, options.margin,
-                        points=21, sampling_time=0.0)
+    init = initial_path(
+        m, rolled, problem.q_start, problem.q_goal, problem.weights, options.margin, points=21, sampling_time=0.0
+    )
     assert init.status is InitialStatus.TRACKING and not init.admissible
     assert init.reason.startswith("the tracking check failed: the straight path has clearance -0.")
     assert "those that clear miss their poses (best tracking error" in init.reason
@@ -139,8 +159,9 @@ def test_a_straight_path_outside_the_joint_limits_is_not_admissible(box_scene, m
     problem, options, _ = box_scene
     m = problem.mechanism
     narrow = copy.copy(m)  # the same functions; narrower limits
-    Q, _ = reach_poses(narrow, [problem.desired_pose(0.5)], ((problem.q_start + problem.q_goal) / 2)[None, :],
-                       problem.weights)
+    Q, _ = reach_poses(
+        narrow, [problem.desired_pose(0.5)], ((problem.q_start + problem.q_goal) / 2)[None, :], problem.weights
+    )
     beyond = Q[0] - np.maximum(problem.q_start, problem.q_goal)
     joint = int(np.argmax(beyond))  # the joint that overshoots both ends most on the way
     assert beyond[joint] > 0.01
@@ -148,8 +169,16 @@ def test_a_straight_path_outside_the_joint_limits_is_not_admissible(box_scene, m
     narrow.upper[joint] = max(problem.q_start[joint], problem.q_goal[joint]) + 1e-6
     candidates = initial.detour_candidates
     monkeypatch.setattr(initial, "detour_candidates", lambda *a: candidates(*a)[:2])  # fast: the first two
-    init = initial_path(narrow, problem.desired_pose, problem.q_start, problem.q_goal, problem.weights,
-                        options.margin, points=21, sampling_time=0.0)
+    init = initial_path(
+        narrow,
+        problem.desired_pose,
+        problem.q_start,
+        problem.q_goal,
+        problem.weights,
+        options.margin,
+        points=21,
+        sampling_time=0.0,
+    )
     assert not init.admissible
     assert "the straight path leaves the joint limits by" in init.reason
 
@@ -167,8 +196,7 @@ def test_a_shelf_above_the_start_side_needs_a_detour_off_the_axes():
 
 def test_the_sampling_planner_gives_an_admissible_initial_path():
     problem, options, _ = load_scene(DATA / "shelf_over_wall.yaml")
-    init, why = sampled_initial_path(problem.mechanism, problem.q_start, problem.q_goal, options.margin,
-                                     10.0, 51)
+    init, why = sampled_initial_path(problem.mechanism, problem.q_start, problem.q_goal, options.margin, 10.0, 51)
     assert why == ""
     assert init.source is Source.SAMPLED
     _assert_admissible(problem, options, init)

@@ -70,9 +70,15 @@ def _hinged_mechanism():
     """Arm 1 holds a box, arm 2 a lid hinged to it about the object's y axis."""
     robot = RobotModel.shipped("irp6_6dof")
     down = np.diag([1.0, -1.0, -1.0])
-    arms = [Arm(robot, pose([0, 0, 0]), pose([-0.3, 0, 0], down)),
-            Arm(robot, pose([1.6, 0, 0], rot_z(np.pi)), pose([0.3, 0, 0.05], down),
-                PassiveJoint("lid", np.array([0, 1.0, 0]), np.array([0.0, 0, 0.05]), -1.0, 1.0))]
+    arms = [
+        Arm(robot, pose([0, 0, 0]), pose([-0.3, 0, 0], down)),
+        Arm(
+            robot,
+            pose([1.6, 0, 0], rot_z(np.pi)),
+            pose([0.3, 0, 0.05], down),
+            PassiveJoint("lid", np.array([0, 1.0, 0]), np.array([0.0, 0, 0.05]), -1.0, 1.0),
+        ),
+    ]
     return Mechanism(arms, [(np.zeros(3), 0.05)], [Box(np.array([0.8, 0, 0.1]), np.array([0.1] * 3)), Floor()])
 
 

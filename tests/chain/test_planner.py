@@ -37,7 +37,7 @@ def test_scenarios_plan_and_pass_the_independent_check(planned):
 def test_spline_itself_is_not_closed_between_knots_but_the_executed_path_is(planned):
     _, result = planned
     assert result.stats.spline_residual > 1e-7  # why the projection exists
-    assert result.stats.max_correction < 1e-2   # and it stays a small correction
+    assert result.stats.max_correction < 1e-2  # and it stays a small correction
 
 
 def test_time_scaled_trajectory_respects_the_joint_limits(planned):
@@ -101,8 +101,9 @@ def test_wall_blocking_every_path_gives_the_best_partial_path(scene_file):
     m = problem.mechanism
     wall = Box(np.array([1.0, 0.0, 1.5]), np.array([0.7, 0.05, 1.5]))  # between the arms, to 3 m
     walled = Mechanism(m.arms, m.object_spheres, [wall, *m.obstacles])
-    result = plan_closed_chain(ClosedChainProblem(walled, problem.q_start, problem.q_goal),
-                               replace(options, sampling_time=0.5))
+    result = plan_closed_chain(
+        ClosedChainProblem(walled, problem.q_start, problem.q_goal), replace(options, sampling_time=0.5)
+    )
     assert result.status == "no_initial_path"
     assert result.reason.startswith("no admissible initial path found: the clearance check failed: ")
     assert result.stats.initial_status == "clearance"

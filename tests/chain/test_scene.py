@@ -40,28 +40,36 @@ def _broken(data, edit):
     return data
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda d: d.pop("arms"), "'arms' is a required property"),
-    (lambda d: d.update(arms=d["arms"][:1]), "arms: .* is too short"),
-    (lambda d: d.update(colour="red"), "Additional properties"),
-    (lambda d: d["arms"][0].update(robot="puma"), "no shipped robot 'puma'"),
-    (lambda d: d["arms"][0]["base"].update(xyz=[0, 0]), "arms/0/base/xyz"),
-    (lambda d: d["arms"][0]["grasp"].update(R=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "not a rotation"),
-    (lambda d: d["arms"][0]["grasp"].update(rpy_deg=[0, 0, 0]), "R or rpy_deg, not both"),
-    (lambda d: d["arms"][0]["spheres"][0].update(body="elbow_link"), "'elbow_link' is not a body"),
-    (lambda d: d["arms"][0]["spheres"][0].update(radius=-1), "radius"),
-    (lambda d: d["start"].update(q=[0.0] * 9), "start: expected 10 joint values, got 9"),
-    (lambda d: d.update(goal={}), "goal: give q, q_deg or an object pose"),
-    (lambda d: d["obstacles"].append({"cylinder": {}}), "obstacles/2"),
-    (lambda d: d["planner"].update(intervals=1), "planner/intervals"),
-    (lambda d: d.update(weights=[1, 1, 1]), "weights"),
-    (lambda d: d["arms"][0]["spheres"][0].update(radius=float("nan")), "arms/0/spheres/0/radius: nan is not a finite"),
-    (lambda d: d["obstacles"][0]["box"].update(half_extents=[float("nan"), 0.1, 0.1]),
-     "obstacles/0/box/half_extents/0: nan"),
-    (lambda d: d.update(weights=[float("nan"), 1, 1, 1, 1, 1]), "weights/0: nan"),
-    (lambda d: d["arms"][1]["base"].update(xyz=[float("inf"), 0, 0]), "arms/1/base/xyz/0: inf"),
-    (lambda d: d["start"].update(q=[float("nan")] * 10), "start/q/0: nan"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d.pop("arms"), "'arms' is a required property"),
+        (lambda d: d.update(arms=d["arms"][:1]), "arms: .* is too short"),
+        (lambda d: d.update(colour="red"), "Additional properties"),
+        (lambda d: d["arms"][0].update(robot="puma"), "no shipped robot 'puma'"),
+        (lambda d: d["arms"][0]["base"].update(xyz=[0, 0]), "arms/0/base/xyz"),
+        (lambda d: d["arms"][0]["grasp"].update(R=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "not a rotation"),
+        (lambda d: d["arms"][0]["grasp"].update(rpy_deg=[0, 0, 0]), "R or rpy_deg, not both"),
+        (lambda d: d["arms"][0]["spheres"][0].update(body="elbow_link"), "'elbow_link' is not a body"),
+        (lambda d: d["arms"][0]["spheres"][0].update(radius=-1), "radius"),
+        (lambda d: d["start"].update(q=[0.0] * 9), "start: expected 10 joint values, got 9"),
+        (lambda d: d.update(goal={}), "goal: give q, q_deg or an object pose"),
+        (lambda d: d["obstacles"].append({"cylinder": {}}), "obstacles/2"),
+        (lambda d: d["planner"].update(intervals=1), "planner/intervals"),
+        (lambda d: d.update(weights=[1, 1, 1]), "weights"),
+        (
+            lambda d: d["arms"][0]["spheres"][0].update(radius=float("nan")),
+            "arms/0/spheres/0/radius: nan is not a finite",
+        ),
+        (
+            lambda d: d["obstacles"][0]["box"].update(half_extents=[float("nan"), 0.1, 0.1]),
+            "obstacles/0/box/half_extents/0: nan",
+        ),
+        (lambda d: d.update(weights=[float("nan"), 1, 1, 1, 1, 1]), "weights/0: nan"),
+        (lambda d: d["arms"][1]["base"].update(xyz=[float("inf"), 0, 0]), "arms/1/base/xyz/0: inf"),
+        (lambda d: d["start"].update(q=[float("nan")] * 10), "start/q/0: nan"),
+    ],
+)
 def test_bad_scenes_are_rejected_with_the_reason(box_data, edit, message):
     with pytest.raises(SceneError, match=message):
         scene_from_dict(_broken(box_data, edit))

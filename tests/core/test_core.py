@@ -33,9 +33,12 @@ def _modules():
 
 def test_every_error_manipla_defines_is_a_maniplaerror():
     """A program using several packages catches them all with one class; input errors are ValueErrors."""
-    defined = {obj for module in _modules() for _, obj in inspect.getmembers(module, inspect.isclass)
-               if issubclass(obj, Exception) and obj.__module__.startswith("manipla.")
-               and not obj.__name__.startswith("_")}     # (private ones never leave their module)
+    defined = {
+        obj
+        for module in _modules()
+        for _, obj in inspect.getmembers(module, inspect.isclass)
+        if issubclass(obj, Exception) and obj.__module__.startswith("manipla.") and not obj.__name__.startswith("_")
+    }  # (private ones never leave their module)
     assert len(defined) > 20
     assert [e.__qualname__ for e in defined if not issubclass(e, ManiplaError)] == []
     assert all(issubclass(e, ValueError) for e in defined if issubclass(e, InputError))
@@ -44,13 +47,13 @@ def test_every_error_manipla_defines_is_a_maniplaerror():
 def test_the_command_line_shows_the_packages_notes_on_stderr(capsys, monkeypatch):
     logger = logging.getLogger("manipla")
     saved = (list(logger.handlers), logger.level)
-    monkeypatch.setattr(logging.getLogger(), "handlers", [])    # (pytest's own capture handlers)
+    monkeypatch.setattr(logging.getLogger(), "handlers", [])  # (pytest's own capture handlers)
     try:
         logger.handlers.clear()
         log_to_stderr()
         logging.getLogger("manipla.chain.compiled").info("compiling")
         assert capsys.readouterr().err == "manipla: compiling\n"
-        log_to_stderr()    # once only: a second call adds no second handler
+        log_to_stderr()  # once only: a second call adds no second handler
         logging.getLogger("manipla.x").info("once")
         assert capsys.readouterr().err == "manipla: once\n"
     finally:
@@ -64,13 +67,17 @@ def test_every_status_family_says_which_of_its_statuses_succeed():
 
     from manipla.core import Status
 
-    families = {obj for module in _modules() for _, obj in inspect.getmembers(module, inspect.isclass)
-                if issubclass(obj, Status) and obj is not Status}
+    families = {
+        obj
+        for module in _modules()
+        for _, obj in inspect.getmembers(module, inspect.isclass)
+        if issubclass(obj, Status) and obj is not Status
+    }
     names = {f.__qualname__ for f in families}
     assert {"SolveStatus", "ChainStatus", "RubikStatus", "FixtureStatus", "RunStatus", "PlanStatus"} <= names
     for family in families:
         oks = {member for member in family if member.ok}
-        assert oks and oks != set(family), family          # something succeeds, and something does not
+        assert oks and oks != set(family), family  # something succeeds, and something does not
         for member in family:
             assert member == member.value and str(member) == member.value and f"{member}" == member.value
             assert json.loads(json.dumps({"s": member})) == {"s": member.value}

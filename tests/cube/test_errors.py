@@ -103,8 +103,14 @@ def test_fuzz_garbage_never_crashes():
             assert str(e)
 
 
-@pytest.mark.parametrize("facelets, where", [("\ud800" * 54, "sticker U1"), (SOLVED[:14] + "\udcff" + SOLVED[15:], "sticker R6"),
-                                              ("  " + SOLVED[:53] + "\udcff", "sticker B9")])
+@pytest.mark.parametrize(
+    "facelets, where",
+    [
+        ("\ud800" * 54, "sticker U1"),
+        (SOLVED[:14] + "\udcff" + SOLVED[15:], "sticker R6"),
+        ("  " + SOLVED[:53] + "\udcff", "sticker B9"),
+    ],
+)
 def test_a_lone_surrogate_is_a_cube_error(facelets, where):
     # what an undecodable byte on a command line becomes; the core reads only text
     with pytest.raises(errors.FaceletCharacterError, match=f"^{where} is '\\\\ud[89abcdef]..', a lone surrogate"):

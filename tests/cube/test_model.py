@@ -76,7 +76,14 @@ def _held_after_y(facelets: str) -> str:
     face = {f: facelets[9 * i : 9 * i + 9] for i, f in enumerate("URFDLB")}
     clockwise = lambda s: "".join(s[3 * (2 - c) + r] for r in range(3) for c in range(3))
     anticlockwise = lambda s: "".join(s[3 * c + (2 - r)] for r in range(3) for c in range(3))
-    new = {"U": clockwise(face["U"]), "D": anticlockwise(face["D"]), "F": face["R"], "R": face["B"], "B": face["L"], "L": face["F"]}
+    new = {
+        "U": clockwise(face["U"]),
+        "D": anticlockwise(face["D"]),
+        "F": face["R"],
+        "R": face["B"],
+        "B": face["L"],
+        "L": face["F"],
+    }
     return "".join(new[f] for f in "URFDLB")
 
 

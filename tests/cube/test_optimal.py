@@ -44,11 +44,14 @@ def test_timeout_reports_bound_without_claiming(optimal_tables):
     assert c.apply(sol.moves).is_solved
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"within": -1}, "within"),
-    ({"within": 2**70}, "within must be an int in 0..100, got 1180591620717411303424"),
-    ({"max_solutions": 2**70}, "max_solutions must be an int in 0..1000000000"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"within": -1}, "within"),
+        ({"within": 2**70}, "within must be an int in 0..100, got 1180591620717411303424"),
+        ({"max_solutions": 2**70}, "max_solutions must be an int in 0..1000000000"),
+    ],
+)
 def test_bad_enumeration_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
         solve(Cube.from_moves("R"), optimal=True, all_solutions=True, **kwargs)

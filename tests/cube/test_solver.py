@@ -87,10 +87,17 @@ def test_random_scramble_reaches_the_random_state(tables_dir):
 
 @pytest.mark.parametrize(
     "kwargs, message",
-    [({"max_length": -1}, "max_length"), ({"timeout": -1}, "timeout"), ({"threads": 0}, "threads"), ({"max_length": "20"}, "max_length"),
-     # past any machine integer: a ValueError naming the argument, not an OverflowError
-     ({"threads": 2**70}, "threads must be an int in 1..1024"), ({"max_length": 2**70}, "max_length"),
-     ({"preset": "\ud800"}, "preset"), ({"threads": 10**5000}, "an int of 16610 bits")],
+    [
+        ({"max_length": -1}, "max_length"),
+        ({"timeout": -1}, "timeout"),
+        ({"threads": 0}, "threads"),
+        ({"max_length": "20"}, "max_length"),
+        # past any machine integer: a ValueError naming the argument, not an OverflowError
+        ({"threads": 2**70}, "threads must be an int in 1..1024"),
+        ({"max_length": 2**70}, "max_length"),
+        ({"preset": "\ud800"}, "preset"),
+        ({"threads": 10**5000}, "an int of 16610 bits"),
+    ],
 )
 def test_bad_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -114,14 +121,14 @@ def test_ctrl_c_stops_a_long_search(tables_dir, call):
         "except KeyboardInterrupt:\n"
         "    print('interrupted', flush=True)\n"
     )
+
     def default_sigint():
         # A child inherits ignored signals and the signal mask; start it as a
         # terminal would, whatever an earlier test left in this process.
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                            preexec_fn=default_sigint)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
@@ -130,8 +137,10 @@ def test_ctrl_c_stops_a_long_search(tables_dir, call):
     except subprocess.TimeoutExpired:
         status = open(f"/proc/{proc.pid}/status").read()
         proc.kill()
-        pytest.fail("Ctrl-C did not stop the search; child signal state:\n"
-                    + "\n".join(line for line in status.splitlines() if line.startswith("Sig")))
+        pytest.fail(
+            "Ctrl-C did not stop the search; child signal state:\n"
+            + "\n".join(line for line in status.splitlines() if line.startswith("Sig"))
+        )
     assert "interrupted" in out
 
 

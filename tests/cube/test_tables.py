@@ -125,10 +125,13 @@ def test_an_error_in_the_progress_callback_stops_the_build_at_once(copied_cache,
 
 def test_ctrl_c_stops_tables_build_while_its_bars_show(tables_dir, tmp_path):
     _copy(tables_dir, tmp_path, ("phase1_prune", "cornslice_prune"))  # phase 2 is left to build (seconds)
-    code = ("import sys\nfrom manipla.cli import main\n"
-            f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(tmp_path)!r}]))")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_default_sigint)
+    code = (
+        "import sys\nfrom manipla.cli import main\n"
+        f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(tmp_path)!r}]))"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint
+    )
     seen = b""
     while b"building phase2_prune" not in seen:  # the bar is drawn: the build is under way
         chunk = proc.stderr.read1(4096)
@@ -152,8 +155,10 @@ def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):
     path.unlink()
     os.mkfifo(path)
     # in a child process: the old behaviour was to wait for a writer forever
-    code = ("import sys\nfrom manipla.cli import main\n"
-            f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(copied_cache)!r}]))")
+    code = (
+        "import sys\nfrom manipla.cli import main\n"
+        f"sys.exit(main(['cube', 'tables', 'build', '--cache', {str(copied_cache)!r}]))"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr[-500:]
     assert done.stderr.startswith(f"error: table cache: {path} is a FIFO, not a regular file: remove it")
@@ -166,8 +171,10 @@ def _with_checksum(data: bytearray) -> bytearray:
     return data
 
 
-@pytest.mark.parametrize("name, offset", [("cornslice_prune", 5000), ("phase1_prune", 10**6), ("phase2_prune", 10**6),
-                                          ("corners_pdb", 10**5)])
+@pytest.mark.parametrize(
+    "name, offset",
+    [("cornslice_prune", 5000), ("phase1_prune", 10**6), ("phase2_prune", 10**6), ("corners_pdb", 10**5)],
+)
 def test_a_table_altered_under_a_recomputed_checksum_is_not_trusted(copied_cache, name, offset):
     path = _file(copied_cache, name).path
     good = path.read_bytes()

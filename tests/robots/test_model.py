@@ -18,8 +18,7 @@ def dh_tool_pose(q):
     T = np.eye(4)
     for (d, a, alpha), qi in zip(DH, q):
         c, s, ca, sa = np.cos(qi), np.sin(qi), np.cos(alpha), np.sin(alpha)
-        T = T @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s],
-                          [0, sa, ca, d], [0, 0, 0, 1]])
+        T = T @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s], [0, sa, ca, d], [0, 0, 0, 1]])
     return T
 
 
@@ -129,17 +128,20 @@ def test_missing_tool_frame_is_rejected(tmp_path):
 
 def test_unsupported_joint_is_rejected(tmp_path):
     path = tmp_path / "ball.xml"
-    path.write_text('<mujoco><worldbody><body name="b"><joint type="ball"/>'
-                    '<site name="tool"/></body></worldbody></mujoco>')
+    path.write_text(
+        '<mujoco><worldbody><body name="b"><joint type="ball"/><site name="tool"/></body></worldbody></mujoco>'
+    )
     with pytest.raises(RobotModelError, match="not supported"):
         RobotModel.from_file(path)
 
 
 def test_velocity_limit_with_wrong_count_is_rejected(tmp_path):
     path = tmp_path / "arm.xml"
-    path.write_text('<mujoco><custom><numeric name="velocity_limit" data="1 2"/></custom>'
-                    '<worldbody><body name="b"><joint type="hinge"/><site name="tool"/>'
-                    '</body></worldbody></mujoco>')
+    path.write_text(
+        '<mujoco><custom><numeric name="velocity_limit" data="1 2"/></custom>'
+        '<worldbody><body name="b"><joint type="hinge"/><site name="tool"/>'
+        "</body></worldbody></mujoco>"
+    )
     with pytest.raises(RobotModelError, match="velocity_limit has 2 values, expected 1"):
         RobotModel.from_file(path)
 
@@ -147,8 +149,10 @@ def test_velocity_limit_with_wrong_count_is_rejected(tmp_path):
 def test_no_configuration_puts_the_tool_beyond_the_reach_bound(robot):
     rng = np.random.default_rng(7)
     bound = robot.reach_bound
-    reached = max(float(np.linalg.norm(robot.kinematics().tool_pose(rng.uniform(robot.limits.lower, robot.limits.upper))[:3, 3]))
-                  for _ in range(2000))
+    reached = max(
+        float(np.linalg.norm(robot.kinematics().tool_pose(rng.uniform(robot.limits.lower, robot.limits.upper))[:3, 3]))
+        for _ in range(2000)
+    )
     assert reached <= bound
     # the 5-DOF arm's DH chain laid straight: 0.70 + 0.455 + 0.67 + 0.25 m, the bound is that sum
     if robot.nq == 5:

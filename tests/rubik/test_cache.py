@@ -1,4 +1,3 @@
-
 from collections import OrderedDict
 
 import yaml
@@ -16,7 +15,7 @@ def test_the_fingerprint_follows_what_the_graph_depends_on(cell):
     data["cube"]["size"] = 0.056
     assert fingerprint(cell_from_dict(data), CostModel()) != base
     data = yaml.safe_load(SHIPPED.read_text())
-    data["camera"]["xyz"] = [0, 0, 3]            # the camera does not change the graph
+    data["camera"]["xyz"] = [0, 0, 3]  # the camera does not change the graph
     assert fingerprint(cell_from_dict(data), CostModel()) == base
 
 
@@ -40,7 +39,7 @@ def test_equal_cells_share_one_graph_in_memory_and_only_a_few_graphs_are_kept(ce
         assert planner.cell_graph(cell, costs) == (costs, None)
     assert planner.cell_graph(cell, models[-1]) == (models[-1], None) and len(built) == len(models)
     assert len(planner._GRAPHS) == planner.GRAPHS_KEPT
-    planner.cell_graph(cell, models[0])         # the oldest was let go: built again
+    planner.cell_graph(cell, models[0])  # the oldest was let go: built again
     assert built[-1] == models[0] and len(built) == len(models) + 1
 
 

@@ -15,15 +15,14 @@ from manipla.rubik.planner import RubikOptions, plan_rubik
 from manipla.rubik.stand import stand_poses, start_costs
 
 FACE_TURNS = [f + s for f in "URFDLB" for s in ("", "'", "2")]
-ELEVEN = "R U R' U' F2 D L' B2 U2 R' F"      # two-phase alone: 18 face turns; optimal: 11
+ELEVEN = "R U R' U' F2 D L' B2 U2 R' F"  # two-phase alone: 18 face turns; optimal: 11
 
 
 def _ball(cube: Cube, depth: int) -> dict[Cube, int]:
     """Every state within `depth` face turns of `cube`, with its distance (breadth first)."""
     seen, frontier = {cube: 0}, [cube]
     for d in range(1, depth + 1):
-        frontier = list(dict.fromkeys(n for c in frontier for n in (c.apply([m]) for m in FACE_TURNS)
-                                      if n not in seen))
+        frontier = list(dict.fromkeys(n for c in frontier for n in (c.apply([m]) for m in FACE_TURNS) if n not in seen))
         seen.update((c, d) for c in frontier)
     return seen
 
@@ -54,9 +53,15 @@ def _assert_optimal_unless_faster(choice, cube: Cube, optimum: int):
     assert cube.apply(chosen.moves).is_solved
 
 
-@pytest.mark.parametrize("scramble, depth", [
-    ("U D R2 F'", 1), ("R L' U2 B D2 F", 2), ("F2 R U' L D B' R2", 3), ("R U F' L2 D B R2 U'", 4),
-])
+@pytest.mark.parametrize(
+    "scramble, depth",
+    [
+        ("U D R2 F'", 1),
+        ("R L' U2 B D2 F", 2),
+        ("F2 R U' L D B' R2", 3),
+        ("R U F' L2 D B R2 U'", 4),
+    ],
+)
 def test_short_scrambles_are_solved_with_the_optimum(scramble, depth, solved_ball, graph, start, tables_dir):
     cube = Cube.from_moves(scramble)
     choice = choose(cube, graph[1], start, RubikOptions())
@@ -101,7 +106,7 @@ def test_a_summary_claims_optimality_only_when_it_was_proven(eleven):
     text = _summary_text(_summary(eleven | {"stats": eleven["stats"] | {"optimal": timed_out.to_dict()}}), None)
     assert "shortest found, not proven" in text and "proven optimal" not in text
     assert f"no solution is shorter than {timed_out.lower_bound} moves" in text
-    older = {k: v for k, v in eleven["stats"].items() if k != "optimal"}   # a plan file from before the search
+    older = {k: v for k, v in eleven["stats"].items() if k != "optimal"}  # a plan file from before the search
     text = _summary_text(_summary(eleven | {"stats": older}), None)
     assert "shortest candidate" in text and "optimal" not in text
 
@@ -116,5 +121,8 @@ def test_commuting_orders_all_reach_the_same_cube(sequence):
 
 def test_each_opposite_pair_gives_both_orders():
     assert set(commuting_orders(("U", "D'", "R", "L2", "F"))) == {
-        ("U", "D'", "R", "L2", "F"), ("D'", "U", "R", "L2", "F"),
-        ("U", "D'", "L2", "R", "F"), ("D'", "U", "L2", "R", "F")}
+        ("U", "D'", "R", "L2", "F"),
+        ("D'", "U", "R", "L2", "F"),
+        ("U", "D'", "L2", "R", "F"),
+        ("D'", "U", "L2", "R", "F"),
+    }

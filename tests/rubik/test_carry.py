@@ -20,8 +20,10 @@ unit = st.floats(min_value=-1.0, max_value=1.0)
 
 def _tool_angular_acceleration(robot, q, qd, qdd, h=1e-6) -> np.ndarray:
     """d/dt (J_ω(q) q̇), by a central difference along the motion: the truth the bound must cover."""
+
     def omega(t):
         return robot.kinematics().tool_jacobian(q + qd * t + qdd * t * t / 2)[3:] @ (qd + qdd * t)
+
     return (omega(h) - omega(-h)) / (2 * h)
 
 
@@ -47,7 +49,7 @@ def test_the_shipped_cell_carries_with_a_margin_and_says_so(cell):
     verdict = carry_verdict(cell)
     assert verdict.follows and verdict.hold == LAYER_HOLD_TORQUE
     assert verdict.demand == pytest.approx(unheld_inertia(0.057, 1) * verdict.acceleration)
-    assert verdict.demand < verdict.hold / 5                  # 0.0008 N·m against 0.0074
+    assert verdict.demand < verdict.hold / 5  # 0.0008 N·m against 0.0074
 
 
 def test_a_cube_whose_layers_hold_too_little_gets_no_plan_and_the_reason():

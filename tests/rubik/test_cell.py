@@ -18,23 +18,26 @@ def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
         assert arm.robot.nq == 6 and arm.robot.within_limits(arm.home)
 
 
-@pytest.mark.parametrize("edit, where", [
-    (lambda d: d.pop("cube"), "cube"),
-    (lambda d: d["cube"].__setitem__("size", -1), "cube/size"),
-    (lambda d: d["arms"].pop(), "arms"),
-    (lambda d: d["arms"][0].__setitem__("robot", "no_such_robot"), "robot 'no_such_robot'"),
-    (lambda d: d["arms"][0].__setitem__("robot", "irp6_5dof"), "6-DOF"),
-    (lambda d: d["arms"][1].__setitem__("name", "left"), "both arms are named"),
-    (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), "home_deg"),
-    (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
-    (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
-    (lambda d: d.__setitem__("colour", "red"), "colour"),
-    (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0), "cube/layer_hold_torque_Nm"),
-    (lambda d: d["cube"].__setitem__("size", float("nan")), "cube/size: nan is not a finite number"),
-    (lambda d: d["gripper"].__setitem__("tip_gap", float("inf")), "gripper/tip_gap: inf"),
-    (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), "cube/layer_hold_torque_Nm"),
-    (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
-])
+@pytest.mark.parametrize(
+    "edit, where",
+    [
+        (lambda d: d.pop("cube"), "cube"),
+        (lambda d: d["cube"].__setitem__("size", -1), "cube/size"),
+        (lambda d: d["arms"].pop(), "arms"),
+        (lambda d: d["arms"][0].__setitem__("robot", "no_such_robot"), "robot 'no_such_robot'"),
+        (lambda d: d["arms"][0].__setitem__("robot", "irp6_5dof"), "6-DOF"),
+        (lambda d: d["arms"][1].__setitem__("name", "left"), "both arms are named"),
+        (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), "home_deg"),
+        (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
+        (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
+        (lambda d: d.__setitem__("colour", "red"), "colour"),
+        (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0), "cube/layer_hold_torque_Nm"),
+        (lambda d: d["cube"].__setitem__("size", float("nan")), "cube/size: nan is not a finite number"),
+        (lambda d: d["gripper"].__setitem__("tip_gap", float("inf")), "gripper/tip_gap: inf"),
+        (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), "cube/layer_hold_torque_Nm"),
+        (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
+    ],
+)
 def test_bad_cells_name_the_field(edit, where):
     data = copy.deepcopy(_data())
     edit(data)
@@ -51,11 +54,14 @@ def test_missing_and_malformed_files(tmp_path):
         load_cell(bad)
 
 
-@pytest.mark.parametrize("edit, where", [
-    (lambda d: d["gripper"].__setitem__("tip_gap", 0.03), "tip_gap"),
-    (lambda d: d["gripper"].__setitem__("finger_length", 0.02), "finger_length"),
-    (lambda d: d["arms"][0].__setitem__("tool_frame", "no_such_frame"), "no_such_frame"),
-])
+@pytest.mark.parametrize(
+    "edit, where",
+    [
+        (lambda d: d["gripper"].__setitem__("tip_gap", 0.03), "tip_gap"),
+        (lambda d: d["gripper"].__setitem__("finger_length", 0.02), "finger_length"),
+        (lambda d: d["arms"][0].__setitem__("tool_frame", "no_such_frame"), "no_such_frame"),
+    ],
+)
 def test_gripper_geometry_and_tool_frames_are_checked(edit, where):
     data = copy.deepcopy(_data())
     edit(data)

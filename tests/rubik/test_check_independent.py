@@ -29,8 +29,9 @@ def _check(data, cell):
 
 def _index(data, skill, after=-1, arm=None):
     """The first step of `skill` (of `arm`, if given) after index `after`."""
-    return next(i for i, s in enumerate(data["steps"])
-                if i > after and s["skill"] == skill and (arm is None or s["arm"] == arm))
+    return next(
+        i for i, s in enumerate(data["steps"]) if i > after and s["skill"] == skill and (arm is None or s["arm"] == arm)
+    )
 
 
 def _found(report, layer, step, *words):
@@ -40,8 +41,10 @@ def _found(report, layer, step, *words):
 
 def _limits(cell, arm):
     """Velocity and acceleration limits as written in the arm's robot file (read here with ElementTree)."""
-    numeric = {n.get("name"): np.array(n.get("data").split(), float)
-               for n in ET.parse(cell.arms[arm].robot_file).getroot().iter("numeric")}
+    numeric = {
+        n.get("name"): np.array(n.get("data").split(), float)
+        for n in ET.parse(cell.arms[arm].robot_file).getroot().iter("numeric")
+    }
     return numeric["velocity_limit"], numeric["acceleration_limit"]
 
 
@@ -57,16 +60,21 @@ def _least_time(path, v, a):
 def test_the_produced_plan_passes_every_layer_and_its_geometry_solves_the_cube(plan, cell):
     report = _check(plan, cell)
     assert report.ok and report.findings == [], report.violations
-    assert report.layers == {"symbolic": "passed", "timing": "passed", "geometry": "passed",
-                             "dense": "skipped (not asked for)"}
+    assert report.layers == {
+        "symbolic": "passed",
+        "timing": "passed",
+        "geometry": "passed",
+        "dense": "skipped (not asked for)",
+    }
     assert report.solved and report.symbolic_solved
     c = plan_cell(plan, cell)
     geometry = replay_geometry(plan, c, c.stand)
-    final = geometry.final_facelets             # read in the world's axes: the cube may stand turned
-    assert all(len(set(final[k:k + 9])) == 1 for k in range(0, 54, 9)) and sorted(final) == sorted(Cube().facelets)
-    labelled = [(i, s["params"]["face"], s["params"]["quarters"]) for i, s in enumerate(plan["steps"])
-                if s["skill"] == "Turn"]
-    assert [t[:3] for t in geometry.turns] == labelled       # the turns the paths make are the ones labelled
+    final = geometry.final_facelets  # read in the world's axes: the cube may stand turned
+    assert all(len(set(final[k : k + 9])) == 1 for k in range(0, 54, 9)) and sorted(final) == sorted(Cube().facelets)
+    labelled = [
+        (i, s["params"]["face"], s["params"]["quarters"]) for i, s in enumerate(plan["steps"]) if s["skill"] == "Turn"
+    ]
+    assert [t[:3] for t in geometry.turns] == labelled  # the turns the paths make are the ones labelled
 
 
 def test_the_sticker_model_turns_layers_as_the_solver_names_its_moves():
@@ -82,8 +90,10 @@ def test_the_sticker_model_turns_layers_as_the_solver_names_its_moves():
             D[:3, :3] = np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
             cube = _Cube(start.facelets, np.zeros(3), 0.057)
             cube.move(D, cube.layer_of(n) == 1)
-            assert read_facelets(cube.points, cube.normals, cube.colours, np.zeros(3), 0.057) \
-                == start.apply(face + suffix).facelets, face + suffix
+            assert (
+                read_facelets(cube.points, cube.normals, cube.colours, np.zeros(3), 0.057)
+                == start.apply(face + suffix).facelets
+            ), face + suffix
 
 
 def test_the_geometry_uses_mujoco_kinematics_that_agree_with_the_planners(cell):
@@ -126,7 +136,7 @@ def test_an_arm_that_leaves_mid_turn_is_rejected(plan, cell):
     data["steps"][r]["start"] = turn["start"] + turn["duration"] / 2
     report = _check(data, cell)
     assert _found(report, "timing", r, f"arm {partner} moves", f"during the turn of step {t}")
-    assert _found(report, "geometry", r, "torn apart")         # in time order, it pulls on a cube both arms hold
+    assert _found(report, "geometry", r, "torn apart")  # in time order, it pulls on a cube both arms hold
     assert not report.solved
 
 
@@ -137,10 +147,15 @@ def test_a_turn_label_flipped_with_its_path_unchanged_is_rejected(plan, cell):
     turn["params"]["quarters"] = -turn["params"]["quarters"]
     report = _check(data, cell)
     face = turn["params"]["face"]
-    assert _found(report, "geometry", t, f"label says face {face} by {turn['params']['quarters']:+d}",
-                  f"turns face {face} by {-turn['params']['quarters']:+d}")
-    assert report.solved                           # the paths still solve it ...
-    assert not report.symbolic_solved              # ... the labels do not
+    assert _found(
+        report,
+        "geometry",
+        t,
+        f"label says face {face} by {turn['params']['quarters']:+d}",
+        f"turns face {face} by {-turn['params']['quarters']:+d}",
+    )
+    assert report.solved  # the paths still solve it ...
+    assert not report.symbolic_solved  # ... the labels do not
     assert not report.ok
 
 
@@ -151,7 +166,7 @@ def test_a_reversed_path_is_rejected(plan, cell):
     report = _check(data, cell)
     arm = data["steps"][r]["arm"]
     assert _found(report, "geometry", r, "path starts", f"from where arm {arm} is")
-    assert _found(report, "geometry", r + 1, "closes its gripper on no layer")    # it ends back where it began
+    assert _found(report, "geometry", r + 1, "closes its gripper on no layer")  # it ends back where it began
 
 
 def test_a_wrong_initial_state_is_rejected(plan, cell):
@@ -178,7 +193,7 @@ def test_a_deleted_grasp_is_rejected(plan, cell):
 def test_a_perturbed_transfer_path_is_rejected(plan, cell):
     data = copy.deepcopy(plan)
     x = _index(data, "Transfer")
-    data["steps"][x]["path"][-1][0] += 0.01               # the waist, at the end: the cube lands ~1 cm away
+    data["steps"][x]["path"][-1][0] += 0.01  # the waist, at the end: the cube lands ~1 cm away
     report = _check(data, cell)
     assert _found(report, "geometry", x, "mm from the handling point")
     g = _index(data, "Grasp", after=x)
@@ -192,7 +207,7 @@ def test_two_overlapping_steps_of_one_arm_are_rejected(plan, cell):
     arm = data["steps"][release]["arm"]
     r = _index(data, "Reach", after=release, arm=arm)
     assert r == release + 1
-    data["steps"][r]["start"] = data["steps"][release]["start"]        # it leaves while the jaws still open
+    data["steps"][r]["start"] = data["steps"][release]["start"]  # it leaves while the jaws still open
     report = _check(data, cell)
     assert _found(report, "timing", r, f"while its step {release} (Release) runs until")
 
@@ -238,7 +253,8 @@ def test_half_turns_and_turns_by_the_two_layer_grip_are_judged_by_what_the_paths
     assert report.ok, report.violations
     c = plan_cell(data, cell)
     turns = replay_geometry(data, c, c.stand).turns
-    labelled = [(i, s["params"]["face"], s["params"]["quarters"]) for i, s in enumerate(data["steps"])
-                if s["skill"] == "Turn"]
+    labelled = [
+        (i, s["params"]["face"], s["params"]["quarters"]) for i, s in enumerate(data["steps"]) if s["skill"] == "Turn"
+    ]
     assert [t[:3] for t in turns] == labelled
     assert {t[3] for t in turns} == {1, 2} and any(abs(t[2]) == 2 for t in turns)

@@ -45,15 +45,18 @@ def test_grasps_picture(tmp_path, capsys):
     assert out.read_text().count("°/") == 8
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["rubik", "plan", "--facelets", "UUUUUUUUURRRRRRRRRFFFFFFFFFDDDDDDDDDLLLLLLLLLBBBBBBBBR"], "colour"),
-    (["rubik", "plan", "--scramble", "R U X"], "move"),
-    (["rubik", "plan", "--random", "1", "--solver-time", "0"], "solver-time"),
-    (["rubik", "plan", "--random", "1", "--optimal-time", "-1"], "optimal-time"),
-    (["rubik", "plan", "--random", "1", "--cell", "no/such/cell.yaml"], "cell file not found"),
-    (["rubik", "show", "no/such/plan.json"], "plan file not found"),
-    (["rubik", "check", "no/such/plan.json"], "plan file not found"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["rubik", "plan", "--facelets", "UUUUUUUUURRRRRRRRRFFFFFFFFFDDDDDDDDDLLLLLLLLLBBBBBBBBR"], "colour"),
+        (["rubik", "plan", "--scramble", "R U X"], "move"),
+        (["rubik", "plan", "--random", "1", "--solver-time", "0"], "solver-time"),
+        (["rubik", "plan", "--random", "1", "--optimal-time", "-1"], "optimal-time"),
+        (["rubik", "plan", "--random", "1", "--cell", "no/such/cell.yaml"], "cell file not found"),
+        (["rubik", "show", "no/such/plan.json"], "plan file not found"),
+        (["rubik", "check", "no/such/plan.json"], "plan file not found"),
+    ],
+)
 def test_bad_input_gets_a_clear_error(argv, message, capsys):
     assert main(argv + ["--json"]) == 2
     err = json.loads(capsys.readouterr().out)["error"]["message"]
@@ -75,11 +78,11 @@ def test_show_animates_the_whole_plan_sped_up(plan_file, tmp_path, capsys):
 
     gif = tmp_path / "a.gif"
     duration = json.loads(plan_file.read_text())["duration"]
-    speed = duration / 1.2            # about 1.2 s of animation: a few frames to draw
+    speed = duration / 1.2  # about 1.2 s of animation: a few frames to draw
     assert main(["rubik", "show", str(plan_file), "--steps", "0", "--gif", str(gif), "--speed", f"{speed}"]) == 0
     frames = Image.open(gif)
     shown = sum(_frame_ms(frames, k) for k in range(frames.n_frames)) / 1000 * speed
-    assert duration <= shown <= duration + 2 * 0.1 * speed      # the plan's every second, and one frame to spare
+    assert duration <= shown <= duration + 2 * 0.1 * speed  # the plan's every second, and one frame to spare
     assert f"×{speed:g}" in capsys.readouterr().out
     for bad in (["--window", "5", "2"], ["--speed", "0"]):
         assert main(["rubik", "show", str(plan_file), "--gif", str(gif), *bad, "--json"]) == 2
@@ -105,7 +108,7 @@ def test_hold_notes_say_how_many_layers_the_holder_grips(plan_file):
             assert step.note.startswith("holds one layer" if depth == 1 else "holds the two layers"), step.note
             depths.add(depth)
         world = replay([step], SKILLS, world)
-    assert depths          # the plan has Holds to judge
+    assert depths  # the plan has Holds to judge
 
 
 def test_the_package_exports_its_api_lazily():

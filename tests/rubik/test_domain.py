@@ -19,9 +19,14 @@ def _step(skill, arm, **params):
 
 def _two_hand_hold():
     """Localize, pick by the U face (arm 1), move to the hands, arm 0 grips D one layer deep."""
-    return [_step("Localize", None), _step("Reach", 1, grasp=Grasp("U", 0, 2)), _step("Grasp", 1, grasp=Grasp("U", 0, 2)),
-            _step("Transfer", 1, orientation=0, place="hands"),
-            _step("Reach", 0, grasp=Grasp("D", 1, 1)), _step("Grasp", 0, grasp=Grasp("D", 1, 1))]
+    return [
+        _step("Localize", None),
+        _step("Reach", 1, grasp=Grasp("U", 0, 2)),
+        _step("Grasp", 1, grasp=Grasp("U", 0, 2)),
+        _step("Transfer", 1, orientation=0, place="hands"),
+        _step("Reach", 0, grasp=Grasp("D", 1, 1)),
+        _step("Grasp", 0, grasp=Grasp("D", 1, 1)),
+    ]
 
 
 def _world(facelets=Cube().facelets):
@@ -32,8 +37,8 @@ def test_a_hand_made_valid_plan_replays_and_turns_the_cube():
     steps = _two_hand_hold() + [_step("Turn", 0, face="D", quarters=-1), _step("Hold", 1, face="D")]
     final = replay(steps, SKILLS, _world())
     assert final.facelets == Cube().apply("D").facelets
-    assert final.holds[0] == Grasp("D", 2, 1)     # the gripper turned a quarter with the layer
-    assert final.orientation == 0                 # the face's own gripper turned: the cube stays put
+    assert final.holds[0] == Grasp("D", 2, 1)  # the gripper turned a quarter with the layer
+    assert final.orientation == 0  # the face's own gripper turned: the cube stays put
 
 
 def test_turning_with_the_two_layer_arm_turns_the_same_face_and_rotates_the_cube():
@@ -43,22 +48,26 @@ def test_turning_with_the_two_layer_arm_turns_the_same_face_and_rotates_the_cube
     # The body turned a quarter the other way about D's normal (−z): counter-clockwise seen from below.
     import numpy as np
     from manipla.rubik.orientation import ROTATIONS, quarter_rotation
+
     assert np.array_equal(ROTATIONS[final.orientation], quarter_rotation(np.array([0, 0, -1]), 1))
     assert final.holds == (Grasp("D", 2, 1), Grasp("U", 0, 2))
 
 
-@pytest.mark.parametrize("broken, reason", [
-    (lambda s: s[:4] + [_step("Turn", 1, face="U", quarters=1)], "both arms holding"),
-    (lambda s: s + [_step("Release", 0), _step("Release", 1)], "drop the cube"),
-    (lambda s: s + [_step("Turn", 0, face="U", quarters=1)], "wrong layer count"),
-    (lambda s: s[:4] + [_step("Grasp", 0, grasp=Grasp("D", 1, 1))], "has not reached"),
-    (lambda s: s[:4] + [_step("Reach", 0, grasp=Grasp("U", 1, 1))], "does not fit"),
-    (lambda s: s[:1] + [_step("Reach", 1, grasp=Grasp("F", 0, 2))], "only the top face"),
-    (lambda s: s[1:], "not been localised"),
-    (lambda s: s + [_step("Transfer", 0, orientation=0, place="hands")], "both arms hold"),
-    (lambda s: s + [_step("Teleport", 0)], "unknown skill"),
-    (lambda s: s + [_step("Turn", 0, face="D")], "missing parameter"),
-])
+@pytest.mark.parametrize(
+    "broken, reason",
+    [
+        (lambda s: s[:4] + [_step("Turn", 1, face="U", quarters=1)], "both arms holding"),
+        (lambda s: s + [_step("Release", 0), _step("Release", 1)], "drop the cube"),
+        (lambda s: s + [_step("Turn", 0, face="U", quarters=1)], "wrong layer count"),
+        (lambda s: s[:4] + [_step("Grasp", 0, grasp=Grasp("D", 1, 1))], "has not reached"),
+        (lambda s: s[:4] + [_step("Reach", 0, grasp=Grasp("U", 1, 1))], "does not fit"),
+        (lambda s: s[:1] + [_step("Reach", 1, grasp=Grasp("F", 0, 2))], "only the top face"),
+        (lambda s: s[1:], "not been localised"),
+        (lambda s: s + [_step("Transfer", 0, orientation=0, place="hands")], "both arms hold"),
+        (lambda s: s + [_step("Teleport", 0)], "unknown skill"),
+        (lambda s: s + [_step("Turn", 0, face="D")], "missing parameter"),
+    ],
+)
 def test_broken_plans_fail_loudly_at_the_broken_step(broken, reason):
     steps = broken(_two_hand_hold())
     with pytest.raises(PlanViolation, match=reason) as info:
@@ -72,14 +81,14 @@ def test_every_produced_plan_replays_and_solves(plans):
         assert final.cube.is_solved and final.place == "stand" and final.holds == (None, None)
 
 
-@pytest.mark.parametrize("grasp, sideways", [(Grasp("F", 0, 1), True), (Grasp("B", 2, 1), True),
-                                             (Grasp("D", 0, 1), False)])
+@pytest.mark.parametrize(
+    "grasp, sideways", [(Grasp("F", 0, 1), True), (Grasp("B", 2, 1), True), (Grasp("D", 0, 1), False)]
+)
 def test_a_one_layer_hold_may_carry_the_cube_alone_only_where_the_weight_has_no_moment(grasp, sideways):
     """F0/1 and B180/1 grip a side layer with the jaws horizontal (the weight
     turns the cube in the jaws); D0/1 holds it from below, where the weight
     has no moment about the jaw line."""
-    steps = _two_hand_hold()[:4] + [_step("Reach", 0, grasp=grasp), _step("Grasp", 0, grasp=grasp),
-                                    _step("Release", 1)]
+    steps = _two_hand_hold()[:4] + [_step("Reach", 0, grasp=grasp), _step("Grasp", 0, grasp=grasp), _step("Release", 1)]
     assert replay(steps, SKILLS, CubeWorld(Cube().facelets, solo_hold_layers=1)).holds == (grasp, None)
     if sideways:
         with pytest.raises(PlanViolation, match="alone sideways by 1 layer") as info:
@@ -103,7 +112,7 @@ def test_turning_the_cube_in_the_hand_into_a_sideways_one_layer_hold_is_caught()
 def test_removing_a_regrasp_from_a_produced_plan_is_caught(plans):
     steps = copy.deepcopy(next(iter(plans.values())).skills.steps)
     first_release = next(i for i, s in enumerate(steps) if s.skill == "Release")
-    del steps[first_release:first_release + 3]          # Release, Reach, Grasp of one regrasp gone
+    del steps[first_release : first_release + 3]  # Release, Reach, Grasp of one regrasp gone
     with pytest.raises(PlanViolation):
         replay(steps, SKILLS, CubeWorld(next(iter(plans.values())).facelets))
 

@@ -22,7 +22,7 @@ def _coal_capsule(a, b, r):
 
 @given(points)
 def test_segment_distance_matches_coal(v):
-    p0, p1, q0, q1 = (np.array(v[i:i + 3]) for i in range(0, 12, 3))
+    p0, p1, q0, q1 = (np.array(v[i : i + 3]) for i in range(0, 12, 3))
     if min(np.linalg.norm(p1 - p0), np.linalg.norm(q1 - q0)) < 1e-3:
         return
     mine = segment_distances(p0[None], p1[None], q0[None], q1[None])[0] - 0.02

@@ -43,13 +43,12 @@ def test_compatibility_is_symmetric_and_excludes_one_face_twice(a, b):
 
 
 def test_known_compatibilities():
-    assert compatible(Grasp("R", 0, 1), Grasp("L", 1, 2), S, JAW)           # opposite faces: the turning hold
+    assert compatible(Grasp("R", 0, 1), Grasp("L", 1, 2), S, JAW)  # opposite faces: the turning hold
     assert abs(Grasp("U", 0, 1).jaw_axis() @ NORMALS["R"]) == 1
-    assert not compatible(Grasp("U", 0, 1), Grasp("R", 0, 1), S, JAW)   # U's jaws close on R's face
+    assert not compatible(Grasp("U", 0, 1), Grasp("R", 0, 1), S, JAW)  # U's jaws close on R's face
     u = Grasp("U", 0, 2)
-    side = next(g for g in ALL_GRASPS if g.face == "F" and g.depth == 2
-                and abs(g.jaw_axis() @ u.jaw_axis()) == 1)
-    assert not compatible(u, side, S, JAW)           # two deep grasps' jaw strips cross at the centre
+    side = next(g for g in ALL_GRASPS if g.face == "F" and g.depth == 2 and abs(g.jaw_axis() @ u.jaw_axis()) == 1)
+    assert not compatible(u, side, S, JAW)  # two deep grasps' jaw strips cross at the centre
     assert compatible(u, side.with_depth(1), S, JAW)  # a one-layer strip stops short of it
 
 

@@ -3,8 +3,16 @@ import pytest
 from hypothesis import given, strategies as st
 
 from manipla.cube import Cube
-from manipla.rubik.orientation import (NORMALS, ROTATIONS, face_after, face_towards, parse_move,
-                                       quarter_rotation, rotate_facelets, rotation_index)
+from manipla.rubik.orientation import (
+    NORMALS,
+    ROTATIONS,
+    face_after,
+    face_towards,
+    parse_move,
+    quarter_rotation,
+    rotate_facelets,
+    rotation_index,
+)
 
 MOVES = [f + p for f in "URFDLB" for p in ("", "2", "'")]
 
@@ -15,7 +23,7 @@ def test_the_24_rotations_are_distinct_proper_and_closed():
         assert np.array_equal(R.T @ R, np.eye(3)) and round(np.linalg.det(R)) == 1
     for A in ROTATIONS[:6]:
         for B in ROTATIONS:
-            rotation_index(A @ B)   # raises if the product left the group
+            rotation_index(A @ B)  # raises if the product left the group
 
 
 @given(st.integers(0, 23), st.sampled_from(MOVES), st.integers(0, 10_000))

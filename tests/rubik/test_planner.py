@@ -57,26 +57,28 @@ def test_turns_stay_within_the_wrist_roll_limits_and_hold_runs_in_parallel(plans
 
 def test_a_plan_passes_the_independent_dense_check(plans, cell):
     data = plan_to_dict(plans[11])
-    report = check_plan(data, cell, resolution=0.04)     # half the default density: make test's time
+    report = check_plan(data, cell, resolution=0.04)  # half the default density: make test's time
     assert report.ok, report.violations[:5]
     assert report.min_clearance >= 0 and report.samples > 1000
-    assert report.max_turn_closure < 1e-8       # every turn, as a closed chain with the layer as a passive joint
+    assert report.max_turn_closure < 1e-8  # every turn, as a closed chain with the layer as a passive joint
 
 
 def test_the_checker_catches_a_path_into_the_table(short_plan, cell):
     data = copy.deepcopy(short_plan)
     step = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None and len(s["path"]) > 2)
-    step["path"][1] = [0.0, 0.6, -0.7, 0.0, 0.0, 0.0]          # shoulder and elbow folded down towards the table
+    step["path"][1] = [0.0, 0.6, -0.7, 0.0, 0.0, 0.0]  # shoulder and elbow folded down towards the table
     report = check_plan(data, cell, resolution=0.05)
     assert any("collision" in v for v in report.violations)
 
 
 def test_the_checker_catches_a_turn_the_wrong_way(short_plan, cell):
     data = copy.deepcopy(short_plan)
-    k, turn = next((k, s) for k, s in enumerate(data["steps"]) if s["skill"] == "Turn" and "2" not in s["params"]["move"])
+    k, turn = next(
+        (k, s) for k, s in enumerate(data["steps"]) if s["skill"] == "Turn" and "2" not in s["params"]["move"]
+    )
     start = turn["path"][0][-1]
     for q in turn["path"]:
-        q[-1] = 2 * start - q[-1]           # the wrist rolls the other way
+        q[-1] = 2 * start - q[-1]  # the wrist rolls the other way
     report = check_plan(data, cell, resolution=0.05)
     assert any(v.startswith(f"dense: step {k} (Turn)") and "away from grasp" in v for v in report.violations)
     assert any(v.startswith(f"dense: step {k} (Turn)") and "closed chain opens" in v for v in report.violations)
@@ -109,12 +111,12 @@ def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
 def test_the_checker_catches_joint_limit_and_turn_violations(short_plan, cell):
     data = copy.deepcopy(short_plan)
     turn = next(s for s in data["steps"] if s["skill"] == "Turn")
-    turn["path"][-1][0] += 0.3                                 # a turn that also swings the waist
+    turn["path"][-1][0] += 0.3  # a turn that also swings the waist
     report = check_plan(data, cell, resolution=0.05)
     assert any("other than the wrist roll" in v for v in report.violations)
     data = copy.deepcopy(short_plan)
     reach = next(s for s in data["steps"] if s["skill"] == "Reach" and s["path"] is not None)
-    reach["path"][-1][1] = 3.0                                 # shoulder beyond 150°
+    reach["path"][-1][1] = 3.0  # shoulder beyond 150°
     report = check_plan(data, cell, resolution=0.05)
     assert any("joint limits" in v for v in report.violations)
 
@@ -135,10 +137,16 @@ def test_the_fixed_policy_keeps_its_roles_and_the_first_solution(cell, tables_di
     assert all(s.params["quarters"] == -2 for s in turns if s.params["move"].endswith("2"))
 
 
-@pytest.mark.parametrize("options, message", [
-    (dict(policy="fastest"), "policy"), (dict(length_budget=9), "length_budget"),
-    (dict(solver_time=0), "solver_time"), (dict(variants=0), "variants"), (dict(optimal_time=-1), "optimal_time"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (dict(policy="fastest"), "policy"),
+        (dict(length_budget=9), "length_budget"),
+        (dict(solver_time=0), "solver_time"),
+        (dict(variants=0), "variants"),
+        (dict(optimal_time=-1), "optimal_time"),
+    ],
+)
 def test_bad_options_are_rejected(options, message):
     with pytest.raises(ValueError, match=message):
         RubikOptions(**options)
@@ -159,20 +167,22 @@ def _edited_cell(edit, tmp_path):
 
 def test_a_cube_out_of_reach_is_reported_with_the_cause(tmp_path, tables_dir):
     cell = _edited_cell(lambda d: d["cube"].__setitem__("stand", [0, -2.5, 0.5285]), tmp_path)
-    plan = plan_rubik(Cube.random(1), cell)          # the stand is not part of the cached graph
+    plan = plan_rubik(Cube.random(1), cell)  # the stand is not part of the cached graph
     assert plan.status == "infeasible" and "reach the cube on its stand" in plan.reason
 
 
 def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_dir):
     def apart(d):
         d["arms"][0]["base"]["xyz"] = [-3.0, 0, 0]
+
     plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
     assert plan.status == "infeasible" and "cannot hold the cube together" in plan.reason
     assert "arm 0 (left) reaches at most 2.08 m from its base, and the handling point is 3.13 m away" in plan.reason
 
 
-def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_candidate(cell, graph, tables_dir,
-                                                                                      monkeypatch):
+def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_candidate(
+    cell, graph, tables_dir, monkeypatch
+):
     """RRTConnect's time is bounded, so a transit can come back without a path; the planner then
     realises the next candidate (its regrasps differ) and says how many it tried."""
     from manipla.rubik import choice, planner
@@ -190,7 +200,7 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
     # two solutions of R U, so that there is a next one whatever the solver finds in its time
     monkeypatch.setattr(choice, "_candidates", lambda *_: ([("U'", "R'"), ("U2", "U", "R'")], None))
     plan = plan_rubik(Cube.from_moves("R U"), cell)
-    assert plan.ok and plan.stats["motion_candidates"] == 2   # ok: its replay solved the cube
+    assert plan.ok and plan.stats["motion_candidates"] == 2  # ok: its replay solved the cube
     assert calls[0].cost <= calls[1].cost and calls[0] != calls[1]
     assert plan.chosen.seconds == pytest.approx(calls[1].cost)
 
@@ -204,14 +214,15 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
     assert tried == 2 and "in each of the 2 cheapest candidates" in failed.reason
 
 
-def test_a_plan_for_a_cube_off_the_stand_centre_grasps_it_there_and_the_checker_judges_it_there(cell, graph,
-                                                                                              tables_dir):
-    at = cell.stand + np.array([0.008, -0.005, 0.0])          # where Localize found it
+def test_a_plan_for_a_cube_off_the_stand_centre_grasps_it_there_and_the_checker_judges_it_there(
+    cell, graph, tables_dir
+):
+    at = cell.stand + np.array([0.008, -0.005, 0.0])  # where Localize found it
     data = plan_to_dict(plan_rubik(Cube.from_moves("R"), cell, cube_position=at))
     assert data["steps"][0]["skill"] == "Localize"
     assert data["steps"][0]["params"]["cube_position_m"] == pytest.approx(at.tolist())
     assert check_plan(data, cell, resolution=0.05).ok
-    claimed = copy.deepcopy(data)                              # the same paths, said to be for the stand's centre
+    claimed = copy.deepcopy(data)  # the same paths, said to be for the stand's centre
     claimed["steps"][0]["params"]["cube_position_m"] = cell.stand.tolist()
     violations = check_plan(claimed, cell, resolution=0.05).violations
     assert any(v.startswith("dense: step 2 (Grasp)") and "away from grasp" in v for v in violations)

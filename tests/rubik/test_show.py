@@ -17,7 +17,7 @@ from manipla.skills import replay
 
 SHIPPED = Path(__file__).parents[2] / "examples" / "rubik" / "plan_short.json"
 NS = "{http://www.w3.org/2000/svg}"
-CHAR_PX = 6.5      # this test's own estimate of one character's width at font size 10 (sans-serif)
+CHAR_PX = 6.5  # this test's own estimate of one character's width at font size 10 (sans-serif)
 OPPOSITE = {"U": "D", "D": "U", "R": "L", "L": "R", "F": "B", "B": "F"}
 
 
@@ -50,7 +50,7 @@ def _assert_every_step_drawn_whole(data: dict) -> None:
             assert 0 <= x and x + w <= width + 1e-6, f"step {i}'s bar {x}+{w} leaves the {width} px picture"
         drawn.append((step["duration"], sum(float(r.get("width")) for r in rects), len(rects)))
     longest = max(drawn)
-    if longest[0] > 1:      # split bars add up to the whole step at one scale (each bar at least 1 px wide)
+    if longest[0] > 1:  # split bars add up to the whole step at one scale (each bar at least 1 px wide)
         px_per_s = longest[1] / longest[0]
         for duration, width, bars in drawn:
             assert abs(width - duration * px_per_s) <= bars * 1.0 + 0.1, (duration, width, bars)
@@ -63,8 +63,12 @@ def _assert_labels_fit(data: dict) -> None:
         rects = g.findall(f"{NS}rect")
         for text in g.findall(f"{NS}text"):
             x, y = float(text.get("x")), float(text.get("y"))
-            box = next(r for r in rects if float(r.get("x")) <= x <= float(r.get("x")) + float(r.get("width"))
-                       and float(r.get("y")) <= y <= float(r.get("y")) + float(r.get("height")))
+            box = next(
+                r
+                for r in rects
+                if float(r.get("x")) <= x <= float(r.get("x")) + float(r.get("width"))
+                and float(r.get("y")) <= y <= float(r.get("y")) + float(r.get("height"))
+            )
             room = float(box.get("x")) + float(box.get("width")) - x
             assert _text_width(text) + 1 <= room, f"label {text.text!r} ({_text_width(text):.0f} px) in {room:.0f} px"
     for text in root.iter(f"{NS}text"):
@@ -78,20 +82,31 @@ def test_the_shipped_plan_is_drawn_whole_with_localize_and_the_step_across_a_row
     _, groups = _drawn(data)
     localize = [g for g in groups.values() if g.get("data-skill") == "Localize"]
     assert localize and all(g.findall(f"{NS}rect") for g in localize)
-    assert any(len(g.findall(f"{NS}rect")) == 2 for g in groups.values())     # the Release at 59.7–60.0 s
+    assert any(len(g.findall(f"{NS}rect")) == 2 for g in groups.values())  # the Release at 59.7–60.0 s
 
 
-_STEP = st.tuples(st.sampled_from(["Reach", "Release", "Localize"]), st.sampled_from([0, 1]),
-                  st.floats(0, 200) | st.sampled_from([0.0, 59.9999999, 60.0, 119.5]),
-                  st.floats(0, 30) | st.sampled_from([0.0, 0.5, 1e-7, 60.0]))
+_STEP = st.tuples(
+    st.sampled_from(["Reach", "Release", "Localize"]),
+    st.sampled_from([0, 1]),
+    st.floats(0, 200) | st.sampled_from([0.0, 59.9999999, 60.0, 119.5]),
+    st.floats(0, 30) | st.sampled_from([0.0, 0.5, 1e-7, 60.0]),
+)
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(_STEP, min_size=1, max_size=30))
 def test_any_steps_are_drawn_inside_the_picture_split_across_rows(raw):
-    steps = [{"skill": skill, "arm": None if skill == "Localize" else arm,
-              "params": {"grasp": None} if skill == "Reach" else {}, "start": start, "duration": duration,
-              "note": "home"} for skill, arm, start, duration in raw]
+    steps = [
+        {
+            "skill": skill,
+            "arm": None if skill == "Localize" else arm,
+            "params": {"grasp": None} if skill == "Reach" else {},
+            "start": start,
+            "duration": duration,
+            "note": "home",
+        }
+        for skill, arm, start, duration in raw
+    ]
     data = {"cell": "test", "estimates": {}, "steps": steps}
     _assert_every_step_drawn_whole(data)
     _assert_labels_fit(data)

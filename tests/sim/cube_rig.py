@@ -12,7 +12,7 @@ import numpy as np
 
 from manipla.sim import puzzle_cube as pc
 
-QUARTER = {"": -np.pi / 2, "'": np.pi / 2, "2": -np.pi}   # clockwise seen from outside is −90° about the face axis
+QUARTER = {"": -np.pi / 2, "'": np.pi / 2, "2": -np.pi}  # clockwise seen from outside is −90° about the face axis
 
 
 def fixed_cube(**options) -> tuple[mujoco.MjModel, mujoco.MjData, pc.PuzzleCube]:
@@ -52,8 +52,7 @@ def centre_angle(model, data, face: str, members) -> float:
     return float(data.qpos[model.jnt_qposadr[centre.joint]] * (axis @ np.asarray(centre.home)))
 
 
-def turn(model, data, cube, face: str, angle: float, seconds: float = 1.0, gain: float = 0.05,
-         members=None) -> float:
+def turn(model, data, cube, face: str, angle: float, seconds: float = 1.0, gain: float = 0.05, members=None) -> float:
     """Turn `face`'s layer by `angle` (rad, about its outward axis) along a smooth profile under a
     PD torque shared by its cubies, then let go; returns the layer's turn achieved (rad)."""
     axis = np.asarray(pc.AXES[face], float)
@@ -62,7 +61,7 @@ def turn(model, data, cube, face: str, angle: float, seconds: float = 1.0, gain:
     start = data.time
     while data.time - start < seconds:
         s = min(1.0, (data.time - start) / (0.7 * seconds))
-        goal = angle * (3 * s * s - 2 * s ** 3)
+        goal = angle * (3 * s * s - 2 * s**3)
         tracked = centre_angle(model, data, face, members) - origin
         velocity = np.mean([data.cvel[c.body, :3] @ axis for c in members])
         torque = gain * (goal - tracked) - 0.002 * velocity

@@ -40,8 +40,9 @@ def test_no_working_backend_reports_each_reason(pair, monkeypatch):
     monkeypatch.setattr(gl, "_probe", lambda name: tried.append(name) or f"{name} is broken")
     gl.select_backend.cache_clear()
     try:
-        with pytest.raises(RenderingUnavailable, match="MUJOCO_GL=egl: egl is broken; "
-                                                       "MUJOCO_GL=osmesa: osmesa is broken"):
+        with pytest.raises(
+            RenderingUnavailable, match="MUJOCO_GL=egl: egl is broken; MUJOCO_GL=osmesa: osmesa is broken"
+        ):
             Camera(pair.model)
     finally:
         gl.select_backend.cache_clear()

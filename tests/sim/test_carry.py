@@ -16,14 +16,14 @@ from manipla.sim import puzzle_cube as pc
 from .cube_rig import centre_angle, fixed_cube, layer, step
 
 SOLVED = "".join(face * 9 for face in "URFDLB")
-READ_EVERY = 20     # steps (ms) between readings of the layers: a reading takes tens of ms
+READ_EVERY = 20  # steps (ms) between readings of the layers: a reading takes tens of ms
 
 
 def test_a_layer_turns_aligned_deg_out_of_line_at_the_cells_default_hold_torque():
     model, data, cube = fixed_cube()
     axis = np.asarray(pc.AXES["U"], float)
     members = layer(data, cube, "U")
-    origin, start, ramp = centre_angle(model, data, "U", members), data.time, 0.02   # N·m per s
+    origin, start, ramp = centre_angle(model, data, "U", members), data.time, 0.02  # N·m per s
     while abs(np.degrees(centre_angle(model, data, "U", members) - origin)) <= pc.ALIGNED_DEG:
         torque = ramp * (data.time - start)
         assert torque < 0.1, "the layer held against ten times the default"
@@ -43,8 +43,12 @@ def _carried(alpha: float, angle: float = np.pi / 2) -> tuple[float, str]:
     spec.worldbody.add_body(name="hand", pos=[0, 0, 0.5], mocap=True)
     pc.add_to(spec, pos=(0, 0, 0.5))
     for home in [h for h in pc._grid() if h[2] == 1]:
-        spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, name1="hand", name2=f"cube/{pc._cubie_name(home)}",
-                          objtype=mujoco.mjtObj.mjOBJ_BODY)
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_WELD,
+            name1="hand",
+            name2=f"cube/{pc._cubie_name(home)}",
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+        )
     model = spec.compile()
     data = mujoco.MjData(model)
     cube = pc.PuzzleCube.find(model)

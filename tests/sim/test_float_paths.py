@@ -24,8 +24,8 @@ six = st.lists(finite, min_size=6, max_size=6).map(np.array)
 def numpy_wrench(model, data, arm):
     """The wrist statics as numpy writes them (see sim.sensors)."""
     site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
-    force = site_rot @ data.sensordata[arm.force_adr:arm.force_adr + 3]
-    torque = site_rot @ data.sensordata[arm.torque_adr:arm.torque_adr + 3]
+    force = site_rot @ data.sensordata[arm.force_adr : arm.force_adr + 3]
+    torque = site_rot @ data.sensordata[arm.torque_adr : arm.torque_adr + 3]
     weight = model.body_subtreemass[arm.gripper] * model.opt.gravity
     sensor, tool = data.site_xpos[arm.ft_site], data.site_xpos[arm.tool_site]
     force = force + weight
@@ -38,15 +38,16 @@ def test_the_wrist_sensor_reads_what_numpy_computes_and_follows_the_models_gravi
     block = Box("block", [0.15, 0.15, 0.1], translation(0.67, 0.0, 0.755))
     scene, edp = one_arm("irp6_6dof", blocks=[block])
     start = edp.state().tool_pose
-    edp.task(TaskFrameCommand(start, (POSITION, POSITION, FORCE, POSITION, POSITION, POSITION), start,
-                              [0, 0, 20.0, 0, 0, 0]))
+    edp.task(
+        TaskFrameCommand(start, (POSITION, POSITION, FORCE, POSITION, POSITION, POSITION), start, [0, 0, 20.0, 0, 0, 0])
+    )
     readings = []
-    for k in range(150):                      # pressing into the block: forces and torques on every axis
+    for k in range(150):  # pressing into the block: forces and torques on every axis
         if k == 100:
             scene.model.opt.gravity[:] = [0.0, 0.0, -5.0]
         scene.step(0.002)
         readings.append((edp.wrench(), numpy_wrench(scene.model, scene.data, edp.arm)))
-    assert max(abs(r[2]) for r, _ in readings) > 5.0          # it did press
+    assert max(abs(r[2]) for r, _ in readings) > 5.0  # it did press
     assert all(np.array_equal(fast, plain) for fast, plain in readings)
 
 
@@ -67,7 +68,9 @@ def numpy_law(command, gains, integral, pose, twist, measured, dt):
     rot = command.frame[:3, :3]
     force_axes = np.array([s == FORCE for s in command.selection])
     target_rot = command.target_pose[:3, :3] @ pose[:3, :3].T
-    error_world = np.concatenate([command.target_pose[:3, 3] - pose[:3, 3], Rotation.from_matrix(target_rot).as_rotvec()])
+    error_world = np.concatenate(
+        [command.target_pose[:3, 3] - pose[:3, 3], Rotation.from_matrix(target_rot).as_rotvec()]
+    )
     error = np.concatenate([rot.T @ error_world[:3], rot.T @ error_world[3:]])
     velocity = np.concatenate([rot.T @ twist[:3], rot.T @ twist[3:]])
     spring = gains.bandwidth**2 * error - 2.0 * gains.bandwidth * velocity
@@ -79,9 +82,15 @@ def numpy_law(command, gains, integral, pose, twist, measured, dt):
 
 
 @settings(max_examples=200, deadline=None)
-@given(twist=six, measured=six, wrench=six, integral=six, axes=st.lists(st.booleans(), min_size=6, max_size=6),
-       turn=st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3), shift=st.lists(st.floats(-0.1, 0.1), min_size=3,
-                                                                                     max_size=3))
+@given(
+    twist=six,
+    measured=six,
+    wrench=six,
+    integral=six,
+    axes=st.lists(st.booleans(), min_size=6, max_size=6),
+    turn=st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3),
+    shift=st.lists(st.floats(-0.1, 0.1), min_size=3, max_size=3),
+)
 def test_the_task_frame_law_gives_the_numpy_law(twist, measured, wrench, integral, axes, turn, shift):
     frame = translation(0.5, 0.1, 0.9)
     frame[:3, :3] = Rotation.from_rotvec(turn).as_matrix()
@@ -101,13 +110,15 @@ def test_the_task_frame_law_gives_the_numpy_law(twist, measured, wrench, integra
 @given(rank=st.sampled_from([5, 6]), seed=st.integers(0, 2**32 - 1), scale=st.floats(0.01, 100.0))
 def test_the_drivers_pseudo_inverse_is_numpys(rank, seed, scale):
     basis = np.random.default_rng(seed).standard_normal((6, rank)) * scale
-    inertia = basis @ basis.T                 # a 5-DOF arm's task-space matrix is singular
+    inertia = basis @ basis.T  # a 5-DOF arm's task-space matrix is singular
     assert np.array_equal(_pinv_symmetric(inertia, 1e-8), np.linalg.pinv(inertia, rcond=1e-8, hermitian=True))
 
 
 @settings(max_examples=300, deadline=None)
-@given(turn=st.lists(st.floats(-3.1, 3.1), min_size=3, max_size=3),
-       small=st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3))
+@given(
+    turn=st.lists(st.floats(-3.1, 3.1), min_size=3, max_size=3),
+    small=st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3),
+)
 def test_the_pose_error_is_scipys_rotation_vector(turn, small):
     pose = np.eye(4)
     pose[:3, :3] = Rotation.from_rotvec(turn).as_matrix()

@@ -30,8 +30,9 @@ def press(robot):
     scene.step(0.1)
     start = edp.state().tool_pose
     selection = (POSITION, POSITION, FORCE, POSITION, POSITION, POSITION)
-    edp.task(TaskFrameCommand(frame=start, selection=selection, target_pose=start,
-                              target_wrench=[0, 0, TARGET, 0, 0, 0]))
+    edp.task(
+        TaskFrameCommand(frame=start, selection=selection, target_pose=start, target_wrench=[0, 0, TARGET, 0, 0, 0])
+    )
     log = []
     while scene.time < 1.6 - 1e-9:
         scene.step(0.002)
@@ -76,15 +77,17 @@ def test_wrist_reading_is_zero_in_free_space_in_any_posture():
         assert np.abs(edp.state().wrench).max() < 1e-3
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"selection": (POSITION,) * 5}, "expected 6"),
-    ({"selection": (POSITION,) * 5 + ("push",)}, "expected 6"),
-    ({"target_wrench": [0, 0, np.nan, 0, 0, 0]}, "NaN"),
-    ({"target_wrench": [0, 0, 20]}, "length 6"),
-    ({"frame": np.diag([1.0, 1.0, -1.0, 1.0])}, "rigid transform"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"selection": (POSITION,) * 5}, "expected 6"),
+        ({"selection": (POSITION,) * 5 + ("push",)}, "expected 6"),
+        ({"target_wrench": [0, 0, np.nan, 0, 0, 0]}, "NaN"),
+        ({"target_wrench": [0, 0, 20]}, "length 6"),
+        ({"frame": np.diag([1.0, 1.0, -1.0, 1.0])}, "rigid transform"),
+    ],
+)
 def test_bad_task_commands_raise_value_error(change, message):
-    args = dict(frame=np.eye(4), selection=(POSITION,) * 6, target_pose=np.eye(4),
-                target_wrench=np.zeros(6)) | change
+    args = dict(frame=np.eye(4), selection=(POSITION,) * 6, target_pose=np.eye(4), target_wrench=np.zeros(6)) | change
     with pytest.raises(ValueError, match=message):
         TaskFrameCommand(**args)

@@ -45,29 +45,31 @@ def run(model, data, cube, seconds: float) -> None:
 def test_a_grip_closes_to_the_cube_and_holds_it_hanging():
     model, data, cube, gripper = hand_over_cube(depth=2)
     gravity = model.opt.gravity.copy()
-    model.opt.gravity[:] = 0                 # the cube floats in the open hand while the fingers close
+    model.opt.gravity[:] = 0  # the cube floats in the open hand while the fingers close
     gripper.close(data, 20.0)
     run(model, data, cube, 0.5)
     model.opt.gravity[:] = gravity
     run(model, data, cube, 0.1)
     held = gripper.read(data)
-    assert abs(held.gap - EDGE) < 1.5e-3 and not held.closed_on_nothing   # fingers on the cube's sides
+    assert abs(held.gap - EDGE) < 1.5e-3 and not held.closed_on_nothing  # fingers on the cube's sides
     assert held.force == pytest.approx(20.0)
     start = data.xpos[cube.core].copy()
     run(model, data, cube, 2.0)
-    assert np.linalg.norm(data.xpos[cube.core] - start) < HANG_CREEP   # hanging 2 s, still held
+    assert np.linalg.norm(data.xpos[cube.core] - start) < HANG_CREEP  # hanging 2 s, still held
     gripper.open(data)
     run(model, data, cube, 0.5)
-    assert data.xpos[cube.core][2] < start[2] - 0.1               # let go, it falls
+    assert data.xpos[cube.core][2] < start[2] - 0.1  # let go, it falls
 
 
 def test_closing_on_nothing_is_sensed():
     model, data, _, gripper = hand_over_cube(cube=False)
     gripper.close(data, 20.0)
-    run(model, data, None, 1.0)              # the full stroke at the fingers' speed (27 mm/s at 20 N)
+    run(model, data, None, 1.0)  # the full stroke at the fingers' speed (27 mm/s at 20 N)
     state = gripper.read(data)
     # the end stops give a little (1e5 N/m: 0.2 mm a finger under 20 N), hence 1 mm
-    assert state.closed_on_nothing and state.gap == pytest.approx(2 * (FINGERS.open_half_gap - FINGERS.stroke), abs=1e-3)
+    assert state.closed_on_nothing and state.gap == pytest.approx(
+        2 * (FINGERS.open_half_gap - FINGERS.stroke), abs=1e-3
+    )
 
 
 def test_an_open_gripper_opens_to_its_stop():
@@ -77,11 +79,14 @@ def test_an_open_gripper_opens_to_its_stop():
     assert gripper.read(data).gap >= 2 * FINGERS.open_half_gap - 1e-3
 
 
-@pytest.mark.parametrize("field, value, says", [
-    ("jaw_width", 0.0, "fingers.jaw_width: must be a positive number"),
-    ("max_force", float("nan"), "fingers.max_force: must be a positive number"),
-    ("stroke", 0.05, "fingers.stroke: 0.05 m would close past the tool axis"),
-])
+@pytest.mark.parametrize(
+    "field, value, says",
+    [
+        ("jaw_width", 0.0, "fingers.jaw_width: must be a positive number"),
+        ("max_force", float("nan"), "fingers.max_force: must be a positive number"),
+        ("stroke", 0.05, "fingers.stroke: 0.05 m would close past the tool axis"),
+    ],
+)
 def test_bad_finger_parameters_are_refused(field, value, says):
     with pytest.raises(ValueError, match=says):
         Fingers(**{field: value})
@@ -100,15 +105,15 @@ def test_the_pads_feel_where_the_cube_face_begins(depth, lift):
     with pytest.raises(ValueError, match="no body poses"):
         gripper.feel(model, data)
     mujoco.mj_forward(model, data)
-    assert gripper.feel(model, data).edge is None                       # open: the pads touch nothing
+    assert gripper.feel(model, data).edge is None  # open: the pads touch nothing
     gripper.close(data, 20.0)
     run(model, data, cube, 0.5)
     frame = gripper.feel(model, data)
-    face = FINGERS.finger_length - (depth * EDGE / 3 - 0.003) + lift    # palm to the cube's top face
+    face = FINGERS.finger_length - (depth * EDGE / 3 - 0.003) + lift  # palm to the cube's top face
     # contact begins where the cubies' flat faces do (a chamfer in from the edge), read to one taxel
     assert 0.0 <= frame.edge - (face + pc.CHAMFER) <= TAXEL_PITCH
-    assert frame.spread <= TAXEL_PITCH                                   # square in the jaws
-    assert all(row[-1] for row in frame.pressed)                        # pressed out to the fingertips
+    assert frame.spread <= TAXEL_PITCH  # square in the jaws
+    assert all(row[-1] for row in frame.pressed)  # pressed out to the fingertips
 
 
 def test_a_tactile_frame_has_an_edge_only_when_both_pads_touch():
@@ -119,6 +124,6 @@ def test_a_tactile_frame_has_an_edge_only_when_both_pads_touch():
     shifted[:14] = False
     square, tilted = TactileFrame((row, row), 0.001), TactileFrame((row, shifted), 0.001)
     assert square.spread == 0.0
-    assert tilted.edge == pytest.approx(0.0125) and tilted.spread == pytest.approx(0.002)   # the nearer pad
+    assert tilted.edge == pytest.approx(0.0125) and tilted.spread == pytest.approx(0.002)  # the nearer pad
     empty = TactileFrame((row, np.zeros(45, bool)), 0.001)
     assert empty.edge is None and empty.spread is None

@@ -12,7 +12,7 @@ def test_position_mode_tracks_a_quintic_within_1e_3_rad(robot):
     0.5 s after it ends (measured: ~3e-5 rad during, ~0 after)."""
     scene, edp = one_arm(robot)
     q0 = DOWN[robot]
-    q1 = q0 + np.array([0.8, -0.5, 0.4, 0.6, 0.5, -0.7])[:len(q0)]
+    q1 = q0 + np.array([0.8, -0.5, 0.4, 0.6, 0.5, -0.7])[: len(q0)]
     errors = []
     while scene.time < 2.5 - 1e-9:
         edp.move_joints(*quintic(q0, q1, 2.0, scene.time))
@@ -32,11 +32,14 @@ def test_hold_keeps_the_arm_still_against_gravity():
     assert np.abs(edp.state().q - q).max() < 1e-6
 
 
-@pytest.mark.parametrize("target, message", [
-    (np.zeros(4), "length 5"),
-    (np.array([0, 1.5, -1.5, np.nan, 0]), "NaN"),
-    (np.array([0, 1.5, -1.5, 0, 9.0]), "outside the joint range.*wrist_roll"),
-])
+@pytest.mark.parametrize(
+    "target, message",
+    [
+        (np.zeros(4), "length 5"),
+        (np.array([0, 1.5, -1.5, np.nan, 0]), "NaN"),
+        (np.array([0, 1.5, -1.5, 0, 9.0]), "outside the joint range.*wrist_roll"),
+    ],
+)
 def test_bad_joint_targets_raise_value_error(target, message):
     _, edp = one_arm("irp6_5dof")
     with pytest.raises(ValueError, match=message):

@@ -37,7 +37,7 @@ def test_a_scramble_turned_by_contact_reads_as_the_cube_engine_says():
         achieved = turn(model, data, cube, move[0], QUARTER[move[1:]])
         assert abs(achieved - QUARTER[move[1:]]) < np.radians(5), f"{move}: turned {np.degrees(achieved):.1f}°"
         reading = pc.read_state(model, data, cube)
-        assert reading.facelets == Cube.from_moves(" ".join(moves[:i + 1])).facelets, f"after {moves[:i + 1]}"
+        assert reading.facelets == Cube.from_moves(" ".join(moves[: i + 1])).facelets, f"after {moves[: i + 1]}"
         assert reading.aligned, f"after {move}: a cubie is {reading.worst_cubie_deg:.1f}° off"
 
 
@@ -60,7 +60,7 @@ def test_a_layer_fifteen_degrees_off_is_flagged_and_the_detent_pulls_it_back():
     reading = pc.read_state(model, data, cube)
     assert reading.misaligned_layers == ["R"] and not reading.aligned
     assert abs(reading.layer_deg["R"] - 15) < 1.0
-    assert reading.facelets == SOLVED     # nearest quarter position: still solved
+    assert reading.facelets == SOLVED  # nearest quarter position: still solved
     settle(model, data, cube, 1.0)
     reading = pc.read_state(model, data, cube)
     assert reading.aligned and reading.facelets == SOLVED
@@ -68,25 +68,30 @@ def test_a_layer_fifteen_degrees_off_is_flagged_and_the_detent_pulls_it_back():
 
 def test_only_an_aligned_layer_turns():
     model, data, cube = fixed_cube()
-    twist_layer(model, data, cube, "U", 45)      # U half-way: R would have to carry U's cubies with it
+    twist_layer(model, data, cube, "U", 45)  # U half-way: R would have to carry U's cubies with it
     before = pc.read_state(model, data, cube)
-    r_layer = [c for c in cube.cubies if c.home[0] == 1]   # the R layer's cubies as they were
+    r_layer = [c for c in cube.cubies if c.home[0] == 1]  # the R layer's cubies as they were
     achieved = turn(model, data, cube, "R", -np.pi / 2, members=r_layer)
     assert abs(achieved) < np.radians(10), f"R turned {np.degrees(achieved):.1f}° through a misaligned U"
     assert before.misaligned_layers == ["U"]
 
 
 def test_the_reader_names_every_facelet_once():
-    indices = sorted(pc.facelet_index(face, position)
-                     for face, axis in pc.AXES.items()
-                     for position in [p for p in np.ndindex(3, 3, 3)]
-                     if (np.asarray(position) - 1) @ np.asarray(axis) == 1
-                     for position in [np.asarray(position) - 1])
+    indices = sorted(
+        pc.facelet_index(face, position)
+        for face, axis in pc.AXES.items()
+        for position in [p for p in np.ndindex(3, 3, 3)]
+        if (np.asarray(position) - 1) @ np.asarray(axis) == 1
+        for position in [np.asarray(position) - 1]
+    )
     assert indices == list(range(54))
 
 
-rotations = st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)).filter(
-    lambda q: np.linalg.norm(q) > 0.1).map(lambda q: np.asarray(q) / np.linalg.norm(q))
+rotations = (
+    st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
+    .filter(lambda q: np.linalg.norm(q) > 0.1)
+    .map(lambda q: np.asarray(q) / np.linalg.norm(q))
+)
 
 
 def matrix(quat) -> np.ndarray:
@@ -102,12 +107,12 @@ def test_the_detent_torque_is_the_negative_gradient_of_its_potential(quat):
     (torque,) = pc.detent_torques(rotation[None], k)
 
     def potential(r):
-        return -(k / 8) * np.sum(r ** 4)
+        return -(k / 8) * np.sum(r**4)
 
     for i in range(3):
         w = np.zeros(3)
         w[i] = eps
-        step = matrix(np.r_[np.cos(eps / 2), np.sin(eps / 2) * w / eps])   # a small rotation about axis i
+        step = matrix(np.r_[np.cos(eps / 2), np.sin(eps / 2) * w / eps])  # a small rotation about axis i
         gradient = (potential(step @ rotation) - potential(step.T @ rotation)) / (2 * eps)
         assert torque[i] == pytest.approx(-gradient, abs=1e-9)
 
@@ -122,10 +127,13 @@ def test_the_detent_pulls_back_by_k_sin_4a_over_4_and_is_still_at_every_quarter(
     assert torque == pytest.approx(-0.004 * np.sin(4 * np.radians(degrees)) / 4 * axis, abs=1e-12)
 
 
-@pytest.mark.parametrize("field, value, says", [
-    ("edge", 0.001, "cube edge: 0.001 m is not between 0.01 and 0.2 m"),
-    ("mass", -1.0, r"cube mass: -1.0 kg is not in \(0, 5\]"),
-])
+@pytest.mark.parametrize(
+    "field, value, says",
+    [
+        ("edge", 0.001, "cube edge: 0.001 m is not between 0.01 and 0.2 m"),
+        ("mass", -1.0, r"cube mass: -1.0 kg is not in \(0, 5\]"),
+    ],
+)
 def test_bad_cube_parameters_are_refused(field, value, says):
     with pytest.raises(ValueError, match=says):
         pc.add_to(mujoco.MjSpec(), **{field: value})

@@ -28,16 +28,16 @@ def test_a_gif_holds_one_frame_per_period_of_simulated_time_and_shows_the_fallin
     from PIL import Image
 
     path, frames = record(tmp_path / "fall.gif")
-    assert frames == 10                       # 0.5 s at 20 frames a second
+    assert frames == 10  # 0.5 s at 20 frames a second
     with Image.open(path) as gif:
         assert gif.n_frames == 10
         gif.seek(0)
         first = np.asarray(gif.convert("RGB"), float)
         gif.seek(9)
         last = np.asarray(gif.convert("RGB"), float)
-    red = lambda image: ((image[:, :, 0] > 120) & (image[:, :, 1] < 60)).sum()   # noqa: E731
-    assert red(first) > 50 and red(last) > 50              # the red box is in view
-    assert np.abs(first - last).mean() > 1.0                # and it moved (it falls)
+    red = lambda image: ((image[:, :, 0] > 120) & (image[:, :, 1] < 60)).sum()  # noqa: E731
+    assert red(first) > 50 and red(last) > 50  # the red box is in view
+    assert np.abs(first - last).mean() > 1.0  # and it moved (it falls)
 
 
 def test_an_mp4_is_read_back_by_opencv_frame_for_frame(tmp_path):
@@ -51,13 +51,14 @@ def test_an_mp4_is_read_back_by_opencv_frame_for_frame(tmp_path):
         if not ok:
             break
         read += 1
-        assert frame.shape == (120, 160, 3) and frame.std() > 5    # not blank
+        assert frame.shape == (120, 160, 3) and frame.std() > 5  # not blank
     capture.release()
     assert read == frames == 10
 
 
-@pytest.mark.parametrize("name, says", [("run.avi", "must end in .mp4 or .gif"),
-                                        ("no-such-folder/run.gif", "does not exist")])
+@pytest.mark.parametrize(
+    "name, says", [("run.avi", "must end in .mp4 or .gif"), ("no-such-folder/run.gif", "does not exist")]
+)
 def test_a_video_path_the_recorder_cannot_write_is_refused_before_anything_runs(name, says, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError, match=f"--video: .*{says}"):

@@ -9,16 +9,20 @@ from .conftest import DOWN
 
 # Two arms 1.6 m apart facing each other; with the tool down each tool point is
 # 0.67 m in front of its base (x = 0.67 and x = 0.93), 5 cm above the block's top.
-CELL = {"arms": [{"name": "left", "q0": DOWN["irp6_5dof"].tolist()},
-                 {"name": "right", "base": [1.6, 0, 0], "yaw": 180, "q0": DOWN["irp6_5dof"].tolist()}],
-        "blocks": [{"name": "block", "centre": [0.8, 0.0, 0.755], "half_extents": [0.2, 0.15, 0.1]}]}
+CELL = {
+    "arms": [
+        {"name": "left", "q0": DOWN["irp6_5dof"].tolist()},
+        {"name": "right", "base": [1.6, 0, 0], "yaw": 180, "q0": DOWN["irp6_5dof"].tolist()},
+    ],
+    "blocks": [{"name": "block", "centre": [0.8, 0.0, 0.755], "half_extents": [0.2, 0.15, 0.1]}],
+}
 
 
 def touching(world, arm, body):
     """Whether any contact joins a body of ``arm`` with ``body``."""
     model, data = world.scene.model, world.scene.data
     prefix = f"{arm}/"
-    for contact in data.contact[:data.ncon]:
+    for contact in data.contact[: data.ncon]:
         owners = {model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]}
         names = {model.body(b).name for b in owners}
         if body in names and any(n.startswith(prefix) for n in names):
@@ -32,8 +36,14 @@ def test_both_arms_push_one_block_and_both_sensors_read_it():
     world.step(0.1)
     for driver in world.drivers.values():
         pose = driver.state().tool_pose
-        driver.task(TaskFrameCommand(frame=pose, selection=(POSITION,) * 2 + (FORCE,) + (POSITION,) * 3,
-                                     target_pose=pose, target_wrench=[0, 0, 20.0, 0, 0, 0]))
+        driver.task(
+            TaskFrameCommand(
+                frame=pose,
+                selection=(POSITION,) * 2 + (FORCE,) + (POSITION,) * 3,
+                target_pose=pose,
+                target_wrench=[0, 0, 20.0, 0, 0, 0],
+            )
+        )
     world.step(1.5)
     scene = world.scene
     for arm in ("left", "right"):
@@ -52,14 +62,20 @@ def test_a_process_share_keeps_only_its_arms():
         world.driver("left")
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"arms": []}, "no arm to simulate"),
-    ({"blocks": [{"name": "b", "centre": [0, 0], "half_extents": [1, 1, 1]}]}, r"world.blocks\[0\].centre: expected a list of 3"),
-    ({"blocks": [{"name": "b", "centre": [0, 0, 0], "half_extents": [1, 1, 1], "mass": 1}]}, "a block is fixed"),
-    ({"objects": [{"name": "o", "centre": [0, 0, 0], "half_extents": [1, 1, 1]}]}, "an object needs a mass"),
-    ({"arms": [{"name": "a", "colour": "red"}]}, r"unknown field\(s\) \['colour'\]"),
-    ({"lights": []}, r"unknown section\(s\) \['lights'\]"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"arms": []}, "no arm to simulate"),
+        (
+            {"blocks": [{"name": "b", "centre": [0, 0], "half_extents": [1, 1, 1]}]},
+            r"world.blocks\[0\].centre: expected a list of 3",
+        ),
+        ({"blocks": [{"name": "b", "centre": [0, 0, 0], "half_extents": [1, 1, 1], "mass": 1}]}, "a block is fixed"),
+        ({"objects": [{"name": "o", "centre": [0, 0, 0], "half_extents": [1, 1, 1]}]}, "an object needs a mass"),
+        ({"arms": [{"name": "a", "colour": "red"}]}, r"unknown field\(s\) \['colour'\]"),
+        ({"lights": []}, r"unknown section\(s\) \['lights'\]"),
+    ],
+)
 def test_bad_world_sections_say_what_is_wrong(change, message):
     with pytest.raises(WorldSpecError, match=message):
         World.from_spec({**CELL, **change})

@@ -11,7 +11,7 @@ from manipla.skills.trajectory import JointPath
 VELOCITY = np.array([1.5, 1.2, 1.2, 2.0, 2.5, 3.0])
 ACCELERATION = np.array([3.0, 2.5, 2.5, 4.0, 5.0, 6.0])
 COSTS = CostModel()
-V, A = VELOCITY * COSTS.speed, ACCELERATION * COSTS.acceleration   # what the planner times with
+V, A = VELOCITY * COSTS.speed, ACCELERATION * COSTS.acceleration  # what the planner times with
 
 paths = st.lists(st.lists(st.floats(-3, 3), min_size=6, max_size=6), min_size=2, max_size=5).map(np.array)
 
@@ -21,7 +21,7 @@ paths = st.lists(st.lists(st.floats(-3, 3), min_size=6, max_size=6), min_size=2,
 def test_a_path_keeps_the_limits_and_takes_at_least_the_planners_time(waypoints):
     path = JointPath.through(waypoints, V, A)
     planned = COSTS.path_time(waypoints, VELOCITY, ACCELERATION)
-    assert planned - 1e-12 <= path.duration <= 1.1 * planned + 1e-12   # never faster than the limits allow
+    assert planned - 1e-12 <= path.duration <= 1.1 * planned + 1e-12  # never faster than the limits allow
     times = np.linspace(0, path.duration, 400)
     samples = [path.at(t) for t in times]
     q = np.array([s[0] for s in samples])

@@ -12,10 +12,19 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  # WebGL without a GPU: Chromium's software renderer, which it no longer falls back to unasked
-                  "--enable-unsafe-swiftshader", "--window-size=800,600"]
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    # WebGL without a GPU: Chromium's software renderer, which it no longer falls back to unasked
+    "--enable-unsafe-swiftshader",
+    "--window-size=800,600",
+]
 
 
 def find_chromium() -> str | None:
@@ -26,8 +35,11 @@ def find_chromium() -> str | None:
 def browser(chromium: str, viewer, tmp_path: Path, timeout: float = 60.0):
     """Headless Chromium showing the viewer's page; yields viser's handle of that browser."""
     before = set(viewer.server.get_clients())
-    process = subprocess.Popen([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'chromium'}", viewer.url],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(
+        [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'chromium'}", viewer.url],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + timeout
         while not (set(viewer.server.get_clients()) - before):

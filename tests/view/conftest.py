@@ -27,8 +27,10 @@ def chromium() -> str:
     path = find_chromium()
     if path is None:
         if os.geteuid() != 0 or shutil.which("apt-get") is None:
-            pytest.skip("Chromium is not installed and apt-get cannot install it here (not root, or no apt); "
-                        "install the Debian package 'chromium' (make setup does, as root)")
+            pytest.skip(
+                "Chromium is not installed and apt-get cannot install it here (not root, or no apt); "
+                "install the Debian package 'chromium' (make setup does, as root)"
+            )
         env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
         for command in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", "chromium"]):
             done = subprocess.run(command, env=env, capture_output=True, text=True)

@@ -21,21 +21,21 @@ def page(chromium, rubik_viewer, tmp_path_factory):
 
 def render(client, view: str):
     wxyz, position = look_at(*VIEWS[view])
-    image = client.get_render(HEIGHT, WIDTH, wxyz=wxyz, position=position, fov=FOV, transport_format="png",
-                              timeout=60)
+    image = client.get_render(HEIGHT, WIDTH, wxyz=wxyz, position=position, fov=FOV, transport_format="png", timeout=60)
     return image, (wxyz, position)
 
 
 def sticker_pixels(image, box) -> dict[str, int]:
     """Pixels of each sticker colour inside the box (columns, rows) where the cube is."""
     (c0, r0), (c1, r1) = np.floor(box.min(axis=0)).astype(int), np.ceil(box.max(axis=0)).astype(int)
-    crop = image[max(r0, 0):r1, max(c0, 0):c1]
+    crop = image[max(r0, 0) : r1, max(c0, 0) : c1]
     opaque = crop[..., 3] == 255
     hsv = rgb_to_hsv(crop[..., :3] / 255.0)
     hue, sat, val = hsv[..., 0] * 360, hsv[..., 1], hsv[..., 2]
     vivid = opaque & (sat > 0.5) & (val > 0.3)
-    counts = {face: int(sum((vivid & (hue >= lo) & (hue < hi)).sum() for lo, hi in bands))
-              for face, bands in HUES.items()}
+    counts = {
+        face: int(sum((vivid & (hue >= lo) & (hue < hi)).sum() for lo, hi in bands)) for face, bands in HUES.items()
+    }
     counts["U"] = int((opaque & (sat < 0.06) & (val > 0.75)).sum())
     return counts
 
@@ -48,8 +48,7 @@ def test_the_page_draws_the_cell_and_the_cube_shows_its_six_sticker_colours(page
     assert 0.3 < opaque.mean() < 1.0, "the table, the arm and the cube fill part of the picture, not all of it"
     assert image[opaque][:, :3].std() > 20, "not one flat colour"
     cell = rubik_viewer.scene.cell
-    corners = cell.stand + cell.cube_size / 2 * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1)
-                                                          for z in (-1, 1)])
+    corners = cell.stand + cell.cube_size / 2 * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
     counts = sticker_pixels(image, project(corners, wxyz, position, FOV, HEIGHT, WIDTH))
     # R U F D scrambled, U up on its stand: its U, R and F faces, which this view sees, show all six colours
     assert all(n >= 40 for n in counts.values()), counts
@@ -86,4 +85,3 @@ def test_play_advances_the_timeline_and_pause_stops_it(rubik_viewer):
     assert 1.5 < stopped < 5.0 and timeline.slider.value == stopped
     assert timeline.play.label == "Play"
     timeline.speed.value = "1"
-

@@ -15,20 +15,24 @@ def test_a_fixture_plan_in_the_page_shows_both_agents_and_moves_a_base_when_scru
     viewer = open_viewer(FIXTURE_PLAN, port=0)
     try:
         motion = viewer.scene.motion
-        i, j = next((i, j) for i, agent in enumerate(motion.agents) for j, s in enumerate(agent)
-                    if j > 0 and s["b"]["pivots"])
+        i, j = next(
+            (i, j) for i, agent in enumerate(motion.agents) for j, s in enumerate(agent) if j > 0 and s["b"]["pivots"]
+        )
         start, end = motion.agents[i][j - 1]["b"]["tF"], motion.agents[i][j]["b"]["tS"]
         with browser(chromium, viewer, tmp_path) as client:
             wxyz, position = look_at(*viewer.scene.views["from above"])
             shots = []
             for t in (start, end):
                 viewer.timeline.slider.value = t
-                shots.append(client.get_render(HEIGHT, WIDTH, wxyz=wxyz, position=position, fov=FOV,
-                                               transport_format="png", timeout=60))
+                shots.append(
+                    client.get_render(
+                        HEIGHT, WIDTH, wxyz=wxyz, position=position, fov=FOV, transport_format="png", timeout=60
+                    )
+                )
         for shot in shots:
             hsv = rgb_to_hsv(shot[..., :3] / 255.0)
-            for colour in AGENT_COLOURS[:2]:   # each agent's base plate, in its colour
-                target = rgb_to_hsv(np.array([int(colour[k:k + 2], 16) for k in (1, 3, 5)]) / 255.0)
+            for colour in AGENT_COLOURS[:2]:  # each agent's base plate, in its colour
+                target = rgb_to_hsv(np.array([int(colour[k : k + 2], 16) for k in (1, 3, 5)]) / 255.0)
                 near = (np.abs(hsv[..., 0] - target[0]) < 0.03) & (hsv[..., 1] > 0.25) & (shot[..., 3] == 255)
                 assert near.sum() > 200, colour
         changed = np.abs(shots[1][..., :3].astype(int) - shots[0][..., :3].astype(int)).max(axis=2) > 40

@@ -25,14 +25,17 @@ def refused(argv, capsys) -> str:
     return err
 
 
-@pytest.mark.parametrize("content, reason", [
-    (None, "no such file"),
-    ('{"steps": []}', f"a JSON file that is none of {WHAT}"),
-    ("just some words\n", f"not {WHAT}"),
-    ('{"t": 0.5, "kind": "switch"}\n[1, 2]\n', f"not {WHAT}"),
-    ('{"format": "manipla-rubik-plan", "version": 1}', "invalid at (top level): 'status' is a required property"),
-    ('{"format": "manipla-rubik-plan", "version": 7}', "plan format version 7, this manipla reads 1"),
-])
+@pytest.mark.parametrize(
+    "content, reason",
+    [
+        (None, "no such file"),
+        ('{"steps": []}', f"a JSON file that is none of {WHAT}"),
+        ("just some words\n", f"not {WHAT}"),
+        ('{"t": 0.5, "kind": "switch"}\n[1, 2]\n', f"not {WHAT}"),
+        ('{"format": "manipla-rubik-plan", "version": 1}', "invalid at (top level): 'status' is a required property"),
+        ('{"format": "manipla-rubik-plan", "version": 7}', "plan format version 7, this manipla reads 1"),
+    ],
+)
 def test_a_file_it_cannot_show_is_refused_naming_the_file_and_why(tmp_path, capsys, content, reason):
     path = tmp_path / "input.json"
     if content is not None:
@@ -48,32 +51,43 @@ def test_a_directory_and_a_binary_file_are_refused(tmp_path, capsys):
 
 
 def test_a_port_out_of_range_is_refused(capsys):
-    assert refused(["view", str(PLAN), "--port", "70000"], capsys) == \
-        "error: --port: 70000 is not a port number (0–65535)\n"
+    assert (
+        refused(["view", str(PLAN), "--port", "70000"], capsys)
+        == "error: --port: 70000 is not a port number (0–65535)\n"
+    )
 
 
-@pytest.mark.wall_clock   # a server process against deadlines
+@pytest.mark.wall_clock  # a server process against deadlines
 def test_it_serves_the_page_on_loopback_says_where_and_stops_on_ctrl_c():
     """Started as a shell starts a background job — SIGINT ignored — Ctrl-C still stops it."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "python"),
-                                                        os.environ.get("PYTHONPATH", "")])}
-    process = subprocess.Popen([sys.executable, "-m", "manipla.cli", "view", str(FIXTURE_PLAN), "--port", "0"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            [str(Path(__file__).resolve().parents[2] / "python"), os.environ.get("PYTHONPATH", "")]
+        ),
+    }
+    process = subprocess.Popen(
+        [sys.executable, "-m", "manipla.cli", "view", str(FIXTURE_PLAN), "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
     try:
         line = process.stdout.readline()
         assert line.startswith(f"fixture view of {FIXTURE_PLAN}: http://127.0.0.1:"), line
         url = line.split(": ", 1)[1].split()[0]
         host, port = url.removeprefix("http://").split(":")
-        spare = socket.create_connection((host, int(port)), timeout=5)   # as a browser's spare connection:
-        time.sleep(0.3)                                                 # opened, then closed unused
+        spare = socket.create_connection((host, int(port)), timeout=5)  # as a browser's spare connection:
+        time.sleep(0.3)  # opened, then closed unused
         spare.close()
         time.sleep(0.3)
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200 and b"<html" in response.read(2000)
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=20) == 0
-        assert process.stderr.read() == "stopped\n"   # nothing else: no traceback for the spare connection
+        assert process.stderr.read() == "stopped\n"  # nothing else: no traceback for the spare connection
     finally:
         if process.poll() is None:
             process.kill()
@@ -85,8 +99,10 @@ def test_a_fixture_plan_without_motion_is_refused(tmp_path, capsys):
     del plan["motion"]
     path = tmp_path / "heads.json"
     path.write_text(json.dumps(plan))
-    assert refused(["view", str(path)], capsys) == \
-        f"error: {path}: the plan has no motion of the agents to show; plan it with `manipla fixture plan`\n"
+    assert (
+        refused(["view", str(path)], capsys)
+        == f"error: {path}: the plan has no motion of the agents to show; plan it with `manipla fixture plan`\n"
+    )
 
 
 def test_a_rubik_plan_that_failed_is_refused(tmp_path, capsys):
@@ -102,7 +118,8 @@ def test_a_trajectory_without_its_scene_is_refused(tmp_path, capsys):
     path.write_text(json.dumps({"duration": 1.0, "t": [0.0, 1.0], "q": [[0.0], [0.0]], "joints": ["a"]}))
     assert refused(["view", str(path)], capsys) == (
         f"error: {path}: a closed-chain trajectory without its scene (written before trajectories carried it): "
-        "write it again with `manipla chain plan SCENE --trajectory FILE`\n")
+        "write it again with `manipla chain plan SCENE --trajectory FILE`\n"
+    )
 
 
 def test_each_shipped_example_is_told_apart():

@@ -51,7 +51,7 @@ def test_while_a_head_supports_the_pkm_holds_it_at_the_planned_pose_with_the_pla
         xyz, rotation = motion.head_pose(state)
         x, y, theta = h["pose"]
         assert math.dist(xyz[:2], (x, y)) < 1.0 and xyz[2] == pytest.approx(motion.prm["pkm"]["support_height"])
-        third = 2 * math.pi / 3   # the head is a triangle: the same every 120°
+        third = 2 * math.pi / 3  # the head is a triangle: the same every 120°
         assert min(abs((rotation - theta) % third), third - abs((rotation - theta) % third)) < 1e-6
         segments = motion.legs(state)
         lengths = np.linalg.norm(segments[:3, 1] - segments[:3, 0], axis=1)
@@ -61,9 +61,11 @@ def test_while_a_head_supports_the_pkm_holds_it_at_the_planned_pose_with_the_pla
 
 def test_the_tool_runs_through_the_holes_in_the_planned_order(motion):
     holes = [tuple(p) for p in motion.plan["path"]["points"]]
-    visits = [min(range(len(holes)), key=lambda k: math.dist(motion.tool_at(t), holes[k]))
-              for t in np.linspace(0.0, motion.duration, 2000)
-              if min(math.dist(motion.tool_at(t), hole) for hole in holes) < 1e-6]
+    visits = [
+        min(range(len(holes)), key=lambda k: math.dist(motion.tool_at(t), holes[k]))
+        for t in np.linspace(0.0, motion.duration, 2000)
+        if min(math.dist(motion.tool_at(t), hole) for hole in holes) < 1e-6
+    ]
     order = [k for n, k in enumerate(visits) if n == 0 or visits[n - 1] != k]
     assert order == list(range(len(holes)))
 

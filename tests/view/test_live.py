@@ -26,7 +26,7 @@ from manipla.cli import main
 from .conftest import EXAMPLES
 
 SYSTEM = EXAMPLES / "agents" / "supervised_arm.yaml"
-SPEED = 0.2    # rad/s the ECP ramps at (the shipped file: 0.5)
+SPEED = 0.2  # rad/s the ECP ramps at (the shipped file: 0.5)
 
 
 def logged(path: Path) -> list[dict]:
@@ -43,9 +43,9 @@ def watched(tmp_path_factory):
     log_dir, system = folder / "logs", folder / SYSTEM.name
     spec = yaml.safe_load(SYSTEM.read_text())
     ecp = next(a for a in spec["agents"] if a["name"] == "ecp1")
-    ecp["args"]["speed"] = SPEED      # the arm moves for most of the short run, not just its first second
+    ecp["args"]["speed"] = SPEED  # the arm moves for most of the short run, not just its first second
     system.write_text(yaml.safe_dump(spec))
-    viewer = open_live(system, log_dir, port=0)     # what `manipla view --live` serves, before the run starts
+    viewer = open_live(system, log_dir, port=0)  # what `manipla view --live` serves, before the run starts
     feed, scene = viewer.feed, viewer.scene
     world = scene.world.scene
     arm = world.arm("edp1")
@@ -57,24 +57,36 @@ def watched(tmp_path_factory):
             joints = state.joints.get("edp1")
             agents = {n: (a.state, a.behaviour) for n, a in state.agents.items()}
         transport, reach = feed.transport, feed.reach
-        declared = None if transport is None else (
-            len(transport._publishers), len(transport._tokens), len(transport._queryables))
-        frames.append({"status": status, "agents": agents, "declared": declared, "panel": scene.panel.content,
-                       "endpoints": None if reach is None else (reach.settings.listen, reach.settings.connect),
-                       "joints": None if joints is None else (joints.seq, joints.q.copy()),
-                       "drawn": world.data.qpos[arm.qpos].copy(), "tool": world.data.site_xpos[arm.tool_site].copy()})
+        declared = (
+            None
+            if transport is None
+            else (len(transport._publishers), len(transport._tokens), len(transport._queryables))
+        )
+        frames.append(
+            {
+                "status": status,
+                "agents": agents,
+                "declared": declared,
+                "panel": scene.panel.content,
+                "endpoints": None if reach is None else (reach.settings.listen, reach.settings.connect),
+                "joints": None if joints is None else (joints.seq, joints.q.copy()),
+                "drawn": world.data.qpos[arm.qpos].copy(),
+                "tool": world.data.site_xpos[arm.tool_site].copy(),
+            }
+        )
 
     feed.on_frame = frame
     codes = {}
-    run = threading.Thread(target=lambda: codes.update(
-        run_zenoh(system, duration=3.5, log_dir=log_dir, status=lambda _: None)))
+    run = threading.Thread(
+        target=lambda: codes.update(run_zenoh(system, duration=3.5, log_dir=log_dir, status=lambda _: None))
+    )
     run.start()
     try:
         assert viewer.url.startswith("http://127.0.0.1:")
-        with urllib.request.urlopen(viewer.url, timeout=10) as response:    # the page is served meanwhile
+        with urllib.request.urlopen(viewer.url, timeout=10) as response:  # the page is served meanwhile
             assert response.status == 200 and b"<html" in response.read(2000)
         run.join(timeout=30)
-        time.sleep(0.6)       # the feed sees the run's record go
+        time.sleep(0.6)  # the feed sees the run's record go
     finally:
         viewer.close()
     assert codes == {"mp": 0, "ecp1": 0, "edp1": 0}
@@ -104,31 +116,34 @@ def test_every_behaviour_an_agent_switched_to_was_shown(watched):
     for agent, entries in logs.items():
         switches = [e for e in entries if e["kind"] == "switch" and e["agent"] == agent]
         end = next(e["t"] for e in entries if e["kind"] == "lifecycle" and e["after"] == "finalized")
-        lasted = {e["after"]: (later["t"] if later else end) - e["t"] for e in switches
-                  for later in [next((x for x in switches if x["t"] > e["t"]), None)]}
+        lasted = {
+            e["after"]: (later["t"] if later else end) - e["t"]
+            for e in switches
+            for later in [next((x for x in switches if x["t"] > e["t"]), None)]
+        }
         # heartbeats go every 50 ms: a behaviour left within a few of them (the ECP's hold, reached
         # just as the run ends) may never be in one
         switched = {b for b, held in lasted.items() if held >= 0.25}
         seen = {f["agents"][agent][1] for f in frames}
         assert switched and switched <= seen, (agent, lasted, seen)
         assert any(f["agents"][agent][0] == "active" for f in frames)
-    panels = [f["panel"] for f in frames]       # what the page's panel was sent
+    panels = [f["panel"] for f in frames]  # what the page's panel was sent
     assert any("- ecp1 (ECP): active, ramp" in p and "edp1 joints: " in p for p in panels)
     text = state.text()
     for agent, role in (("mp", "MP"), ("ecp1", "ECP"), ("edp1", "EDP")):
-        assert f"- {agent} ({role}): finalized, -" in text       # each said goodbye as the run ended
+        assert f"- {agent} ({role}): finalized, -" in text  # each said goodbye as the run ended
     assert "edp1 joints: " in text
 
 
 def test_it_found_the_run_through_the_log_folder_listened_nowhere_and_published_nothing(watched):
     frames, _, feed, _ = watched
     statuses = [f["status"] for f in frames]
-    assert statuses[0].startswith("no run in "), statuses[0]            # started before the run: it waited
+    assert statuses[0].startswith("no run in "), statuses[0]  # started before the run: it waited
     attached = [f for f in frames if f["status"].startswith("attached to the run recorded in ")]
     assert attached and statuses[-1].startswith("the run has ended; showing its last state")
-    assert {f["declared"] for f in attached} == {(0, 0, 0)}    # no publisher, token or queryable: read-only
+    assert {f["declared"] for f in attached} == {(0, 0, 0)}  # no publisher, token or queryable: read-only
     for listen, connect in {f["endpoints"] for f in attached}:
-        assert listen == () and len(connect) == 4     # the launcher's session and each of the three groups'
+        assert listen == () and len(connect) == 4  # the launcher's session and each of the three groups'
         assert all(e.startswith("tcp/127.0.0.1:") for e in connect)
 
 
@@ -136,12 +151,12 @@ def test_the_panel_shows_reports_and_wrenches_and_refuses_a_forged_sender():
     from manipla.view.live import LiveState
 
     state = LiveState({"mp": "MP", "force2": "VSP"})
-    assert state.handle(encode("force2", "force2/wrench", 1, 1.0, Wrench([0.0, 0.0, -20.0], [0.0, 0.1, 0.0])),
-                        "force2")
-    assert state.handle(encode("mp", "report/mp", 1, 2.0, Report("task", "done", "pushed", {"peak_force_N": 20.5})),
-                        "mp")
+    assert state.handle(encode("force2", "force2/wrench", 1, 1.0, Wrench([0.0, 0.0, -20.0], [0.0, 0.1, 0.0])), "force2")
+    assert state.handle(
+        encode("mp", "report/mp", 1, 2.0, Report("task", "done", "pushed", {"peak_force_N": 20.5})), "mp"
+    )
     assert state.handle(encode("mp", "heartbeat/mp", 2, 2.0, Heartbeat("active", "coordinate")), "mp")
-    assert not state.handle(encode("mp", "heartbeat/mp", 2, 2.0, Heartbeat("active", "other")), "mp")   # stale
+    assert not state.handle(encode("mp", "heartbeat/mp", 2, 2.0, Heartbeat("active", "other")), "mp")  # stale
     assert not state.handle(encode("mp", "heartbeat/mp", 3, 2.0, Heartbeat("active", "forged")), "force2")
     assert not state.handle(b"\x93garbage", "mp")
     text = state.text()
@@ -165,15 +180,20 @@ def test_a_missing_or_invalid_system_file_is_refused(tmp_path, capsys):
     assert refused(["view", "--live", str(missing)], capsys) == f"error: --live: system file not found: {missing}\n"
     bad = tmp_path / "bad.yaml"
     bad.write_text("agents: []\n")
-    assert refused(["view", "--live", str(bad)], capsys) == \
-        "error: --live: bad.yaml: 'agents' must be a non-empty list\n"
+    assert (
+        refused(["view", "--live", str(bad)], capsys) == "error: --live: bad.yaml: 'agents' must be a non-empty list\n"
+    )
     bad.write_text(SYSTEM.read_text() + "world: {arms: [{name: edp1, colour: red}]}\n")
     assert refused(["view", "--live", str(bad)], capsys).startswith(
-        "error: --live: bad.yaml: world.arms[0] (edp1): unknown field(s) ['colour']")
+        "error: --live: bad.yaml: world.arms[0] (edp1): unknown field(s) ['colour']"
+    )
     assert refused(["view", "--live", str(SYSTEM), str(SYSTEM)], capsys).startswith(
-        "error: --live: give a system file to attach to or FILE to view, not both")
-    assert refused(["view"], capsys) == \
-        "error: FILE: give a plan or run log to view, or --live SYSTEM_FILE for a running system\n"
+        "error: --live: give a system file to attach to or FILE to view, not both"
+    )
+    assert (
+        refused(["view"], capsys)
+        == "error: FILE: give a plan or run log to view, or --live SYSTEM_FILE for a running system\n"
+    )
 
 
 def test_a_recorded_run_of_another_system_is_not_attached_to(tmp_path):
@@ -193,4 +213,3 @@ def test_a_recorded_run_of_another_system_is_not_attached_to(tmp_path):
     reach, why = find_run(SYSTEM, data, tmp_path)
     assert reach.settings.listen == () and reach.settings.connect == settings.connect
     assert why == f"the run recorded in {tmp_path / 'zenoh.json'}"
-

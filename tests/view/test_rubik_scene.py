@@ -37,8 +37,11 @@ def test_a_turning_layer_rides_with_the_gripper_that_turns_it_and_the_rest_with_
         m0 = scene.pose(step.start + 1e-9)
         start = scene.data.xmat[[c.body for c in cube.cubies]].reshape(-1, 3, 3).copy()
         axis = np.asarray(pc.AXES[step.params["face"]], float)
-        layer = [k for k, R in enumerate(cube.relative_rotations(scene.data))
-                 if (R @ np.asarray(cube.cubies[k].home)) @ axis > 0.5]
+        layer = [
+            k
+            for k, R in enumerate(cube.relative_rotations(scene.data))
+            if (R @ np.asarray(cube.cubies[k].home)) @ axis > 0.5
+        ]
         assert len(layer) == 9
         m = scene.pose(step.start + 0.4 * step.duration)
         now = scene.data.xmat[[c.body for c in cube.cubies]].reshape(-1, 3, 3)

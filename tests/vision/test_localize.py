@@ -71,4 +71,4 @@ def test_a_doubtful_reading_is_looked_at_again_and_then_reported(cell, rendering
     world = CellWorld.build(cell, Cube.random(SEEDS[1]).facelets)
     _, result = see(world, looks=2, min_margin=1e3, noise=6.0)
     assert result.status is Status.LOW_CONFIDENCE and result.looks == 2 and len(result.doubtful) == 54
-    assert result.facelets == world.read_cube().facelets   # the reading is kept, flagged, not replaced
+    assert result.facelets == world.read_cube().facelets  # the reading is kept, flagged, not replaced

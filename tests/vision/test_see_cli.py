@@ -7,8 +7,15 @@ import pytest
 from manipla.cli import main
 
 
-@pytest.mark.parametrize("argv, field", [(["--noise", "-1"], "noise"), (["--lighting", "neon"], "lighting"),
-                                         (["--scramble", "R Q"], "scramble"), (["--random", "-3"], "random")])
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--noise", "-1"], "noise"),
+        (["--lighting", "neon"], "lighting"),
+        (["--scramble", "R Q"], "scramble"),
+        (["--random", "-3"], "random"),
+    ],
+)
 def test_bad_input_exits_2_naming_the_field(capsys, argv, field):
     assert main(["rubik", "see", *argv]) == 2
     assert capsys.readouterr().err.startswith(f"error: {field}: ")

@@ -8,11 +8,42 @@ system is lock-stepped with simulation time and deterministic.
 from .agent import Agent, Kernel, Role
 from .behaviour import DONE, Behaviour, Context
 from .lifecycle import IllegalTransition, State
-from .messages import (Command, Heartbeat, Image, JointState, JointTarget, Message, MessageError,
-                       Report, Wrench, decode, encode)
+from .messages import (
+    Command,
+    Heartbeat,
+    Image,
+    JointState,
+    JointTarget,
+    Message,
+    MessageError,
+    Report,
+    Wrench,
+    decode,
+    encode,
+)
 from .runlog import RunLog
 from .system import System
 
-__all__ = ["Agent", "Kernel", "Role", "DONE", "Behaviour", "Context", "IllegalTransition", "State",
-           "Command", "Heartbeat", "Image", "JointState", "JointTarget", "Message", "MessageError", "Report",
-           "Wrench", "decode", "encode", "RunLog", "System"]
+__all__ = [
+    "Agent",
+    "Kernel",
+    "Role",
+    "DONE",
+    "Behaviour",
+    "Context",
+    "IllegalTransition",
+    "State",
+    "Command",
+    "Heartbeat",
+    "Image",
+    "JointState",
+    "JointTarget",
+    "Message",
+    "MessageError",
+    "Report",
+    "Wrench",
+    "decode",
+    "encode",
+    "RunLog",
+    "System",
+]

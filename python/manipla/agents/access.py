@@ -25,8 +25,17 @@ from __future__ import annotations
 
 from .zenoh_tls import OPERATOR, ROUTER
 
-EVERYTHING = ["put", "delete", "declare_subscriber", "query", "reply", "declare_queryable", "liveliness_token",
-              "declare_liveliness_subscriber", "liveliness_query"]
+EVERYTHING = [
+    "put",
+    "delete",
+    "declare_subscriber",
+    "query",
+    "reply",
+    "declare_queryable",
+    "liveliness_token",
+    "declare_liveliness_subscriber",
+    "liveliness_query",
+]
 READING = ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"]
 
 
@@ -35,26 +44,38 @@ def _rule(id_: str, messages: list[str], keys: list[str], flow: str = "ingress")
 
 
 def _group(group: str, agents: list[str], prefix: str) -> list[dict]:
-    return [_rule(f"{group}-sends", ["put"], [f"{prefix}/from/{a}/**" for a in agents]),
-            _rule(f"{group}-lives", ["liveliness_token"], [f"{prefix}/alive/{a}" for a in agents]),
-            _rule(f"{group}-serves", ["declare_queryable", "reply"], [f"{prefix}/agent/{a}/**" for a in agents])]
+    return [
+        _rule(f"{group}-sends", ["put"], [f"{prefix}/from/{a}/**" for a in agents]),
+        _rule(f"{group}-lives", ["liveliness_token"], [f"{prefix}/alive/{a}" for a in agents]),
+        _rule(f"{group}-serves", ["declare_queryable", "reply"], [f"{prefix}/agent/{a}/**" for a in agents]),
+    ]
 
 
 def access_control(groups: dict[str, list[str]], prefix: str) -> dict:
     """Zenoh's `access_control` section for these process groups (group ↦ its agents' names)."""
-    rules = [_rule("sending", EVERYTHING, ["**"], "egress"), _rule("reading", READING, [f"{prefix}/**"]),
-             _rule("forwarding", EVERYTHING, ["**"]), _rule("operating", ["query"], [f"{prefix}/agent/**"])]
-    subjects = [{"id": "tls", "link_protocols": ["tls"]}, {"id": ROUTER, "cert_common_names": [ROUTER]},
-                {"id": OPERATOR, "cert_common_names": [OPERATOR]}]
-    policies = [{"rules": ["sending", "reading"], "subjects": ["tls"]},
-                {"rules": ["forwarding"], "subjects": [ROUTER]}, {"rules": ["operating"], "subjects": [OPERATOR]}]
+    rules = [
+        _rule("sending", EVERYTHING, ["**"], "egress"),
+        _rule("reading", READING, [f"{prefix}/**"]),
+        _rule("forwarding", EVERYTHING, ["**"]),
+        _rule("operating", ["query"], [f"{prefix}/agent/**"]),
+    ]
+    subjects = [
+        {"id": "tls", "link_protocols": ["tls"]},
+        {"id": ROUTER, "cert_common_names": [ROUTER]},
+        {"id": OPERATOR, "cert_common_names": [OPERATOR]},
+    ]
+    policies = [
+        {"rules": ["sending", "reading"], "subjects": ["tls"]},
+        {"rules": ["forwarding"], "subjects": [ROUTER]},
+        {"rules": ["operating"], "subjects": [OPERATOR]},
+    ]
     for group, agents in groups.items():
         rules += _group(group, agents, prefix)
         subjects.append({"id": f"group-{group}", "cert_common_names": [group]})
-        policies.append({"rules": [f"{group}-{what}" for what in ("sends", "lives", "serves")],
-                         "subjects": [f"group-{group}"]})
-    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
-            "policies": policies}
+        policies.append(
+            {"rules": [f"{group}-{what}" for what in ("sends", "lives", "serves")], "subjects": [f"group-{group}"]}
+        )
+    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 
 
 def of_system(data: dict, prefix: str) -> dict:

@@ -30,15 +30,15 @@ from .runlog import RunLog
 from .sequence import Sequences
 from .transport import Transport, matches
 
-REJECTION_LOG_PERIOD = 1.0   # s: the same kind of rejection from the same sender on the same topic is
-                             # logged at most this often; those in between are counted in the next entry
-REJECTION_KEYS = 1024        # (sender, topic, kind) kept apart; beyond that, one shared count
-STALL_GRACE = 0.1           # s after its loop stalled that an agent waits for what its peers sent meanwhile
-                            # before it judges their silence again: a process continued after SIGSTOP takes
-                            # in the backlog on Zenoh's threads, which may run after its loop's first cycle
-MAX_CLOCK_SKEW = 1.0         # s a message may be stamped ahead of the receiver's clock (the system file's
-                             # max_clock_skew): a stamp further ahead would make the sender look alive
-                             # (its heartbeat's age negative) for that long after it froze
+REJECTION_LOG_PERIOD = 1.0  # s: the same kind of rejection from the same sender on the same topic is
+# logged at most this often; those in between are counted in the next entry
+REJECTION_KEYS = 1024  # (sender, topic, kind) kept apart; beyond that, one shared count
+STALL_GRACE = 0.1  # s after its loop stalled that an agent waits for what its peers sent meanwhile
+# before it judges their silence again: a process continued after SIGSTOP takes
+# in the backlog on Zenoh's threads, which may run after its loop's first cycle
+MAX_CLOCK_SKEW = 1.0  # s a message may be stamped ahead of the receiver's clock (the system file's
+# max_clock_skew): a stamp further ahead would make the sender look alive
+# (its heartbeat's age negative) for that long after it froze
 
 
 class Role(str, Enum):
@@ -64,8 +64,9 @@ class Kernel:
 
     def __post_init__(self):
         if isinstance(self.subscriptions, dict):
-            self.subscriptions = {pattern: _message_types(pattern, types)
-                                  for pattern, types in self.subscriptions.items()}
+            self.subscriptions = {
+                pattern: _message_types(pattern, types) for pattern, types in self.subscriptions.items()
+            }
 
     @property
     def patterns(self) -> list[str]:
@@ -79,7 +80,7 @@ class Kernel:
         if isinstance(self.subscriptions, dict):
             for pattern, types in self.subscriptions.items():
                 if matches(pattern, topic):
-                    return types if isinstance(types, tuple) else (types,)   # a tuple since __post_init__
+                    return types if isinstance(types, tuple) else (types,)  # a tuple since __post_init__
         return None
 
 
@@ -98,8 +99,7 @@ def _message_types(pattern: str, types) -> tuple[type, ...]:
 
 
 class Agent:
-    def __init__(self, name: str, role: Role, kernel: Kernel, period: float = 0.001,
-                 heartbeat_period: float = 0.05):
+    def __init__(self, name: str, role: Role, kernel: Kernel, period: float = 0.001, heartbeat_period: float = 0.05):
         names = [b.name for b in kernel.behaviours]
         if not names or len(set(names)) != len(names):
             raise ValueError(f"agent {name}: behaviours need unique names, got {names}")
@@ -110,22 +110,22 @@ class Agent:
         self.current: Behaviour | None = None
         self._by_name = {b.name: b for b in kernel.behaviours}
         self._seq = 0
-        self.session = 0    # the process's session (messages.new_session); 0 in-process
+        self.session = 0  # the process's session (messages.new_session); 0 in-process
         self._sequences = Sequences()
-        self.clock: Callable[[], float] = lambda: self.ctx.now   # the receiver's clock, for stamps
+        self.clock: Callable[[], float] = lambda: self.ctx.now  # the receiver's clock, for stamps
         self.max_skew = MAX_CLOCK_SKEW
         self._last_heartbeat = -float("inf")
         self._lost: set[str] = set()
-        self._lost_sessions: dict[str, int | None] = {}   # lost peer ↦ the session it was lost in (see _back)
-        self._resumed = -float("inf")   # when the loop last ran again after a stall (see stalled)
-        self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}   # key → (logged at, since)
-        self._topics: dict[str, tuple[bool, tuple[type, ...] | None]] = {}     # see _topic
+        self._lost_sessions: dict[str, int | None] = {}  # lost peer ↦ the session it was lost in (see _back)
+        self._resumed = -float("inf")  # when the loop last ran again after a stall (see stalled)
+        self._rejections: dict[tuple[str, str, str], tuple[float, int]] = {}  # key → (logged at, since)
+        self._topics: dict[str, tuple[bool, tuple[type, ...] | None]] = {}  # see _topic
         self.started = 0.0
         self.transport: Transport | None = None
         self.log = RunLog()
         self.on_note: Callable[[str], None] | None = None  # where notes are shown besides the log
-        self.recording = False      # log every input with each tick (see record_inputs)
-        self._inputs: list[list] = []   # inputs since the last tick, while recording
+        self.recording = False  # log every input with each tick (see record_inputs)
+        self._inputs: list[list] = []  # inputs since the last tick, while recording
 
     # --- lifecycle -------------------------------------------------------
     def attach(self, transport: Transport, log: RunLog, clock: Callable[[], float] | None = None) -> None:
@@ -140,8 +140,9 @@ class Agent:
 
     def transition(self, name: str) -> State:
         new = next_state(self.state, name)
-        self.log.write("lifecycle", self.ctx.now, agent=self.name, transition=name,
-                       before=self.state.value, after=new.value)
+        self.log.write(
+            "lifecycle", self.ctx.now, agent=self.name, transition=name, before=self.state.value, after=new.value
+        )
         self.state = new
         if new is State.FINALIZED and self.transport is not None:
             self.publish(f"heartbeat/{self.name}", Heartbeat(new.value))  # leaving, not lost
@@ -182,11 +183,19 @@ class Agent:
             return False
         self._sequences.accept(envelope.sender, envelope.topic, envelope.session, envelope.seq)
         self.ctx.inputs[envelope.topic] = (envelope, body)
-        if isinstance(body, Heartbeat) and envelope.sender in self._lost_sessions \
-                and body.state == State.ACTIVE.value and envelope.session != self._lost_sessions[envelope.sender]:
+        if (
+            isinstance(body, Heartbeat)
+            and envelope.sender in self._lost_sessions
+            and body.state == State.ACTIVE.value
+            and envelope.session != self._lost_sessions[envelope.sender]
+        ):
             self._back(envelope.sender, envelope.session)
-        if isinstance(body, Heartbeat) and body.state == State.FINALIZED.value \
-                and envelope.sender in self.kernel.watch and envelope.sender not in self._lost:
+        if (
+            isinstance(body, Heartbeat)
+            and body.state == State.FINALIZED.value
+            and envelope.sender in self.kernel.watch
+            and envelope.sender not in self._lost
+        ):
             self._lost.add(envelope.sender)  # an orderly departure is not a fault
             self.log.write("departed", self.ctx.now, agent=self.name, peer=envelope.sender)
         return True
@@ -203,13 +212,17 @@ class Agent:
         if not math.isfinite(envelope.stamp):
             return f"{sender} on {topic} stamped {envelope.stamp}, not a time", "future"
         if (ahead := envelope.stamp - at) > self.max_skew:
-            return (f"{sender} on {topic} stamped {ahead:.3f} s ahead of this clock (more than the "
-                    f"{self.max_skew:g} s max_clock_skew)"), "future"
+            return (
+                f"{sender} on {topic} stamped {ahead:.3f} s ahead of this clock (more than the "
+                f"{self.max_skew:g} s max_clock_skew)"
+            ), "future"
         if not self._sequences.fresh(sender, topic, envelope.session, envelope.seq):
             return f"stale sequence number {envelope.seq} from {sender} on {topic}", "stale"
         if expected and not isinstance(body, expected):
-            return (f"{type(body).__name__} from {sender} on {topic}, which carries "
-                    + " or ".join(t.__name__ for t in expected)), "type"
+            return (
+                f"{type(body).__name__} from {sender} on {topic}, which carries "
+                + " or ".join(t.__name__ for t in expected)
+            ), "type"
         return None, ""
 
     def _topic(self, topic: str) -> tuple[bool, tuple[type, ...] | None]:
@@ -230,7 +243,9 @@ class Agent:
         if self.ctx.now - logged < REJECTION_LOG_PERIOD:
             self._rejections[key] = (logged, since + 1)
             return
-        self.log.write("rejected", self.ctx.now, agent=self.name, reason=reason, **({"repeated": since} if since else {}))
+        self.log.write(
+            "rejected", self.ctx.now, agent=self.name, reason=reason, **({"repeated": since} if since else {})
+        )
         self._rejections[key] = (self.ctx.now, 0)
 
     # --- the loop ----------------------------------------------------------
@@ -281,10 +296,17 @@ class Agent:
 
         Built from plain copies (the Zenoh transport calls it from the agent's
         own loop, between ticks), so it is consistent for one instant."""
-        return {"agent": self.name, "role": self.role.value, "state": self.state.value,
-                "behaviour": self.behaviour, "time": self.ctx.now, "session": self.session, "sent_seq": self._seq,
-                "received_seq": {f"{sender} {topic}": seq for (sender, topic), seq in self._sequences.latest().items()},
-                "lost": sorted(self._lost)}
+        return {
+            "agent": self.name,
+            "role": self.role.value,
+            "state": self.state.value,
+            "behaviour": self.behaviour,
+            "time": self.ctx.now,
+            "session": self.session,
+            "sent_seq": self._seq,
+            "received_seq": {f"{sender} {topic}": seq for (sender, topic), seq in self._sequences.latest().items()},
+            "lost": sorted(self._lost),
+        }
 
     def publish(self, topic: str, message: Message) -> None:
         self._seq += 1
@@ -365,6 +387,5 @@ class Agent:
 
     def _fault(self, reason: str) -> None:
         self.log.write("fault", self.ctx.now, agent=self.name, reason=reason)
-        self.publish(f"report/{self.name}", Report(self.current.name if self.current else "-",
-                                                   "failed", reason))
+        self.publish(f"report/{self.name}", Report(self.current.name if self.current else "-", "failed", reason))
         self.transition("deactivate")

@@ -32,10 +32,10 @@ from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
 CA = "ca"
-NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # as a process group's name
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")  # as a process group's name
 DAYS_MAX = 36500
-CA_DAYS_MIN = 3650          # a CA outlives the certificates it signs: at least ten years
-BACKDATE = datetime.timedelta(minutes=5)   # a host whose clock is a little behind still accepts a new certificate
+CA_DAYS_MIN = 3650  # a CA outlives the certificates it signs: at least ten years
+BACKDATE = datetime.timedelta(minutes=5)  # a host whose clock is a little behind still accepts a new certificate
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,17 @@ def _name(common_name: str) -> x509.Name:
 
 
 def _usage(signs: bool) -> x509.KeyUsage:
-    return x509.KeyUsage(digital_signature=not signs, content_commitment=False, key_encipherment=False,
-                         data_encipherment=False, key_agreement=False, key_cert_sign=signs, crl_sign=signs,
-                         encipher_only=False, decipher_only=False)
+    return x509.KeyUsage(
+        digital_signature=not signs,
+        content_commitment=False,
+        key_encipherment=False,
+        data_encipherment=False,
+        key_agreement=False,
+        key_cert_sign=signs,
+        crl_sign=signs,
+        encipher_only=False,
+        decipher_only=False,
+    )
 
 
 def _write(path: Path, data: bytes, mode: int) -> None:
@@ -75,8 +83,11 @@ def _write(path: Path, data: bytes, mode: int) -> None:
 
 def _save(folder: Path, name: str, key: ec.EllipticCurvePrivateKey, certificate: x509.Certificate) -> Issued:
     key_path, cert_path = folder / f"{name}.key", folder / f"{name}.pem"
-    _write(key_path, key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
-                                       serialization.NoEncryption()), 0o600)
+    _write(
+        key_path,
+        key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption()),
+        0o600,
+    )
     _write(cert_path, certificate.public_bytes(serialization.Encoding.PEM), 0o644)
     return Issued(name, cert_path, key_path, certificate.not_valid_after_utc)
 
@@ -84,13 +95,19 @@ def _save(folder: Path, name: str, key: ec.EllipticCurvePrivateKey, certificate:
 def make_ca(folder: Path, days: int) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]:
     key = ec.generate_private_key(ec.SECP256R1())
     now = datetime.datetime.now(datetime.UTC)
-    certificate = (x509.CertificateBuilder().subject_name(_name("manipla agents CA")).issuer_name(_name("manipla agents CA"))
-                   .public_key(key.public_key()).serial_number(x509.random_serial_number())
-                   .not_valid_before(now - BACKDATE).not_valid_after(now + datetime.timedelta(days=max(days, CA_DAYS_MIN)))
-                   .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
-                   .add_extension(_usage(signs=True), critical=True)
-                   .add_extension(x509.SubjectKeyIdentifier.from_public_key(key.public_key()), critical=False)
-                   .sign(key, hashes.SHA256()))
+    certificate = (
+        x509.CertificateBuilder()
+        .subject_name(_name("manipla agents CA"))
+        .issuer_name(_name("manipla agents CA"))
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - BACKDATE)
+        .not_valid_after(now + datetime.timedelta(days=max(days, CA_DAYS_MIN)))
+        .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
+        .add_extension(_usage(signs=True), critical=True)
+        .add_extension(x509.SubjectKeyIdentifier.from_public_key(key.public_key()), critical=False)
+        .sign(key, hashes.SHA256())
+    )
     _save(folder, CA, key, certificate)
     return key, certificate
 
@@ -101,30 +118,37 @@ def load_ca(folder: Path) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]
         key = serialization.load_pem_private_key((folder / f"{CA}.key").read_bytes(), password=None)
         certificate = x509.load_pem_x509_certificate((folder / f"{CA}.pem").read_bytes())
     except (OSError, ValueError, TypeError) as exc:
-        raise ValueError(f"--out: the CA in {folder} cannot be used ({exc}); give --new-ca to make a new one "
-                         "(every certificate it signed then stops being accepted)") from None
+        raise ValueError(
+            f"--out: the CA in {folder} cannot be used ({exc}); give --new-ca to make a new one "
+            "(every certificate it signed then stops being accepted)"
+        ) from None
     if not isinstance(key, ec.EllipticCurvePrivateKey) or key.public_key() != certificate.public_key():
         raise ValueError(f"--out: {folder / (CA + '.key')} is not the key of {folder / (CA + '.pem')}")
     return key, certificate
 
 
-def issue(folder: Path, name: str, days: int, ca_key: ec.EllipticCurvePrivateKey,
-          ca: x509.Certificate) -> Issued:
+def issue(folder: Path, name: str, days: int, ca_key: ec.EllipticCurvePrivateKey, ca: x509.Certificate) -> Issued:
     """A key and a certificate for `name`, signed by the CA, valid `days` (never past the CA)."""
     key = ec.generate_private_key(ec.SECP256R1())
     now = datetime.datetime.now(datetime.UTC)
     until = min(now + datetime.timedelta(days=days), ca.not_valid_after_utc)
-    certificate = (x509.CertificateBuilder().subject_name(_name(name)).issuer_name(ca.subject)
-                   .public_key(key.public_key()).serial_number(x509.random_serial_number())
-                   .not_valid_before(now - BACKDATE).not_valid_after(until)
-                   .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
-                   .add_extension(_usage(signs=False), critical=True)
-                   .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH,
-                                                         ExtendedKeyUsageOID.CLIENT_AUTH]), critical=False)
-                   .add_extension(x509.SubjectAlternativeName([x509.DNSName(name)]), critical=False)
-                   .add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(ca_key.public_key()),
-                                  critical=False)
-                   .sign(ca_key, hashes.SHA256()))
+    certificate = (
+        x509.CertificateBuilder()
+        .subject_name(_name(name))
+        .issuer_name(ca.subject)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - BACKDATE)
+        .not_valid_after(until)
+        .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
+        .add_extension(_usage(signs=False), critical=True)
+        .add_extension(
+            x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH]), critical=False
+        )
+        .add_extension(x509.SubjectAlternativeName([x509.DNSName(name)]), critical=False)
+        .add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(ca_key.public_key()), critical=False)
+        .sign(ca_key, hashes.SHA256())
+    )
     return _save(folder, name, key, certificate)
 
 
@@ -155,15 +179,20 @@ def check_identity(ca_path: Path, certificate_path: Path, key_path: Path, name: 
     try:
         certificate.verify_directly_issued_by(ca)
     except (InvalidSignature, ValueError, TypeError) as exc:
-        raise ValueError(f"zenoh.tls.certificate: {certificate_path} is not signed by the CA {ca_path} "
-                         f"({type(exc).__name__})") from None
+        raise ValueError(
+            f"zenoh.tls.certificate: {certificate_path} is not signed by the CA {ca_path} ({type(exc).__name__})"
+        ) from None
     now = datetime.datetime.now(datetime.UTC)
     if not certificate.not_valid_before_utc <= now <= certificate.not_valid_after_utc:
-        raise ValueError(f"zenoh.tls.certificate: {certificate_path} is valid from {certificate.not_valid_before_utc:%Y-%m-%d} "
-                         f"to {certificate.not_valid_after_utc:%Y-%m-%d}, not now (make a new one: manipla agents certs)")
+        raise ValueError(
+            f"zenoh.tls.certificate: {certificate_path} is valid from {certificate.not_valid_before_utc:%Y-%m-%d} "
+            f"to {certificate.not_valid_after_utc:%Y-%m-%d}, not now (make a new one: manipla agents certs)"
+        )
     if common_name(certificate) != name:
-        raise ValueError(f"zenoh.tls.certificate: {certificate_path} is {common_name(certificate)!r}'s, not {name!r}'s "
-                         "(its common name must be the name of the process group it serves)")
+        raise ValueError(
+            f"zenoh.tls.certificate: {certificate_path} is {common_name(certificate)!r}'s, not {name!r}'s "
+            "(its common name must be the name of the process group it serves)"
+        )
     try:
         key = serialization.load_pem_private_key(key_path.read_bytes(), password=None)
     except (OSError, ValueError, TypeError) as exc:

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 
-DEMO = "agents/dual_arm_push.yaml"   # under examples/ (see manipla.examples)
+DEMO = "agents/dual_arm_push.yaml"  # under examples/ (see manipla.examples)
 
 
 def add_parser(sub) -> None:
@@ -22,8 +22,11 @@ def add_parser(sub) -> None:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="two simulated arms reach together, then one pushes a block with 20 N")
-    p.add_argument("--system", default=None,
-                   help=f"the demo's system file (default: examples/{DEMO}, from $MANIPLA_EXAMPLES or the checkout)")
+    p.add_argument(
+        "--system",
+        default=None,
+        help=f"the demo's system file (default: examples/{DEMO}, from $MANIPLA_EXAMPLES or the checkout)",
+    )
     _run_options(p, duration=30.0)
     p.set_defaults(func=cmd_demo)
 
@@ -41,9 +44,13 @@ def add_parser(sub) -> None:
     p.add_argument("log", help="a run log (JSON lines), e.g. agents-log/run.jsonl")
     p.add_argument("--agent", help="only this agent's events")
     p.add_argument("--messages", action="store_true", help="every message too, not only their counts")
-    p.add_argument("--check", metavar="AGENT", help="replay AGENT (an MP, ECP or UI: from an in-process run's log, "
-                                                    "or from the log of the Zenoh process that ran it) and compare its "
-                                                    "outputs with the logged ones")
+    p.add_argument(
+        "--check",
+        metavar="AGENT",
+        help="replay AGENT (an MP, ECP or UI: from an in-process run's log, "
+        "or from the log of the Zenoh process that ran it) and compare its "
+        "outputs with the logged ones",
+    )
     p.add_argument("--system", help="the system file, if the log does not start with it")
     p.set_defaults(func=cmd_replay)
 
@@ -54,45 +61,83 @@ def add_parser(sub) -> None:
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("certs", help="make a CA and a key and certificate per agent group, for Zenoh's mutual TLS")
-    p.add_argument("--out", required=True, metavar="DIR", help="the folder to write them in (ca.pem, ca.key, "
-                                                               "NAME.pem, NAME.key)")
-    p.add_argument("--group", action="append", default=[], metavar="NAME",
-                   help="an identity to certify (repeat): a process group of the system file, or router, operator")
-    p.add_argument("--days", type=int, default=365, help="how long the certificates are valid (the CA: at least "
-                                                         "ten years)")
-    p.add_argument("--new-ca", action="store_true", help="make a new CA even if DIR has one (every certificate "
-                                                         "the old one signed stops being accepted)")
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="the folder to write them in (ca.pem, ca.key, NAME.pem, NAME.key)"
+    )
+    p.add_argument(
+        "--group",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="an identity to certify (repeat): a process group of the system file, or router, operator",
+    )
+    p.add_argument(
+        "--days", type=int, default=365, help="how long the certificates are valid (the CA: at least ten years)"
+    )
+    p.add_argument(
+        "--new-ca",
+        action="store_true",
+        help="make a new CA even if DIR has one (every certificate the old one signed stops being accepted)",
+    )
     p.add_argument("--json", action="store_true", help="what was written, as JSON")
     p.set_defaults(func=cmd_certs)
 
     p = sub.add_parser("router", help="run the Zenoh router of a system's hosts, with its TLS and access control")
     p.add_argument("system", help="the system file (its zenoh section: prefix, tls)")
-    p.add_argument("--listen", action="append", required=True, metavar="ENDPOINT",
-                   help="where the router listens, e.g. tls/0.0.0.0:7447 (repeat for more)")
-    p.add_argument("--print-config", action="store_true",
-                   help="print the router's Zenoh configuration (for zenohd -c FILE) instead of running it")
-    p.add_argument("--json", action="store_true", help="say where it listens as JSON (--print-config always "
-                                                       "prints JSON)")
+    p.add_argument(
+        "--listen",
+        action="append",
+        required=True,
+        metavar="ENDPOINT",
+        help="where the router listens, e.g. tls/0.0.0.0:7447 (repeat for more)",
+    )
+    p.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the router's Zenoh configuration (for zenohd -c FILE) instead of running it",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="say where it listens as JSON (--print-config always prints JSON)"
+    )
     p.set_defaults(func=cmd_router)
 
 
 def _run_options(p, duration: float) -> None:
-    p.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
-                   help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)")
-    p.add_argument("--duration", type=float, default=duration,
-                   help="seconds to run at most (simulated in-process, wall clock on Zenoh); a system with a UI "
-                        "ends when its task does, and a task not done by then fails the run")
+    p.add_argument(
+        "--transport",
+        choices=["inprocess", "zenoh"],
+        default="inprocess",
+        help="inprocess: one process, lock-stepped and deterministic; zenoh: a process per agent (or process group)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=duration,
+        help="seconds to run at most (simulated in-process, wall clock on Zenoh); a system with a UI "
+        "ends when its task does, and a task not done by then fails the run",
+    )
     p.add_argument("--log-dir", default="agents-log", help="where the run logs go (JSON lines)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
-    p.add_argument("--mcap", metavar="FILE", help="in-process: also write the run log as MCAP to FILE (as agents "
-                                                  "export does)")
-    p.add_argument("--realtime", action="store_true",
-                   help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)")
-    p.add_argument("--wake-latency-us", type=int, metavar="US",
-                   help="with zenoh: hold the CPUs' wake-up latency at most US µs (as wake_latency_us)")
-    p.add_argument("--groups", metavar="G1,G2",
-                   help="with zenoh: start only these process groups, this host's share of the system; the "
-                        "others run elsewhere, every group a client of the system file's router")
+    p.add_argument(
+        "--mcap", metavar="FILE", help="in-process: also write the run log as MCAP to FILE (as agents export does)"
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="with zenoh: every agent process's threads SCHED_FIFO (as realtime_priority: true)",
+    )
+    p.add_argument(
+        "--wake-latency-us",
+        type=int,
+        metavar="US",
+        help="with zenoh: hold the CPUs' wake-up latency at most US µs (as wake_latency_us)",
+    )
+    p.add_argument(
+        "--groups",
+        metavar="G1,G2",
+        help="with zenoh: start only these process groups, this host's share of the system; the "
+        "others run elsewhere, every group a client of the system file's router",
+    )
 
 
 def _realtime_overrides(args: argparse.Namespace) -> dict[str, bool | int]:
@@ -107,20 +152,28 @@ def _realtime_overrides(args: argparse.Namespace) -> dict[str, bool | int]:
         except ValueError as exc:
             raise ValueError(f"--wake-latency-us: {exc}") from None
     if overrides and args.transport == "inprocess":
-        raise ValueError("--realtime and --wake-latency-us apply to --transport zenoh only: in-process, "
-                         "agents run lock-stepped with simulated time, not against the wall clock")
+        raise ValueError(
+            "--realtime and --wake-latency-us apply to --transport zenoh only: in-process, "
+            "agents run lock-stepped with simulated time, not against the wall clock"
+        )
     if args.groups is not None and args.transport == "inprocess":
         raise ValueError("--groups applies to --transport zenoh only: in-process, every agent runs here")
     return overrides
 
 
 def _reach_options(p) -> None:
-    p.add_argument("--log-dir", default="agents-log", help="the running system's log folder (it records how to reach it)")
-    p.add_argument("--connect", action="append", help="an endpoint to reach the system at instead, e.g. tcp/127.0.0.1:7447")
+    p.add_argument(
+        "--log-dir", default="agents-log", help="the running system's log folder (it records how to reach it)"
+    )
+    p.add_argument(
+        "--connect", action="append", help="an endpoint to reach the system at instead, e.g. tcp/127.0.0.1:7447"
+    )
     p.add_argument("--mode", choices=["peer", "client"], default="peer", help="with --connect: this session's mode")
     p.add_argument("--prefix", default="manipla", help="with --connect: the system's key prefix")
-    p.add_argument("--system", help="reach the system this file describes (its zenoh section: where, and with "
-                                    "TLS as the operator) instead")
+    p.add_argument(
+        "--system",
+        help="reach the system this file describes (its zenoh section: where, and with TLS as the operator) instead",
+    )
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for answers")
 
 
@@ -189,8 +242,16 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise ValueError(f"LOG: {exc}") from None
     channels = export(log, args.output, source=Path(args.log).name)
     if args.json:
-        print(json.dumps({"output": args.output, "entries": len(log.entries), "channels": [
-            {"topic": t, "schema": schema, "messages": n} for t, (schema, n) in channels.items()]}, indent=2))
+        print(
+            json.dumps(
+                {
+                    "output": args.output,
+                    "entries": len(log.entries),
+                    "channels": [{"topic": t, "schema": schema, "messages": n} for t, (schema, n) in channels.items()],
+                },
+                indent=2,
+            )
+        )
         return 0
     print(f"{args.output}: {len(log.entries)} entries as {len(channels)} channels")
     for topic, (schema, n) in channels.items():
@@ -202,11 +263,25 @@ def cmd_certs(args: argparse.Namespace) -> int:
     from .certs import make
 
     ca, made, issued = make(Path(args.out), args.group, args.days, new_ca=args.new_ca)
-    rows = [{"name": i.name, "certificate": str(i.certificate), "key": str(i.key), "expires": i.expires.isoformat()}
-            for i in issued]
+    rows = [
+        {"name": i.name, "certificate": str(i.certificate), "key": str(i.key), "expires": i.expires.isoformat()}
+        for i in issued
+    ]
     if args.json:
-        print(json.dumps({"ca": {"certificate": str(ca.certificate), "key": str(ca.key), "created": made,
-                                 "expires": ca.expires.isoformat()}, "groups": rows}, indent=2))
+        print(
+            json.dumps(
+                {
+                    "ca": {
+                        "certificate": str(ca.certificate),
+                        "key": str(ca.key),
+                        "created": made,
+                        "expires": ca.expires.isoformat(),
+                    },
+                    "groups": rows,
+                },
+                indent=2,
+            )
+        )
         return 0
     print(f"CA {'made' if made else 'kept'}: {ca.certificate} (its key {ca.key}), valid until {ca.expires:%Y-%m-%d}")
     for row, item in zip(rows, issued):
@@ -243,14 +318,23 @@ def _unfinished_task(data: dict, log_dir: Path, transport: str, only: list[str] 
     report), or None when it did. A system without a UI (here) has no task to finish."""
     from .runlog import read as read_log
 
-    uis = [s["name"] for s in data["agents"] if s["role"] == "UI"
-           and (only is None or s.get("process", s["name"]) in only)]
+    uis = [
+        s["name"] for s in data["agents"] if s["role"] == "UI" and (only is None or s.get("process", s["name"]) in only)
+    ]
     if not uis:
         return None
-    logs = [log_dir / "run.jsonl"] if transport == "inprocess" else \
-        [log_dir / f"{s.get('process', s['name'])}.jsonl" for s in data["agents"] if s["role"] == "UI"]
-    notes = [e["text"] for path in logs if path.exists() for e in read_log(path).entries
-             if e["kind"] == "note" and e.get("agent") in uis]
+    logs = (
+        [log_dir / "run.jsonl"]
+        if transport == "inprocess"
+        else [log_dir / f"{s.get('process', s['name'])}.jsonl" for s in data["agents"] if s["role"] == "UI"]
+    )
+    notes = [
+        e["text"]
+        for path in logs
+        if path.exists()
+        for e in read_log(path).entries
+        if e["kind"] == "note" and e.get("agent") in uis
+    ]
     if any(TASK_DONE.search(text) for text in notes):
         return None
     last = notes[-1].strip() if notes else "nothing"
@@ -280,7 +364,7 @@ class RunSummary(TypedDict, total=False):
     messages: int
     exit_codes: dict[str, int]
     listening: list[str]
-    faults: list[dict[str, Any]]   # the run log's fault entries, as logged
+    faults: list[dict[str, Any]]  # the run log's fault entries, as logged
     problems: list[str]
     log: str
     mcap: str
@@ -294,25 +378,34 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not 0 < args.duration < float("inf"):
         raise ValueError(f"--duration must be a positive number of seconds, got {args.duration}")
     if args.mcap and args.transport != "inprocess":
-        raise ValueError("--mcap applies to --transport inprocess only: over Zenoh each process writes a log of "
-                         "its own; export each with manipla agents export LOG -o FILE")
+        raise ValueError(
+            "--mcap applies to --transport inprocess only: over Zenoh each process writes a log of "
+            "its own; export each with manipla agents export LOG -o FILE"
+        )
     log_dir = Path(args.log_dir)
     overrides = _realtime_overrides(args)
     data = load_system(args.system)
     if args.transport == "inprocess":
         log_dir.mkdir(parents=True, exist_ok=True)
         # a run exported as MCAP keeps its camera frames whole, so the export can hold them
-        system = run_in_process(data, args.duration, log_dir / "run.jsonl",
-                                FRAME_PAYLOAD_LIMIT if args.mcap else PAYLOAD_LIMIT)
-        summary: RunSummary = {"transport": "inprocess", "agents": {n: a.state.value for n, a in system.agents.items()},
-                   "switches": len(system.log.of_kind("switch")), "faults": system.log.of_kind("fault"),
-                   "messages": len(system.log.of_kind("message")), "log": str(log_dir / "run.jsonl")}
+        system = run_in_process(
+            data, args.duration, log_dir / "run.jsonl", FRAME_PAYLOAD_LIMIT if args.mcap else PAYLOAD_LIMIT
+        )
+        summary: RunSummary = {
+            "transport": "inprocess",
+            "agents": {n: a.state.value for n, a in system.agents.items()},
+            "switches": len(system.log.of_kind("switch")),
+            "faults": system.log.of_kind("fault"),
+            "messages": len(system.log.of_kind("message")),
+            "log": str(log_dir / "run.jsonl"),
+        }
         if args.mcap:
             from .mcap_export import export
 
             export(read_log(log_dir / "run.jsonl"), args.mcap, source="run.jsonl", argument="--mcap")
             summary["mcap"] = args.mcap
     else:
+
         def status(line: str) -> None:
             if not args.json:
                 print(f"\r{line}", end="", file=sys.stderr, flush=True)
@@ -322,11 +415,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         def on_listen(endpoints: list[str]) -> None:
             listening.extend(endpoints)
             if not args.json:
-                print(f"listening on {', '.join(endpoints) or 'nothing (clients of a router)'}",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"listening on {', '.join(endpoints) or 'nothing (clients of a router)'}",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
-        codes = run_zenoh(Path(args.system), args.duration, log_dir, status=status, overrides=overrides,
-                          on_listen=on_listen, only=_groups(args))
+        codes = run_zenoh(
+            Path(args.system),
+            args.duration,
+            log_dir,
+            status=status,
+            overrides=overrides,
+            on_listen=on_listen,
+            only=_groups(args),
+        )
         if not args.json:
             print(file=sys.stderr)
         faults: list[dict[str, Any]] = []
@@ -339,17 +442,25 @@ def cmd_run(args: argparse.Namespace) -> int:
                 problems += log.problems
             if code != 0:
                 problems.append(f"process {name} exited with code {code}")
-        summary = {"transport": "zenoh", "exit_codes": codes, "faults": faults, "problems": problems,
-                   "listening": listening, "log": str(log_dir)}
+        summary = {
+            "transport": "zenoh",
+            "exit_codes": codes,
+            "faults": faults,
+            "problems": problems,
+            "listening": listening,
+            "log": str(log_dir),
+        }
     unfinished = _unfinished_task(data, log_dir, args.transport, _groups(args))
     if unfinished:
         summary.setdefault("problems", []).append(unfinished)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"{args.transport}: {summary.get('agents') or summary.get('exit_codes')}; "
-              f"{len(summary['faults'])} fault(s); logs in {summary['log']}"
-              + (f", as MCAP in {summary['mcap']}" if "mcap" in summary else ""))
+        print(
+            f"{args.transport}: {summary.get('agents') or summary.get('exit_codes')}; "
+            f"{len(summary['faults'])} fault(s); logs in {summary['log']}"
+            + (f", as MCAP in {summary['mcap']}" if "mcap" in summary else "")
+        )
         for fault in summary["faults"]:
             print(f"  fault at t={fault['t']:.3f}: {fault.get('agent')}: {fault['reason']}")
         for problem in summary.get("problems", []):

@@ -23,7 +23,7 @@ from .behaviour import Behaviour, Context, Quiet, carried
 from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 from .registry import kernel_factory
 
-if TYPE_CHECKING:                   # the simulation (MuJoCo) is imported only where an EDP is made
+if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only where an EDP is made
     from ..sim import EffectorDriver, TaskFrameCommand
 
 
@@ -50,8 +50,10 @@ class Safe:
         if ctx.memory["sent_hold"]:
             return []
         ctx.memory["sent_hold"] = True
-        return [("ecp/command", Command("hold")),
-                (f"report/{self.me}", Report(ctx.memory.get("task", "-"), "interrupted", ctx.memory.get("why", "?")))]
+        return [
+            ("ecp/command", Command("hold")),
+            (f"report/{self.me}", Report(ctx.memory.get("task", "-"), "interrupted", ctx.memory.get("why", "?"))),
+        ]
 
     def terminal(self, ctx: Context):
         return None
@@ -63,8 +65,12 @@ def supervisor(watch: list[str], deadline: float = 0.1, task: str = "motion") ->
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    return Kernel([Supervise(task), Safe()], subscriptions={"report/*": Report},
-                  watch={p: deadline for p in watch}, on_peer_lost=lost)
+    return Kernel(
+        [Supervise(task), Safe()],
+        subscriptions={"report/*": Report},
+        watch={p: deadline for p in watch},
+        on_peer_lost=lost,
+    )
 
 
 @dataclass
@@ -137,13 +143,16 @@ def _watching(peer: str | None, deadline: float, safe: str, who: str) -> Watchin
 
 
 @kernel_factory
-def joint_mover(edp: str, goal: list[float], speed: float = 0.5, mp: str | None = None,
-                deadline: float = 0.2) -> Kernel:
+def joint_mover(
+    edp: str, goal: list[float], speed: float = 0.5, mp: str | None = None, deadline: float = 0.2
+) -> Kernel:
     """ECP: ramp to goal and hold; with `mp`, it watches the MP (heartbeat `deadline`, s) and holds
     by itself when the MP is lost."""
-    return Kernel([Ramp(edp, goal, speed), HoldStill(), Orphaned(edp)],
-                  subscriptions={f"{edp}/state": JointState, "ecp/command": Command},
-                  **_watching(mp, deadline, "orphaned", f"ECP of {edp}"))
+    return Kernel(
+        [Ramp(edp, goal, speed), HoldStill(), Orphaned(edp)],
+        subscriptions={f"{edp}/state": JointState, "ecp/command": Command},
+        **_watching(mp, deadline, "orphaned", f"ECP of {edp}"),
+    )
 
 
 @dataclass
@@ -165,7 +174,7 @@ class Servo:
         ctx.memory["order_seq"] = -1
 
     def step(self, ctx: Context):
-        if not _hold_ordered(ctx):     # a hold outranks any order that came with it or after it
+        if not _hold_ordered(ctx):  # a hold outranks any order that came with it or after it
             self._take_orders(ctx)
         if self.steps_world:
             self.driver.scene.step(self.period)
@@ -245,9 +254,16 @@ def _push_order(pose: np.ndarray, task: ForceTask) -> TaskFrameCommand:
 
 
 @kernel_factory
-def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = None,
-               period: float = 0.002, block: dict | None = None, world=None, ecp: str | None = None,
-               deadline: float = 0.2) -> Kernel:
+def mujoco_edp(
+    name: str,
+    robot: str = "irp6_5dof",
+    q0: list[float] | None = None,
+    period: float = 0.002,
+    block: dict | None = None,
+    world=None,
+    ecp: str | None = None,
+    deadline: float = 0.2,
+) -> Kernel:
     """An EDP driving the simulated arm named after it.
 
     With the system's world (the launcher passes it when the system file has
@@ -262,13 +278,15 @@ def mujoco_edp(name: str, robot: str = "irp6_5dof", q0: list[float] | None = Non
         from ..sim import World
 
         blocks = [] if block is None else [{"name": "block", **block}]
-        world = World.from_spec({"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}],
-                                 "blocks": blocks})
+        world = World.from_spec(
+            {"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}], "blocks": blocks}
+        )
     servo = Servo(name, world.driver(name), period, steps_world=own)
-    return Kernel([servo, Stopped(servo)],
-                  subscriptions={f"{name}/target": JointTarget, f"{name}/force_task": ForceTask,
-                                 "ecp/command": Command},
-                  **_watching(ecp, deadline, "stopped", name))
+    return Kernel(
+        [servo, Stopped(servo)],
+        subscriptions={f"{name}/target": JointTarget, f"{name}/force_task": ForceTask, "ecp/command": Command},
+        **_watching(ecp, deadline, "stopped", name),
+    )
 
 
 @dataclass
@@ -309,7 +327,7 @@ class Reach(Ramp):
         following = super().terminal(ctx)
         if following is None:
             return None
-        if ctx.memory["held_by_mp"]:           # stopped on the way: never "done"
+        if ctx.memory["held_by_mp"]:  # stopped on the way: never "done"
             state = ctx.latest_of(f"{self.edp}/state", JointState)
             away = "" if state is None else f" {np.abs(np.asarray(state.q) - self.goal).max():.3f} rad from the goal"
             ctx.memory["report"] = Report("reach", "interrupted", f"stopped by the MP's hold{away}")
@@ -368,24 +386,41 @@ class Push:
 
 
 @kernel_factory
-def reach_and_push(me: str, edp: str, goal: list[float], speed: float = 0.5,
-                   push_axis: int = 2, push_force: float | None = None, force_topic: str | None = None,
-                   mp: str | None = None, deadline: float = 0.2) -> Kernel:
+def reach_and_push(
+    me: str,
+    edp: str,
+    goal: list[float],
+    speed: float = 0.5,
+    push_axis: int = 2,
+    push_force: float | None = None,
+    force_topic: str | None = None,
+    mp: str | None = None,
+    deadline: float = 0.2,
+) -> Kernel:
     """ECP: on "reach" ramp to goal and report; on "push" (if given a force) push and report.
 
     force_topic: where the force VSP publishes this arm's wrist wrench (the feedback). With `mp`
     it watches the MP (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     topic = f"{me}/command"
     behaviours: list[Behaviour] = [
-        Await(topic, "reach", "reach", "wait_reach"), Reach(edp, goal, speed, me=me),
-        Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"), HoldStill("idle")]
-    subscriptions: dict[str, type | tuple[type, ...]] = {topic: Command, f"{edp}/state": JointState,
-                                                         "ecp/command": Command}
+        Await(topic, "reach", "reach", "wait_reach"),
+        Reach(edp, goal, speed, me=me),
+        Tell(me, "wait_push" if push_force is not None else "idle", "report_reach"),
+        HoldStill("idle"),
+    ]
+    subscriptions: dict[str, type | tuple[type, ...]] = {
+        topic: Command,
+        f"{edp}/state": JointState,
+        "ecp/command": Command,
+    }
     if push_force is not None:
         if not force_topic:
             raise ValueError(f"ECP {me}: a push needs force feedback; name the force VSP's topic (force_topic)")
-        behaviours += [Await(topic, "push", "push", "wait_push"), Push(edp, force_topic, push_axis, push_force),
-                       Tell(me, "idle", "report_push")]
+        behaviours += [
+            Await(topic, "push", "push", "wait_push"),
+            Push(edp, force_topic, push_axis, push_force),
+            Tell(me, "idle", "report_push"),
+        ]
         subscriptions[force_topic] = Wrench
     behaviours.append(Orphaned(edp))
     return Kernel(behaviours, subscriptions=subscriptions, **_watching(mp, deadline, "orphaned", me))
@@ -414,8 +449,7 @@ class Stage:
         if ctx.now - ctx.memory["last_sent"] < self.repeat:
             return []
         ctx.memory["last_sent"] = ctx.now
-        return [(f"{e}/command", Command(self.command)) for e in self.ecps
-                if not _reported(ctx, e, self.command)]
+        return [(f"{e}/command", Command(self.command)) for e in self.ecps if not _reported(ctx, e, self.command)]
 
     def terminal(self, ctx: Context):
         order = ctx.latest(self.control) if self.control else None
@@ -446,23 +480,37 @@ def _reported(ctx: Context, ecp: str, task: str) -> bool:
 
 
 @kernel_factory
-def coordinator(ecps: list[str], pusher: str | list[str], watch: list[str], deadline: float = 0.2,
-                start_on: str | None = None, me: str = "mp") -> Kernel:
+def coordinator(
+    ecps: list[str],
+    pusher: str | list[str],
+    watch: list[str],
+    deadline: float = 0.2,
+    start_on: str | None = None,
+    me: str = "mp",
+) -> Kernel:
     """MP: the arms reach together, then the pusher (or pushers) push; safe state if a peer is lost.
 
     start_on: a command to wait for on `<me>/command` (the UI's start) before
     the first stage; a "stop" there during a stage ends the task in "safe"."""
+
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
     control = f"{me}/command"
     pushers = [pusher] if isinstance(pusher, str) else list(pusher)
-    behaviours: list[Behaviour] = [Stage(ecps, "reach", "push", "reach", control=control),
-                                   Stage(pushers, "push", "conclude", "push", control=control),
-                                   Conclude(me, "finished"), HoldStill("finished"), Safe(me)]
+    behaviours: list[Behaviour] = [
+        Stage(ecps, "reach", "push", "reach", control=control),
+        Stage(pushers, "push", "conclude", "push", control=control),
+        Conclude(me, "finished"),
+        HoldStill("finished"),
+        Safe(me),
+    ]
     if start_on is not None:
         behaviours.insert(0, AwaitReady(control, start_on, "reach", "wait_start", peers=tuple(watch)))
-    return Kernel(behaviours, subscriptions={"report/*": Report, control: Command},
-                  watch={p: deadline for p in watch},
-                  on_peer_lost=lost)
+    return Kernel(
+        behaviours,
+        subscriptions={"report/*": Report, control: Command},
+        watch={p: deadline for p in watch},
+        on_peer_lost=lost,
+    )

@@ -50,22 +50,21 @@ from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
 from .zenoh_tls import OPERATOR, ROUTER
 
-PR_SET_PDEATHSIG = 1    # prctl option (linux/prctl.h)
+PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h)
 
 
-NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")   # names topics, log files and a command-line argument
-TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew",
-            "time_scale"}
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")  # names topics, log files and a command-line argument
+TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew", "time_scale"}
 AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
-STARTUP_MAX = 600.0     # s: the longest start-up grace an agent may give the peers it watches
+STARTUP_MAX = 600.0  # s: the longest start-up grace an agent may give the peers it watches
 # s a process's agents wait by default for the peers they watch to start (the Kernel's 5 s is for
 # one process, where all start at once): processes start side by side, and one importing MuJoCo
 # took more than 5 s on a loaded two-core machine, so the demo's MP went safe before its run began
 PROCESS_STARTUP = 30.0
-CYCLE_RANGE = (1e-5, 1.0)        # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
-PERIOD_MAX = 10.0                # s
-MAX_ALIASES = 64                 # YAML aliases a system file may use (an alias bomb expands exponentially)
-SKEW_MAX = 60.0                  # s: the most max_clock_skew may allow
+CYCLE_RANGE = (1e-5, 1.0)  # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
+PERIOD_MAX = 10.0  # s
+MAX_ALIASES = 64  # YAML aliases a system file may use (an alias bomb expands exponentially)
+SKEW_MAX = 60.0  # s: the most max_clock_skew may allow
 
 
 class SystemFileError(InputError):
@@ -112,7 +111,7 @@ def _refuse_cycles(value, inside: list) -> None:
         if any(value is outer for outer in inside):
             raise yaml.YAMLError("an alias refers to the list or mapping it is in")
         inside.append(value)
-        for item in (value.values() if isinstance(value, dict) else value):
+        for item in value.values() if isinstance(value, dict) else value:
             _refuse_cycles(item, inside)
         inside.pop()
 
@@ -152,13 +151,18 @@ def load_system(path: str | Path) -> dict:
             raise SystemFileError(f"{path.name}: 'wake_latency_us': {exc}") from None
     if "world" in data and not isinstance(data["world"], dict):
         raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
-    if "max_clock_skew" in data and _positive_seconds(data["max_clock_skew"], f"{path.name}: 'max_clock_skew'") > SKEW_MAX:
+    if (
+        "max_clock_skew" in data
+        and _positive_seconds(data["max_clock_skew"], f"{path.name}: 'max_clock_skew'") > SKEW_MAX
+    ):
         raise SystemFileError(f"{path.name}: 'max_clock_skew' {data['max_clock_skew']} s is more than {SKEW_MAX:.0f} s")
     if "time_scale" in data:
         scale = _positive_seconds(data["time_scale"], f"{path.name}: 'time_scale'")
         if scale > MAX_TIME_SCALE:
-            raise SystemFileError(f"{path.name}: 'time_scale' {scale} is more than {MAX_TIME_SCALE:g} (a 0.1 s "
-                                  "period would take less wall time than one cycle's work)")
+            raise SystemFileError(
+                f"{path.name}: 'time_scale' {scale} is more than {MAX_TIME_SCALE:g} (a 0.1 s "
+                "period would take less wall time than one cycle's work)"
+            )
     _check_zenoh(data, path)
     return data
 
@@ -175,8 +179,10 @@ def _check_zenoh(data: dict, path: Path) -> None:
         raise SystemFileError(f"{path.name}: {exc}") from None
     reserved = sorted(set(groups(data)) & {ROUTER, OPERATOR})
     if settings.tls is not None and reserved:
-        raise SystemFileError(f"{path.name}: process group {reserved[0]!r}: with zenoh.tls the name is the "
-                              f"{reserved[0]}'s identity (its certificate's); name the group otherwise")
+        raise SystemFileError(
+            f"{path.name}: process group {reserved[0]!r}: with zenoh.tls the name is the "
+            f"{reserved[0]}'s identity (its certificate's); name the group otherwise"
+        )
 
 
 def zenoh_settings(data: dict, path: Path) -> ZenohSettings:
@@ -210,8 +216,9 @@ def _check_agent(spec, where: str, cycle: float) -> None:
     if unknown:
         raise SystemFileError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(AGENT_KEYS)}")
     if not isinstance(spec["name"], str) or not NAME.fullmatch(spec["name"]):
-        raise SystemFileError(f"{where}.name must be letters, digits, '_' or '-' (it names topics), "
-                              f"got {spec['name']!r}")
+        raise SystemFileError(
+            f"{where}.name must be letters, digits, '_' or '-' (it names topics), got {spec['name']!r}"
+        )
     if spec["role"] not in Role.__members__:
         raise SystemFileError(f"{where}.role {spec['role']!r} is not one of {', '.join(Role.__members__)}")
     kernel = spec["kernel"]
@@ -220,8 +227,9 @@ def _check_agent(spec, where: str, cycle: float) -> None:
     if not isinstance(spec.get("args", {}), dict):
         raise SystemFileError(f"{where}.args must be a mapping of the kernel's arguments")
     if "process" in spec and not (isinstance(spec["process"], str) and NAME.fullmatch(spec["process"])):
-        raise SystemFileError(f"{where}.process must be letters, digits, '_' or '-' (it names a log file), "
-                              f"got {spec['process']!r}")
+        raise SystemFileError(
+            f"{where}.process must be letters, digits, '_' or '-' (it names a log file), got {spec['process']!r}"
+        )
     if "startup" in spec and _positive_seconds(spec["startup"], f"{where}.startup") > STARTUP_MAX:
         raise SystemFileError(f"{where}.startup {spec['startup']} s is longer than {STARTUP_MAX:.0f} s")
     period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
@@ -260,8 +268,10 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
     except (ImportError, AttributeError) as exc:
         raise SystemFileError(f"agent {spec['name']}: kernel {spec['kernel']!r} not found ({exc})") from None
     if not is_kernel_factory(factory):
-        raise SystemFileError(f"agent {spec['name']}: {spec['kernel']!r} is not a kernel factory (a function "
-                              "declared with manipla.agents.registry.kernel_factory)")
+        raise SystemFileError(
+            f"agent {spec['name']}: {spec['kernel']!r} is not a kernel factory (a function "
+            "declared with manipla.agents.registry.kernel_factory)"
+        )
     args = dict(spec.get("args", {}))
     signature = inspect.signature(factory)
     if world is not None and "world" in signature.parameters:
@@ -279,7 +289,7 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} refused its arguments: {exc}") from None
     if not isinstance(kernel, Kernel):
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
-    if "startup" in spec:       # across hosts the peers a process watches may come up much later
+    if "startup" in spec:  # across hosts the peers a process watches may come up much later
         kernel.startup = float(spec["startup"])
     elif wall_clock:
         kernel.startup = max(kernel.startup, PROCESS_STARTUP)
@@ -305,8 +315,13 @@ def build_system(data: dict, log_path: Path | None = None, payload_limit: int = 
     agents = [build_agent(s, world) for s in data["agents"]]
     for agent in agents:
         agent.max_skew = clock_skew(data)
-    system = System(agents, cycle=float(data.get("cycle", 0.001)), log_path=log_path,
-                    worlds=[] if world is None else [world], payload_limit=payload_limit)
+    system = System(
+        agents,
+        cycle=float(data.get("cycle", 0.001)),
+        log_path=log_path,
+        worlds=[] if world is None else [world],
+        payload_limit=payload_limit,
+    )
     system.log.write("system", 0.0, spec=data)
     return system
 
@@ -317,8 +332,9 @@ def ui_done(system: System) -> bool:
     return bool(uis) and all(a.current is None for a in uis)
 
 
-def run_in_process(data: dict, duration: float, log_path: Path | None = None,
-                   payload_limit: int = PAYLOAD_LIMIT) -> System:
+def run_in_process(
+    data: dict, duration: float, log_path: Path | None = None, payload_limit: int = PAYLOAD_LIMIT
+) -> System:
     system = build_system(data, log_path, payload_limit)
     system.start()
     system.run(duration, until=ui_done)
@@ -332,17 +348,36 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def process_argv(system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path,
-                 realtime: dict | None = None) -> list[str]:
+def process_argv(
+    system_file: Path, group: str, settings: ZenohSettings, duration: float, log: Path, realtime: dict | None = None
+) -> list[str]:
     """The command line of one group's process on these session settings."""
     realtime = realtime or {}
-    endpoints = [*(a for e in settings.listen for a in ("--listen", e)),
-                 *(a for e in settings.connect for a in ("--connect", e))]
-    flags = [*(["--realtime"] if realtime.get("realtime_priority") else []),
-             *([] if realtime.get("wake_latency_us") is None else ["--wake-latency-us", str(realtime["wake_latency_us"])])]
-    return [sys.executable, "-m", "manipla.agents.process", str(system_file), group, *endpoints,
-            "--mode", settings.mode, "--prefix", settings.prefix, "--duration", str(duration), "--log", str(log),
-            *flags]
+    endpoints = [
+        *(a for e in settings.listen for a in ("--listen", e)),
+        *(a for e in settings.connect for a in ("--connect", e)),
+    ]
+    flags = [
+        *(["--realtime"] if realtime.get("realtime_priority") else []),
+        *([] if realtime.get("wake_latency_us") is None else ["--wake-latency-us", str(realtime["wake_latency_us"])]),
+    ]
+    return [
+        sys.executable,
+        "-m",
+        "manipla.agents.process",
+        str(system_file),
+        group,
+        *endpoints,
+        "--mode",
+        settings.mode,
+        "--prefix",
+        settings.prefix,
+        "--duration",
+        str(duration),
+        "--log",
+        str(log),
+        *flags,
+    ]
 
 
 def die_with_parent(parent: int):
@@ -357,6 +392,7 @@ def die_with_parent(parent: int):
             prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
         if os.getppid() != parent:
             os._exit(1)
+
     return arm
 
 
@@ -396,14 +432,23 @@ def share(data: dict, only: Sequence[str] | None, where: str) -> dict[str, list[
     if unknown:
         raise SystemFileError(f"--groups: no process group {unknown[0]!r} in {where}; its groups: {', '.join(plan)}")
     if set(only) != set(plan) and (data.get("zenoh") or {}).get("mode", "peer") != "client":
-        raise SystemFileError("--groups: a host's share of a system runs as clients of a router (a zenoh section "
-                              "with mode: client and connect: [the router]); peers on different hosts do not "
-                              "route for each other")
+        raise SystemFileError(
+            "--groups: a host's share of a system runs as clients of a router (a zenoh section "
+            "with mode: client and connect: [the router]); peers on different hosts do not "
+            "route for each other"
+        )
     return {g: plan[g] for g in plan if g in only}
 
 
-def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
-              overrides: dict | None = None, on_listen=None, only: Sequence[str] | None = None) -> dict[str, int]:
+def run_zenoh(
+    system_file: Path,
+    duration: float,
+    log_dir: Path,
+    status=print,
+    overrides: dict | None = None,
+    on_listen=None,
+    only: Sequence[str] | None = None,
+) -> dict[str, int]:
     """One process per group (of `only`, if given: this host's share); returns each process's exit
     code. `overrides` switch on realtime_priority or set wake_latency_us whatever the system file
     says; `on_listen` is told every endpoint the run's sessions listen on before any starts.
@@ -416,14 +461,14 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     plan = share(data, only, str(system_file))
     sessions = zenoh_settings(data, system_file).sessions(free_port, list(plan))
     access = None if sessions.launcher.tls is None else of_system(data, sessions.launcher.prefix)
-    for settings in sessions.groups.values():    # a missing certificate fails here, before anything starts
+    for settings in sessions.groups.values():  # a missing certificate fails here, before anything starts
         if settings.tls is not None:
             settings.tls.check(settings.identity)
     logs = {g: log_dir / f"{g}.jsonl" for g in plan}
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
         for path in logs.values():
-            path.unlink(missing_ok=True)   # a summary must not read an earlier run's log
+            path.unlink(missing_ok=True)  # a summary must not read an earlier run's log
         save_settings(sessions.operator, log_dir, access, system=system_file)
     except OSError as exc:
         raise ValueError(f"log folder {log_dir}: {exc.strerror or exc}") from None
@@ -431,7 +476,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     names = [s["name"] for specs in plan.values() for s in specs]
     ui_groups = {g for g, specs in plan.items() if any(s["role"] == "UI" for s in specs)}
     children: dict[str, subprocess.Popen] = {}
-    main_thread = threading.current_thread() is threading.main_thread()   # only it may set handlers
+    main_thread = threading.current_thread() is threading.main_thread()  # only it may set handlers
     previous_term = signal.signal(signal.SIGTERM, _interrupt) if main_thread else None
     hub = None
     if on_listen is not None:
@@ -440,8 +485,10 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
         hub = ZenohTransport(settings_config(sessions.launcher, access), prefix=sessions.launcher.prefix)
         hub.subscribe("heartbeat/*", lambda raw, origin: _note_heartbeat(raw, states, origin))
         for g in plan:
-            children[g] = subprocess.Popen(process_argv(system_file, g, sessions.groups[g], duration, logs[g],
-                                                      overrides), preexec_fn=die_with_parent(os.getpid()))
+            children[g] = subprocess.Popen(
+                process_argv(system_file, g, sessions.groups[g], duration, logs[g], overrides),
+                preexec_fn=die_with_parent(os.getpid()),
+            )
         deadline = time.time() + duration + 10
         while any(c.poll() is None for c in children.values()) and time.time() < deadline:
             time.sleep(0.2)
@@ -454,7 +501,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous_term)
-            previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C waits for the stop
+            previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C waits for the stop
         stop_children(children)
         if main_thread:
             signal.signal(signal.SIGINT, previous_int)
@@ -465,7 +512,7 @@ def run_zenoh(system_file: Path, duration: float, log_dir: Path, status=print,
 
 
 def _interrupt(*_) -> None:
-    raise KeyboardInterrupt   # SIGTERM stops the launcher the way Ctrl-C does
+    raise KeyboardInterrupt  # SIGTERM stops the launcher the way Ctrl-C does
 
 
 def _note_heartbeat(raw: bytes, states: dict[str, str], origin: str) -> None:

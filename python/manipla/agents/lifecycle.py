@@ -24,8 +24,7 @@ TRANSITIONS: dict[str, dict[State, State]] = {
     "activate": {State.INACTIVE: State.ACTIVE},
     "deactivate": {State.ACTIVE: State.INACTIVE},
     "cleanup": {State.INACTIVE: State.UNCONFIGURED},
-    "shutdown": {State.UNCONFIGURED: State.FINALIZED, State.INACTIVE: State.FINALIZED,
-                 State.ACTIVE: State.FINALIZED},
+    "shutdown": {State.UNCONFIGURED: State.FINALIZED, State.INACTIVE: State.FINALIZED, State.ACTIVE: State.FINALIZED},
 }
 
 

@@ -55,26 +55,51 @@ from .replay import _line
 from .runlog import LogFile
 
 EVENT_PREFIX = "runlog/"
-LEVELS = {"fault": 4, "rejected": 3, "dropped": 3, "overrun": 3, "killed": 3,   # ERROR, WARNING; else INFO (2)
-          "tick": 1, "recording": 1}                                          # DEBUG: the inputs' record
-_time = {"type": "object", "title": "time", "properties": {
-    "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
+LEVELS = {
+    "fault": 4,
+    "rejected": 3,
+    "dropped": 3,
+    "overrun": 3,
+    "killed": 3,  # ERROR, WARNING; else INFO (2)
+    "tick": 1,
+    "recording": 1,
+}  # DEBUG: the inputs' record
+_time = {
+    "type": "object",
+    "title": "time",
+    "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999},
+    },
+}
 RAW_IMAGE_SCHEMA = {
-    "title": "foxglove.RawImage", "description": "A raw image", "type": "object",
-    "properties": {"timestamp": {**_time, "description": "Timestamp of image"},
-                   "frame_id": {"type": "string", "description": "Frame of reference for the image"},
-                   "width": {"type": "integer", "minimum": 0}, "height": {"type": "integer", "minimum": 0},
-                   "encoding": {"type": "string", "description": "Encoding of the raw image data"},
-                   "step": {"type": "integer", "minimum": 0, "description": "Byte length of a single row"},
-                   "data": {"type": "string", "contentEncoding": "base64", "description": "Raw image data"}},
+    "title": "foxglove.RawImage",
+    "description": "A raw image",
+    "type": "object",
+    "properties": {
+        "timestamp": {**_time, "description": "Timestamp of image"},
+        "frame_id": {"type": "string", "description": "Frame of reference for the image"},
+        "width": {"type": "integer", "minimum": 0},
+        "height": {"type": "integer", "minimum": 0},
+        "encoding": {"type": "string", "description": "Encoding of the raw image data"},
+        "step": {"type": "integer", "minimum": 0, "description": "Byte length of a single row"},
+        "data": {"type": "string", "contentEncoding": "base64", "description": "Raw image data"},
+    },
 }
 LOG_SCHEMA = {
-    "title": "foxglove.Log", "description": "A log message (a run log entry, verbatim in `entry`)",
+    "title": "foxglove.Log",
+    "description": "A log message (a run log entry, verbatim in `entry`)",
     "type": "object",
     "properties": {
         "timestamp": {**_time, "description": "Timestamp of log message"},
-        "level": {"title": "foxglove.LogLevel", "description": "Log level", "oneOf": [
-            {"title": t, "const": i} for i, t in enumerate(("UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"))]},
+        "level": {
+            "title": "foxglove.LogLevel",
+            "description": "Log level",
+            "oneOf": [
+                {"title": t, "const": i}
+                for i, t in enumerate(("UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"))
+            ],
+        },
         "message": {"type": "string", "description": "Log message"},
         "name": {"type": "string", "description": "Process or node name"},
         "file": {"type": "string", "description": "Filename (the run log's)"},
@@ -91,8 +116,12 @@ def _nanoseconds(seconds: float) -> int:
 
 def _is_time(seconds: object) -> bool:
     """Whether MCAP can hold `seconds` as a time: unsigned 64-bit nanoseconds."""
-    return (isinstance(seconds, (int, float)) and not isinstance(seconds, bool) and math.isfinite(seconds)
-            and 0 <= seconds < 2**63 / 1e9)
+    return (
+        isinstance(seconds, (int, float))
+        and not isinstance(seconds, bool)
+        and math.isfinite(seconds)
+        and 0 <= seconds < 2**63 / 1e9
+    )
 
 
 def _decoded(number: int, entry: dict) -> tuple[int, int, int, object] | None:
@@ -104,8 +133,10 @@ def _decoded(number: int, entry: dict) -> tuple[int, int, int, object] | None:
     except (MessageError, ValueError):
         return None
     if not (0 <= envelope.seq < 2**32 and _is_time(envelope.stamp)):
-        raise ValueError(f"LOG line {number}: the envelope's seq {envelope.seq} or stamp {envelope.stamp} is "
-                         "outside what MCAP holds (a 32-bit sequence, a time ≥ 0)")
+        raise ValueError(
+            f"LOG line {number}: the envelope's seq {envelope.seq} or stamp {envelope.stamp} is "
+            "outside what MCAP holds (a 32-bit sequence, a time ≥ 0)"
+        )
     return envelope.session, envelope.seq, _nanoseconds(envelope.stamp), body
 
 
@@ -153,10 +184,17 @@ def _log_message(entry: dict, t_ns: int, source: str, number: int) -> bytes:
         undecodable = "data" in entry
         text += f" (body not exported: {'it does not decode' if undecodable else 'larger than the log keeps'})"
         level = 3 if undecodable else 2
-    return json.dumps({"timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
-                       "level": level, "message": text,
-                       "name": entry.get("agent") or entry.get("sender") or ", ".join(entry.get("agents", [])),
-                       "file": source, "line": number, "entry": entry}).encode()
+    return json.dumps(
+        {
+            "timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
+            "level": level,
+            "message": text,
+            "name": entry.get("agent") or entry.get("sender") or ", ".join(entry.get("agents", [])),
+            "file": source,
+            "line": number,
+            "entry": entry,
+        }
+    ).encode()
 
 
 class _Channels:
@@ -168,8 +206,9 @@ class _Channels:
         self.ids: dict[tuple, int] = {}
         self.described: dict[int, tuple[str, str]] = {}  # channel id → (topic, schema name)
 
-    def _channel(self, key: tuple, topic: str, schema: Callable[[], tuple[str, bytes]],
-                 metadata: dict[str, str]) -> int:
+    def _channel(
+        self, key: tuple, topic: str, schema: Callable[[], tuple[str, bytes]], metadata: dict[str, str]
+    ) -> int:
         if key not in self.ids:
             name, data = schema()
             if name not in self.schema_ids:
@@ -179,8 +218,12 @@ class _Channels:
         return self.ids[key]
 
     def of_message(self, topic: str, sender: str, session: int) -> int:
-        return self._channel(("message", topic, sender, session), topic, lambda: _schema(self.classes[topic]),
-                             {"sender": sender, "session": str(session)})
+        return self._channel(
+            ("message", topic, sender, session),
+            topic,
+            lambda: _schema(self.classes[topic]),
+            {"sender": sender, "session": str(session)},
+        )
 
     def of_ros(self, topic: str, sender: str, session: int, kind: tuple[str, bytes]) -> int:
         """The channel of a topic's messages in a ROS 2 standard message (CDR)."""
@@ -190,23 +233,32 @@ class _Channels:
             name, text = kind
             if name not in self.schema_ids:
                 self.schema_ids[name] = self.writer.register_schema(name, "ros2msg", text)
-            self.ids[key] = self.writer.register_channel(f"/{topic}/{suffix}", "cdr", self.schema_ids[name],
-                                                         {"sender": sender, "session": str(session)})
+            self.ids[key] = self.writer.register_channel(
+                f"/{topic}/{suffix}", "cdr", self.schema_ids[name], {"sender": sender, "session": str(session)}
+            )
             self.described[self.ids[key]] = (f"/{topic}/{suffix}", name)
         return self.ids[key]
 
     def of_transforms(self) -> int:
-        return self._channel(("tf",), "/tf", lambda: ("foxglove.FrameTransforms",
-                                                     json.dumps(FRAME_TRANSFORMS_SCHEMA).encode()), {})
+        return self._channel(
+            ("tf",), "/tf", lambda: ("foxglove.FrameTransforms", json.dumps(FRAME_TRANSFORMS_SCHEMA).encode()), {}
+        )
 
     def of_image(self, topic: str, sender: str, session: int) -> int:
-        return self._channel(("image", topic, sender, session), f"/{topic}/image",
-                             lambda: ("foxglove.RawImage", json.dumps(RAW_IMAGE_SCHEMA).encode()),
-                             {"sender": sender, "session": str(session)})
+        return self._channel(
+            ("image", topic, sender, session),
+            f"/{topic}/image",
+            lambda: ("foxglove.RawImage", json.dumps(RAW_IMAGE_SCHEMA).encode()),
+            {"sender": sender, "session": str(session)},
+        )
 
     def of_event(self, kind: str) -> int:
-        return self._channel(("event", kind), EVENT_PREFIX + kind,
-                             lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()), {"kind": kind})
+        return self._channel(
+            ("event", kind),
+            EVENT_PREFIX + kind,
+            lambda: ("foxglove.Log", json.dumps(LOG_SCHEMA).encode()),
+            {"kind": kind},
+        )
 
 
 def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
@@ -216,8 +268,9 @@ def _classes(log: LogFile, decoded: list) -> dict[str, list[type]]:
         if d is None:
             continue
         if e["topic"].startswith(EVENT_PREFIX):
-            raise ValueError(f"LOG line {number}: topic {e['topic']!r} is in {EVENT_PREFIX}, where the export "
-                             "puts the log's events")
+            raise ValueError(
+                f"LOG line {number}: topic {e['topic']!r} is in {EVENT_PREFIX}, where the export puts the log's events"
+            )
         if type(d[-1]) not in classes[e["topic"]]:
             classes[e["topic"]].append(type(d[-1]))
     return classes
@@ -237,15 +290,16 @@ def write(log: LogFile, stream: BinaryIO, source: str = "") -> dict[str, tuple[s
         t_ns = _nanoseconds(e["t"])
         if d is None:
             cid = channels.of_event(e["kind"])
-            writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns, source, number),
-                               publish_time=t_ns)
+            writer.add_message(cid, log_time=t_ns, data=_log_message(e, t_ns, source, number), publish_time=t_ns)
         else:
             session, seq, stamp_ns, body = d
             cid = channels.of_message(e["topic"], e["sender"], session)
-            writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns,
-                               sequence=seq)
-            extra = (_as_ros2(channels, e, session, stamp_ns, body) + _frames(channels, arms, e, stamp_ns, body)
-                     + _image(channels, e, session, stamp_ns, body))
+            writer.add_message(cid, log_time=t_ns, data=msgspec.json.encode(body), publish_time=stamp_ns, sequence=seq)
+            extra = (
+                _as_ros2(channels, e, session, stamp_ns, body)
+                + _frames(channels, arms, e, stamp_ns, body)
+                + _image(channels, e, session, stamp_ns, body)
+            )
             for ros_cid, data in extra:
                 writer.add_message(ros_cid, log_time=t_ns, data=data, publish_time=stamp_ns, sequence=seq)
                 counts[channels.described[ros_cid]] += 1
@@ -278,13 +332,26 @@ def _as_ros2(channels: _Channels, entry: dict, session: int, stamp_ns: int, body
     topic, sender = entry["topic"], entry["sender"]
     if isinstance(body, (JointState, EffectorState)) and len(body.qd) == len(body.q):
         names = [f"joint{i + 1}" for i in range(len(body.q))]
-        out.append((channels.of_ros(topic, sender, session, ros2.JOINT_STATE),
-                    ros2.joint_state(stamp_ns, sender, names, list(body.q), list(body.qd))))
-    wrench = (list(body.force) + list(body.torque) if isinstance(body, Wrench)
-              else list(body.wrench) if isinstance(body, EffectorState) else [])
+        out.append(
+            (
+                channels.of_ros(topic, sender, session, ros2.JOINT_STATE),
+                ros2.joint_state(stamp_ns, sender, names, list(body.q), list(body.qd)),
+            )
+        )
+    wrench = (
+        list(body.force) + list(body.torque)
+        if isinstance(body, Wrench)
+        else list(body.wrench)
+        if isinstance(body, EffectorState)
+        else []
+    )
     if len(wrench) == 6:
-        out.append((channels.of_ros(topic, sender, session, ros2.WRENCH_STAMPED),
-                    ros2.wrench_stamped(stamp_ns, f"{sender}/tool", wrench[:3], wrench[3:])))
+        out.append(
+            (
+                channels.of_ros(topic, sender, session, ros2.WRENCH_STAMPED),
+                ros2.wrench_stamped(stamp_ns, f"{sender}/tool", wrench[:3], wrench[3:]),
+            )
+        )
     return out
 
 
@@ -301,7 +368,13 @@ def _image(channels: _Channels, entry: dict, session: int, stamp_ns: int, body) 
     """A camera frame as a foxglove.RawImage (rows top to bottom, 3 bytes a pixel for rgb8)."""
     if not isinstance(body, Image) or body.encoding != "rgb8":
         return []
-    message = {"timestamp": {"sec": stamp_ns // 10**9, "nsec": stamp_ns % 10**9},
-               "frame_id": body.camera or entry["sender"], "width": body.width, "height": body.height,
-               "encoding": "rgb8", "step": 3 * body.width, "data": base64.b64encode(body.data).decode("ascii")}
+    message = {
+        "timestamp": {"sec": stamp_ns // 10**9, "nsec": stamp_ns % 10**9},
+        "frame_id": body.camera or entry["sender"],
+        "width": body.width,
+        "height": body.height,
+        "encoding": "rgb8",
+        "step": 3 * body.width,
+        "data": base64.b64encode(body.data).decode("ascii"),
+    }
     return [(channels.of_image(entry["topic"], entry["sender"], session), json.dumps(message).encode())]

@@ -17,17 +17,35 @@ import pinocchio as pin
 
 from ..robots import RobotModel, RobotModelError
 
-ROBOT = "irp6_5dof"      # what mujoco_edp and the world assume when a spec names none
-_time = {"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0},
-                                          "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}}
+ROBOT = "irp6_5dof"  # what mujoco_edp and the world assume when a spec names none
+_time = {
+    "type": "object",
+    "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999},
+    },
+}
 _xyz = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
 FRAME_TRANSFORMS_SCHEMA = {
-    "title": "foxglove.FrameTransforms", "description": "An array of FrameTransform messages", "type": "object",
-    "properties": {"transforms": {"type": "array", "items": {
-        "title": "foxglove.FrameTransform", "type": "object",
-        "properties": {"timestamp": _time, "parent_frame_id": {"type": "string"},
-                       "child_frame_id": {"type": "string"}, "translation": _xyz,
-                       "rotation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}}}}},
+    "title": "foxglove.FrameTransforms",
+    "description": "An array of FrameTransform messages",
+    "type": "object",
+    "properties": {
+        "transforms": {
+            "type": "array",
+            "items": {
+                "title": "foxglove.FrameTransform",
+                "type": "object",
+                "properties": {
+                    "timestamp": _time,
+                    "parent_frame_id": {"type": "string"},
+                    "child_frame_id": {"type": "string"},
+                    "translation": _xyz,
+                    "rotation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}},
+                },
+            },
+        }
+    },
 }
 
 
@@ -37,8 +55,11 @@ class ArmFrames:
     def __init__(self, name: str, robot: RobotModel, base: np.ndarray):
         self.name, self.robot, self.base = name, robot, base
         self._data = robot.model.createData()
-        self._frames = [(f.name, i) for i, f in enumerate(robot.model.frames)
-                        if f.type == pin.FrameType.BODY or f.name == robot.tool_frame]
+        self._frames = [
+            (f.name, i)
+            for i, f in enumerate(robot.model.frames)
+            if f.type == pin.FrameType.BODY or f.name == robot.tool_frame
+        ]
 
     def transforms(self, q, stamp_ns: int) -> list[dict] | None:
         """The FrameTransforms' transforms at joints q, or None when q is not this robot's."""
@@ -48,8 +69,9 @@ class ArmFrames:
         pin.framesForwardKinematics(self.robot.model, self._data, q)
         base = f"{self.name}/base"
         out = [_transform(stamp_ns, "world", base, self.base)]
-        out += [_transform(stamp_ns, base, f"{self.name}/{name}", self._data.oMf[i].homogeneous)
-                for name, i in self._frames]
+        out += [
+            _transform(stamp_ns, base, f"{self.name}/{name}", self._data.oMf[i].homogeneous) for name, i in self._frames
+        ]
         return out
 
 
@@ -66,7 +88,7 @@ def arms_of(system: dict | None) -> dict[str, ArmFrames]:
         try:
             robot = RobotModel.shipped(spec.get("robot", ROBOT))
         except (RobotModelError, OSError, ValueError):
-            continue                      # a robot file of the user's own: no frames for it
+            continue  # a robot file of the user's own: no frames for it
         arms[name] = ArmFrames(name, robot, _base(spec))
     return arms
 
@@ -81,7 +103,10 @@ def _base(spec: dict) -> np.ndarray:
 
 def _transform(stamp_ns: int, parent: str, child: str, T: np.ndarray) -> dict:
     x, y, z, w = pin.Quaternion(np.asarray(T[:3, :3])).coeffs()
-    return {"timestamp": {"sec": stamp_ns // 10**9, "nsec": stamp_ns % 10**9},
-            "parent_frame_id": parent, "child_frame_id": child,
-            "translation": dict(zip("xyz", map(float, T[:3, 3]))),
-            "rotation": {"x": float(x), "y": float(y), "z": float(z), "w": float(w)}}
+    return {
+        "timestamp": {"sec": stamp_ns // 10**9, "nsec": stamp_ns % 10**9},
+        "parent_frame_id": parent,
+        "child_frame_id": child,
+        "translation": dict(zip("xyz", map(float, T[:3, 3]))),
+        "rotation": {"x": float(x), "y": float(y), "z": float(z), "w": float(w)},
+    }

@@ -89,6 +89,7 @@ def decode(data: bytes) -> tuple[Envelope, Message]:
 
 # --- the messages the roles exchange ----------------------------------------
 
+
 class Heartbeat(Message, frozen=True):
     """Anyone → watchers and the UI: alive, in this lifecycle state, running this behaviour."""
 

@@ -25,8 +25,16 @@ from pathlib import Path
 
 from .agent import Role
 from .access import of_system
-from .launcher import (SystemFileError, build_agent, build_world, clock_skew, groups, load_system, time_scale,
-                       zenoh_settings)
+from .launcher import (
+    SystemFileError,
+    build_agent,
+    build_world,
+    clock_skew,
+    groups,
+    load_system,
+    time_scale,
+    zenoh_settings,
+)
 from .lifecycle import State
 from .messages import new_session
 from .realtime import RealtimeRunner
@@ -40,8 +48,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("system")
     parser.add_argument("group")
-    parser.add_argument("--listen", action="append", default=[],
-                        help="where this process's session listens (nowhere unless given)")
+    parser.add_argument(
+        "--listen", action="append", default=[], help="where this process's session listens (nowhere unless given)"
+    )
     parser.add_argument("--connect", action="append", required=True)
     parser.add_argument("--mode", choices=MODES, default="peer")
     parser.add_argument("--prefix", default="manipla")
@@ -63,16 +72,19 @@ def main() -> int:
             agent.session, agent.max_skew = session, clock_skew(data)
         settings, access = _settings(args, data)
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
-        runner_options = {"cycle": float(data.get("cycle", 0.001)), "worlds": [] if world is None else [world],
-                          "time_scale": time_scale(data),
-                          "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
-                          "wake_latency_us": None if wake is None else check_wake_latency(wake)}
+        runner_options = {
+            "cycle": float(data.get("cycle", 0.001)),
+            "worlds": [] if world is None else [world],
+            "time_scale": time_scale(data),
+            "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),
+            "wake_latency_us": None if wake is None else check_wake_latency(wake),
+        }
         log = RunLog(args.log)
-    except (ValueError, OSError) as exc:   # SystemFileError, a world, kernel or log that cannot be made
+    except (ValueError, OSError) as exc:  # SystemFileError, a world, kernel or log that cannot be made
         print(f"process {args.group}: {exc}", file=sys.stderr)
         return 2
     transport = ZenohTransport(settings_config(settings, access), prefix=settings.prefix)
-    try:   # a session left open keeps the interpreter alive: close it whatever happens
+    try:  # a session left open keeps the interpreter alive: close it whatever happens
         log.write("system", time.time(), spec=data, group=args.group)
         return _run(agents, transport, log, args.duration, runner_options)
     except ValueError as exc:
@@ -85,8 +97,9 @@ def main() -> int:
 def _settings(args: argparse.Namespace, data: dict) -> tuple[ZenohSettings, dict | None]:
     """This process's session: the endpoints it was given, and the system file's TLS as its
     group, with the system's access control."""
-    settings = ZenohSettings.parse({"mode": args.mode, "listen": args.listen, "connect": args.connect,
-                                   "prefix": args.prefix})
+    settings = ZenohSettings.parse(
+        {"mode": args.mode, "listen": args.listen, "connect": args.connect, "prefix": args.prefix}
+    )
     tls = zenoh_settings(data, Path(args.system)).tls
     if tls is None:
         return settings, None
@@ -109,7 +122,7 @@ def _run(agents, transport, log: RunLog, duration: float, runner_options: dict) 
     try:
         runner.start()
         for agent in agents:
-            if agent.role not in (Role.EDP, Role.VSP):   # they read the world too: not replayable from a log
+            if agent.role not in (Role.EDP, Role.VSP):  # they read the world too: not replayable from a log
                 agent.record_inputs()
         uis = [a for a in agents if a.role is Role.UI]
         runner.run(duration, until=lambda _: bool(uis) and all(a.current is None for a in uis))

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-RATE = 4000.0        # messages a second per sender: about four times the fastest agent's
-BURST = 32.0         # messages a sender may send at once (a loop catching up after an overrun)
-MAX_SENDERS = 256    # senders tracked (the inbox's INBOX_KEYS): more are refused
+RATE = 4000.0  # messages a second per sender: about four times the fastest agent's
+BURST = 32.0  # messages a sender may send at once (a loop catching up after an overrun)
+MAX_SENDERS = 256  # senders tracked (the inbox's INBOX_KEYS): more are refused
 
 
 @dataclass
@@ -33,13 +33,14 @@ class SenderRateLimit:
     rate: float = RATE
     burst: float = BURST
     max_senders: int = MAX_SENDERS
-    refused: dict[str, int] = field(default_factory=dict)    # sender ↦ messages refused since last taken
-    _buckets: dict[str, tuple[float, float]] = field(default_factory=dict)   # sender ↦ (tokens, at time)
+    refused: dict[str, int] = field(default_factory=dict)  # sender ↦ messages refused since last taken
+    _buckets: dict[str, tuple[float, float]] = field(default_factory=dict)  # sender ↦ (tokens, at time)
 
     def __post_init__(self):
         if not (self.rate > 0 and self.burst >= 1 and self.max_senders >= 1):
-            raise ValueError(f"rate must be > 0, burst >= 1 and max_senders >= 1 "
-                             f"(got {self.rate}, {self.burst}, {self.max_senders})")
+            raise ValueError(
+                f"rate must be > 0, burst >= 1 and max_senders >= 1 (got {self.rate}, {self.burst}, {self.max_senders})"
+            )
 
     def allow(self, sender: str, now: float) -> bool:
         """Whether a message from `sender` arriving at `now` (s, a monotonic clock) may pass."""

@@ -53,24 +53,33 @@ from .wake_latency import WakeLatency
 
 
 SPIN = 0.0002  # s before each due time spent spinning rather than sleeping
-OVERRUN_LOG_PERIOD = 1.0   # s between log entries about overruns
-STALL_LOGGED_AT = 0.1      # s late: a stall this long is logged at once (a deadline is 0.25 s), whatever the period
-CATCH_UP_CYCLES = 50       # most skipped cycles a world steps at once to keep up (worlds_keep_time)
-MAX_TIME_SCALE = 100.0     # the fastest clock: a 0.1 s control period then takes 1 ms of wall time, about what
-                           # one process's deliver and ticks take; beyond it every cycle would overrun
+OVERRUN_LOG_PERIOD = 1.0  # s between log entries about overruns
+STALL_LOGGED_AT = 0.1  # s late: a stall this long is logged at once (a deadline is 0.25 s), whatever the period
+CATCH_UP_CYCLES = 50  # most skipped cycles a world steps at once to keep up (worlds_keep_time)
+MAX_TIME_SCALE = 100.0  # the fastest clock: a 0.1 s control period then takes 1 ms of wall time, about what
+# one process's deliver and ticks take; beyond it every cycle would overrun
 
 
 class RealtimeRunner:
-    def __init__(self, agents: list[Agent], transport, cycle: float = 0.001, log: RunLog | None = None,
-                 worlds: Sequence = (), realtime_priority: bool = False, wake_latency_us: int | None = None,
-                 time_scale: float = 1.0, worlds_keep_time: bool = False):
+    def __init__(
+        self,
+        agents: list[Agent],
+        transport,
+        cycle: float = 0.001,
+        log: RunLog | None = None,
+        worlds: Sequence = (),
+        realtime_priority: bool = False,
+        wake_latency_us: int | None = None,
+        time_scale: float = 1.0,
+        worlds_keep_time: bool = False,
+    ):
         if not 0 < cycle < float("inf"):
             raise ValueError(f"the cycle must be a positive number of seconds, got {cycle}")
         if not 0 < time_scale <= MAX_TIME_SCALE:
             raise ValueError(f"the time scale must be in (0, {MAX_TIME_SCALE:g}], got {time_scale}")
         self.time_scale = time_scale
         self.worlds_keep_time = worlds_keep_time
-        self.caught_up = 0         # skipped cycles the worlds stepped anyway (worlds_keep_time)
+        self.caught_up = 0  # skipped cycles the worlds stepped anyway (worlds_keep_time)
         for a in agents:
             ratio = a.period / cycle
             if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
@@ -81,7 +90,7 @@ class RealtimeRunner:
         self.worlds = list(worlds)
         self.log = log or RunLog()
         self.lateness: list[float] = []
-        self.skipped = 0           # cycles skipped after overruns
+        self.skipped = 0  # cycles skipped after overruns
         self._unlogged = (0, 0.0)  # skipped cycles and the worst lateness since the last overrun entry
         self._logged_at = float("-inf")
         self._drops_logged, self._drops_at = 0, float("-inf")
@@ -105,8 +114,13 @@ class RealtimeRunner:
     def run(self, duration: float, until=None) -> None:
         """Run for duration seconds, or until until(runner) is true, or stop()."""
         with self.realtime or contextlib.nullcontext(), self.wake_latency or contextlib.nullcontext():
-            self.log.write("runner", self.clock(), agents=[a.name for a in self.agents], scheduling=self.scheduling,
-                           wake_latency="default" if self.wake_latency is None else self.wake_latency.status)
+            self.log.write(
+                "runner",
+                self.clock(),
+                agents=[a.name for a in self.agents],
+                scheduling=self.scheduling,
+                wake_latency="default" if self.wake_latency is None else self.wake_latency.status,
+            )
             self._loop(duration, until)
 
     @property
@@ -123,7 +137,7 @@ class RealtimeRunner:
 
     def _cycles(self, duration: float, until) -> None:
         t0 = time.perf_counter()
-        period = self.cycle / self.time_scale     # wall seconds per cycle
+        period = self.cycle / self.time_scale  # wall seconds per cycle
         n = 0
         while not self._stop and n * self.cycle < duration:
             due = t0 + n * period
@@ -168,8 +182,14 @@ class RealtimeRunner:
         dropped = getattr(self.transport, "dropped", 0)
         if dropped > self._drops_logged and now - self._drops_at >= OVERRUN_LOG_PERIOD:
             refused = self.transport.refused() if hasattr(self.transport, "refused") else {}
-            self.log.write("dropped", now, agents=[a.name for a in self.agents], messages=dropped - self._drops_logged,
-                           total=dropped, rate_limited=dict(sorted(refused.items(), key=lambda kv: -kv[1])[:10]))
+            self.log.write(
+                "dropped",
+                now,
+                agents=[a.name for a in self.agents],
+                messages=dropped - self._drops_logged,
+                total=dropped,
+                rate_limited=dict(sorted(refused.items(), key=lambda kv: -kv[1])[:10]),
+            )
             self._drops_logged, self._drops_at = dropped, now
 
     def _overran(self, missed: int, late: float) -> None:
@@ -178,11 +198,24 @@ class RealtimeRunner:
         self._unlogged = (count + missed, max(worst, late))
         now = self.clock()
         if now - self._logged_at >= OVERRUN_LOG_PERIOD or late >= STALL_LOGGED_AT:
-            self.log.write("overrun", now, agents=[a.name for a in self.agents], skipped=self._unlogged[0],
-                           worst_ms=round(self._unlogged[1] * 1e3, 3))
+            self.log.write(
+                "overrun",
+                now,
+                agents=[a.name for a in self.agents],
+                skipped=self._unlogged[0],
+                worst_ms=round(self._unlogged[1] * 1e3, 3),
+            )
             self._unlogged, self._logged_at = (0, 0.0), now
 
     def jitter(self) -> dict:
         late = np.array(self.lateness[10:]) if len(self.lateness) > 10 else np.array(self.lateness)
-        return {"cycles": int(late.size), "p99_ms": float(np.percentile(late, 99) * 1e3),
-                "max_ms": float(late.max() * 1e3), "skipped": self.skipped} if late.size else {"cycles": 0}
+        return (
+            {
+                "cycles": int(late.size),
+                "p99_ms": float(np.percentile(late, 99) * 1e3),
+                "max_ms": float(late.max() * 1e3),
+                "skipped": self.skipped,
+            }
+            if late.size
+            else {"cycles": 0}
+        )

@@ -52,10 +52,14 @@ def _line(e: dict) -> str | None:
         return f"{e['sender']} → {e['topic']} #{e['seq']} {e['type']}"
     if kind == "dropped":
         limited = ", ".join(f"{sender} {count}" for sender, count in e.get("rate_limited", {}).items())
-        return (f"inbox of {', '.join(e['agents'])} full or rate-limited: {e['messages']} message(s) dropped "
-                f"({e['total']} in all)" + (f"; over the rate limit: {limited}" if limited else ""))
+        return (
+            f"inbox of {', '.join(e['agents'])} full or rate-limited: {e['messages']} message(s) dropped "
+            f"({e['total']} in all)" + (f"; over the rate limit: {limited}" if limited else "")
+        )
     if kind == "overrun":
-        return f"loop of {', '.join(e['agents'])} overran: {e['skipped']} cycle(s) skipped, up to {e['worst_ms']} ms late"
+        return (
+            f"loop of {', '.join(e['agents'])} overran: {e['skipped']} cycle(s) skipped, up to {e['worst_ms']} ms late"
+        )
     if kind == "runner":
         return f"wall-clock loop ({', '.join(e['agents'])}): {e['scheduling']}, wake latency {e['wake_latency']}"
     return None
@@ -123,26 +127,34 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
     recorded = next((e for e in log.entries if e["kind"] == "recording" and e["agent"] == name), None)
     unrecorded = wall_clock and recorded is None
     if unrecorded and data is None and not any(e["kind"] == "system" for e in log.entries):
-        raise ValueError(f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
-                         f"record {name}'s inputs: its messages arrived between cycles, in an order no other log "
-                         "holds; replay --check needs that process's own log (it records its agents' inputs), "
-                         "or the log of an in-process run, which is lock-stepped")
+        raise ValueError(
+            f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
+            f"record {name}'s inputs: its messages arrived between cycles, in an order no other log "
+            "holds; replay --check needs that process's own log (it records its agents' inputs), "
+            "or the log of an in-process run, which is lock-stepped"
+        )
     data = _system(log, data)
     spec = next((s for s in data["agents"] if s["name"] == name), None)
     if spec is None:
-        raise ValueError(f"no agent {name!r} in the logged system; agents: {', '.join(s['name'] for s in data['agents'])}")
+        raise ValueError(
+            f"no agent {name!r} in the logged system; agents: {', '.join(s['name'] for s in data['agents'])}"
+        )
     if spec["role"] in (Role.EDP.value, Role.VSP.value):
-        raise ValueError(f"{name} is an {spec['role']}: it reads the simulated world, which a run log does not "
-                         "hold; replay an MP, ECP or UI")
+        raise ValueError(
+            f"{name} is an {spec['role']}: it reads the simulated world, which a run log does not "
+            "hold; replay an MP, ECP or UI"
+        )
     if unrecorded:
-        raise ValueError(f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
-                         f"record {name}'s inputs; replay --check needs the log of the process that ran {name}")
+        raise ValueError(
+            f"this log was written by a process on the wall clock (a run over Zenoh) that did not "
+            f"record {name}'s inputs; replay --check needs the log of the process that ran {name}"
+        )
     if recorded is not None:
         return _replay_recorded(log, name, spec, recorded)
     cycle = float(data.get("cycle", 0.001))
     agent = build_agent(spec)
     bus = _ReplayBus()
-    now = [0.0]    # the cycle's time, which the run checked stamps against
+    now = [0.0]  # the cycle's time, which the run checked stamps against
     agent.attach(bus, RunLog(), clock=lambda: now[0])
     patterns = agent.kernel.patterns
     by_cycle: dict[int, list[dict]] = defaultdict(list)
@@ -176,11 +188,16 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
 
 def _compare(result: Replay, logged: list[dict], produced: list[tuple[float, str, bytes]]) -> None:
     for i, (e, (t, topic, data)) in enumerate(zip(logged, produced)):
-        same = (e["topic"] == topic and abs(e["t"] - t) < 1e-9
-                and (e.get("data") == base64.b64encode(data).decode() if "data" in e else e.get("size") == len(data)))
+        same = (
+            e["topic"] == topic
+            and abs(e["t"] - t) < 1e-9
+            and (e.get("data") == base64.b64encode(data).decode() if "data" in e else e.get("size") == len(data))
+        )
         if not same:
-            result.mismatch = (f"output {i + 1}: logged {e['topic']} #{e['seq']} at {e['t']:.3f} s, "
-                               f"replayed {topic} at {t:.3f} s" + (" with other contents" if e["topic"] == topic else ""))
+            result.mismatch = (
+                f"output {i + 1}: logged {e['topic']} #{e['seq']} at {e['t']:.3f} s, "
+                f"replayed {topic} at {t:.3f} s" + (" with other contents" if e["topic"] == topic else "")
+            )
             return
         result.compared += 1
     if len(logged) != len(produced):
@@ -212,7 +229,7 @@ def _replay_recorded(log: LogFile, name: str, spec: dict, recorded: dict) -> Rep
         agent.tick(e["t"])
         produced += [(e["t"], topic, d) for topic, d in bus.outputs]
         bus.outputs.clear()
-    if "shutdown" in lifecycle:                 # the goodbye on its heartbeat topic
+    if "shutdown" in lifecycle:  # the goodbye on its heartbeat topic
         agent.transition("shutdown")
         produced += [(agent.ctx.now, topic, d) for topic, d in bus.outputs]
     last_tick = max((e["t"] for e in log.entries if e["kind"] == "tick" and e["agent"] == name), default=0.0)

@@ -25,14 +25,25 @@ def _schema(definition: str, uses: list[tuple[str, str]]) -> bytes:
     return "\n".join(parts).encode()
 
 
-JOINT_STATE = ("sensor_msgs/msg/JointState", _schema(
-    "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
-    [("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME)]))
-WRENCH_STAMPED = ("geometry_msgs/msg/WrenchStamped", _schema(
-    "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n",
-    [("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME),
-     ("geometry_msgs/Wrench", "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n"),
-     ("geometry_msgs/Vector3", _VECTOR3)]))
+JOINT_STATE = (
+    "sensor_msgs/msg/JointState",
+    _schema(
+        "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
+        [("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME)],
+    ),
+)
+WRENCH_STAMPED = (
+    "geometry_msgs/msg/WrenchStamped",
+    _schema(
+        "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n",
+        [
+            ("std_msgs/Header", _HEADER),
+            ("builtin_interfaces/Time", _TIME),
+            ("geometry_msgs/Wrench", "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n"),
+            ("geometry_msgs/Vector3", _VECTOR3),
+        ],
+    ),
+)
 
 
 class _Cdr:
@@ -69,18 +80,17 @@ class _Cdr:
         self._put("d", value)
 
     def message(self) -> bytes:
-        return b"\x00\x01\x00\x00" + bytes(self.body)     # CDR_LE, no options
+        return b"\x00\x01\x00\x00" + bytes(self.body)  # CDR_LE, no options
 
 
-def joint_state(stamp_ns: int, frame: str, names: list[str], position: list[float],
-                velocity: list[float]) -> bytes:
+def joint_state(stamp_ns: int, frame: str, names: list[str], position: list[float], velocity: list[float]) -> bytes:
     cdr = _Cdr()
     cdr.time(stamp_ns)
     cdr.string(frame)
     cdr.strings(names)
     cdr.doubles(position)
     cdr.doubles(velocity)
-    cdr.doubles([])                                     # effort: the EDP does not report it
+    cdr.doubles([])  # effort: the EDP does not report it
     return cdr.message()
 
 

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 PAYLOAD_LIMIT = 16 * 1024
-FRAME_PAYLOAD_LIMIT = 2 * 1024 * 1024   # keeps a camera frame whole (640×480 rgb8 is 0.9 MB): for runs exported
-                                        # as MCAP, whose logs grow by the frames
+FRAME_PAYLOAD_LIMIT = 2 * 1024 * 1024  # keeps a camera frame whole (640×480 rgb8 is 0.9 MB): for runs exported
+# as MCAP, whose logs grow by the frames
 
 
 class RunLog:
@@ -40,10 +40,18 @@ class RunLog:
     def message(self, t: float, sender: str, topic: str, seq: int, type_: str, data: bytes) -> None:
         if not self.keep_messages and self._file is None:
             return
-        body = ({"data": base64.b64encode(data).decode("ascii")} if len(data) <= self.payload_limit
-                else {"size": len(data)})
-        entry = {"t": round(t, 9), "kind": "message", "sender": sender, "topic": topic, "seq": seq, "type": type_,
-                 **body}
+        body = (
+            {"data": base64.b64encode(data).decode("ascii")} if len(data) <= self.payload_limit else {"size": len(data)}
+        )
+        entry = {
+            "t": round(t, 9),
+            "kind": "message",
+            "sender": sender,
+            "topic": topic,
+            "seq": seq,
+            "type": type_,
+            **body,
+        }
         if self.keep_messages:
             self.entries.append(entry)
         if self._file is not None:

@@ -20,7 +20,7 @@ import resource
 
 log = logging.getLogger(__name__)
 
-PRIORITY = 50   # mid-range: above normal tasks, below the kernel's own real-time threads
+PRIORITY = 50  # mid-range: above normal tasks, below the kernel's own real-time threads
 MCL_CURRENT_AND_FUTURE = 3
 
 
@@ -43,7 +43,7 @@ class RealtimeScheduling:
                 try:
                     previous = (os.sched_getscheduler(tid), os.sched_getparam(tid))
                     os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(self.priority))
-                except ProcessLookupError:   # the thread ended meanwhile
+                except ProcessLookupError:  # the thread ended meanwhile
                     continue
                 self._previous[tid] = previous
         except (AttributeError, OSError) as exc:
@@ -85,6 +85,6 @@ class RealtimeScheduling:
             policy, param = self._previous.get(tid, default)
             try:
                 os.sched_setscheduler(tid, policy, param)
-            except OSError:   # the thread has ended
+            except OSError:  # the thread has ended
                 pass
         self._previous.clear()

@@ -22,7 +22,7 @@ SESSIONS_KEPT = 4
 
 class Sequences:
     def __init__(self) -> None:
-        self._last: dict[tuple[str, str], dict[int, int]] = {}   # (sender, topic) ↦ session ↦ last number
+        self._last: dict[tuple[str, str], dict[int, int]] = {}  # (sender, topic) ↦ session ↦ last number
 
     def fresh(self, sender: str, topic: str, session: int, seq: int) -> bool:
         """Whether `seq` is above the last accepted from this sender's session on this topic."""
@@ -31,7 +31,7 @@ class Sequences:
     def accept(self, sender: str, topic: str, session: int, seq: int) -> None:
         sessions = self._last.setdefault((sender, topic), {})
         sessions.pop(session, None)
-        sessions[session] = seq                       # the most recently heard of last
+        sessions[session] = seq  # the most recently heard of last
         if len(sessions) > SESSIONS_KEPT:
             del sessions[next(iter(sessions))]
 

@@ -64,25 +64,25 @@ from .messages import Command, ComplianceOrder, EffectorState, GripOrder, JointT
 from .registry import kernel_factory
 
 MOVES = {"Reach", "Transfer", "Turn"}
-OPEN_FORCE = 20.0      # N per finger when releasing
-SLIP_LIMIT = 0.003     # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
-LOST_GAP = 0.003       # m the fingers may close beyond the gap they grasped at before the cube counts as gone
-TURN_TORQUE_LIMIT = 1.0   # N·m about the turning axis: a free layer turns with 0.05–0.07, a jammed one is stopped
-JAM_RETRIES = 1           # times a jammed turn is backed off to where it began and tried again
+OPEN_FORCE = 20.0  # N per finger when releasing
+SLIP_LIMIT = 0.003  # m of tactile slip at which a grasp counts as lost (a sound grip shows < 0.5 mm)
+LOST_GAP = 0.003  # m the fingers may close beyond the gap they grasped at before the cube counts as gone
+TURN_TORQUE_LIMIT = 1.0  # N·m about the turning axis: a free layer turns with 0.05–0.07, a jammed one is stopped
+JAM_RETRIES = 1  # times a jammed turn is backed off to where it began and tried again
 DEPTH_TOLERANCE = 0.0015  # m the tactile contact edge may lie off the planned one (the pads read to 1 mm)
-TILT_SPREAD = 0.004       # m between the pads' contact edges beyond which the face sits tilted in the jaws
-                          # (square grasps read within 1 mm); a shift along the approach cannot fix a tilt
-MAX_REGRASPS = 2          # re-grasps per Grasp step before it fails
-REGRASP_OPENING = 0.003   # m the fingers open beyond the grasped gap to shift the hand
-STILL_SPEED = 0.02        # rad/s: below this on every joint the arm stands still
+TILT_SPREAD = 0.004  # m between the pads' contact edges beyond which the face sits tilted in the jaws
+# (square grasps read within 1 mm); a shift along the approach cannot fix a tilt
+MAX_REGRASPS = 2  # re-grasps per Grasp step before it fails
+REGRASP_OPENING = 0.003  # m the fingers open beyond the grasped gap to shift the hand
+STILL_SPEED = 0.02  # rad/s: below this on every joint the arm stands still
 BEHAVIOUR = {**{m: "move" for m in MOVES}, "Grasp": "grasp", "Release": "release", "Hold": "hold"}
 
 
 @dataclass(frozen=True)
 class ArmLimits:
-    velocity: np.ndarray       # rad/s per joint, what paths are timed with
-    acceleration: np.ndarray   # rad/s²
-    open_gap: float            # m between the fingers when open
+    velocity: np.ndarray  # rad/s per joint, what paths are timed with
+    acceleration: np.ndarray  # rad/s²
+    open_gap: float  # m between the fingers when open
 
 
 @dataclass
@@ -96,7 +96,7 @@ class AwaitOrder(Quiet):
 
     def terminal(self, ctx: Context):
         fault = grip_fault(ctx.memory, ctx.latest_of(f"{self.edp}/state", EffectorState))
-        if fault is not None:                      # between steps, the grasp is still watched
+        if fault is not None:  # between steps, the grasp is still watched
             ctx.memory.pop("held")
             ctx.memory["report"] = Report("monitor", "failed", fault)
             return "tell"
@@ -105,13 +105,14 @@ class AwaitOrder(Quiet):
             return None
         order = carried(got[1], SkillOrder)
         if order.step in ctx.memory["done_steps"] or order.step == ctx.memory.get("step"):
-            return None                            # a repeat of an order already carried out
+            return None  # a repeat of an order already carried out
         if order.skill not in BEHAVIOUR:
-            ctx.memory["step"], ctx.memory["report"] = order.step, Report(
-                f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}")
+            ctx.memory["step"], ctx.memory["report"] = (
+                order.step,
+                Report(f"step {order.step}", "failed", f"{self.me} has no skill {order.skill!r}"),
+            )
             return "tell"
-        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={}, regrasps=0, jams=[],
-                          turn_from=None)
+        ctx.memory.update(step=order.step, order=order, started=ctx.now, peaks={}, regrasps=0, jams=[], turn_from=None)
         return BEHAVIOUR[order.skill]
 
 
@@ -153,11 +154,15 @@ def grip_fault(memory: dict, state: EffectorState | None) -> str | None:
     if held is None or state is None:
         return None
     if state.slip > SLIP_LIMIT:
-        return (f"the grasp of step {held['step']} slipped {state.slip * 1e3:.1f} mm along the jaws "
-                f"(limit {SLIP_LIMIT * 1e3:.0f} mm)")
+        return (
+            f"the grasp of step {held['step']} slipped {state.slip * 1e3:.1f} mm along the jaws "
+            f"(limit {SLIP_LIMIT * 1e3:.0f} mm)"
+        )
     if state.closed_on_nothing or state.gap < held["gap"] - LOST_GAP:
-        return (f"the cube left the grasp of step {held['step']}: gap {state.gap * 1e3:.1f} mm, "
-                f"{held['gap'] * 1e3:.1f} mm when grasped")
+        return (
+            f"the cube left the grasp of step {held['step']}: gap {state.gap * 1e3:.1f} mm, "
+            f"{held['gap'] * 1e3:.1f} mm when grasped"
+        )
     return None
 
 
@@ -171,10 +176,12 @@ def _track_peaks(memory: dict, state: EffectorState | None) -> None:
     if state is None or len(state.wrench) != 6:
         return
     peaks = memory.setdefault("peaks", {})
-    for key, value in (("peak_force_N", _norm(state.wrench[:3])),
-                       ("peak_torque_Nm", _norm(state.wrench[3:])),
-                       ("peak_axis_torque_Nm", abs(state.wrench[5])),     # about the tool's z: a Turn's axis
-                       ("peak_slip_mm", state.slip * 1e3)):
+    for key, value in (
+        ("peak_force_N", _norm(state.wrench[:3])),
+        ("peak_torque_Nm", _norm(state.wrench[3:])),
+        ("peak_axis_torque_Nm", abs(state.wrench[5])),  # about the tool's z: a Turn's axis
+        ("peak_slip_mm", state.slip * 1e3),
+    ):
         peaks[key] = max(peaks.get(key, 0.0), float(value))
 
 
@@ -202,10 +209,13 @@ class SkillBehaviour(Quiet):
         order = ctx.memory["order"]
         state = self.state(ctx)
         _track_peaks(ctx.memory, state)
-        if command is not None and carried(command[1], Command).name == "hold" \
-                and command[0].stamp >= ctx.memory["started"]:
+        if (
+            command is not None
+            and carried(command[1], Command).name == "hold"
+            and command[0].stamp >= ctx.memory["started"]
+        ):
             return self.finish(ctx, "interrupted", f"{order.skill} stopped by the MP's hold")
-        allowed = order.timeout * (1 + len(ctx.memory.get("jams", ())))     # each retry has the order's time again
+        allowed = order.timeout * (1 + len(ctx.memory.get("jams", ())))  # each retry has the order's time again
         if ctx.now - ctx.memory["started"] > allowed:
             return self.finish(ctx, "failed", f"{order.skill}: no result within {allowed:.1f} s")
         fault = grip_fault(ctx.memory, state)
@@ -231,8 +241,8 @@ class Move(SkillBehaviour):
     me: str
     edp: str
     limits: ArmLimits
-    arrive_tolerance: float = 0.01      # rad
-    settle_time: float = 1.0            # s after the reference ends
+    arrive_tolerance: float = 0.01  # rad
+    settle_time: float = 1.0  # s after the reference ends
     name: str = "move"
 
     def initialise(self, ctx: Context) -> None:
@@ -258,23 +268,35 @@ class Move(SkillBehaviour):
         path: JointPath = ctx.memory["path"]
         elapsed = ctx.now - ctx.memory["moving_since"]
         state = self.state(ctx)
-        if ctx.memory["order"].skill == "Turn" and state is not None and len(state.wrench) == 6 \
-                and abs(state.wrench[5]) > TURN_TORQUE_LIMIT:
+        if (
+            ctx.memory["order"].skill == "Turn"
+            and state is not None
+            and len(state.wrench) == 6
+            and abs(state.wrench[5]) > TURN_TORQUE_LIMIT
+        ):
             jams = ctx.memory["jams"]
             jams.append(f"{abs(state.wrench[5]):.2f} N·m after {elapsed:.2f} s")
             if len(jams) <= JAM_RETRIES:
                 return "back_off"
-            return self.finish(ctx, "failed", f"the layer jammed: {'; again, backed off and retried: '.join(jams)} "
-                                              f"about the turning axis (limit {TURN_TORQUE_LIMIT} N·m)")
+            return self.finish(
+                ctx,
+                "failed",
+                f"the layer jammed: {'; again, backed off and retried: '.join(jams)} "
+                f"about the turning axis (limit {TURN_TORQUE_LIMIT} N·m)",
+            )
         if elapsed < path.duration or state is None:
             return None
         error = float(np.abs(np.asarray(state.q) - path.end).max())
         if error <= self.arrive_tolerance:
-            return self.finish(ctx, "done", f"arrived {error:.4f} rad from the goal in {elapsed:.2f} s "
-                                            f"(reference {path.duration:.2f} s)")
+            return self.finish(
+                ctx,
+                "done",
+                f"arrived {error:.4f} rad from the goal in {elapsed:.2f} s (reference {path.duration:.2f} s)",
+            )
         if elapsed > path.duration + self.settle_time:
-            return self.finish(ctx, "failed", f"{error:.4f} rad from the goal {self.settle_time:.1f} s "
-                                              "after the reference ended")
+            return self.finish(
+                ctx, "failed", f"{error:.4f} rad from the goal {self.settle_time:.1f} s after the reference ended"
+            )
         return None
 
 
@@ -285,15 +307,16 @@ class BackOff(SkillBehaviour):
     me: str
     edp: str
     limits: ArmLimits
-    arrive_tolerance: float = 0.01      # rad
-    settle_time: float = 1.0            # s after the reference ends
+    arrive_tolerance: float = 0.01  # rad
+    settle_time: float = 1.0  # s after the reference ends
     name: str = "back_off"
 
     def initialise(self, ctx: Context) -> None:
         state = self.state(ctx)
         here = ctx.memory["turn_from"] if state is None else list(state.q)
-        ctx.memory["back"] = JointPath.through([here, ctx.memory["turn_from"]], self.limits.velocity,
-                                               self.limits.acceleration)
+        ctx.memory["back"] = JointPath.through(
+            [here, ctx.memory["turn_from"]], self.limits.velocity, self.limits.acceleration
+        )
         ctx.memory["backing_since"] = ctx.now
 
     def step(self, ctx: Context):
@@ -312,8 +335,12 @@ class BackOff(SkillBehaviour):
         if error <= self.arrive_tolerance:
             return "move"
         if elapsed > back.duration + self.settle_time:
-            return self.finish(ctx, "failed", f"the layer jammed ({ctx.memory['jams'][0]}) and the wrist could not "
-                                              f"turn back: {error:.4f} rad from where the turn began")
+            return self.finish(
+                ctx,
+                "failed",
+                f"the layer jammed ({ctx.memory['jams'][0]}) and the wrist could not "
+                f"turn back: {error:.4f} rad from where the turn began",
+            )
         return None
 
 
@@ -321,16 +348,21 @@ class BackOff(SkillBehaviour):
 class Grasp(SkillBehaviour):
     me: str
     edp: str
-    still_time: float = 0.05    # s the gap must stay within still_gap
-    still_gap: float = 1e-4     # m
+    still_time: float = 0.05  # s the gap must stay within still_gap
+    still_gap: float = 1e-4  # m
     name: str = "grasp"
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["sent"], ctx.memory["still"] = False, None
 
     def step(self, ctx: Context):
-        return once(ctx, [(f"{self.edp}/compliance", ComplianceOrder([])),
-                          (f"{self.edp}/grip", GripOrder(ctx.memory["order"].grip_force))])
+        return once(
+            ctx,
+            [
+                (f"{self.edp}/compliance", ComplianceOrder([])),
+                (f"{self.edp}/grip", GripOrder(ctx.memory["order"].grip_force)),
+            ],
+        )
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -356,18 +388,23 @@ class Grasp(SkillBehaviour):
         depth = ""
         if expected > 0:
             if state.tactile_time < still_since:
-                return None                       # wait for a frame of the grasp as it is now
+                return None  # wait for a frame of the grasp as it is now
             if state.contact_edge is None:
                 return self.finish(ctx, "failed", "the pads do not both touch what the fingers closed on")
             error = state.contact_edge - expected
             spread = state.contact_spread or 0.0
             if spread > TILT_SPREAD:
-                depth = (f", tilted between the jaws (the pads' contact begins {spread * 1e3:.0f} mm apart): "
-                         "depth not corrected")
+                depth = (
+                    f", tilted between the jaws (the pads' contact begins {spread * 1e3:.0f} mm apart): "
+                    "depth not corrected"
+                )
             elif abs(error) > DEPTH_TOLERANCE:
                 if ctx.memory["regrasps"] >= MAX_REGRASPS:
-                    return self.finish(ctx, "failed", f"held {error * 1e3:+.1f} mm off the planned depth after "
-                                                      f"{MAX_REGRASPS} re-grasps")
+                    return self.finish(
+                        ctx,
+                        "failed",
+                        f"held {error * 1e3:+.1f} mm off the planned depth after {MAX_REGRASPS} re-grasps",
+                    )
                 ctx.memory["regrasps"] += 1
                 ctx.memory["shift"] = [0.0, 0.0, error]
                 return "regrasp"
@@ -375,8 +412,9 @@ class Grasp(SkillBehaviour):
                 depth = f", {error * 1e3:+.1f} mm from the planned depth"
         ctx.memory["held"] = {"gap": state.gap, "step": ctx.memory["step"]}
         retries = f" after {ctx.memory['regrasps']} re-grasp(s)" if ctx.memory["regrasps"] else ""
-        return self.finish(ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N"
-                                        f"{depth}{retries}")
+        return self.finish(
+            ctx, "done", f"holding at {state.gap * 1e3:.1f} mm with {state.grip_force:.1f} N{depth}{retries}"
+        )
 
 
 @dataclass
@@ -419,10 +457,12 @@ class Release(SkillBehaviour):
 
     def initialise(self, ctx: Context) -> None:
         ctx.memory["sent"] = False
-        ctx.memory.pop("held", None)             # letting go on purpose is not losing the cube
+        ctx.memory.pop("held", None)  # letting go on purpose is not losing the cube
 
     def step(self, ctx: Context):
-        return once(ctx, [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-OPEN_FORCE))])
+        return once(
+            ctx, [(f"{self.edp}/compliance", ComplianceOrder([])), (f"{self.edp}/grip", GripOrder(-OPEN_FORCE))]
+        )
 
     def terminal(self, ctx: Context):
         stop = self.interrupted(ctx)
@@ -451,12 +491,16 @@ class Hold(SkillBehaviour):
         if stop:
             return stop
         command = ctx.inputs.get(f"{self.me}/command")
-        if command is None or carried(command[1], Command).name != "end_hold" \
-                or command[0].stamp < ctx.memory["started"]:
+        if (
+            command is None
+            or carried(command[1], Command).name != "end_hold"
+            or command[0].stamp < ctx.memory["started"]
+        ):
             return None
         axes = " ".join(ctx.memory["order"].compliant) or "none"
-        return self.finish(ctx, "done", f"held, compliant along {axes}, for "
-                                        f"{ctx.now - ctx.memory['started']:.2f} s; stiff again")
+        return self.finish(
+            ctx, "done", f"held, compliant along {axes}, for {ctx.now - ctx.memory['started']:.2f} s; stiff again"
+        )
 
 
 @dataclass
@@ -479,19 +523,42 @@ class Orphaned(Quiet):
 
 
 @kernel_factory
-def skill_ecp(me: str, edp: str, velocity: list[float], acceleration: list[float], open_gap: float,
-              mp: str = "mp", deadline: float = 0.2) -> Kernel:
+def skill_ecp(
+    me: str,
+    edp: str,
+    velocity: list[float],
+    acceleration: list[float],
+    open_gap: float,
+    mp: str = "mp",
+    deadline: float = 0.2,
+) -> Kernel:
     """An ECP for one arm: `velocity` and `acceleration` (per joint) time its paths; it watches
     `mp` (heartbeat `deadline`, s) and holds by itself when the MP is lost."""
     limits = ArmLimits(np.asarray(velocity, float), np.asarray(acceleration, float), float(open_gap))
     behaviours: list[Behaviour] = [
-        AwaitOrder(me, edp), Move(me, edp, limits), BackOff(me, edp, limits), Grasp(me, edp), Regrasp(me, edp),
-        Release(me, edp, limits), Hold(me, edp), Tell(me, edp), Orphaned(me, edp)]
+        AwaitOrder(me, edp),
+        Move(me, edp, limits),
+        BackOff(me, edp, limits),
+        Grasp(me, edp),
+        Regrasp(me, edp),
+        Release(me, edp, limits),
+        Hold(me, edp),
+        Tell(me, edp),
+        Orphaned(me, edp),
+    ]
 
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"lost the MP ({peer})"
         return "orphaned"
 
-    return Kernel(behaviours, subscriptions={f"{me}/skill": SkillOrder, f"{edp}/state": EffectorState,
-                                             "ecp/command": Command, f"{me}/command": Command},
-                  watch={mp: deadline}, on_peer_lost=lost)
+    return Kernel(
+        behaviours,
+        subscriptions={
+            f"{me}/skill": SkillOrder,
+            f"{edp}/state": EffectorState,
+            "ecp/command": Command,
+            f"{me}/command": Command,
+        },
+        watch={mp: deadline},
+        on_peer_lost=lost,
+    )

@@ -82,10 +82,19 @@ def judge_seen(seen: CubeSeen, expect: CubeExpectation) -> tuple[str, str, dict]
     if seen.facelets != expect.facelets:
         return "failed", f"the cameras read {seen.facelets}, the plan is for {expect.facelets}", values
     if off > expect.tolerance:
-        return "failed", (f"the cube is {off * 1000:.1f} mm from where the plan expects it "
-                          f"(more than {expect.tolerance * 1000:.1f} mm): it has moved"), values
-    return "done", (f"the cube is where the plan expects it ({off * 1000:.2f} mm off) and in its state "
-                    f"({seen.looks} look(s))"), values
+        return (
+            "failed",
+            (
+                f"the cube is {off * 1000:.1f} mm from where the plan expects it "
+                f"(more than {expect.tolerance * 1000:.1f} mm): it has moved"
+            ),
+            values,
+        )
+    return (
+        "done",
+        (f"the cube is where the plan expects it ({off * 1000:.2f} mm off) and in its state ({seen.looks} look(s))"),
+        values,
+    )
 
 
 def groups(steps: list[PlanStep]) -> list[list[int]]:
@@ -110,12 +119,11 @@ class Sequence:
     ecps: dict[int, str]
     me: str = "mp"
     repeat: float = 0.1
-    vision: str | None = None      # the cube camera VSP, if the system has one
+    vision: str | None = None  # the cube camera VSP, if the system has one
     name: str = "sequence"
 
     def initialise(self, ctx: Context) -> None:
-        ctx.memory.update(task="plan", groups=groups(self.steps), group=0, sent={}, results={},
-                          group_started=ctx.now)
+        ctx.memory.update(task="plan", groups=groups(self.steps), group=0, sent={}, results={}, group_started=ctx.now)
 
     def step(self, ctx: Context):
         memory = ctx.memory
@@ -126,21 +134,28 @@ class Sequence:
             if i in memory["results"]:
                 continue
             step = self.steps[i]
-            if step.arm is None and (self.vision is None or step.expect is None):   # nothing to look with
-                memory["results"][i] = (ctx.now, ctx.now, "done", "no camera in this system: the cube is "
-                                                                   "taken to be as planned")
+            if step.arm is None and (self.vision is None or step.expect is None):  # nothing to look with
+                memory["results"][i] = (
+                    ctx.now,
+                    ctx.now,
+                    "done",
+                    "no camera in this system: the cube is taken to be as planned",
+                )
                 continue
             if ctx.now - memory["sent"].get(i, -float("inf")) >= self.repeat:
                 memory["sent"].setdefault(("first", i), ctx.now)
                 memory["sent"][i] = ctx.now
-                out.append((f"{self.vision}/command", Command("look", {"request": float(i + 1)}))
-                           if step.arm is None else (f"{self.ecps[step.arm]}/skill", step.order))
+                out.append(
+                    (f"{self.vision}/command", Command("look", {"request": float(i + 1)}))
+                    if step.arm is None
+                    else (f"{self.ecps[step.arm]}/skill", step.order)
+                )
         return out + self._end_holds(ctx)
 
     def _looked(self, ctx: Context, i: int) -> None:
         """Record the MP's own Localize step once the camera has answered it (or has not, in time)."""
         memory, step = ctx.memory, self.steps[i]
-        if step.expect is None:     # never asked: step() records a Localize without an expectation at once
+        if step.expect is None:  # never asked: step() records a Localize without an expectation at once
             return
         seen, asked = ctx.latest(f"{self.vision}/seen"), memory["sent"][("first", i)]
         if isinstance(seen, CubeSeen) and seen.request == i + 1:
@@ -148,7 +163,12 @@ class Sequence:
             memory["results"][i] = (asked, ctx.now, status, detail)
             memory.setdefault("values", {})[i] = values
         elif ctx.now - asked > step.order.timeout:
-            memory["results"][i] = (asked, ctx.now, "failed", f"the cameras did not answer in {step.order.timeout:.1f} s")
+            memory["results"][i] = (
+                asked,
+                ctx.now,
+                "failed",
+                f"the cameras did not answer in {step.order.timeout:.1f} s",
+            )
 
     def _end_holds(self, ctx: Context) -> list:
         """A Hold lasts while the steps beside it run: once they are all done, tell its arm."""
@@ -183,8 +203,9 @@ class Sequence:
             if isinstance(report, Report) and report.name == "monitor" and report.status != "done":
                 memory["why"] = f"{ecp}'s monitor, during step {group[0]}: {report.detail}"
                 return "safe"
-        failed = [(i, memory["results"][i]) for i in group if i in memory["results"]
-                  and memory["results"][i][2] != "done"]
+        failed = [
+            (i, memory["results"][i]) for i in group if i in memory["results"] and memory["results"][i][2] != "done"
+        ]
         if failed:
             i, (_, _, status, detail) = failed[0]
             memory["why"] = f"step {i} ({self.steps[i].order.skill}) {status}: {detail}"
@@ -223,18 +244,29 @@ class Safe(Quiet):
         return [("ecp/command", Command("hold")), (f"report/{self.me}", Report("task", "failed", ctx.memory["why"]))]
 
 
-def plan_sequencer(steps: list[PlanStep], ecps: dict[int, str], watch: list[str], deadline: float = 0.2,
-                   me: str = "mp", vision: str | None = None) -> Kernel:
+def plan_sequencer(
+    steps: list[PlanStep],
+    ecps: dict[int, str],
+    watch: list[str],
+    deadline: float = 0.2,
+    me: str = "mp",
+    vision: str | None = None,
+) -> Kernel:
     """The MP for a skill plan; `ecps` names the ECP of each arm index, `vision` the cube camera VSP
     (None: the system has none)."""
+
     def lost(ctx: Context, peer: str) -> str:
         ctx.memory["why"] = f"peer lost: {peer}"
         return "safe"
 
-    behaviours: list[Behaviour] = [AwaitPeers(tuple(watch), "sequence"), Sequence(steps, ecps, me, vision=vision),
-                                   Conclude(me), HoldStill("finished"), Safe(me)]
+    behaviours: list[Behaviour] = [
+        AwaitPeers(tuple(watch), "sequence"),
+        Sequence(steps, ecps, me, vision=vision),
+        Conclude(me),
+        HoldStill("finished"),
+        Safe(me),
+    ]
     subscriptions: dict[str, type | tuple[type, ...]] = {"report/*": Report}
     if vision:
         subscriptions[f"{vision}/seen"] = CubeSeen
-    return Kernel(behaviours, subscriptions=subscriptions, watch={p: deadline for p in watch},
-                  on_peer_lost=lost)
+    return Kernel(behaviours, subscriptions=subscriptions, watch={p: deadline for p in watch}, on_peer_lost=lost)

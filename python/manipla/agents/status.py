@@ -29,26 +29,37 @@ class Reach:
     """How an operator's session reaches a running system: where, as whom, under which rules."""
 
     settings: ZenohSettings
-    access: dict | None = None     # the system's access control, with TLS
+    access: dict | None = None  # the system's access control, with TLS
 
 
-def save_settings(settings: ZenohSettings, log_dir: Path, access: dict | None = None,
-                  system: Path | None = None) -> None:
+def save_settings(
+    settings: ZenohSettings, log_dir: Path, access: dict | None = None, system: Path | None = None
+) -> None:
     """Record how to reach the run (and, with `system`, which system file it runs: the live viewer
     attaches only to a run of the file it was given)."""
-    (log_dir / SETTINGS_FILE).write_text(json.dumps(
-        {**settings.to_json(), **({} if access is None else {"access_control": access}),
-         **({} if system is None else {"system": str(system.resolve())})}))
+    (log_dir / SETTINGS_FILE).write_text(
+        json.dumps(
+            {
+                **settings.to_json(),
+                **({} if access is None else {"access_control": access}),
+                **({} if system is None else {"system": str(system.resolve())}),
+            }
+        )
+    )
 
 
 def load_settings(log_dir: Path) -> Reach:
     path = log_dir / SETTINGS_FILE
     if not path.is_file():
-        raise ValueError(f"no running Zenoh system recorded in {log_dir} (no {SETTINGS_FILE}); "
-                         "start one with --transport zenoh, or give --connect or --system")
+        raise ValueError(
+            f"no running Zenoh system recorded in {log_dir} (no {SETTINGS_FILE}); "
+            "start one with --transport zenoh, or give --connect or --system"
+        )
     saved = json.loads(path.read_text())
-    return operator(ZenohSettings.parse({k: v for k, v in saved.items() if k not in ("access_control", "system")}),
-                    saved.get("access_control"))
+    return operator(
+        ZenohSettings.parse({k: v for k, v in saved.items() if k not in ("access_control", "system")}),
+        saved.get("access_control"),
+    )
 
 
 def operator(settings: ZenohSettings, access: dict | None = None) -> Reach:
@@ -84,16 +95,16 @@ def query_states(reach: Reach, timeout: float = 2.0, expect=(), settle: float = 
         transport.close()
 
 
-def request(reach: Reach, agent: str, message: Message, timeout: float = 2.0,
-            settle: float = 0.3) -> str:
+def request(reach: Reach, agent: str, message: Message, timeout: float = 2.0, settle: float = 0.3) -> str:
     """Hand `message` to `agent` on its `<agent>/request` topic; its answer, or why none came."""
     transport = _open(reach)
     try:
         time.sleep(settle)
         topic = f"{agent}/request"
-        data = encode(OPERATOR, topic, 1, time.time(), message, new_session())   # each request a session of its own
-        for reply in transport.session.get(f"{reach.settings.prefix}/agent/{agent}/request", payload=data,
-                                           timeout=timeout):
+        data = encode(OPERATOR, topic, 1, time.time(), message, new_session())  # each request a session of its own
+        for reply in transport.session.get(
+            f"{reach.settings.prefix}/agent/{agent}/request", payload=data, timeout=timeout
+        ):
             if reply.ok is not None:
                 return reply.ok.payload.to_bytes().decode()
         return f"no answer from {agent} within {timeout:.1f} s"
@@ -106,6 +117,8 @@ def table(states: dict[str, dict]) -> str:
     rows = [f"{'agent':<10} {'role':<4} {'state':<10} {'behaviour':<12} {'sent':>7}  received (topic #last)"]
     for name, s in sorted(states.items()):
         received = ", ".join(f"{key.split(' ', 1)[1]} #{seq}" for key, seq in sorted(s["received_seq"].items()))
-        rows.append(f"{name:<10} {s['role']:<4} {s['state']:<10} {s['behaviour'] or '-':<12} "
-                    f"{s['sent_seq']:>7}  {received or '-'}")
+        rows.append(
+            f"{name:<10} {s['role']:<4} {s['state']:<10} {s['behaviour'] or '-':<12} "
+            f"{s['sent_seq']:>7}  {received or '-'}"
+        )
     return "\n".join(rows)

@@ -19,8 +19,15 @@ from .transport import InProcessBus
 
 
 class System:
-    def __init__(self, agents: list[Agent], cycle: float = 0.001, log_path: str | Path | None = None,
-                 worlds: Sequence = (), log_messages: bool = True, payload_limit: int = PAYLOAD_LIMIT):
+    def __init__(
+        self,
+        agents: list[Agent],
+        cycle: float = 0.001,
+        log_path: str | Path | None = None,
+        worlds: Sequence = (),
+        log_messages: bool = True,
+        payload_limit: int = PAYLOAD_LIMIT,
+    ):
         """`payload_limit`: the largest message body the log keeps whole (see RunLog)."""
         names = [a.name for a in agents]
         if len(set(names)) != len(names):
@@ -38,7 +45,7 @@ class System:
         self._cycles = 0
         self._stopped: set[str] = set()
         for a in agents:
-            a.attach(self.bus, self.log, clock=lambda: self.now)   # what is delivered is checked at the cycle's time
+            a.attach(self.bus, self.log, clock=lambda: self.now)  # what is delivered is checked at the cycle's time
 
     def start(self) -> None:
         for a in self.agents.values():

@@ -37,7 +37,7 @@ class InProcessBus:
     def __init__(self):
         self._subscribers: dict[str, list[Handler]] = defaultdict(list)
         self._pending: list[tuple[str, bytes]] = []
-        self._routes: dict[str, list[Handler]] = {}     # topic ↦ its handlers, in subscription order
+        self._routes: dict[str, list[Handler]] = {}  # topic ↦ its handlers, in subscription order
         self.delivered = 0
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
@@ -58,8 +58,7 @@ class InProcessBus:
     def _handlers(self, topic: str) -> list[Handler]:
         route = self._routes.get(topic)
         if route is None:
-            route = [h for pattern, handlers in self._subscribers.items() if matches(pattern, topic)
-                     for h in handlers]
+            route = [h for pattern, handlers in self._subscribers.items() if matches(pattern, topic) for h in handlers]
             self._routes[topic] = route
         return route
 

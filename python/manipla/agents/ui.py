@@ -45,8 +45,9 @@ def _show(ctx: Context) -> None:
 def _outcome(ctx: Context, mp: str) -> Report | None:
     """The MP's final report (task done, or interrupted), if it has come."""
     report = ctx.latest(f"report/{mp}")
-    if isinstance(report, Report) and (report.status == "interrupted" or
-                                       (report.name == "task" and report.status == "done")):
+    if isinstance(report, Report) and (
+        report.status == "interrupted" or (report.name == "task" and report.status == "done")
+    ):
         return report
     return None
 
@@ -122,8 +123,9 @@ class LostMP(Quiet):
 
 
 @kernel_factory
-def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1,
-       deadline: float | None = None) -> Kernel:
+def ui(
+    me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: float = 0.1, deadline: float | None = None
+) -> Kernel:
     """Start the MP's task, show progress, stop it after stop_after s (if given) or on request;
     with `deadline` (s) it watches the MP's heartbeat and ends, saying so, when the MP is lost."""
 
@@ -132,7 +134,8 @@ def ui(me: str = "ui", mp: str = "mp", stop_after: float | None = None, repeat: 
         return "mp_lost"
 
     watching: Watching = {} if deadline is None else {"watch": {mp: deadline}, "on_peer_lost": lost}
-    return Kernel([StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat),
-                   LostMP()],
-                  subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command},
-                  **watching)
+    return Kernel(
+        [StartTask(mp, "start", repeat), Monitor(mp, me, stop_after), Stopping(mp, "stop", repeat), LostMP()],
+        subscriptions={"heartbeat/*": Heartbeat, "report/*": Report, f"{me}/request": Command},
+        **watching,
+    )

@@ -18,15 +18,14 @@ from .behaviour import DONE, Context, Quiet
 from .messages import Image, Report, Wrench
 from .registry import kernel_factory
 
-if TYPE_CHECKING:                   # the simulation (MuJoCo) is imported only where a VSP is made
+if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only where a VSP is made
     from ..sim.render_thread import InlineRender, RenderThread
     from ..sim.world import World
 
 
 def _needs(world: World | None, me: str, what: str) -> World:
     if world is None:
-        raise ValueError(f"VSP {me}: {what} needs the system's simulated world "
-                         "(a 'world' section in the system file)")
+        raise ValueError(f"VSP {me}: {what} needs the system's simulated world (a 'world' section in the system file)")
     return world
 
 
@@ -95,8 +94,14 @@ class Unavailable(Quiet):
 
 
 @kernel_factory
-def camera_vsp(me: str, world: World | None = None, width: int = 160, height: int = 120, camera: str = "overview",
-               wall_clock: bool = False) -> Kernel:
+def camera_vsp(
+    me: str,
+    world: World | None = None,
+    width: int = 160,
+    height: int = 120,
+    camera: str = "overview",
+    wall_clock: bool = False,
+) -> Kernel:
     """Frames of a scene camera from MuJoCo's offscreen renderer, on `<me>/image`; drawn on a
     thread of their own when the loop runs on the wall clock (the launcher says so)."""
     from ..sim import RenderingUnavailable

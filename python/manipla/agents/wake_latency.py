@@ -21,14 +21,15 @@ from pathlib import Path
 log = logging.getLogger(__name__)
 
 DEVICE = Path("/dev/cpu_dma_latency")
-MAX_US = 2**31 - 1   # the kernel reads a signed 32-bit value
+MAX_US = 2**31 - 1  # the kernel reads a signed 32-bit value
 
 
 def check(microseconds) -> int:
     """The value if it can be requested; else a ValueError that says what can."""
     if isinstance(microseconds, bool) or not isinstance(microseconds, int) or not 0 <= microseconds <= MAX_US:
-        raise ValueError(f"wake latency must be a whole number of microseconds from 0 to {MAX_US}, "
-                         f"got {microseconds!r}")
+        raise ValueError(
+            f"wake latency must be a whole number of microseconds from 0 to {MAX_US}, got {microseconds!r}"
+        )
     return microseconds
 
 

@@ -46,8 +46,9 @@ class ZenohSettingsError(InputError):
 def _over_tls(endpoints: tuple[str, ...], field: str) -> None:
     for endpoint in endpoints:
         if not endpoint.startswith("tls/"):
-            raise ZenohSettingsError(f"zenoh.{field}: {endpoint!r} is not a tls/HOST:PORT endpoint: with zenoh.tls "
-                                     "every link is mutual TLS")
+            raise ZenohSettingsError(
+                f"zenoh.{field}: {endpoint!r} is not a tls/HOST:PORT endpoint: with zenoh.tls every link is mutual TLS"
+            )
 
 
 def _endpoint(value, field: str) -> str:
@@ -55,8 +56,10 @@ def _endpoint(value, field: str) -> str:
         raise ZenohSettingsError(f"zenoh.{field}: endpoint {value!r} is not a string")
     network = _NETWORK.match(value)
     if network is None and not _UNIX.match(value):
-        raise ZenohSettingsError(f"zenoh.{field}: {value!r} is not an endpoint like tcp/HOST:PORT "
-                                 "(protocols tcp, udp, tls, quic, ws; or unixsock-stream/PATH)")
+        raise ZenohSettingsError(
+            f"zenoh.{field}: {value!r} is not an endpoint like tcp/HOST:PORT "
+            "(protocols tcp, udp, tls, quic, ws; or unixsock-stream/PATH)"
+        )
     if network is not None and not 1 <= int(network.group(3)) <= 65535:
         raise ZenohSettingsError(f"zenoh.{field}: port {network.group(3)} of {value!r} is not in 1..65535")
     return value
@@ -65,8 +68,9 @@ def _endpoint(value, field: str) -> str:
 def _endpoints(section: dict, field: str) -> tuple[str, ...]:
     values = section.get(field, [])
     if isinstance(values, str):
-        raise ZenohSettingsError(f"zenoh.{field}: expected a list of endpoints, got the string {values!r} "
-                                 f"(write [{values}])")
+        raise ZenohSettingsError(
+            f"zenoh.{field}: expected a list of endpoints, got the string {values!r} (write [{values}])"
+        )
     if not isinstance(values, list):
         raise ZenohSettingsError(f"zenoh.{field}: expected a list of endpoints, got {type(values).__name__}")
     return tuple(_endpoint(v, field) for v in values)
@@ -79,7 +83,7 @@ class ZenohSettings:
     connect: tuple[str, ...] = ()
     prefix: str = "manipla"
     tls: TlsSettings | None = None
-    identity: str = ""      # whose certificate the session presents (with tls)
+    identity: str = ""  # whose certificate the session presents (with tls)
 
     @classmethod
     def parse(cls, section, base: Path = Path(".")) -> ZenohSettings:
@@ -96,15 +100,17 @@ class ZenohSettings:
             raise ZenohSettingsError(f"zenoh.mode: {mode!r} is not one of {', '.join(MODES)}")
         listen, connect = _endpoints(section, "listen"), _endpoints(section, "connect")
         if mode == "client" and listen:
-            raise ZenohSettingsError("zenoh.listen: a client does not listen (it reaches others through "
-                                     "its router); use mode: peer, or drop listen")
+            raise ZenohSettingsError(
+                "zenoh.listen: a client does not listen (it reaches others through "
+                "its router); use mode: peer, or drop listen"
+            )
         if mode == "client" and not connect:
             raise ZenohSettingsError("zenoh.connect: a client needs the endpoint of a router to connect to")
         prefix = section.get("prefix", "manipla")
-        if not isinstance(prefix, str) or not prefix or prefix.strip("/") != prefix \
-                or any(c in prefix for c in "*$?#"):
-            raise ZenohSettingsError(f"zenoh.prefix: {prefix!r} must be a non-empty key expression "
-                                     "without wildcards or leading/trailing '/'")
+        if not isinstance(prefix, str) or not prefix or prefix.strip("/") != prefix or any(c in prefix for c in "*$?#"):
+            raise ZenohSettingsError(
+                f"zenoh.prefix: {prefix!r} must be a non-empty key expression without wildcards or leading/trailing '/'"
+            )
         try:
             tls = TlsSettings.parse(section.get("tls"), base)
         except TlsSettingsError as exc:
@@ -116,8 +122,12 @@ class ZenohSettings:
 
     def to_json(self) -> dict:
         """What parse reads back (an operator's session: where to connect, as whom)."""
-        return {"mode": self.mode, "connect": list(self.connect), "prefix": self.prefix,
-                **({} if self.tls is None else {"tls": self.tls.to_json()})}
+        return {
+            "mode": self.mode,
+            "connect": list(self.connect),
+            "prefix": self.prefix,
+            **({} if self.tls is None else {"tls": self.tls.to_json()}),
+        }
 
     def sessions(self, free_port: Callable[[], int], groups: Sequence[str] = ()) -> Sessions:
         """Every session of a run: the launcher's, each process group's and an operator's.
@@ -138,8 +148,10 @@ class ZenohSettings:
         launcher = self.listen or (f"{protocol}/127.0.0.1:{free_port()}",)
         own = {g: f"{protocol}/127.0.0.1:{free_port()}" for g in groups}
         hub = tuple(_local(e) for e in launcher)
-        members = {g: self._as(g, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g)
-                               + self.connect) for g in groups}
+        members = {
+            g: self._as(g, listen=(own[g],), connect=hub + tuple(e for h, e in own.items() if h != g) + self.connect)
+            for g in groups
+        }
         operator = self._as(OPERATOR, listen=(), connect=hub + tuple(own.values()) + self.connect)
         return Sessions(self._as(first, listen=launcher), members, operator)
 
@@ -151,6 +163,7 @@ class ZenohSettings:
 @dataclass(frozen=True)
 class Sessions:
     """The sessions of one run: where each listens and whom it connects to."""
+
     launcher: ZenohSettings
     groups: dict[str, ZenohSettings]
     operator: ZenohSettings

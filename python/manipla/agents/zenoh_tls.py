@@ -34,7 +34,7 @@ from ..core import InputError
 
 KEYS = ("ca", "certificate", "key")
 GROUP = "{group}"
-ROUTER, OPERATOR = "router", "operator"   # the identities beside the process groups
+ROUTER, OPERATOR = "router", "operator"  # the identities beside the process groups
 
 
 class TlsSettingsError(InputError):
@@ -53,7 +53,7 @@ def _path(section: dict, field: str, base: Path) -> str:
 @dataclass(frozen=True)
 class TlsSettings:
     ca: Path
-    certificate: str     # a path with {group} in it
+    certificate: str  # a path with {group} in it
     key: str
 
     @classmethod
@@ -61,15 +61,19 @@ class TlsSettings:
         if section is None:
             return None
         if not isinstance(section, dict):
-            raise TlsSettingsError(f"zenoh.tls: expected a mapping (ca, certificate, key), got {type(section).__name__}")
+            raise TlsSettingsError(
+                f"zenoh.tls: expected a mapping (ca, certificate, key), got {type(section).__name__}"
+            )
         unknown = set(map(str, section)) - set(KEYS)
         if unknown:
             raise TlsSettingsError(f"zenoh.tls: unknown field(s) {sorted(unknown)}; allowed: {list(KEYS)}")
         ca, certificate, key = (_path(section, field, base) for field in KEYS)
         for field, template in (("certificate", certificate), ("key", key)):
             if template.count(GROUP) != 1:
-                raise TlsSettingsError(f"zenoh.tls.{field}: {section[field]!r} must name {GROUP} once: each process "
-                                       f"group presents its own certificate (e.g. certs/{GROUP}.pem)")
+                raise TlsSettingsError(
+                    f"zenoh.tls.{field}: {section[field]!r} must name {GROUP} once: each process "
+                    f"group presents its own certificate (e.g. certs/{GROUP}.pem)"
+                )
         from .certs import load_certificate
 
         try:
@@ -91,9 +95,15 @@ class TlsSettings:
     def entries(self, identity: str) -> dict[str, object]:
         """Zenoh configuration for mutual TLS as `identity`, on TLS links only."""
         certificate, key = (str(p) for p in self.files(identity))
-        tls = {"root_ca_certificate": str(self.ca), "listen_certificate": certificate, "listen_private_key": key,
-               "connect_certificate": certificate, "connect_private_key": key, "enable_mtls": True,
-               "verify_name_on_connect": False}
+        tls = {
+            "root_ca_certificate": str(self.ca),
+            "listen_certificate": certificate,
+            "listen_private_key": key,
+            "connect_certificate": certificate,
+            "connect_private_key": key,
+            "enable_mtls": True,
+            "verify_name_on_connect": False,
+        }
         return {"transport/link/protocols": ["tls"], **{f"transport/link/tls/{k}": v for k, v in tls.items()}}
 
     def to_json(self) -> dict[str, str]:

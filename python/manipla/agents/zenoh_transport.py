@@ -56,13 +56,19 @@ from .zenoh_tls import OPERATOR, TlsSettings
 
 
 BLOCK_AT_MOST = 0.05  # s a publish may wait for room on a peer's link
-INBOX_PER_KEY = 16    # newest messages kept per subscription and key until delivered (a legitimate
-                      # sender puts one or two there per cycle)
-INBOX_KEYS = 256      # keys one subscription keeps messages for (a wildcard could match without end)
+INBOX_PER_KEY = 16  # newest messages kept per subscription and key until delivered (a legitimate
+# sender puts one or two there per cycle)
+INBOX_KEYS = 256  # keys one subscription keeps messages for (a wildcard could match without end)
 
 
-def session_entries(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer",
-                    tls: TlsSettings | None = None, identity: str = "", access: dict | None = None) -> dict:
+def session_entries(
+    listen: Sequence[str] = (),
+    connect: Sequence[str] = (),
+    mode: str = "peer",
+    tls: TlsSettings | None = None,
+    identity: str = "",
+    access: dict | None = None,
+) -> dict:
     """A session on explicit endpoints only, peer, client or router, as Zenoh configuration
     entries (path ↦ value).
 
@@ -73,9 +79,13 @@ def session_entries(listen: Sequence[str] = (), connect: Sequence[str] = (), mod
     it presents `identity`'s certificate on TLS links only, and with
     `access` Zenoh enforces that access control on what it receives."""
     entries: dict[str, object] = {
-        "mode": mode, "scouting/multicast/enabled": False, "scouting/gossip/enabled": False,
+        "mode": mode,
+        "scouting/multicast/enabled": False,
+        "scouting/gossip/enabled": False,
         "transport/link/tx/queue/congestion_control/block/wait_before_close": int(BLOCK_AT_MOST * 1e6),
-        "listen/endpoints": list(listen), "connect/endpoints": list(connect)}
+        "listen/endpoints": list(listen),
+        "connect/endpoints": list(connect),
+    }
     if tls is not None:
         entries.update(tls.entries(identity))
     if access is not None:
@@ -83,16 +93,23 @@ def session_entries(listen: Sequence[str] = (), connect: Sequence[str] = (), mod
     return entries
 
 
-def session_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "peer",
-                   tls: TlsSettings | None = None, identity: str = "", access: dict | None = None) -> zenoh.Config:
+def session_config(
+    listen: Sequence[str] = (),
+    connect: Sequence[str] = (),
+    mode: str = "peer",
+    tls: TlsSettings | None = None,
+    identity: str = "",
+    access: dict | None = None,
+) -> zenoh.Config:
     """The Zenoh configuration of session_entries."""
     config = zenoh.Config()
     try:
         for path, value in session_entries(listen, connect, mode, tls, identity, access).items():
             config.insert_json5(path, json.dumps(value))
     except zenoh.ZError as exc:
-        raise ValueError(f"zenoh rejects the session settings (mode {mode}, listen {list(listen)}, "
-                         f"connect {list(connect)}): {exc}") from None
+        raise ValueError(
+            f"zenoh rejects the session settings (mode {mode}, listen {list(listen)}, connect {list(connect)}): {exc}"
+        ) from None
     return config
 
 
@@ -101,22 +118,23 @@ def settings_config(settings: ZenohSettings, access: dict | None = None) -> zeno
 
 
 class ZenohTransport:
-    def __init__(self, config: zenoh.Config, prefix: str = "manipla",
-                 rate_limit: Callable[[], SenderRateLimit] = SenderRateLimit):
+    def __init__(
+        self, config: zenoh.Config, prefix: str = "manipla", rate_limit: Callable[[], SenderRateLimit] = SenderRateLimit
+    ):
         """`rate_limit` makes each subscription's per-sender limit (the default: rate_limit's RATE
         and BURST)."""
         self.prefix = prefix
         self._rate_limit = rate_limit
         self.session = zenoh.open(config)
-        self._inbox: queue.SimpleQueue = queue.SimpleQueue()      # liveliness events: few, never flooded
-        self._pending: dict[int, dict[str, deque]] = {}           # subscription → key → newest messages
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()  # liveliness events: few, never flooded
+        self._pending: dict[int, dict[str, deque]] = {}  # subscription → key → newest messages
         self._handlers: dict[int, Callable[[bytes, str], object]] = {}
         self._lock = threading.Lock()
-        self.dropped = 0                                          # messages a full inbox or the rate limit let go
-        self._limits: dict[int, SenderRateLimit] = {}            # subscription → its senders' buckets
+        self.dropped = 0  # messages a full inbox or the rate limit let go
+        self._limits: dict[int, SenderRateLimit] = {}  # subscription → its senders' buckets
         self._handles: list = []
         self._tokens: dict[str, zenoh.LivelinessToken] = {}
-        self._publishers: dict[tuple[str, str], zenoh.Publisher] = {}   # (sender, topic) ↦ its publisher
+        self._publishers: dict[tuple[str, str], zenoh.Publisher] = {}  # (sender, topic) ↦ its publisher
         # (queryable, reply key, answer)
         self._queryables: list[tuple[zenoh.Queryable, str, Callable[[zenoh.Query], bytes]]] = []
 
@@ -129,7 +147,8 @@ class ZenohTransport:
         publisher = self._publishers.get((sender, topic))
         if publisher is None:
             publisher = self._publishers[(sender, topic)] = self.session.declare_publisher(
-                self.key(topic, sender), express=True, congestion_control=zenoh.CongestionControl.BLOCK)
+                self.key(topic, sender), express=True, congestion_control=zenoh.CongestionControl.BLOCK
+            )
         publisher.put(data)
 
     def subscribe(self, pattern: str, handler: Callable[[bytes, str], object]) -> None:
@@ -192,8 +211,9 @@ class ZenohTransport:
             if peer in watched and sample.kind == zenoh.SampleKind.DELETE:
                 self._inbox.put((on_lost, peer))
 
-        self._handles.append(self.session.liveliness().declare_subscriber(
-            f"{self.prefix}/alive/*", on_change, history=True))
+        self._handles.append(
+            self.session.liveliness().declare_subscriber(f"{self.prefix}/alive/*", on_change, history=True)
+        )
 
     def serve(self, agent) -> None:
         """Answer `agent`'s state queries and requests (from deliver, in the agent's loop)."""

@@ -7,10 +7,20 @@
 """
 
 from .mechanism import Arm, Box, Floor, Mechanism, PassiveJoint
-from .planner import (ClosedChainPath, ClosedChainProblem, ClosedChainResult, PlannerOptions,
-                      plan_closed_chain)
+from .planner import ClosedChainPath, ClosedChainProblem, ClosedChainResult, PlannerOptions, plan_closed_chain
 from .scene import load_scene, scene_from_dict
 
-__all__ = ["Arm", "Box", "Floor", "Mechanism", "PassiveJoint", "ClosedChainPath",
-           "ClosedChainProblem", "ClosedChainResult", "PlannerOptions", "plan_closed_chain",
-           "load_scene", "scene_from_dict"]
+__all__ = [
+    "Arm",
+    "Box",
+    "Floor",
+    "Mechanism",
+    "PassiveJoint",
+    "ClosedChainPath",
+    "ClosedChainProblem",
+    "ClosedChainResult",
+    "PlannerOptions",
+    "plan_closed_chain",
+    "load_scene",
+    "scene_from_dict",
+]

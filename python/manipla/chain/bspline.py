@@ -15,11 +15,9 @@ import numpy as np
 def _local(t: np.ndarray, derivative: int) -> np.ndarray:
     """The four basis values (or derivatives in t) at local parameters t."""
     if derivative == 0:
-        return np.stack([(1 - t) ** 3, 3 * t**3 - 6 * t**2 + 4,
-                         -3 * t**3 + 3 * t**2 + 3 * t + 1, t**3], axis=-1) / 6.0
+        return np.stack([(1 - t) ** 3, 3 * t**3 - 6 * t**2 + 4, -3 * t**3 + 3 * t**2 + 3 * t + 1, t**3], axis=-1) / 6.0
     if derivative == 1:
-        return np.stack([-3 * (1 - t) ** 2, 9 * t**2 - 12 * t,
-                         -9 * t**2 + 6 * t + 3, 3 * t**2], axis=-1) / 6.0
+        return np.stack([-3 * (1 - t) ** 2, 9 * t**2 - 12 * t, -9 * t**2 + 6 * t + 3, 3 * t**2], axis=-1) / 6.0
     if derivative == 2:
         return np.stack([6 * (1 - t), 18 * t - 12, -18 * t + 6, 6 * t], axis=-1) / 6.0
     if derivative == 3:

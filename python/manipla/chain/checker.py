@@ -26,9 +26,13 @@ class CheckReport:
     goal_error: float
 
     def ok(self, closure_tol: float = 1e-9, clearance: float = 0.0, end_tol: float = 1e-9) -> bool:
-        return (self.max_closure_residual <= closure_tol and self.min_clearance >= clearance
-                and self.max_limit_violation <= 1e-9 and self.start_error <= end_tol
-                and self.goal_error <= end_tol)
+        return (
+            self.max_closure_residual <= closure_tol
+            and self.min_clearance >= clearance
+            and self.max_limit_violation <= 1e-9
+            and self.start_error <= end_tol
+            and self.goal_error <= end_tol
+        )
 
 
 class PathChecker:
@@ -38,7 +42,7 @@ class PathChecker:
         self.m = mechanism
         self._obstacles = [_coal_obstacle(o) for o in mechanism.obstacles]
         self._request = coal.DistanceRequest()
-        self._kinematics = [arm.robot.kinematics() for arm in mechanism.arms]   # the checker's own workspaces
+        self._kinematics = [arm.robot.kinematics() for arm in mechanism.arms]  # the checker's own workspaces
 
     def object_poses(self, q: np.ndarray) -> list[np.ndarray]:
         """The object pose seen through each arm (passive joints applied)."""
@@ -75,8 +79,7 @@ class PathChecker:
             tf.setTranslation(centre)
             for geometry, placement in self._obstacles:
                 result = coal.DistanceResult()
-                best = min(best, coal.distance(coal.Sphere(radius), tf, geometry, placement,
-                                               self._request, result))
+                best = min(best, coal.distance(coal.Sphere(radius), tf, geometry, placement, self._request, result))
         return float(best)
 
     def check(self, Q: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray) -> CheckReport:
@@ -87,7 +90,8 @@ class PathChecker:
             min_clearance=min(self.clearance(q) for q in Q) if self._obstacles else np.inf,
             max_limit_violation=float(max(over, 0.0)),
             start_error=float(np.abs(Q[0] - q_start).max()),
-            goal_error=float(np.abs(Q[-1] - q_goal).max()))
+            goal_error=float(np.abs(Q[-1] - q_goal).max()),
+        )
 
 
 def _rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:

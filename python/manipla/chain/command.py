@@ -20,12 +20,20 @@ def add_parser(sub) -> None:
     p.add_argument("scene", help="scene file, e.g. examples/chain/beam_over_box.yaml")
     p.add_argument("--intervals", type=int, default=None, help="B-spline intervals N (default: the scene's, else 25)")
     p.add_argument("--margin", type=float, default=None, help="clearance margin in metres (default 0.005)")
-    p.add_argument("--compiled", action="store_true",
-                   help="compile the NLP functions to C (about 30 s once per scene shape, then cached; ~3x faster)")
+    p.add_argument(
+        "--compiled",
+        action="store_true",
+        help="compile the NLP functions to C (about 30 s once per scene shape, then cached; ~3x faster)",
+    )
     p.add_argument("--plot", metavar="FILE", help="write a picture of the plan (PNG or SVG)")
     p.add_argument("--trajectory", metavar="FILE", help="time-scale the path and write q(t) samples as JSON")
-    p.add_argument("--samples", type=int, default=501, metavar="N",
-                   help="with --trajectory: how many evenly timed samples (default 501)")
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=501,
+        metavar="N",
+        help="with --trajectory: how many evenly timed samples (default 501)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_plan)
 
@@ -54,22 +62,26 @@ def cmd_plan(args: argparse.Namespace) -> int:
         check_writable(flag, path)
     result = plan_closed_chain(problem, options)
     out = {"scene": data.get("name", args.scene), **result.to_dict()}
-    lines = [f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
-             f"  IPOPT {result.stats.ipopt_status or '-'}, {result.stats.iterations} iterations, "
-             f"{result.stats.cpu_time:.3f} s CPU, of which {result.stats.setup_time:.3f} s set-up "
-             f"({result.stats.solver}); initial path: {result.stats.initial_path or '-'}",
-             f"  closure residual: knots {result.stats.knot_residual:.1e}, spline between knots "
-             f"{result.stats.spline_residual:.1e}, executed {result.stats.dense_residual:.1e} "
-             f"(projection moved joints by ≤ {result.stats.max_correction:.1e} rad)",
-             f"  smallest clearance {result.stats.min_clearance * 1000:.1f} mm"]
+    lines = [
+        f"{out['scene']}: {result.status}" + (f" — {result.reason}" if result.reason else ""),
+        f"  IPOPT {result.stats.ipopt_status or '-'}, {result.stats.iterations} iterations, "
+        f"{result.stats.cpu_time:.3f} s CPU, of which {result.stats.setup_time:.3f} s set-up "
+        f"({result.stats.solver}); initial path: {result.stats.initial_path or '-'}",
+        f"  closure residual: knots {result.stats.knot_residual:.1e}, spline between knots "
+        f"{result.stats.spline_residual:.1e}, executed {result.stats.dense_residual:.1e} "
+        f"(projection moved joints by ≤ {result.stats.max_correction:.1e} rad)",
+        f"  smallest clearance {result.stats.min_clearance * 1000:.1f} mm",
+    ]
     if result.path is not None and result.success:
         s = np.linspace(0.0, 1.0, 1000)
         Q = result.path(s)
         checker = PathChecker(problem.mechanism)
         metrics = path_metrics(checker, Q, problem.desired_pose, problem.weights)
         out["metrics"] = metrics
-        lines.append("  independent check (Pinocchio + coal, 1000 samples): "
-                     + ", ".join(f"{k} {v:.3g}" for k, v in metrics.items()))
+        lines.append(
+            "  independent check (Pinocchio + coal, 1000 samples): "
+            + ", ".join(f"{k} {v:.3g}" for k, v in metrics.items())
+        )
         if args.trajectory:
             from .timing import time_scale
 
@@ -80,10 +92,20 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 # the scene rides along, and where it is from the trajectory file (robot files are named
                 # relative to it), so the file is enough to show the motion (manipla view)
                 where = os.path.relpath(Path(args.scene).resolve(), Path(args.trajectory).resolve().parent)
-                json.dump({"format": TRAJECTORY_FORMAT, "scene": data, "scene_file": where,
-                           "duration": trajectory.duration, "t": t.tolist(), "q": Qt.tolist(),
-                           "qd": V.tolist(), "qdd": A.tolist(),
-                           "joints": [n for a in problem.mechanism.arms for n in a.robot.joint_names]}, f)
+                json.dump(
+                    {
+                        "format": TRAJECTORY_FORMAT,
+                        "scene": data,
+                        "scene_file": where,
+                        "duration": trajectory.duration,
+                        "t": t.tolist(),
+                        "q": Qt.tolist(),
+                        "qd": V.tolist(),
+                        "qdd": A.tolist(),
+                        "joints": [n for a in problem.mechanism.arms for n in a.robot.joint_names],
+                    },
+                    f,
+                )
             out["duration"] = trajectory.duration
             lines.append(f"  time-scaled: {trajectory.duration:.2f} s under the joint limits → {args.trajectory}")
     if args.plot and result.path is not None:

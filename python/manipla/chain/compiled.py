@@ -62,8 +62,12 @@ def generate_c(solver: ca.Function, folder: Path, name: str = "ritz") -> Path:
     return Path(gen.generate(f"{folder}{os.sep}"))
 
 
-def compiled_solver(key_parts: Iterable[str | bytes], build: Callable[[], ca.Function], options: dict,
-                    cache: str | os.PathLike[str] | None = None) -> tuple[ca.Function, Path, bool]:
+def compiled_solver(
+    key_parts: Iterable[str | bytes],
+    build: Callable[[], ca.Function],
+    options: dict,
+    cache: str | os.PathLike[str] | None = None,
+) -> tuple[ca.Function, Path, bool]:
     """An IPOPT solver over compiled functions; (solver, library, was_cached).
 
     key_parts: everything the generated C depends on; build: the
@@ -85,8 +89,9 @@ def compiled_solver(key_parts: Iterable[str | bytes], build: Callable[[], ca.Fun
     with tempfile.TemporaryDirectory(dir=folder, prefix=".ritz-") as tmp:
         source = generate_c(build(), Path(tmp))
         partial = Path(tmp) / "ritz.so"
-        run = subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial)],
-                             capture_output=True, text=True)
+        run = subprocess.run(
+            [compiler, *COMPILER_FLAGS, str(source), "-o", str(partial)], capture_output=True, text=True
+        )
         if run.returncode != 0:
             raise CompileError(f"{compiler} failed: {run.stderr.strip()[:500]}")
         os.replace(partial, library)  # same folder: atomic, a reader sees no part-written library

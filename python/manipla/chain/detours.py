@@ -90,8 +90,9 @@ def detour_candidates(mech: Mechanism, targets: list[np.ndarray], shape: np.ndar
         for amplitude in DETOUR_AMPLITUDES:
             clear = np.asarray(check(R, p + amplitude * direction[:, None] * k[None, :])).min()
             if clear >= 0:
-                found += [(-clear, Detour(index, direction, float(a)))
-                          for a in DETOUR_AMPLITUDES if a >= amplitude][:AMPLITUDES_PER_DIRECTION]
+                found += [(-clear, Detour(index, direction, float(a))) for a in DETOUR_AMPLITUDES if a >= amplitude][
+                    :AMPLITUDES_PER_DIRECTION
+                ]
                 break
     found.sort(key=lambda c: (round(c[1].amplitude, 9), c[0], c[1].index))
     return [detour for _, detour in found]

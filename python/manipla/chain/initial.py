@@ -93,13 +93,16 @@ class Attempt:
 
     def failing(self, margin: float) -> np.ndarray:
         """Points that fail closure, limits or clearance (where to bend the path)."""
-        return ((self.closure > CLOSURE_TOLERANCE) | (self.outside > LIMIT_TOLERANCE)
-                | (self.clearance < margin))
+        return (self.closure > CLOSURE_TOLERANCE) | (self.outside > LIMIT_TOLERANCE) | (self.clearance < margin)
 
     def rank(self, margin: float) -> tuple:
         """Larger is better among failures: closed, tracking, within limits, then clearance."""
-        return (self.closure.max() <= CLOSURE_TOLERANCE, self.error.max() < TRACKING_TOLERANCE,
-                self.outside.max() <= LIMIT_TOLERANCE, float(self.clearance.min()))
+        return (
+            self.closure.max() <= CLOSURE_TOLERANCE,
+            self.error.max() < TRACKING_TOLERANCE,
+            self.outside.max() <= LIMIT_TOLERANCE,
+            float(self.clearance.min()),
+        )
 
 
 @dataclass
@@ -121,10 +124,19 @@ class InitialPath:
         return self.status is InitialStatus.FOUND
 
     @classmethod
-    def of(cls, s, attempt: Attempt, status: InitialStatus, source: Source, detour: Detour | None = None,
-           tried: int = 0) -> InitialPath:
-        return cls(s, attempt.Q, status, source, float(attempt.clearance.min()), float(attempt.error.max()),
-                   detour, tried=tried)
+    def of(
+        cls, s, attempt: Attempt, status: InitialStatus, source: Source, detour: Detour | None = None, tried: int = 0
+    ) -> InitialPath:
+        return cls(
+            s,
+            attempt.Q,
+            status,
+            source,
+            float(attempt.clearance.min()),
+            float(attempt.error.max()),
+            detour,
+            tried=tried,
+        )
 
 
 @dataclass
@@ -150,8 +162,9 @@ class Tally:
             self.cleared_error = min(self.cleared_error, float(attempt.error.max()))
 
 
-def reach_poses(mech: Mechanism, targets: list[np.ndarray], Q0: np.ndarray, W: np.ndarray,
-                iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+def reach_poses(
+    mech: Mechanism, targets: list[np.ndarray], Q0: np.ndarray, W: np.ndarray, iterations: int = 40
+) -> tuple[np.ndarray, np.ndarray]:
     """Configurations closest (in W) to each target object pose, closed exactly.
 
     Q0: m × nq starting configurations, one per target. Returns the m × nq
@@ -215,8 +228,9 @@ def checked(mech: Mechanism, Q: np.ndarray, error: np.ndarray) -> Attempt:
     return Attempt(Q, min_clearance(mech, Q), error, closure, outside)
 
 
-def reach(mech: Mechanism, targets: list[np.ndarray], seed: np.ndarray, W: np.ndarray,
-          q_start: np.ndarray, q_goal: np.ndarray) -> Attempt:
+def reach(
+    mech: Mechanism, targets: list[np.ndarray], seed: np.ndarray, W: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray
+) -> Attempt:
     """The targets reached from seed (points × nq), the ends pinned to start and goal, checked."""
     Q, error = reach_poses(mech, targets, seed, W)
     Q[0], Q[-1] = q_start, q_goal
@@ -229,9 +243,16 @@ def seeds(straight: Attempt, interpolation: np.ndarray, last: Attempt | None) ->
     return [straight.Q, interpolation] + ([last.Q] if last is not None else [])
 
 
-def initial_path(mech: Mechanism, desired: Callable[[float], np.ndarray], q_start: np.ndarray,
-                 q_goal: np.ndarray, W: np.ndarray, margin: float, points: int = 51,
-                 sampling_time: float = SAMPLING_TIME) -> InitialPath:
+def initial_path(
+    mech: Mechanism,
+    desired: Callable[[float], np.ndarray],
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    W: np.ndarray,
+    margin: float,
+    points: int = 51,
+    sampling_time: float = SAMPLING_TIME,
+) -> InitialPath:
     """Admissible configurations at `points` values of s, or the best found and why not.
 
     The cascade: the desired path itself, detours of it, and (for up to
@@ -301,9 +322,11 @@ def sampled_initial_path(mech: Mechanism, q_start, q_goal, margin: float, time_l
     attempt = checked(mech, Q, np.full(points, np.nan))
     status = attempt.status(0.0, tracking=False)  # between OMPL's states the margin may shrink
     if status is not InitialStatus.FOUND:
-        return None, (f"the sampling-based planner's path, resampled, fails the {status.value} check "
-                      f"(clearance {attempt.clearance.min():.4f} m, closure {attempt.closure.max():.1e}, "
-                      f"outside the limits by {attempt.outside.max():.1e})")
+        return None, (
+            f"the sampling-based planner's path, resampled, fails the {status.value} check "
+            f"(clearance {attempt.clearance.min():.4f} m, closure {attempt.closure.max():.1e}, "
+            f"outside the limits by {attempt.outside.max():.1e})"
+        )
     return InitialPath.of(np.linspace(0.0, 1.0, points), attempt, status, Source.SAMPLED), ""
 
 
@@ -315,16 +338,21 @@ def _reason(status: InitialStatus, straight: Attempt, s: np.ndarray, margin: flo
         return "; ".join(parts)
     detours = f"{tally.candidates} detours tried ({tally.tried} solves from several seeds): "
     if np.isfinite(tally.tracked_clearance):
-        parts.append(detours + f"those that reach their poses collide (best clearance "
-                     f"{tally.tracked_clearance:.4f} m < margin {margin:g} m)")
+        parts.append(
+            detours + f"those that reach their poses collide (best clearance "
+            f"{tally.tracked_clearance:.4f} m < margin {margin:g} m)"
+        )
     elif tally.outside:
-        parts.append(detours + f"those that reach their poses leave the joint limits "
-                     f"(by {min(tally.outside):.1e} at best)")
+        parts.append(
+            detours + f"those that reach their poses leave the joint limits (by {min(tally.outside):.1e} at best)"
+        )
     else:
         parts.append(detours + f"none reaches its poses (tracking error < {TRACKING_TOLERANCE:g})")
     if np.isfinite(tally.cleared_error):
-        parts.append(f"those that clear miss their poses (best tracking error "
-                     f"{tally.cleared_error:.2e} ≥ {TRACKING_TOLERANCE:g})")
+        parts.append(
+            f"those that clear miss their poses (best tracking error "
+            f"{tally.cleared_error:.2e} ≥ {TRACKING_TOLERANCE:g})"
+        )
     return "; ".join(parts)
 
 

@@ -74,15 +74,14 @@ def capsule_spheres(robot: RobotModel) -> list[tuple[str, np.ndarray, float]]:
 class Mechanism:
     """Arms, object spheres and obstacles, with CasADi and numpy evaluators."""
 
-    def __init__(self, arms: list[Arm], object_spheres: list[tuple[np.ndarray, float]],
-                 obstacles: list[Box | Floor]):
+    def __init__(self, arms: list[Arm], object_spheres: list[tuple[np.ndarray, float]], obstacles: list[Box | Floor]):
         if len(arms) < 2:
             raise ValueError("a closed chain needs at least two arms")
         self.arms = arms
         self.object_spheres = object_spheres
         self.obstacles = obstacles
         sizes = [a.robot.nq for a in arms]
-        self.arm_slices = [slice(sum(sizes[:k]), sum(sizes[:k + 1])) for k in range(len(arms))]
+        self.arm_slices = [slice(sum(sizes[:k]), sum(sizes[: k + 1])) for k in range(len(arms))]
         self.passive = [a.passive for a in arms if a.passive is not None]
         self.nq = sum(sizes) + len(self.passive)
         self.lower = np.concatenate([a.robot.limits.lower for a in arms] + [[p.lower for p in self.passive]])
@@ -117,8 +116,7 @@ class Mechanism:
         for k, arm in enumerate(self.arms):
             if not arm.spheres:
                 continue
-            pts = casadi_fk.points_function(arm.robot, [(b, c) for b, c, _ in arm.spheres])(
-                q[self.arm_slices[k]])
+            pts = casadi_fk.points_function(arm.robot, [(b, c) for b, c, _ in arm.spheres])(q[self.arm_slices[k]])
             columns.append(ca.DM(arm.base[:3, 3]) + ca.mtimes(ca.DM(arm.base[:3, :3]), pts))
             radii += [r for _, _, r in arm.spheres]
         if self.object_spheres:
@@ -131,8 +129,7 @@ class Mechanism:
         """Signed distance − radius of every sphere to one obstacle."""
         if isinstance(obstacle, Floor):
             return centres[2, :].T - obstacle.height - ca.DM(radii)
-        local = ca.mtimes(ca.DM(obstacle.rotation.T),
-                          centres - ca.repmat(ca.DM(obstacle.centre), 1, centres.shape[1]))
+        local = ca.mtimes(ca.DM(obstacle.rotation.T), centres - ca.repmat(ca.DM(obstacle.centre), 1, centres.shape[1]))
         u = ca.fabs(local) - ca.repmat(ca.DM(obstacle.half_extents), 1, centres.shape[1])
         outside = ca.sqrt(ca.sum1(ca.fmax(u, 0) ** 2) + 1e-18)  # ε keeps d√ finite inside
         inside = ca.fmin(ca.fmax(ca.fmax(u[0, :], u[1, :]), u[2, :]), 0)
@@ -170,8 +167,7 @@ class Mechanism:
             local = ca.DM(np.array([c for c, _ in self.object_spheres]).T)
             obj_centres = ca.repmat(po, 1, local.shape[1]) + ca.mtimes(Ro, local)
             obj_radii = np.array([r for _, r in self.object_spheres])
-            obj_clear = ca.mmin(ca.vertcat(*[self._clearances(obj_centres, obj_radii, o)
-                                             for o in self.obstacles]))
+            obj_clear = ca.mmin(ca.vertcat(*[self._clearances(obj_centres, obj_radii, o) for o in self.obstacles]))
         else:
             obj_clear = ca.SX(np.inf)
         self.object_clearance_fn = ca.Function("object_clearance", [Ro, po], [obj_clear])

@@ -31,8 +31,7 @@ def resample(Q: np.ndarray, count: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, Q[:, j]) for j in range(Q.shape[1])])
 
 
-def path_metrics(checker: PathChecker, Q: np.ndarray, desired: Callable[[float], np.ndarray],
-                 W: np.ndarray) -> dict:
+def path_metrics(checker: PathChecker, Q: np.ndarray, desired: Callable[[float], np.ndarray], W: np.ndarray) -> dict:
     """The reference metrics of a path given as ~1000 executed samples Q."""
     Q = np.asarray(Q, dtype=float)
     Q200 = resample(Q, 200)
@@ -44,8 +43,8 @@ def path_metrics(checker: PathChecker, Q: np.ndarray, desired: Callable[[float],
         errors.append(float(e @ (W * e)))
     return {
         "length": float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum()),
-        "S2": float((d2 ** 2).sum()),
-        "acc_proxy": float(np.abs(d2).max() * 199 ** 2),
+        "S2": float((d2**2).sum()),
+        "acc_proxy": float(np.abs(d2).max() * 199**2),
         "dense_residual": max(checker.closure_residual(q) for q in Q),
         "dense_clearance": min(checker.clearance(q) for q in Q) if checker.m.obstacles else np.inf,
         "tracking_J": float(np.trapezoid(errors, s)),

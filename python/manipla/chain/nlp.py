@@ -105,7 +105,7 @@ class RitzNLP:
 
         link = ca.vec(qp.T - ca.mtimes(_sparse(basis_matrix(self.points, N)), C))
         ends = ca.vec(ca.mtimes(_sparse(basis_matrix(np.array([0.0, 1.0]), N)), C).T)
-        closure = ca.vec(mechanism.closure_fn.map(K - 2)(qp[:, G + 1:G + K - 1]))
+        closure = ca.vec(mechanism.closure_fn.map(K - 2)(qp[:, G + 1 : G + K - 1]))
         g = [link, ends, closure]
         self.n_link = link.shape[0]
         self.n_eq = sum(gi.shape[0] for gi in g)
@@ -115,15 +115,22 @@ class RitzNLP:
         self.n_c = (N + 3) * n
         p = ca.vertcat(ca.vec(p_Rd), ca.vec(p_pd), p_W)
         x = ca.vertcat(c, ca.vec(qp))
-        options: dict[str, bool | int | float | str] = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                   "ipopt.tol": shape.tol, "ipopt.constr_viol_tol": 1e-10,
-                   "ipopt.max_iter": shape.max_iter, "ipopt.mu_strategy": "adaptive"}
+        options: dict[str, bool | int | float | str] = {
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.tol": shape.tol,
+            "ipopt.constr_viol_tol": 1e-10,
+            "ipopt.max_iter": shape.max_iter,
+            "ipopt.mu_strategy": "adaptive",
+        }
         problem = {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
         self.compiled, self.compile_note = False, ""
         if shape.compiled:
             try:  # the interpreted solver is built only when no library of this shape is cached
                 self.solver, library, cached = compiled_solver(
-                    self.key_parts(), lambda: ca.nlpsol("ritz", "ipopt", problem, options), options)
+                    self.key_parts(), lambda: ca.nlpsol("ritz", "ipopt", problem, options), options
+                )
                 self.compiled = True
                 self.compile_note = f"{'cached' if cached else 'compiled'} {library.name}"
             except CompileError as exc:
@@ -139,22 +146,37 @@ class RitzNLP:
         the modules that write the formulation, and NumPy's version (quadrature nodes, bases)."""
         m, t = self.mechanism, self.shape
         here = Path(__file__).parent
-        return [*(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
-                repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points),
-                      float(t.smoothness_weight))),
-                *((here / name).read_bytes() for name in FORMULATION_MODULES), f"numpy {np.__version__}"]
+        return [
+            *(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
+            repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points), float(t.smoothness_weight))),
+            *((here / name).read_bytes() for name in FORMULATION_MODULES),
+            f"numpy {np.__version__}",
+        ]
 
-    def solve(self, C0: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray,
-              desired: list[np.ndarray], W: np.ndarray, margin: float) -> NLPSolution:
+    def solve(
+        self,
+        C0: np.ndarray,
+        q_start: np.ndarray,
+        q_goal: np.ndarray,
+        desired: list[np.ndarray],
+        W: np.ndarray,
+        margin: float,
+    ) -> NLPSolution:
         """desired: 4×4 object poses at the quadrature points (self.quad_s)."""
         m, N = self.mechanism, self.shape.intervals
         Rd = np.hstack([T[:3, :3] for T in desired])
         pd = np.stack([T[:3, 3] for T in desired], axis=1)
         p = np.concatenate([Rd.ravel(order="F"), pd.ravel(order="F"), W])
-        lbg = np.concatenate([np.zeros(self.n_link), q_start, q_goal,
-                              np.zeros(self.n_eq - self.n_link - 2 * m.nq),
-                              np.full(self.n_ineq, margin)])
-        ubg = np.concatenate([lbg[:self.n_eq], np.full(self.n_ineq, np.inf)])
+        lbg = np.concatenate(
+            [
+                np.zeros(self.n_link),
+                q_start,
+                q_goal,
+                np.zeros(self.n_eq - self.n_link - 2 * m.nq),
+                np.full(self.n_ineq, margin),
+            ]
+        )
+        ubg = np.concatenate([lbg[: self.n_eq], np.full(self.n_ineq, np.inf)])
         P = self.points.size
         lbx = np.concatenate([np.tile(m.lower, (N + 3, 1)).ravel(order="F"), np.tile(m.lower, P)])
         ubx = np.concatenate([np.tile(m.upper, (N + 3, 1)).ravel(order="F"), np.tile(m.upper, P)])
@@ -165,6 +187,7 @@ class RitzNLP:
         out = self.solver(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
         cpu = cpu_time() - started
         stats = self.solver.stats()
-        C = np.asarray(out["x"])[:self.n_c].reshape(N + 3, m.nq, order="F")
-        return NLPSolution(C, float(out["f"]), int(stats["iter_count"]), stats["return_status"],
-                           bool(stats["success"]), cpu)
+        C = np.asarray(out["x"])[: self.n_c].reshape(N + 3, m.nq, order="F")
+        return NLPSolution(
+            C, float(out["f"]), int(stats["iter_count"]), stats["return_status"], bool(stats["success"]), cpu
+        )

@@ -91,11 +91,11 @@ class ChainStatus(Status):
     """How a closed-chain plan ended."""
 
     SUCCESS = "success"
-    INVALID_START = "invalid_start"       # the start configuration cannot be used (the reason says which check)
+    INVALID_START = "invalid_start"  # the start configuration cannot be used (the reason says which check)
     INVALID_GOAL = "invalid_goal"
-    NO_INITIAL_PATH = "no_initial_path"   # no admissible initial path for the NLP
-    SOLVER_FAILED = "solver_failed"       # IPOPT did not converge
-    PATH_INVALID = "path_invalid"         # the executed path breaks a dense check
+    NO_INITIAL_PATH = "no_initial_path"  # no admissible initial path for the NLP
+    SOLVER_FAILED = "solver_failed"  # IPOPT did not converge
+    PATH_INVALID = "path_invalid"  # the executed path breaks a dense check
 
     @classmethod
     def successes(cls) -> frozenset[Status]:
@@ -117,12 +117,16 @@ class ClosedChainResult:
         return self.status.ok
 
     def to_dict(self) -> dict:
-        return {"status": self.status, "reason": self.reason,
-                "stats": {k: None if isinstance(v, float) and not np.isfinite(v) else v
-                          for k, v in vars(self.stats).items()},  # JSON has no NaN: null
-                "violations": [vars(v) for v in self.violations[:20]],
-                "n_violations": len(self.violations),
-                "control_points": None if self.path is None else self.path.spline.control_points.tolist()}
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "stats": {
+                k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in vars(self.stats).items()
+            },  # JSON has no NaN: null
+            "violations": [vars(v) for v in self.violations[:20]],
+            "n_violations": len(self.violations),
+            "control_points": None if self.path is None else self.path.spline.control_points.tolist(),
+        }
 
 
 @dataclass(frozen=True)
@@ -151,8 +155,9 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     W = np.asarray(problem.weights, dtype=float)
 
     t0 = cpu_time()
-    init = initial_path(m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS,
-                        sampling_time=options.sampling_time)
+    init = initial_path(
+        m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS, sampling_time=options.sampling_time
+    )
     stats.initial_path_time = cpu_time() - t0
     stats.initial_path, stats.initial_status = init.source.value, init.status.value
     stats.detour = None if init.detour is None else [init.detour.direction.tolist(), init.detour.amplitude]
@@ -161,8 +166,15 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
         path = ClosedChainPath(m, bspline.CubicBSpline(C))
         s, Q, violations = _dense_check(m, path, options, stats)
         stats.cpu_time = cpu_time() - started
-        return ClosedChainResult(ChainStatus.NO_INITIAL_PATH, f"no admissible initial path found: {init.reason}",
-                                 path, s, Q, stats, violations)
+        return ClosedChainResult(
+            ChainStatus.NO_INITIAL_PATH,
+            f"no admissible initial path found: {init.reason}",
+            path,
+            s,
+            Q,
+            stats,
+            violations,
+        )
 
     result = _refine(problem, init, options, stats, q_start, q_goal)
     if not result.success and init.source is not Source.SAMPLED and options.sampling_time > 0:
@@ -171,8 +183,14 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     return result
 
 
-def _refine(problem: ClosedChainProblem, init: InitialPath, options: PlannerOptions, stats: PlanStats,
-            q_start: np.ndarray, q_goal: np.ndarray) -> ClosedChainResult:
+def _refine(
+    problem: ClosedChainProblem,
+    init: InitialPath,
+    options: PlannerOptions,
+    stats: PlanStats,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+) -> ClosedChainResult:
     """The Ritz NLP from an admissible initial path, checked densely, refined where it collides."""
     m, W = problem.mechanism, np.asarray(problem.weights, dtype=float)
     C = bspline.fit(init.s, init.Q, options.intervals, q_start, q_goal)
@@ -180,8 +198,14 @@ def _refine(problem: ClosedChainProblem, init: InitialPath, options: PlannerOpti
     end_clear = min_clearance(m, np.vstack([q_start, q_goal])).min()
     margin = min(options.margin, end_clear)
     while True:
-        shape = Transcription(options.intervals, options.quadrature, extra,
-                              options.smoothness_weight, options.max_iter, compiled=options.compiled)
+        shape = Transcription(
+            options.intervals,
+            options.quadrature,
+            extra,
+            options.smoothness_weight,
+            options.max_iter,
+            compiled=options.compiled,
+        )
         nlp = _solver(m, shape, stats)
         desired = [problem.desired_pose(si) for si in nlp.quad_s]
         sol = nlp.solve(C, q_start, q_goal, desired, W, margin)
@@ -195,33 +219,59 @@ def _refine(problem: ClosedChainProblem, init: InitialPath, options: PlannerOpti
             break
         stats.refinements += 1
         step = 0.5 / (options.intervals * options.dense_per_interval)
-        extra = tuple(np.unique(np.round(np.concatenate(
-            [extra, *[np.array([c - step, c, c + step]) for c in collisions]]).clip(0, 1), 9)))
+        extra = tuple(
+            np.unique(
+                np.round(
+                    np.concatenate([extra, *[np.array([c - step, c, c + step]) for c in collisions]]).clip(0, 1), 9
+                )
+            )
+        )
     if not sol.success:
-        return ClosedChainResult(ChainStatus.SOLVER_FAILED, f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations)
+        return ClosedChainResult(
+            ChainStatus.SOLVER_FAILED, f"IPOPT stopped: {sol.status}", path, s, Q, stats, violations
+        )
     if violations:
         kinds = sorted({v.kind for v in violations})
-        return ClosedChainResult(ChainStatus.PATH_INVALID, f"executed path violates: {', '.join(kinds)} "
-                                 f"at {len(violations)} of {s.size} samples", path, s, Q, stats, violations)
+        return ClosedChainResult(
+            ChainStatus.PATH_INVALID,
+            f"executed path violates: {', '.join(kinds)} at {len(violations)} of {s.size} samples",
+            path,
+            s,
+            Q,
+            stats,
+            violations,
+        )
     return ClosedChainResult(ChainStatus.SUCCESS, "", path, s, Q, stats)
 
 
-def _retry_from_sampled(problem: ClosedChainProblem, first: ClosedChainResult, options: PlannerOptions,
-                        q_start: np.ndarray, q_goal: np.ndarray) -> ClosedChainResult:
+def _retry_from_sampled(
+    problem: ClosedChainProblem,
+    first: ClosedChainResult,
+    options: PlannerOptions,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+) -> ClosedChainResult:
     """The NLP failed from the desired path or a detour: once more from OMPL's path.
 
     Returns the retry if it succeeds, else the first result with the retry's
     outcome added to its reason (and the first's statistics).
     """
     t0 = cpu_time()
-    sampled, why = sampled_initial_path(problem.mechanism, q_start, q_goal, options.margin,
-                                        options.sampling_time, INITIAL_POINTS)
+    sampled, why = sampled_initial_path(
+        problem.mechanism, q_start, q_goal, options.margin, options.sampling_time, INITIAL_POINTS
+    )
     if sampled is None:
         first.reason += f"; no other initial path to refine: {why}"
         return first
-    stats = replace(first.stats, iterations=0, refinements=0, initial_path=sampled.source.value,
-                    initial_status=sampled.status.value, detour=None,
-                    initial_path_time=first.stats.initial_path_time + cpu_time() - t0)
+    stats = replace(
+        first.stats,
+        iterations=0,
+        refinements=0,
+        initial_path=sampled.source.value,
+        initial_status=sampled.status.value,
+        detour=None,
+        initial_path_time=first.stats.initial_path_time + cpu_time() - t0,
+    )
     retry = _refine(problem, sampled, options, stats, q_start, q_goal)
     if retry.success:
         return retry

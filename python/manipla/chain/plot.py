@@ -22,15 +22,20 @@ def plot_plan(problem: ClosedChainProblem, result: ClosedChainResult, out: str |
     fig, ax = plt.subplots(2, 3, figsize=(17, 8), constrained_layout=True)
     for k, sl in enumerate(m.arm_slices):
         for j in range(sl.start, sl.stop):
-            ax[0, 0].plot(s, Q[:, j], ("-" if k == 0 else "--"), lw=1.2,
-                          label=f"arm {k + 1} · {m.arms[k].robot.joint_names[j - sl.start]}")
+            ax[0, 0].plot(
+                s,
+                Q[:, j],
+                ("-" if k == 0 else "--"),
+                lw=1.2,
+                label=f"arm {k + 1} · {m.arms[k].robot.joint_names[j - sl.start]}",
+            )
     ax[0, 0].set(title="joint paths q(s)", xlabel="s", ylabel="rad")
     ax[0, 0].legend(fontsize=6, ncol=2)
 
     actual = np.array([m.object_pose(q)[:3, 3] for q in Q])
     wanted = np.array([problem.desired_pose(si)[:3, 3] for si in s])
     for i, name in enumerate("xyz"):
-        line, = ax[0, 1].plot(s, actual[:, i], lw=1.6, label=f"{name} planned")
+        (line,) = ax[0, 1].plot(s, actual[:, i], lw=1.6, label=f"{name} planned")
         ax[0, 1].plot(s, wanted[:, i], ":", color=line.get_color(), lw=1.2, label=f"{name} desired")
     ax[0, 1].set(title="object position: planned vs desired", xlabel="s", ylabel="m")
     ax[0, 1].legend(fontsize=7, ncol=3)
@@ -68,8 +73,9 @@ def _views(problem, Q, actual, wanted, side, top):
         for ob in m.obstacles:
             if isinstance(ob, Box):
                 lo = ob.centre - ob.half_extents
-                axis.add_patch(Rectangle((lo[i], lo[j]), 2 * ob.half_extents[i], 2 * ob.half_extents[j],
-                                         color="0.75", zorder=0))
+                axis.add_patch(
+                    Rectangle((lo[i], lo[j]), 2 * ob.half_extents[i], 2 * ob.half_extents[j], color="0.75", zorder=0)
+                )
         for k in np.linspace(0, len(Q) - 1, 6).astype(int):
             centres = np.asarray(m.sphere_centres_fn(Q[k])).T
             axis.scatter(centres[:, i], centres[:, j], s=4, color="tab:blue", alpha=0.35, lw=0)

@@ -177,8 +177,15 @@ def executed_path(si, path: og.PathGeometric, n: int) -> tuple[np.ndarray, int]:
     return Q[np.r_[True, np.any(Q[1:] != Q[:-1], axis=1)]], reversed_segments
 
 
-def sampled_path(mechanism, q_start: np.ndarray, q_goal: np.ndarray, margin: float, time_limit: float,
-                 method: str = "projected_bkpiece1", seed: int = 1) -> tuple[np.ndarray | None, str]:
+def sampled_path(
+    mechanism,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    margin: float,
+    time_limit: float,
+    method: str = "projected_bkpiece1",
+    seed: int = 1,
+) -> tuple[np.ndarray | None, str]:
     """A collision-free (clearance ≥ margin) path on h = 0 in this process, or None.
 
     Returns the simplified path's waypoints along the geodesics OMPL

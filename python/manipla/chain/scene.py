@@ -25,55 +25,128 @@ from .mechanism import Arm, Box, Floor, Mechanism, PassiveJoint, capsule_spheres
 from .planner import ClosedChainProblem, PlannerOptions
 
 VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
-POSE = {"type": "object", "additionalProperties": False,
-        "properties": {"xyz": VEC3, "rpy_deg": VEC3,
-                       "R": {"type": "array", "items": VEC3, "minItems": 3, "maxItems": 3}}}
-SPHERES = {"type": "array", "items": {
-    "type": "object", "additionalProperties": False, "required": ["from", "to", "count", "radius"],
-    "properties": {"body": {"type": "string"}, "from": VEC3, "to": VEC3,
-                   "count": {"type": "integer", "minimum": 1},
-                   "radius": {"type": "number", "exclusiveMinimum": 0}}}}
-END = {"type": "object", "additionalProperties": False, "properties": {
-    "q": {"type": "array", "items": {"type": "number"}},
-    "q_deg": {"type": "array", "items": {"type": "number"}},
-    "object": POSE,
-    "guess_deg": {"type": "array", "items": {"type": "number"}}}}
+POSE = {
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {"xyz": VEC3, "rpy_deg": VEC3, "R": {"type": "array", "items": VEC3, "minItems": 3, "maxItems": 3}},
+}
+SPHERES = {
+    "type": "array",
+    "items": {
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["from", "to", "count", "radius"],
+        "properties": {
+            "body": {"type": "string"},
+            "from": VEC3,
+            "to": VEC3,
+            "count": {"type": "integer", "minimum": 1},
+            "radius": {"type": "number", "exclusiveMinimum": 0},
+        },
+    },
+}
+END = {
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "q": {"type": "array", "items": {"type": "number"}},
+        "q_deg": {"type": "array", "items": {"type": "number"}},
+        "object": POSE,
+        "guess_deg": {"type": "array", "items": {"type": "number"}},
+    },
+}
 SCHEMA = {
-    "type": "object", "additionalProperties": False,
+    "type": "object",
+    "additionalProperties": False,
     "required": ["arms", "start", "goal"],
     "properties": {
         "name": {"type": "string"},
         "description": {"type": "string"},
-        "arms": {"type": "array", "minItems": 2, "items": {
-            "type": "object", "additionalProperties": False, "required": ["robot", "grasp"],
-            "properties": {
-                "name": {"type": "string"}, "robot": {"type": "string"},
-                "base": POSE, "grasp": POSE, "spheres": SPHERES,
-                "passive_joint": {"type": "object", "additionalProperties": False,
-                                  "required": ["axis"],
-                                  "properties": {"name": {"type": "string"}, "axis": VEC3, "point": VEC3,
-                                                 "limits_deg": {"type": "array", "items": {"type": "number"},
-                                                                "minItems": 2, "maxItems": 2}}}}}},
-        "object": {"type": "object", "additionalProperties": False,
-                   "properties": {"name": {"type": "string"}, "spheres": SPHERES}},
-        "obstacles": {"type": "array", "items": {"oneOf": [
-            {"type": "object", "additionalProperties": False, "required": ["box"], "properties": {"box": {
-                "type": "object", "additionalProperties": False, "required": ["centre", "half_extents"],
-                "properties": {"name": {"type": "string"}, "centre": VEC3, "rpy_deg": VEC3,
-                               "half_extents": {**VEC3, "items": {"type": "number", "exclusiveMinimum": 0}}}}}},
-            {"type": "object", "additionalProperties": False, "required": ["floor"], "properties": {"floor": {
-                "type": "object", "additionalProperties": False,
-                "properties": {"height": {"type": "number"}}}}}]}},
-        "start": END, "goal": END,
+        "arms": {
+            "type": "array",
+            "minItems": 2,
+            "items": {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["robot", "grasp"],
+                "properties": {
+                    "name": {"type": "string"},
+                    "robot": {"type": "string"},
+                    "base": POSE,
+                    "grasp": POSE,
+                    "spheres": SPHERES,
+                    "passive_joint": {
+                        "type": "object",
+                        "additionalProperties": False,
+                        "required": ["axis"],
+                        "properties": {
+                            "name": {"type": "string"},
+                            "axis": VEC3,
+                            "point": VEC3,
+                            "limits_deg": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+                        },
+                    },
+                },
+            },
+        },
+        "object": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {"name": {"type": "string"}, "spheres": SPHERES},
+        },
+        "obstacles": {
+            "type": "array",
+            "items": {
+                "oneOf": [
+                    {
+                        "type": "object",
+                        "additionalProperties": False,
+                        "required": ["box"],
+                        "properties": {
+                            "box": {
+                                "type": "object",
+                                "additionalProperties": False,
+                                "required": ["centre", "half_extents"],
+                                "properties": {
+                                    "name": {"type": "string"},
+                                    "centre": VEC3,
+                                    "rpy_deg": VEC3,
+                                    "half_extents": {**VEC3, "items": {"type": "number", "exclusiveMinimum": 0}},
+                                },
+                            }
+                        },
+                    },
+                    {
+                        "type": "object",
+                        "additionalProperties": False,
+                        "required": ["floor"],
+                        "properties": {
+                            "floor": {
+                                "type": "object",
+                                "additionalProperties": False,
+                                "properties": {"height": {"type": "number"}},
+                            }
+                        },
+                    },
+                ]
+            },
+        },
+        "start": END,
+        "goal": END,
         "weights": {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 6, "maxItems": 6},
-        "planner": {"type": "object", "additionalProperties": False, "properties": {
-            "intervals": {"type": "integer", "minimum": 2, "maximum": 400},
-            "margin": {"type": "number", "minimum": 0},
-            "smoothness_weight": {"type": "number", "minimum": 0},
-            "dense_per_interval": {"type": "integer", "minimum": 2},
-            "max_refinements": {"type": "integer", "minimum": 0},
-            "compiled": {"type": "boolean"},
-            "sampling_time": {"type": "number", "minimum": 0, "maximum": 600}}},
+        "planner": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {
+                "intervals": {"type": "integer", "minimum": 2, "maximum": 400},
+                "margin": {"type": "number", "minimum": 0},
+                "smoothness_weight": {"type": "number", "minimum": 0},
+                "dense_per_interval": {"type": "integer", "minimum": 2},
+                "max_refinements": {"type": "integer", "minimum": 0},
+                "compiled": {"type": "boolean"},
+                "sampling_time": {"type": "number", "minimum": 0, "maximum": 600},
+            },
+        },
     },
 }
 
@@ -94,8 +167,9 @@ def _pose(spec: dict | None) -> np.ndarray:
 def _spheres(specs: list[dict], default_body: str | None = None):
     out = []
     for sp in specs:
-        for centre, radius in spheres_along(np.array(sp["from"], float), np.array(sp["to"], float),
-                                            sp["count"], sp["radius"]):
+        for centre, radius in spheres_along(
+            np.array(sp["from"], float), np.array(sp["to"], float), sp["count"], sp["radius"]
+        ):
             out.append((sp.get("body", default_body), centre, radius))
     return out
 
@@ -129,8 +203,14 @@ def scene_from_dict(data, base_dir: Path = Path(".")):
     for ob in data.get("obstacles", []):
         if "box" in ob:
             b = ob["box"]
-            obstacles.append(Box(np.array(b["centre"], float), np.array(b["half_extents"], float),
-                                 rpy_matrix(*np.radians(b.get("rpy_deg", [0, 0, 0]))), b.get("name", "box")))
+            obstacles.append(
+                Box(
+                    np.array(b["centre"], float),
+                    np.array(b["half_extents"], float),
+                    rpy_matrix(*np.radians(b.get("rpy_deg", [0, 0, 0]))),
+                    b.get("name", "box"),
+                )
+            )
         else:
             obstacles.append(Floor(float(ob["floor"].get("height", 0.0))))
     mech = Mechanism(arms, object_spheres, obstacles)
@@ -144,8 +224,7 @@ def scene_from_dict(data, base_dir: Path = Path(".")):
 def _arm(spec: dict, base_dir: Path) -> Arm:
     name = spec["robot"]
     try:
-        robot = (RobotModel.from_file(base_dir / name) if name.endswith((".xml", ".urdf"))
-                 else RobotModel.shipped(name))
+        robot = RobotModel.from_file(base_dir / name) if name.endswith((".xml", ".urdf")) else RobotModel.shipped(name)
     except RobotModelError as exc:
         raise SceneError(f"arm {spec.get('name', name)}: {exc}") from None
     spheres = _spheres(spec["spheres"]) if "spheres" in spec else capsule_spheres(robot)
@@ -159,8 +238,13 @@ def _arm(spec: dict, base_dir: Path) -> Arm:
         if np.linalg.norm(axis) < 1e-9:
             raise SceneError("passive joint axis must not be zero")
         lo, hi = np.radians(pj.get("limits_deg", [-180, 180]))
-        passive = PassiveJoint(pj.get("name", "passive"), axis / np.linalg.norm(axis),
-                               np.array(pj.get("point", [0, 0, 0]), float), float(lo), float(hi))
+        passive = PassiveJoint(
+            pj.get("name", "passive"),
+            axis / np.linalg.norm(axis),
+            np.array(pj.get("point", [0, 0, 0]), float),
+            float(lo),
+            float(hi),
+        )
     return Arm(robot, _pose(spec.get("base")), _pose(spec["grasp"]), passive, spheres)
 
 
@@ -180,6 +264,8 @@ def _end(mech: Mechanism, spec: dict, which: str, weights: np.ndarray) -> np.nda
     guess = np.clip(guess, mech.lower, mech.upper)
     Q, err = reach_poses(mech, [target], guess[None, :], np.ones(6), iterations=100)
     if err[0] > 1e-8 or np.linalg.norm(mech.closure(Q[0])) > 1e-9:
-        raise SceneError(f"{which}: the object pose cannot be reached from the guess "
-                         f"(pose error {err[0]:.2e}); adjust guess_deg or the pose")
+        raise SceneError(
+            f"{which}: the object pose cannot be reached from the guess "
+            f"(pose error {err[0]:.2e}); adjust guess_deg or the pose"
+        )
     return Q[0]

@@ -53,10 +53,13 @@ def time_scale(path: ClosedChainPath, samples: int = 1001, speed_fraction: float
     vmax = np.where(np.isfinite(m.velocity_limit), m.velocity_limit, PASSIVE_LIMIT) * speed_fraction * SAFETY
     amax = np.where(np.isfinite(m.acceleration_limit), m.acceleration_limit, PASSIVE_LIMIT) * speed_fraction * SAFETY
     geometric = toppra.SplineInterpolator(s, Q)
-    constraints = [toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
-                   toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
-    algorithm = toppra.algorithm.TOPPRA(constraints, geometric, parametrizer="ParametrizeConstAccel",
-                                        gridpoints=np.linspace(0, 1, 401))
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax])),
+        toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])),
+    ]
+    algorithm = toppra.algorithm.TOPPRA(
+        constraints, geometric, parametrizer="ParametrizeConstAccel", gridpoints=np.linspace(0, 1, 401)
+    )
     trajectory = algorithm.compute_trajectory(0.0, 0.0)
     if trajectory is None:
         raise RuntimeError("time scaling failed: TOPP-RA found no feasible time law")

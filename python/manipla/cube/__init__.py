@@ -10,8 +10,16 @@ True
 from manipla.cube import errors, moves
 from manipla.cube.errors import CubeError, InvalidCube, MoveSyntaxError
 from manipla.cube.model import Cube
-from manipla.cube.solver import (CancelToken, Solution, SolveStatus, lower_bound, random_scramble, solve, solve_optimal,
-                                 solve_twophase)
+from manipla.cube.solver import (
+    CancelToken,
+    Solution,
+    SolveStatus,
+    lower_bound,
+    random_scramble,
+    solve,
+    solve_optimal,
+    solve_twophase,
+)
 
 __all__ = [
     "CancelToken",

@@ -81,7 +81,9 @@ class Cube:
         arrays = [list(map(int, a)) for a in (cp, co, ep, eo)]
         for name, a, n in zip(("cp", "co", "ep", "eo"), arrays, (8, 8, 12, 12)):
             if len(a) != n or any(not 0 <= x < 256 for x in a):
-                raise CubieArrayError(f"invalid cubie arrays: {name} must hold {n} small non-negative integers, got {brief(a)}")
+                raise CubieArrayError(
+                    f"invalid cubie arrays: {name} must hold {n} small non-negative integers, got {brief(a)}"
+                )
         return cls(_cube.CubeState.from_cubies(*arrays))
 
     @classmethod

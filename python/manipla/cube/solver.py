@@ -16,19 +16,19 @@ from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
 
 CancelToken = _cube.CancelToken
 
+
 class SolveStatus(Status):
     """How a search ended (the Rust core's status, by its name)."""
 
-    TARGET_MET = "target_met"   # a solution within max_length, or the first one when there is no target
-    OPTIMAL = "optimal"         # optimal search: no shorter solution exists
-    TIMEOUT = "timeout"         # the budget ran out; the best solution found is given
-    EXHAUSTED = "exhausted"     # two-phase: no phase-1 length could still give a shorter solution
+    TARGET_MET = "target_met"  # a solution within max_length, or the first one when there is no target
+    OPTIMAL = "optimal"  # optimal search: no shorter solution exists
+    TIMEOUT = "timeout"  # the budget ran out; the best solution found is given
+    EXHAUSTED = "exhausted"  # two-phase: no phase-1 length could still give a shorter solution
     CANCELLED = "cancelled"
 
     @classmethod
     def successes(cls) -> frozenset[Status]:
         return frozenset({cls.TARGET_MET, cls.OPTIMAL})
-
 
 
 #: Bounds of the numeric arguments of :func:`solve` (inclusive). More threads
@@ -163,17 +163,24 @@ def solve(
     ``timeout`` too large for a float is no budget.
     """
     if optimal:
-        return solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions,
-                             preset)
+        return solve_optimal(
+            cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset
+        )
     _check_preset(preset)
     if all_solutions or within:
         raise ValueError("all_solutions and within apply to optimal=True searches only")
     return solve_twophase(cube, max_length, timeout, threads, cancel, cache, progress)
 
 
-def solve_twophase(cube: Cube, max_length: int | None = 20, timeout: float | None = 10.0, threads: int | None = None,
-                   cancel: CancelToken | None = None, cache: str | os.PathLike[str] | None = None,
-                   progress: bool | None = None) -> Solution:
+def solve_twophase(
+    cube: Cube,
+    max_length: int | None = 20,
+    timeout: float | None = 10.0,
+    threads: int | None = None,
+    cancel: CancelToken | None = None,
+    cache: str | os.PathLike[str] | None = None,
+    progress: bool | None = None,
+) -> Solution:
     """Kociemba's two-phase search: the first solution of at most ``max_length`` moves (None: the first
     solution), or the best found within ``timeout`` s (None: no budget). The arguments as in :func:`solve`."""
     timeout, threads, progress = _common(cube, timeout, threads, progress)
@@ -192,10 +199,18 @@ def solve_twophase(cube: Cube, max_length: int | None = 20, timeout: float | Non
     return Solution(moves, SolveStatus(status), max_length, seconds, nodes)
 
 
-def solve_optimal(cube: Cube, timeout: float | None = 10.0, threads: int | None = None,
-                  cancel: CancelToken | None = None, cache: str | os.PathLike[str] | None = None,
-                  progress: bool | None = None, all_solutions: bool = False, within: int = 0,
-                  max_solutions: int = 10000, preset: str = "small") -> Solution:
+def solve_optimal(
+    cube: Cube,
+    timeout: float | None = 10.0,
+    threads: int | None = None,
+    cancel: CancelToken | None = None,
+    cache: str | os.PathLike[str] | None = None,
+    progress: bool | None = None,
+    all_solutions: bool = False,
+    within: int = 0,
+    max_solutions: int = 10000,
+    preset: str = "small",
+) -> Solution:
     """IDA*: the shortest solution, proven (or, when the budget runs out, the best found and the proven
     ``lower_bound``); with ``all_solutions``, every canonical one up to optimal + ``within``. The arguments
     as in :func:`solve`."""
@@ -221,7 +236,9 @@ def _common(cube, timeout, threads, progress) -> tuple[float | None, int, bool]:
     return timeout, threads, sys.stderr.isatty() if progress is None else progress
 
 
-def _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset) -> Solution:
+def _solve_optimal(
+    cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset
+) -> Solution:
     _check_int("within", within, 0, MAX_WITHIN)
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
     status, found, lower, complete, nodes, seconds = _cube.solve_optimal(

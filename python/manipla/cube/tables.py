@@ -55,7 +55,9 @@ class _ProgressBar:
 
         bar = self.bars.get(name)
         if bar is None:
-            bar = self.bars[name] = tqdm(total=total, desc=f"building {name}", unit=" entries", unit_scale=True, file=sys.stderr)
+            bar = self.bars[name] = tqdm(
+                total=total, desc=f"building {name}", unit=" entries", unit_scale=True, file=sys.stderr
+            )
         bar.update(done - bar.n)  # type: ignore[attr-defined]
         if done >= total:
             bar.close()  # type: ignore[attr-defined]
@@ -67,7 +69,10 @@ class _ProgressBar:
 PRESETS = ("small", "large")
 # Files each use needs; the large preset adds a 795 MiB edge table.
 TWO_PHASE_FILES = ("phase1_prune", "phase2_prune", "cornslice_prune")
-PRESET_FILES = {"small": (*TWO_PHASE_FILES, "corners_pdb"), "large": (*TWO_PHASE_FILES, "corners_pdb", "optimal_large_prune")}
+PRESET_FILES = {
+    "small": (*TWO_PHASE_FILES, "corners_pdb"),
+    "large": (*TWO_PHASE_FILES, "corners_pdb", "optimal_large_prune"),
+}
 
 
 def load(

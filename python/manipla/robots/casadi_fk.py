@@ -30,13 +30,19 @@ def _joint_motion(joint, q):
     """(R, p) of the joint's own motion for joint coordinate q."""
     kind = joint.shortname()
     if kind.startswith("JointModelR"):
-        axis = {"JointModelRX": np.array([1.0, 0, 0]), "JointModelRY": np.array([0, 1.0, 0]),
-                "JointModelRZ": np.array([0, 0, 1.0])}.get(kind)
+        axis = {
+            "JointModelRX": np.array([1.0, 0, 0]),
+            "JointModelRY": np.array([0, 1.0, 0]),
+            "JointModelRZ": np.array([0, 0, 1.0]),
+        }.get(kind)
         if axis is None:
             axis = np.asarray(joint.extract().axis)
         return _axis_rotation(axis, q), ca.SX.zeros(3, 1)
-    axis = {"JointModelPX": np.array([1.0, 0, 0]), "JointModelPY": np.array([0, 1.0, 0]),
-            "JointModelPZ": np.array([0, 0, 1.0])}.get(kind)
+    axis = {
+        "JointModelPX": np.array([1.0, 0, 0]),
+        "JointModelPY": np.array([0, 1.0, 0]),
+        "JointModelPZ": np.array([0, 0, 1.0]),
+    }.get(kind)
     if axis is None:
         axis = np.asarray(joint.extract().axis)
     return ca.SX.eye(3), ca.DM(axis) * q

@@ -20,8 +20,14 @@ from .errors import RobotModelError
 
 MODELS_DIR = Path(__file__).parent / "models"
 SUPPORTED_JOINTS = {
-    "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
-    "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+    "JointModelPX",
+    "JointModelPY",
+    "JointModelPZ",
+    "JointModelPrismaticUnaligned",
 }
 
 
@@ -55,15 +61,15 @@ class RobotModel:
     limits: JointLimits
     capsules: tuple[Capsule, ...]
     name: str
-    source_digest: str | None = None   # SHA-256 of the file it was read from
+    source_digest: str | None = None  # SHA-256 of the file it was read from
     tool_id: int = field(init=False)
 
     def __post_init__(self):
         for joint in self.model.joints[1:]:
             if joint.shortname() not in SUPPORTED_JOINTS:
                 raise RobotModelError(
-                    f"{self.name}: joint type {joint.shortname()} is not supported "
-                    f"(revolute and prismatic joints only)")
+                    f"{self.name}: joint type {joint.shortname()} is not supported (revolute and prismatic joints only)"
+                )
         if not self.model.existFrame(self.tool_frame):
             raise RobotModelError(f"{self.name}: no frame named {self.tool_frame!r}")
         object.__setattr__(self, "capsules", tuple(self.capsules))
@@ -89,8 +95,7 @@ class RobotModel:
         except Exception as exc:  # Pinocchio raises bare RuntimeErrors
             raise RobotModelError(f"{path.name}: cannot be parsed: {exc}") from exc
         velocity, acceleration, capsules = _read_extras(path, model.nq)
-        limits = JointLimits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(),
-                             velocity, acceleration)
+        limits = JointLimits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(), velocity, acceleration)
         return cls(model, tool_frame, limits, tuple(capsules), path.stem, hashlib.sha256(path.read_bytes()).hexdigest())
 
     @classmethod
@@ -158,8 +163,9 @@ class Kinematics:
 
     def tool_jacobian(self, q: np.ndarray) -> np.ndarray:
         """6×nq Jacobian of the tool: [linear; angular] in base-frame axes."""
-        return pin.computeFrameJacobian(self.robot.model, self.data, np.asarray(q, dtype=float),
-                                        self.robot.tool_id, pin.LOCAL_WORLD_ALIGNED).copy()
+        return pin.computeFrameJacobian(
+            self.robot.model, self.data, np.asarray(q, dtype=float), self.robot.tool_id, pin.LOCAL_WORLD_ALIGNED
+        ).copy()
 
     def body_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """4×4 pose of every body that carries a capsule."""
@@ -179,16 +185,16 @@ def _read_extras(path: Path, nq: int):
         data = np.array([float(x) for x in numeric.get("data", "").split()])
         if numeric.get("name") in ("velocity_limit", "acceleration_limit"):
             if data.shape != (nq,):
-                raise RobotModelError(
-                    f"{path.name}: {numeric.get('name')} has {data.size} values, expected {nq}")
+                raise RobotModelError(f"{path.name}: {numeric.get('name')} has {data.size} values, expected {nq}")
             (velocity if numeric.get("name") == "velocity_limit" else acceleration)[:] = data
     for body in root.iter("body"):
         for geom in body.findall("geom"):
             if geom.get("type") == "capsule" and (fromto := geom.get("fromto")):
                 name, size = body.get("name"), geom.get("size")
                 if name is None or size is None:
-                    raise RobotModelError(f"{path.name}: a capsule needs a size and a named body "
-                                          f"(body {name!r}, size {size!r})")
+                    raise RobotModelError(
+                        f"{path.name}: a capsule needs a size and a named body (body {name!r}, size {size!r})"
+                    )
                 ft = np.array([float(x) for x in fromto.split()])
                 capsules.append(Capsule(name, ft[:3], ft[3:], float(size.split()[0])))
     return velocity, acceleration, capsules

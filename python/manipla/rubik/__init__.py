@@ -13,12 +13,21 @@ import CasADi, Pinocchio and OMPL.
 from importlib import import_module
 
 _EXPORTS = {
-    "Cell": "cell", "CellError": "cell", "load_cell": "cell",
-    "CheckReport": "check", "check_plan": "check",
+    "Cell": "cell",
+    "CellError": "cell",
+    "load_cell": "cell",
+    "CheckReport": "check",
+    "check_plan": "check",
     "CostModel": "costs",
-    "ALL_GRASPS": "grasps", "Grasp": "grasps",
-    "PlanFileError": "planfile", "plan_to_dict": "planfile", "read_plan": "planfile", "write_plan": "planfile",
-    "RubikOptions": "planner", "RubikPlan": "planner", "plan_rubik": "planner",
+    "ALL_GRASPS": "grasps",
+    "Grasp": "grasps",
+    "PlanFileError": "planfile",
+    "plan_to_dict": "planfile",
+    "read_plan": "planfile",
+    "write_plan": "planfile",
+    "RubikOptions": "planner",
+    "RubikPlan": "planner",
+    "plan_rubik": "planner",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -29,8 +29,17 @@ VERSION = 2
 
 
 # The modules whose code decides what the cached tables contain.
-_CODE = ("cell.py", "collision.py", "costs.py", "graph.py", "grasps.py", "ik.py", "motion.py", "postures.py",
-         "orientation.py")
+_CODE = (
+    "cell.py",
+    "collision.py",
+    "costs.py",
+    "graph.py",
+    "grasps.py",
+    "ik.py",
+    "motion.py",
+    "postures.py",
+    "orientation.py",
+)
 
 
 def fingerprint(cell: Cell, costs: CostModel) -> str:
@@ -39,11 +48,19 @@ def fingerprint(cell: Cell, costs: CostModel) -> str:
     robot files and models (every frame and joint), the cost model, and the
     code that builds them."""
     h = hashlib.sha256()
-    relevant = {"arms": cell.source.get("arms"), "size": cell.cube_size, "handling": cell.handling_point.tolist(),
-                "table": [cell.table_centre.tolist(), cell.table_half.tolist()],
-                "gripper": dataclasses.asdict(cell.gripper), "clearance": cell.clearance}
-    h.update(json.dumps({"version": VERSION, "cell": relevant, "costs": dataclasses.asdict(costs)},
-                        sort_keys=True, default=str).encode())
+    relevant = {
+        "arms": cell.source.get("arms"),
+        "size": cell.cube_size,
+        "handling": cell.handling_point.tolist(),
+        "table": [cell.table_centre.tolist(), cell.table_half.tolist()],
+        "gripper": dataclasses.asdict(cell.gripper),
+        "clearance": cell.clearance,
+    }
+    h.update(
+        json.dumps(
+            {"version": VERSION, "cell": relevant, "costs": dataclasses.asdict(costs)}, sort_keys=True, default=str
+        ).encode()
+    )
     for arm in cell.arms:
         robot, m = arm.robot, arm.robot.model
         h.update(str(robot.source_digest).encode())
@@ -52,8 +69,14 @@ def fingerprint(cell: Cell, costs: CostModel) -> str:
             h.update(f"{frame.name}{frame.parentJoint}".encode() + np.round(frame.placement.homogeneous, 12).tobytes())
         for placement in m.jointPlacements:
             h.update(np.round(placement.homogeneous, 12).tobytes())
-        for values in (m.lowerPositionLimit, m.upperPositionLimit, robot.limits.velocity,
-                       robot.limits.acceleration, arm.base, arm.home):
+        for values in (
+            m.lowerPositionLimit,
+            m.upperPositionLimit,
+            robot.limits.velocity,
+            robot.limits.acceleration,
+            arm.base,
+            arm.home,
+        ):
             h.update(np.asarray(values, float).round(12).tobytes())
         for c in robot.capsules:
             h.update(f"{c.body}{np.round(c.a, 12)}{np.round(c.b, 12)}{c.radius}".encode())
@@ -63,8 +86,9 @@ def fingerprint(cell: Cell, costs: CostModel) -> str:
     return h.hexdigest()[:24]
 
 
-def load_graph(cell: Cell, costs: CostModel, cache: str | os.PathLike | None = None,
-               progress: bool = False) -> tuple[GraspGraph, bool]:
+def load_graph(
+    cell: Cell, costs: CostModel, cache: str | os.PathLike | None = None, progress: bool = False
+) -> tuple[GraspGraph, bool]:
     """The cell's graph, from the cache when a valid copy is there; (graph, was_cached)."""
     folder = cache_folder(cache) / "rubik"
     path = folder / f"{fingerprint(cell, costs)}.npz"
@@ -119,16 +143,20 @@ def _read(path: Path, cell: Cell, costs: CostModel) -> GraspGraph | None:
         with np.load(path) as z:
             if int(z["version"]) != VERSION:
                 return None
-            postures = [Posture(*_posture_ints(ints), q, pre) for ints, q, pre in
-                        zip(z["posture_ints"], z["posture_q"], z["posture_pre"])]
+            postures = [
+                Posture(*_posture_ints(ints), q, pre)
+                for ints, q, pre in zip(z["posture_ints"], z["posture_q"], z["posture_pre"])
+            ]
             table = PostureTable(cell, postures)
             for i, p in enumerate(postures):
                 table.by_key.setdefault((p.arm, p.approach, p.jaw, p.depth), []).append(i)
             table.pair_ok = z["pair_ok"]
             first, second = (float(x) for x in z["roll_sign"])
             table.roll_sign = (first, second)
-            edges = [Edge(s, t, m, bool(r), c, bool(st)) for (s, t, m, r, st), c in
-                     zip(z["edge_ints"].tolist(), z["edge_cost"].tolist())]
+            edges = [
+                Edge(s, t, m, bool(r), c, bool(st))
+                for (s, t, m, r, st), c in zip(z["edge_ints"].tolist(), z["edge_cost"].tolist())
+            ]
             cached = (z["dist_to"], z["succ"])
     except (OSError, KeyError, ValueError):
         return None

@@ -47,25 +47,48 @@ class OptimalSearch:
         return self.status == "optimal"
 
     def to_dict(self) -> dict:
-        return {"status": self.status, "length": self.length, "lower_bound": self.lower_bound,
-                "within": self.within, "solutions": len(self.solutions), "complete": self.complete,
-                "seconds": round(self.seconds, 4), "budget_s": self.budget_s}
+        return {
+            "status": self.status,
+            "length": self.length,
+            "lower_bound": self.lower_bound,
+            "within": self.within,
+            "solutions": len(self.solutions),
+            "complete": self.complete,
+            "seconds": round(self.seconds, 4),
+            "budget_s": self.budget_s,
+        }
 
 
 def optimal_solutions(cube: Cube, within: int, timeout: float, max_solutions: int = 500) -> OptimalSearch:
     """Every optimal and near-optimal solution the IDA* search finds in `timeout` seconds."""
-    result = solve(cube, optimal=True, all_solutions=True, within=within, max_solutions=max_solutions,
-                   timeout=timeout, threads=None, progress=False)
+    result = solve(
+        cube,
+        optimal=True,
+        all_solutions=True,
+        within=within,
+        max_solutions=max_solutions,
+        timeout=timeout,
+        threads=None,
+        progress=False,
+    )
     if result.status != "optimal":
-        if result.lower_bound is None:      # an optimal search always proves one
+        if result.lower_bound is None:  # an optimal search always proves one
             raise RuntimeError(f"the optimal search ended {result.status} without a lower bound")
         return OptimalSearch(result.status, None, result.lower_bound, within, (), False, result.time_s, timeout)
     found: dict[tuple[str, ...], None] = {}
     for solution in result.alternatives:
         for order in commuting_orders(solution):
             found.setdefault(order)
-    return OptimalSearch("optimal", result.length, result.length, within, tuple(found),
-                         result.enumeration_complete, result.time_s, timeout)
+    return OptimalSearch(
+        "optimal",
+        result.length,
+        result.length,
+        within,
+        tuple(found),
+        result.enumeration_complete,
+        result.time_s,
+        timeout,
+    )
 
 
 def commuting_orders(solution: tuple[str, ...]) -> list[tuple[str, ...]]:
@@ -89,8 +112,9 @@ def commuting_orders(solution: tuple[str, ...]) -> list[tuple[str, ...]]:
     return out
 
 
-def candidate_solutions(cube: Cube, max_length: int = 20, timeout: float = 1.0,
-                        variants: int = 48) -> list[tuple[str, ...]]:
+def candidate_solutions(
+    cube: Cube, max_length: int = 20, timeout: float = 1.0, variants: int = 48
+) -> list[tuple[str, ...]]:
     """Distinct two-phase solutions (shortest first, in discovery order within a length)."""
     found: dict[tuple[str, ...], None] = {}
     for k in range(min(variants, 2 * len(ROTATIONS))):

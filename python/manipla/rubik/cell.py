@@ -24,37 +24,80 @@ from ..core import InputError
 SHIPPED = Path(__file__).parent / "cells" / "irp6_dual.yaml"
 
 _VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
-_POSE = {"type": "object", "additionalProperties": False, "required": ["xyz"],
-         "properties": {"xyz": _VEC3, "rpy_deg": _VEC3}}
+_POSE = {
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["xyz"],
+    "properties": {"xyz": _VEC3, "rpy_deg": _VEC3},
+}
 _POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 SCHEMA = {
-    "type": "object", "additionalProperties": False,
+    "type": "object",
+    "additionalProperties": False,
     "required": ["arms", "cube", "table", "gripper"],
     "properties": {
         "name": {"type": "string"},
-        "arms": {"type": "array", "minItems": 2, "maxItems": 2, "items": {
-            "type": "object", "additionalProperties": False, "required": ["name", "robot", "base"],
-            "properties": {"name": {"type": "string", "minLength": 1}, "robot": {"type": "string"},
-                           "tool_frame": {"type": "string"}, "base": _POSE,
-                           "home_deg": {"type": "array", "items": {"type": "number"}}}}},
-        "cube": {"type": "object", "additionalProperties": False,
-                 "required": ["size", "handling_point", "stand"],
-                 "properties": {"size": {"type": "number", "minimum": 0.01, "maximum": 0.5},
-                                "handling_point": _VEC3, "stand": _VEC3,
-                                "layer_hold_torque_Nm": {"type": "number", "exclusiveMinimum": 0,
-                                                         "maximum": 10}}},
-        "table": {"type": "object", "additionalProperties": False, "required": ["centre", "half_extents"],
-                  "properties": {"centre": _VEC3, "half_extents": {
-                      "type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3}}},
-        "camera": {"type": "object", "additionalProperties": False, "required": ["xyz", "look_at"],
-                   "properties": {"xyz": _VEC3, "look_at": _VEC3}},
-        "gripper": {"type": "object", "additionalProperties": False,
-                    "required": ["jaw_width", "finger_length", "finger_radius", "palm_radius",
-                                 "pregrasp_distance"],
-                    "properties": {k: _POSITIVE for k in ("jaw_width", "finger_length", "finger_radius",
-                                                          "palm_radius", "pregrasp_distance", "tip_gap",
-                                                          "finger_opening")}
-                    | {"solo_hold_layers": {"type": "integer", "minimum": 1, "maximum": 2}}},
+        "arms": {
+            "type": "array",
+            "minItems": 2,
+            "maxItems": 2,
+            "items": {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["name", "robot", "base"],
+                "properties": {
+                    "name": {"type": "string", "minLength": 1},
+                    "robot": {"type": "string"},
+                    "tool_frame": {"type": "string"},
+                    "base": _POSE,
+                    "home_deg": {"type": "array", "items": {"type": "number"}},
+                },
+            },
+        },
+        "cube": {
+            "type": "object",
+            "additionalProperties": False,
+            "required": ["size", "handling_point", "stand"],
+            "properties": {
+                "size": {"type": "number", "minimum": 0.01, "maximum": 0.5},
+                "handling_point": _VEC3,
+                "stand": _VEC3,
+                "layer_hold_torque_Nm": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
+            },
+        },
+        "table": {
+            "type": "object",
+            "additionalProperties": False,
+            "required": ["centre", "half_extents"],
+            "properties": {
+                "centre": _VEC3,
+                "half_extents": {"type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3},
+            },
+        },
+        "camera": {
+            "type": "object",
+            "additionalProperties": False,
+            "required": ["xyz", "look_at"],
+            "properties": {"xyz": _VEC3, "look_at": _VEC3},
+        },
+        "gripper": {
+            "type": "object",
+            "additionalProperties": False,
+            "required": ["jaw_width", "finger_length", "finger_radius", "palm_radius", "pregrasp_distance"],
+            "properties": {
+                k: _POSITIVE
+                for k in (
+                    "jaw_width",
+                    "finger_length",
+                    "finger_radius",
+                    "palm_radius",
+                    "pregrasp_distance",
+                    "tip_gap",
+                    "finger_opening",
+                )
+            }
+            | {"solo_hold_layers": {"type": "integer", "minimum": 1, "maximum": 2}},
+        },
         "clearance": {"type": "number", "minimum": 0},
     },
 }
@@ -78,7 +121,7 @@ class Gripper:
     palm_radius: float
     pregrasp_distance: float
     tip_gap: float = 0.003
-    finger_opening: float = 0.008    # gap between an open finger and the cube face
+    finger_opening: float = 0.008  # gap between an open finger and the cube face
     # Layers an arm must grip to hold the cube alone sideways (approach and
     # jaws both horizontal, so the cube's weight turns it about the jaw
     # line). One layer lets the cube pivot in the jaws (each pad touches
@@ -92,9 +135,9 @@ class Gripper:
 class CellArm:
     name: str
     robot: RobotModel
-    base: np.ndarray          # ^wT_b
+    base: np.ndarray  # ^wT_b
     home: np.ndarray
-    robot_file: Path | None = None   # the MJCF/URDF file the robot was read from
+    robot_file: Path | None = None  # the MJCF/URDF file the robot was read from
     tool_frame: str = "tool"
 
     def to_base(self, T_world: np.ndarray) -> np.ndarray:
@@ -110,7 +153,7 @@ class Cell:
     stand: np.ndarray
     table_centre: np.ndarray
     table_half: np.ndarray
-    camera: np.ndarray        # ^wT_c
+    camera: np.ndarray  # ^wT_c
     gripper: Gripper
     clearance: float
     # N·m about a layer's axis that turns a free layer ALIGNED_DEG out of line against the cube's
@@ -150,7 +193,7 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
     except jsonschema.ValidationError as exc:
         where = "/".join(map(str, exc.absolute_path)) or "(top level)"
         raise CellError(f"cell is invalid at {where}: {exc.message}") from None
-    first, second = (_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))   # two, by the schema
+    first, second = (_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))  # two, by the schema
     arms = (first, second)
     gripper = Gripper(**data["gripper"])
     _check_gripper(gripper, float(data["cube"]["size"]))
@@ -158,13 +201,20 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
         raise CellError(f"arms: both arms are named {arms[0].name!r}")
     cube = data["cube"]
     camera = data.get("camera", {"xyz": [0, 0, 2], "look_at": cube["handling_point"]})
-    return Cell(name=data.get("name", "cell"), arms=arms, cube_size=float(cube["size"]),
-                handling_point=np.array(cube["handling_point"], float), stand=np.array(cube["stand"], float),
-                table_centre=np.array(data["table"]["centre"], float),
-                table_half=np.array(data["table"]["half_extents"], float),
-                camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
-                gripper=gripper, clearance=float(data.get("clearance", 0.005)),
-                layer_hold_torque=float(cube.get("layer_hold_torque_Nm", LAYER_HOLD_TORQUE)), source=data)
+    return Cell(
+        name=data.get("name", "cell"),
+        arms=arms,
+        cube_size=float(cube["size"]),
+        handling_point=np.array(cube["handling_point"], float),
+        stand=np.array(cube["stand"], float),
+        table_centre=np.array(data["table"]["centre"], float),
+        table_half=np.array(data["table"]["half_extents"], float),
+        camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
+        gripper=gripper,
+        clearance=float(data.get("clearance", 0.005)),
+        layer_hold_torque=float(cube.get("layer_hold_torque_Nm", LAYER_HOLD_TORQUE)),
+        source=data,
+    )
 
 
 def _check_gripper(g: Gripper, size: float) -> None:
@@ -172,8 +222,10 @@ def _check_gripper(g: Gripper, size: float) -> None:
     if not g.tip_gap < size / 3:
         raise CellError(f"gripper/tip_gap must be below a layer's thickness ({size / 3:.4f} m), got {g.tip_gap}")
     if not g.finger_length > 2 * size / 3 - g.tip_gap:
-        raise CellError(f"gripper/finger_length must exceed two layers less the tip gap "
-                        f"({2 * size / 3 - g.tip_gap:.4f} m), got {g.finger_length}")
+        raise CellError(
+            f"gripper/finger_length must exceed two layers less the tip gap "
+            f"({2 * size / 3 - g.tip_gap:.4f} m), got {g.finger_length}"
+        )
 
 
 def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
@@ -187,8 +239,7 @@ def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
     except (RobotModelError, OSError, ValueError) as exc:
         raise CellError(f"{where}: robot {name!r}: {exc}") from None
     if robot.nq != 6:
-        raise CellError(f"{where}: the Rubik planner needs 6-DOF arms (wrist roll last); "
-                        f"{name} has {robot.nq} joints")
+        raise CellError(f"{where}: the Rubik planner needs 6-DOF arms (wrist roll last); {name} has {robot.nq} joints")
     home = np.radians(spec.get("home_deg", np.degrees((robot.limits.lower + robot.limits.upper) / 2)))
     if home.shape != (robot.nq,) or not robot.within_limits(home):
         raise CellError(f"{where}: home_deg must be {robot.nq} angles within the joint limits")

@@ -42,8 +42,8 @@ from .planfile import plan_cell, skills_from_dict
 from .stickers import arm_kinematics, replay_geometry
 from .timing import check_timing
 
-_KINEMATICS = Workspaces()   # the checker's own kinematics workspaces (it shares none with the planner)
-CLOSURE_TOL = 1e-8   # the plan file keeps joint values to 1e-12 rad
+_KINEMATICS = Workspaces()  # the checker's own kinematics workspaces (it shares none with the planner)
+CLOSURE_TOL = 1e-8  # the plan file keeps joint values to 1e-12 rad
 
 
 LAYERS = ("symbolic", "timing", "geometry", "dense")
@@ -51,8 +51,8 @@ LAYERS = ("symbolic", "timing", "geometry", "dense")
 
 @dataclass(frozen=True)
 class Violation:
-    layer: str               # one of LAYERS: which check found it
-    step: int | None         # the step's index in the plan (None: the plan as a whole, e.g. its end)
+    layer: str  # one of LAYERS: which check found it
+    step: int | None  # the step's index in the plan (None: the plan as a whole, e.g. its end)
     skill: str | None
     reason: str
 
@@ -67,13 +67,13 @@ class Violation:
 @dataclass
 class CheckReport:
     findings: list[Violation] = field(default_factory=list)
-    layers: dict = field(default_factory=dict)     # layer → "passed", "failed" or "skipped (why)"
+    layers: dict = field(default_factory=dict)  # layer → "passed", "failed" or "skipped (why)"
     notes: list[str] = field(default_factory=list)
     min_clearance: float = np.inf
     max_limit_excess: float = 0.0
     samples: int = 0
-    solved: bool = False                           # from the geometry replay
-    symbolic_solved: bool = False                  # from the symbolic replay (the labels)
+    solved: bool = False  # from the geometry replay
+    symbolic_solved: bool = False  # from the symbolic replay (the labels)
     max_turn_closure: float = 0.0
 
     @property
@@ -91,12 +91,19 @@ class CheckReport:
         return [v for v in self.findings if v.layer == layer]
 
     def to_dict(self) -> dict:
-        return {"ok": self.ok, "solved": self.solved, "symbolic_solved": self.symbolic_solved,
-                "layers": self.layers, "violations": self.violations,
-                "findings": [v.to_dict() for v in self.findings], "notes": self.notes,
-                "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
-                "max_limit_excess": self.max_limit_excess,
-                "samples": self.samples, "max_turn_closure": self.max_turn_closure}
+        return {
+            "ok": self.ok,
+            "solved": self.solved,
+            "symbolic_solved": self.symbolic_solved,
+            "layers": self.layers,
+            "violations": self.violations,
+            "findings": [v.to_dict() for v in self.findings],
+            "notes": self.notes,
+            "min_clearance": self.min_clearance if np.isfinite(self.min_clearance) else None,
+            "max_limit_excess": self.max_limit_excess,
+            "samples": self.samples,
+            "max_turn_closure": self.max_turn_closure,
+        }
 
 
 class _Geometry:
@@ -129,8 +136,14 @@ class _Geometry:
         z = T_tool[:3, 2]
         for side in (1, -1):
             base = T_tool[:3, 3] + side * offset * T_tool[:3, 0]
-            parts.append((*_capsule(base + g.finger_radius * z, base + (g.finger_length - g.finger_radius) * z,
-                                    g.finger_radius), True))
+            parts.append(
+                (
+                    *_capsule(
+                        base + g.finger_radius * z, base + (g.finger_length - g.finger_radius) * z, g.finger_radius
+                    ),
+                    True,
+                )
+            )
         return parts
 
     def distance(self, a, ta, b, tb) -> float:
@@ -162,8 +175,7 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 
 
-def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = True,
-               progress=None) -> CheckReport:
+def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = True, progress=None) -> CheckReport:
     """Every violation found in the plan by each layer (none: it is valid), with the cube on the stand
     where the plan's Localize step expects it. `dense=False` leaves out the slow dense layer;
     `progress(done, total)` is called after each step the dense layer has checked."""
@@ -175,9 +187,12 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = T
         return None if i is None else steps[i]["skill"]
 
     skills = skills_from_dict(data)
-    world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
-                      jaw_width=cell.gripper.jaw_width,
-                      solo_hold_layers=cell.gripper.solo_hold_layers)
+    world = CubeWorld(
+        Cube.from_facelets(data["facelets"]).facelets,
+        cube_size=cell.cube_size,
+        jaw_width=cell.gripper.jaw_width,
+        solo_hold_layers=cell.gripper.solo_hold_layers,
+    )
     states = []
     try:
         for step in skills.steps:
@@ -209,7 +224,7 @@ def check_plan(data: dict, cell: Cell, resolution: float = 0.02, dense: bool = T
     report.solved = geometry.solved
 
     if dense:
-        _check_geometry(skills.steps[:len(states)], states, cell, resolution, report, progress)
+        _check_geometry(skills.steps[: len(states)], states, cell, resolution, report, progress)
         if len(states) < len(skills.steps):
             report.notes.append(f"dense: checked up to step {len(states) - 1}, where the symbolic replay stopped")
     for layer in LAYERS:
@@ -252,15 +267,20 @@ def _check_path(i, step, geo, cell, q, T_cube, holds, resolution, report) -> np.
         carrier = next(k for k in (0, 1) if holds[k] is not None and holds[k].depth == 2)
         _check_turn(i, cell, arm, path, T_cube, report)
         _check_turn_closure(i, cell, step, q, T_cube, 1 - carrier, report)
-    T_rel = inverse(cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q[carrier])) @ T_cube \
-        if carrier is not None else None
+    T_rel = (
+        inverse(cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q[carrier])) @ T_cube
+        if carrier is not None
+        else None
+    )
     for qs in _samples(path, resolution):
         report.samples += 1
         _check_limits(i, step.skill, cell, arm, qs, report)
         q_now = list(q)
         q_now[arm] = qs
         if carrier is not None:
-            T_cube = cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q_now[carrier]) @ T_rel
+            T_cube = (
+                cell.arms[carrier].base @ _KINEMATICS.of(cell.arms[carrier].robot).tool_pose(q_now[carrier]) @ T_rel
+            )
         _check_sample(i, step.skill, geo, arm, q_now, T_cube, holds, report)
     q[arm] = path[-1].copy()
     return T_cube
@@ -271,8 +291,12 @@ def _check_agreement(i, skill, cell, q, T_cube, world: CubeWorld, report):
     at the grasp frame of the grasp it is said to hold."""
     place = cell.handling_point if world.place == "hands" else cell.stand
     if np.abs(T_cube[:3, 3] - place).max() > 1e-6:
-        report.add("dense", i, skill, f"the cube is {np.abs(T_cube[:3, 3] - place).max():.2e} m "
-                                 f"from the {world.place} position")
+        report.add(
+            "dense",
+            i,
+            skill,
+            f"the cube is {np.abs(T_cube[:3, 3] - place).max():.2e} m from the {world.place} position",
+        )
     if np.abs(T_cube[:3, :3] - ROTATIONS[world.orientation]).max() > 1e-6:
         report.add("dense", i, skill, "the cube's orientation differs from the symbolic one")
     for arm, grasp in enumerate(world.holds):
@@ -310,7 +334,7 @@ def _check_sample(i, skill, geo: _Geometry, arm, q_now, T_cube, holds, report):
             worst = min(worst, geo.distance(shape, tf, geo.cube, cube_tf))
         for oshape, otf, ogripper in other:
             if gripper and ogripper and holds[arm] is not None and holds[1 - arm] is not None:
-                continue   # two grippers at one cube: checked against the cube, not each other
+                continue  # two grippers at one cube: checked against the cube, not each other
             worst = min(worst, geo.distance(shape, tf, oshape, otf))
     for oshape, otf, ogripper in other:
         if not (ogripper and holds[1 - arm] is not None):
@@ -341,8 +365,15 @@ def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
 
     face, quarters = step.params["face"], int(step.params["quarters"])
     layer = PassiveJoint("layer", NORMALS[face].astype(float), np.zeros(3), -np.pi, np.pi)
-    arms = [Arm(a.robot, a.base, inverse(T_cube) @ a.base @ _KINEMATICS.of(a.robot).tool_pose(q[k]),
-                layer if k == layer_holder else None) for k, a in enumerate(cell.arms)]
+    arms = [
+        Arm(
+            a.robot,
+            a.base,
+            inverse(T_cube) @ a.base @ _KINEMATICS.of(a.robot).tool_pose(q[k]),
+            layer if k == layer_holder else None,
+        )
+        for k, a in enumerate(cell.arms)
+    ]
     chain = Mechanism(arms, [], [])
     path = np.asarray(step.path)
     sweep = path[-1, -1] - path[0, -1]

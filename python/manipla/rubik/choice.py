@@ -26,12 +26,12 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Choice:
-    ranked: list[Sequence]          # executable candidates, least estimated time first
-    shortest: Sequence | None       # fewest face turns (then least time)
-    fixed: Sequence | None          # the first two-phase solution under the fixed policy
+    ranked: list[Sequence]  # executable candidates, least estimated time first
+    shortest: Sequence | None  # fewest face turns (then least time)
+    fixed: Sequence | None  # the first two-phase solution under the fixed policy
     candidates: int
-    optimum: OptimalSearch | None   # None: no optimal search (the fixed policy, or optimal_time 0)
-    seconds: dict = field(default_factory=dict)    # the stages' times: solve, sequence
+    optimum: OptimalSearch | None  # None: no optimal search (the fixed policy, or optimal_time 0)
+    seconds: dict = field(default_factory=dict)  # the stages' times: solve, sequence
 
 
 def choose(cube: Cube, sequencer: Sequencer, start: np.ndarray, options: RubikOptions) -> Choice:
@@ -53,7 +53,7 @@ def choose(cube: Cube, sequencer: Sequencer, start: np.ndarray, options: RubikOp
 def _first_solution(cube: Cube) -> tuple[str, ...]:
     """The two-phase solver's first solution (found in well under a millisecond)."""
     moves = solve(cube, max_length=None, timeout=None, threads=1).moves
-    if moves is None:       # without a length target or a budget the search ends with one
+    if moves is None:  # without a length target or a budget the search ends with one
         raise RuntimeError("the two-phase solver found no solution")
     return tuple(moves)
 

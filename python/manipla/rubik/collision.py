@@ -18,7 +18,7 @@ import numpy as np
 from ..robots import Workspaces
 from .cell import Cell, CellArm
 
-_KINEMATICS = Workspaces()   # the planner's collision checks' own workspaces
+_KINEMATICS = Workspaces()  # the planner's collision checks' own workspaces
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,7 @@ class Capsules:
     a: np.ndarray
     b: np.ndarray
     radius: np.ndarray
-    finger: np.ndarray   # bool: gripper finger or palm (allowed to touch a held cube)
+    finger: np.ndarray  # bool: gripper finger or palm (allowed to touch a held cube)
 
 
 @lru_cache(maxsize=None)
@@ -40,11 +40,16 @@ def _link_capsules(arm: CellArm):
     for c in robot.capsules:
         fid = robot.frame_id(c.body)
         a, b = np.array(c.a, float), np.array(c.b, float)
-        ends_at_tool = (robot.model.frames[fid].parentJoint == tool.parentJoint
-                        and np.allclose(robot.model.frames[fid].placement.act(b), tool.placement.translation))
+        ends_at_tool = robot.model.frames[fid].parentJoint == tool.parentJoint and np.allclose(
+            robot.model.frames[fid].placement.act(b), tool.placement.translation
+        )
         if ends_at_tool:
             b = b - c.radius * (b - a) / np.linalg.norm(b - a)
-        ids.append(fid); A.append(a); B.append(b); r.append(c.radius); palm.append(ends_at_tool)
+        ids.append(fid)
+        A.append(a)
+        B.append(b)
+        r.append(c.radius)
+        palm.append(ends_at_tool)
     return ids, np.array(A), np.array(B), np.array(r), np.array(palm)
 
 
@@ -66,9 +71,12 @@ def arm_capsules(cell: Cell, arm: CellArm, q: np.ndarray) -> Capsules:
         base = tool[:3, 3] + side * offset * tool[:3, 0]
         out_a.append(base + g.finger_radius * tool[:3, 2])
         out_b.append(base + (g.finger_length - g.finger_radius) * tool[:3, 2])
-    return Capsules(np.array(out_a), np.array(out_b),
-                    np.concatenate([r, [g.finger_radius] * 2]),
-                    np.concatenate([palm, [True, True]]))
+    return Capsules(
+        np.array(out_a),
+        np.array(out_b),
+        np.concatenate([r, [g.finger_radius] * 2]),
+        np.concatenate([palm, [True, True]]),
+    )
 
 
 def arm_capsules_batch(cell: Cell, arm: CellArm, Q: np.ndarray):
@@ -111,7 +119,11 @@ def segment_distances(p0, p1, q0, q1) -> np.ndarray:
     denom = a * e - b * b
     s = np.where(denom > 1e-12, np.clip((b * f - c * e) / np.where(denom > 1e-12, denom, 1), 0, 1), 0)
     t = (b * s + f) / np.maximum(e, 1e-12)
-    s = np.where(t < 0, np.clip(-c / np.maximum(a, 1e-12), 0, 1), np.where(t > 1, np.clip((b - c) / np.maximum(a, 1e-12), 0, 1), s))
+    s = np.where(
+        t < 0,
+        np.clip(-c / np.maximum(a, 1e-12), 0, 1),
+        np.where(t > 1, np.clip((b - c) / np.maximum(a, 1e-12), 0, 1), s),
+    )
     t = np.clip(t, 0, 1)
     return np.linalg.norm(p0 + d1 * s[:, None] - (q0 + d2 * t[:, None]), axis=1)
 
@@ -129,7 +141,7 @@ def segment_box_distances(p0, p1, centre, half) -> np.ndarray:
     the two ends, contain the minimiser.
     """
     d = p1 - p0
-    bounds = centre + _SIDES * half                                     # 27 × 3
+    bounds = centre + _SIDES * half  # 27 × 3
     active = _SIDES != 0
     num = -np.einsum("mk,nmk->nm", active, d[:, None, :] * (p0[:, None, :] - bounds[None]))
     den = np.einsum("mk,nk->nm", active, d * d)
@@ -164,8 +176,7 @@ def holding_pair_clearance(x: Capsules, y: Capsules, clearance: float) -> bool:
     """Two grippers both holding the cube: their links keep the clearance;
     the grippers themselves (fingers and palms, at the cube) must only not
     interpenetrate."""
-    return (capsule_pair_clearance(x, y, links_only=True) >= clearance
-            and capsule_pair_clearance(x, y) >= 0.0)
+    return capsule_pair_clearance(x, y, links_only=True) >= clearance and capsule_pair_clearance(x, y) >= 0.0
 
 
 def arm_clearance(cell: Cell, arm: CellArm, caps: Capsules, cube_centre, holding: bool) -> float:
@@ -175,4 +186,3 @@ def arm_clearance(cell: Cell, arm: CellArm, caps: Capsules, cube_centre, holding
     table = capsule_box_clearance(caps, cell.table_centre, cell.table_half)
     cube = capsule_box_clearance(caps, cube_centre, np.full(3, s), mask=~caps.finger if holding else None)
     return min(table, cube)
-

@@ -17,12 +17,12 @@ import numpy as np
 
 @dataclass(frozen=True)
 class CostModel:
-    speed: float = 0.5            # fraction of the joint velocity limits
-    acceleration: float = 0.5     # fraction of the joint acceleration limits
-    grasp_s: float = 0.4          # closing the jaws under force control
+    speed: float = 0.5  # fraction of the joint velocity limits
+    acceleration: float = 0.5  # fraction of the joint acceleration limits
+    grasp_s: float = 0.4  # closing the jaws under force control
     release_s: float = 0.3
-    turn_settle_s: float = 0.3    # force-controlled settling at the end of a turn
-    localize_s: float = 1.0       # image capture and pose estimate
+    turn_settle_s: float = 0.3  # force-controlled settling at the end of a turn
+    localize_s: float = 1.0  # image capture and pose estimate
 
     def __post_init__(self):
         for name in ("speed", "acceleration"):

@@ -34,14 +34,14 @@ POWER_NAME = {1: "", 2: "2", 3: "'"}
 @dataclass(frozen=True)
 class CubeWorld:
     facelets: str
-    orientation: int = 0                         # index into ROTATIONS (^wR_o)
-    place: str = "stand"                         # "stand" or "hands"
-    holds: tuple = (None, None)                  # Grasp per arm, in the cube frame
-    reached: tuple = (None, None)                # Grasp an arm is poised to make
+    orientation: int = 0  # index into ROTATIONS (^wR_o)
+    place: str = "stand"  # "stand" or "hands"
+    holds: tuple = (None, None)  # Grasp per arm, in the cube frame
+    reached: tuple = (None, None)  # Grasp an arm is poised to make
     localized: bool = False
     cube_size: float = 0.057
     jaw_width: float = 0.015
-    solo_hold_layers: int = 1                    # layers an arm must grip to hold the cube alone
+    solo_hold_layers: int = 1  # layers an arm must grip to hold the cube alone
 
     @property
     def cube(self) -> Cube:
@@ -74,7 +74,7 @@ def _reach_violations(s: CubeWorld, arm, p):
     if s.holds[arm] is not None:
         out.append(f"arm {arm} still holds the cube ({s.holds[arm].name})")
     g = _grasp(p)
-    if g is None:          # going home: nothing to fit
+    if g is None:  # going home: nothing to fit
         return [r for r in out if "localised" not in r]
     other = s.holds[1 - arm]
     if other is not None and not compatible(g, other, s.cube_size, s.jaw_width):
@@ -114,8 +114,10 @@ def _solo_violations(s: CubeWorld, grasp: Grasp, orientation: int, who: str) -> 
     approach_z, jaw_z = (R @ NORMALS[grasp.face])[2], (R @ grasp.jaw_axis())[2]
     if grasp.depth >= s.solo_hold_layers or approach_z or jaw_z:
         return []
-    return [f"{who} holding the cube alone sideways by {grasp.depth} layer ({grasp.name}); "
-            f"the cell asks for {s.solo_hold_layers}"]
+    return [
+        f"{who} holding the cube alone sideways by {grasp.depth} layer ({grasp.name}); "
+        f"the cell asks for {s.solo_hold_layers}"
+    ]
 
 
 def _transfer_violations(s: CubeWorld, arm, p):
@@ -142,8 +144,10 @@ def _turn_violations(s: CubeWorld, arm, p):
     if None in s.holds:
         out.append("a turn needs both arms holding the cube")
     elif holder is None:
-        out.append(f"no arm holds face {face} one layer deep with the opposite face {OPPOSITE[face]} "
-                   f"two layers deep (holds: {s.holds[0].name}, {s.holds[1].name}) — wrong layer count")
+        out.append(
+            f"no arm holds face {face} one layer deep with the opposite face {OPPOSITE[face]} "
+            f"two layers deep (holds: {s.holds[0].name}, {s.holds[1].name}) — wrong layer count"
+        )
     if quarters not in (-2, -1, 1, 2):
         out.append(f"a face turn is ±1 or ±2 quarters, not {quarters}")
     if s.place != "hands":
@@ -167,7 +171,7 @@ def _face_up(s: CubeWorld) -> str:
 def _turn_effect(s: CubeWorld, arm, p) -> CubeWorld:
     face, quarters = p["face"], int(p["quarters"])
     holder = _face_holder(s, face)
-    if holder is None:      # _turn_violations refuses such a turn before its effect is taken
+    if holder is None:  # _turn_violations refuses such a turn before its effect is taken
         raise ValueError(f"no arm holds face {face} to turn it")
     power = {-1: 1, -2: 2, 2: 2, 1: 3}[quarters]
     cube = Cube.from_facelets(s.facelets).apply(face + POWER_NAME[power])
@@ -181,12 +185,18 @@ def _turn_effect(s: CubeWorld, arm, p) -> CubeWorld:
 SKILLS = {
     "Localize": Skill("Localize", (), _localize_violations, lambda s, a, p: replace(s, localized=True)),
     "Reach": Skill("Reach", ("grasp",), _reach_violations, lambda s, a, p: s.with_reach(a, _grasp(p))),
-    "Grasp": Skill("Grasp", ("grasp",), _grasp_violations,
-                   lambda s, a, p: s.with_hold(a, _grasp(p)).with_reach(a, None)),
+    "Grasp": Skill(
+        "Grasp", ("grasp",), _grasp_violations, lambda s, a, p: s.with_hold(a, _grasp(p)).with_reach(a, None)
+    ),
     "Release": Skill("Release", (), _release_violations, lambda s, a, p: s.with_hold(a, None)),
-    "Hold": Skill("Hold", ("face",), lambda s, a, p: [] if s.holds[a] else [f"arm {a} holds nothing"],
-                  lambda s, a, p: s),
-    "Transfer": Skill("Transfer", ("orientation", "place"), _transfer_violations,
-                      lambda s, a, p: replace(s, orientation=int(p["orientation"]), place=p["place"])),
+    "Hold": Skill(
+        "Hold", ("face",), lambda s, a, p: [] if s.holds[a] else [f"arm {a} holds nothing"], lambda s, a, p: s
+    ),
+    "Transfer": Skill(
+        "Transfer",
+        ("orientation", "place"),
+        _transfer_violations,
+        lambda s, a, p: replace(s, orientation=int(p["orientation"]), place=p["place"]),
+    ),
     "Turn": Skill("Turn", ("face", "quarters"), _turn_violations, _turn_effect),
 }

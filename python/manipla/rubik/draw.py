@@ -26,7 +26,7 @@ from .domain import SKILLS, CubeWorld
 from .orientation import _POSITIONS, _STICKER_NORMALS, NORMALS as NORMALS_GRID, ROTATIONS
 from .planfile import skills_from_dict
 
-_KINEMATICS = Workspaces()   # the drawing's own kinematics workspaces
+_KINEMATICS = Workspaces()  # the drawing's own kinematics workspaces
 
 STICKER = {"U": "#f5f5f5", "R": "#c62828", "F": "#2e7d32", "D": "#fdd835", "L": "#ef6c00", "B": "#1565c0"}
 ARM_COLOURS = ("#455a64", "#6d4c41")
@@ -37,10 +37,15 @@ def _state_at(data: dict, cell: Cell, index: int):
     steps = skills_from_dict(data).steps
     q = [a.home.copy() for a in cell.arms]
     for s in steps[:index]:
-        if s.path is not None and s.arm is not None:     # a step with a path has its arm
+        if s.path is not None and s.arm is not None:  # a step with a path has its arm
             q[s.arm] = np.asarray(s.path[-1])
-    world = replay(steps[:index], SKILLS, CubeWorld(Cube.from_facelets(data["facelets"]).facelets,
-                                                   cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width))
+    world = replay(
+        steps[:index],
+        SKILLS,
+        CubeWorld(
+            Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width
+        ),
+    )
     return q, world
 
 
@@ -152,8 +157,11 @@ def draw_grasps(path: str) -> None:
             if row == 0:
                 ax.set_title(f"{g.roll * 90}°, {'F_f1' if g.depth == 1 else 'F_f2'}", fontsize=8)
         axes[row, 0].text(-1.4, 1.5, face, fontsize=14, va="center")
-    fig.suptitle("Grasp configurations: 8 per face (roll × layers held); face seen from outside, "
-                 "jaw pads (filled = first finger), layers held (red)", fontsize=9)
+    fig.suptitle(
+        "Grasp configurations: 8 per face (roll × layers held); face seen from outside, "
+        "jaw pads (filled = first finger), layers held (red)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -163,14 +171,15 @@ def steps_with_states(data: dict, cell: Cell):
     """Per moving step: (step, joints of both arms before it, world before, world after)."""
     steps = skills_from_dict(data).steps
     q = [a.home.copy() for a in cell.arms]
-    world = CubeWorld(Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size,
-                      jaw_width=cell.gripper.jaw_width)
+    world = CubeWorld(
+        Cube.from_facelets(data["facelets"]).facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width
+    )
     out = []
     for s in steps:
         after = replay([s], SKILLS, world)
         if s.skill != "Hold":
             out.append((s, [x.copy() for x in q], world, after))
-        if s.path is not None and s.arm is not None:     # a step with a path has its arm
+        if s.path is not None and s.arm is not None:  # a step with a path has its arm
             q[s.arm] = np.asarray(s.path[-1])
         world = after
     return out
@@ -209,7 +218,12 @@ def frame_pose(cell: Cell, arm: int, q, q0, T_cube0) -> np.ndarray:
     from manipla.robots.transforms import inverse
 
     a = cell.arms[arm]
-    return a.base @ _KINEMATICS.of(a.robot).tool_pose(q) @ inverse(a.base @ _KINEMATICS.of(a.robot).tool_pose(q0)) @ T_cube0
+    return (
+        a.base
+        @ _KINEMATICS.of(a.robot).tool_pose(q)
+        @ inverse(a.base @ _KINEMATICS.of(a.robot).tool_pose(q0))
+        @ T_cube0
+    )
 
 
 @dataclass(frozen=True)
@@ -251,8 +265,8 @@ def moment_at(timeline, cell: Cell, t: float) -> Moment:
     return Moment(step, f, q, before, after, T_body, T_layer, face)
 
 
-GIF_SECONDS = 30.0      # how long the animation of a whole plan lasts at the default speed-up
-GIF_FPS = 10            # frames per second of the animation: 100 ms each, a whole number of the GIF's 10 ms ticks
+GIF_SECONDS = 30.0  # how long the animation of a whole plan lasts at the default speed-up
+GIF_FPS = 10  # frames per second of the animation: 100 ms each, a whole number of the GIF's 10 ms ticks
 
 
 def default_speed(duration: float) -> float:
@@ -260,8 +274,15 @@ def default_speed(duration: float) -> float:
     return max(1.0, round(duration / GIF_SECONDS, 1))
 
 
-def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: float | None = None,
-                   speed: float = 1.0, fps: int = GIF_FPS) -> int:
+def draw_animation(
+    data: dict,
+    cell: Cell,
+    path: str,
+    start: float = 0.0,
+    end: float | None = None,
+    speed: float = 1.0,
+    fps: int = GIF_FPS,
+) -> int:
     """An animated GIF of the plan from `start` to `end` (default: its end), `speed` times
     faster than the plan runs: arms, and the cube with its layers turning (each part carried by
     the gripper that holds it). The last frame is the plan at `end`. Returns the number of
@@ -281,7 +302,7 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
     plan_end = max(s.end for s, *_ in timeline)
     end = plan_end if end is None else min(end, plan_end)
     moving = [label for step, label in zip(data["steps"], step_labels(data["steps"])) if step["skill"] != "Hold"]
-    labels = {id(s): label for (s, *_), label in zip(timeline, moving)}    # the timeline leaves out the Holds
+    labels = {id(s): label for (s, *_), label in zip(timeline, moving)}  # the timeline leaves out the Holds
     count = int(np.ceil((end - start) * fps / speed - 1e-9)) + 1
     frames = []
     for t in np.minimum(start + np.arange(count) * speed / fps, end):
@@ -289,17 +310,20 @@ def draw_animation(data: dict, cell: Cell, path: str, start: float = 0.0, end: f
         step, q, before = m.step, m.q, m.before
         T_body, T_layer, face = m.T_body, m.T_layer, m.face
         fig = plt.figure(figsize=(4.6, 4.2))
-        ax = fig.add_subplot(projection="3d", computed_zorder=False)    # drawn in order: table, arms, cube
+        ax = fig.add_subplot(projection="3d", computed_zorder=False)  # drawn in order: table, arms, cube
         _draw_table(ax, cell)
         for k in (0, 1):
             _draw_arm(ax, cell, k, q[k], scale=500)
         quads, colours = _sticker_quads(cell, before, T_body, T_layer, face)
         ax.add_collection3d(Poly3DCollection(quads, facecolors=colours, edgecolors="k", linewidths=0.3))
-        _frame_view(ax, T_body[:3, 3], 0.16, elev=20)      # the view follows the cube: stand, hands, stand
+        _frame_view(ax, T_body[:3, 3], 0.16, elev=20)  # the view follows the cube: stand, hands, stand
         pace = "" if speed == 1 else f" ×{speed:g}"
         what = labels[id(step)].full
-        ax.set_title(f"{t:5.1f} s{pace}  {step.skill} {'' if what == step.skill else what}".rstrip(), fontsize=9,
-                     family="monospace")
+        ax.set_title(
+            f"{t:5.1f} s{pace}  {step.skill} {'' if what == step.skill else what}".rstrip(),
+            fontsize=9,
+            family="monospace",
+        )
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=84)
         plt.close(fig)

@@ -35,10 +35,10 @@ def localize_params(cell: Cell) -> dict:
 class Expansion:
     graph: GraspGraph
     motions: MotionPlanner
-    cell: Cell          # the graph's cell with the cube where this plan finds it
+    cell: Cell  # the graph's cell with the cube where this plan finds it
     realise: bool = True
     plan: SkillPlan = field(default_factory=SkillPlan)
-    q: list = field(default_factory=list)       # current joints per arm
+    q: list = field(default_factory=list)  # current joints per arm
     clock: float = 0.0
 
     def __post_init__(self):
@@ -57,18 +57,22 @@ class Expansion:
         if slide_off:
             leg = Scene(scene.mover, scene.other_q, None, None, False)
             if not self.motions.segment_valid(leg, waypoints[0], waypoints[1]):
-                raise MotionError(f"arm {arm} cannot slide its jaws off the cube: the table or the other arm is in the way")
+                raise MotionError(
+                    f"arm {arm} cannot slide its jaws off the cube: the table or the other arm is in the way"
+                )
             path = np.vstack([waypoints[0], self.motions.connect(scene, waypoints[1:])])
         else:
             path = self.motions.connect(scene, waypoints) if self.realise else np.array(waypoints)
         lim = self.cell.arms[arm].robot.limits
-        self._add(skill, arm, params, position(), self.graph.costs.path_time(path, lim.velocity, lim.acceleration),
-                  path, note)
+        self._add(
+            skill, arm, params, position(), self.graph.costs.path_time(path, lim.velocity, lim.acceleration), path, note
+        )
         self.q[arm] = np.array(path[-1])
 
     def _grasp(self, arm, grasp):
-        self._add("Grasp", arm, {"grasp": _g(grasp)}, position_force("gripper", x=("force", 20.0)),
-                  self.graph.costs.grasp_s)
+        self._add(
+            "Grasp", arm, {"grasp": _g(grasp)}, position_force("gripper", x=("force", 20.0)), self.graph.costs.grasp_s
+        )
 
     def _release(self, arm):
         self._add("Release", arm, {}, position(), self.graph.costs.release_s)
@@ -80,16 +84,38 @@ class Expansion:
         X, Y = pick.arm, 1 - pick.arm
         pX, pY = g.table.postures[(a, b)[X]], g.table.postures[(a, b)[Y]]
         grasp = pick.grasp()
-        self._add("Localize", None, localize_params(cell), position(), g.costs.localize_s,
-                  note="the cameras find the cube where the plan expects it, in the state it was planned for")
-        self._move("Reach", X, {"grasp": _g(grasp)}, [self.q[X], pick.pregrasp, pick.q],
-                   Scene(X, self.q[Y], cell.stand, None, False))
+        self._add(
+            "Localize",
+            None,
+            localize_params(cell),
+            position(),
+            g.costs.localize_s,
+            note="the cameras find the cube where the plan expects it, in the state it was planned for",
+        )
+        self._move(
+            "Reach",
+            X,
+            {"grasp": _g(grasp)},
+            [self.q[X], pick.pregrasp, pick.q],
+            Scene(X, self.q[Y], cell.stand, None, False),
+        )
         self._grasp(X, grasp)
-        self._move("Transfer", X, {"orientation": r, "place": "hands"}, [pick.q, pick.pregrasp, pX.q],
-                   Scene(X, self.q[Y], None, pick.q, True), note="to the handling point")
+        self._move(
+            "Transfer",
+            X,
+            {"orientation": r, "place": "hands"},
+            [pick.q, pick.pregrasp, pX.q],
+            Scene(X, self.q[Y], None, pick.q, True),
+            note="to the handling point",
+        )
         gY = pY.grasp(ROTATIONS[r])
-        self._move("Reach", Y, {"grasp": _g(gY)}, [self.q[Y], pY.pregrasp, pY.q],
-                   Scene(Y, self.q[X], cell.handling_point, None, False))
+        self._move(
+            "Reach",
+            Y,
+            {"grasp": _g(gY)},
+            [self.q[Y], pY.pregrasp, pY.q],
+            Scene(Y, self.q[X], cell.handling_point, None, False),
+        )
         self._grasp(Y, gY)
 
     def regrasp(self, edge: Edge):
@@ -103,15 +129,26 @@ class Expansion:
         self._release(X)
         if edge.reorient:
             home = cell.arms[X].home
-            self._move("Reach", X, {"grasp": None}, [self.q[X], pX1.pregrasp, home],
-                       Scene(X, self.q[Y], cell.handling_point, None, False), note="out of the way")
-            self._move("Transfer", Y, {"orientation": r2, "place": "hands"}, [self.q[Y], pY2.q],
-                       Scene(Y, self.q[X], None, self.q[Y], True), note="turn the cube in the hand")
+            self._move(
+                "Reach",
+                X,
+                {"grasp": None},
+                [self.q[X], pX1.pregrasp, home],
+                Scene(X, self.q[Y], cell.handling_point, None, False),
+                note="out of the way",
+            )
+            self._move(
+                "Transfer",
+                Y,
+                {"orientation": r2, "place": "hands"},
+                [self.q[Y], pY2.q],
+                Scene(Y, self.q[X], None, self.q[Y], True),
+                note="turn the cube in the hand",
+            )
             waypoints = [self.q[X], pX2.pregrasp, pX2.q]
         else:
             waypoints = [self.q[X], pX1.pregrasp, pX2.pregrasp, pX2.q]
-        self._move("Reach", X, {"grasp": _g(grasp)}, waypoints,
-                   Scene(X, self.q[Y], cell.handling_point, None, False))
+        self._move("Reach", X, {"grasp": _g(grasp)}, waypoints, Scene(X, self.q[Y], cell.handling_point, None, False))
         self._grasp(X, grasp)
 
     def turn(self, step, face: str):
@@ -121,21 +158,39 @@ class Expansion:
         q1 = q0.copy()
         q1[-1] += step.dq6
         lim = self.cell.arms[turner].robot.limits
-        seconds = float(g.costs.move_time(np.array([[step.dq6]]), lim.velocity[-1:], lim.acceleration[-1:])[0]) \
+        seconds = (
+            float(g.costs.move_time(np.array([[step.dq6]]), lim.velocity[-1:], lim.acceleration[-1:])[0])
             + g.costs.turn_settle_s
+        )
         n = max(2, int(np.ceil(abs(step.dq6) / 0.05)) + 1)
         path = q0 + np.linspace(0, 1, n)[:, None] * (q1 - q0)
         turning, holding = g.grasps(step.node_before)[turner], g.grasps(step.node_before)[holder]
-        what = "" if turning.face == face else f", turning {turning.face}'s two layers (the same as {face} against the rest)"
-        self._add("Turn", turner, {"face": face, "quarters": step.quarters, "move": step.move},
-                  position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
-                  seconds, path, note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°{what}")
+        what = (
+            ""
+            if turning.face == face
+            else f", turning {turning.face}'s two layers (the same as {face} against the rest)"
+        )
+        self._add(
+            "Turn",
+            turner,
+            {"face": face, "quarters": step.quarters, "move": step.move},
+            position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
+            seconds,
+            path,
+            note=f"{step.move}: wrist roll {np.degrees(step.dq6):+.0f}°{what}",
+        )
         # The holder takes the turning torque: stiff about the turning axis (rz) and along it (z), compliant
         # (zero force) in translation across it and in tilt, so the two arms do not fight through the cube.
-        self._add("Hold", holder, {"face": face}, position_force("gripper", x=("force", 0.0), y=("force", 0.0),
-                                                                 rx=("force", 0.0), ry=("force", 0.0)),
-                  seconds, None, note=f"holds {_layers(holding.depth)} ({holding.name}): stiff about the turning "
-                                      "axis, compliant across it", parallel=True)
+        self._add(
+            "Hold",
+            holder,
+            {"face": face},
+            position_force("gripper", x=("force", 0.0), y=("force", 0.0), rx=("force", 0.0), ry=("force", 0.0)),
+            seconds,
+            None,
+            note=f"holds {_layers(holding.depth)} ({holding.name}): stiff about the turning axis, compliant across it",
+            parallel=True,
+        )
         self.q[turner] = q1
 
     def place(self, node: int, put_back: list) -> bool:
@@ -147,7 +202,7 @@ class Expansion:
                 self._place(node, *option)
                 return True
             except MotionError:
-                del self.plan.steps[saved[0]:]
+                del self.plan.steps[saved[0] :]
                 self.q, self.clock = saved[1], saved[2]
         return False
 
@@ -156,8 +211,15 @@ class Expansion:
         other = 1 - placer
         self.put_on_stand(placer, pose, r_end, self.graph.table.postures[(a, b)[other]].pregrasp)
 
-    def put_on_stand(self, placer: int, pose: StandPose, r_end: int, other_retreat: np.ndarray | None,
-                     slide_off: bool = False, grasped_at: np.ndarray | None = None) -> None:
+    def put_on_stand(
+        self,
+        placer: int,
+        pose: StandPose,
+        r_end: int,
+        other_retreat: np.ndarray | None,
+        slide_off: bool = False,
+        grasped_at: np.ndarray | None = None,
+    ) -> None:
         """The other arm lets go (when it holds: `other_retreat` is where it backs off to, its jaws
         sliding off the cube with `slide_off`) and goes home; `placer` carries the cube onto its
         stand at `pose` (the cube where its grasp made at joints `grasped_at` holds it: by default
@@ -168,16 +230,32 @@ class Expansion:
         if other_retreat is not None:
             self._release(other)
         waypoints = [self.q[other]] + ([] if other_retreat is None else [other_retreat]) + [cell.arms[other].home]
-        self._move("Reach", other, {"grasp": None}, waypoints,
-                   Scene(other, self.q[placer], cell.handling_point, None, False), note="home",
-                   slide_off=slide_off and other_retreat is not None)
-        self._move("Transfer", placer, {"orientation": r_end, "place": "stand"},
-                   [self.q[placer], pose.pregrasp, pose.q],
-                   Scene(placer, self.q[other], None, self.q[placer] if grasped_at is None else grasped_at, True),
-                   note="back on the stand")
+        self._move(
+            "Reach",
+            other,
+            {"grasp": None},
+            waypoints,
+            Scene(other, self.q[placer], cell.handling_point, None, False),
+            note="home",
+            slide_off=slide_off and other_retreat is not None,
+        )
+        self._move(
+            "Transfer",
+            placer,
+            {"orientation": r_end, "place": "stand"},
+            [self.q[placer], pose.pregrasp, pose.q],
+            Scene(placer, self.q[other], None, self.q[placer] if grasped_at is None else grasped_at, True),
+            note="back on the stand",
+        )
         self._release(placer)
-        self._move("Reach", placer, {"grasp": None}, [self.q[placer], pose.pregrasp, cell.arms[placer].home],
-                   Scene(placer, self.q[other], cell.stand, None, False), note="home")
+        self._move(
+            "Reach",
+            placer,
+            {"grasp": None},
+            [self.q[placer], pose.pregrasp, cell.arms[placer].home],
+            Scene(placer, self.q[other], cell.stand, None, False),
+            note="home",
+        )
 
     def let_go_on_stand(self, holding: tuple[bool, bool]) -> None:
         """With the cube on its stand: every arm opens its fingers (one that does not hold the
@@ -187,8 +265,14 @@ class Expansion:
         for arm in sorted(range(len(cell.arms)), key=lambda i: holding[i]):
             self._release(arm)
             if not np.allclose(self.q[arm], cell.arms[arm].home):
-                self._move("Reach", arm, {"grasp": None}, [self.q[arm], cell.arms[arm].home],
-                           Scene(arm, self.q[1 - arm], cell.stand, None, False), note="home")
+                self._move(
+                    "Reach",
+                    arm,
+                    {"grasp": None},
+                    [self.q[arm], cell.arms[arm].home],
+                    Scene(arm, self.q[1 - arm], cell.stand, None, False),
+                    note="home",
+                )
 
     def run(self, sequence: Sequence, pick: StandPose, put_back: list) -> tuple[SkillPlan, bool]:
         """The whole plan, and whether the cube was put back on its stand."""

@@ -30,7 +30,7 @@ from .costs import CostModel
 from .orientation import FACES, NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
 from .postures import AXES, Posture, PostureTable
 
-DETOUR_S = 2.0   # estimated extra time of a transit that must be planned around an obstacle
+DETOUR_S = 2.0  # estimated extra time of a transit that must be planned around an obstacle
 REORIENTATIONS = [np.eye(3, dtype=int)] + [quarter_rotation(AXES[a], k) for a in (0, 2, 4) for k in (1, 2, 3)]
 
 
@@ -38,29 +38,39 @@ REORIENTATIONS = [np.eye(3, dtype=int)] + [quarter_rotation(AXES[a], k) for a in
 class Edge:
     source: int
     target: int
-    mover: int          # the arm that lets go and grasps again
-    reorient: bool      # the holding arm turns the cube meanwhile
+    mover: int  # the arm that lets go and grasps again
+    reorient: bool  # the holding arm turns the cube meanwhile
     cost: float
-    straight: bool      # its transits are collision-free along the fixed routes (straight, or through home)
+    straight: bool  # its transits are collision-free along the fixed routes (straight, or through home)
 
 
 class GraspGraph:
     """Nodes (r, posture of arm 0, posture of arm 1), regrasp edges, all-pairs costs."""
 
-    def __init__(self, table: PostureTable, costs: CostModel, edges: list[Edge] | None = None,
-                 progress: bool = False, cached_costs=None):
+    def __init__(
+        self,
+        table: PostureTable,
+        costs: CostModel,
+        edges: list[Edge] | None = None,
+        progress: bool = False,
+        cached_costs=None,
+    ):
         self.table = table
         self.costs = costs
         cell = table.cell
-        pairs = [(i, k) for i in range(len(table.postures)) for k in range(len(table.postures))
-                 if table.pair_ok[i, k] and table.postures[i].arm == 0]
+        pairs = [
+            (i, k)
+            for i in range(len(table.postures))
+            for k in range(len(table.postures))
+            if table.pair_ok[i, k] and table.postures[i].arm == 0
+        ]
         self.nodes = [(r, a, b) for r in range(len(ROTATIONS)) for a, b in pairs]
         self.index = {n: i for i, n in enumerate(self.nodes)}
         self._transit_cache: dict = {}
         self._grasps: dict = {}
         self._posture_grasps: dict = {}
-        self._rolls: dict = {}       # (posture, quarters) → the posture a wrist roll leads to
-        self._turns: dict = {}       # (orientation, face, quarters) → the orientation after
+        self._rolls: dict = {}  # (posture, quarters) → the posture a wrist roll leads to
+        self._turns: dict = {}  # (orientation, face, quarters) → the orientation after
         self.motions = MotionPlanner(cell)
         self._times = self._time_matrix()
         self.edges = self._build_edges(progress) if edges is None else edges
@@ -133,8 +143,9 @@ class GraspGraph:
 
         cell = self.table.cell
         edges = []
-        for u, (r, a, b) in enumerate(tqdm(self.nodes, desc="grasp graph", unit="state", disable=not progress,
-                                           leave=False)):
+        for u, (r, a, b) in enumerate(
+            tqdm(self.nodes, desc="grasp graph", unit="state", disable=not progress, leave=False)
+        ):
             R = ROTATIONS[r]
             for mover in (0, 1):
                 holder_pid = (b, a)[mover]
@@ -170,17 +181,20 @@ class GraspGraph:
         if h1 == h2:
             move = T[PRE, PRE2]
             straight = self._transit_free(mover, P[m1].pregrasp, P[m2].pregrasp, h1)
-            if not straight:      # the way the motion planner tries next: through home
+            if not straight:  # the way the motion planner tries next: through home
                 home = self.table.cell.arms[mover].home
                 move = T[PRE, HOME] + T[HOME, PRE2]
-                straight = (self._transit_free(mover, P[m1].pregrasp, home, h1)
-                            and self._transit_free(mover, home, P[m2].pregrasp, h1))
+                straight = self._transit_free(mover, P[m1].pregrasp, home, h1) and self._transit_free(
+                    mover, home, P[m2].pregrasp, h1
+                )
         else:
             home = self.table.cell.arms[mover].home
             move = T[PRE, HOME] + T[2 * h1, 2 * h2] + T[HOME, PRE2]
-            straight = (self._transit_free(mover, P[m1].pregrasp, home, h1)
-                        and self._transit_free(mover, home, P[m2].pregrasp, h2)
-                        and self._carry_free(1 - mover, P[h1].q, P[h2].q))
+            straight = (
+                self._transit_free(mover, P[m1].pregrasp, home, h1)
+                and self._transit_free(mover, home, P[m2].pregrasp, h2)
+                and self._carry_free(1 - mover, P[h1].q, P[h2].q)
+            )
         return Edge(u, v, mover, h1 != h2, float(fixed + move + (0.0 if straight else DETOUR_S)), straight)
 
     def _time_matrix(self) -> np.ndarray:
@@ -211,8 +225,13 @@ class GraspGraph:
         return self._segment(Scene(holder, None, None, q0, True), q0, q1)
 
     def _segment(self, scene: Scene, q0, q1) -> bool:
-        key = (scene.mover, None if scene.other_q is None else scene.other_q.tobytes(),
-               scene.carried_from is not None, q0.tobytes(), q1.tobytes())
+        key = (
+            scene.mover,
+            None if scene.other_q is None else scene.other_q.tobytes(),
+            scene.carried_from is not None,
+            q0.tobytes(),
+            q1.tobytes(),
+        )
         if key not in self._transit_cache:
             self._transit_cache[key] = self.motions.segment_valid(scene, q0, q1)
         return self._transit_cache[key]
@@ -228,8 +247,9 @@ class GraspGraph:
             if e.cost < best.get((e.source, e.target), np.inf):
                 best[(e.source, e.target)] = e.cost
         self.edge_at = {(e.source, e.target): e for e in self.edges if e.cost == best[(e.source, e.target)]}
-        self.targets = np.array(sorted({n_ for n_ in range(n) for f in FACES
-                                        if self.ready_for(n_, f) is not None}), dtype=int)
+        self.targets = np.array(
+            sorted({n_ for n_ in range(n) for f in FACES if self.ready_for(n_, f) is not None}), dtype=int
+        )
         self.target_slot = {int(t): k for k, t in enumerate(self.targets)}
         if cached is not None:
             return cached

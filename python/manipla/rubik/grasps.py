@@ -22,8 +22,7 @@ import numpy as np
 from .orientation import FACES, NORMALS, quarter_rotation
 
 # A reference in-plane axis per face (roll 0 closes the jaws along it).
-_REFERENCE_JAW = {"U": (1, 0, 0), "D": (1, 0, 0), "R": (0, 1, 0), "L": (0, 1, 0),
-                  "F": (1, 0, 0), "B": (1, 0, 0)}
+_REFERENCE_JAW = {"U": (1, 0, 0), "D": (1, 0, 0), "R": (0, 1, 0), "L": (0, 1, 0), "F": (1, 0, 0), "B": (1, 0, 0)}
 
 
 @dataclass(frozen=True, order=True)
@@ -88,7 +87,7 @@ def compatible(a: Grasp, b: Grasp, size: float, jaw_width: float) -> bool:
         return True
     # Adjacent faces: both jaws close along the third axis, on the same two
     # side faces, and their strips cross near those faces' centres.
-    reach_a = size / 2 - a.depth * size / 3   # strip of a spans normal_a coordinate ≥ reach_a
+    reach_a = size / 2 - a.depth * size / 3  # strip of a spans normal_a coordinate ≥ reach_a
     reach_b = size / 2 - b.depth * size / 3
     half = jaw_width / 2
     # a's strip: |coord_b| < half, coord_a ∈ [reach_a, s/2]; b's: |coord_a| < half, coord_b ∈ [reach_b, s/2].

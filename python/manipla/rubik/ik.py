@@ -23,7 +23,7 @@ from manipla.robots.casadi_fk import tool_pose_function
 SEEDS = 12
 ITERATIONS = 60
 DAMPING = 1e-4
-NEARLY = 0.05     # residual below which a missed target is worth a retry
+NEARLY = 0.05  # residual below which a missed target is worth a retry
 
 
 class Seeds(Protocol):
@@ -50,8 +50,14 @@ def _step_function(robot: RobotModel) -> ca.Function:
     return ca.Function("ik_step", [q, Rt, pt], [err, step])
 
 
-def solve_ik(robot: RobotModel, targets: np.ndarray, seeds: int = SEEDS, tol: float = 1e-7,
-             rng: np.random.Generator | Seeds | None = None, retries: int = 2) -> list[list[np.ndarray]]:
+def solve_ik(
+    robot: RobotModel,
+    targets: np.ndarray,
+    seeds: int = SEEDS,
+    tol: float = 1e-7,
+    rng: np.random.Generator | Seeds | None = None,
+    retries: int = 2,
+) -> list[list[np.ndarray]]:
     """All distinct within-limit configurations found for each 4×4 target
     (given in the robot's base frame); an empty list means none was found
     (a target with none whose best seed came close — convergence is slow near
@@ -89,9 +95,16 @@ def _solve(robot, targets, seeds, tol, rng, iterations):
     err = np.linalg.norm(np.array(f(Q.T, R_flat, p_t.T)[0]).T, axis=1)
     ok = err < tol
     closest = err.reshape(len(targets), seeds).min(axis=1) if n else np.zeros(0)
-    return [_distinct([w for q in Q[i * seeds:(i + 1) * seeds][ok[i * seeds:(i + 1) * seeds]]
-                       for w in _within_limits(q, lo, hi)])
-            for i in range(len(targets))], list(closest)
+    return [
+        _distinct(
+            [
+                w
+                for q in Q[i * seeds : (i + 1) * seeds][ok[i * seeds : (i + 1) * seeds]]
+                for w in _within_limits(q, lo, hi)
+            ]
+        )
+        for i in range(len(targets))
+    ], list(closest)
 
 
 def _within_limits(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:

@@ -19,7 +19,7 @@ from .grasps import Grasp
 from .orientation import ROTATIONS, quarter_rotation
 
 
-_POWER = {-1: "", 1: "'", -2: "2", 2: "2"}     # a layer's quarters about its outward normal → the move's suffix
+_POWER = {-1: "", 1: "'", -2: "2", 2: "2"}  # a layer's quarters about its outward normal → the move's suffix
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,9 @@ def step_labels(steps: list[dict]) -> list[Label]:
             name = Grasp(**p["grasp"]).name
             out.append(Label(name, name))
         elif skill == "Reach":
-            out.append(Label("out of the way", "away") if step.get("note") == "out of the way"
-                       else Label("home", "home"))
+            out.append(
+                Label("out of the way", "away") if step.get("note") == "out of the way" else Label("home", "home")
+            )
         elif skill == "Hold":
             out.append(_hold(grips.get(step["arm"])))
         elif skill == "Localize":

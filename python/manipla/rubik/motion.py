@@ -21,11 +21,11 @@ from ..robots import Workspaces
 from .cell import Cell
 from .collision import arm_capsules, arm_capsules_batch, segment_box_distances, segment_distances
 
-_KINEMATICS = Workspaces()   # the motion planner's own kinematics workspaces
+_KINEMATICS = Workspaces()  # the motion planner's own kinematics workspaces
 
-RESOLUTION = 0.02      # rad: largest joint step between checked samples
-PLAN_TIME = 1.0        # s of RRTConnect per motion
-SIMPLIFY_TIME = 0.1    # s of shortcutting per planned path
+RESOLUTION = 0.02  # rad: largest joint step between checked samples
+PLAN_TIME = 1.0  # s of RRTConnect per motion
+SIMPLIFY_TIME = 0.1  # s of shortcutting per planned path
 
 
 class MotionError(ManiplaError, RuntimeError):
@@ -41,10 +41,10 @@ class Scene:
     """What a moving arm must avoid."""
 
     mover: int
-    other_q: np.ndarray | None          # the other arm's joints (None: at home)
-    cube_centre: np.ndarray | None      # a standing cube (None: carried or absent)
-    carried_from: np.ndarray | None     # joints at which the mover grasped the carried cube
-    holding: bool                       # the mover's gripper is closed on the cube
+    other_q: np.ndarray | None  # the other arm's joints (None: at home)
+    cube_centre: np.ndarray | None  # a standing cube (None: carried or absent)
+    carried_from: np.ndarray | None  # joints at which the mover grasped the carried cube
+    holding: bool  # the mover's gripper is closed on the cube
 
 
 class MotionPlanner:
@@ -63,8 +63,10 @@ class MotionPlanner:
         A, B, r, grip = arm_capsules_batch(cell, arm, Q)
         k = len(r)
         oc = self._other_capsules(scene)
-        table = segment_box_distances(A.reshape(-1, 3), B.reshape(-1, 3), cell.table_centre,
-                                      cell.table_half).reshape(n, k) - r
+        table = (
+            segment_box_distances(A.reshape(-1, 3), B.reshape(-1, 3), cell.table_centre, cell.table_half).reshape(n, k)
+            - r
+        )
         ok = table.min(axis=1) >= cell.clearance
         ok &= _pair_clearance(A, B, r, grip, oc, links_only=scene.holding) >= cell.clearance
         centres = None
@@ -85,8 +87,7 @@ class MotionPlanner:
         key = (scene.mover, None if scene.other_q is None else scene.other_q.tobytes())
         if key not in self._static:
             other = self.cell.arms[1 - scene.mover]
-            self._static[key] = arm_capsules(self.cell, other, other.home if scene.other_q is None
-                                             else scene.other_q)
+            self._static[key] = arm_capsules(self.cell, other, other.home if scene.other_q is None else scene.other_q)
         return self._static[key]
 
     def segment_valid(self, scene: Scene, q0: np.ndarray, q1: np.ndarray) -> bool:
@@ -117,10 +118,9 @@ class MotionPlanner:
                 return self._plan(scene, q0, q1, attempt=attempt)
             except _Graze:
                 pass
-        return self._plan(scene, q0, q1, attempt=2)   # grazing again raises MotionError
+        return self._plan(scene, q0, q1, attempt=2)  # grazing again raises MotionError
 
-    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray, depth: int = 0,
-              attempt: int = 0) -> list[np.ndarray]:
+    def _plan(self, scene: Scene, q0: np.ndarray, q1: np.ndarray, depth: int = 0, attempt: int = 0) -> list[np.ndarray]:
         """RRTConnect from q0 to q1. A planned edge that fails our dense test
         (it grazes the clearance between OMPL's samples) is planned again, up
         to two levels deep; if that still fails, the whole leg is planned
@@ -143,8 +143,8 @@ class MotionPlanner:
         si = ss.getSpaceInformation()
         # OMPL's resolution is a fraction of the space's extent, its steps are
         # measured in L2: this makes its checks at least as dense as ours (L∞).
-        si.setStateValidityCheckingResolution(RESOLUTION / 2 ** attempt / space.getMaximumExtent())
-        validator = _BatchMotionValidator(si, lambda Q: self.valid(scene, Q), n, RESOLUTION / 2 ** attempt)
+        si.setStateValidityCheckingResolution(RESOLUTION / 2**attempt / space.getMaximumExtent())
+        validator = _BatchMotionValidator(si, lambda Q: self.valid(scene, Q), n, RESOLUTION / 2**attempt)
         si.setMotionValidator(validator)
         start, goal = space.allocState(), space.allocState()
         for i in range(n):
@@ -154,8 +154,7 @@ class MotionPlanner:
         solved = ss.solve(PLAN_TIME)
         if solved != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
             self.stats["failed"] += 1
-            raise MotionError(f"arm {scene.mover}: no collision-free path found in {PLAN_TIME} s "
-                              f"({solved.asString()})")
+            raise MotionError(f"arm {scene.mover}: no collision-free path found in {PLAN_TIME} s ({solved.asString()})")
         ss.simplifySolution(SIMPLIFY_TIME)
         states = ss.getSolutionPath().getStates()
         vertices = [np.array([s[i] for i in range(n)]) for s in states]
@@ -213,8 +212,9 @@ def _pair_clearance(A, B, r, grip, other, links_only: bool) -> np.ndarray:
     if links_only:
         keep = ~(grip[i] & other.finger[j])
         i, j = i[keep], j[keep]
-    d = segment_distances(A[:, i].reshape(-1, 3), B[:, i].reshape(-1, 3),
-                          np.tile(other.a[j], (n, 1)), np.tile(other.b[j], (n, 1)))
+    d = segment_distances(
+        A[:, i].reshape(-1, 3), B[:, i].reshape(-1, 3), np.tile(other.a[j], (n, 1)), np.tile(other.b[j], (n, 1))
+    )
     return (d.reshape(n, -1) - r[i] - other.radius[j]).min(axis=1)
 
 
@@ -228,8 +228,9 @@ def _carried_cube(cell: Cell, mover: int, Q: np.ndarray, q_grasp: np.ndarray):
     T_grasp = arm.base @ _KINEMATICS.of(arm.robot).tool_pose(q_grasp)
     centre = min((cell.handling_point, cell.stand), key=lambda p: np.linalg.norm(T_grasp[:3, 3] - p))
     half = cell.cube_size / 2
-    points = np.vstack([centre, centre + half * np.array(
-        [[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])])
+    points = np.vstack(
+        [centre, centre + half * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])]
+    )
     local = (inverse(T_grasp) @ np.c_[points, np.ones(9)].T)[:3].T
     out = np.empty((len(Q), 9, 3))
     for i, q in enumerate(Q):
@@ -246,7 +247,8 @@ def _carried_free(cell: Cell, centres: np.ndarray, corners: np.ndarray, other_ca
     inside = np.all(np.abs(flat - cell.table_centre) < cell.table_half - 1e-6, axis=1).reshape(n, 8)
     radius = cell.cube_size * np.sqrt(3) / 2
     m = len(other_caps.radius)
-    d = segment_distances(np.repeat(centres, m, 0), np.repeat(centres, m, 0),
-                          np.tile(other_caps.a, (n, 1)), np.tile(other_caps.b, (n, 1)))
+    d = segment_distances(
+        np.repeat(centres, m, 0), np.repeat(centres, m, 0), np.tile(other_caps.a, (n, 1)), np.tile(other_caps.b, (n, 1))
+    )
     sphere = (d.reshape(n, m) - other_caps.radius).min(axis=1) - radius
     return ~inside.any(axis=1) & (sphere >= cell.clearance)

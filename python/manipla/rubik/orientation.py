@@ -21,8 +21,12 @@ import numpy as np
 
 FACES = "URFDLB"
 NORMALS = {
-    "U": np.array([0, 0, 1]), "R": np.array([1, 0, 0]), "F": np.array([0, -1, 0]),
-    "D": np.array([0, 0, -1]), "L": np.array([-1, 0, 0]), "B": np.array([0, 1, 0]),
+    "U": np.array([0, 0, 1]),
+    "R": np.array([1, 0, 0]),
+    "F": np.array([0, -1, 0]),
+    "D": np.array([0, 0, -1]),
+    "L": np.array([-1, 0, 0]),
+    "B": np.array([0, 1, 0]),
 }
 OPPOSITE = {"U": "D", "D": "U", "R": "L", "L": "R", "F": "B", "B": "F"}
 

@@ -19,37 +19,79 @@ FORMAT = "manipla-rubik-plan"
 VERSION = 1
 
 
-_GRASP = {"type": "object", "additionalProperties": False, "required": ["face", "roll", "depth"],
-          "properties": {"face": {"enum": list("URFDLB")}, "roll": {"enum": [0, 1, 2, 3]}, "depth": {"enum": [1, 2]}}}
+_GRASP = {
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["face", "roll", "depth"],
+    "properties": {"face": {"enum": list("URFDLB")}, "roll": {"enum": [0, 1, 2, 3]}, "depth": {"enum": [1, 2]}},
+}
 _PARAMS = {
-    "Localize": {"properties": {"cube_position_m": {"type": "array", "items": {"type": "number"},
-                                                    "minItems": 3, "maxItems": 3}}},
+    "Localize": {
+        "properties": {"cube_position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}}
+    },
     "Reach": {"required": ["grasp"], "properties": {"grasp": {"anyOf": [{"type": "null"}, _GRASP]}}},
     "Grasp": {"required": ["grasp"], "properties": {"grasp": _GRASP}},
-    "Turn": {"required": ["face", "quarters"], "properties": {
-        "face": {"enum": list("URFDLB")}, "quarters": {"enum": [-2, -1, 1, 2]}, "move": {"type": "string"}}},
+    "Turn": {
+        "required": ["face", "quarters"],
+        "properties": {
+            "face": {"enum": list("URFDLB")},
+            "quarters": {"enum": [-2, -1, 1, 2]},
+            "move": {"type": "string"},
+        },
+    },
     "Hold": {"required": ["face"], "properties": {"face": {"enum": list("URFDLB")}}},
-    "Transfer": {"required": ["orientation", "place"], "properties": {
-        "orientation": {"type": "integer", "minimum": 0, "maximum": 23}, "place": {"enum": ["stand", "hands"]}}},
+    "Transfer": {
+        "required": ["orientation", "place"],
+        "properties": {
+            "orientation": {"type": "integer", "minimum": 0, "maximum": 23},
+            "place": {"enum": ["stand", "hands"]},
+        },
+    },
 }
 _STEP = {
-    "type": "object", "required": ["skill", "arm", "params", "control", "start", "duration"],
+    "type": "object",
+    "required": ["skill", "arm", "params", "control", "start", "duration"],
     "properties": {
-        "skill": {"type": "string"}, "arm": {"enum": [None, 0, 1]}, "params": {"type": "object"},
+        "skill": {"type": "string"},
+        "arm": {"enum": [None, 0, 1]},
+        "params": {"type": "object"},
         "control": {"type": "object", "required": ["kind"]},
-        "start": {"type": "number", "minimum": 0}, "duration": {"type": "number", "minimum": 0},
-        "path": {"anyOf": [{"type": "null"}, {"type": "array", "minItems": 1, "items": {
-            "type": "array", "minItems": 1, "items": {"type": "number"}}}]},
-        "note": {"type": "string"}},
-    "allOf": [{"if": {"properties": {"skill": {"const": k}}}, "then": {"properties": {"params": v}}}
-              for k, v in _PARAMS.items()]
-    + [{"if": {"properties": {"skill": {"not": {"const": "Localize"}}}},
-        "then": {"properties": {"arm": {"enum": [0, 1]}}}}],
+        "start": {"type": "number", "minimum": 0},
+        "duration": {"type": "number", "minimum": 0},
+        "path": {
+            "anyOf": [
+                {"type": "null"},
+                {
+                    "type": "array",
+                    "minItems": 1,
+                    "items": {"type": "array", "minItems": 1, "items": {"type": "number"}},
+                },
+            ]
+        },
+        "note": {"type": "string"},
+    },
+    "allOf": [
+        {"if": {"properties": {"skill": {"const": k}}}, "then": {"properties": {"params": v}}}
+        for k, v in _PARAMS.items()
+    ]
+    + [
+        {
+            "if": {"properties": {"skill": {"not": {"const": "Localize"}}}},
+            "then": {"properties": {"arm": {"enum": [0, 1]}}},
+        }
+    ],
 }
-SCHEMA = {"type": "object", "required": ["format", "version", "status", "facelets", "steps", "estimates"],
-          "properties": {"facelets": {"type": "string"}, "steps": {"type": "array", "items": _STEP},
-                         "estimates": {"type": "object"}, "stats": {"type": "object"},
-                         "cell_file": {"type": ["string", "null"]}}}
+SCHEMA = {
+    "type": "object",
+    "required": ["format", "version", "status", "facelets", "steps", "estimates"],
+    "properties": {
+        "facelets": {"type": "string"},
+        "steps": {"type": "array", "items": _STEP},
+        "estimates": {"type": "object"},
+        "stats": {"type": "object"},
+        "cell_file": {"type": ["string", "null"]},
+    },
+}
 
 
 class PlanFileError(InputError):
@@ -58,10 +100,17 @@ class PlanFileError(InputError):
 
 def plan_to_dict(plan, cell_file: str | None = None) -> dict:
     return {
-        "format": FORMAT, "version": VERSION, "status": plan.status, "reason": plan.reason,
-        "cell": plan.cell, "cell_file": cell_file, "facelets": plan.facelets,
-        "estimates": {k: (v.to_dict() if v else None) for k, v in
-                      (("chosen", plan.chosen), ("shortest", plan.shortest), ("fixed_policy", plan.fixed_policy))},
+        "format": FORMAT,
+        "version": VERSION,
+        "status": plan.status,
+        "reason": plan.reason,
+        "cell": plan.cell,
+        "cell_file": cell_file,
+        "facelets": plan.facelets,
+        "estimates": {
+            k: (v.to_dict() if v else None)
+            for k, v in (("chosen", plan.chosen), ("shortest", plan.shortest), ("fixed_policy", plan.fixed_policy))
+        },
         "duration": round(plan.skills.duration, 6),
         "steps": [s.to_dict() for s in plan.skills.steps],
         "stats": plan.stats,
@@ -111,6 +160,7 @@ def skills_from_dict(data: dict) -> SkillPlan:
         c = s["control"]
         control = ControlMode(c["kind"], c.get("task_frame"), tuple(tuple(a) for a in c.get("axes", ())))
         path = np.array(s["path"], float) if s.get("path") is not None else None
-        steps.append(SkillStep(s["skill"], s["arm"], s["params"], control, s["start"], s["duration"],
-                               path, s.get("note", "")))
+        steps.append(
+            SkillStep(s["skill"], s["arm"], s["params"], control, s["start"], s["duration"], path, s.get("note", ""))
+        )
     return SkillPlan(steps)

@@ -42,12 +42,12 @@ MOTION_CANDIDATES = 3
 
 @dataclass(frozen=True)
 class RubikOptions:
-    policy: str = "execution-aware"   # or "fixed": first solution, fixed roles (the baseline)
-    length_budget: int = 1            # moves over the shortest solution found that may be chosen
-    solver_time: float = 1.0          # seconds for the two-phase search for short solutions
-    optimal_time: float = 1.0         # seconds for the optimal (IDA*) search first; 0: none
-    variants: int = 16                # views of the cube solved for candidates
-    realise: bool = True              # plan collision-free paths (else straight waypoints)
+    policy: str = "execution-aware"  # or "fixed": first solution, fixed roles (the baseline)
+    length_budget: int = 1  # moves over the shortest solution found that may be chosen
+    solver_time: float = 1.0  # seconds for the two-phase search for short solutions
+    optimal_time: float = 1.0  # seconds for the optimal (IDA*) search first; 0: none
+    variants: int = 16  # views of the cube solved for candidates
+    realise: bool = True  # plan collision-free paths (else straight waypoints)
     costs: CostModel = field(default_factory=CostModel)
 
     def __post_init__(self):
@@ -70,17 +70,21 @@ class Estimate:
     regrasps: int
 
     def to_dict(self) -> dict:
-        return {"moves": " ".join(self.moves), "length": len(self.moves),
-                "seconds": round(self.seconds, 3), "regrasps": self.regrasps}
+        return {
+            "moves": " ".join(self.moves),
+            "length": len(self.moves),
+            "seconds": round(self.seconds, 3),
+            "regrasps": self.regrasps,
+        }
 
 
 class RubikStatus(Status):
     """How a Rubik plan ended."""
 
     SUCCESS = "success"
-    SOLVED_ALREADY = "solved_already"   # nothing to do but look at the cube
-    INFEASIBLE = "infeasible"           # the cell cannot do it (the reason says what fails)
-    MOTION_FAILED = "motion_failed"     # no collision-free path for some motion (best partial plan kept)
+    SOLVED_ALREADY = "solved_already"  # nothing to do but look at the cube
+    INFEASIBLE = "infeasible"  # the cell cannot do it (the reason says what fails)
+    MOTION_FAILED = "motion_failed"  # no collision-free path for some motion (best partial plan kept)
 
     @classmethod
     def successes(cls) -> frozenset[Status]:
@@ -132,13 +136,21 @@ def _out_of_reach(cell: Cell) -> str:
     for i, arm in enumerate(cell.arms):
         distance = float(np.linalg.norm((np.linalg.inv(arm.base) @ np.append(cell.handling_point, 1.0))[:3]))
         if distance > arm.robot.reach_bound + stand_off:
-            return (f"arm {i} ({arm.name}) reaches at most {arm.robot.reach_bound:.2f} m from its base, and the "
-                    f"handling point is {distance:.2f} m away")
+            return (
+                f"arm {i} ({arm.name}) reaches at most {arm.robot.reach_bound:.2f} m from its base, and the "
+                f"handling point is {distance:.2f} m away"
+            )
     return ""
 
 
-def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | None = None,
-               cache=None, progress: bool = False, cube_position=None) -> RubikPlan:
+def plan_rubik(
+    cube: Cube,
+    cell: Cell | None = None,
+    options: RubikOptions | None = None,
+    cache=None,
+    progress: bool = False,
+    cube_position=None,
+) -> RubikPlan:
     """Plan the dual-arm solution of `cube` in `cell` (default: the shipped cell), the cube
     standing at `cube_position` (m, world: where Localize found it; default the cell's stand).
     `cache`: folder of the cell's graph cache (default: the user cache)."""
@@ -149,8 +161,19 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     site = cell if cube_position is None else cell.with_stand(cube_position)
     stats: dict = {"seconds": {}}
     if cube.is_solved:
-        look = SkillPlan([SkillStep("Localize", None, localize_params(site), position(), 0.0, options.costs.localize_s,
-                                    note="the cube is already solved")])
+        look = SkillPlan(
+            [
+                SkillStep(
+                    "Localize",
+                    None,
+                    localize_params(site),
+                    position(),
+                    0.0,
+                    options.costs.localize_s,
+                    note="the cube is already solved",
+                )
+            ]
+        )
         none = Estimate((), options.costs.localize_s, 0)
         return RubikPlan(RubikStatus.SOLVED_ALREADY, "", cube.facelets, cell.name, none, none, none, look, stats)
     clock = time.perf_counter()
@@ -167,28 +190,43 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
         return _failed(RubikStatus.INFEASIBLE, carry.reason, cube, cell, stats)
     far = _out_of_reach(cell)
     if far:
-        return _failed(RubikStatus.INFEASIBLE, f"the two arms cannot hold the cube together at the handling point: {far}",
-                       cube, cell, stats)
+        return _failed(
+            RubikStatus.INFEASIBLE,
+            f"the two arms cannot hold the cube together at the handling point: {far}",
+            cube,
+            cell,
+            stats,
+        )
     graph, sequencer = cell_graph(cell, options.costs, cache, progress)
     picks = stand_poses(site, ROTATIONS[0])
     start, pick_of = start_costs(graph, picks)
-    stats["graph"] = {"postures": len(graph.table.postures), "states": len(graph.nodes),
-                      "regrasp_edges": len(graph.edges)}
+    stats["graph"] = {
+        "postures": len(graph.table.postures),
+        "states": len(graph.nodes),
+        "regrasp_edges": len(graph.edges),
+    }
     lap("cell")
     if not graph.nodes:
-        return _failed(RubikStatus.INFEASIBLE, "the two arms cannot hold the cube together at the handling point "
-                       "(no pair of grasps is reachable and collision-free)", cube, cell, stats)
+        return _failed(
+            RubikStatus.INFEASIBLE,
+            "the two arms cannot hold the cube together at the handling point "
+            "(no pair of grasps is reachable and collision-free)",
+            cube,
+            cell,
+            stats,
+        )
     if not picks:
         return _failed(RubikStatus.INFEASIBLE, "no arm can reach the cube on its stand from above", cube, cell, stats)
     if not np.isfinite(start).any():
-        return _failed(RubikStatus.INFEASIBLE, "no arm can carry the cube from its stand into a two-handed hold",
-                       cube, cell, stats)
+        return _failed(
+            RubikStatus.INFEASIBLE, "no arm can carry the cube from its stand into a two-handed hold", cube, cell, stats
+        )
     choice = choose(cube, sequencer, start, options)
     stats["candidates"] = choice.candidates
     if options.policy != "fixed":
         stats["optimal"] = None if choice.optimum is None else choice.optimum.to_dict()
     ranked, shortest, fixed = choice.ranked, choice.shortest, choice.fixed
-    stats["seconds"] |= choice.seconds       # solve, sequence
+    stats["seconds"] |= choice.seconds  # solve, sequence
     clock = time.perf_counter()
     if not ranked:
         return _failed(RubikStatus.INFEASIBLE, "no candidate solution can be executed in this cell", cube, cell, stats)
@@ -213,8 +251,17 @@ def plan_rubik(cube: Cube, cell: Cell | None = None, options: RubikOptions | Non
     reason = "" if final.cube.is_solved else "the replayed plan does not solve the cube"
     if status == "success" and not placed:
         reason = "the cube is solved but stays in the hands: no arm can put it back on its stand"
-    return RubikPlan(status, reason, cube.facelets, cell.name, _estimate(graph, chosen),
-                     _estimate(graph, shortest), _estimate(graph, fixed), skills, stats)
+    return RubikPlan(
+        status,
+        reason,
+        cube.facelets,
+        cell.name,
+        _estimate(graph, chosen),
+        _estimate(graph, shortest),
+        _estimate(graph, fixed),
+        skills,
+        stats,
+    )
 
 
 @functools.cache
@@ -232,7 +279,7 @@ def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
     for placer in (0, 1):
         posture = graph.table.postures[(a, b)[placer]]
         if not may_hold_alone(posture, cell.gripper.solo_hold_layers):
-            continue          # it carries the cube alone to the stand
+            continue  # it carries the cube alone to the stand
         g = posture.grasp(R)
         for r_end, R_end in enumerate(ROTATIONS):
             if not np.array_equal(R_end @ NORMALS[g.face], [0, 0, 1]):
@@ -244,8 +291,12 @@ def _put_back(graph: GraspGraph, sequence: Sequence, cell: Cell) -> list:
 
 
 def _replay(cube: Cube, cell: Cell, skills: SkillPlan) -> CubeWorld:
-    world = CubeWorld(cube.facelets, cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width,
-                      solo_hold_layers=cell.gripper.solo_hold_layers)
+    world = CubeWorld(
+        cube.facelets,
+        cube_size=cell.cube_size,
+        jaw_width=cell.gripper.jaw_width,
+        solo_hold_layers=cell.gripper.solo_hold_layers,
+    )
     return replay(skills.steps, SKILLS, world)
 
 
@@ -255,5 +306,3 @@ def _estimate(graph: GraspGraph, s: Sequence | None) -> Estimate | None:
 
 def _failed(status: RubikStatus, reason: str, cube, cell, stats, partial: SkillPlan | None = None) -> RubikPlan:
     return RubikPlan(status, reason, cube.facelets, cell.name, None, None, None, partial or SkillPlan(), stats)
-
-

@@ -25,7 +25,7 @@ from .grasps import Grasp, compatible
 from .ik import solve_ik
 from .orientation import NORMALS, face_towards
 
-_KINEMATICS = Workspaces()   # the posture search's own kinematics workspaces
+_KINEMATICS = Workspaces()  # the posture search's own kinematics workspaces
 
 AXES = [np.array(v) for v in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))]
 BRANCH_TOL = 1e-3
@@ -36,10 +36,10 @@ class Posture:
     """One arm holding (or about to hold) the cube in one world pose."""
 
     arm: int
-    approach: int      # index into AXES: tool z in the world
-    jaw: int           # index into AXES: tool x (jaw closing axis) in the world
-    depth: int         # layers held
-    branch: int        # IK branch (same q1..q5 family across jaw rolls)
+    approach: int  # index into AXES: tool z in the world
+    jaw: int  # index into AXES: tool x (jaw closing axis) in the world
+    depth: int  # layers held
+    branch: int  # IK branch (same q1..q5 family across jaw rolls)
     q: np.ndarray
     pregrasp: np.ndarray
 
@@ -57,10 +57,10 @@ class Posture:
 class PostureTable:
     cell: Cell
     postures: list[Posture]
-    by_key: dict = field(default_factory=dict)        # (arm, approach, jaw, depth) -> [posture ids]
-    pair_ok: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), bool))   # both-holding coexistence,
-                                                                                  # ids × ids (set once built)
-    roll_sign: tuple[float, float] = (1.0, 1.0)         # dq6 per radian of tool rotation about +z
+    by_key: dict = field(default_factory=dict)  # (arm, approach, jaw, depth) -> [posture ids]
+    pair_ok: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), bool))  # both-holding coexistence,
+    # ids × ids (set once built)
+    roll_sign: tuple[float, float] = (1.0, 1.0)  # dq6 per radian of tool rotation about +z
 
     def lookup(self, arm: int, R: np.ndarray, grasp: Grasp) -> list[int]:
         """Posture ids with which arm can make `grasp` on a cube of orientation R."""
@@ -83,8 +83,14 @@ def _axis_index(v: np.ndarray) -> int:
     raise ValueError(f"{v} is not an axis direction")
 
 
-def tool_target(cell: Cell, approach: np.ndarray, jaw: np.ndarray, depth: int, retreat: float = 0.0,
-                centre: np.ndarray | None = None):
+def tool_target(
+    cell: Cell,
+    approach: np.ndarray,
+    jaw: np.ndarray,
+    depth: int,
+    retreat: float = 0.0,
+    centre: np.ndarray | None = None,
+):
     """World pose of the tool (palm) frame for a posture, optionally retreated.
 
     The fingertips stop tip_gap short of the boundary of the gripped layers,
@@ -181,6 +187,8 @@ def _roll_sign(arm: CellArm) -> float:
     w = T0[:3, :3].T @ T1[:3, :3]
     axis = np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]]) / 2e-3
     if abs(abs(axis[2]) - 1) > 1e-3 or np.linalg.norm(T1[:3, 3] - T0[:3, 3]) > 1e-6:
-        raise CellError(f"arm {arm.name}: the last joint must turn the gripper about its approach "
-                        f"(tool z) axis; it turns about {np.round(axis, 3)} in the tool frame")
+        raise CellError(
+            f"arm {arm.name}: the last joint must turn the gripper about its approach "
+            f"(tool z) axis; it turns about {np.round(axis, 3)} in the tool frame"
+        )
     return float(np.sign(axis[2]))

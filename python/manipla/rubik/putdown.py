@@ -42,10 +42,10 @@ from .stand import stand_poses
 
 
 class PutDownStatus(str, Enum):
-    PLANNED = "planned"            # the steps put the cube on its stand and the arms home
+    PLANNED = "planned"  # the steps put the cube on its stand and the arms home
     NOT_IN_HANDS = "not_in_hands"  # the plan's finished steps do not replay (a plan that is not this cell's)
-    NO_PLACER = "no_placer"        # no holding arm may carry the cube alone onto the stand
-    NO_PATH = "no_path"            # every way to put it down needs a motion with no free path
+    NO_PLACER = "no_placer"  # no holding arm may carry the cube alone onto the stand
+    NO_PATH = "no_path"  # every way to put it down needs a motion with no free path
 
 
 @dataclass(frozen=True)
@@ -63,16 +63,21 @@ class PutDown:
         return self.status is PutDownStatus.PLANNED
 
 
-def plan_put_down(plan: dict, finished: int, joints: Sequence[np.ndarray], cell: Cell,
-                  costs: CostModel = CostModel()) -> PutDown:
+def plan_put_down(
+    plan: dict, finished: int, joints: Sequence[np.ndarray], cell: Cell, costs: CostModel = CostModel()
+) -> PutDown:
     """Steps that put the cube of `plan` back on its stand and both arms home, when the run
     finished the plan's first `finished` steps and the arms stand at `joints` (rad, per arm)."""
     site = plan_cell(plan, cell)
     try:
         state = _state_after(plan, finished, cell)
     except PlanViolation as exc:
-        return PutDown(PutDownStatus.NOT_IN_HANDS, f"the plan's first {finished} steps do not replay: {exc}",
-                       plan["facelets"], SkillPlan())
+        return PutDown(
+            PutDownStatus.NOT_IN_HANDS,
+            f"the plan's first {finished} steps do not replay: {exc}",
+            plan["facelets"],
+            SkillPlan(),
+        )
     graph, _ = cell_graph(cell, costs)
     expansion = _expansion_at(graph, site, joints)
     holding = (state.holds[0] is not None, state.holds[1] is not None)
@@ -80,25 +85,45 @@ def plan_put_down(plan: dict, finished: int, joints: Sequence[np.ndarray], cell:
         try:
             expansion.let_go_on_stand(holding)
         except MotionError as exc:
-            return PutDown(PutDownStatus.NO_PATH, f"the arms cannot leave the cube on its stand: {exc}",
-                           state.facelets, SkillPlan())
-        return PutDown(PutDownStatus.PLANNED, "the cube is on its stand: the arms let go and go home",
-                       state.facelets, expansion.plan)
+            return PutDown(
+                PutDownStatus.NO_PATH,
+                f"the arms cannot leave the cube on its stand: {exc}",
+                state.facelets,
+                SkillPlan(),
+            )
+        return PutDown(
+            PutDownStatus.PLANNED,
+            "the cube is on its stand: the arms let go and go home",
+            state.facelets,
+            expansion.plan,
+        )
     return _from_hands(graph, site, joints, state)
 
 
 def put_down_to_dict(put_down: PutDown, plan: dict) -> dict:
     """The put-down as a plan file's dict the executive runs (no Localize: the cube is in hand)."""
-    return {"format": FORMAT, "version": VERSION, "status": put_down.status.value, "reason": put_down.reason,
-            "cell": plan.get("cell"), "cell_file": plan.get("cell_file"), "facelets": put_down.believed_facelets,
-            "estimates": {"chosen": None, "shortest": None, "fixed_policy": None},
-            "duration": round(put_down.skills.duration, 6),
-            "steps": [s.to_dict() for s in put_down.skills.steps], "stats": {}}
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "status": put_down.status.value,
+        "reason": put_down.reason,
+        "cell": plan.get("cell"),
+        "cell_file": plan.get("cell_file"),
+        "facelets": put_down.believed_facelets,
+        "estimates": {"chosen": None, "shortest": None, "fixed_policy": None},
+        "duration": round(put_down.skills.duration, 6),
+        "steps": [s.to_dict() for s in put_down.skills.steps],
+        "stats": {},
+    }
 
 
 def _state_after(plan: dict, finished: int, cell: Cell) -> CubeWorld:
-    start = CubeWorld(plan["facelets"], cube_size=cell.cube_size, jaw_width=cell.gripper.jaw_width,
-                      solo_hold_layers=cell.gripper.solo_hold_layers)
+    start = CubeWorld(
+        plan["facelets"],
+        cube_size=cell.cube_size,
+        jaw_width=cell.gripper.jaw_width,
+        solo_hold_layers=cell.gripper.solo_hold_layers,
+    )
     return replay(skills_from_dict(plan).steps[:finished], SKILLS, start)
 
 
@@ -126,14 +151,26 @@ def _from_hands(graph: GraspGraph, site: Cell, joints, state: CubeWorld) -> PutD
             except MotionError as exc:
                 failures.append(str(exc))
                 continue
-            return PutDown(PutDownStatus.PLANNED, f"arm {placer} puts the cube on its stand ({grasp.name}, "
-                                                  f"orientation {r_end})", state.facelets, expansion.plan)
+            return PutDown(
+                PutDownStatus.PLANNED,
+                f"arm {placer} puts the cube on its stand ({grasp.name}, orientation {r_end})",
+                state.facelets,
+                expansion.plan,
+            )
     if not tried:
-        return PutDown(PutDownStatus.NO_PLACER, "no arm that holds the cube may carry it alone onto its stand "
-                                                f"(holds: {[g.name if g else None for g in state.holds]})",
-                       state.facelets, SkillPlan())
-    return PutDown(PutDownStatus.NO_PATH, f"none of the {tried} ways to put the cube down has free paths "
-                                          f"({failures[-1]})", state.facelets, SkillPlan())
+        return PutDown(
+            PutDownStatus.NO_PLACER,
+            "no arm that holds the cube may carry it alone onto its stand "
+            f"(holds: {[g.name if g else None for g in state.holds]})",
+            state.facelets,
+            SkillPlan(),
+        )
+    return PutDown(
+        PutDownStatus.NO_PATH,
+        f"none of the {tried} ways to put the cube down has free paths ({failures[-1]})",
+        state.facelets,
+        SkillPlan(),
+    )
 
 
 def _nearest_posture(graph: GraspGraph, arm: int, R: np.ndarray, grasp, q: np.ndarray):
@@ -161,8 +198,11 @@ def _stand_options(site: Cell, placer: int, grasp) -> list:
     for r_end, R_end in enumerate(ROTATIONS):
         if not np.array_equal(R_end @ NORMALS[grasp.face], [0, 0, 1]):
             continue
-        out += [(r_end, pose) for pose in stand_poses(site, R_end, depths=(grasp.depth,))
-                if pose.arm == placer and pose.grasp() == grasp]
+        out += [
+            (r_end, pose)
+            for pose in stand_poses(site, R_end, depths=(grasp.depth,))
+            if pose.arm == placer and pose.grasp() == grasp
+        ]
     return out
 
 

@@ -30,18 +30,18 @@ QUARTER_OPTIONS = {1: (-1,), 3: (1,), 2: (-2, 2)}
 @dataclass(frozen=True)
 class TurnStep:
     move: str
-    node_before: int      # the hold the turn starts from (after regrasps)
+    node_before: int  # the hold the turn starts from (after regrasps)
     node_after: int
-    turner: int           # arm whose wrist roll turns
-    quarters: int         # layer rotation about the face's outward normal
+    turner: int  # arm whose wrist roll turns
+    quarters: int  # layer rotation about the face's outward normal
     dq6: float
-    regrasp_from: int     # hold before the regrasps that prepare this turn
+    regrasp_from: int  # hold before the regrasps that prepare this turn
 
 
 @dataclass(frozen=True)
 class Sequence:
     moves: tuple[str, ...]
-    cost: float           # estimated seconds, from both arms at home (pick included) to the last turn
+    cost: float  # estimated seconds, from both arms at home (pick included) to the last turn
     steps: tuple[TurnStep, ...]
     start: int
 
@@ -54,8 +54,9 @@ class Sequencer:
 
     def __init__(self, graph: GraspGraph):
         self.graph = graph
-        self.ready = {f: np.array([n for n in range(len(graph.nodes)) if graph.ready_for(n, f) is not None])
-                      for f in FACES}
+        self.ready = {
+            f: np.array([n for n in range(len(graph.nodes)) if graph.ready_for(n, f) is not None]) for f in FACES
+        }
         self._turns: dict = {}
         lim = [a.robot.limits for a in graph.table.cell.arms]
         self._roll = [(l.velocity[-1:], l.acceleration[-1:]) for l in lim]
@@ -70,8 +71,9 @@ class Sequencer:
                     for quarters in QUARTER_OPTIONS[power]:
                         result = g.turn(int(m), face, quarters, turner)
                         if result is not None:
-                            out.append((int(m), turner, quarters, result[0], result[1],
-                                        self._turn_time(turner, result[1])))
+                            out.append(
+                                (int(m), turner, quarters, result[0], result[1], self._turn_time(turner, result[1]))
+                            )
             self._turns[move] = out
         return self._turns[move]
 
@@ -91,9 +93,12 @@ class Sequencer:
             ready = np.array(sorted({o[0] for o in opts}), dtype=int)
             slot = {m: i for i, m in enumerate(ready)}
             self._turns[("arrays", move)] = (
-                ready, np.array([slot[o[0]] for o in opts], dtype=int),
-                np.array([o[3] for o in opts], dtype=int), np.array([o[5] for o in opts]),
-                np.ascontiguousarray(self.graph.cost_to(ready), dtype=np.float64))
+                ready,
+                np.array([slot[o[0]] for o in opts], dtype=int),
+                np.array([o[3] for o in opts], dtype=int),
+                np.array([o[5] for o in opts]),
+                np.ascontiguousarray(self.graph.cost_to(ready), dtype=np.float64),
+            )
         return self._turns[("arrays", move)]
 
     def best(self, moves: tuple[str, ...], start_cost: np.ndarray) -> Sequence | None:
@@ -113,7 +118,7 @@ class Sequencer:
             arrive = live[best_row]
             reach = through[best_row, np.arange(len(ready))]
             cost = reach[slot] + seconds
-            order = np.lexsort((cost, target))            # by target, cheapest first
+            order = np.lexsort((cost, target))  # by target, cheapest first
             first = order[np.r_[True, target[order][1:] != target[order][:-1]]]
             V = np.full(len(g.nodes), np.inf)
             V[target[first]] = cost[first]
@@ -138,8 +143,7 @@ class Sequencer:
         for move in moves:
             face, power = parse_move(move)
             quarters = turn_quarters(power)
-            options = [o for o in self.turns(move)
-                       if o[2] == quarters and o[1] == turner == g.ready_for(o[0], face)]
+            options = [o for o in self.turns(move) if o[2] == quarters and o[1] == turner == g.ready_for(o[0], face)]
             if not options:
                 return None
             regrasp = g.cost_to(np.array([o[0] for o in options]))[node]

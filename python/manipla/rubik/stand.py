@@ -24,7 +24,7 @@ from .ik import solve_ik
 from .orientation import ROTATIONS
 from .postures import AXES, Posture, tool_target
 
-DOWN = 5          # AXES[5] = (0, 0, -1): approaching from above
+DOWN = 5  # AXES[5] = (0, 0, -1): approaching from above
 HORIZONTAL = (0, 1, 2, 3)
 
 
@@ -37,7 +37,7 @@ class StandPose:
     depth: int
     q: np.ndarray
     pregrasp: np.ndarray
-    R: np.ndarray          # the cube's orientation on the stand (U up: I)
+    R: np.ndarray  # the cube's orientation on the stand (U up: I)
 
     def grasp(self):
         return Posture(self.arm, DOWN, self.jaw, self.depth, 0, self.q, self.pregrasp).grasp(self.R)
@@ -56,8 +56,10 @@ def _from_above(cell: Cell, depth: int) -> tuple[tuple[int, int, np.ndarray, np.
     out = []
     for arm_index, arm in enumerate(cell.arms):
         for jaw in HORIZONTAL:
-            T = [arm.to_base(tool_target(cell, AXES[DOWN], AXES[jaw], depth, retreat, cell.stand))
-                 for retreat in (0.0, cell.gripper.pregrasp_distance)]
+            T = [
+                arm.to_base(tool_target(cell, AXES[DOWN], AXES[jaw], depth, retreat, cell.stand))
+                for retreat in (0.0, cell.gripper.pregrasp_distance)
+            ]
             q_sols, pre_sols = solve_ik(arm.robot, np.array(T))
             for q in q_sols:
                 pre = min(pre_sols, key=lambda p: np.abs(p - q).max(), default=None)
@@ -81,16 +83,19 @@ def start_costs(graph: GraspGraph, picks: list[StandPose]) -> tuple[np.ndarray, 
         arm = cell.arms[pick.arm]
         lim = arm.robot.limits
         g = pick.grasp()
-        take = (c.localize_s + c.grasp_s
-                + _time(c, lim, [arm.home, pick.pregrasp, pick.q, pick.pregrasp]))
+        take = c.localize_s + c.grasp_s + _time(c, lim, [arm.home, pick.pregrasp, pick.q, pick.pregrasp])
         for node, (r, a, b) in enumerate(graph.nodes):
             mine, other = (a, b) if pick.arm == 0 else (b, a)
             if mine not in t.lookup(pick.arm, ROTATIONS[r], g):
                 continue
             p, o = t.postures[mine], t.postures[other]
             olim = cell.arms[o.arm].robot.limits
-            total = (take + _time(c, lim, [pick.pregrasp, p.q])
-                     + _time(c, olim, [cell.arms[o.arm].home, o.pregrasp, o.q]) + c.grasp_s)
+            total = (
+                take
+                + _time(c, lim, [pick.pregrasp, p.q])
+                + _time(c, olim, [cell.arms[o.arm].home, o.pregrasp, o.q])
+                + c.grasp_s
+            )
             if total < cost[node]:
                 cost[node], choice[node] = total, pick
     return cost, choice

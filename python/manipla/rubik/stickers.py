@@ -39,10 +39,10 @@ import numpy as np
 from .cell import Cell
 
 # Tolerances, each with its source:
-JOINT_TOL = 1e-12    # rad: the plan file rounds joint values to 1e-12 rad (SkillStep.to_dict)
-POSE_TOL = 1e-6      # m and rad: the planner's IK meets poses to 1e-7 (ik.solve_ik), summed over
-                     # the pose error's six components; grasps have been judged to 1e-6 (check.py)
-SAMPLE_STEP = 0.05   # rad: the largest joint step between samples of a motion made while both arms hold
+JOINT_TOL = 1e-12  # rad: the plan file rounds joint values to 1e-12 rad (SkillStep.to_dict)
+POSE_TOL = 1e-6  # m and rad: the planner's IK meets poses to 1e-7 (ik.solve_ik), summed over
+# the pose error's six components; grasps have been judged to 1e-6 (check.py)
+SAMPLE_STEP = 0.05  # rad: the largest joint step between samples of a motion made while both arms hold
 
 FACES = "URFDLB"
 # Outward normal, and the directions of a face's columns and rows as its nine facelets are read
@@ -70,8 +70,14 @@ def sticker_layout() -> tuple[np.ndarray, np.ndarray]:
     return np.array(cubies), np.array(normals)
 
 
-def read_facelets(points: np.ndarray, normals: np.ndarray, colours: list[str], centre: np.ndarray,
-                  size: float, R: np.ndarray | None = None) -> str:
+def read_facelets(
+    points: np.ndarray,
+    normals: np.ndarray,
+    colours: list[str],
+    centre: np.ndarray,
+    size: float,
+    R: np.ndarray | None = None,
+) -> str:
     """The facelet string of stickers posed in a frame with axes R (default: the world's) at `centre`
     (the inverse of the layout)."""
     R = np.eye(3) if R is None else R
@@ -98,7 +104,7 @@ class ArmKinematics:
         if self.site < 0 and self.body < 0:
             raise ValueError(f"{robot_file.name}: no site or body named {tool_frame!r} (the cell's tool frame)")
         quat = np.zeros(4)
-        mujoco.mju_euler2Quat(quat, np.radians(np.asarray(base_rpy_deg, float)), "XYZ")   # R = Rz·Ry·Rx
+        mujoco.mju_euler2Quat(quat, np.radians(np.asarray(base_rpy_deg, float)), "XYZ")  # R = Rz·Ry·Rx
         R = np.zeros(9)
         mujoco.mju_quat2Mat(R, quat)
         self.base = np.eye(4)
@@ -117,7 +123,7 @@ class ArmKinematics:
         if k < 0:
             return None
         adr, size = self.model.numeric_adr[k], self.model.numeric_size[k]
-        values = np.array(self.model.numeric_data[adr:adr + size], float)
+        values = np.array(self.model.numeric_data[adr : adr + size], float)
         return values if size == self.nq else None
 
     def tool(self, q) -> np.ndarray:
@@ -147,6 +153,7 @@ def arm_kinematics(cell: Cell) -> list[ArmKinematics]:
 @dataclass
 class Grip:
     """What a closed gripper holds: the layers from the face its approach axis points into."""
+
     layers: int
 
 
@@ -154,10 +161,10 @@ class Grip:
 class GeometryResult:
     findings: list[tuple[int | None, str]] = field(default_factory=list)
     solved: bool = False
-    stopped_at: int | None = None          # the step where the cube was torn or dropped
-    final_facelets: str | None = None      # read in the world's axes, where the cube is axis-aligned
+    stopped_at: int | None = None  # the step where the cube was torn or dropped
+    final_facelets: str | None = None  # read in the world's axes, where the cube is axis-aligned
     turns: list[tuple[int, str, int, int]] = field(default_factory=list)  # (step, face, quarters, layers the
-                                           # rolling gripper holds: 1 its face, 2 the rest) as turned
+    # rolling gripper holds: 1 its face, 2 the rest) as turned
 
 
 class _Cube:
@@ -170,7 +177,7 @@ class _Cube:
 
     @property
     def centre(self) -> np.ndarray:
-        return self.points.mean(axis=0)      # the stickers are symmetric about the cube's centre
+        return self.points.mean(axis=0)  # the stickers are symmetric about the cube's centre
 
     def move(self, D: np.ndarray, which=slice(None)) -> None:
         self.points[which] = self.points[which] @ D[:3, :3].T + D[:3, 3]
@@ -222,7 +229,7 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
         return None, f"its axis passes {lateral * 1000:.3f} mm from the cube's centre"
     if np.abs(cube.normals @ jaws).max() < 1 - POSE_TOL:
         return None, "its jaws close across no pair of the cube's faces"
-    reach = s / 2 + g.finger_length - float(r @ n)     # how far the fingertips reach in from the face
+    reach = s / 2 + g.finger_length - float(r @ n)  # how far the fingertips reach in from the face
     layers = math.ceil(reach / (s / 3) - POSE_TOL / s)
     if reach <= 0:
         return None, f"its fingertips stop {-reach * 1000:.2f} mm outside the face"
@@ -230,16 +237,19 @@ def _grip(cube: _Cube, T: np.ndarray, cell: Cell) -> tuple[Grip | None, str | No
         return None, f"its fingertips reach {reach * 1000:.2f} mm in: into the third layer"
     short = layers * s / 3 - reach
     if short < g.tip_gap - POSE_TOL:
-        return None, (f"its fingertips stop {short * 1000:.2f} mm short of layer {layers + 1}, "
-                      f"under the cell's tip gap of {g.tip_gap * 1000:.1f} mm: they catch it")
+        return None, (
+            f"its fingertips stop {short * 1000:.2f} mm short of layer {layers + 1}, "
+            f"under the cell's tip gap of {g.tip_gap * 1000:.1f} mm: they catch it"
+        )
     if reach - (layers - 1) * s / 3 < s / 6:
         cover = reach - (layers - 1) * s / 3
         return None, f"its fingers cover less than half of layer {layers} ({cover * 1000:.2f} mm)"
     return Grip(layers), None
 
 
-def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKinematics] | None = None
-                    ) -> GeometryResult:
+def replay_geometry(
+    data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKinematics] | None = None
+) -> GeometryResult:
     """Replay the plan's joint paths on the sticker model (in the order of the steps' start times)."""
     result = GeometryResult()
     steps = data["steps"]
@@ -250,10 +260,14 @@ def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKin
             result.findings.append((None, f"no independent kinematics: {exc}"))
             return result
     facelets = data["facelets"]
-    if len(facelets) != 54 or sorted(facelets) != sorted(FACES * 9) or \
-            "".join(facelets[9 * k + 4] for k in range(6)) != FACES:
-        result.findings.append((None, f"the facelets {facelets!r} are not a cube's "
-                                      f"(9 of each colour, centres {FACES})"))
+    if (
+        len(facelets) != 54
+        or sorted(facelets) != sorted(FACES * 9)
+        or "".join(facelets[9 * k + 4] for k in range(6)) != FACES
+    ):
+        result.findings.append(
+            (None, f"the facelets {facelets!r} are not a cube's (9 of each colour, centres {FACES})")
+        )
         return result
     cube = _Cube(facelets, np.asarray(stand, float), cell.cube_size)
     q = [np.asarray(arm.home, float).copy() for arm in cell.arms]
@@ -269,8 +283,13 @@ def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKin
             if grips[1 - arm] is None:
                 off = float(np.linalg.norm(cube.centre - stand))
                 if off > POSE_TOL or not cube.axis_aligned():
-                    result.findings.append((i, f"arm {arm} lets go of the cube with no other grip on it, "
-                                               f"{off * 1000:.2f} mm from the stand: it falls"))
+                    result.findings.append(
+                        (
+                            i,
+                            f"arm {arm} lets go of the cube with no other grip on it, "
+                            f"{off * 1000:.2f} mm from the stand: it falls",
+                        )
+                    )
                     result.stopped_at = i
                     return result
         if step.get("path") is not None:
@@ -281,14 +300,20 @@ def replay_geometry(data: dict, cell: Cell, stand: np.ndarray, arms: list[ArmKin
                 return result
             gap = float(np.abs(path[0] - q[arm]).max())
             if gap > JOINT_TOL:
-                result.findings.append((i, f"the path starts {gap:.3g} rad from where arm {arm} is "
-                                           f"(the replay moves it there in a straight line first)"))
+                result.findings.append(
+                    (
+                        i,
+                        f"the path starts {gap:.3g} rad from where arm {arm} is "
+                        f"(the replay moves it there in a straight line first)",
+                    )
+                )
                 path = np.vstack([q[arm], path])
             below = np.maximum(arms[arm].lower - path, 0).max()
             above = np.maximum(path - arms[arm].upper, 0).max()
             if max(below, above) > JOINT_TOL:
-                result.findings.append((i, f"arm {arm} goes {max(below, above):.3g} rad beyond its joint range "
-                                           f"(its robot file)"))
+                result.findings.append(
+                    (i, f"arm {arm} goes {max(below, above):.3g} rad beyond its joint range (its robot file)")
+                )
             torn = _move(i, step, arm, path, arms, q, grips, cube, result)
             q[arm] = path[-1].copy()
             if torn:
@@ -312,38 +337,56 @@ def _move(i, step, arm, path, arms, q, grips, cube: _Cube, result: GeometryResul
     labelled_turn = step["skill"] == "Turn"
     if grips[arm] is None:
         if labelled_turn:
-            result.findings.append((i, f"the step is labelled a turn of {step['params'].get('face')}, "
-                                       f"but arm {arm} holds nothing"))
+            result.findings.append(
+                (i, f"the step is labelled a turn of {step['params'].get('face')}, but arm {arm} holds nothing")
+            )
         return False
-    if grips[other] is None:                     # alone: the cube follows the gripper
+    if grips[other] is None:  # alone: the cube follows the gripper
         D = arms[arm].tool(path[-1]) @ np.linalg.inv(T0)
         cube.move(D)
         if labelled_turn:
-            result.findings.append((i, f"the step is labelled a turn of {step['params'].get('face')}, "
-                                       f"but arm {1 - arm} does not hold the cube: it turns whole"))
+            result.findings.append(
+                (
+                    i,
+                    f"the step is labelled a turn of {step['params'].get('face')}, "
+                    f"but arm {1 - arm} does not hold the cube: it turns whole",
+                )
+            )
         return False
     # Both hold: the only motion the cube allows is a turn of this gripper's layers about their axis.
-    axis = -T0[:3, 2]                              # the outward normal of the face this arm grips
+    axis = -T0[:3, 2]  # the outward normal of the face this arm grips
     c = cube.centre
     theta, moved = 0.0, False
     other_axis = -arms[other].tool(q[other])[:3, 2]
-    split = (1 + float(axis @ other_axis) <= POSE_TOL
-             and grips[arm].layers + grips[other].layers == 3)
+    split = 1 + float(axis @ other_axis) <= POSE_TOL and grips[arm].layers + grips[other].layers == 3
     for qs in _samples(path, SAMPLE_STEP):
         D = arms[arm].tool(qs) @ np.linalg.inv(T0)
         shift = float(np.linalg.norm(D[:3, :3] @ c + D[:3, 3] - c))
         tilt = float(np.linalg.norm(D[:3, :3] @ axis - axis))
         angle = _rotation_angle(D[:3, :3], axis)
         if shift > POSE_TOL or tilt > POSE_TOL:
-            result.findings.append((i, f"arm {arm} moves its gripper while arm {other} holds the cube, other than "
-                                       f"about its grip's axis through the centre ({shift * 1000:.2f} mm, "
-                                       f"{math.degrees(tilt):.2f}° off): the cube is torn apart"))
+            result.findings.append(
+                (
+                    i,
+                    f"arm {arm} moves its gripper while arm {other} holds the cube, other than "
+                    f"about its grip's axis through the centre ({shift * 1000:.2f} mm, "
+                    f"{math.degrees(tilt):.2f}° off): the cube is torn apart",
+                )
+            )
             return True
         if abs(angle) > POSE_TOL and not split:
-            why = ("on crossing axes" if 1 + float(axis @ other_axis) > POSE_TOL else
-                   f"by {grips[arm].layers} and {grips[other].layers} of the axis's three layers")
-            result.findings.append((i, f"arm {arm} rolls its gripper while the two grips hold the cube {why}: "
-                                       f"no layer can turn, the cube is torn apart"))
+            why = (
+                "on crossing axes"
+                if 1 + float(axis @ other_axis) > POSE_TOL
+                else f"by {grips[arm].layers} and {grips[other].layers} of the axis's three layers"
+            )
+            result.findings.append(
+                (
+                    i,
+                    f"arm {arm} rolls its gripper while the two grips hold the cube {why}: "
+                    f"no layer can turn, the cube is torn apart",
+                )
+            )
             return True
         theta += math.remainder(angle - theta, 2 * math.pi)
         moved = moved or abs(angle) > POSE_TOL
@@ -352,8 +395,9 @@ def _move(i, step, arm, path, arms, q, grips, cube: _Cube, result: GeometryResul
     cube.move(D, turning)
     quarters = round(theta / (math.pi / 2))
     if moved and abs(theta - quarters * math.pi / 2) > POSE_TOL:
-        result.findings.append((i, f"the layer stops at {math.degrees(theta):.2f}°, not a whole number of "
-                                   f"quarter turns: the cube jams"))
+        result.findings.append(
+            (i, f"the layer stops at {math.degrees(theta):.2f}°, not a whole number of quarter turns: the cube jams")
+        )
     face_axis = axis if grips[arm].layers == 1 else -axis
     face = cube.centre_colour(face_axis)
     if moved:
@@ -363,11 +407,17 @@ def _move(i, step, arm, path, arms, q, grips, cube: _Cube, result: GeometryResul
         if not moved or quarters == 0:
             result.findings.append((i, f"the step is labelled a turn of {want_face}, but no layer turns"))
         elif (face, quarters) != (want_face, want):
-            result.findings.append((i, f"the label says face {want_face} by {want:+d} quarters, the geometry turns "
-                                       f"face {face} by {quarters:+d} (about its outward normal)"))
+            result.findings.append(
+                (
+                    i,
+                    f"the label says face {want_face} by {want:+d} quarters, the geometry turns "
+                    f"face {face} by {quarters:+d} (about its outward normal)",
+                )
+            )
     elif moved:
-        result.findings.append((i, f"a {step['skill']} step turns face {face} by {quarters:+d} quarters "
-                                   f"(its label says no turn)"))
+        result.findings.append(
+            (i, f"a {step['skill']} step turns face {face} by {quarters:+d} quarters (its label says no turn)")
+        )
     return False
 
 
@@ -376,8 +426,9 @@ def _judge_transfer(i, step, arm, grips, cube: _Cube, cell: Cell, stand, result:
     point ("hands") or the stand, faces aligned with the world's axes."""
     place = step["params"].get("place")
     if grips[arm] is None:
-        result.findings.append((i, f"the step is labelled a transfer, but arm {arm} holds nothing: "
-                                   f"the cube stays where it is"))
+        result.findings.append(
+            (i, f"the step is labelled a transfer, but arm {arm} holds nothing: the cube stays where it is")
+        )
         return
     target = {"hands": cell.handling_point, "stand": stand}.get(place)
     if target is None:
@@ -403,6 +454,7 @@ def _judge_end(cube: _Cube, stand: np.ndarray, result: GeometryResult) -> None:
     if off > POSE_TOL:
         result.findings.append((None, f"the cube ends {off * 1000:.2f} mm from the stand position"))
     if mixed:
-        result.findings.append((None, f"the cube is not solved: {len(mixed)} faces show more than one colour "
-                                      f"({', '.join(mixed)})"))
+        result.findings.append(
+            (None, f"the cube is not solved: {len(mixed)} faces show more than one colour ({', '.join(mixed)})")
+        )
     result.solved = off <= POSE_TOL and not mixed

@@ -18,11 +18,11 @@ from __future__ import annotations
 import numpy as np
 
 # Tolerances, each with its source:
-TIME_TOL = 1e-6       # s: the plan file rounds each start and duration to 1 µs (SkillStep.to_dict), so an
-                      # end (start + duration) may lie 1 µs from the time it stands for; times are compared
-                      # in whole microseconds, where the float sums of decimal seconds cannot blur that bound
+TIME_TOL = 1e-6  # s: the plan file rounds each start and duration to 1 µs (SkillStep.to_dict), so an
+# end (start + duration) may lie 1 µs from the time it stands for; times are compared
+# in whole microseconds, where the float sums of decimal seconds cannot blur that bound
 COLLINEAR_TOL = 1e-9  # unit-direction change below which two legs are one: the file rounds joints to 1e-12 rad,
-                      # which turns the direction of a leg of ≥ 1 mrad by less than this
+# which turns the direction of a leg of ≥ 1 mrad by less than this
 
 
 def trapezoid_time(distance: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -34,9 +34,9 @@ def trapezoid_time(distance: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.nda
         if np.isinf(aj):
             out[j] = d / vj
         elif np.isinf(vj) or d < vj * vj / aj:
-            out[j] = 2 * np.sqrt(d / aj)           # accelerate half way, brake the rest
+            out[j] = 2 * np.sqrt(d / aj)  # accelerate half way, brake the rest
         else:
-            out[j] = d / vj + vj / aj              # accelerate, cruise at vj, brake
+            out[j] = d / vj + vj / aj  # accelerate, cruise at vj, brake
     return out
 
 
@@ -65,8 +65,10 @@ def check_timing(steps: list[dict], arms) -> tuple[list[tuple[int | None, str]],
     notes: list[str] = []
     for k, arm in enumerate(arms):
         if arm.velocity is None and arm.acceleration is None:
-            notes.append(f"arm {k}'s robot file gives no velocity or acceleration limits: its motions' "
-                         f"least durations are not judged")
+            notes.append(
+                f"arm {k}'s robot file gives no velocity or acceleration limits: its motions' "
+                f"least durations are not judged"
+            )
     for i, s in enumerate(steps):
         if s["arm"] is None or s.get("path") is None:
             continue
@@ -78,15 +80,25 @@ def check_timing(steps: list[dict], arms) -> tuple[list[tuple[int | None, str]],
             roll = float(np.abs(np.diff(path[:, -1])).sum())
             need = float(trapezoid_time(np.array([roll]), v[-1:], a[-1:])[0])
             if s["duration"] < need - TIME_TOL:
-                findings.append((i, f"the wrist rolls {np.degrees(roll):.1f}°, which needs at least {need:.3f} s "
-                                    f"under the roll's limits ({v[-1]:g} rad/s, {a[-1]:g} rad/s²); "
-                                    f"the step has {s['duration']:.3f} s"))
+                findings.append(
+                    (
+                        i,
+                        f"the wrist rolls {np.degrees(roll):.1f}°, which needs at least {need:.3f} s "
+                        f"under the roll's limits ({v[-1]:g} rad/s, {a[-1]:g} rad/s²); "
+                        f"the step has {s['duration']:.3f} s",
+                    )
+                )
                 continue
         need = least_motion_time(path, v, a)
         if s["duration"] < need - TIME_TOL:
-            findings.append((i, f"the joint path needs at least {need:.3f} s at the arm's velocity and "
-                                f"acceleration limits (a rest-to-rest trapezoid per straight leg); "
-                                f"the step has {s['duration']:.3f} s"))
+            findings.append(
+                (
+                    i,
+                    f"the joint path needs at least {need:.3f} s at the arm's velocity and "
+                    f"acceleration limits (a rest-to-rest trapezoid per straight leg); "
+                    f"the step has {s['duration']:.3f} s",
+                )
+            )
     findings += _overlaps(steps)
     findings += _turns(steps)
     return sorted(findings, key=lambda f: -1 if f[0] is None else f[0]), notes
@@ -113,11 +125,16 @@ def _overlaps(steps) -> list[tuple[int, str]]:
     out = []
     for arm in (0, 1):
         mine = sorted((i for i, s in enumerate(steps) if s["arm"] == arm), key=lambda i: (_start(steps[i]), i))
-        latest = None                       # the step of this arm that ends last so far
+        latest = None  # the step of this arm that ends last so far
         for i in mine:
             if latest is not None and _end(steps[latest]) - _start(steps[i]) > _US:
-                out.append((i, f"arm {arm} starts it at {_s(_start(steps[i]))}, while its step {latest} "
-                               f"({steps[latest]['skill']}) runs until {_s(_end(steps[latest]))}"))
+                out.append(
+                    (
+                        i,
+                        f"arm {arm} starts it at {_s(_start(steps[i]))}, while its step {latest} "
+                        f"({steps[latest]['skill']}) runs until {_s(_end(steps[latest]))}",
+                    )
+                )
             if latest is None or _end(steps[i]) > _end(steps[latest]):
                 latest = i
     return out
@@ -125,8 +142,9 @@ def _overlaps(steps) -> list[tuple[int, str]]:
 
 def grasp_intervals(steps, arm: int) -> list[tuple[int, float]]:
     """When the arm's gripper is closed (µs): from the end of each Grasp to the start of the next Release."""
-    events = sorted(((_start(s), i) for i, s in enumerate(steps)
-                     if s["arm"] == arm and s["skill"] in ("Grasp", "Release")))
+    events = sorted(
+        ((_start(s), i) for i, s in enumerate(steps) if s["arm"] == arm and s["skill"] in ("Grasp", "Release"))
+    )
     out: list[tuple[int, float]] = []
     closed_at = None
     for _, i in events:
@@ -160,21 +178,33 @@ def _turns(steps) -> list[tuple[int, str]]:
         span = f"[{s / 1e6:.6f}, {e / 1e6:.6f}] s"
         for arm in (turn["arm"], 1 - turn["arm"]):
             if not _covered(grasps[arm], s, e):
-                out.append((i, f"arm {arm}'s grasp is not closed over the whole turn {span} "
-                               f"(closed: {_show(grasps[arm])})"))
+                out.append(
+                    (i, f"arm {arm}'s grasp is not closed over the whole turn {span} (closed: {_show(grasps[arm])})")
+                )
         partner = 1 - turn["arm"]
-        compliant = [(_start(t), _end(t)) for t in steps
-                     if t["arm"] == partner and t["control"].get("kind") == "position-force"]
+        compliant = [
+            (_start(t), _end(t)) for t in steps if t["arm"] == partner and t["control"].get("kind") == "position-force"
+        ]
         if not _covered(compliant, s, e):
-            out.append((i, f"the partner arm {partner} runs no compliant hold (a position–force step) over the "
-                           f"whole turn {span}"))
+            out.append(
+                (
+                    i,
+                    f"the partner arm {partner} runs no compliant hold (a position–force step) over the "
+                    f"whole turn {span}",
+                )
+            )
         for j, m in enumerate(steps):
             if j == i or m["arm"] is None or m.get("path") is None:
                 continue
             lo, hi = max(s, _start(m)), min(e, _end(m))
             if hi - lo > _US and any(min(b, hi) - max(a, lo) > _US for a, b in grasps[m["arm"]]):
-                out.append((j, f"arm {m['arm']} moves from {_s(lo)} to {_s(hi)} while it holds the cube "
-                               f"during the turn of step {i} {span}"))
+                out.append(
+                    (
+                        j,
+                        f"arm {m['arm']} moves from {_s(lo)} to {_s(hi)} while it holds the cube "
+                        f"during the turn of step {i} {span}",
+                    )
+                )
     return out
 
 

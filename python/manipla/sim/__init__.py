@@ -11,7 +11,22 @@ from .task_frame import AXES, FORCE, POSITION, HybridGains, TaskFrameCommand
 from .world import World, WorldSpecError
 
 __all__ = [
-    "AXES", "FORCE", "POSITION", "Arm", "ArmState", "Box", "Camera", "DualArmScene",
-    "EffectorDriver", "HybridGains", "RenderingUnavailable", "TaskFrameCommand",
-    "World", "WorldSpecError", "grasp", "is_grasped", "release", "wrist_wrench",
+    "AXES",
+    "FORCE",
+    "POSITION",
+    "Arm",
+    "ArmState",
+    "Box",
+    "Camera",
+    "DualArmScene",
+    "EffectorDriver",
+    "HybridGains",
+    "RenderingUnavailable",
+    "TaskFrameCommand",
+    "World",
+    "WorldSpecError",
+    "grasp",
+    "is_grasped",
+    "release",
+    "wrist_wrench",
 ]

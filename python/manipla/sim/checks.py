@@ -10,7 +10,7 @@ import numpy as np
 
 def vector(value, length: int, what: str) -> np.ndarray:
     """A finite float vector of exactly ``length`` entries."""
-    arr = np.array(value, dtype=float)    # a copy, never the caller's array
+    arr = np.array(value, dtype=float)  # a copy, never the caller's array
     if arr.shape != (length,):
         raise ValueError(f"{what}: expected a vector of length {length}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -35,10 +35,12 @@ def pose(value, what: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{what}: contains NaN or infinite entries")
     rot = arr[:3, :3]
-    if (not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0
-            or not np.allclose(arr[3], [0, 0, 0, 1])):
-        raise ValueError(f"{what}: not a rigid transform (rotation must be orthonormal, "
-                         "last row 0 0 0 1)")
+    if (
+        not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6)
+        or np.linalg.det(rot) < 0
+        or not np.allclose(arr[3], [0, 0, 0, 1])
+    ):
+        raise ValueError(f"{what}: not a rigid transform (rotation must be orthonormal, last row 0 0 0 1)")
     return arr.copy()
 
 

@@ -66,13 +66,18 @@ class _ServoTerms:
     def of(cls, time: float, q: list[float], qd: list[float], qdd: list[float], kp: float, kd: float) -> _ServoTerms:
         half_kp = 0.5 * kp
         rows = list(zip(q, qd, qdd))
-        return cls(time, [a + kd * v + kp * p for p, v, a in rows], [kd * a + kp * v for _, v, a in rows],
-                   [half_kp * a for _, _, a in rows])
+        return cls(
+            time,
+            [a + kd * v + kp * p for p, v, a in rows],
+            [kd * a + kp * v for _, v, a in rows],
+            [half_kp * a for _, _, a in rows],
+        )
 
     def acceleration(self, t: float, q: list[float], qd: list[float], kp: float, kd: float) -> list[float]:
         tau = t - self.time
-        return [c0 + tau * (c1 + tau * c2) - kd * v - kp * p
-                for c0, c1, c2, v, p in zip(self.c0, self.c1, self.c2, qd, q)]
+        return [
+            c0 + tau * (c1 + tau * c2) - kd * v - kp * p for c0, c1, c2, v, p in zip(self.c0, self.c1, self.c2, qd, q)
+        ]
 
 
 def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
@@ -95,8 +100,7 @@ def tool_pose(data: mujoco.MjData, site: int) -> np.ndarray:
 class EffectorDriver:
     """Drives one arm of a scene; registers its servo with the scene."""
 
-    def __init__(self, scene: DualArmScene, arm: str, bandwidth: float = 40.0,
-                 gains: HybridGains | None = None):
+    def __init__(self, scene: DualArmScene, arm: str, bandwidth: float = 40.0, gains: HybridGains | None = None):
         self.scene = scene
         self.arm = scene.arm(arm)
         self.kp = checks.positive(bandwidth, "bandwidth") ** 2
@@ -106,11 +110,14 @@ class EffectorDriver:
         self._range = (model.jnt_range[self._joint_ids(), 0].tolist(), model.jnt_range[self._joint_ids(), 1].tolist())
         self._accel = np.zeros(model.nv)
         self._mass_accel = np.zeros(model.nv)
-        self._qpos, self._dofs, self._actuators = (_as_slice(self.arm.qpos), _as_slice(self.arm.dof),
-                                                   _as_slice(self.arm.actuators))
+        self._qpos, self._dofs, self._actuators = (
+            _as_slice(self.arm.qpos),
+            _as_slice(self.arm.dof),
+            _as_slice(self.arm.actuators),
+        )
         self._jac = np.zeros((6, model.nv))
         self.sensor = WristSensor(model, self.arm)
-        self._law: HybridLaw | None = None      # the task-frame order; None under position control
+        self._law: HybridLaw | None = None  # the task-frame order; None under position control
         self.hold()
         scene.add_servo(self._servo)
 
@@ -125,8 +132,11 @@ class EffectorDriver:
         """Position order: reach ``q`` (with feed-forward ``qd``, ``qdd`` if given)."""
         n, name = self.arm.nq, self.arm.name
         q = checks.floats(q, n, f"{name} joint target")
-        bad = [joint for joint, v, low, high in zip(self.arm.joint_names, q, self._range[0], self._range[1])
-               if v < low or v > high]
+        bad = [
+            joint
+            for joint, v, low, high in zip(self.arm.joint_names, q, self._range[0], self._range[1])
+            if v < low or v > high
+        ]
         if bad:
             raise ValueError(f"{name} joint target outside the joint range for {bad}")
         qd = [0.0] * n if qd is None else checks.floats(qd, n, f"{name} joint velocity")
@@ -155,9 +165,14 @@ class EffectorDriver:
 
     def state(self) -> ArmState:
         data = self.scene.data
-        return ArmState(time=float(data.time), mode=self.mode,
-                        q=data.qpos[self._qpos].copy(), qd=data.qvel[self._dofs].copy(),
-                        tool_pose=tool_pose(data, self.arm.tool_site), wrench=self.sensor.read(data))
+        return ArmState(
+            time=float(data.time),
+            mode=self.mode,
+            q=data.qpos[self._qpos].copy(),
+            qd=data.qvel[self._dofs].copy(),
+            tool_pose=tool_pose(data, self.arm.tool_site),
+            wrench=self.sensor.read(data),
+        )
 
     def wrench(self) -> np.ndarray:
         """The wrist wrench alone ([F; τ], tool frame; see sensors): what an EDP publishes every
@@ -167,15 +182,16 @@ class EffectorDriver:
     def _servo(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         law = self._law
         torque = self._joint_torque(model, data) if law is None else self._task_torque(model, data, law)
-        if type(self._actuators) is slice:       # a view: the sum goes straight into ctrl
+        if type(self._actuators) is slice:  # a view: the sum goes straight into ctrl
             np.add(torque, data.qfrc_bias[self._dofs], out=data.ctrl[self._actuators])
         else:
             data.ctrl[self._actuators] = torque + data.qfrc_bias[self._dofs]
 
     def _joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         dof = self._dofs
-        self._accel[dof] = self._terms.acceleration(data.time, data.qpos[self._qpos].tolist(),
-                                                    data.qvel[dof].tolist(), self.kp, self.kd)
+        self._accel[dof] = self._terms.acceleration(
+            data.time, data.qpos[self._qpos].tolist(), data.qvel[dof].tolist(), self.kp, self.kd
+        )
         # The arm's rows of M couple only its own dofs, so M·a over the full
         # state (zero outside the arm) restricted to them is the arm's inertial torque.
         mujoco.mj_mulM(model, data, self._mass_accel, self._accel)
@@ -201,8 +217,7 @@ class EffectorDriver:
         inertia = self._task_inertia(model, data, jac)
         return jac.T @ (inertia @ to_world(rot, accel) + to_world(rot, push))
 
-    def _task_inertia(self, model: mujoco.MjModel, data: mujoco.MjData,
-                      jac: np.ndarray) -> np.ndarray:
+    def _task_inertia(self, model: mujoco.MjModel, data: mujoco.MjData, jac: np.ndarray) -> np.ndarray:
         """Λ = (J M⁻¹ Jᵀ)⁺ in world axes, from the arm's block of M."""
         full = np.zeros((6, model.nv))
         full[:, self.arm.dof] = jac

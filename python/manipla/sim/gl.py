@@ -37,8 +37,7 @@ def _probe(backend: str) -> str | None:
     env = {**os.environ, "MUJOCO_GL": backend}
     env.pop("PYOPENGL_PLATFORM", None)
     try:
-        run = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                             text=True, timeout=60)
+        run = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=60)
     except subprocess.TimeoutExpired:
         return "probe timed out"
     if run.returncode == 0:

@@ -38,16 +38,16 @@ import numpy as np
 SIDES = (1, -1)
 # solref with negative entries: stiffness (1/s²) and damping (1/s) of the reference acceleration −b·v − k·r;
 # b·dt must stay below about 2 (it is 2 at the 1 ms step, which is why a 2 ms step is unstable)
-PAD_SOLREF = (-2e4, -2000.0)     # a stiff, heavily damped pad (see above)
-PAD_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)   # a hard pad (see above)
-STOP_SOLREF = (-1e5, -1000.0)    # the fingers' end stops and coupling (the default let a
-                                 # 20 N grip overrun them by 7 mm)
+PAD_SOLREF = (-2e4, -2000.0)  # a stiff, heavily damped pad (see above)
+PAD_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)  # a hard pad (see above)
+STOP_SOLREF = (-1e5, -1000.0)  # the fingers' end stops and coupling (the default let a
+# 20 N grip overrun them by 7 mm)
 # Collision bits: fingers collide with ordinary geoms (bit 1) and each other (bit 2); what they grip
 # has its own bits and meets them only through `grip` pairs.
 FINGER_CONTYPE, FINGER_CONAFFINITY = 2, 3
 # The tactile array: one row of taxels along each pad's centre line, from the palm to the fingertip.
-TAXEL_PITCH = 0.001    # m between taxels (high-density tactile skins have 1–2 mm)
-TAXEL_REACH = 0.0002   # m: a taxel is pressed where a surface lies within this of the pad (or into it)
+TAXEL_PITCH = 0.001  # m between taxels (high-density tactile skins have 1–2 mm)
+TAXEL_REACH = 0.0002  # m: a taxel is pressed where a surface lies within this of the pad (or into it)
 
 
 @dataclass(frozen=True)
@@ -57,52 +57,101 @@ class Fingers:
     jaw_width: float = 0.015
     finger_length: float = 0.045
     finger_radius: float = 0.005
-    open_half_gap: float = 0.0365      # inner face of an open finger from the tool axis (cube half + opening)
-    stroke: float = 0.02               # how far each finger can close from open
-    max_force: float = 40.0            # per finger
-    friction: float = 1.0              # rubber pad on plastic
-    mass: float = 0.05                 # per finger
-    damping: float = 750.0             # N·s/m per finger: what sets its speed, 27 mm/s at 20 N (electric
-                                       # parallel grippers close at 20–150 mm/s)
+    open_half_gap: float = 0.0365  # inner face of an open finger from the tool axis (cube half + opening)
+    stroke: float = 0.02  # how far each finger can close from open
+    max_force: float = 40.0  # per finger
+    friction: float = 1.0  # rubber pad on plastic
+    mass: float = 0.05  # per finger
+    damping: float = 750.0  # N·s/m per finger: what sets its speed, 27 mm/s at 20 N (electric
+    # parallel grippers close at 20–150 mm/s)
 
     def __post_init__(self):
-        for name in ("jaw_width", "finger_length", "finger_radius", "open_half_gap", "stroke", "max_force",
-                     "friction", "mass", "damping"):
+        for name in (
+            "jaw_width",
+            "finger_length",
+            "finger_radius",
+            "open_half_gap",
+            "stroke",
+            "max_force",
+            "friction",
+            "mass",
+            "damping",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < np.inf):
                 raise ValueError(f"fingers.{name}: must be a positive number, got {value!r}")
         if self.stroke > self.open_half_gap:
-            raise ValueError(f"fingers.stroke: {self.stroke} m would close past the tool axis "
-                             f"(open half-gap {self.open_half_gap} m)")
+            raise ValueError(
+                f"fingers.stroke: {self.stroke} m would close past the tool axis (open half-gap {self.open_half_gap} m)"
+            )
 
 
-def add_fingers(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str, tool_pos=(0.0, 0.0, 0.0),
-                tool_quat=(1.0, 0.0, 0.0, 0.0), fingers: Fingers = Fingers()) -> None:
+def add_fingers(
+    spec: mujoco.MjSpec,
+    body: mujoco.MjsBody,
+    prefix: str,
+    tool_pos=(0.0, 0.0, 0.0),
+    tool_quat=(1.0, 0.0, 0.0, 0.0),
+    fingers: Fingers = Fingers(),
+) -> None:
     """Fingers on `body` at its tool frame (pos, quat in the body's frame), with motors and sensors
     named `<prefix>finger+` and `<prefix>finger-`."""
     tool = body.add_body(name=f"{prefix}fingers", pos=list(tool_pos), quat=list(tool_quat))
     for side in SIDES:
         name = f"{prefix}finger{'+' if side > 0 else '-'}"
         finger = tool.add_body(name=name, pos=[side * (fingers.open_half_gap + fingers.finger_radius), 0, 0])
-        finger.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[-side, 0, 0],
-                         range=[0, fingers.stroke], damping=fingers.damping, armature=0.01, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                         solref_limit=list(STOP_SOLREF))
-        finger.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
-                        size=[fingers.finger_radius, fingers.jaw_width / 2, fingers.finger_length / 2],
-                        pos=[0, 0, fingers.finger_length / 2], mass=fingers.mass, condim=4,
-                        friction=[fingers.friction, 0.005, 0.0001], rgba=[0.2, 0.2, 0.25, 1],
-                        contype=FINGER_CONTYPE, conaffinity=FINGER_CONAFFINITY)
-        spec.add_actuator(name=name, trntype=mujoco.mjtTrn.mjTRN_JOINT, target=name,
-                          ctrlrange=[-fingers.max_force, fingers.max_force], ctrllimited=True)
-        spec.add_sensor(name=f"{name}/position", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
-                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=name)
-        spec.add_sensor(name=f"{name}/force", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
-                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=name)
+        finger.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[-side, 0, 0],
+            range=[0, fingers.stroke],
+            damping=fingers.damping,
+            armature=0.01,
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            solref_limit=list(STOP_SOLREF),
+        )
+        finger.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[fingers.finger_radius, fingers.jaw_width / 2, fingers.finger_length / 2],
+            pos=[0, 0, fingers.finger_length / 2],
+            mass=fingers.mass,
+            condim=4,
+            friction=[fingers.friction, 0.005, 0.0001],
+            rgba=[0.2, 0.2, 0.25, 1],
+            contype=FINGER_CONTYPE,
+            conaffinity=FINGER_CONAFFINITY,
+        )
+        spec.add_actuator(
+            name=name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            target=name,
+            ctrlrange=[-fingers.max_force, fingers.max_force],
+            ctrllimited=True,
+        )
+        spec.add_sensor(
+            name=f"{name}/position",
+            type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=name,
+        )
+        spec.add_sensor(
+            name=f"{name}/force",
+            type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+            objtype=mujoco.mjtObj.mjOBJ_ACTUATOR,
+            objname=name,
+        )
     # The two fingers are geared together (rack and pinion, as on most parallel grippers): they close
     # symmetrically about the tool axis, so a grip centres what it holds.
-    spec.add_equality(name=f"{prefix}fingers/coupling", type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=f"{prefix}finger+",
-                      name2=f"{prefix}finger-", data=[0, 1] + [0] * 10,
-                      solref=list(STOP_SOLREF))
+    spec.add_equality(
+        name=f"{prefix}fingers/coupling",
+        type=mujoco.mjtEq.mjEQ_JOINT,
+        objtype=mujoco.mjtObj.mjOBJ_JOINT,
+        name1=f"{prefix}finger+",
+        name2=f"{prefix}finger-",
+        data=[0, 1] + [0] * 10,
+        solref=list(STOP_SOLREF),
+    )
 
 
 def grip(spec: mujoco.MjSpec, prefix: str, geoms: list[str], fingers: Fingers = Fingers()) -> None:
@@ -111,16 +160,22 @@ def grip(spec: mujoco.MjSpec, prefix: str, geoms: list[str], fingers: Fingers = 
     for side in SIDES:
         finger = f"{prefix}finger{'+' if side > 0 else '-'}"
         for geom in geoms:
-            spec.add_pair(geomname1=finger, geomname2=geom, condim=4, solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP),
-                          friction=[fingers.friction, fingers.friction, 0.005, 0.0001, 0.0001])
+            spec.add_pair(
+                geomname1=finger,
+                geomname2=geom,
+                condim=4,
+                solref=list(PAD_SOLREF),
+                solimp=list(PAD_SOLIMP),
+                friction=[fingers.friction, fingers.friction, 0.005, 0.0001, 0.0001],
+            )
 
 
 @dataclass(frozen=True)
 class GripperState:
-    gap: float          # m between the fingers' inner faces
-    force: float        # N, the mean closing force of the two motors
+    gap: float  # m between the fingers' inner faces
+    force: float  # N, the mean closing force of the two motors
     closed_on_nothing: bool
-    slip: float = 0.0   # m the gripped surface has moved along the jaws since the grip took hold
+    slip: float = 0.0  # m the gripped surface has moved along the jaws since the grip took hold
 
 
 @dataclass(frozen=True)
@@ -217,11 +272,20 @@ class Gripper:
             body = self._bodies[k]
             rot, origin = data.xmat[body].reshape(3, 3), data.xpos[body]
             inward = rot @ np.array([-side, 0.0, 0.0])
-            if not np.linalg.norm(inward) > 0.5:     # MuJoCo would end the process on a null ray
+            if not np.linalg.norm(inward) > 0.5:  # MuJoCo would end the process on a null ray
                 raise ValueError("feel: the data has no body poses yet (run mj_forward or a step first)")
-            starts = origin + (np.array([-side * (f.finger_radius - inset), 0.0, 0.0]) + np.outer(heights, [0, 0, 1])) @ rot.T
-            rows.append(np.array([0.0 <= mujoco.mj_ray(model, data, start, inward, None, 1, body, geom) <= inset + TAXEL_REACH
-                                  for start in starts]))
+            starts = (
+                origin
+                + (np.array([-side * (f.finger_radius - inset), 0.0, 0.0]) + np.outer(heights, [0, 0, 1])) @ rot.T
+            )
+            rows.append(
+                np.array(
+                    [
+                        0.0 <= mujoco.mj_ray(model, data, start, inward, None, 1, body, geom) <= inset + TAXEL_REACH
+                        for start in starts
+                    ]
+                )
+            )
         return TactileFrame((rows[0], rows[1]), TAXEL_PITCH)
 
     def _slip(self, data: mujoco.MjData) -> float:
@@ -231,16 +295,21 @@ class Gripper:
             touched = self._touched(data)
             if not all(touched):
                 return 0.0
-            self._anchor = [(k, np.array(sorted(bodies), int), np.array([self._in_finger(data, k, body) for body in
-                                                                         sorted(bodies)]).reshape(-1, 3))
-                            for k, bodies in enumerate(touched)]
+            self._anchor = [
+                (
+                    k,
+                    np.array(sorted(bodies), int),
+                    np.array([self._in_finger(data, k, body) for body in sorted(bodies)]).reshape(-1, 3),
+                )
+                for k, bodies in enumerate(touched)
+            ]
         moved = 0.0
         for k, bodies, where in self._anchor:
             # every touched body at once: (p − o)ᵀR is Rᵀ(p − o) row by row, as _in_finger takes it
             frame = self._bodies[k]
             now = np.vecmat(data.xpos[bodies] - data.xpos[frame], data.xmat[frame].reshape(3, 3))
             for _, dy, dz in (now - where).tolist():
-                moved = max(moved, math.sqrt(dy * dy + dz * dz))    # the norm across the squeeze (x)
+                moved = max(moved, math.sqrt(dy * dy + dz * dz))  # the norm across the squeeze (x)
         return moved
 
     def _touched(self, data: mujoco.MjData) -> list[set[int]]:

@@ -33,19 +33,19 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-EDGE = 0.057                 # m, the cell's cube
-MASS = 0.09                  # kg, a speed cube's weight
-GAP = 0.0002                 # m between neighbouring cubies: the play of a worn-in cube
-CHAMFER = 0.001              # m bevel on every cubie edge: what lets a layer ride over a sagging neighbour
-FRICTION = 0.25              # cubie on cubie (plastic on plastic, lubricated)
-DETENT_STIFFNESS = 0.004     # N·m/rad per cubie near a quarter position: a light click
+EDGE = 0.057  # m, the cell's cube
+MASS = 0.09  # kg, a speed cube's weight
+GAP = 0.0002  # m between neighbouring cubies: the play of a worn-in cube
+CHAMFER = 0.001  # m bevel on every cubie edge: what lets a layer ride over a sagging neighbour
+FRICTION = 0.25  # cubie on cubie (plastic on plastic, lubricated)
+DETENT_STIFFNESS = 0.004  # N·m/rad per cubie near a quarter position: a light click
 # Joint terms of every cubie. The armature (reflected inertia, kg·m²) is far above a 3 g cubie's own
 # (~3e-6 about the centre): it keeps contact between such light bodies stable at a 1 ms step, and
 # makes a layer respond like a heavier, well-damped one — which the fingers turning it do not feel,
 # since they are position-controlled.
 ARMATURE = 1e-4
-DAMPING = 5e-4               # N·m·s/rad
-FRICTION_LOSS = 5e-5         # N·m
+DAMPING = 5e-4  # N·m·s/rad
+FRICTION_LOSS = 5e-5  # N·m
 # Cubie-on-cubie contact as a spring and damper of its own (MuJoCo's solref with negative entries:
 # stiffness 1/s² and damping 1/s of the reference acceleration −b·v − k·r, in the constraint's own
 # mass-normalised units). The default, a time constant, was so soft for 3 g cubies that a 20 N
@@ -54,20 +54,30 @@ CUBIE_SOLREF = (-2e4, -50.0)
 # Collision bits: cubies collide with each other (bit 4) and with ordinary geoms (bit 1), but not
 # with fingers, which touch them through explicit contact pairs of their own (sim.gripper).
 CUBIE_CONTYPE, CUBIE_CONAFFINITY = 4, 5
-ALIGNED_DEG = 5.0            # a layer more than this off a quarter position is misaligned
+ALIGNED_DEG = 5.0  # a layer more than this off a quarter position is misaligned
 
 FACES = "URFDLB"
 AXES = {"U": (0, 0, 1), "R": (1, 0, 0), "F": (0, -1, 0), "D": (0, 0, -1), "L": (-1, 0, 0), "B": (0, 1, 0)}
-COLOURS = {"U": (0.95, 0.95, 0.95), "R": (0.8, 0.05, 0.05), "F": (0.0, 0.6, 0.2),
-           "D": (1.0, 0.85, 0.0), "L": (1.0, 0.45, 0.0), "B": (0.0, 0.25, 0.8)}
+COLOURS = {
+    "U": (0.95, 0.95, 0.95),
+    "R": (0.8, 0.05, 0.05),
+    "F": (0.0, 0.6, 0.2),
+    "D": (1.0, 0.85, 0.0),
+    "L": (1.0, 0.45, 0.0),
+    "B": (0.0, 0.25, 0.8),
+}
 PLASTIC = (0.08, 0.08, 0.08)
 
 # Each face's facelets, read row by row as seen from outside (Kociemba's order):
 # (column axis, row axis) as cube-frame directions; column and row 0 at the
 # (−column, −row) corner. U: columns along +x, rows along −y (B row first), …
 _READING = {
-    "U": ((1, 0, 0), (0, -1, 0)), "R": ((0, 1, 0), (0, 0, -1)), "F": ((1, 0, 0), (0, 0, -1)),
-    "D": ((1, 0, 0), (0, 1, 0)), "L": ((0, -1, 0), (0, 0, -1)), "B": ((-1, 0, 0), (0, 0, -1)),
+    "U": ((1, 0, 0), (0, -1, 0)),
+    "R": ((0, 1, 0), (0, 0, -1)),
+    "F": ((1, 0, 0), (0, 0, -1)),
+    "D": ((1, 0, 0), (0, 1, 0)),
+    "L": ((0, -1, 0), (0, 0, -1)),
+    "B": ((-1, 0, 0), (0, 0, -1)),
 }
 
 
@@ -90,10 +100,10 @@ def cubie_geoms(name: str = "cube") -> list[str]:
 @dataclass(frozen=True)
 class Cubie:
     name: str
-    home: tuple[int, int, int]       # grid position when solved
-    body: int                        # MuJoCo body id
-    joint: int                       # MuJoCo joint id (hinge for centres, ball otherwise)
-    stickers: tuple[str, ...]        # the faces it shows when solved
+    home: tuple[int, int, int]  # grid position when solved
+    body: int  # MuJoCo body id
+    joint: int  # MuJoCo joint id (hinge for centres, ball otherwise)
+    stickers: tuple[str, ...]  # the faces it shows when solved
 
 
 @dataclass(frozen=True)
@@ -104,8 +114,8 @@ class PuzzleCube:
     edge: float
     core: int
     cubies: tuple[Cubie, ...]
-    _bodies: np.ndarray = field(init=False, repr=False, compare=False)   # the cubies' body ids, in order
-    _dofs: tuple | None = field(default=None, repr=False, compare=False)   # detent's index arrays, made once
+    _bodies: np.ndarray = field(init=False, repr=False, compare=False)  # the cubies' body ids, in order
+    _dofs: tuple | None = field(default=None, repr=False, compare=False)  # detent's index arrays, made once
 
     def __post_init__(self):
         object.__setattr__(self, "_bodies", np.array([c.body for c in self.cubies]))
@@ -123,13 +133,13 @@ class PuzzleCube:
             body = model.body(f"{name}/{_cubie_name(home)}")
             stickers = tuple(_face_of(d) for d in _outward(home))
             cubies.append(Cubie(body.name, home, body.id, int(model.body_jntadr[body.id]), stickers))
-        edge = 3 * float(np.abs(model.body_pos[cubies[0].body]).max())   # a corner sits one pitch out
+        edge = 3 * float(np.abs(model.body_pos[cubies[0].body]).max())  # a corner sits one pitch out
         return cls(name, edge, core, tuple(cubies))
 
     def detent(self, model: mujoco.MjModel, data: mujoco.MjData, stiffness: float = DETENT_STIFFNESS) -> None:
         """Set the detent springs' torques on every cubie's joint (call before each physics step)."""
         rotations = self.relative_rotations(data)
-        torques = detent_torques(rotations, stiffness)                       # cube frame
+        torques = detent_torques(rotations, stiffness)  # cube frame
         local = (rotations.transpose(0, 2, 1) @ torques[:, :, None])[:, :, 0]  # a ball's dofs: the cubie's frame
         hinges, balls = self._detent_dofs(model)
         data.qfrc_applied[hinges[0]] = np.einsum("nj,nj->n", torques[hinges[1]], hinges[2])
@@ -196,8 +206,16 @@ def chamfered_box(half: float, chamfer: float) -> np.ndarray:
     return np.array(vertices)
 
 
-def add_to(spec: mujoco.MjSpec, name: str = "cube", pos=(0, 0, 0), quat=(1, 0, 0, 0), edge: float = EDGE,
-           mass: float = MASS, free: bool = True, parent: mujoco.MjsBody | None = None) -> mujoco.MjsBody:
+def add_to(
+    spec: mujoco.MjSpec,
+    name: str = "cube",
+    pos=(0, 0, 0),
+    quat=(1, 0, 0, 0),
+    edge: float = EDGE,
+    mass: float = MASS,
+    free: bool = True,
+    parent: mujoco.MjsBody | None = None,
+) -> mujoco.MjsBody:
     """Add a solved cube to `spec`, under `parent` (the world unless given), a free body unless
     `free` is False: returns its core."""
     if not 0.01 <= edge <= 0.2:
@@ -212,32 +230,54 @@ def add_to(spec: mujoco.MjSpec, name: str = "cube", pos=(0, 0, 0), quat=(1, 0, 0
     if free:
         core.add_freejoint(name=f"{name}/free")
     cubie_mass = mass * 0.9 / 26
-    core.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[pitch * 0.6, 0, 0], mass=mass * 0.1,
-                  contype=0, conaffinity=0, group=3)
+    core.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[pitch * 0.6, 0, 0], mass=mass * 0.1, contype=0, conaffinity=0, group=3
+    )
     for home in _grid():
         offset = np.asarray(home, float) * pitch
         body = core.add_body(name=f"{name}/{_cubie_name(home)}", pos=offset)
         centre = sum(map(abs, home)) == 1
-        joint = body.add_joint(name=f"{name}/{_cubie_name(home)}/joint", pos=-offset,
-                               type=mujoco.mjtJoint.mjJNT_HINGE if centre else mujoco.mjtJoint.mjJNT_BALL,
-                               damping=DAMPING, frictionloss=FRICTION_LOSS, armature=ARMATURE)
+        joint = body.add_joint(
+            name=f"{name}/{_cubie_name(home)}/joint",
+            pos=-offset,
+            type=mujoco.mjtJoint.mjJNT_HINGE if centre else mujoco.mjtJoint.mjJNT_BALL,
+            damping=DAMPING,
+            frictionloss=FRICTION_LOSS,
+            armature=ARMATURE,
+        )
         if centre:
             joint.axis = np.asarray(home, float)
-        body.add_geom(name=f"{name}/{_cubie_name(home)}/box", type=mujoco.mjtGeom.mjGEOM_MESH,
-                      meshname=mesh, mass=cubie_mass, rgba=[*PLASTIC, 1], friction=[FRICTION, 0.005, 0.0001],
-                      condim=4, solref=list(CUBIE_SOLREF), contype=CUBIE_CONTYPE, conaffinity=CUBIE_CONAFFINITY)
+        body.add_geom(
+            name=f"{name}/{_cubie_name(home)}/box",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=mesh,
+            mass=cubie_mass,
+            rgba=[*PLASTIC, 1],
+            friction=[FRICTION, 0.005, 0.0001],
+            condim=4,
+            solref=list(CUBIE_SOLREF),
+            contype=CUBIE_CONTYPE,
+            conaffinity=CUBIE_CONAFFINITY,
+        )
         for direction in _outward(home):
             face = _face_of(direction)
             normal = np.asarray(direction, float)
             size = np.where(normal != 0, 0.0002, half * 0.82)
-            body.add_geom(name=f"{name}/{_cubie_name(home)}/{face}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                          size=size, pos=normal * (half + 0.0002), rgba=[*COLOURS[face], 1],
-                          contype=0, conaffinity=0, mass=0, group=1)
+            body.add_geom(
+                name=f"{name}/{_cubie_name(home)}/{face}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=normal * (half + 0.0002),
+                rgba=[*COLOURS[face], 1],
+                contype=0,
+                conaffinity=0,
+                mass=0,
+                group=1,
+            )
     return core
 
 
-def set_layer_turned(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube, face: str,
-                     angle: float) -> None:
+def set_layer_turned(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube, face: str, angle: float) -> None:
     """Turn `face`'s layer by `angle` (rad, about its outward axis) by setting its cubies' joints:
     a state, not a motion (setting up a scrambled cube, or a layer knocked out of line)."""
     axis = np.asarray(AXES[face], float)
@@ -250,7 +290,7 @@ def set_layer_turned(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCub
         else:
             turn = np.zeros(4)
             mujoco.mju_axisAngle2Quat(turn, axis, angle)
-            mujoco.mju_mulQuat(data.qpos[address:address + 4], turn, data.qpos[address:address + 4].copy())
+            mujoco.mju_mulQuat(data.qpos[address : address + 4], turn, data.qpos[address : address + 4].copy())
     mujoco.mj_kinematics(model, data)
 
 
@@ -260,8 +300,8 @@ class CubeReading:
     position), how far each face layer is from a quarter position, and the worst cubie."""
 
     facelets: str
-    layer_deg: dict[str, float]     # signed, about each face's outward axis, its farthest cubie's
-    worst_cubie_deg: float          # the largest rotation of any cubie from its nearest quarter pose
+    layer_deg: dict[str, float]  # signed, about each face's outward axis, its farthest cubie's
+    worst_cubie_deg: float  # the largest rotation of any cubie from its nearest quarter pose
     tolerance_deg: float
 
     @property
@@ -284,7 +324,7 @@ def _snap(rotation: np.ndarray) -> np.ndarray:
                 candidate[row, col] = sign
             if np.linalg.det(candidate) > 0 and np.trace(candidate.T @ rotation) > best_trace:
                 best, best_trace = candidate, np.trace(candidate.T @ rotation)
-    if best is None:          # every comparison false: a NaN in the rotation
+    if best is None:  # every comparison false: a NaN in the rotation
         raise ValueError(f"cannot snap a rotation that is not finite: {rotation.tolist()}")
     return best
 
@@ -297,8 +337,9 @@ def _rotation_vector(rotation: np.ndarray) -> np.ndarray:
     return vector
 
 
-def read_state(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube,
-               tolerance_deg: float = ALIGNED_DEG) -> CubeReading:
+def read_state(
+    model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube, tolerance_deg: float = ALIGNED_DEG
+) -> CubeReading:
     """The cube's facelets and alignment, from the cubies' poses relative to the core."""
     facelets = ["?"] * 54
     residuals = {}
@@ -314,7 +355,7 @@ def read_state(model: mujoco.MjModel, data: mujoco.MjData, cube: PuzzleCube,
     for face in FACES:
         axis = np.asarray(AXES[face], float)
         turns = [float(vector @ axis) for vector, position in residuals.values() if position @ axis > 0.5]
-        layer_deg[face] = float(np.degrees(max(turns, key=abs)))   # the farthest cubie: a layer at 45° has
-                                                                 # cubies at ±45°, which would average to 0
+        layer_deg[face] = float(np.degrees(max(turns, key=abs)))  # the farthest cubie: a layer at 45° has
+        # cubies at ±45°, which would average to 0
     worst = max(float(np.degrees(np.linalg.norm(v))) for v, _ in residuals.values())
     return CubeReading("".join(facelets), layer_deg, worst, tolerance_deg)

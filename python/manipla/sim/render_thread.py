@@ -42,8 +42,7 @@ class RenderThread:
         self._closed = False
         self._frame: np.ndarray | None = None
         self._failure: Exception | None = None
-        self._thread = threading.Thread(target=self._work, args=(width, height), name=f"render-{camera}",
-                                        daemon=True)
+        self._thread = threading.Thread(target=self._work, args=(width, height), name=f"render-{camera}", daemon=True)
         self._thread.start()
         atexit.register(self.close)
         self._ready.wait()
@@ -77,8 +76,8 @@ class RenderThread:
     def _work(self, width: int, height: int) -> None:
         try:
             renderer = Camera(self._model, width=width, height=height, camera=self.camera)
-            renderer.render(self._state)   # the first frame costs several (GL set-up): pay it now
-        except Exception as exc:   # RenderingUnavailable, or a bad camera or size: raised in __init__
+            renderer.render(self._state)  # the first frame costs several (GL set-up): pay it now
+        except Exception as exc:  # RenderingUnavailable, or a bad camera or size: raised in __init__
             self._failure = exc
             self._ready.set()
             return
@@ -103,7 +102,7 @@ class InlineRender:
     def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str):
         self.camera = camera
         self._renderer = Camera(model, width=width, height=height, camera=camera)
-        self._renderer.render(mujoco.MjData(model))   # GL set-up before the loop runs
+        self._renderer.render(mujoco.MjData(model))  # GL set-up before the loop runs
         self._frame: np.ndarray | None = None
 
     def submit(self, data: mujoco.MjData) -> bool:

@@ -81,10 +81,8 @@ def _robot_spec(robot: str) -> mujoco.MjSpec:
     # axes, which are the tool's axes: the sensor measures everything the
     # gripper transmits to the wrist.
     spec.body(GRIPPER_BODY).add_site(name=FT_SITE, pos=[0, 0, 0], size=[0.01])
-    for kind, suffix in ((mujoco.mjtSensor.mjSENS_FORCE, "force"),
-                         (mujoco.mjtSensor.mjSENS_TORQUE, "torque")):
-        spec.add_sensor(name=f"wrist_{suffix}", type=kind,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
+    for kind, suffix in ((mujoco.mjtSensor.mjSENS_FORCE, "force"), (mujoco.mjtSensor.mjSENS_TORQUE, "torque")):
+        spec.add_sensor(name=f"wrist_{suffix}", type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
     for actuator in spec.actuators:
         actuator.set_to_motor()
     _exclude_adjacent_links(spec)
@@ -123,7 +121,7 @@ def _add_box(spec: mujoco.MjSpec, box: Box) -> None:
 def _add_camera(spec: mujoco.MjSpec, eye: np.ndarray, target: np.ndarray) -> None:
     forward = (target - eye) / np.linalg.norm(target - eye)
     right = np.cross(forward, [0.0, 0.0, 1.0])
-    if np.linalg.norm(right) < 1e-6:   # looking straight down or up: the image's up is world +y
+    if np.linalg.norm(right) < 1e-6:  # looking straight down or up: the image's up is world +y
         right = np.cross(forward, [0.0, 1.0, 0.0]) * -np.sign(forward[2])
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
@@ -161,16 +159,22 @@ class DualArmScene:
     objects: list[str]
     blocks: list[str]
     _servos: list[Servo] = field(default_factory=list)
-    _option: mujoco.MjOption = field(init=False, repr=False)   # the model's options, looked up once (a live view)
+    _option: mujoco.MjOption = field(init=False, repr=False)  # the model's options, looked up once (a live view)
 
     def __post_init__(self):
         self._option = self.model.opt
 
     @classmethod
-    def build(cls, arms, objects: Sequence[Box] = (), blocks: Sequence[Box] = (),
-              timestep: float = 1e-3, camera_eye: Sequence[float] | np.ndarray = (3.0, -3.0, 2.5),
-              camera_target: Sequence[float] | np.ndarray = (0.0, 0.0, 0.6), customise: Callable[[mujoco.MjSpec], None] | None = None
-              ) -> DualArmScene:
+    def build(
+        cls,
+        arms,
+        objects: Sequence[Box] = (),
+        blocks: Sequence[Box] = (),
+        timestep: float = 1e-3,
+        camera_eye: Sequence[float] | np.ndarray = (3.0, -3.0, 2.5),
+        camera_target: Sequence[float] | np.ndarray = (0.0, 0.0, 0.6),
+        customise: Callable[[mujoco.MjSpec], None] | None = None,
+    ) -> DualArmScene:
         """Compile a scene: ``arms`` is a list of ``(robot, base_pose[, name])``; ``customise``
         adds what a task needs (fingers, a puzzle cube) to the spec before it compiles."""
         entries = _arm_entries(arms)
@@ -181,13 +185,14 @@ class DualArmScene:
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
         spec.worldbody.add_light(pos=[0, 0, 4], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                                size=[5, 5, 0.1], rgba=[0.3, 0.35, 0.3, 1])
+        spec.worldbody.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1], rgba=[0.3, 0.35, 0.3, 1]
+        )
         joints = {}
         for robot, base, name in entries:
             frame = spec.worldbody.add_frame(pos=base[:3, 3], quat=_quat(base[:3, :3]))
             robot_spec = _robot_spec(robot)
-            joints[name] = [j.name for j in robot_spec.joints]   # the arm's own, not what customise adds
+            joints[name] = [j.name for j in robot_spec.joints]  # the arm's own, not what customise adds
             spec.attach(robot_spec, prefix=f"{name}/", frame=frame)
         boxes = [*objects, *blocks]
         for box in objects:
@@ -269,8 +274,14 @@ def _add_grasp(spec: mujoco.MjSpec, arm: str, obj: str) -> None:
     stands in for them, so gripper–object contacts are excluded (they would
     fight the weld)."""
     gripper = f"{arm}/{GRIPPER_BODY}"
-    spec.add_equality(name=grasp_name(arm, obj), type=mujoco.mjtEq.mjEQ_WELD,
-                      objtype=mujoco.mjtObj.mjOBJ_BODY, name1=gripper, name2=obj, active=False)
+    spec.add_equality(
+        name=grasp_name(arm, obj),
+        type=mujoco.mjtEq.mjEQ_WELD,
+        objtype=mujoco.mjtObj.mjOBJ_BODY,
+        name1=gripper,
+        name2=obj,
+        active=False,
+    )
     spec.add_exclude(bodyname1=gripper, bodyname2=obj)
 
 
@@ -282,8 +293,10 @@ def _arm_map(model: mujoco.MjModel, robot: str, base: np.ndarray, name: str, joi
     force = model.sensor(f"{prefix}wrist_force").id
     torque = model.sensor(f"{prefix}wrist_torque").id
     return Arm(
-        name=name, robot=robot, base=base,
-        joint_names=[model.joint(j).name[len(prefix):] for j in joints],
+        name=name,
+        robot=robot,
+        base=base,
+        joint_names=[model.joint(j).name[len(prefix) :] for j in joints],
         qpos=np.array([model.jnt_qposadr[j] for j in joints]),
         dof=np.array([model.jnt_dofadr[j] for j in joints]),
         actuators=np.array([by_joint[j] for j in joints]),

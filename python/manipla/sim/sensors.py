@@ -48,10 +48,11 @@ class WristSensor:
         self._site_rot = data.site_xmat[arm.ft_site].reshape(3, 3)
         readings = data.sensordata
         # force and torque as two rows, a view when they lie side by side (as scene declares them)
-        self._pair = (readings[arm.force_adr:arm.force_adr + 6].reshape(2, 3) if arm.torque_adr == arm.force_adr + 3
-                      else None)
-        self._force = readings[arm.force_adr:arm.force_adr + 3]
-        self._torque = readings[arm.torque_adr:arm.torque_adr + 3]
+        self._pair = (
+            readings[arm.force_adr : arm.force_adr + 6].reshape(2, 3) if arm.torque_adr == arm.force_adr + 3 else None
+        )
+        self._force = readings[arm.force_adr : arm.force_adr + 3]
+        self._torque = readings[arm.torque_adr : arm.torque_adr + 3]
         self._sensor, self._tool = data.site_xpos[arm.ft_site], data.site_xpos[arm.tool_site]
         self._com = data.subtree_com[arm.gripper]
         self._tool_rot = data.site_xmat[arm.tool_site]
@@ -60,7 +61,7 @@ class WristSensor:
         """6-vector [F; τ]: the tool's wrench on the environment, tool frame, gravity compensated."""
         if data is not self._data:
             self._bind(data)
-        if self._pair is not None:        # one call for both, which rounds as the two products do
+        if self._pair is not None:  # one call for both, which rounds as the two products do
             force, torque = np.matvec(self._site_rot, self._pair).tolist()
         else:
             force, torque = (self._site_rot @ self._force).tolist(), (self._site_rot @ self._torque).tolist()
@@ -79,8 +80,11 @@ class WristSensor:
 
 def _back(rot: list[float], v: list[float]) -> list[float]:
     """Rᵀv for R given row by row (9 floats): v's dot product with each column of R."""
-    return [rot[0] * v[0] + rot[3] * v[1] + rot[6] * v[2], rot[1] * v[0] + rot[4] * v[1] + rot[7] * v[2],
-            rot[2] * v[0] + rot[5] * v[1] + rot[8] * v[2]]
+    return [
+        rot[0] * v[0] + rot[3] * v[1] + rot[6] * v[2],
+        rot[1] * v[0] + rot[4] * v[1] + rot[7] * v[2],
+        rot[2] * v[0] + rot[5] * v[1] + rot[8] * v[2],
+    ]
 
 
 def wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, arm: Arm) -> np.ndarray:
@@ -95,13 +99,14 @@ class Camera:
     works here; nothing else in the package needs GL.
     """
 
-    def __init__(self, model: mujoco.MjModel, width: int = 320, height: int = 240,
-                 camera: str = CAMERA):
+    def __init__(self, model: mujoco.MjModel, width: int = 320, height: int = 240, camera: str = CAMERA):
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             raise ValueError(f"no camera named {camera!r} in the model")
         if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
-            raise ValueError(f"image {width}x{height} exceeds the offscreen buffer "
-                             f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}")
+            raise ValueError(
+                f"image {width}x{height} exceeds the offscreen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+            )
         self.backend = ensure_backend()
         try:
             self._renderer = mujoco.Renderer(model, height, width)

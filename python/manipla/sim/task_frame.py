@@ -40,12 +40,10 @@ class TaskFrameCommand:
     def __post_init__(self):
         object.__setattr__(self, "frame", checks.pose(self.frame, "task frame"))
         object.__setattr__(self, "target_pose", checks.pose(self.target_pose, "target pose"))
-        object.__setattr__(self, "target_wrench",
-                           checks.vector(self.target_wrench, 6, "target wrench"))
+        object.__setattr__(self, "target_wrench", checks.vector(self.target_wrench, 6, "target wrench"))
         selection = tuple(self.selection)
         if len(selection) != 6 or any(s not in (POSITION, FORCE) for s in selection):
-            raise ValueError(f"selection: expected 6 of {POSITION!r}/{FORCE!r} "
-                             f"for axes {AXES}, got {selection}")
+            raise ValueError(f"selection: expected 6 of {POSITION!r}/{FORCE!r} for axes {AXES}, got {selection}")
         object.__setattr__(self, "selection", selection)
 
     @property
@@ -115,8 +113,9 @@ class HybridLaw:
     gains: HybridGains
     integral: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
-    def step(self, pose: np.ndarray, twist: np.ndarray, measured: np.ndarray,
-             dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, pose: np.ndarray, twist: np.ndarray, measured: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``pose`` tool pose, ``twist`` its world [v; ω], ``measured`` wrench in task axes.
 
         Axis by axis on floats (it runs every physics step, and on six numbers a
@@ -128,9 +127,15 @@ class HybridLaw:
         velocity = to_task(rot, twist).tolist()
         damping, limit = -g.force_damping, g.integral_limit
         accel, push, integral = [], [], []
-        for axis, b, e, v, target, felt, held in zip(cmd.selection, g.bandwidth.tolist(), error, velocity,
-                                                     cmd.target_wrench.tolist(), np.asarray(measured).tolist(),
-                                                     self.integral.tolist()):
+        for axis, b, e, v, target, felt, held in zip(
+            cmd.selection,
+            g.bandwidth.tolist(),
+            error,
+            velocity,
+            cmd.target_wrench.tolist(),
+            np.asarray(measured).tolist(),
+            self.integral.tolist(),
+        ):
             force = axis == FORCE
             accel.append(damping * v if force else (b * b) * e - (2.0 * b) * v)
             force_error = target - felt if force else 0.0

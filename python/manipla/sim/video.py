@@ -25,9 +25,9 @@ FORMATS = (".mp4", ".gif")
 @dataclass(frozen=True)
 class Viewpoint:
     lookat: tuple[float, float, float]
-    distance: float = 0.9           # m
-    azimuth: float = 120.0          # deg
-    elevation: float = -25.0        # deg
+    distance: float = 0.9  # m
+    azimuth: float = 120.0  # deg
+    elevation: float = -25.0  # deg
 
     def camera(self) -> mujoco.MjvCamera:
         camera = mujoco.MjvCamera()
@@ -49,8 +49,15 @@ def check_video_path(path: str | Path) -> Path:
 class VideoRecorder:
     """Renders `model`'s scene from `viewpoint` every 1/fps s of simulated time into `path`."""
 
-    def __init__(self, path: str | Path, model: mujoco.MjModel, viewpoint: Viewpoint, fps: float = 20.0,
-                 width: int = 480, height: int = 360):
+    def __init__(
+        self,
+        path: str | Path,
+        model: mujoco.MjModel,
+        viewpoint: Viewpoint,
+        fps: float = 20.0,
+        width: int = 480,
+        height: int = 360,
+    ):
         self.path = check_video_path(path)
         if not 1 <= fps <= 60:
             raise ValueError(f"video fps: {fps} is not between 1 and 60")
@@ -83,7 +90,7 @@ class VideoRecorder:
     def _add(self, frame: np.ndarray) -> None:
         self.frames += 1
         if self._mp4 is not None:
-            self._mp4.write(np.ascontiguousarray(frame[:, :, ::-1]))     # OpenCV wants BGR
+            self._mp4.write(np.ascontiguousarray(frame[:, :, ::-1]))  # OpenCV wants BGR
         else:
             from PIL import Image
 
@@ -94,8 +101,14 @@ class VideoRecorder:
         if self._mp4 is not None:
             self._mp4.release()
         elif self._gif:
-            self._gif[0].save(self.path, save_all=True, append_images=self._gif[1:],
-                              duration=round(1000 * self._period), loop=0, optimize=False)
+            self._gif[0].save(
+                self.path,
+                save_all=True,
+                append_images=self._gif[1:],
+                duration=round(1000 * self._period),
+                loop=0,
+                optimize=False,
+            )
         self._renderer.close()
         return self.path
 

@@ -48,8 +48,11 @@ class _View(TypedDict, total=False):
 
 
 def _numbers(value, length: int, where: str) -> list[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != length \
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != length
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    ):
         raise WorldSpecError(f"{where}: expected a list of {length} numbers, got {value!r}")
     return [float(v) for v in value]
 
@@ -63,8 +66,9 @@ def _entries(spec: dict, key: str, allowed: set[str]) -> list[dict]:
             raise WorldSpecError(f"world.{key}[{i}]: expected a mapping with a 'name'")
         unknown = set(entry) - allowed
         if unknown:
-            raise WorldSpecError(f"world.{key}[{i}] ({entry['name']}): unknown field(s) "
-                                 f"{sorted(unknown)}; allowed: {sorted(allowed)}")
+            raise WorldSpecError(
+                f"world.{key}[{i}] ({entry['name']}): unknown field(s) {sorted(unknown)}; allowed: {sorted(allowed)}"
+            )
     return entries
 
 
@@ -102,16 +106,28 @@ class World:
             raise WorldSpecError(f"world: unknown section(s) {sorted(unknown)}")
         entries = [a for a in _entries(spec, "arms", ARM_KEYS) if arms is None or a["name"] in arms]
         if not entries:
-            raise WorldSpecError("world: no arm to simulate here" if arms is None or not arms else
-                                 f"world: none of {sorted(arms)} is an arm of the world")
+            raise WorldSpecError(
+                "world: no arm to simulate here"
+                if arms is None or not arms
+                else f"world: none of {sorted(arms)} is an arm of the world"
+            )
         blocks = [_box(b, f"world.blocks[{i}]", False) for i, b in enumerate(_entries(spec, "blocks", BOX_KEYS))]
         objects = [_box(o, f"world.objects[{i}]", True) for i, o in enumerate(_entries(spec, "objects", BOX_KEYS))]
         camera = spec.get("camera", {})
-        view: _View = {} if not camera else {
-            "camera_eye": _numbers(camera.get("eye"), 3, "world.camera.eye"),
-            "camera_target": _numbers(camera.get("target"), 3, "world.camera.target")}
-        scene = DualArmScene.build([(a.get("robot", "irp6_5dof"), _base(a, f"world.arms[{a['name']}]"), a["name"])
-                                    for a in entries], objects=objects, blocks=blocks, **view)
+        view: _View = (
+            {}
+            if not camera
+            else {
+                "camera_eye": _numbers(camera.get("eye"), 3, "world.camera.eye"),
+                "camera_target": _numbers(camera.get("target"), 3, "world.camera.target"),
+            }
+        )
+        scene = DualArmScene.build(
+            [(a.get("robot", "irp6_5dof"), _base(a, f"world.arms[{a['name']}]"), a["name"]) for a in entries],
+            objects=objects,
+            blocks=blocks,
+            **view,
+        )
         for a in entries:
             if "q0" in a:
                 scene.set_joints(a["name"], a["q0"])
@@ -119,8 +135,10 @@ class World:
 
     def driver(self, arm: str) -> EffectorDriver:
         if arm not in self.drivers:
-            raise ValueError(f"no arm {arm!r} in this world (arms here: {', '.join(self.drivers)}); "
-                             "an agent that senses or drives an arm must run where the arm's world is")
+            raise ValueError(
+                f"no arm {arm!r} in this world (arms here: {', '.join(self.drivers)}); "
+                "an agent that senses or drives an arm must run where the arm's world is"
+            )
         return self.drivers[arm]
 
     def step(self, dt: float) -> None:

@@ -11,5 +11,4 @@ from .control import ControlMode, position, position_force
 from .plan import SkillPlan, SkillStep
 from .skill import PlanViolation, Skill, replay
 
-__all__ = ["ControlMode", "PlanViolation", "Skill", "SkillPlan", "SkillStep", "position",
-           "position_force", "replay"]
+__all__ = ["ControlMode", "PlanViolation", "Skill", "SkillPlan", "SkillStep", "position", "position_force", "replay"]

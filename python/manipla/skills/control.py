@@ -15,9 +15,9 @@ DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 
 @dataclass(frozen=True)
 class ControlMode:
-    kind: str                                   # "position" or "position-force"
+    kind: str  # "position" or "position-force"
     task_frame: str | None = None
-    axes: tuple[tuple[str, str, float], ...] = ()   # (direction, "position"|"velocity"|"force", set-point)
+    axes: tuple[tuple[str, str, float], ...] = ()  # (direction, "position"|"velocity"|"force", set-point)
 
     def __post_init__(self):
         if self.kind not in ("position", "position-force"):

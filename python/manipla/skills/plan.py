@@ -12,7 +12,7 @@ from .control import ControlMode
 @dataclass
 class SkillStep:
     skill: str
-    arm: int | None                 # the acting arm (None: no arm, e.g. Localize)
+    arm: int | None  # the acting arm (None: no arm, e.g. Localize)
     params: dict
     control: ControlMode
     start: float = 0.0
@@ -25,8 +25,14 @@ class SkillStep:
         return self.start + self.duration
 
     def to_dict(self) -> dict:
-        out = {"skill": self.skill, "arm": self.arm, "params": self.params, "control": self.control.to_dict(),
-               "start": round(self.start, 6), "duration": round(self.duration, 6)}
+        out = {
+            "skill": self.skill,
+            "arm": self.arm,
+            "params": self.params,
+            "control": self.control.to_dict(),
+            "start": round(self.start, 6),
+            "duration": round(self.duration, 6),
+        }
         if self.path is not None:
             out["path"] = np.round(self.path, 12).tolist()
         if self.note:
@@ -46,8 +52,10 @@ class SkillPlan:
         """Groups of steps that run at once (overlapping times, different arms)."""
         groups: list[list[int]] = []
         for i, s in enumerate(self.steps):
-            if groups and any(self.steps[j].arm != s.arm and s.start < self.steps[j].end - 1e-9
-                              and self.steps[j].start < s.end - 1e-9 for j in groups[-1]):
+            if groups and any(
+                self.steps[j].arm != s.arm and s.start < self.steps[j].end - 1e-9 and self.steps[j].start < s.end - 1e-9
+                for j in groups[-1]
+            ):
                 groups[-1].append(i)
             else:
                 groups.append([i])

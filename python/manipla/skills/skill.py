@@ -7,7 +7,7 @@ from typing import Any, Callable
 
 from ..core import InputError
 
-State = Any   # a domain's immutable symbolic state
+State = Any  # a domain's immutable symbolic state
 
 
 class PlanViolation(InputError):

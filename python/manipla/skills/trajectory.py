@@ -21,14 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 
 
-
 @dataclass(frozen=True)
 class _Segment:
     start: float
     duration: float
     q0: np.ndarray
     dq: np.ndarray
-    ramp: float          # s spent accelerating (and decelerating)
+    ramp: float  # s spent accelerating (and decelerating)
 
     def at(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, q̇, q̈ at time tau into the segment."""
@@ -45,15 +44,15 @@ class _Segment:
         """s, ṡ, s̈ of the normalised trapezoid at time tau into the segment."""
         T, ta = self.duration, self.ramp
         tau = min(max(tau, 0.0), T)
-        peak = 1.0 / (T - ta)              # normalised cruise speed: area under the trapezoid is 1
+        peak = 1.0 / (T - ta)  # normalised cruise speed: area under the trapezoid is 1
         accel = peak / ta
         if tau < ta:
-            s, sd, sdd = 0.5 * accel * tau ** 2, accel * tau, accel
+            s, sd, sdd = 0.5 * accel * tau**2, accel * tau, accel
         elif tau <= T - ta:
-            s, sd, sdd = 0.5 * accel * ta ** 2 + peak * (tau - ta), peak, 0.0
+            s, sd, sdd = 0.5 * accel * ta**2 + peak * (tau - ta), peak, 0.0
         else:
             left = T - tau
-            s, sd, sdd = 1.0 - 0.5 * accel * left ** 2, accel * left, -accel
+            s, sd, sdd = 1.0 - 0.5 * accel * left**2, accel * left, -accel
         return float(s), float(sd), float(sdd)
 
 
@@ -72,15 +71,16 @@ class JointPath:
         if not np.isfinite(points).all():
             raise ValueError("path: waypoints must be finite numbers")
         if v.shape != points.shape[1:] or a.shape != v.shape or not ((v > 0) & (a > 0)).all():
-            raise ValueError(f"path: need a positive velocity and acceleration limit for each of "
-                             f"{points.shape[1]} joints")
+            raise ValueError(
+                f"path: need a positive velocity and acceleration limit for each of {points.shape[1]} joints"
+            )
         segments, clock = [], 0.0
         for q0, q1 in zip(points[:-1], points[1:]):
             dq = q1 - q0
             if not np.abs(dq).max() > 0:
                 continue
-            cruise = float(np.max(np.abs(dq) / v))          # V: the time at full speed
-            ramps = float(np.max(np.abs(dq) / a))           # A: what the accelerations need
+            cruise = float(np.max(np.abs(dq) / v))  # V: the time at full speed
+            ramps = float(np.max(np.abs(dq) / a))  # A: what the accelerations need
             u = max(cruise, np.sqrt(ramps))
             duration = u + ramps / u
             segments.append(_Segment(clock, duration, q0, dq, duration - u))

@@ -48,11 +48,13 @@ def load(path: str | Path):
             return "fixture", data
         if fmt == "manipla.chain.trajectory/1":
             return "chain", data
-        if isinstance(data.get("t"), (int, float)) and "kind" in data:   # a run log of one entry
+        if isinstance(data.get("t"), (int, float)) and "kind" in data:  # a run log of one entry
             return "runlog", [data]
         if {"t", "q", "joints"} <= data.keys():
-            raise ViewError(f"{path}: a closed-chain trajectory without its scene (written before trajectories "
-                            f"carried it): write it again with `manipla chain plan SCENE --trajectory FILE`")
+            raise ViewError(
+                f"{path}: a closed-chain trajectory without its scene (written before trajectories "
+                f"carried it): write it again with `manipla chain plan SCENE --trajectory FILE`"
+            )
         raise ViewError(f"{path}: a JSON file that is none of {WHAT}")
     entries = _json_lines(text)
     if entries:
@@ -90,7 +92,7 @@ def kind_of(path: str | Path) -> str:
     return load(path)[0]
 
 
-if TYPE_CHECKING:                   # each kind's scene is imported when a file of that kind is opened
+if TYPE_CHECKING:  # each kind's scene is imported when a file of that kind is opened
     import viser
 
     from .chain import ChainScene
@@ -116,7 +118,7 @@ class Viewer:
 
     def close(self) -> None:
         self.timeline.close()
-        with contextlib.redirect_stdout(io.StringIO()):   # viser's "Server stopped"
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's "Server stopped"
             self.server.stop()
 
 
@@ -128,7 +130,7 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
 
     path = Path(path)
     kind, content = load(path)
-    with contextlib.redirect_stdout(io.StringIO()):   # viser's banner: the command prints its own line
+    with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: the command prints its own line
         server = viser.ViserServer(host=host, port=port, verbose=False)
     _no_share(server)
     _quiet_handshakes()
@@ -138,7 +140,7 @@ def open_viewer(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> 
             scene = _scene(kind, server, content, path)
         except ViewError:
             raise
-        except ValueError as exc:   # the file is of its kind but holds nothing to show
+        except ValueError as exc:  # the file is of its kind but holds nothing to show
             raise ViewError(f"{path}: {exc}") from None
         timeline = Timeline(server, f"{scene.title}: {path.name}", scene.steps, scene.show, scene.duration)
         _view_buttons(server, scene.views)
@@ -174,8 +176,9 @@ def _stage(server) -> None:
     preparing one stalls the page for tens of seconds)."""
     server.scene.set_up_direction("+z")
     server.scene.configure_environment_map(None)
-    server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 120),
-                                      intensity=1.6)
+    server.scene.add_light_hemisphere(
+        "/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 120), intensity=1.6
+    )
     server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=0.1, section_size=1.0, position=(0, 0, -0.002))
 
 
@@ -216,7 +219,7 @@ def _view_buttons(server, views: dict) -> None:
 
     def go(event) -> None:
         position, look_at = views[buttons.value]
-        for client in ([event.client] if event.client is not None else server.get_clients().values()):
+        for client in [event.client] if event.client is not None else server.get_clients().values():
             client.camera.position, client.camera.look_at = position, look_at
 
     buttons.on_click(go)

@@ -15,18 +15,25 @@ if TYPE_CHECKING:
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("view", help="show a plan or a run in 3-D in the browser, with a timeline; or a "
-                                    "running Zenoh system live")
-    p.add_argument("file", nargs="?",
-                   help="a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log")
-    p.add_argument("--live", metavar="SYSTEM_FILE",
-                   help="instead of a file: attach to this system while it runs over Zenoh (read-only) and show "
-                        "its arms, agents, wrenches and reports as they change")
-    p.add_argument("--log-dir", default="agents-log",
-                   help="with --live: the running system's log folder, where its launcher records how to reach "
-                        "it (default agents-log, as agents run)")
-    p.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1: this machine only)")
+    p = sub.add_parser(
+        "view", help="show a plan or a run in 3-D in the browser, with a timeline; or a running Zenoh system live"
+    )
+    p.add_argument(
+        "file", nargs="?", help="a Rubik plan, a fixture plan, a closed-chain trajectory or an agents run log"
+    )
+    p.add_argument(
+        "--live",
+        metavar="SYSTEM_FILE",
+        help="instead of a file: attach to this system while it runs over Zenoh (read-only) and show "
+        "its arms, agents, wrenches and reports as they change",
+    )
+    p.add_argument(
+        "--log-dir",
+        default="agents-log",
+        help="with --live: the running system's log folder, where its launcher records how to reach "
+        "it (default agents-log, as agents run)",
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if taken)")
     p.set_defaults(func=cmd_view)
 
@@ -53,7 +60,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     # starts a command in the background has it ignore SIGINT, and Python then raises nothing on it
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    try:   # from the line on: a Ctrl-C that comes as soon as it is read still closes the server
+    try:  # from the line on: a Ctrl-C that comes as soon as it is read still closes the server
         print(f"{what}: {viewer.url}  (Ctrl-C to stop)", flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:
@@ -61,4 +68,3 @@ def cmd_view(args: argparse.Namespace) -> int:
     finally:
         viewer.close()
     return 0
-

@@ -45,12 +45,12 @@ def _wrap(a: float) -> float:
 
 @dataclass(frozen=True)
 class AgentState:
-    centre: tuple[float, float]     # base centre (mm)
-    heading: float                  # base heading (rad)
-    config: dict                    # PKM configuration (phi, rho, tau, z, q6), relative to the base
-    step: int                       # index into the agent's steps of the step under way or next
-    phase: str                      # what the agent does now
-    locked: bool                    # its head supports the part
+    centre: tuple[float, float]  # base centre (mm)
+    heading: float  # base heading (rad)
+    config: dict  # PKM configuration (phi, rho, tau, z, q6), relative to the base
+    step: int  # index into the agent's steps of the step under way or next
+    phase: str  # what the agent does now
+    locked: bool  # its head supports the part
 
 
 class FixtureMotion:
@@ -68,8 +68,11 @@ class FixtureMotion:
         self.agent_ids = [int(a["agent"]) for a in motion["agents"]]
         self._keys = [self._config_keys(steps) for steps in self.agents]
         tool = motion.get("tool")
-        self.tool = tool_keys([tuple(p) for p in plan["path"]["points"]], plan["path"]["kind"] == "contour",
-                              tool) if tool and tool.get("timeline") else []
+        self.tool = (
+            tool_keys([tuple(p) for p in plan["path"]["points"]], plan["path"]["kind"] == "contour", tool)
+            if tool and tool.get("timeline")
+            else []
+        )
         ends = [s[part]["tF"] for steps in self.agents for s in steps for part in "hbp" if "tF" in s[part]]
         self.duration = max(ends + [float(tool["end"]) if tool else 0.0])
 
@@ -124,8 +127,11 @@ class FixtureMotion:
             d = centre - pin
             centre = pin + np.array([c * d[0] - s_ * d[1], s_ * d[0] + c * d[1]])
             heading += angle
-        return (float(centre[0]), float(centre[1])), _wrap(heading), \
-            f"base moving: pivot {min(int(g) + 1, len(pivots))} of {len(pivots)}"
+        return (
+            (float(centre[0]), float(centre[1])),
+            _wrap(heading),
+            f"base moving: pivot {min(int(g) + 1, len(pivots))} of {len(pivots)}",
+        )
 
     def config_at(self, agent: int, t: float) -> dict:
         keys = self._keys[agent]
@@ -168,8 +174,9 @@ class FixtureMotion:
         """(5, 2, 3) segments: the three tripod legs, platform → wrist, wrist → head (mm)."""
         k, c = self.prm["pkm"], state.config
         direction = state.heading + c["phi"]
-        R = np.array([[math.cos(direction), -math.sin(direction), 0], [math.sin(direction), math.cos(direction), 0],
-                      [0, 0, 1]])
+        R = np.array(
+            [[math.cos(direction), -math.sin(direction), 0], [math.sin(direction), math.cos(direction), 0], [0, 0, 1]]
+        )
         origin = np.array([*state.centre, 0.0])
         px = c["rho"] - k["mount"] - k["tool_offset"] * math.sin(c["tau"])
         pz = c["z"] - k["tool_offset"] * math.cos(c["tau"]) - k["wrist_offset"]
@@ -206,8 +213,9 @@ def _prism(side: float, height: float) -> trimesh.Trimesh:
     r = side / math.sqrt(3)
     triangle = [(r * math.cos(k * 2 * math.pi / 3), r * math.sin(k * 2 * math.pi / 3)) for k in range(3)]
     vertices = [(x, y, z) for z in (-height / 2, height / 2) for x, y in triangle]
-    faces = [(0, 2, 1), (3, 4, 5)] + [f for k in range(3) for f in
-                                      ((k, (k + 1) % 3, 3 + (k + 1) % 3), (k, 3 + (k + 1) % 3, 3 + k))]
+    faces = [(0, 2, 1), (3, 4, 5)] + [
+        f for k in range(3) for f in ((k, (k + 1) % 3, 3 + (k + 1) % 3), (k, 3 + (k + 1) % 3, 3 + k))
+    ]
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.unmerge_vertices()
     return mesh
@@ -227,29 +235,51 @@ class FixtureScene:
         pins = np.array(list(m.pin_xy.values()))
         lo, hi = pins.min(axis=0) - prm["base"]["radius"], pins.max(axis=0) + prm["base"]["radius"]
         centre, size = (lo + hi) / 2 * MM, (hi - lo) * MM
-        scene.add_box("/bench", color=(205, 205, 210), dimensions=(size[0], size[1], 0.02),
-                      position=(centre[0], centre[1], -0.01))
-        studs = merged([trimesh.creation.cylinder(radius=0.02, height=0.012, sections=12,
-                                                                    transform=_translate(x * MM, y * MM, 0.006))
-                                          for x, y in pins])
-        scene.add_mesh_simple("/pins", np.asarray(studs.vertices, np.float32),
-                              np.asarray(studs.faces, np.uint32), color=(120, 120, 125))
+        scene.add_box(
+            "/bench", color=(205, 205, 210), dimensions=(size[0], size[1], 0.02), position=(centre[0], centre[1], -0.01)
+        )
+        studs = merged(
+            [
+                trimesh.creation.cylinder(
+                    radius=0.02, height=0.012, sections=12, transform=_translate(x * MM, y * MM, 0.006)
+                )
+                for x, y in pins
+            ]
+        )
+        scene.add_mesh_simple(
+            "/pins", np.asarray(studs.vertices, np.float32), np.asarray(studs.faces, np.uint32), color=(120, 120, 125)
+        )
         side, thick = float(prm["head"]["side"]), float(prm["head"]["height"])
         top = (float(prm["pkm"]["support_height"]) + thick / 2) * MM
         points = np.array(plan["path"]["points"], float) * MM
         ring = np.vstack([points, points[:1]]) if plan["path"]["kind"] == "contour" else points
         line = np.stack([ring[:-1], ring[1:]], axis=1)
-        scene.add_line_segments("/part/tool_line", np.concatenate([line, np.full((len(line), 2, 1), top)], axis=2),
-                                colors=(20, 20, 20), thickness=4.0, thickness_units="screen")
+        scene.add_line_segments(
+            "/part/tool_line",
+            np.concatenate([line, np.full((len(line), 2, 1), top)], axis=2),
+            colors=(20, 20, 20),
+            thickness=4.0,
+            thickness_units="screen",
+        )
         outlines = []
         for h in plan["heads"]:
             r = side / math.sqrt(3)
-            corners = [(h["x"] + r * math.cos(h["theta"] + k * 2 * math.pi / 3),
-                        h["y"] + r * math.sin(h["theta"] + k * 2 * math.pi / 3)) for k in range(3)]
+            corners = [
+                (
+                    h["x"] + r * math.cos(h["theta"] + k * 2 * math.pi / 3),
+                    h["y"] + r * math.sin(h["theta"] + k * 2 * math.pi / 3),
+                )
+                for k in range(3)
+            ]
             outlines += [(corners[k], corners[(k + 1) % 3]) for k in range(3)]
         outline = np.array(outlines) * MM
-        scene.add_line_segments("/part/supports", np.concatenate([outline, np.full((len(outline), 2, 1), top)], axis=2),
-                                colors=(150, 150, 150), thickness=1.5, thickness_units="screen")
+        scene.add_line_segments(
+            "/part/supports",
+            np.concatenate([outline, np.full((len(outline), 2, 1), top)], axis=2),
+            colors=(150, 150, 150),
+            thickness=1.5,
+            thickness_units="screen",
+        )
         self.tool = scene.add_cylinder("/tool", radius=0.01, height=0.12, color=(200, 30, 30))
         prism = _prism(side * MM, thick * MM)
         circum = float(prm["base"]["leg_side"]) / math.sqrt(3) * MM
@@ -257,24 +287,50 @@ class FixtureScene:
         for i, a in enumerate(m.agent_ids):
             colour = _hex(AGENT_COLOURS[a % len(AGENT_COLOURS)])
             base = scene.add_frame(f"/agent{a + 1}/base", show_axes=False)
-            scene.add_cylinder(f"/agent{a + 1}/base/plate", radius=float(prm["base"]["radius"]) * MM, height=0.03,
-                               color=colour, opacity=0.45, position=(0.0, 0.0, 0.05))
+            scene.add_cylinder(
+                f"/agent{a + 1}/base/plate",
+                radius=float(prm["base"]["radius"]) * MM,
+                height=0.03,
+                color=colour,
+                opacity=0.45,
+                position=(0.0, 0.0, 0.05),
+            )
             for k in range(3):
                 angle = k * 2 * math.pi / 3
-                scene.add_cylinder(f"/agent{a + 1}/base/leg{k}", radius=0.025, height=0.05, color=colour,
-                                   position=(circum * math.cos(angle), circum * math.sin(angle), 0.025))
+                scene.add_cylinder(
+                    f"/agent{a + 1}/base/leg{k}",
+                    radius=0.025,
+                    height=0.05,
+                    color=colour,
+                    position=(circum * math.cos(angle), circum * math.sin(angle), 0.025),
+                )
             self.bases.append(base)
-            self.pkms.append(scene.add_line_segments(f"/agent{a + 1}/pkm", np.zeros((5, 2, 3), np.float32),
-                                                     colors=colour, thickness=0.018, thickness_units="world"))
-            self.heads.append(scene.add_mesh_simple(f"/agent{a + 1}/head", np.asarray(prism.vertices, np.float32),
-                                                    np.asarray(prism.faces, np.uint32), color=colour,
-                                                    flat_shading=True))
+            self.pkms.append(
+                scene.add_line_segments(
+                    f"/agent{a + 1}/pkm",
+                    np.zeros((5, 2, 3), np.float32),
+                    colors=colour,
+                    thickness=0.018,
+                    thickness_units="world",
+                )
+            )
+            self.heads.append(
+                scene.add_mesh_simple(
+                    f"/agent{a + 1}/head",
+                    np.asarray(prism.vertices, np.float32),
+                    np.asarray(prism.faces, np.uint32),
+                    color=colour,
+                    flat_shading=True,
+                )
+            )
         self.steps = _steps(m)
         self.duration = m.duration
         x, y = centre
-        self.views = {"bench": ((x + 0.6, y - 3.2, 3.0), (x, y, 0.3)),
-                      "from above": ((x, y - 0.3, 5.0), (x, y, 0.0)),
-                      "close to the part": ((x + 0.3, y - 1.4, 1.5), (x, y, 0.5))}
+        self.views = {
+            "bench": ((x + 0.6, y - 3.2, 3.0), (x, y, 0.3)),
+            "from above": ((x, y - 0.3, 5.0), (x, y, 0.0)),
+            "close to the part": ((x + 0.3, y - 1.4, 1.5), (x, y, 0.5)),
+        }
 
     def show(self, t: float) -> str:
         m, lines = self.motion, []
@@ -288,10 +344,12 @@ class FixtureScene:
                 self.heads[i].position, self.heads[i].wxyz = tuple(xyz * MM), _quat_z(rotation)
                 self.heads[i].opacity = 1.0 if state.locked else 0.55
                 c = state.config
-                lines.append(f"- agent {a + 1}: {state.phase}; base at ({state.centre[0]:.0f}, "
-                             f"{state.centre[1]:.0f}) mm, {math.degrees(state.heading):.0f}°; PKM φ "
-                             f"{math.degrees(c['phi']):.0f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.0f}°, "
-                             f"z {c['z']:.0f} mm")
+                lines.append(
+                    f"- agent {a + 1}: {state.phase}; base at ({state.centre[0]:.0f}, "
+                    f"{state.centre[1]:.0f}) mm, {math.degrees(state.heading):.0f}°; PKM φ "
+                    f"{math.degrees(c['phi']):.0f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.0f}°, "
+                    f"z {c['z']:.0f} mm"
+                )
             tool = m.tool_at(t)
             if tool is not None:
                 top = (m.prm["pkm"]["support_height"] + m.prm["head"]["height"] / 2) * MM
@@ -315,12 +373,16 @@ def _steps(m: FixtureMotion) -> list[Step]:
             h, b, p = s["h"], s["b"], s["p"]
             x, y, theta = h["pose"]
             c = p["config"]
-            details = "\n".join([
-                f"- head at ({x:.0f}, {y:.0f}) mm, {math.degrees(theta):.0f}°; locked {h['tS']:.1f}–{h['tF']:.1f} s",
-                f"- base on pins {', '.join(f'({q[0]},{q[1]})' for q in b['legs'])}, {len(b['pivots'])} pivot(s) "
-                f"to get there; docked {b['tS']:.1f}–{b['tF']:.1f} s",
-                f"- PKM φ {math.degrees(c['phi']):.1f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.1f}°, "
-                f"z {c['z']:.0f} mm, q6 {math.degrees(c['q6']):.1f}°, legs "
-                + ", ".join(f"{v:.0f}" for v in c["legs"]) + f" mm; {p['tS']:.1f}–{p['tF']:.1f} s"])
+            details = "\n".join(
+                [
+                    f"- head at ({x:.0f}, {y:.0f}) mm, {math.degrees(theta):.0f}°; locked {h['tS']:.1f}–{h['tF']:.1f} s",
+                    f"- base on pins {', '.join(f'({q[0]},{q[1]})' for q in b['legs'])}, {len(b['pivots'])} pivot(s) "
+                    f"to get there; docked {b['tS']:.1f}–{b['tF']:.1f} s",
+                    f"- PKM φ {math.degrees(c['phi']):.1f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.1f}°, "
+                    f"z {c['z']:.0f} mm, q6 {math.degrees(c['q6']):.1f}°, legs "
+                    + ", ".join(f"{v:.0f}" for v in c["legs"])
+                    + f" mm; {p['tS']:.1f}–{p['tF']:.1f} s",
+                ]
+            )
             out.append(Step(f"head {s['head'] + 1}: agent {agent}", h["tS"], h["tF"], details))
     return sorted(out, key=lambda s: s.start)

@@ -44,19 +44,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-if TYPE_CHECKING:                   # viser and Zenoh are imported only once a live view opens
+if TYPE_CHECKING:  # viser and Zenoh are imported only once a live view opens
     import viser
 
     from manipla.agents.status import Reach
     from manipla.agents.zenoh_transport import ZenohTransport
 
 REPORTS_KEPT = 8
-FRAME_S = 1 / 25          # s between frames: the scene and panel are refreshed at ~25 Hz
-FIND_EVERY = 0.5          # s between looks at the log folder for a run starting, ending or changing
-SILENT_AFTER = 1.0        # s without a heartbeat before the panel says an agent is silent
-TOPICS = ("heartbeat/*", "report/*", "*/state", "*/wrench")   # what the viewer subscribes to
+FRAME_S = 1 / 25  # s between frames: the scene and panel are refreshed at ~25 Hz
+FIND_EVERY = 0.5  # s between looks at the log folder for a run starting, ending or changing
+SILENT_AFTER = 1.0  # s without a heartbeat before the panel says an agent is silent
+TOPICS = ("heartbeat/*", "report/*", "*/state", "*/wrench")  # what the viewer subscribes to
 EDP_KERNEL = "manipla.agents.kernels:mujoco_edp"
-RETRY = {"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 1.5}   # connect again
+RETRY = {"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 1.5}  # connect again
 # soon to a group whose process has not begun to listen yet (Zenoh's default waits up to 4 s between tries)
 
 
@@ -73,7 +73,7 @@ class AgentView:
     role: str
     state: str = "not heard yet"
     behaviour: str = ""
-    heard: float | None = None    # wall clock of its last heartbeat (monotonic)
+    heard: float | None = None  # wall clock of its last heartbeat (monotonic)
 
 
 @dataclass
@@ -104,13 +104,12 @@ class LiveState:
         self.wrenches: dict[str, Force] = {}
         self.reports: deque[Seen] = deque(maxlen=REPORTS_KEPT)
         self.messages = 0
-        self.refused = 0          # undecodable, or sent under another agent's name than its key says
-        self._last: dict[tuple[str, str], tuple[int, int]] = {}   # (sender, topic) ↦ (session, seq)
+        self.refused = 0  # undecodable, or sent under another agent's name than its key says
+        self._last: dict[tuple[str, str], tuple[int, int]] = {}  # (sender, topic) ↦ (session, seq)
 
     def handle(self, data: bytes, origin: str, now: float | None = None) -> bool:
         """Take one message as it came off the key of `origin`; False if it was refused or stale."""
-        from manipla.agents.messages import (EffectorState, Heartbeat, JointState, MessageError, Report, Wrench,
-                                             decode)
+        from manipla.agents.messages import EffectorState, Heartbeat, JointState, MessageError, Report, Wrench, decode
 
         try:
             envelope, body = decode(data)
@@ -126,7 +125,7 @@ class LiveState:
             key, order = (envelope.sender, envelope.topic), (envelope.session, envelope.seq)
             last = self._last.get(key)
             if last is not None and last[0] == order[0] and order[1] <= last[1]:
-                return False      # an older message of the same sender's session: keep the newer one
+                return False  # an older message of the same sender's session: keep the newer one
             self._last[key] = order
             self.messages += 1
             topic = envelope.topic
@@ -134,16 +133,19 @@ class LiveState:
                 agent = self.agents.setdefault(envelope.sender, AgentView("?"))
                 agent.state, agent.behaviour, agent.heard = body.state, body.behaviour, now
             elif isinstance(body, (JointState, EffectorState)) and topic.endswith("/state"):
-                self.joints[topic.removesuffix("/state")] = Joints(np.asarray(body.q, float), envelope.sender,
-                                                                   envelope.seq, envelope.stamp)
+                self.joints[topic.removesuffix("/state")] = Joints(
+                    np.asarray(body.q, float), envelope.sender, envelope.seq, envelope.stamp
+                )
                 if isinstance(body, EffectorState) and len(body.wrench) == 6:
-                    self.wrenches[topic] = Force(list(body.wrench[:3]), list(body.wrench[3:]), envelope.sender,
-                                                 envelope.stamp)
+                    self.wrenches[topic] = Force(
+                        list(body.wrench[:3]), list(body.wrench[3:]), envelope.sender, envelope.stamp
+                    )
             elif isinstance(body, Wrench):
                 self.wrenches[topic] = Force(list(body.force), list(body.torque), envelope.sender, envelope.stamp)
             elif isinstance(body, Report):
-                self.reports.append(Seen(envelope.sender, envelope.stamp, body.name, body.status, body.detail,
-                                         dict(body.values)))
+                self.reports.append(
+                    Seen(envelope.sender, envelope.stamp, body.name, body.status, body.detail, dict(body.values))
+                )
             return True
 
     def lost(self, agent: str) -> None:
@@ -159,20 +161,31 @@ class LiveState:
         with self.lock:
             lines = ["agents"]
             for name, a in self.agents.items():
-                silent = "" if a.heard is None or now - a.heard < SILENT_AFTER or a.state == "finalized" \
-                    or a.state.startswith("gone") else f" (silent for {now - a.heard:.1f} s)"
+                silent = (
+                    ""
+                    if a.heard is None
+                    or now - a.heard < SILENT_AFTER
+                    or a.state == "finalized"
+                    or a.state.startswith("gone")
+                    else f" (silent for {now - a.heard:.1f} s)"
+                )
                 lines.append(f"- {name} ({a.role}): {a.state}, {a.behaviour or '-'}{silent}")
             for topic, w in sorted(self.wrenches.items()):
-                lines.append(f"\n{topic}: force {np.linalg.norm(w.force):.2f} N "
-                             f"({', '.join(f'{v:.2f}' for v in w.force)}), torque {np.linalg.norm(w.torque):.3f} N·m")
+                lines.append(
+                    f"\n{topic}: force {np.linalg.norm(w.force):.2f} N "
+                    f"({', '.join(f'{v:.2f}' for v in w.force)}), torque {np.linalg.norm(w.torque):.3f} N·m"
+                )
             for arm, j in sorted(self.joints.items()):
                 lines.append(f"\n{arm} joints: " + ", ".join(f"{np.degrees(v):.1f}" for v in j.q) + " °")
             if self.reports:
                 lines.append("\nreports (newest last)")
                 for r in self.reports:
                     values = ", ".join(f"{k} {v:g}" for k, v in r.values.items())
-                    lines.append(f"- {r.sender}: {r.name} {r.status}" + (f" — {r.detail}" if r.detail else "")
-                                 + (f" ({values})" if values else ""))
+                    lines.append(
+                        f"- {r.sender}: {r.name} {r.status}"
+                        + (f" — {r.detail}" if r.detail else "")
+                        + (f" ({values})" if values else "")
+                    )
             return "\n".join(lines)
 
 
@@ -188,8 +201,13 @@ def world_spec(data: dict) -> dict | None:
         args = spec.get("args") or {}
         if spec.get("role") != "EDP" or spec.get("kernel") != EDP_KERNEL:
             continue
-        arms.append({"name": args.get("name", spec["name"]), "robot": args.get("robot", "irp6_5dof"),
-                     **({"q0": args["q0"]} if "q0" in args else {})})
+        arms.append(
+            {
+                "name": args.get("name", spec["name"]),
+                "robot": args.get("robot", "irp6_5dof"),
+                **({"q0": args["q0"]} if "q0" in args else {}),
+            }
+        )
         if isinstance(args.get("block"), dict) and not blocks:
             blocks.append({"name": "block", **args["block"]})
     return {"arms": arms, "blocks": blocks} if arms else None
@@ -240,7 +258,7 @@ class LiveScene:
         if self.world is not None:
             self.view.update(self.world.scene.data)
         text = state.text()
-        if (status, text) != self._shown:     # send only what changed
+        if (status, text) != self._shown:  # send only what changed
             self.status.content, self.panel.content = status, text
             self._shown = (status, text)
 
@@ -269,35 +287,44 @@ def find_run(system_file: Path, data: dict, log_dir: Path) -> tuple[Reach | None
         if system is not None and Path(system) != system_file.resolve():
             return None, f"{recorded} is a run of {system}, not of {system_file}; waiting for a run of it there"
         if reach.settings.prefix != settings.prefix:
-            return None, (f"{recorded} is a run under the prefix {reach.settings.prefix!r}, not this system "
-                          f"file's {settings.prefix!r}; waiting")
+            return None, (
+                f"{recorded} is a run under the prefix {reach.settings.prefix!r}, not this system "
+                f"file's {settings.prefix!r}; waiting"
+            )
         return reach, f"the run recorded in {recorded}"
     access = None if settings.tls is None else of_system(data, settings.prefix)
     if settings.mode == "client":
-        return operator(settings, access), f"the router{'s' if len(settings.connect) > 1 else ''} " \
-                                           f"{', '.join(settings.connect)} (the system file's zenoh section)"
+        return (
+            operator(settings, access),
+            f"the router{'s' if len(settings.connect) > 1 else ''} "
+            f"{', '.join(settings.connect)} (the system file's zenoh section)",
+        )
     if settings.listen:
         reached = tuple(_local(e) for e in settings.listen) + settings.connect
-        return operator(replace(settings, connect=reached), access), \
-            f"the launcher's {', '.join(reached)} (the system file's zenoh.listen)"
-    return None, (f"no run in {log_dir} (no {SETTINGS_FILE}): start one with `manipla agents run {system_file} "
-                  f"--transport zenoh --log-dir {log_dir}`; waiting")
+        return operator(
+            replace(settings, connect=reached), access
+        ), f"the launcher's {', '.join(reached)} (the system file's zenoh.listen)"
+    return None, (
+        f"no run in {log_dir} (no {SETTINGS_FILE}): start one with `manipla agents run {system_file} "
+        f"--transport zenoh --log-dir {log_dir}`; waiting"
+    )
 
 
 class LiveFeed:
     """The viewer's Zenoh session and the thread that feeds a LiveState and refreshes the scene."""
 
-    def __init__(self, system_file: Path, data: dict, log_dir: Path, state: LiveState,
-                 on_frame=None, frame_s: float = FRAME_S):
+    def __init__(
+        self, system_file: Path, data: dict, log_dir: Path, state: LiveState, on_frame=None, frame_s: float = FRAME_S
+    ):
         self.system_file, self.data, self.log_dir = system_file, data, log_dir
         self.state, self.on_frame, self.frame_s = state, on_frame, frame_s
         self.prefix = ""
         self.status = "looking for the run…"
         self.transport: ZenohTransport | None = None
-        self.attached = threading.Event()      # set while a session to a run is open
+        self.attached = threading.Event()  # set while a session to a run is open
         self.frames = 0
         self._reach: Reach | None = None
-        self._ended = False          # a run was attached to and has gone since
+        self._ended = False  # a run was attached to and has gone since
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="viewer-live", daemon=True)
 
@@ -325,13 +352,13 @@ class LiveFeed:
             if self.transport is not None:
                 try:
                     self.transport.deliver()
-                except Exception as exc:    # a session closed under it: look for the run again
+                except Exception as exc:  # a session closed under it: look for the run again
                     self.status = f"lost the session ({exc}); looking for the run again"
                     self._detach()
             if self.on_frame is not None:
                 try:
                     self.on_frame(self.state, self.status)
-                except Exception as exc:    # a frame that fails to draw must not stop the feed
+                except Exception as exc:  # a frame that fails to draw must not stop the feed
                     self.status = f"could not draw a frame ({type(exc).__name__}: {exc})"
             self.frames += 1
             self._stop.wait(max(0.0, self.frame_s - (time.monotonic() - started)))
@@ -349,7 +376,7 @@ class LiveFeed:
             return
         try:
             self.transport = self._open(reach)
-        except Exception as exc:     # zenoh refused the session (a client's router down, a bad certificate)
+        except Exception as exc:  # zenoh refused the session (a client's router down, a bad certificate)
             self.status = f"cannot open a session to {where}: {exc}; trying again"
             return
         self._reach, self._ended = reach, False
@@ -426,8 +453,9 @@ def load_live(system_file: str | Path) -> dict:
     return data
 
 
-def open_live(system_file: str | Path, log_dir: str | Path = "agents-log", host: str = "127.0.0.1",
-              port: int = 8080) -> LiveViewer:
+def open_live(
+    system_file: str | Path, log_dir: str | Path = "agents-log", host: str = "127.0.0.1", port: int = 8080
+) -> LiveViewer:
     """Serve the live view of the system `system_file` describes, running with its logs in `log_dir`."""
     import contextlib
     import io

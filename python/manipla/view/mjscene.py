@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-HIDDEN_GROUPS = (3, 4, 5)   # MuJoCo's convention: groups 3 and up are hidden by default
+HIDDEN_GROUPS = (3, 4, 5)  # MuJoCo's convention: groups 3 and up are hidden by default
 
 
 def geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
@@ -32,14 +32,14 @@ def geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
         mesh = trimesh.creation.cylinder(radius=float(size[0]), height=2 * float(size[1]), sections=24)
     elif kind == mujoco.mjtGeom.mjGEOM_MESH:
         m = int(model.geom_dataid[g])
-        v0, nv, f0, nf = (model.mesh_vertadr[m], model.mesh_vertnum[m], model.mesh_faceadr[m],
-                          model.mesh_facenum[m])
-        mesh = trimesh.Trimesh(np.asarray(model.mesh_vert[v0:v0 + nv]), np.asarray(model.mesh_face[f0:f0 + nf]),
-                               process=False)
+        v0, nv, f0, nf = (model.mesh_vertadr[m], model.mesh_vertnum[m], model.mesh_faceadr[m], model.mesh_facenum[m])
+        mesh = trimesh.Trimesh(
+            np.asarray(model.mesh_vert[v0 : v0 + nv]), np.asarray(model.mesh_face[f0 : f0 + nf]), process=False
+        )
     else:
         return None
     if kind in (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_MESH):
-        mesh.unmerge_vertices()   # flat faces: each keeps its own normals
+        mesh.unmerge_vertices()  # flat faces: each keeps its own normals
     rotation = np.zeros(9)
     mujoco.mju_quat2Mat(rotation, model.geom_quat[g])
     transform = np.eye(4)
@@ -79,8 +79,12 @@ class MujocoScene:
             self.nodes[body] = server.scene.add_frame(self.path(body), show_axes=False)
             for k, (colour, meshes) in enumerate(colours.items()):
                 whole = merged(meshes)
-                server.scene.add_mesh_simple(f"{self.path(body)}/m{k}", np.asarray(whole.vertices, np.float32),
-                                             np.asarray(whole.faces, np.uint32), color=colour)
+                server.scene.add_mesh_simple(
+                    f"{self.path(body)}/m{k}",
+                    np.asarray(whole.vertices, np.float32),
+                    np.asarray(whole.faces, np.uint32),
+                    color=colour,
+                )
         self._sent: dict[int, np.ndarray] = {}
 
     def path(self, body: int) -> str:

@@ -18,7 +18,7 @@ import numpy as np
 from .mjscene import MujocoScene
 from .timeline import Step
 
-VIEWS = {   # camera position, look-at (world, m)
+VIEWS = {  # camera position, look-at (world, m)
     "cell": ((1.2, -1.7, 1.5), (0.0, -0.1, 0.7)),
     "cube on its stand": ((0.1, -0.44, 0.62), (0.0, -0.3, 0.5285)),
     "cube in the hands": ((0.12, -0.2, 1.0), (0.0, 0.0, 0.9)),
@@ -44,9 +44,11 @@ class RubikScene:
         self.model, self.data = self.world.scene.model, self.world.scene.data
         self.timeline = steps_with_states(data, self.cell)
         self._arm_qpos = [self.world.scene.arm(a.name).qpos for a in self.cell.arms]
-        self.finger_qpos = [[int(self.model.jnt_qposadr[self.model.joint(f"{a.name}/finger{s}").id]) for s in "+-"]
-                         for a in self.cell.arms]
-        self._closed = self.cell.gripper.finger_opening   # each finger's travel to the cube's face
+        self.finger_qpos = [
+            [int(self.model.jnt_qposadr[self.model.joint(f"{a.name}/finger{s}").id]) for s in "+-"]
+            for a in self.cell.arms
+        ]
+        self._closed = self.cell.gripper.finger_opening  # each finger's travel to the cube's face
         free = self.model.joint("cube/free")
         self._core = int(self.model.jnt_qposadr[free.id])
         self._before = self._cube_states()
@@ -62,8 +64,9 @@ class RubikScene:
         for step, *_ in self.timeline:
             states.append(self.data.qpos.copy())
             if step.skill == "Turn":
-                pc.set_layer_turned(self.model, self.data, self.world.cube, step.params["face"],
-                                    step.params["quarters"] * np.pi / 2)
+                pc.set_layer_turned(
+                    self.model, self.data, self.world.cube, step.params["face"], step.params["quarters"] * np.pi / 2
+                )
         self.final_qpos = self.data.qpos.copy()
         return states
 
@@ -79,21 +82,24 @@ class RubikScene:
         for k in (0, 1):
             d.qpos[self._arm_qpos[k]] = m.q[k]
             d.qpos[self.finger_qpos[k]] = self._closed * _closure(m, k)
-        d.qpos[self._core:self._core + 3] = m.T_body[:3, 3]
+        d.qpos[self._core : self._core + 3] = m.T_body[:3, 3]
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(m.T_body[:3, :3]).ravel())
-        d.qpos[self._core + 3:self._core + 7] = quat
+        d.qpos[self._core + 3 : self._core + 7] = quat
         mujoco.mj_kinematics(self.model, d)
         if m.face is not None:
-            pc.set_layer_turned(self.model, d, self.world.cube, m.face,
-                                m.fraction * m.step.params["quarters"] * np.pi / 2)
+            pc.set_layer_turned(
+                self.model, d, self.world.cube, m.face, m.fraction * m.step.params["quarters"] * np.pi / 2
+            )
         return m
 
     def show(self, t: float) -> str:
         m = self.pose(t)
         self.view.update(self.data)
-        joints = "\n".join(f"- {a.name}: " + ", ".join(f"{np.degrees(v):.1f}" for v in m.q[k]) + " °"
-                           for k, a in enumerate(self.cell.arms))
+        joints = "\n".join(
+            f"- {a.name}: " + ", ".join(f"{np.degrees(v):.1f}" for v in m.q[k]) + " °"
+            for k, a in enumerate(self.cell.arms)
+        )
         where = "on its stand" if m.before.place == "stand" else "in the hands"
         return f"joints\n{joints}\n\ncube {where}, orientation {m.before.orientation}"
 

@@ -23,7 +23,7 @@ import numpy as np
 from .mjscene import MujocoScene
 from .timeline import Step
 
-if TYPE_CHECKING:                   # the simulation is imported only for a log with a world
+if TYPE_CHECKING:  # the simulation is imported only for a log with a world
     from manipla.sim import World
 
 
@@ -118,14 +118,19 @@ class RunLogScene:
             self.pose(t)
             self.view.update(self.world.scene.data)
         agents = sorted(set(self.behaviour) | set(self.state))
-        lines = ["agents"] + [f"- {a}: {self.state[a].at(t) if a in self.state else '?'}, "
-                              f"{self.behaviour[a].at(t) if a in self.behaviour else '-'}" for a in agents]
+        lines = ["agents"] + [
+            f"- {a}: {self.state[a].at(t) if a in self.state else '?'}, "
+            f"{self.behaviour[a].at(t) if a in self.behaviour else '-'}"
+            for a in agents
+        ]
         for topic, series in sorted(self.wrenches.items()):
             value = series.at(t)
             if value is not None:
                 force, torque = value
-                lines.append(f"\n{topic}: force {np.linalg.norm(force):.2f} N "
-                             f"({', '.join(f'{v:.2f}' for v in force)}), torque {np.linalg.norm(torque):.3f} N·m")
+                lines.append(
+                    f"\n{topic}: force {np.linalg.norm(force):.2f} N "
+                    f"({', '.join(f'{v:.2f}' for v in force)}), torque {np.linalg.norm(torque):.3f} N·m"
+                )
         for name, series in self.joints.items():
             q = series.at(t)
             if q is not None:
@@ -145,9 +150,10 @@ def _steps(entries: list[dict], spec: dict) -> list[Step]:
         return [Step("the run", 0.0, end, f"{len(entries)} log entries, no behaviour switch")]
     steps: list[Step] = []
     for i, e in enumerate(switches):
-        end = float(switches[i + 1]["t"]) if i + 1 < len(switches) else max(float(e["t"]), steps[-1].end if steps else 0)
-        steps.append(Step(f"{e['agent']}: {e['after']}", float(e["t"]), end,
-                          f"from {e['before'] or '(start)'}"))
+        end = (
+            float(switches[i + 1]["t"]) if i + 1 < len(switches) else max(float(e["t"]), steps[-1].end if steps else 0)
+        )
+        steps.append(Step(f"{e['agent']}: {e['after']}", float(e["t"]), end, f"from {e['before'] or '(start)'}"))
     return steps
 
 

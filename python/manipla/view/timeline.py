@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4", "8")
-FRAME_S = 1 / 25        # playback's frame period (wall clock)
+FRAME_S = 1 / 25  # playback's frame period (wall clock)
 
 
 @dataclass(frozen=True)
@@ -27,25 +27,33 @@ class Step:
     name: str
     start: float
     end: float
-    details: str = ""    # markdown: the step's numbers
+    details: str = ""  # markdown: the step's numbers
 
 
 class Timeline:
-    def __init__(self, server, title: str, steps: Sequence[Step], show: Callable[[float], str | None],
-                 duration: float | None = None, resolution: float = 0.01):
+    def __init__(
+        self,
+        server,
+        title: str,
+        steps: Sequence[Step],
+        show: Callable[[float], str | None],
+        duration: float | None = None,
+        resolution: float = 0.01,
+    ):
         if not steps:
             raise ValueError("a timeline needs at least one step")
         self.server, self.steps, self._show = server, list(steps), show
         end = max(duration if duration is not None else 0.0, max(s.end for s in steps))
-        self.duration = math.ceil(end / resolution - 1e-9) * resolution   # the slider's last mark is the end
+        self.duration = math.ceil(end / resolution - 1e-9) * resolution  # the slider's last mark is the end
         self._starts = [s.start for s in self.steps]
         self._lock = threading.Lock()
         self._playing = False
         self._stop = threading.Event()
         gui = server.gui
         gui.add_markdown(f"**{title}**")
-        self.slider = gui.add_slider("time (s)", min=0.0, max=max(self.duration, resolution),
-                                     step=resolution, initial_value=0.0)
+        self.slider = gui.add_slider(
+            "time (s)", min=0.0, max=max(self.duration, resolution), step=resolution, initial_value=0.0
+        )
         self.play = gui.add_button("Play", icon=None)
         self.speed = gui.add_dropdown("speed (×)", SPEEDS, initial_value="1")
         previous, following = gui.add_button("Previous step"), gui.add_button("Next step")
@@ -68,8 +76,11 @@ class Timeline:
             extra = self._show(t)
             i = self.index_at(t)
             step = self.steps[i]
-            lines = [f"**{t:.2f} s** of {self.duration:.2f} s — step {i + 1} of {len(self.steps)}",
-                     f"### {step.name}", f"{step.start:.2f} – {step.end:.2f} s"]
+            lines = [
+                f"**{t:.2f} s** of {self.duration:.2f} s — step {i + 1} of {len(self.steps)}",
+                f"### {step.name}",
+                f"{step.start:.2f} – {step.end:.2f} s",
+            ]
             if step.details:
                 lines.append(step.details)
             if extra:

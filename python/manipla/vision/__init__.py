@@ -17,5 +17,16 @@ from .pose import pose_error
 from .result import LocalizeResult, Status
 from .views import Frame
 
-__all__ = ["LIGHTINGS", "CubeGeometry", "Frame", "Lighting", "LocalizeResult", "PinholeCamera", "Status",
-           "localize", "look", "pose_error", "see"]
+__all__ = [
+    "LIGHTINGS",
+    "CubeGeometry",
+    "Frame",
+    "Lighting",
+    "LocalizeResult",
+    "PinholeCamera",
+    "Status",
+    "localize",
+    "look",
+    "pose_error",
+    "see",
+]

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-SAMPLE_SCALE = 0.6        # of a sticker's side sampled, about its centre
+SAMPLE_SCALE = 0.6  # of a sticker's side sampled, about its centre
 MAX_ROUNDS = 10
 CENTRES = tuple(9 * k + 4 for k in range(6))
 
@@ -35,7 +35,7 @@ class Classification:
 
     classes: np.ndarray
     margins: np.ndarray
-    means: np.ndarray          # (6, 3) the classes' mean colours (Lab)
+    means: np.ndarray  # (6, 3) the classes' mean colours (Lab)
 
 
 def sticker_lab(image: np.ndarray, outline: np.ndarray) -> np.ndarray:
@@ -61,7 +61,7 @@ def classify(lab: np.ndarray) -> Classification:
             break
         classes = new
         means = np.array([colours[classes == k].mean(axis=0) for k in range(6)])
-    assert classes is not None      # MAX_ROUNDS ≥ 1
+    assert classes is not None  # MAX_ROUNDS ≥ 1
     distances = np.linalg.norm(colours[:, None, :] - means[None, :, :], axis=2)
     own = distances[np.arange(54), classes]
     others = np.where(np.eye(6, dtype=bool)[classes], np.inf, distances).min(axis=1)

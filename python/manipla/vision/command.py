@@ -14,10 +14,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser("see", help="read a simulated cube from the vision cameras (OpenCV)")
     source = p.add_mutually_exclusive_group()
     source.add_argument("--random", metavar="SEED", type=int, help="a uniformly random cube from this seed")
-    source.add_argument("--scramble", metavar="MOVES", help='scramble from solved, e.g. "R U R\' U\'"')
+    source.add_argument("--scramble", metavar="MOVES", help="scramble from solved, e.g. \"R U R' U'\"")
     p.add_argument("--lighting", default="bright", help="bright, dim or warm_side (default bright)")
-    p.add_argument("--noise", type=float, default=4.0, metavar="SIGMA",
-                   help="sensor noise, grey levels (default 4)")
+    p.add_argument("--noise", type=float, default=4.0, metavar="SIGMA", help="sensor noise, grey levels (default 4)")
     p.add_argument("--save", metavar="DIR", help="write each view (PNG) with the stickers read drawn")
     p.add_argument("--json", action="store_true", help="one JSON object: the result and the ground truth")
     p.set_defaults(func=cmd_see)
@@ -71,10 +70,14 @@ def cmd_see(args: argparse.Namespace) -> int:
         for view, picture in annotated(frames, result, CubeGeometry(cell.cube_size)).items():
             cv2.imwrite(str(folder / f"view_{view}.png"), picture)
     report = result.to_dict() | {
-        "lighting": lighting.name, "noise": noise, "seconds": round(seconds, 3), "ground_truth": truth,
+        "lighting": lighting.name,
+        "noise": noise,
+        "seconds": round(seconds, 3),
+        "ground_truth": truth,
         "matches_ground_truth": result.facelets == truth,
         "pose_error_mm": None if error is None else round(error[0], 3),
-        "pose_error_deg": None if error is None else round(error[1], 3)}
+        "pose_error_deg": None if error is None else round(error[1], 3),
+    }
     print(json.dumps(report, indent=2) if args.json else _text(report))
     return 0 if result.accepted and result.facelets == truth else 1
 
@@ -86,13 +89,16 @@ def _text(report: dict) -> str:
         lines.append(f"matches the simulation's ground truth: {'yes' if report['matches_ground_truth'] else 'no'}")
     if report["pose_error_mm"] is not None:
         lines.append(f"pose error: {report['pose_error_mm']:.2f} mm, {report['pose_error_deg']:.2f}°")
-    lines.append(f"{report['seconds']:.2f} s, {report['looks']} look(s) ({report['lighting']} light, "
-                 f"noise σ {report['noise']:g})")
+    lines.append(
+        f"{report['seconds']:.2f} s, {report['looks']} look(s) ({report['lighting']} light, "
+        f"noise σ {report['noise']:g})"
+    )
     return "\n".join(lines)
 
 
 def _net(facelets: str, confidence: list[float], doubtful: set[int]) -> list[str]:
     """The net, each sticker as its letter and margin (ΔE), doubtful ones marked '?'."""
+
     def cell(i: int) -> str:
         return f"{facelets[i]}{min(confidence[i], 99):3.0f}{'?' if i in doubtful else ' '}"
 

@@ -17,8 +17,8 @@ import numpy as np
 from ..sim import puzzle_cube as pc
 
 FACES = pc.FACES
-STICKER_FRACTION = 0.82        # of a cubie face's half-width a sticker covers (the puzzle cube's make)
-STICKER_RAISE = 0.0004         # m a sticker's surface stands above its cubie's face
+STICKER_FRACTION = 0.82  # of a cubie face's half-width a sticker covers (the puzzle cube's make)
+STICKER_RAISE = 0.0004  # m a sticker's surface stands above its cubie's face
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,9 @@ class CubeGeometry:
         column, row = (np.array(a, float) for a in pc._READING[face])
         s = self.sticker_half * scale
         c = self.centre(position, face)
-        return np.array([c - s * column - s * row, c + s * column - s * row,
-                         c + s * column + s * row, c - s * column + s * row])
+        return np.array(
+            [c - s * column - s * row, c + s * column - s * row, c + s * column + s * row, c - s * column + s * row]
+        )
 
 
 def face_axes(face: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

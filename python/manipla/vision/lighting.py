@@ -18,10 +18,10 @@ import numpy as np
 @dataclass(frozen=True)
 class Lighting:
     name: str
-    diffuse: tuple[float, float, float]      # the scene's lights
+    diffuse: tuple[float, float, float]  # the scene's lights
     ambient: tuple[float, float, float]
     direction: tuple[float, float, float]
-    headlight_diffuse: float                 # the light that travels with the camera
+    headlight_diffuse: float  # the light that travels with the camera
     headlight_ambient: float
 
 
@@ -36,8 +36,13 @@ LIGHTINGS = {
 def lit(model: mujoco.MjModel, lighting: Lighting, exposure: float = 1.0) -> Iterator[None]:
     """Render under `lighting` inside the block, every light scaled by `exposure` (a camera's
     exposure time scales all the light it gathers alike); the model's own lights come back after."""
-    saved = (model.light_diffuse.copy(), model.light_ambient.copy(), model.light_dir.copy(),
-             model.vis.headlight.diffuse.copy(), model.vis.headlight.ambient.copy())
+    saved = (
+        model.light_diffuse.copy(),
+        model.light_ambient.copy(),
+        model.light_dir.copy(),
+        model.vis.headlight.diffuse.copy(),
+        model.vis.headlight.ambient.copy(),
+    )
     direction = np.asarray(lighting.direction, float)
     model.light_diffuse[:] = np.asarray(lighting.diffuse) * exposure
     model.light_ambient[:] = np.asarray(lighting.ambient) * exposure
@@ -47,5 +52,10 @@ def lit(model: mujoco.MjModel, lighting: Lighting, exposure: float = 1.0) -> Ite
     try:
         yield
     finally:
-        (model.light_diffuse[:], model.light_ambient[:], model.light_dir[:],
-         model.vis.headlight.diffuse[:], model.vis.headlight.ambient[:]) = saved
+        (
+            model.light_diffuse[:],
+            model.light_ambient[:],
+            model.light_dir[:],
+            model.vis.headlight.diffuse[:],
+            model.vis.headlight.ambient[:],
+        ) = saved

@@ -22,11 +22,12 @@ from .result import LocalizeResult, Status
 from .stickers import detect_face
 from .views import Frame
 
-MIN_MARGIN = 6.0        # ΔE (Lab, at unit brightness) a sticker's colour must be nearer its class than any other
+MIN_MARGIN = 6.0  # ΔE (Lab, at unit brightness) a sticker's colour must be nearer its class than any other
 
 
-def localize(frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(),
-             min_margin: float = MIN_MARGIN) -> LocalizeResult:
+def localize(
+    frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(), min_margin: float = MIN_MARGIN
+) -> LocalizeResult:
     """Find the cube in `frames` (calibrated views that together show all six faces) and read it."""
     found, poses = [], []
     for frame in frames:
@@ -53,8 +54,9 @@ def localize(frames: Sequence[Frame], geometry: CubeGeometry = CubeGeometry(),
     return judge(classify(lab), pose, seen, min_margin)
 
 
-def judge(classification: Classification, pose: np.ndarray | None, seen: dict[str, str],
-          min_margin: float = MIN_MARGIN) -> LocalizeResult:
+def judge(
+    classification: Classification, pose: np.ndarray | None, seen: dict[str, str], min_margin: float = MIN_MARGIN
+) -> LocalizeResult:
     """The result of a classification: invalid, doubtful or OK (the validity check)."""
     facelets = "".join(FACES[k] for k in classification.classes)
     confidence = tuple(float(m) for m in classification.margins)
@@ -63,12 +65,19 @@ def judge(classification: Classification, pose: np.ndarray | None, seen: dict[st
         Cube.from_facelets(facelets)
     except CubeError as exc:
         weakest = tuple(int(i) for i in np.argsort(classification.margins)[:4])
-        return LocalizeResult(Status.INVALID, f"not a legal cube: {exc}", facelets, confidence,
-                              doubtful or weakest, pose, seen)
+        return LocalizeResult(
+            Status.INVALID, f"not a legal cube: {exc}", facelets, confidence, doubtful or weakest, pose, seen
+        )
     if doubtful:
-        return LocalizeResult(Status.LOW_CONFIDENCE, f"{len(doubtful)} sticker(s) below a margin of "
-                              f"{min_margin:g}: {', '.join(map(str, doubtful))}", facelets, confidence,
-                              doubtful, pose, seen)
+        return LocalizeResult(
+            Status.LOW_CONFIDENCE,
+            f"{len(doubtful)} sticker(s) below a margin of {min_margin:g}: {', '.join(map(str, doubtful))}",
+            facelets,
+            confidence,
+            doubtful,
+            pose,
+            seen,
+        )
     return LocalizeResult(Status.OK, "", facelets, confidence, (), pose, seen)
 
 

@@ -45,18 +45,30 @@ class Viewed(Protocol):
     def cell(self) -> Cell: ...
 
 
-def look(world: Viewed, lighting: Lighting = LIGHTINGS["bright"], noise: float = 4.0,
-         size: tuple[int, int] = (320, 240), rng: np.random.Generator | None = None,
-         faces: str = FACES) -> list[Frame]:
+def look(
+    world: Viewed,
+    lighting: Lighting = LIGHTINGS["bright"],
+    noise: float = 4.0,
+    size: tuple[int, int] = (320, 240),
+    rng: np.random.Generator | None = None,
+    faces: str = FACES,
+) -> list[Frame]:
     """The frames of the vision cameras aimed at `faces`, of the cube on the cell's stand."""
     scene = world.scene
-    return render_views(scene.model, scene.data, world.cell.stand, world.cell.cube_size, size,
-                        lighting, noise, rng, faces)
+    return render_views(
+        scene.model, scene.data, world.cell.stand, world.cell.cube_size, size, lighting, noise, rng, faces
+    )
 
 
-def see(world: Viewed, looks: int = LOOKS, min_margin: float = MIN_MARGIN, lighting: Lighting = LIGHTINGS["bright"],
-        noise: float = 4.0, size: tuple[int, int] = (320, 240),
-        rng: np.random.Generator | None = None) -> tuple[list[Frame], LocalizeResult]:
+def see(
+    world: Viewed,
+    looks: int = LOOKS,
+    min_margin: float = MIN_MARGIN,
+    lighting: Lighting = LIGHTINGS["bright"],
+    noise: float = 4.0,
+    size: tuple[int, int] = (320, 240),
+    rng: np.random.Generator | None = None,
+) -> tuple[list[Frame], LocalizeResult]:
     """Frames of the cell's cube and what Localize reads in them, looking again (up to `looks`
     looks in all) while the reading is not accepted."""
     rng = rng if rng is not None else np.random.default_rng(0)

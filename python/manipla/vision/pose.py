@@ -22,11 +22,11 @@ from .camera import PinholeCamera
 from .geometry import CubeGeometry, cube_symmetries, nearest_to_world
 from .stickers import FaceDetection
 
-ROBUST_PX = 1.0          # reprojection error (px) beyond which a corner counts less and less (a misfit quad)
+ROBUST_PX = 1.0  # reprojection error (px) beyond which a corner counts less and less (a misfit quad)
 REFINE_ROUNDS = 3
-MAX_RESIDUAL_PX = 4.0    # a sticker whose corners reproject worse than this is dropped from a view's fit
-MIN_FIT_STICKERS = 5     # a view's fit needs this many stickers left
-FUSE_AGREEMENT_DEG = 3.0 # views within this of the medoid are averaged
+MAX_RESIDUAL_PX = 4.0  # a sticker whose corners reproject worse than this is dropped from a view's fit
+MIN_FIT_STICKERS = 5  # a view's fit needs this many stickers left
+FUSE_AGREEMENT_DEG = 3.0  # views within this of the medoid are averaged
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], float)
 
 
@@ -66,7 +66,7 @@ def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: Cu
             return None
     rotation, t, objects, _ = fit
     pixels = np.concatenate([detection.corners[cell] for cell in cells])
-    normal = rotation[:, 2] if rotation[:, 2] @ -t > 0 else -rotation[:, 2]   # out of the face, toward the camera
+    normal = rotation[:, 2] if rotation[:, 2] @ -t > 0 else -rotation[:, 2]  # out of the face, toward the camera
     pose = np.eye(4)
     pose[:3, :3] = nearest_to_world(camera.pose[:3, :3] @ rotation)
     pose[:3, 3] = camera.pose[:3, :3] @ (t - normal * geometry.face_offset) + camera.pose[:3, 3]
@@ -75,8 +75,7 @@ def pose_from_face(detection: FaceDetection, camera: PinholeCamera, geometry: Cu
     return FacePose(pose, camera, pixels, points)
 
 
-def _fit(cells: list[tuple[int, int]], detection: FaceDetection, camera: PinholeCamera,
-         geometry: CubeGeometry):
+def _fit(cells: list[tuple[int, int]], detection: FaceDetection, camera: PinholeCamera, geometry: CubeGeometry):
     """(R, t, model points, per-corner reprojection error) of a face-frame PnP fit, or None."""
     objects = np.concatenate([face_model_points(cell, geometry) for cell in cells])
     pixels = np.concatenate([detection.corners[cell] for cell in cells])
@@ -135,8 +134,12 @@ def _refine_once(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeome
 
     def residuals(x: np.ndarray) -> np.ndarray:
         rotation = rotation0 @ cv2.Rodrigues(x[:3])[0]
-        return np.concatenate([(camera.project(model @ rotation.T + origin0 + x[3:]) - pixels).ravel()
-                               for camera, model, pixels in matched])
+        return np.concatenate(
+            [
+                (camera.project(model @ rotation.T + origin0 + x[3:]) - pixels).ravel()
+                for camera, model, pixels in matched
+            ]
+        )
 
     solution = least_squares(residuals, np.zeros(6), loss="soft_l1", f_scale=ROBUST_PX)
     pose = np.eye(4)
@@ -147,8 +150,9 @@ def _refine_once(faces: list[FacePose], initial: np.ndarray, geometry: CubeGeome
 
 def _all_corners(geometry: CubeGeometry) -> np.ndarray:
     """(216, 3) every sticker's corners in the cube frame."""
-    return np.concatenate([geometry.outline(position, face) for face, cells in geometry.stickers.items()
-                           for _, position in cells])
+    return np.concatenate(
+        [geometry.outline(position, face) for face, cells in geometry.stickers.items() for _, position in cells]
+    )
 
 
 def pose_error(estimate: np.ndarray, truth: np.ndarray) -> tuple[float, float]:

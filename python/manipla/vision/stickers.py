@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-MIN_AREA = 40            # px: smaller holes are noise
-THRESHOLD_FRACTIONS = (1.0, 0.6, 0.4, 0.25)   # of Otsu's threshold, tried in turn
-LOCAL_WINDOW = 15        # px: the neighbourhood a pixel is compared with
-LOCAL_MARGINS = (4, 8)   # grey levels a pixel may lie under its neighbourhood's mean and count as bright
-GRID_TOLERANCE = 0.25    # of a grid step: how far a sticker's centre may lie from its grid cell
-MIN_STICKERS = 7         # of the nine, for a face to count as found
-HUBS_TRIED = 5           # candidates nearest the image centre tried as the face's centre sticker
+MIN_AREA = 40  # px: smaller holes are noise
+THRESHOLD_FRACTIONS = (1.0, 0.6, 0.4, 0.25)  # of Otsu's threshold, tried in turn
+LOCAL_WINDOW = 15  # px: the neighbourhood a pixel is compared with
+LOCAL_MARGINS = (4, 8)  # grey levels a pixel may lie under its neighbourhood's mean and count as bright
+GRID_TOLERANCE = 0.25  # of a grid step: how far a sticker's centre may lie from its grid cell
+MIN_STICKERS = 7  # of the nine, for a face to count as found
+HUBS_TRIED = 5  # candidates nearest the image centre tried as the face's centre sticker
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,11 @@ def _refine(contour: np.ndarray, quad: np.ndarray) -> np.ndarray:
         direction = (b - a) / np.linalg.norm(b - a)
         normal = np.array([-direction[1], direction[0]])
         along = (points - a) @ direction
-        near = (np.abs((points - a) @ normal) < 2.0) & (along > 0.15 * np.linalg.norm(b - a)) & \
-               (along < 0.85 * np.linalg.norm(b - a))
+        near = (
+            (np.abs((points - a) @ normal) < 2.0)
+            & (along > 0.15 * np.linalg.norm(b - a))
+            & (along < 0.85 * np.linalg.norm(b - a))
+        )
         if near.sum() < 2:
             return quad
         vx, vy, x0, y0 = cv2.fitLine(points[near].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01).ravel()
@@ -75,7 +78,7 @@ def _refine(contour: np.ndarray, quad: np.ndarray) -> np.ndarray:
     for k in range(4):
         (p, d), (q, e) = lines[k - 1], lines[k]
         system = np.column_stack([d, -e])
-        if abs(np.linalg.det(system)) < 0.1:      # sides nearly parallel: not a quad after all
+        if abs(np.linalg.det(system)) < 0.1:  # sides nearly parallel: not a quad after all
             return quad
         s = np.linalg.solve(system, q - p)
         corners.append(p + s[0] * d)
@@ -89,7 +92,7 @@ def detect_face(image: np.ndarray) -> FaceDetection | None:
     (a bright background draws Otsu's above the darker stickers: a blue face on a lit table in
     dim light), each with a tight and a loose test of darkness against the neighbourhood
     (tight parts stickers over a faint line, loose keeps a noisy sticker in shade whole)."""
-    value = cv2.medianBlur(image.max(axis=2), 3)   # sensor noise off, edges kept
+    value = cv2.medianBlur(image.max(axis=2), 3)  # sensor noise off, edges kept
     otsu, _ = cv2.threshold(value, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     for fraction in THRESHOLD_FRACTIONS:
         for margin in LOCAL_MARGINS:

@@ -30,12 +30,18 @@ from ..sim.gl import RenderingUnavailable, ensure_backend
 from .camera import PinholeCamera
 from .lighting import LIGHTINGS, Lighting, lit
 
-DISTANCE = 0.14          # m from the face's centre: a face fills about half the image's height
-TILT = 20.0              # degrees off the face's normal: a square-on view mirrors the lights into the lens
+DISTANCE = 0.14  # m from the face's centre: a face fills about half the image's height
+TILT = 20.0  # degrees off the face's normal: a square-on view mirrors the lights into the lens
 # face: (azimuth, elevation) of a MuJoCo free camera aimed at it, TILT off its normal
-VIEWS = {"U": (90.0, -90.0 + TILT), "R": (180.0, -TILT), "F": (90.0, -TILT),
-         "D": (90.0, 90.0 - TILT), "L": (0.0, -TILT), "B": (-90.0, -TILT)}
-MAX_SATURATED = 0.01     # of a view's pixels with a channel at 255
+VIEWS = {
+    "U": (90.0, -90.0 + TILT),
+    "R": (180.0, -TILT),
+    "F": (90.0, -TILT),
+    "D": (90.0, 90.0 - TILT),
+    "L": (0.0, -TILT),
+    "B": (-90.0, -TILT),
+}
+MAX_SATURATED = 0.01  # of a view's pixels with a channel at 255
 EXPOSURE_STEP = 0.7
 EXPOSURE_TRIES = 4
 NORMALS = {"U": (0, 0, 1), "R": (1, 0, 0), "F": (0, -1, 0), "D": (0, 0, -1), "L": (-1, 0, 0), "B": (0, 1, 0)}
@@ -62,11 +68,12 @@ def _pinhole(gl_cameras, size: tuple[int, int]) -> PinholeCamera:
     return PinholeCamera.from_fovy(fovy, size, pose)
 
 
-def _exposed(renderer: mujoco.Renderer, model: mujoco.MjModel, data: mujoco.MjData,
-             camera: mujoco.MjvCamera, lighting: Lighting) -> np.ndarray:
+def _exposed(
+    renderer: mujoco.Renderer, model: mujoco.MjModel, data: mujoco.MjData, camera: mujoco.MjvCamera, lighting: Lighting
+) -> np.ndarray:
     """The view at the longest exposure (of 1, EXPOSURE_STEP, …) that does not clip."""
     for k in range(EXPOSURE_TRIES):
-        with lit(model, lighting, EXPOSURE_STEP ** k):
+        with lit(model, lighting, EXPOSURE_STEP**k):
             renderer.update_scene(data, camera=camera)
             image = renderer.render()
         if (image == 255).any(axis=2).mean() <= MAX_SATURATED:
@@ -74,10 +81,17 @@ def _exposed(renderer: mujoco.Renderer, model: mujoco.MjModel, data: mujoco.MjDa
     return image
 
 
-def render_views(model: mujoco.MjModel, data: mujoco.MjData, target: Sequence[float] | np.ndarray, edge: float,
-                 size: tuple[int, int] = (320, 240), lighting: Lighting = LIGHTINGS["bright"],
-                 noise: float = 0.0, rng: np.random.Generator | None = None,
-                 faces: str = "URFDLB") -> list[Frame]:
+def render_views(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    target: Sequence[float] | np.ndarray,
+    edge: float,
+    size: tuple[int, int] = (320, 240),
+    lighting: Lighting = LIGHTINGS["bright"],
+    noise: float = 0.0,
+    rng: np.random.Generator | None = None,
+    faces: str = "URFDLB",
+) -> list[Frame]:
     """Images of the stand at `target` (the cube of `edge` m standing on it) from the views of
     `faces`, under `lighting`, with Gaussian sensor noise of `noise` grey levels (σ). Raises
     RenderingUnavailable (with the reason) when no GL backend renders here."""

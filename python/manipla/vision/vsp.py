@@ -26,7 +26,7 @@ from .lighting import LIGHTINGS, Lighting
 from .look import Viewed, see
 from .result import LocalizeResult
 
-REPEAT = 0.1     # s between repeats of the latest answer
+REPEAT = 0.1  # s between repeats of the latest answer
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,9 @@ def seen_message(request: int, result: LocalizeResult) -> CubeSeen:
     """Localize's result as the VSP's answer."""
     position = [] if result.pose is None else [float(v) for v in result.pose[:3, 3]]
     margin = min(result.confidence) if result.confidence else 0.0
-    return CubeSeen(request, result.status.value, result.reason, result.facelets or "", position,
-                    float(margin), result.looks)
+    return CubeSeen(
+        request, result.status.value, result.reason, result.facelets or "", position, float(margin), result.looks
+    )
 
 
 @dataclass
@@ -84,8 +85,9 @@ class LookOnRequest(Quiet):
         state = mujoco.MjData(scene.model)
         mujoco.mj_copyData(state, scene.model, scene.data)
         still = _Still(_Scene(scene.model, state), self.world.cell)
-        self._worker = threading.Thread(target=lambda: setattr(self, "_answer", self._read(still, request)),
-                                        name=f"{self.me}-look", daemon=True)
+        self._worker = threading.Thread(
+            target=lambda: setattr(self, "_answer", self._read(still, request)), name=f"{self.me}-look", daemon=True
+        )
         self._worker.start()
 
     def _read(self, world: Viewed, request: int) -> CubeSeen:
@@ -93,10 +95,13 @@ class LookOnRequest(Quiet):
         return seen_message(request, result)
 
 
-def cube_camera_vsp(me: str, world: CellWorld, lighting: str = "bright", noise: float = 4.0,
-                    wall_clock: bool = False) -> Kernel:
+def cube_camera_vsp(
+    me: str, world: CellWorld, lighting: str = "bright", noise: float = 4.0, wall_clock: bool = False
+) -> Kernel:
     """The vision cameras of `world`'s cell, read on request (see the module)."""
     if lighting not in LIGHTINGS:
         raise ValueError(f"lighting: {lighting!r} is not one of {', '.join(LIGHTINGS)}")
-    return Kernel([LookOnRequest(me, world, LIGHTINGS[lighting], float(noise), wall_clock)],
-                  subscriptions={f"{me}/command": Command})
+    return Kernel(
+        [LookOnRequest(me, world, LIGHTINGS[lighting], float(noise), wall_clock)],
+        subscriptions={f"{me}/command": Command},
+    )

@@ -23,14 +23,14 @@ def test_a_tool_shift_moves_the_tool_along_its_own_axes_and_one_too_long_is_refu
     system.run(0.2)
     start = _tool(world, 0)
     seq = iter(range(1, 100))
-    for shift in ([0.0, 0.0, 2 * MAX_SHIFT], [0.0, np.nan, 0.0], [0.001, 0.0]):   # too long, NaN, wrong shape
+    for shift in ([0.0, 0.0, 2 * MAX_SHIFT], [0.0, np.nan, 0.0], [0.001, 0.0]):  # too long, NaN, wrong shape
         system.bus.publish("edp/shift", encode("ecp", "edp/shift", next(seq), system.now, ToolShift(shift)))
         system.run(0.3)
-        assert np.linalg.norm(_tool(world, 0)[:3, 3] - start[:3, 3]) < 2e-4     # refused: it holds
-    shift = np.array([0.0, 0.0, 0.003])                                          # 3 mm along the approach
+        assert np.linalg.norm(_tool(world, 0)[:3, 3] - start[:3, 3]) < 2e-4  # refused: it holds
+    shift = np.array([0.0, 0.0, 0.003])  # 3 mm along the approach
     system.bus.publish("edp/shift", encode("ecp", "edp/shift", next(seq), system.now, ToolShift(shift.tolist())))
     system.run(0.5)
-    moved = start[:3, :3].T @ (_tool(world, 0)[:3, 3] - start[:3, 3])           # in the tool's axes
+    moved = start[:3, :3].T @ (_tool(world, 0)[:3, 3] - start[:3, 3])  # in the tool's axes
     assert np.abs(moved - shift).max() < 2e-4
     notes = [e["text"] for e in system.log.of_kind("note")]
     assert sum("tool shift refused" in n for n in notes) == 3

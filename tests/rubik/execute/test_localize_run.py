@@ -25,7 +25,7 @@ def test_the_run_command_reads_the_cube_from_the_cameras_and_reports_what_they_s
     """A solved cube put down off centre: read, found, its plan (Localize only) run and the cube still
     solved. The four-move run from the cameras is test_run's."""
     code, out = _run(capsys, "--scramble", "", "--cube-offset-mm", "6", "-4")
-    assert out["seen_facelets"] == SOLVED and out["localize"]["status"] == "ok"   # read from the pixels alone
+    assert out["seen_facelets"] == SOLVED and out["localize"]["status"] == "ok"  # read from the pixels alone
     seen_at = np.array(out["localize"]["pose"])[:3, 3]
     truth = cell.stand + [0.006, -0.004, 0.0]
     assert np.abs(seen_at - truth).max() < 1e-3
@@ -51,7 +51,7 @@ def test_a_cube_moved_after_planning_is_looked_at_and_planned_for_again_where_it
     world = CellWorld.build(cell, one_move_plan["facelets"], cube_offset=(-0.006, 0.005))
     runs = []
 
-    def run(plan):      # each plan up to its first grasp and a second of lifting
+    def run(plan):  # each plan up to its first grasp and a second of lifting
         grasp = next(s for s in plan["steps"] if s["skill"] == "Grasp")
         runs.append(execute(plan, cell, world=world, time_limit=grasp["start"] + grasp["duration"] + 1.0))
         return runs[-1]
@@ -64,7 +64,7 @@ def test_a_cube_moved_after_planning_is_looked_at_and_planned_for_again_where_it
     first = attempts[1].result.steps
     assert first[0].status == "done" and first[0].values["position_error_mm"] < 1.0
     grasp = next(s for s in first if s.skill == "Grasp")
-    assert grasp.status == "done" and grasp.values.get("regrasps", 0) == 0   # at the planned depth at once
+    assert grasp.status == "done" and grasp.values.get("regrasps", 0) == 0  # at the planned depth at once
 
 
 def test_a_cube_in_another_state_than_planned_stops_the_run_at_localize(one_move_plan, cell):
@@ -92,12 +92,15 @@ def test_a_cube_the_cameras_cannot_read_with_confidence_is_not_planned_for(capsy
     assert out["localize"]["status"] != "ok" and out["localize"]["looks"] == 3 and out["steps"] == []
 
 
-@pytest.mark.parametrize("args, says", [
-    (["--scramble", "U", "--lighting", "moonlight"], "error: lighting: 'moonlight' is not one of"),
-    (["--scramble", "U", "--noise", "-1"], "error: noise: -1.0 is not between 0 and 100"),
-    (["--scramble", "U", "--cube-offset-mm", "80", "0"], "error: --cube-offset-mm: each within ±50 mm"),
-    (["--scramble", "U", "--replans", "-1"], "error: --replans: must be 0 to 10, got -1"),
-])
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--scramble", "U", "--lighting", "moonlight"], "error: lighting: 'moonlight' is not one of"),
+        (["--scramble", "U", "--noise", "-1"], "error: noise: -1.0 is not between 0 and 100"),
+        (["--scramble", "U", "--cube-offset-mm", "80", "0"], "error: --cube-offset-mm: each within ±50 mm"),
+        (["--scramble", "U", "--replans", "-1"], "error: --replans: must be 0 to 10, got -1"),
+    ],
+)
 def test_bad_camera_settings_are_refused_with_a_clear_error(args, says, capsys):
     assert main(["rubik", "run", *args]) == 2
     assert says in capsys.readouterr().err

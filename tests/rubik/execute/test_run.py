@@ -45,8 +45,9 @@ class TurnWatch:
         data, model = world.scene.data, world.scene.model
         bodies = np.array([c.body for c in world.cube.cubies])
         self.times.append(world.scene.time)
-        self.tools.append([data.site_xmat[world.scene.arm(a.name).tool_site].reshape(3, 3).copy()
-                           for a in world.cell.arms])
+        self.tools.append(
+            [data.site_xmat[world.scene.arm(a.name).tool_site].reshape(3, 3).copy() for a in world.cell.arms]
+        )
         held = []
         for arm in world.cell.arms:
             finger = data.xpos[model.body(f"{arm.name}/finger+").id]
@@ -63,10 +64,14 @@ class TurnWatch:
         worst = 0.0
         for k in window:
             relative = series[k] @ first.T
-            angle = np.degrees(np.arctan2(0.5 * (relative[2, 1] - relative[1, 2]) * axis[0]
-                                          + 0.5 * (relative[0, 2] - relative[2, 0]) * axis[1]
-                                          + 0.5 * (relative[1, 0] - relative[0, 1]) * axis[2],
-                                          0.5 * (np.trace(relative) - 1)))
+            angle = np.degrees(
+                np.arctan2(
+                    0.5 * (relative[2, 1] - relative[1, 2]) * axis[0]
+                    + 0.5 * (relative[0, 2] - relative[2, 0]) * axis[1]
+                    + 0.5 * (relative[1, 0] - relative[0, 1]) * axis[2],
+                    0.5 * (np.trace(relative) - 1),
+                )
+            )
             worst = max(worst, abs(angle))
         return worst
 
@@ -88,10 +93,10 @@ def test_a_four_move_scramble_put_down_off_centre_is_read_found_and_solved_in_th
     truth = Cube.from_moves("F B U D").facelets
     world = CellWorld.build(cell, truth, cube_offset=(0.006, -0.004))
     _, seen = VisionSettings().look(world)
-    assert seen.accepted and seen.facelets == truth                      # read from the pixels alone
+    assert seen.accepted and seen.facelets == truth  # read from the pixels alone
     seen_at, put_at = seen.pose[:3, 3], cell.stand + np.array([0.006, -0.004, 0.0])
     assert np.abs(seen_at - put_at).max() < 1e-3
-    four_move_plan = plan_for_seen(seen, cell)                           # planned for where it was seen
+    four_move_plan = plan_for_seen(seen, cell)  # planned for where it was seen
     watch = TurnWatch()
     result = execute(four_move_plan, cell, world=world, observe=watch)
     assert result.steps[0].skill == "Localize" and result.steps[0].values["position_error_mm"] < 1.0
@@ -99,20 +104,20 @@ def test_a_four_move_scramble_put_down_off_centre_is_read_found_and_solved_in_th
     assert result.status is RunStatus.SOLVED
     assert all(s.status == "done" for s in result.steps)
     assert [s.skill for s in result.steps] == [s["skill"] for s in four_move_plan["steps"]]
-    assert abs(result.sim_time - result.planned_duration) <= 0.1 * result.planned_duration   # the issue's 10 %
+    assert abs(result.sim_time - result.planned_duration) <= 0.1 * result.planned_duration  # the issue's 10 %
     for step in result.steps:
-        if step.skill == "Grasp":      # a grasp reports what it felt: fingers on the cube's sides
+        if step.skill == "Grasp":  # a grasp reports what it felt: fingers on the cube's sides
             gap = float(step.detail.split("holding at ")[1].split(" mm")[0])
             assert abs(gap - cell.cube_size * 1e3) < 3.0
-        if step.arm is not None:       # and every step what the wrist and the jaws felt
+        if step.arm is not None:  # and every step what the wrist and the jaws felt
             assert {"peak_force_N", "peak_torque_Nm", "peak_slip_mm"} <= set(step.values)
     first_grasp = next(s for s in result.steps if s.skill == "Grasp")
-    assert first_grasp.values.get("regrasps", 0) == 0                   # at the planned depth at once
+    assert first_grasp.values.get("regrasps", 0) == 0  # at the planned depth at once
     holds = [s for s in result.steps if s.skill == "Hold"]
     assert len(holds) == 4
     for hold in holds:
         tool = [rotations[hold.arm] for rotations in watch.tools]
-        axis = tool[int(np.searchsorted(watch.times, hold.started))][:, 2]    # the turning axis, as held
+        axis = tool[int(np.searchsorted(watch.times, hold.started))][:, 2]  # the turning axis, as held
         assert watch.spin_about(tool, lambda _: axis, hold.started, hold.ended) < HOLD_SPIN_DEG
         held = [rotations[hold.arm] for rotations in watch.held]
         assert watch.spin_about(held, lambda _: axis, hold.started, hold.ended) < HOLD_SPIN_DEG
@@ -125,26 +130,26 @@ def test_a_runs_observer_watches_that_run_only(one_move_plan, cell):
     seen = []
     execute(one_move_plan, cell, world=world, time_limit=0.1, observe=lambda w: seen.append(w.scene.time))
     during = len(seen)
-    assert during == round(world.scene.time / world.scene.timestep) > 0     # every step of the run
+    assert during == round(world.scene.time / world.scene.timestep) > 0  # every step of the run
     world.scene.step(10 * world.scene.timestep)
-    assert len(seen) == during                                              # none after it
+    assert len(seen) == during  # none after it
 
 
 def test_a_grasp_that_closes_on_nothing_stops_the_run_and_names_the_step(one_move_plan, cell):
     broken = json.loads(json.dumps(one_move_plan))
-    del broken["steps"][1]                       # no Reach: the first Grasp closes at home, on air
+    del broken["steps"][1]  # no Reach: the first Grasp closes at home, on air
     result = execute(broken, cell)
     assert result.status is RunStatus.FAILED
     assert result.reason.startswith("step 1 (Grasp) failed: closed on nothing")
     assert [s.status for s in result.steps[:2]] == ["done", "failed"]
-    assert all(s.status == "not run" for s in result.steps[2:])      # nothing after a failure moves
-    assert result.final_facelets == one_move_plan["facelets"]        # the cube still on its stand, as it was
+    assert all(s.status == "not run" for s in result.steps[2:])  # nothing after a failure moves
+    assert result.final_facelets == one_move_plan["facelets"]  # the cube still on its stand, as it was
 
 
 def test_a_grasp_with_too_little_friction_is_felt_slipping_and_the_run_stops_naming_it(one_move_plan, cell):
     world = CellWorld.build(cell, one_move_plan["facelets"])
-    world.scene.model.pair_friction[:, :2] = 0.02       # jaws on the cube: μ 1.0 → 0.02 (40 N of grip
-                                                        # hold 0.8 N of a 0.9 N cube)
+    world.scene.model.pair_friction[:, :2] = 0.02  # jaws on the cube: μ 1.0 → 0.02 (40 N of grip
+    # hold 0.8 N of a 0.9 N cube)
     result = execute(one_move_plan, cell, world=world)
     assert result.status is RunStatus.FAILED
     assert result.reason.startswith("step 3 (Transfer) failed: the grasp of step 2 slipped")
@@ -157,19 +162,19 @@ def test_a_layer_knocked_15_degrees_out_of_line_is_squeezed_back_by_the_grasp(on
     run: test_localize_run)."""
     world = CellWorld.build(cell, one_move_plan["facelets"])
     grasp = one_move_plan["steps"][2]
-    gripped = grasp["params"]["grasp"]["face"]                               # the first grasp's face layer
+    gripped = grasp["params"]["grasp"]["face"]  # the first grasp's face layer
     knocked = []
 
     def knock(w):
-        if not knocked and w.scene.time > 0.5:                               # Localize has ended, the Reach begun
+        if not knocked and w.scene.time > 0.5:  # Localize has ended, the Reach begun
             pc.set_layer_turned(w.scene.model, w.scene.data, w.cube, gripped, np.radians(15.0))
             knocked.append(w.read_cube().misaligned_layers)
 
-    until = grasp["start"] + grasp["duration"] + 2.0                         # the grasp and 2 s of lifting
+    until = grasp["start"] + grasp["duration"] + 2.0  # the grasp and 2 s of lifting
     result = execute(one_move_plan, cell, world=world, time_limit=until, observe=knock)
     assert knocked == [[gripped]]
     assert [s.status for s in result.steps[:3]] == ["done"] * 3
-    assert result.aligned and result.final_facelets == one_move_plan["facelets"]   # back in line, unturned
+    assert result.aligned and result.final_facelets == one_move_plan["facelets"]  # back in line, unturned
 
 
 def _cube_in_tool(world, arm: int) -> np.ndarray:
@@ -179,7 +184,8 @@ def _cube_in_tool(world, arm: int) -> np.ndarray:
 
 
 def test_an_arm_mounted_3_mm_off_its_calibration_is_felt_by_the_grasp_and_regrasped_to_the_planned_depth(
-        one_move_plan, cell):
+    one_move_plan, cell
+):
     """The grasping arm's base stands 3 mm higher than the cell file says: the cameras see the cube
     where the plan expects it (they are fixed to the cell), but the hand closes 3 mm shallow."""
     grasp = one_move_plan["steps"][2]
@@ -188,22 +194,25 @@ def test_an_arm_mounted_3_mm_off_its_calibration_is_felt_by_the_grasp_and_regras
     base[2, 3] += 0.003
     arms[grasp["arm"]] = dataclasses.replace(arms[grasp["arm"]], base=base)
     world = CellWorld.build(dataclasses.replace(cell, arms=tuple(arms)), one_move_plan["facelets"])
-    until = grasp["start"] + grasp["duration"] + 1.5                        # the grasp, and the lift begun
+    until = grasp["start"] + grasp["duration"] + 1.5  # the grasp, and the lift begun
     result = execute(one_move_plan, cell, world=world, time_limit=until)
     step = result.steps[2]
     assert step.skill == "Grasp" and step.status == "done"
-    assert step.values["regrasps"] >= 1 and result.regrasps >= 1               # the first close felt it wrong
+    assert step.values["regrasps"] >= 1 and result.regrasps >= 1  # the first close felt it wrong
     layers = grasp["params"]["grasp"]["depth"]
     planned = cell.gripper.finger_length - layers * cell.cube_size / 3 + cell.gripper.tip_gap + cell.cube_size / 2
-    assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3     # held where the plan holds it
+    assert abs(_cube_in_tool(world, grasp["arm"])[2] - planned) < 1.5e-3  # held where the plan holds it
 
 
 def _stiffen(world, frictionloss):
     """Sets every cubie joint's friction (N·m a cubie, one for all or one per joint); returns
     the friction they had."""
     model = world.scene.model
-    dofs = [model.jnt_dofadr[c.joint] + k for c in world.cube.cubies
-            for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)]
+    dofs = [
+        model.jnt_dofadr[c.joint] + k
+        for c in world.cube.cubies
+        for k in range(1 if model.jnt_type[c.joint] == mujoco.mjtJoint.mjJNT_HINGE else 3)
+    ]
     before = model.dof_frictionloss[dofs].copy()
     model.dof_frictionloss[dofs] = frictionloss
     return before
@@ -216,6 +225,7 @@ def _named_by_where_they_point(facelets: str, turned: np.ndarray) -> str:
 
     cubies, normals = sticker_layout()
     seen = read_facelets((cubies / 3 + normals / 6) @ turned.T, normals @ turned.T, list(facelets), np.zeros(3), 1.0)
+
     def key(v):
         return tuple(np.rint(v).astype(int))
 
@@ -225,7 +235,8 @@ def _named_by_where_they_point(facelets: str, turned: np.ndarray) -> str:
 
 
 def test_a_layer_too_stiff_to_turn_stops_the_turn_with_the_cube_held_then_it_is_put_down_read_and_solved(
-        one_move_plan, cell):
+    one_move_plan, cell
+):
     """The layer is too stiff to turn (0.25 N·m a cubie: a layer of 8 needs 2 N·m, twice the
     limit) through the turn and its retry; it frees once the run has stopped (grit that a
     put-down shakes loose). The reaction: the cube goes back on its stand, the cameras read it,
@@ -241,9 +252,9 @@ def test_a_layer_too_stiff_to_turn_stops_the_turn_with_the_cube_held_then_it_is_
         runs.append(execute(plan, cell, world=world))
         if len(runs) == 1:
             states = [world.grippers[k].read(world.scene.data) for k in range(2)]
-            assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)   # both still hold the cube
+            assert all(abs(g.gap - cell.cube_size) < 3e-3 for g in states)  # both still hold the cube
             _stiffen(world, loose)
-        if len(runs) == 2:           # the cube as it stands after the put-down (the test's truth)
+        if len(runs) == 2:  # the cube as it stands after the put-down (the test's truth)
             truths.append((world.read_cube(), np.rint(world.cube_pose()[:3, :3])))
         return runs[-1]
 
@@ -256,13 +267,15 @@ def test_a_layer_too_stiff_to_turn_stops_the_turn_with_the_cube_held_then_it_is_
     assert turn.values["peak_torque_Nm"] >= 1.0
     partner = next(s for s in jammed.steps if s.skill == "Hold")
     assert partner.status == "interrupted"
-    assert all(s.status == "not run" for s in jammed.steps[partner.index + 1:])
+    assert all(s.status == "not run" for s in jammed.steps[partner.index + 1 :])
     assert attempts[1].why.startswith("put the cube back on its stand after: step")
     assert [s.skill for s in put_down.steps][-2:] == ["Release", "Reach"]
     assert all(s.status == "done" for s in put_down.steps)
     reading, turned = truths[0]
     assert reading.aligned
-    assert attempts[2].plan["facelets"] == _named_by_where_they_point(reading.facelets, turned)  # planned for it as it is
+    assert attempts[2].plan["facelets"] == _named_by_where_they_point(
+        reading.facelets, turned
+    )  # planned for it as it is
     assert solved.steps[0].skill == "Localize" and solved.steps[0].status == "done"
     assert solved.status is RunStatus.SOLVED and world.read_cube().facelets == SOLVED
 
@@ -284,15 +297,15 @@ def test_a_turn_that_jams_once_is_backed_off_and_turned_again(one_move_plan, cel
         if not jammed_at and abs(wrist_wrench(model, data, turner)[5]) > 1.0:
             jammed_at.append(data.time)
         if jammed_at and data.time > jammed_at[0] + 0.05:
-            _stiffen(w, free)                               # loose now
+            _stiffen(w, free)  # loose now
 
-    until = turn_plan["start"] + 2 * turn_plan["duration"] + 2.0      # a jam early on, the back-off, the turn again
+    until = turn_plan["start"] + 2 * turn_plan["duration"] + 2.0  # a jam early on, the back-off, the turn again
     result = execute(one_move_plan, cell, world=world, time_limit=until, observe=grit)
     turn = next(s for s in result.steps if s.skill == "Turn")
     assert jammed_at and turn.status == "done", (turn.status, turn.detail)
     assert turn.values["jam_retries"] == 1
     reading = world.read_cube()
-    assert reading.facelets == SOLVED and reading.aligned        # the one move, turned at the second try
+    assert reading.facelets == SOLVED and reading.aligned  # the one move, turned at the second try
 
 
 def _reaching_system(plan, cell):
@@ -310,18 +323,19 @@ def _joints(world, cell, arm):
 
 
 @pytest.mark.parametrize("killed, watcher, safe", [("mp", "ecp", "orphaned"), ("ecp", "edp", "stopped")])
-def test_an_arm_whose_mp_or_ecp_dies_mid_reach_holds_where_it_stands_by_itself(one_move_plan, cell, killed,
-                                                                              watcher, safe):
+def test_an_arm_whose_mp_or_ecp_dies_mid_reach_holds_where_it_stands_by_itself(
+    one_move_plan, cell, killed, watcher, safe
+):
     system, world, arm = _reaching_system(one_move_plan, cell)
     name = cell.arms[arm].name
     moving = _joints(world, cell, arm)
     system.kill("mp" if killed == "mp" else f"ecp_{name}")
-    system.run(0.3)                                            # the watch deadline is 0.2 s
+    system.run(0.3)  # the watch deadline is 0.2 s
     assert system.agents[f"{watcher}_{name}"].current.name == safe
     held = _joints(world, cell, arm)
-    assert np.abs(held - moving).max() > 1e-3                  # it was moving when its peer died
+    assert np.abs(held - moving).max() > 1e-3  # it was moving when its peer died
     system.run(1.0)
-    assert np.abs(_joints(world, cell, arm) - held).max() < 1e-3   # and now it holds
+    assert np.abs(_joints(world, cell, arm) - held).max() < 1e-3  # and now it holds
     system.stop()
 
 
@@ -330,10 +344,18 @@ def _step(arm, start, duration, skill="Reach"):
 
 
 def test_the_mp_runs_overlapping_steps_of_different_arms_together_and_the_rest_in_order():
-    steps = [_step(None, 0, 1, "Localize"), _step(1, 1, 3), _step(1, 4, 0.4, "Grasp"),
-             _step(1, 4.4, 1.8, "Turn"), _step(0, 4.4, 1.8, "Hold"), _step(0, 6.2, 0.3, "Release"),
-             _step(1, 6.2, 2.0), _step(0, 6.5, 1.0),
-             _step(0, 7.5, 1.82), _step(1, 9.319999, 2.4)]     # meet, as times rounded to the µs say
+    steps = [
+        _step(None, 0, 1, "Localize"),
+        _step(1, 1, 3),
+        _step(1, 4, 0.4, "Grasp"),
+        _step(1, 4.4, 1.8, "Turn"),
+        _step(0, 4.4, 1.8, "Hold"),
+        _step(0, 6.2, 0.3, "Release"),
+        _step(1, 6.2, 2.0),
+        _step(0, 6.5, 1.0),
+        _step(0, 7.5, 1.82),
+        _step(1, 9.319999, 2.4),
+    ]  # meet, as times rounded to the µs say
     assert groups(steps) == [[0], [1], [2], [3, 4], [5, 6], [7], [8], [9]]
 
 
@@ -350,12 +372,18 @@ def test_the_run_command_prints_one_json_object_and_fails_when_the_cube_is_not_s
     assert out["steps"][1]["status"] == "failed" and out["steps"][1]["skill"] == "Grasp"
 
 
-@pytest.mark.parametrize("args, says", [
-    (["--plan", "no-such-plan.json"], "error: plan file not found: no-such-plan.json"),
-    (["--scramble", "R U X"], "error: move 3 'X' is not a face turn"),
-    (["--scramble", "U", "--transport", "zenoh", "--time-scale", "0"], "error: --time-scale: must be in (0, 1], got 0"),
-    (["--scramble", "U", "--transport", "zenoh", "--video", "run.gif"], "error: --video: a run over Zenoh is not"),
-])
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--plan", "no-such-plan.json"], "error: plan file not found: no-such-plan.json"),
+        (["--scramble", "R U X"], "error: move 3 'X' is not a face turn"),
+        (
+            ["--scramble", "U", "--transport", "zenoh", "--time-scale", "0"],
+            "error: --time-scale: must be in (0, 1], got 0",
+        ),
+        (["--scramble", "U", "--transport", "zenoh", "--video", "run.gif"], "error: --video: a run over Zenoh is not"),
+    ],
+)
 def test_bad_run_input_is_refused_with_a_clear_error(args, says, capsys):
     from manipla.cli import main
 
@@ -365,7 +393,8 @@ def test_bad_run_input_is_refused_with_a_clear_error(args, says, capsys):
 
 @pytest.mark.wall_clock
 def test_the_same_plan_executed_over_zenoh_with_each_ecp_in_its_own_process_solves_the_cube(
-        one_move_plan, cell, tmp_path):
+    one_move_plan, cell, tmp_path
+):
     """The MP and the EDPs in this process, each arm's ECP in a child process: every order, report
     and arm state between them crosses Zenoh on loopback, and the cube ends solved as in-process
     (test_a_four_move_scramble…; the one-move run in-process: test_the_run_command… and above)."""
@@ -376,6 +405,6 @@ def test_the_same_plan_executed_over_zenoh_with_each_ecp_in_its_own_process_solv
     assert result.status is RunStatus.SOLVED
     assert [s.skill for s in result.steps] == [s["skill"] for s in one_move_plan["steps"]]
     assert all(s.status == "done" and s.started is not None and s.started >= 0 for s in result.steps)
-    for arm in cell.arms:        # the ECPs ran in processes of their own, each with its log
+    for arm in cell.arms:  # the ECPs ran in processes of their own, each with its log
         entries = [json.loads(line) for line in (tmp_path / f"arm_{arm.name}.jsonl").read_text().splitlines()]
         assert any(e.get("kind") == "runner" and e.get("agents") == [f"ecp_{arm.name}"] for e in entries)

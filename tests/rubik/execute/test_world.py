@@ -18,9 +18,9 @@ def test_the_cell_world_holds_the_scrambled_cube_on_its_stand():
     assert reading.facelets == scramble.facelets and reading.aligned
     table_top = cell.table_centre[2] + cell.table_half[2]
     centre = world.cube_pose()[:3, 3]
-    assert abs(centre[2] - (table_top + cell.cube_size / 2)) < 1e-3     # resting on the table
+    assert abs(centre[2] - (table_top + cell.cube_size / 2)) < 1e-3  # resting on the table
     assert np.linalg.norm(centre[:2] - cell.stand[:2]) < 1e-3
     for driver, arm in zip(world.drivers, cell.arms):
-        assert np.abs(driver.joints()[0] - arm.home).max() < 1e-3         # the arms hold home
+        assert np.abs(driver.joints()[0] - arm.home).max() < 1e-3  # the arms hold home
     for gripper in world.grippers:
         assert not gripper.read(world.scene.data).closed_on_nothing

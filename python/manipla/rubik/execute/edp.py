@@ -33,8 +33,8 @@ from .world import CellWorld
 # The compliant hold: the law's position axes at 30 rad/s, but the turning axis (rz) stiffer, since
 # it takes the turning torque through the arm's light wrist.
 HOLD_GAINS = HybridGains(bandwidth=np.array([30.0, 30.0, 30.0, 30.0, 30.0, 120.0]))
-TACTILE_PERIOD = 0.05    # s between tactile frames while the fingers hold something (one costs ~1 ms)
-MAX_SHIFT = 0.01         # m: a re-grasp corrects millimetres; a longer shift is refused
+TACTILE_PERIOD = 0.05  # s between tactile frames while the fingers hold something (one costs ~1 ms)
+MAX_SHIFT = 0.01  # m: a re-grasp corrects millimetres; a longer shift is refused
 
 
 @dataclass
@@ -74,7 +74,9 @@ class Drive:
         grip = self._new(ctx, "grip", GripOrder)
         if grip is not None:
             try:
-                self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(self.data, -grip.force)
+                self.gripper.close(self.data, grip.force) if grip.force > 0 else self.gripper.open(
+                    self.data, -grip.force
+                )
             except ValueError as exc:
                 ctx.note(f"{self.name_}: grip refused: {exc}")
         return [self.state_message(ctx)]
@@ -83,9 +85,21 @@ class Drive:
         q, qd = self.driver.joints()
         fingers = self.gripper.read(self.data)
         edge, spread, taken = self._tactile(ctx)
-        return (f"{self.name_}/state", EffectorState(q.tolist(), qd.tolist(), fingers.gap, fingers.force,
-                                                     fingers.closed_on_nothing, fingers.slip,
-                                                     self.driver.wrench().tolist(), edge, spread, taken))
+        return (
+            f"{self.name_}/state",
+            EffectorState(
+                q.tolist(),
+                qd.tolist(),
+                fingers.gap,
+                fingers.force,
+                fingers.closed_on_nothing,
+                fingers.slip,
+                self.driver.wrench().tolist(),
+                edge,
+                spread,
+                taken,
+            ),
+        )
 
     def _tactile(self, ctx: Context) -> tuple[float | None, float | None, float]:
         """The latest tactile frame's contact edge and spread and its time (a new frame every
@@ -151,7 +165,14 @@ def cell_edp(name: str, arm: int, world: CellWorld, ecp: str | None = None, dead
         ctx.memory["why"] = f"lost its ECP ({peer})"
         return "stopped"
 
-    return Kernel([drive, Stopped(drive)],
-                  subscriptions={f"{name}/target": JointTarget, f"{name}/grip": GripOrder,
-                                 f"{name}/compliance": ComplianceOrder, f"{name}/shift": ToolShift},
-                  watch={ecp: deadline} if ecp else {}, on_peer_lost=lost if ecp else None)
+    return Kernel(
+        [drive, Stopped(drive)],
+        subscriptions={
+            f"{name}/target": JointTarget,
+            f"{name}/grip": GripOrder,
+            f"{name}/compliance": ComplianceOrder,
+            f"{name}/shift": ToolShift,
+        },
+        watch={ecp: deadline} if ecp else {},
+        on_peer_lost=lost if ecp else None,
+    )

@@ -29,7 +29,7 @@ from ..putdown import plan_put_down, put_down_to_dict
 from .run import RunResult, RunStatus, VisionSettings, resting_place
 from .world import CellWorld
 
-REPLANS = 2     # plans made again before the run gives up (a cube that keeps moving is not chased)
+REPLANS = 2  # plans made again before the run gives up (a cube that keeps moving is not chased)
 
 
 @dataclass(frozen=True)
@@ -45,15 +45,26 @@ def stopped_at_localize(result: RunResult) -> bool:
     """The run stopped at its Localize step because the cube was readable but not as planned
     (so nothing has moved), rather than unreadable or failed later."""
     first = result.steps[0] if result.steps else None
-    return (result.status is RunStatus.FAILED and first is not None and first.skill == "Localize"
-            and first.status == "failed" and "position_error_mm" in first.values)
+    return (
+        result.status is RunStatus.FAILED
+        and first is not None
+        and first.skill == "Localize"
+        and first.status == "failed"
+        and "position_error_mm" in first.values
+    )
 
 
-def plan_for_seen(seen, cell: Cell, options: RubikOptions = RubikOptions(), cell_file: str | None = None,
-                  progress: bool = False) -> dict:
+def plan_for_seen(
+    seen, cell: Cell, options: RubikOptions = RubikOptions(), cell_file: str | None = None, progress: bool = False
+) -> dict:
     """The plan (as a plan file's dict) for the cube Localize read, where it was seen."""
-    plan = plan_rubik(Cube.from_facelets(seen.facelets), cell, options, cube_position=resting_place(seen.pose, cell),
-                      progress=progress)
+    plan = plan_rubik(
+        Cube.from_facelets(seen.facelets),
+        cell,
+        options,
+        cube_position=resting_place(seen.pose, cell),
+        progress=progress,
+    )
     return plan_to_dict(plan, cell_file)
 
 
@@ -72,9 +83,16 @@ def measured_joints(world: CellWorld) -> list[np.ndarray]:
     return [scene.data.qpos[scene.arm(arm.name).qpos].copy() for arm in world.cell.arms]
 
 
-def run_replanning(plan: dict, cell: Cell, world: CellWorld, run, vision: VisionSettings,
-                   options: RubikOptions = RubikOptions(), replans: int = REPLANS,
-                   cell_file: str | None = None) -> list[Attempt]:
+def run_replanning(
+    plan: dict,
+    cell: Cell,
+    world: CellWorld,
+    run,
+    vision: VisionSettings,
+    options: RubikOptions = RubikOptions(),
+    replans: int = REPLANS,
+    cell_file: str | None = None,
+) -> list[Attempt]:
     """Run `plan` on `world` with `run(plan) -> RunResult`. While it stops at Localize with the cube
     not as planned, look, plan for what was seen, and run that; when it fails with the cube
     taken, put the cube down first (a run of its own). Every attempt, the last one last."""
@@ -104,5 +122,12 @@ def run_replanning(plan: dict, cell: Cell, world: CellWorld, run, vision: Vision
     return attempts
 
 
-__all__ = ["REPLANS", "Attempt", "measured_joints", "plan_for_seen", "run_replanning", "stopped_at_localize",
-           "stopped_holding"]
+__all__ = [
+    "REPLANS",
+    "Attempt",
+    "measured_joints",
+    "plan_for_seen",
+    "run_replanning",
+    "stopped_at_localize",
+    "stopped_holding",
+]

@@ -30,24 +30,24 @@ from ..planfile import planned_cube_position
 from .edp import cell_edp
 from .world import CellWorld
 
-CYCLE = 0.002          # s: every agent's period and the world's step
+CYCLE = 0.002  # s: every agent's period and the world's step
 # Where the pads' tactile contact begins past the cube's face: the cubies' chamfer (their flat faces
 # start that far in) and half a taxel (a taxel reads pressed from its centre).
 CONTACT_PAST_FACE = pc.CHAMFER + TAXEL_PITCH / 2
 # m the cameras may find the cube's centre from where the plan expects it: Localize's pose target
 # (2 mm; it measures within 0.25 mm, benchmarks/rubik_vision.py). Further off, the cube has moved.
 MOVED_TOLERANCE = 0.002
-VISION = "vision"      # the cube camera VSP's name
+VISION = "vision"  # the cube camera VSP's name
 # s the MP waits for the cameras' answer: up to three looks of six views, rendered in software GL
 # on a thread beside the control loop, took up to about 10 s on a loaded 2-core machine
 LOOK_TIMEOUT = 30.0
 
 
 class RunStatus(Status):
-    SOLVED = "solved"              # every step done, the simulated cube reads solved
-    UNSOLVED = "unsolved"          # every step done, but the cube is not solved
-    FAILED = "failed"              # a step failed or was interrupted; the arms hold
-    TIMED_OUT = "timed_out"        # the plan did not finish in the time allowed
+    SOLVED = "solved"  # every step done, the simulated cube reads solved
+    UNSOLVED = "unsolved"  # every step done, but the cube is not solved
+    FAILED = "failed"  # a step failed or was interrupted; the arms hold
+    TIMED_OUT = "timed_out"  # the plan did not finish in the time allowed
 
     @classmethod
     def successes(cls) -> frozenset[Status]:
@@ -61,12 +61,12 @@ class StepRecord:
     arm: int | None
     planned_start: float
     planned_duration: float
-    started: float | None          # s of simulated time, when the MP first sent it
-    ended: float | None            # when its report arrived
-    status: str                    # done, failed, interrupted, or "not run"
+    started: float | None  # s of simulated time, when the MP first sent it
+    ended: float | None  # when its report arrived
+    status: str  # done, failed, interrupted, or "not run"
     detail: str
-    values: dict = field(default_factory=dict)   # what the ECP measured: peak wrist force (N), torque
-                                                 # (N·m), tactile slip (mm)
+    values: dict = field(default_factory=dict)  # what the ECP measured: peak wrist force (N), torque
+    # (N·m), tactile slip (mm)
 
     @property
     def executed_duration(self) -> float | None:
@@ -79,7 +79,7 @@ class RunResult:
     reason: str
     steps: tuple[StepRecord, ...]
     initial_facelets: str
-    final_facelets: str            # read from the simulated cubies after the run
+    final_facelets: str  # read from the simulated cubies after the run
     aligned: bool
     planned_duration: float
     sim_time: float
@@ -95,17 +95,33 @@ class RunResult:
         return int(sum(s.values.get("regrasps", 0.0) for s in self.steps))
 
     def to_dict(self) -> dict:
-        return {"status": self.status.value, "reason": self.reason, "solved": self.solved,
-                "initial_facelets": self.initial_facelets, "final_facelets": self.final_facelets,
-                "aligned": self.aligned, "planned_duration_s": round(self.planned_duration, 3),
-                "executed_duration_s": round(self.sim_time, 3), "wall_time_s": round(self.wall_time, 3),
-                "regrasps": self.regrasps,
-                "steps": [{"index": s.index, "skill": s.skill, "arm": s.arm,
-                           "planned_start_s": round(s.planned_start, 3),
-                           "planned_duration_s": round(s.planned_duration, 3),
-                           "started_s": None if s.started is None else round(s.started, 3),
-                           "executed_duration_s": None if s.executed_duration is None else round(s.executed_duration, 3),
-                           "status": s.status, "detail": s.detail, **s.values} for s in self.steps]}
+        return {
+            "status": self.status.value,
+            "reason": self.reason,
+            "solved": self.solved,
+            "initial_facelets": self.initial_facelets,
+            "final_facelets": self.final_facelets,
+            "aligned": self.aligned,
+            "planned_duration_s": round(self.planned_duration, 3),
+            "executed_duration_s": round(self.sim_time, 3),
+            "wall_time_s": round(self.wall_time, 3),
+            "regrasps": self.regrasps,
+            "steps": [
+                {
+                    "index": s.index,
+                    "skill": s.skill,
+                    "arm": s.arm,
+                    "planned_start_s": round(s.planned_start, 3),
+                    "planned_duration_s": round(s.planned_duration, 3),
+                    "started_s": None if s.started is None else round(s.started, 3),
+                    "executed_duration_s": None if s.executed_duration is None else round(s.executed_duration, 3),
+                    "status": s.status,
+                    "detail": s.detail,
+                    **s.values,
+                }
+                for s in self.steps
+            ],
+        }
 
 
 def contact_edge(cell: Cell, layers: int) -> float:
@@ -121,7 +137,7 @@ def orders(plan: dict, cell: Cell) -> list[PlanStep]:
     for i, step in enumerate(plan["steps"]):
         path = step.get("path") or []
         if step["skill"] == "Turn" and path:
-            path = [path[0], path[-1]]     # one straight wrist-roll move, as the planner timed it
+            path = [path[0], path[-1]]  # one straight wrist-roll move, as the planner timed it
         axes = step["control"].get("axes") or []
         grip = next((value for axis, mode, value in axes if axis == "x" and mode == "force"), 0.0)
         compliant = [axis for axis, mode, _ in axes if mode == "force"] if step["skill"] == "Hold" else []
@@ -129,8 +145,15 @@ def orders(plan: dict, cell: Cell) -> list[PlanStep]:
         grasp = (step.get("params") or {}).get("grasp")
         edge = contact_edge(cell, int(grasp["depth"])) if step["skill"] == "Grasp" and grasp else 0.0
         order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout, edge)
-        out.append(PlanStep(order, step["arm"], float(step["start"]), float(step["duration"]),
-                            _expectation(plan, cell) if step["skill"] == "Localize" else None))
+        out.append(
+            PlanStep(
+                order,
+                step["arm"],
+                float(step["start"]),
+                float(step["duration"]),
+                _expectation(plan, cell) if step["skill"] == "Localize" else None,
+            )
+        )
     return out
 
 
@@ -141,8 +164,13 @@ def _expectation(plan: dict, cell: Cell) -> CubeExpectation:
     return CubeExpectation(plan["facelets"], (x, y, z), MOVED_TOLERANCE)
 
 
-def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
-                 world: CellWorld | None = None, vision: VisionSettings | None = None) -> tuple[System, CellWorld]:
+def build_system(
+    plan: dict,
+    cell: Cell,
+    costs: CostModel = CostModel(),
+    world: CellWorld | None = None,
+    vision: VisionSettings | None = None,
+) -> tuple[System, CellWorld]:
     """The agents on `world` (by default a fresh cell with the cube where and as the plan expects
     it); `vision`: the cube camera's lighting and noise (default bright, σ 4)."""
     from ...vision.vsp import cube_camera_vsp
@@ -153,16 +181,34 @@ def build_system(plan: dict, cell: Cell, costs: CostModel = CostModel(),
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
     open_gap = 2 * world.grippers[0].fingers.open_half_gap
-    agents = [Agent("mp", Role.MP, plan_sequencer(orders(plan, cell), ecps, [*ecps.values(), *edps.values(), VISION],
-                                                  vision=VISION), period=CYCLE),
-              Agent(VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise), period=CYCLE)]
+    agents = [
+        Agent(
+            "mp",
+            Role.MP,
+            plan_sequencer(orders(plan, cell), ecps, [*ecps.values(), *edps.values(), VISION], vision=VISION),
+            period=CYCLE,
+        ),
+        Agent(VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise), period=CYCLE),
+    ]
     for i, arm in enumerate(cell.arms):
         limits = arm.robot.limits
-        agents.append(Agent(ecps[i], Role.ECP, skill_ecp(ecps[i], edps[i], (limits.velocity * costs.speed).tolist(),
-                                                         (limits.acceleration * costs.acceleration).tolist(), open_gap),
-                            period=CYCLE))
-    agents += [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i]), period=CYCLE)
-               for i in range(len(names))]
+        agents.append(
+            Agent(
+                ecps[i],
+                Role.ECP,
+                skill_ecp(
+                    ecps[i],
+                    edps[i],
+                    (limits.velocity * costs.speed).tolist(),
+                    (limits.acceleration * costs.acceleration).tolist(),
+                    open_gap,
+                ),
+                period=CYCLE,
+            )
+        )
+    agents += [
+        Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i]), period=CYCLE) for i in range(len(names))
+    ]
     # the run's result comes from the MP's record and the simulation; the log keeps switches and faults
     return System(agents, cycle=CYCLE, worlds=[world], log_messages=False), world
 
@@ -202,8 +248,15 @@ def planned_offset(plan: dict, cell: Cell) -> tuple[float, float]:
     return (0.0, 0.0) if position is None else (position[0] - cell.stand[0], position[1] - cell.stand[1])
 
 
-def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = None,
-            world: CellWorld | None = None, observe=None, vision: VisionSettings | None = None) -> RunResult:
+def execute(
+    plan: dict,
+    cell: Cell,
+    progress=None,
+    time_limit: float | None = None,
+    world: CellWorld | None = None,
+    observe=None,
+    vision: VisionSettings | None = None,
+) -> RunResult:
     """Run the plan to its end (or its first failure, or the time limit: 1.5× the planned time plus
     10 s unless given) on `world` (a fresh cell unless given: one may bring a cube knocked out
     of line, say); `progress(sim_time, step_index)` is called about every simulated second, and
@@ -221,7 +274,7 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
     def watch(model, data):
         observe(world)
 
-    if observe is not None:          # for this run only: the world may run further plans
+    if observe is not None:  # for this run only: the world may run further plans
         world.scene.add_servo(watch)
     system.start()
     try:
@@ -233,8 +286,7 @@ def execute(plan: dict, cell: Cell, progress=None, time_limit: float | None = No
         system.stop()
         if observe is not None:
             world.scene.remove_servo(watch)
-    return finish_result(plan, steps, mp, world, finished(system), planned, system.now,
-                         time.perf_counter() - started)
+    return finish_result(plan, steps, mp, world, finished(system), planned, system.now, time.perf_counter() - started)
 
 
 def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, origin: float = 0.0) -> RunResult:
@@ -253,8 +305,10 @@ def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, ori
             return since(started), since(ended), status, detail
         return (since(sent[("first", i)]), *unfinished) if ("first", i) in sent else (None, None, "not run", "")
 
-    records = tuple(StepRecord(i, s.order.skill, s.arm, s.start, s.duration, *outcome(i), values.get(i, {}))
-                    for i, s in enumerate(steps))
+    records = tuple(
+        StepRecord(i, s.order.skill, s.arm, s.start, s.duration, *outcome(i), values.get(i, {}))
+        for i, s in enumerate(steps)
+    )
     reading = world.read_cube()
     solved = reading.facelets == Cube.from_moves("").facelets and reading.aligned
     if not finished:
@@ -264,12 +318,28 @@ def finish_result(plan, steps, mp, world, finished, planned, sim_time, wall, ori
     elif solved:
         status, reason = RunStatus.SOLVED, "every step done; the simulated cube reads solved"
     else:
-        status, reason = RunStatus.UNSOLVED, ("every step done, but the simulated cube reads "
-                                              f"{reading.facelets}" + ("" if reading.aligned else
-                                                                       f" (layers {reading.misaligned_layers} out of line)"))
-    return RunResult(status, reason, records, plan["facelets"], reading.facelets, reading.aligned, planned,
-                     sim_time, wall)
+        status, reason = (
+            RunStatus.UNSOLVED,
+            (
+                "every step done, but the simulated cube reads "
+                f"{reading.facelets}"
+                + ("" if reading.aligned else f" (layers {reading.misaligned_layers} out of line)")
+            ),
+        )
+    return RunResult(
+        status, reason, records, plan["facelets"], reading.facelets, reading.aligned, planned, sim_time, wall
+    )
 
 
-__all__ = ["RunResult", "RunStatus", "StepRecord", "VisionSettings", "build_system", "execute", "finish_result",
-           "orders", "planned_offset", "resting_place"]
+__all__ = [
+    "RunResult",
+    "RunStatus",
+    "StepRecord",
+    "VisionSettings",
+    "build_system",
+    "execute",
+    "finish_result",
+    "orders",
+    "planned_offset",
+    "resting_place",
+]

@@ -30,15 +30,19 @@ from ...sim.scene import Box, GRIPPER_BODY, TOOL_SITE
 from ..cell import Cell
 
 CUBE = "cube"
-GRIP_STROKE_PAST_FACE = 0.006   # m a finger can close beyond the cube face (what the grip can squeeze)
-DETENT_PERIOD = 0.004           # s between updates of the cube's detent torques
+GRIP_STROKE_PAST_FACE = 0.006  # m a finger can close beyond the cube face (what the grip can squeeze)
+DETENT_PERIOD = 0.004  # s between updates of the cube's detent torques
 
 
 def fingers_of(cell: Cell) -> Fingers:
     g = cell.gripper
-    return Fingers(jaw_width=g.jaw_width, finger_length=g.finger_length, finger_radius=g.finger_radius,
-                   open_half_gap=cell.cube_size / 2 + g.finger_opening,
-                   stroke=g.finger_opening + GRIP_STROKE_PAST_FACE)
+    return Fingers(
+        jaw_width=g.jaw_width,
+        finger_length=g.finger_length,
+        finger_radius=g.finger_radius,
+        open_half_gap=cell.cube_size / 2 + g.finger_opening,
+        stroke=g.finger_opening + GRIP_STROKE_PAST_FACE,
+    )
 
 
 @dataclass
@@ -50,7 +54,7 @@ class CellWorld:
     drivers: tuple[EffectorDriver, EffectorDriver]
     grippers: tuple[Gripper, Gripper]
     cube: pc.PuzzleCube
-    _detent_at: float = field(default=-np.inf, init=False, repr=False)   # sim time of the last detent update
+    _detent_at: float = field(default=-np.inf, init=False, repr=False)  # sim time of the last detent update
 
     @classmethod
     def build(cls, cell: Cell, facelets: str | None = None, cube_offset=(0.0, 0.0)) -> CellWorld:
@@ -67,17 +71,20 @@ class CellWorld:
                 _palm_to_tool(spec, arm.name)
                 gripper = spec.body(f"{arm.name}/{GRIPPER_BODY}")
                 tool = next(s for s in gripper.sites if s.name == f"{arm.name}/{TOOL_SITE}")
-                add_fingers(spec, gripper, f"{arm.name}/", tool_pos=tool.pos, tool_quat=tool.quat,
-                            fingers=fingers)
+                add_fingers(spec, gripper, f"{arm.name}/", tool_pos=tool.pos, tool_quat=tool.quat, fingers=fingers)
             pc.add_to(spec, CUBE, pos=cube_at, edge=cell.cube_size)
             for arm in cell.arms:
                 grip(spec, f"{arm.name}/", pc.cubie_geoms(CUBE), fingers)
 
         table = Box("table", cell.table_half, _translation(cell.table_centre))
         eye = cell.camera[:3, 3]
-        scene = DualArmScene.build([(_robot_name(cell, i), arm.base, arm.name) for i, arm in enumerate(cell.arms)],
-                                   blocks=[table], camera_eye=eye, camera_target=eye + cell.camera[:3, 2],
-                                   customise=customise)
+        scene = DualArmScene.build(
+            [(_robot_name(cell, i), arm.base, arm.name) for i, arm in enumerate(cell.arms)],
+            blocks=[table],
+            camera_eye=eye,
+            camera_target=eye + cell.camera[:3, 2],
+            customise=customise,
+        )
         for arm in cell.arms:
             scene.set_joints(arm.name, arm.home)
         first, second = cell.arms
@@ -95,7 +102,7 @@ class CellWorld:
         """Set the cube to `facelets` (as seen U up on the stand) by turning its layers."""
         target = Cube.from_facelets(facelets)
         solution = solve(target, max_length=22)
-        if solution.moves is None:      # every state has one of 20 moves or fewer
+        if solution.moves is None:  # every state has one of 20 moves or fewer
             raise ValueError(f"no way to scramble the cube to {facelets} found")
         moves = invert(solution.moves)
         model, data = self.scene.model, self.scene.data
@@ -104,8 +111,7 @@ class CellWorld:
         mujoco.mj_forward(model, data)
         reading = self.read_cube()
         if reading.facelets != target.facelets:
-            raise RuntimeError(f"the simulated cube reads {reading.facelets} after the scramble, "
-                               f"not {target.facelets}")
+            raise RuntimeError(f"the simulated cube reads {reading.facelets} after the scramble, not {target.facelets}")
 
     def read_cube(self) -> pc.CubeReading:
         """Ground truth: the cube's state and alignment from its cubies' poses."""

@@ -38,8 +38,8 @@ from .edp import cell_edp
 from .run import CYCLE, VISION, RunResult, VisionSettings, planned_offset, finish_result, orders
 from .world import CellWorld
 
-STARTUP = 60.0         # s of the agents' clock the MP and the EDPs wait for the ECPs' processes
-DEADLINE = 1.0         # s a peer may stay silent (Zenoh's start-up jitter exceeds 0.2 s on a busy host)
+STARTUP = 60.0  # s of the agents' clock the MP and the EDPs wait for the ECPs' processes
+DEADLINE = 1.0  # s a peer may stay silent (Zenoh's start-up jitter exceeds 0.2 s on a busy host)
 
 
 def ecp_system(cell: Cell, costs: CostModel, open_gap: float, scale: float) -> dict:
@@ -47,19 +47,39 @@ def ecp_system(cell: Cell, costs: CostModel, open_gap: float, scale: float) -> d
     agents = []
     for arm in cell.arms:
         limits = arm.robot.limits
-        agents.append({"name": f"ecp_{arm.name}", "role": "ECP", "kernel": "manipla.agents.skill_ecp:skill_ecp",
-                       "process": f"arm_{arm.name}", "period": CYCLE, "startup": STARTUP,
-                       "args": {"me": f"ecp_{arm.name}", "edp": f"edp_{arm.name}",
-                                "velocity": (limits.velocity * costs.speed).tolist(),
-                                "acceleration": (limits.acceleration * costs.acceleration).tolist(),
-                                "open_gap": open_gap, "mp": "mp", "deadline": DEADLINE}})
+        agents.append(
+            {
+                "name": f"ecp_{arm.name}",
+                "role": "ECP",
+                "kernel": "manipla.agents.skill_ecp:skill_ecp",
+                "process": f"arm_{arm.name}",
+                "period": CYCLE,
+                "startup": STARTUP,
+                "args": {
+                    "me": f"ecp_{arm.name}",
+                    "edp": f"edp_{arm.name}",
+                    "velocity": (limits.velocity * costs.speed).tolist(),
+                    "acceleration": (limits.acceleration * costs.acceleration).tolist(),
+                    "open_gap": open_gap,
+                    "mp": "mp",
+                    "deadline": DEADLINE,
+                },
+            }
+        )
     return {"cycle": CYCLE, "time_scale": scale, "agents": agents}
 
 
-def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float = 0.5,
-                       costs: CostModel = CostModel(), time_limit: float | None = None,
-                       progress=None, world: CellWorld | None = None,
-                       vision: VisionSettings | None = None) -> RunResult:
+def execute_over_zenoh(
+    plan: dict,
+    cell: Cell,
+    log_dir: Path,
+    time_scale: float = 0.5,
+    costs: CostModel = CostModel(),
+    time_limit: float | None = None,
+    progress=None,
+    world: CellWorld | None = None,
+    vision: VisionSettings | None = None,
+) -> RunResult:
     """Run the plan (to its end, its first failure or the time limit: 1.5× the planned time plus
     10 s unless given, in seconds of the agents' clock); `progress(time, step_index)` about every
     second of that clock. The ECPs' logs and system file are left in `log_dir`. `world`: the cell
@@ -78,24 +98,35 @@ def execute_over_zenoh(plan: dict, cell: Cell, log_dir: Path, time_scale: float 
     agents = _cell_agents(plan, cell, world, steps, vision or VisionSettings())
     transport = ZenohTransport(settings_config(sessions.launcher), prefix=sessions.launcher.prefix)
     log = RunLog(log_dir / "cell.jsonl", messages=False)
-    runner = RealtimeRunner(agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale,
-                            worlds_keep_time=True)
+    runner = RealtimeRunner(
+        agents, transport, cycle=CYCLE, log=log, worlds=[world], time_scale=time_scale, worlds_keep_time=True
+    )
     children: dict[str, subprocess.Popen] = {}
-    errors = {g: (log_dir / f"{g}.err").open("w") for g in groups}    # what a child says goes there
+    errors = {g: (log_dir / f"{g}.err").open("w") for g in groups}  # what a child says goes there
     mp = agents[0]
     try:
         _serve(agents, transport)
         runner.start()
-        for g in groups:   # the ECPs' time limit: the startup wait and the run, with a margin
+        for g in groups:  # the ECPs' time limit: the startup wait and the run, with a margin
             argv = process_argv(system_file, g, sessions.groups[g], STARTUP + limit + 10.0, log_dir / f"{g}.jsonl")
-            children[g] = subprocess.Popen(argv, preexec_fn=die_with_parent(os.getpid()),
-                                           stdout=subprocess.DEVNULL, stderr=errors[g])
+            children[g] = subprocess.Popen(
+                argv, preexec_fn=die_with_parent(os.getpid()), stdout=subprocess.DEVNULL, stderr=errors[g]
+            )
         finished, clock = _run(runner, mp, limit, progress)
     finally:
         end_parent_run(children, errors, agents, transport, log)
     origin = _origin(mp, steps)
-    return finish_result(plan, steps, mp, world, finished, planned, clock - (origin or clock),
-                         time.perf_counter() - started, origin or 0.0)
+    return finish_result(
+        plan,
+        steps,
+        mp,
+        world,
+        finished,
+        planned,
+        clock - (origin or clock),
+        time.perf_counter() - started,
+        origin or 0.0,
+    )
 
 
 def _cell_agents(plan: dict, cell: Cell, world: CellWorld, steps, vision: VisionSettings) -> list[Agent]:
@@ -105,12 +136,19 @@ def _cell_agents(plan: dict, cell: Cell, world: CellWorld, steps, vision: Vision
     names = [arm.name for arm in cell.arms]
     ecps = {i: f"ecp_{n}" for i, n in enumerate(names)}
     edps = {i: f"edp_{n}" for i, n in enumerate(names)}
-    mp = Agent("mp", Role.MP, plan_sequencer(steps, ecps, [*ecps.values(), *edps.values(), VISION],
-                                             deadline=DEADLINE, vision=VISION), period=CYCLE)
-    camera = Agent(VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise, wall_clock=True),
-                   period=CYCLE)
-    agents = [mp, camera] + [Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i], deadline=DEADLINE),
-                                   period=CYCLE) for i in range(len(names))]
+    mp = Agent(
+        "mp",
+        Role.MP,
+        plan_sequencer(steps, ecps, [*ecps.values(), *edps.values(), VISION], deadline=DEADLINE, vision=VISION),
+        period=CYCLE,
+    )
+    camera = Agent(
+        VISION, Role.VSP, cube_camera_vsp(VISION, world, vision.lighting, vision.noise, wall_clock=True), period=CYCLE
+    )
+    agents = [mp, camera] + [
+        Agent(edps[i], Role.EDP, cell_edp(edps[i], i, world, ecp=ecps[i], deadline=DEADLINE), period=CYCLE)
+        for i in range(len(names))
+    ]
     session = new_session()
     for agent in agents:
         agent.kernel.startup = STARTUP
@@ -128,8 +166,8 @@ def _serve(agents: list[Agent], transport: ZenohTransport) -> None:
 def _run(runner: RealtimeRunner, mp: Agent, limit: float, progress) -> tuple[bool, float]:
     """Run until the MP has finished (or is safe) or the limit has passed since the MP began
     the plan; (finished, the agents' clock at the end)."""
-    shown = -1.0                  # when progress was last shown
-    began: float | None = None    # when the MP began the plan
+    shown = -1.0  # when progress was last shown
+    began: float | None = None  # when the MP began the plan
 
     def done(_) -> bool:
         nonlocal shown, began
