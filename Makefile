@@ -17,7 +17,8 @@ demo: $(STAMP)
 
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check python tests benchmarks
-	$(VENV)/bin/mypy    # python/manipla, as pyproject.toml's [tool.mypy] says (three packages not yet clean)
+	$(VENV)/bin/ruff format --check python tests benchmarks
+	$(VENV)/bin/mypy    # python/manipla, every package, as pyproject.toml's [tool.mypy] says
 	cargo fmt --check
 	cargo clippy --workspace --all-targets --release -- -D warnings
 	cargo test --release -p manipla-cube
