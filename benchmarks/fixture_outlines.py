@@ -1,6 +1,6 @@
 """The fixture planner on a seeded suite of generated outlines (tests/fixture/outlines.py).
 
-    python benchmarks/fixture_outlines.py [--seed 16] [--count 32] [--reverse]
+    python benchmarks/fixture_outlines.py [--seed 16] [--count 32] [--reverse] [--rule seed|centroid]
 
 Why: the shipped examples are three; real CAD outlines bring chamfers,
 concave corners and arcs of many short segments. Per workpiece: the plan's
@@ -9,6 +9,7 @@ the tool line the plan leaves without a head within d_max, and unsupported
 cutting time by the validator (`check_plan`, exact) and by the tests'
 independent re-check (`tests/fixture/recheck.py`). --reverse plans each
 outline clockwise too and prints the head counts of both directions.
+--rule names the support rule (`fixture.support_rule`, docs/fixture.md).
 """
 
 from __future__ import annotations
@@ -70,13 +71,19 @@ def measure(doc: dict) -> dict:
     }
 
 
+def _with_rule(doc: dict, rule: str) -> dict:
+    doc["fixture"]["support_rule"] = rule
+    return doc
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=16)
     ap.add_argument("--count", type=int, default=32)
     ap.add_argument("--reverse", action="store_true", help="also plan each outline clockwise")
+    ap.add_argument("--rule", choices=("seed", "centroid"), default="seed", help="the support rule")
     args = ap.parse_args()
-    print(f"machine: {platform.machine()}; seed {args.seed}, {args.count} outlines")
+    print(f"machine: {platform.machine()}; seed {args.seed}, {args.count} outlines, support rule {args.rule}")
     print(
         "| outline | plan | heads | heads/m | plan s | no head within d_max mm | validator s | re-check s |"
         + (" heads cw |" if args.reverse else "")
@@ -84,9 +91,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|" + ("---|" if args.reverse else ""))
     rows = []
     for o in OUTLINES.outlines(args.seed, args.count):
-        r = measure(o.workpiece())
+        r = measure(_with_rule(o.workpiece(), args.rule))
         rows.append(r)
-        back = f" {measure(o.workpiece(reverse=True))['heads']} |" if args.reverse else ""
+        back = f" {measure(_with_rule(o.workpiece(reverse=True), args.rule))['heads']} |" if args.reverse else ""
         print(
             f"| {r['name']} | {r['status']} | {r['heads']} | {r['per_m']:.2f} | {r['t_plan']:.1f} | "
             f"{r['gap_mm']:.1f} | {r['validator_s']:.2f} | {r['recheck_s']:.2f} |{back}",
