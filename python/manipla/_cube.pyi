@@ -25,6 +25,29 @@ class CubeState:
     @property
     def eo(self) -> list[int]: ...
 
+class SolveStatus:
+    """How a two-phase search ended (the core's twophase::SolveStatus)."""
+
+    TargetMet: SolveStatus
+    Timeout: SolveStatus
+    Exhausted: SolveStatus
+    Cancelled: SolveStatus
+    @staticmethod
+    def members() -> list[SolveStatus]: ...
+    def __int__(self) -> int: ...
+    def __hash__(self) -> int: ...
+
+class OptimalStatus:
+    """How an optimal search ended (the core's optimal::OptimalStatus)."""
+
+    Optimal: OptimalStatus
+    Timeout: OptimalStatus
+    Cancelled: OptimalStatus
+    @staticmethod
+    def members() -> list[OptimalStatus]: ...
+    def __int__(self) -> int: ...
+    def __hash__(self) -> int: ...
+
 class CancelToken:
     def __init__(self) -> None: ...
     def cancel(self) -> None: ...
@@ -50,7 +73,7 @@ def solve(
     threads: int = 1,
     cancel: CancelToken | None = None,
     progress: Progress | None = None,
-) -> tuple[str, list[int] | None, int, float]: ...
+) -> tuple[SolveStatus, list[int] | None, int, float]: ...
 def solve_optimal(
     state: CubeState,
     dir: str,
@@ -62,4 +85,4 @@ def solve_optimal(
     within: int = 0,
     max_solutions: int = 0,
     progress: Progress | None = None,
-) -> tuple[str, list[list[int]], int, bool, int, float]: ...
+) -> tuple[OptimalStatus, list[list[int]], int, bool, int, float]: ...

@@ -6,11 +6,11 @@
 use manipla_cube::cubie::CubieCube;
 use manipla_cube::facelet::{Facelets, STANDARD_COLOURS};
 use manipla_cube::moves::{Move, MoveSeq};
-use manipla_cube::optimal::{self, OptimalOptions, OptimalStatus, OptimalTables, Preset};
+use manipla_cube::optimal::{self, OptimalOptions, OptimalStatus as CoreOptimalStatus, OptimalTables, Preset};
 use manipla_cube::tables::cache::{self, FileState};
 use manipla_cube::tables::pruning::{CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE2_FILE};
 use manipla_cube::tables::Tables;
-use manipla_cube::twophase::{self, Interrupt, SolveOptions, SolveStatus};
+use manipla_cube::twophase::{self, Interrupt, SolveOptions, SolveStatus as CoreSolveStatus};
 use manipla_cube::CubeError;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -134,6 +134,66 @@ fn format_moves(moves: Vec<usize>) -> PyResult<String> {
         return Err(PyValueError::new_err(format!("move index {m} is not in 0..18")));
     }
     Ok(MoveSeq(moves.into_iter().map(Move::from_index).collect()).to_string())
+}
+
+/// How a two-phase search ended: the core's `twophase::SolveStatus`, as a
+/// Python enum (`manipla.cube.SolveStatus` maps each member to its own).
+#[pyclass(frozen, eq, eq_int, hash, module = "manipla._cube")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum SolveStatus {
+    TargetMet,
+    Timeout,
+    Exhausted,
+    Cancelled,
+}
+
+impl From<CoreSolveStatus> for SolveStatus {
+    fn from(status: CoreSolveStatus) -> Self {
+        match status {
+            CoreSolveStatus::TargetMet => SolveStatus::TargetMet,
+            CoreSolveStatus::Timeout => SolveStatus::Timeout,
+            CoreSolveStatus::Exhausted => SolveStatus::Exhausted,
+            CoreSolveStatus::Cancelled => SolveStatus::Cancelled,
+        }
+    }
+}
+
+#[pymethods]
+impl SolveStatus {
+    /// Every member, in declaration order.
+    #[staticmethod]
+    fn members() -> Vec<SolveStatus> {
+        vec![SolveStatus::TargetMet, SolveStatus::Timeout, SolveStatus::Exhausted, SolveStatus::Cancelled]
+    }
+}
+
+/// How an optimal search ended: the core's `optimal::OptimalStatus`, as a
+/// Python enum (`manipla.cube.SolveStatus` maps each member to its own).
+#[pyclass(frozen, eq, eq_int, hash, module = "manipla._cube")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum OptimalStatus {
+    Optimal,
+    Timeout,
+    Cancelled,
+}
+
+impl From<CoreOptimalStatus> for OptimalStatus {
+    fn from(status: CoreOptimalStatus) -> Self {
+        match status {
+            CoreOptimalStatus::Optimal => OptimalStatus::Optimal,
+            CoreOptimalStatus::Timeout => OptimalStatus::Timeout,
+            CoreOptimalStatus::Cancelled => OptimalStatus::Cancelled,
+        }
+    }
+}
+
+#[pymethods]
+impl OptimalStatus {
+    /// Every member, in declaration order.
+    #[staticmethod]
+    fn members() -> Vec<OptimalStatus> {
+        vec![OptimalStatus::Optimal, OptimalStatus::Timeout, OptimalStatus::Cancelled]
+    }
 }
 
 /// A flag another thread can set to stop a running search.
@@ -316,9 +376,9 @@ fn optimal_lower_bound(py: Python<'_>, state: &CubeState, dir: PathBuf, preset: 
 
 /// What `solve_optimal` returns to Python: (status, solutions as move-index
 /// lists, lower bound, enumeration complete, nodes, seconds).
-type OptimalReply = (String, Vec<Vec<usize>>, usize, bool, u64, f64);
+type OptimalReply = (OptimalStatus, Vec<Vec<usize>>, usize, bool, u64, f64);
 
-/// Optimal IDA* search. Returns (status, solutions as move-index lists,
+/// Optimal IDA* search. Returns (OptimalStatus, solutions as move-index lists,
 /// lower bound, enumeration complete, nodes, seconds).
 #[pyfunction]
 #[pyo3(signature = (state, dir, preset = "small", timeout = None, threads = 1, cancel = None, enumerate = false, within = 0, max_solutions = 0, progress = None))]
@@ -353,16 +413,11 @@ fn solve_optimal(
     if let Some(e) = interrupted.lock().expect("signal slot").take() {
         return Err(e);
     }
-    let status = match r.status {
-        OptimalStatus::Optimal => "optimal",
-        OptimalStatus::Timeout => "timeout",
-        OptimalStatus::Cancelled => "cancelled",
-    };
     let solutions = r.solutions.iter().map(|s| s.0.iter().map(|m| m.index()).collect()).collect();
-    Ok((status.to_string(), solutions, r.lower_bound, r.enumeration_complete, r.nodes, r.elapsed.as_secs_f64()))
+    Ok((r.status.into(), solutions, r.lower_bound, r.enumeration_complete, r.nodes, r.elapsed.as_secs_f64()))
 }
 
-/// Two-phase search. Returns (status, move indices or None, nodes, seconds).
+/// Two-phase search. Returns (SolveStatus, move indices or None, nodes, seconds).
 /// The GIL is released; Ctrl-C (or a CancelToken) stops the search. The
 /// calling thread searches too and looks for Ctrl-C every 20 ms.
 #[pyfunction]
@@ -378,7 +433,7 @@ fn solve(
     threads: usize,
     cancel: Option<&CancelToken>,
     progress: Option<PyObject>,
-) -> PyResult<(String, Option<Vec<usize>>, u64, f64)> {
+) -> PyResult<(SolveStatus, Option<Vec<usize>>, u64, f64)> {
     let t = tables(py, dir, progress)?;
     let (interrupt, interrupted) = ctrl_c_hook();
     let options = SolveOptions {
@@ -393,20 +448,16 @@ fn solve(
     if let Some(e) = interrupted.lock().expect("signal slot").take() {
         return Err(e);
     }
-    let status = match result.status {
-        SolveStatus::TargetMet => "target_met",
-        SolveStatus::Timeout => "timeout",
-        SolveStatus::Exhausted => "exhausted",
-        SolveStatus::Cancelled => "cancelled",
-    };
     let moves = result.moves.map(|m| m.0.iter().map(|x| x.index()).collect());
-    Ok((status.to_string(), moves, result.nodes, result.elapsed.as_secs_f64()))
+    Ok((result.status.into(), moves, result.nodes, result.elapsed.as_secs_f64()))
 }
 
 #[pymodule]
 fn _cube(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<CubeState>()?;
     m.add_class::<CancelToken>()?;
+    m.add_class::<SolveStatus>()?;
+    m.add_class::<OptimalStatus>()?;
     m.add_function(wrap_pyfunction!(parse_moves, m)?)?;
     m.add_function(wrap_pyfunction!(format_moves, m)?)?;
     m.add_function(wrap_pyfunction!(load_tables, m)?)?;

@@ -18,7 +18,9 @@ CancelToken = _cube.CancelToken
 
 
 class SolveStatus(Status):
-    """How a search ended (the Rust core's status, by its name)."""
+    """How a search ended: one member for each of the Rust core's two status enums' members
+    (``_cube.SolveStatus`` of the two-phase search, ``_cube.OptimalStatus`` of the optimal one),
+    mapped member to member (:data:`FROM_CORE`), never through their names."""
 
     TARGET_MET = "target_met"  # a solution within max_length, or the first one when there is no target
     OPTIMAL = "optimal"  # optimal search: no shorter solution exists
@@ -29,6 +31,18 @@ class SolveStatus(Status):
     @classmethod
     def successes(cls) -> frozenset[Status]:
         return frozenset({cls.TARGET_MET, cls.OPTIMAL})
+
+
+#: Each member of the core's status enums as the member of :class:`SolveStatus` it is.
+FROM_CORE: dict[_cube.SolveStatus | _cube.OptimalStatus, SolveStatus] = {
+    _cube.SolveStatus.TargetMet: SolveStatus.TARGET_MET,
+    _cube.SolveStatus.Timeout: SolveStatus.TIMEOUT,
+    _cube.SolveStatus.Exhausted: SolveStatus.EXHAUSTED,
+    _cube.SolveStatus.Cancelled: SolveStatus.CANCELLED,
+    _cube.OptimalStatus.Optimal: SolveStatus.OPTIMAL,
+    _cube.OptimalStatus.Timeout: SolveStatus.TIMEOUT,
+    _cube.OptimalStatus.Cancelled: SolveStatus.CANCELLED,
+}
 
 
 #: Bounds of the numeric arguments of :func:`solve` (inclusive). More threads
@@ -196,7 +210,7 @@ def solve_twophase(
         progress=_ProgressBar(progress).callback(),
     )
     moves = tuple(_cube.format_moves(indices).split()) if indices is not None else None
-    return Solution(moves, SolveStatus(status), max_length, seconds, nodes)
+    return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
 
 
 def solve_optimal(
@@ -256,11 +270,11 @@ def _solve_optimal(
     solutions = tuple(tuple(_cube.format_moves(s).split()) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,
-        status=SolveStatus(status),
+        status=FROM_CORE[status],
         max_length=None,
         time_s=seconds,
         nodes=nodes,
-        optimal=status == "optimal",
+        optimal=status == _cube.OptimalStatus.Optimal,
         lower_bound=lower,
         alternatives=solutions if all_solutions else (),
         enumeration_complete=complete,
