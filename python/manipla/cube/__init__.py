@@ -10,6 +10,7 @@ True
 from manipla.cube import errors, moves
 from manipla.cube.errors import CubeError, InvalidCube, MoveSyntaxError
 from manipla.cube.model import Cube
+from manipla.cube.moves import Move, Moves
 from manipla.cube.solver import (
     CancelToken,
     Solution,
@@ -26,7 +27,9 @@ __all__ = [
     "Cube",
     "CubeError",
     "InvalidCube",
+    "Move",
     "MoveSyntaxError",
+    "Moves",
     "Solution",
     "SolveStatus",
     "errors",

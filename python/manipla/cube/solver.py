@@ -12,6 +12,7 @@ from manipla.core import Status
 from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
+from manipla.cube.moves import Moves
 from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
 
 CancelToken = _cube.CancelToken
@@ -79,14 +80,14 @@ class Solution:
     shortest first) and ``enumeration_complete``.
     """
 
-    moves: tuple[str, ...] | None
+    moves: Moves | None
     status: SolveStatus
     max_length: int | None
     time_s: float
     nodes: int
     optimal: bool = False
     lower_bound: int | None = None
-    alternatives: tuple[tuple[str, ...], ...] = ()
+    alternatives: tuple[Moves, ...] = ()
     enumeration_complete: bool = False
 
     @property
@@ -209,7 +210,7 @@ def solve_twophase(
         cancel=cancel,
         progress=_ProgressBar(progress).callback(),
     )
-    moves = tuple(_cube.format_moves(indices).split()) if indices is not None else None
+    moves = _moves.from_indices(indices) if indices is not None else None
     return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
 
 
@@ -267,7 +268,7 @@ def _solve_optimal(
         max_solutions=max_solutions,
         progress=_ProgressBar(progress).callback(),
     )
-    solutions = tuple(tuple(_cube.format_moves(s).split()) for s in found)
+    solutions = tuple(_moves.from_indices(s) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,
         status=FROM_CORE[status],
@@ -289,7 +290,7 @@ def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset:
     return _cube.optimal_lower_bound(cube.state, str(cache_dir(cache)), preset)
 
 
-def random_scramble(seed: int, threads: int = 1) -> tuple[str, ...]:
+def random_scramble(seed: int, threads: int = 1) -> Moves:
     """A random-state scramble: the inverse of a solution of a uniformly
     random state (the way competition scrambles are made). ``seed`` is in
     0..2**64."""
