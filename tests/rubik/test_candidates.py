@@ -5,7 +5,7 @@ unless a longer one is faster to execute, and the plan's summary says which it i
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from manipla.cube import Cube
+from manipla.cube import Cube, moves
 from manipla.rubik.candidates import commuting_orders, optimal_solutions
 from manipla.rubik.choice import choose
 from manipla.rubik.command import _summary, _summary_text
@@ -113,14 +113,14 @@ def test_a_summary_claims_optimality_only_when_it_was_proven(eleven):
 
 @given(st.lists(st.sampled_from(FACE_TURNS), max_size=12))
 def test_commuting_orders_all_reach_the_same_cube(sequence):
-    orders = commuting_orders(tuple(sequence))
+    orders = commuting_orders(moves.parse(sequence))
     assert orders[0] == tuple(sequence) and len(set(orders)) == len(orders)
     target = Cube().apply(sequence)
     assert all(Cube().apply(o) == target and sorted(o) == sorted(sequence) for o in orders)
 
 
 def test_each_opposite_pair_gives_both_orders():
-    assert set(commuting_orders(("U", "D'", "R", "L2", "F"))) == {
+    assert set(commuting_orders(moves.parse("U D' R L2 F"))) == {
         ("U", "D'", "R", "L2", "F"),
         ("D'", "U", "R", "L2", "F"),
         ("U", "D'", "L2", "R", "F"),

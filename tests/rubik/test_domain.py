@@ -8,13 +8,14 @@ from manipla.cube import Cube
 from manipla.skills import PlanViolation, SkillStep, position, replay
 from manipla.rubik.domain import SKILLS, CubeWorld
 from manipla.rubik.grasps import Grasp
+from manipla.rubik.params import params_from_dict
 
 
 def _step(skill, arm, **params):
     for k, v in params.items():
         if isinstance(v, Grasp):
             params[k] = {"face": v.face, "roll": v.roll, "depth": v.depth}
-    return SkillStep(skill, arm, params, position())
+    return SkillStep(skill, arm, params_from_dict(skill, params), position())
 
 
 def _two_hand_hold():

@@ -3,7 +3,7 @@ import copy
 import numpy as np
 import pytest
 
-from manipla.cube import Cube
+from manipla.cube import Cube, moves
 from manipla.rubik.cell import cell_from_dict, SHIPPED
 from manipla.rubik.check import check_plan
 from manipla.rubik.planfile import plan_to_dict
@@ -22,7 +22,7 @@ def short_plan(cell, graph, tables_dir):
 def test_plans_succeed_and_their_turns_solve_the_cube(plans):
     for seed, plan in plans.items():
         assert plan.status == "success", plan.reason
-        turns = [s.params["move"] for s in plan.skills.steps if s.skill == "Turn"]
+        turns = [s.params.move for s in plan.skills.steps if s.skill == "Turn"]
         assert tuple(turns) == plan.chosen.moves
         assert Cube.random(seed).apply(turns).is_solved
 
@@ -88,6 +88,7 @@ def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
     """The planner's turn bookkeeping (graph.turn) against the domain's rules."""
     from manipla.rubik.domain import SKILLS, CubeWorld
     from manipla.rubik.orientation import ROTATIONS
+    from manipla.rubik.params import TurnParams
 
     g, _ = graph
     for node in range(0, len(g.nodes), 7):
@@ -102,7 +103,7 @@ def test_the_graph_and_the_symbolic_domain_agree_on_every_turn(graph):
                         continue
                     r, a, b = g.nodes[node]
                     world = CubeWorld(Cube().facelets, orientation=r, place="hands", holds=g.grasps(node))
-                    after = SKILLS["Turn"].apply(world, turner, {"face": face, "quarters": quarters})
+                    after = SKILLS["Turn"].apply(world, turner, TurnParams(face, quarters))
                     r2 = g.nodes[result[0]][0]
                     assert np.array_equal(ROTATIONS[after.orientation], ROTATIONS[r2])
                     assert after.holds == g.grasps(result[0])
@@ -134,7 +135,7 @@ def test_the_fixed_policy_keeps_its_roles_and_the_first_solution(cell, tables_di
     assert plan.chosen.moves == tuple(solve(Cube.random(5), max_length=None, threads=1).moves)
     turns = [s for s in plan.skills.steps if s.skill == "Turn"]
     assert {s.arm for s in turns} == {1}
-    assert all(s.params["quarters"] == -2 for s in turns if s.params["move"].endswith("2"))
+    assert all(s.params.quarters == -2 for s in turns if s.params.move.endswith("2"))
 
 
 @pytest.mark.parametrize(
@@ -198,7 +199,7 @@ def test_a_transit_with_no_path_makes_the_planner_realise_the_next_cheapest_cand
 
     monkeypatch.setattr(planner.Expansion, "run", first_fails)
     # two solutions of R U, so that there is a next one whatever the solver finds in its time
-    monkeypatch.setattr(choice, "_candidates", lambda *_: ([("U'", "R'"), ("U2", "U", "R'")], None))
+    monkeypatch.setattr(choice, "_candidates", lambda *_: ([moves.parse("U' R'"), moves.parse("U2 U R'")], None))
     plan = plan_rubik(Cube.from_moves("R U"), cell)
     assert plan.ok and plan.stats["motion_candidates"] == 2  # ok: its replay solved the cube
     assert calls[0].cost <= calls[1].cost and calls[0] != calls[1]

@@ -120,7 +120,7 @@ def test_turn_labels_name_the_gripped_face_as_the_symbolic_replay_has_it():
     for step, label in zip(steps, step_labels(data["steps"])):
         if step.skill == "Turn":
             grip = world.holds[step.arm]
-            made, move = label.full.split()[0], step.params["move"]
+            made, move = label.full.split()[0], step.params.move
             assert made[0] == grip.face and ("w" in made) == (grip.depth == 2)
             assert grip.face == (move[0] if grip.depth == 1 else OPPOSITE[move[0]])
             turns += 1

@@ -68,7 +68,7 @@ def test_scrubbing_the_timeline_turns_the_layer_in_the_page(page, rubik_viewer):
     assert len(moved) >= 9, "the turning layer's nine cubies (and the gripper turning it) have new poses"
     changed = np.abs(during[..., :3].astype(int) - before[..., :3].astype(int)).max(axis=2) > 40
     assert changed.mean() > 0.01, f"only {changed.mean():.2%} of the picture changed"
-    assert f"### {turn.skill} {turn.params['move']}" in timeline.panel.content
+    assert f"### {turn.skill} {turn.params.move}" in timeline.panel.content
 
 
 def test_play_advances_the_timeline_and_pause_stops_it(rubik_viewer):

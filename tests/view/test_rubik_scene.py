@@ -36,7 +36,7 @@ def test_a_turning_layer_rides_with_the_gripper_that_turns_it_and_the_rest_with_
     for step, _, _ in turns(scene):
         m0 = scene.pose(step.start + 1e-9)
         start = scene.data.xmat[[c.body for c in cube.cubies]].reshape(-1, 3, 3).copy()
-        axis = np.asarray(pc.AXES[step.params["face"]], float)
+        axis = np.asarray(pc.AXES[step.params.face], float)
         layer = [
             k
             for k, R in enumerate(cube.relative_rotations(scene.data))
@@ -53,7 +53,7 @@ def test_a_turning_layer_rides_with_the_gripper_that_turns_it_and_the_rest_with_
             assert np.allclose(now[k], expected, atol=1e-9), (step.params, cube.cubies[k].name)
         relative = m.T_body[:3, :3].T @ m.T_layer[:3, :3]
         angle = np.degrees(np.arccos(np.clip((np.trace(relative) - 1) / 2, -1, 1)))
-        assert angle == pytest.approx(0.4 * abs(step.params["quarters"]) * 90, abs=1.0)
+        assert angle == pytest.approx(0.4 * abs(step.params.quarters) * 90, abs=1.0)
 
 
 def test_the_fingers_are_open_until_a_grasp_and_closed_on_the_cube_while_they_hold_it(scene):
@@ -74,8 +74,8 @@ def test_the_panel_names_the_step_and_gives_its_numbers(rubik_viewer):
     step, _, _ = turns(rubik_viewer.scene)[0]
     rubik_viewer.timeline.slider.value = step.start + step.duration / 2
     text = rubik_viewer.timeline.panel.content
-    assert f"### Turn {step.params['move']}" in text
-    assert f"turn: face {step.params['face']} by {step.params['quarters'] * 90:+d}°" in text
+    assert f"### Turn {step.params.move}" in text
+    assert f"turn: face {step.params.face} by {step.params.quarters * 90:+d}°" in text
     assert "control: position-force, task frame cube" in text and "- rz: velocity" in text
     assert f"{step.start:.2f} – {step.end:.2f} s" in text
     assert "joints" in text and text.count("°") >= 3

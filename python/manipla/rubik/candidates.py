@@ -18,9 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import product
 
-from manipla.cube import Cube, moves, solve
+from manipla.cube import Cube, Move, Moves, moves, solve
 
-from .orientation import ROTATIONS, face_after, parse_move, rotate_facelets
+from .orientation import ROTATIONS, face_after, rotate_facelets
 
 OPPOSITE = {"U": "D", "D": "U", "R": "L", "L": "R", "F": "B", "B": "F"}
 # Orders of one solution's commuting pairs kept (2^k for k pairs; the DP's time grows with them).
@@ -37,7 +37,7 @@ class OptimalSearch:
     length: int | None
     lower_bound: int
     within: int
-    solutions: tuple[tuple[str, ...], ...]
+    solutions: tuple[Moves, ...]
     complete: bool
     seconds: float
     budget_s: float
@@ -75,7 +75,7 @@ def optimal_solutions(cube: Cube, within: int, timeout: float, max_solutions: in
         if result.lower_bound is None:  # an optimal search always proves one
             raise RuntimeError(f"the optimal search ended {result.status} without a lower bound")
         return OptimalSearch(result.status, None, result.lower_bound, within, (), False, result.time_s, timeout)
-    found: dict[tuple[str, ...], None] = {}
+    found: dict[Moves, None] = {}
     for solution in result.alternatives:
         for order in commuting_orders(solution):
             found.setdefault(order)
@@ -91,11 +91,11 @@ def optimal_solutions(cube: Cube, within: int, timeout: float, max_solutions: in
     )
 
 
-def commuting_orders(solution: tuple[str, ...]) -> list[tuple[str, ...]]:
+def commuting_orders(solution: Moves) -> list[Moves]:
     """`solution` with each adjacent opposite-face pair in either order (at most MAX_ORDERS)."""
     pairs, k = [], 0
     while k + 1 < len(solution):
-        if OPPOSITE[solution[k][0]] == solution[k + 1][0]:
+        if OPPOSITE[solution[k].face] == solution[k + 1].face:
             pairs.append(k)
             k += 2
         else:
@@ -112,11 +112,9 @@ def commuting_orders(solution: tuple[str, ...]) -> list[tuple[str, ...]]:
     return out
 
 
-def candidate_solutions(
-    cube: Cube, max_length: int = 20, timeout: float = 1.0, variants: int = 48
-) -> list[tuple[str, ...]]:
+def candidate_solutions(cube: Cube, max_length: int = 20, timeout: float = 1.0, variants: int = 48) -> list[Moves]:
     """Distinct two-phase solutions (shortest first, in discovery order within a length)."""
-    found: dict[tuple[str, ...], None] = {}
+    found: dict[Moves, None] = {}
     for k in range(min(variants, 2 * len(ROTATIONS))):
         R, inverse = ROTATIONS[k // 2], bool(k % 2)
         held = cube.inverse() if inverse else cube
@@ -124,7 +122,7 @@ def candidate_solutions(
         result = solve(seen, max_length=max_length, timeout=timeout, threads=1)
         if result.moves is None:
             continue
-        mapped = tuple(face_after(R.T, parse_move(m)[0]) + m[1:] for m in result.moves)
+        mapped = tuple(Move.of(face_after(R.T, m.face), m.power) for m in result.moves)
         if inverse:
             mapped = moves.invert(mapped)
         if cube.apply(mapped).is_solved:

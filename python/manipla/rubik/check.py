@@ -363,7 +363,7 @@ def _check_turn_closure(i, cell, step, q, T_cube, layer_holder: int, report):
     along the whole turn, with the layer angle following the wrist roll."""
     from manipla.chain.mechanism import Arm, Mechanism, PassiveJoint
 
-    face, quarters = step.params["face"], int(step.params["quarters"])
+    face, quarters = step.params.face, step.params.quarters
     layer = PassiveJoint("layer", NORMALS[face].astype(float), np.zeros(3), -np.pi, np.pi)
     arms = [
         Arm(

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from manipla.cube import Cube, solve
+from manipla.cube import Cube, Moves, solve
 
 from .candidates import OptimalSearch, candidate_solutions, optimal_solutions
 from .sequencer import Sequence, Sequencer
@@ -50,15 +50,15 @@ def choose(cube: Cube, sequencer: Sequencer, start: np.ndarray, options: RubikOp
     return Choice(sorted(evaluated, key=lambda s: s.cost), shortest, fixed, len(candidates), optimum, seconds)
 
 
-def _first_solution(cube: Cube) -> tuple[str, ...]:
+def _first_solution(cube: Cube) -> Moves:
     """The two-phase solver's first solution (found in well under a millisecond)."""
     moves = solve(cube, max_length=None, timeout=None, threads=1).moves
     if moves is None:  # without a length target or a budget the search ends with one
         raise RuntimeError("the two-phase solver found no solution")
-    return tuple(moves)
+    return moves
 
 
-def _candidates(cube: Cube, first, options: RubikOptions) -> tuple[list[tuple[str, ...]], OptimalSearch | None]:
+def _candidates(cube: Cube, first: Moves, options: RubikOptions) -> tuple[list[Moves], OptimalSearch | None]:
     """The optimal and near-optimal solutions (when the optimal search proves the optimum in its
     budget), then, unless those are every solution up to optimum + length budget, the shortest
     two-phase solutions the time allows, many views of each length."""
@@ -70,10 +70,10 @@ def _candidates(cube: Cube, first, options: RubikOptions) -> tuple[list[tuple[st
     proven = optimum.length if optimum and optimum.proven else None
     shortest = len(best) if proven is None else min(len(best), proven)
     limit = shortest + options.length_budget
-    found.setdefault(tuple(best))
+    found.setdefault(best)
     per_view = options.solver_time / 4 / options.variants
     for length in sorted({len(best), limit}):
         for moves in candidate_solutions(cube, max_length=length, timeout=per_view, variants=options.variants):
             found.setdefault(moves)
-    found.setdefault(tuple(first))
-    return [m for m in found if len(m) <= limit] or [tuple(first)], optimum
+    found.setdefault(first)
+    return [m for m in found if len(m) <= limit] or [first], optimum

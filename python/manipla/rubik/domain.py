@@ -22,13 +22,20 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from manipla.cube import Cube
+from manipla.cube import Cube, Move
 from manipla.skills import Skill
 
 from .grasps import Grasp, compatible
 from .orientation import NORMALS, OPPOSITE, ROTATIONS, quarter_rotation, rotation_index
-
-POWER_NAME = {1: "", 2: "2", 3: "'"}
+from .params import (
+    GraspParams,
+    HoldParams,
+    LocalizeParams,
+    ReachParams,
+    ReleaseParams,
+    TransferParams,
+    TurnParams,
+)
 
 
 @dataclass(frozen=True)
@@ -58,22 +65,17 @@ class CubeWorld:
         return replace(self, reached=tuple(reached))
 
 
-def _grasp(params) -> Grasp | None:
-    g = params["grasp"]
-    return g if g is None or isinstance(g, Grasp) else Grasp(g["face"], g["roll"], g["depth"])
-
-
-def _localize_violations(s: CubeWorld, arm, p):
+def _localize_violations(s: CubeWorld, arm, p: LocalizeParams):
     return [] if s.place == "stand" else ["the camera localises the cube on its stand"]
 
 
-def _reach_violations(s: CubeWorld, arm, p):
+def _reach_violations(s: CubeWorld, arm, p: ReachParams):
     out = []
     if not s.localized:
         out.append("the cube has not been localised")
     if s.holds[arm] is not None:
         out.append(f"arm {arm} still holds the cube ({s.holds[arm].name})")
-    g = _grasp(p)
+    g = p.grasp
     if g is None:  # going home: nothing to fit
         return [r for r in out if "localised" not in r]
     other = s.holds[1 - arm]
@@ -84,8 +86,8 @@ def _reach_violations(s: CubeWorld, arm, p):
     return out
 
 
-def _grasp_violations(s: CubeWorld, arm, p):
-    g = _grasp(p)
+def _grasp_violations(s: CubeWorld, arm, p: GraspParams):
+    g = p.grasp
     if g is None:
         return ["a grasp needs a grasp frame"]
     if s.holds[arm] is not None:
@@ -95,7 +97,7 @@ def _grasp_violations(s: CubeWorld, arm, p):
     return []
 
 
-def _release_violations(s: CubeWorld, arm, p):
+def _release_violations(s: CubeWorld, arm, p: ReleaseParams):
     if s.holds[arm] is None:
         return [f"arm {arm} holds nothing"]
     other = s.holds[1 - arm]
@@ -120,25 +122,25 @@ def _solo_violations(s: CubeWorld, grasp: Grasp, orientation: int, who: str) -> 
     ]
 
 
-def _transfer_violations(s: CubeWorld, arm, p):
+def _transfer_violations(s: CubeWorld, arm, p: TransferParams):
     out = []
     if s.holds[arm] is None:
         out.append(f"arm {arm} holds nothing to transfer")
     if s.holds[1 - arm] is not None:
         out.append("both arms hold the cube; one must let go before it is moved")
-    if p["place"] not in ("stand", "hands"):
-        out.append(f"unknown place {p['place']!r}")
-    if p["place"] == "stand" and s.holds[arm] is not None:
-        up = _face_up(replace(s, orientation=int(p["orientation"])))
+    if p.place not in ("stand", "hands"):
+        out.append(f"unknown place {p.place!r}")
+    if p.place == "stand" and s.holds[arm] is not None:
+        up = _face_up(replace(s, orientation=p.orientation))
         if s.holds[arm].face != up:
             out.append(f"placing on the stand needs the held face {s.holds[arm].face} on top (not {up})")
-    if p["place"] == "hands" and s.holds[arm] is not None:
-        out += _solo_violations(s, s.holds[arm], int(p["orientation"]), f"the transfer would leave arm {arm}")
+    if p.place == "hands" and s.holds[arm] is not None:
+        out += _solo_violations(s, s.holds[arm], p.orientation, f"the transfer would leave arm {arm}")
     return out
 
 
-def _turn_violations(s: CubeWorld, arm, p):
-    face, quarters = p["face"], int(p["quarters"])
+def _turn_violations(s: CubeWorld, arm, p: TurnParams):
+    face, quarters = p.face, p.quarters
     holder = _face_holder(s, face)
     out = []
     if None in s.holds:
@@ -168,13 +170,13 @@ def _face_up(s: CubeWorld) -> str:
     return next(f for f, n in NORMALS.items() if np.array_equal(R @ n, [0, 0, 1]))
 
 
-def _turn_effect(s: CubeWorld, arm, p) -> CubeWorld:
-    face, quarters = p["face"], int(p["quarters"])
+def _turn_effect(s: CubeWorld, arm, p: TurnParams) -> CubeWorld:
+    face, quarters = p.face, p.quarters
     holder = _face_holder(s, face)
     if holder is None:  # _turn_violations refuses such a turn before its effect is taken
         raise ValueError(f"no arm holds face {face} to turn it")
     power = {-1: 1, -2: 2, 2: 2, 1: 3}[quarters]
-    cube = Cube.from_facelets(s.facelets).apply(face + POWER_NAME[power])
+    cube = Cube.from_facelets(s.facelets).apply((Move.of(face, power),))
     out = replace(s, facelets=cube.facelets).with_hold(holder, s.holds[holder].rolled(quarters))
     if arm != holder:
         R = ROTATIONS[s.orientation]
@@ -182,21 +184,21 @@ def _turn_effect(s: CubeWorld, arm, p) -> CubeWorld:
     return out
 
 
-SKILLS = {
-    "Localize": Skill("Localize", (), _localize_violations, lambda s, a, p: replace(s, localized=True)),
-    "Reach": Skill("Reach", ("grasp",), _reach_violations, lambda s, a, p: s.with_reach(a, _grasp(p))),
+SKILLS: dict[str, Skill] = {
+    "Localize": Skill("Localize", LocalizeParams, _localize_violations, lambda s, a, p: replace(s, localized=True)),
+    "Reach": Skill("Reach", ReachParams, _reach_violations, lambda s, a, p: s.with_reach(a, p.grasp)),
     "Grasp": Skill(
-        "Grasp", ("grasp",), _grasp_violations, lambda s, a, p: s.with_hold(a, _grasp(p)).with_reach(a, None)
+        "Grasp", GraspParams, _grasp_violations, lambda s, a, p: s.with_hold(a, p.grasp).with_reach(a, None)
     ),
-    "Release": Skill("Release", (), _release_violations, lambda s, a, p: s.with_hold(a, None)),
+    "Release": Skill("Release", ReleaseParams, _release_violations, lambda s, a, p: s.with_hold(a, None)),
     "Hold": Skill(
-        "Hold", ("face",), lambda s, a, p: [] if s.holds[a] else [f"arm {a} holds nothing"], lambda s, a, p: s
+        "Hold", HoldParams, lambda s, a, p: [] if s.holds[a] else [f"arm {a} holds nothing"], lambda s, a, p: s
     ),
     "Transfer": Skill(
         "Transfer",
-        ("orientation", "place"),
+        TransferParams,
         _transfer_violations,
-        lambda s, a, p: replace(s, orientation=int(p["orientation"]), place=p["place"]),
+        lambda s, a, p: replace(s, orientation=p.orientation, place=p.place),
     ),
-    "Turn": Skill("Turn", ("face", "quarters"), _turn_violations, _turn_effect),
+    "Turn": Skill("Turn", TurnParams, _turn_violations, _turn_effect),
 }

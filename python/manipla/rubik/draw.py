@@ -258,7 +258,7 @@ def moment_at(timeline, cell: Cell, t: float) -> Moment:
     if step.skill == "Transfer":
         T_body = frame_pose(cell, step.arm, q[step.arm], q0[step.arm], T0)
     elif step.skill == "Turn":
-        face = step.params["face"]
+        face = step.params.face
         layer_arm = next(k for k in (0, 1) if before.holds[k] and before.holds[k].face == face)
         T_body = frame_pose(cell, 1 - layer_arm, q[1 - layer_arm], q0[1 - layer_arm], T0)
         T_layer = frame_pose(cell, layer_arm, q[layer_arm], q0[layer_arm], T0)

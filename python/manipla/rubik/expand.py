@@ -20,15 +20,25 @@ from manipla.skills import SkillPlan, SkillStep, position, position_force
 from .cell import Cell
 from .graph import Edge, GraspGraph
 from .motion import MotionError, MotionPlanner, Scene
-from .orientation import ROTATIONS, parse_move
+from .orientation import ROTATIONS
+from .params import (
+    GraspParams,
+    HoldParams,
+    LocalizeParams,
+    ReachParams,
+    ReleaseParams,
+    TransferParams,
+    TurnParams,
+)
 from .sequencer import Sequence
 from .stand import StandPose
 
 
-def localize_params(cell: Cell) -> dict:
+def localize_params(cell: Cell) -> LocalizeParams:
     """The Localize step's parameters: the cameras, and where the plan expects the cube's centre
     (m, world): the executive compares what the cameras see with this before it acts."""
-    return {"camera": "fixed", "cube_position_m": [round(float(v), 6) for v in cell.stand]}
+    x, y, z = (round(float(v), 6) for v in cell.stand)
+    return LocalizeParams("fixed", (x, y, z))
 
 
 @dataclass
@@ -71,11 +81,11 @@ class Expansion:
 
     def _grasp(self, arm, grasp):
         self._add(
-            "Grasp", arm, {"grasp": _g(grasp)}, position_force("gripper", x=("force", 20.0)), self.graph.costs.grasp_s
+            "Grasp", arm, GraspParams(grasp), position_force("gripper", x=("force", 20.0)), self.graph.costs.grasp_s
         )
 
     def _release(self, arm):
-        self._add("Release", arm, {}, position(), self.graph.costs.release_s)
+        self._add("Release", arm, ReleaseParams(), position(), self.graph.costs.release_s)
 
     # -- phases --------------------------------------------------------------
     def pick(self, pick: StandPose, node: int):
@@ -95,7 +105,7 @@ class Expansion:
         self._move(
             "Reach",
             X,
-            {"grasp": _g(grasp)},
+            ReachParams(grasp),
             [self.q[X], pick.pregrasp, pick.q],
             Scene(X, self.q[Y], cell.stand, None, False),
         )
@@ -103,7 +113,7 @@ class Expansion:
         self._move(
             "Transfer",
             X,
-            {"orientation": r, "place": "hands"},
+            TransferParams(r, "hands"),
             [pick.q, pick.pregrasp, pX.q],
             Scene(X, self.q[Y], None, pick.q, True),
             note="to the handling point",
@@ -112,7 +122,7 @@ class Expansion:
         self._move(
             "Reach",
             Y,
-            {"grasp": _g(gY)},
+            ReachParams(gY),
             [self.q[Y], pY.pregrasp, pY.q],
             Scene(Y, self.q[X], cell.handling_point, None, False),
         )
@@ -132,7 +142,7 @@ class Expansion:
             self._move(
                 "Reach",
                 X,
-                {"grasp": None},
+                ReachParams(None),
                 [self.q[X], pX1.pregrasp, home],
                 Scene(X, self.q[Y], cell.handling_point, None, False),
                 note="out of the way",
@@ -140,7 +150,7 @@ class Expansion:
             self._move(
                 "Transfer",
                 Y,
-                {"orientation": r2, "place": "hands"},
+                TransferParams(r2, "hands"),
                 [self.q[Y], pY2.q],
                 Scene(Y, self.q[X], None, self.q[Y], True),
                 note="turn the cube in the hand",
@@ -148,7 +158,7 @@ class Expansion:
             waypoints = [self.q[X], pX2.pregrasp, pX2.q]
         else:
             waypoints = [self.q[X], pX1.pregrasp, pX2.pregrasp, pX2.q]
-        self._move("Reach", X, {"grasp": _g(grasp)}, waypoints, Scene(X, self.q[Y], cell.handling_point, None, False))
+        self._move("Reach", X, ReachParams(grasp), waypoints, Scene(X, self.q[Y], cell.handling_point, None, False))
         self._grasp(X, grasp)
 
     def turn(self, step, face: str):
@@ -173,7 +183,7 @@ class Expansion:
         self._add(
             "Turn",
             turner,
-            {"face": face, "quarters": step.quarters, "move": step.move},
+            TurnParams(face, step.quarters, step.move),
             position_force("cube", x=("force", 0.0), y=("force", 0.0), rz=("velocity", 1.0)),
             seconds,
             path,
@@ -184,7 +194,7 @@ class Expansion:
         self._add(
             "Hold",
             holder,
-            {"face": face},
+            HoldParams(face),
             position_force("gripper", x=("force", 0.0), y=("force", 0.0), rx=("force", 0.0), ry=("force", 0.0)),
             seconds,
             None,
@@ -233,7 +243,7 @@ class Expansion:
         self._move(
             "Reach",
             other,
-            {"grasp": None},
+            ReachParams(None),
             waypoints,
             Scene(other, self.q[placer], cell.handling_point, None, False),
             note="home",
@@ -242,7 +252,7 @@ class Expansion:
         self._move(
             "Transfer",
             placer,
-            {"orientation": r_end, "place": "stand"},
+            TransferParams(r_end, "stand"),
             [self.q[placer], pose.pregrasp, pose.q],
             Scene(placer, self.q[other], None, self.q[placer] if grasped_at is None else grasped_at, True),
             note="back on the stand",
@@ -251,7 +261,7 @@ class Expansion:
         self._move(
             "Reach",
             placer,
-            {"grasp": None},
+            ReachParams(None),
             [self.q[placer], pose.pregrasp, cell.arms[placer].home],
             Scene(placer, self.q[other], cell.stand, None, False),
             note="home",
@@ -268,7 +278,7 @@ class Expansion:
                 self._move(
                     "Reach",
                     arm,
-                    {"grasp": None},
+                    ReachParams(None),
                     [self.q[arm], cell.arms[arm].home],
                     Scene(arm, self.q[1 - arm], cell.stand, None, False),
                     note="home",
@@ -280,14 +290,10 @@ class Expansion:
         for step in sequence.steps:
             for edge in self.graph.path(step.regrasp_from, step.node_before):
                 self.regrasp(edge)
-            self.turn(step, parse_move(step.move)[0])
+            self.turn(step, step.move.face)
         last = sequence.steps[-1].node_after if sequence.steps else sequence.start
         return self.plan, self.place(last, put_back)
 
 
 def _layers(depth: int) -> str:
     return "one layer" if depth == 1 else "the two layers"
-
-
-def _g(grasp) -> dict | None:
-    return None if grasp is None else {"face": grasp.face, "roll": grasp.roll, "depth": grasp.depth}

@@ -14,6 +14,7 @@ import numpy as np
 from manipla.skills import ControlMode, SkillPlan, SkillStep
 
 from ..core import InputError
+from .params import params_from_dict
 
 FORMAT = "manipla-rubik-plan"
 VERSION = 1
@@ -161,6 +162,15 @@ def skills_from_dict(data: dict) -> SkillPlan:
         control = ControlMode(c["kind"], c.get("task_frame"), tuple(tuple(a) for a in c.get("axes", ())))
         path = np.array(s["path"], float) if s.get("path") is not None else None
         steps.append(
-            SkillStep(s["skill"], s["arm"], s["params"], control, s["start"], s["duration"], path, s.get("note", ""))
+            SkillStep(
+                s["skill"],
+                s["arm"],
+                params_from_dict(s["skill"], s["params"]),
+                control,
+                s["start"],
+                s["duration"],
+                path,
+                s.get("note", ""),
+            )
         )
     return SkillPlan(steps)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from manipla.cube import Cube
+from manipla.cube import Cube, Moves
 from manipla.skills import SkillPlan, SkillStep, position, replay
 
 from ..core import Status
@@ -65,7 +65,7 @@ class RubikOptions:
 
 @dataclass
 class Estimate:
-    moves: tuple[str, ...]
+    moves: Moves
     seconds: float
     regrasps: int
 

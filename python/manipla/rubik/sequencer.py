@@ -21,15 +21,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from manipla.cube import Move, Moves
+
 from .graph import GraspGraph
-from .orientation import FACES, parse_move, turn_quarters
+from .orientation import FACES, turn_quarters
 
 QUARTER_OPTIONS = {1: (-1,), 3: (1,), 2: (-2, 2)}
 
 
 @dataclass(frozen=True)
 class TurnStep:
-    move: str
+    move: Move
     node_before: int  # the hold the turn starts from (after regrasps)
     node_after: int
     turner: int  # arm whose wrist roll turns
@@ -40,7 +42,7 @@ class TurnStep:
 
 @dataclass(frozen=True)
 class Sequence:
-    moves: tuple[str, ...]
+    moves: Moves
     cost: float  # estimated seconds, from both arms at home (pick included) to the last turn
     steps: tuple[TurnStep, ...]
     start: int
@@ -61,10 +63,10 @@ class Sequencer:
         lim = [a.robot.limits for a in graph.table.cell.arms]
         self._roll = [(l.velocity[-1:], l.acceleration[-1:]) for l in lim]
 
-    def turns(self, move: str):
+    def turns(self, move: Move):
         """All (ready node, turner, quarters, next node, Δq6, seconds) of a move."""
         if move not in self._turns:
-            face, power = parse_move(move)
+            face, power = move.face, move.power
             g, out = self.graph, []
             for m in self.ready[face]:
                 for turner in (0, 1):
@@ -87,7 +89,7 @@ class Sequencer:
             self._turns[key] = float(g.costs.move_time(np.array([[dq6]]), v, a)[0]) + g.costs.turn_settle_s
         return self._turns[key]
 
-    def _turn_arrays(self, move: str):
+    def _turn_arrays(self, move: Move):
         if ("arrays", move) not in self._turns:
             opts = self.turns(move)
             ready = np.array(sorted({o[0] for o in opts}), dtype=int)
@@ -101,7 +103,7 @@ class Sequencer:
             )
         return self._turns[("arrays", move)]
 
-    def best(self, moves: tuple[str, ...], start_cost: np.ndarray) -> Sequence | None:
+    def best(self, moves: Moves, start_cost: np.ndarray) -> Sequence | None:
         """Exact DP: least estimated time over all holds, turners and directions."""
         g = self.graph
         V = start_cost.astype(np.float64)
@@ -134,15 +136,14 @@ class Sequencer:
             node = came_from
         return Sequence(tuple(moves), float(V[end]), tuple(reversed(steps)), node)
 
-    def fixed_policy(self, moves: tuple[str, ...], start_cost: np.ndarray, turner: int = 1) -> Sequence | None:
+    def fixed_policy(self, moves: Moves, start_cost: np.ndarray, turner: int = 1) -> Sequence | None:
         """Fixed roles (`turner` grips and turns the face), clockwise half
         turns, each hold chosen for the next turn only."""
         g = self.graph
         node = int(np.argmin(start_cost))
         total, steps, start = float(start_cost[node]), [], node
         for move in moves:
-            face, power = parse_move(move)
-            quarters = turn_quarters(power)
+            face, quarters = move.face, turn_quarters(move.power)
             options = [o for o in self.turns(move) if o[2] == quarters and o[1] == turner == g.ready_for(o[0], face)]
             if not options:
                 return None

@@ -8,7 +8,18 @@ plan on the symbolic state and names the first violated precondition.
 """
 
 from .control import ControlMode, position, position_force
-from .plan import SkillPlan, SkillStep
+from .plan import RawParams, SkillParams, SkillPlan, SkillStep
 from .skill import PlanViolation, Skill, replay
 
-__all__ = ["ControlMode", "PlanViolation", "Skill", "SkillPlan", "SkillStep", "position", "position_force", "replay"]
+__all__ = [
+    "ControlMode",
+    "PlanViolation",
+    "RawParams",
+    "Skill",
+    "SkillParams",
+    "SkillPlan",
+    "SkillStep",
+    "position",
+    "position_force",
+    "replay",
+]

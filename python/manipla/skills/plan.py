@@ -2,18 +2,38 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from .control import ControlMode
 
 
+class SkillParams(Protocol):
+    """A skill's parameters: a typed struct per skill (a domain defines them), written to a plan file
+    as the JSON object `to_dict` gives."""
+
+    def to_dict(self) -> dict[str, Any]: ...
+
+
+@dataclass(frozen=True)
+class RawParams:
+    """Parameters as a plan file has them, for a step whose skill the domain does not know, or whose
+    values do not make the skill's struct (a key missing): the replay names what is wrong."""
+
+    values: Mapping[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.values)
+
+
 @dataclass
 class SkillStep:
     skill: str
     arm: int | None  # the acting arm (None: no arm, e.g. Localize)
-    params: dict
+    params: SkillParams
     control: ControlMode
     start: float = 0.0
     duration: float = 0.0
@@ -28,7 +48,7 @@ class SkillStep:
         out = {
             "skill": self.skill,
             "arm": self.arm,
-            "params": self.params,
+            "params": self.params.to_dict(),
             "control": self.control.to_dict(),
             "start": round(self.start, 6),
             "duration": round(self.duration, 6),

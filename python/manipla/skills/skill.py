@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Generic, TypeVar
 
 from ..core import InputError
+from .plan import SkillParams
 
 State = Any  # a domain's immutable symbolic state
+P = TypeVar("P")
 
 
 class PlanViolation(InputError):
@@ -19,19 +22,28 @@ class PlanViolation(InputError):
 
 
 @dataclass(frozen=True)
-class Skill:
-    """name; required parameter names; violations(state, arm, params) → list of
-    reasons (empty when the skill may run); effect(state, arm, params) → state."""
+class Skill(Generic[P]):
+    """name; the type of its parameters (a struct whose class names the keys it needs in
+    `REQUIRED`); violations(state, arm, params) → list of reasons (empty when the skill may run);
+    effect(state, arm, params) → state."""
 
     name: str
-    parameters: tuple[str, ...]
-    violations: Callable[[State, int | None, dict], list[str]]
-    effect: Callable[[State, int | None, dict], State]
+    params_type: type[P]
+    violations: Callable[[State, int | None, P], list[str]]
+    effect: Callable[[State, int | None, P], State]
 
-    def apply(self, state: State, arm: int | None, params: dict, index: int = 0) -> State:
-        missing = [p for p in self.parameters if p not in params]
-        if missing:
-            raise PlanViolation(index, self.name, f"missing parameter(s) {', '.join(missing)}")
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The names of the parameters the skill needs."""
+        return tuple(getattr(self.params_type, "REQUIRED", ()))
+
+    def apply(self, state: State, arm: int | None, params: SkillParams, index: int = 0) -> State:
+        if not isinstance(params, self.params_type):
+            given = dict(params) if isinstance(params, Mapping) else params.to_dict()
+            missing = [p for p in self.parameters if p not in given]
+            if missing:
+                raise PlanViolation(index, self.name, f"missing parameter(s) {', '.join(missing)}")
+            raise PlanViolation(index, self.name, f"parameters {given} are not a {self.params_type.__name__}")
         reasons = self.violations(state, arm, params)
         if reasons:
             raise PlanViolation(index, self.name, "; ".join(reasons))

@@ -58,14 +58,15 @@ class RubikScene:
 
     def _cube_states(self) -> list[np.ndarray]:
         """The model's qpos before each step: the cubies' joints after the turns before it."""
+        from manipla.rubik.params import TurnParams
         from manipla.sim import puzzle_cube as pc
 
         states = []
         for step, *_ in self.timeline:
             states.append(self.data.qpos.copy())
-            if step.skill == "Turn":
+            if isinstance(step.params, TurnParams):
                 pc.set_layer_turned(
-                    self.model, self.data, self.world.cube, step.params["face"], step.params["quarters"] * np.pi / 2
+                    self.model, self.data, self.world.cube, step.params.face, step.params.quarters * np.pi / 2
                 )
         self.final_qpos = self.data.qpos.copy()
         return states
@@ -73,6 +74,7 @@ class RubikScene:
     def pose(self, t: float):
         """Set the model to time t (joints, fingers, cube); returns the moment (rubik.draw.Moment)."""
         from manipla.rubik.draw import moment_at
+        from manipla.rubik.params import TurnParams
         from manipla.sim import puzzle_cube as pc
 
         m = moment_at(self.timeline, self.cell, t)
@@ -87,10 +89,8 @@ class RubikScene:
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(m.T_body[:3, :3]).ravel())
         d.qpos[self._core + 3 : self._core + 7] = quat
         mujoco.mj_kinematics(self.model, d)
-        if m.face is not None:
-            pc.set_layer_turned(
-                self.model, d, self.world.cube, m.face, m.fraction * m.step.params["quarters"] * np.pi / 2
-            )
+        if m.face is not None and isinstance(m.step.params, TurnParams):
+            pc.set_layer_turned(self.model, d, self.world.cube, m.face, m.fraction * m.step.params.quarters * np.pi / 2)
         return m
 
     def show(self, t: float) -> str:
@@ -131,20 +131,22 @@ def _closure(m, arm: int) -> float:
 
 def _step(s, cell) -> Step:
     """The panel's entry of one skill step: its arm, parameters and control mode."""
+    from manipla.rubik.params import GraspParams, ReachParams, TransferParams, TurnParams
+
     p = s.params
     lines = [f"arm: {cell.arms[s.arm].name if s.arm is not None else 'none (the camera)'}"]
-    g = p.get("grasp")
-    if g:
-        g = g if isinstance(g, dict) else {"face": g.face, "roll": g.roll, "depth": g.depth}
-        lines.append(f"grasp: face {g['face']}, roll {g['roll'] * 90}°, {g['depth']} layer(s)")
-    if "quarters" in p:
-        lines.append(f"turn: face {p['face']} by {p['quarters'] * 90:+d}° about its outward axis")
-    if "orientation" in p:
-        lines.append(f"to: {p['place']}, cube orientation {p['orientation']}")
+    if isinstance(p, (ReachParams, GraspParams)) and p.grasp:
+        g = p.grasp
+        lines.append(f"grasp: face {g.face}, roll {g.roll * 90}°, {g.depth} layer(s)")
+    if isinstance(p, TurnParams):
+        lines.append(f"turn: face {p.face} by {p.quarters * 90:+d}° about its outward axis")
+    if isinstance(p, TransferParams):
+        lines.append(f"to: {p.place}, cube orientation {p.orientation}")
     c = s.control
     lines.append(f"control: {c.kind}" + (f", task frame {c.task_frame}" if c.task_frame else ""))
     axes = "\n".join(f"- {a[0]}: {a[1]} {a[2]:g}" for a in c.axes)
     if s.note:
         lines.append(f"note: {s.note}")
     details = "\n\n".join(lines) + ("\n\n" + axes if axes else "")
-    return Step(f"{s.skill} {p.get('move') or ''}".strip(), s.start, s.end, details)
+    move = p.move if isinstance(p, TurnParams) else None
+    return Step(f"{s.skill} {move or ''}".strip(), s.start, s.end, details)

@@ -26,6 +26,7 @@ from ...sim import puzzle_cube as pc
 from ...sim.gripper import TAXEL_PITCH
 from ..cell import Cell
 from ..costs import CostModel
+from ..params import GraspParams, params_from_dict
 from ..planfile import planned_cube_position
 from .edp import cell_edp
 from .world import CellWorld
@@ -142,8 +143,8 @@ def orders(plan: dict, cell: Cell) -> list[PlanStep]:
         grip = next((value for axis, mode, value in axes if axis == "x" and mode == "force"), 0.0)
         compliant = [axis for axis, mode, _ in axes if mode == "force"] if step["skill"] == "Hold" else []
         timeout = LOOK_TIMEOUT if step["skill"] == "Localize" else 2.0 * step["duration"] + 2.0
-        grasp = (step.get("params") or {}).get("grasp")
-        edge = contact_edge(cell, int(grasp["depth"])) if step["skill"] == "Grasp" and grasp else 0.0
+        params = params_from_dict(step["skill"], step.get("params") or {})
+        edge = contact_edge(cell, params.grasp.depth) if isinstance(params, GraspParams) and params.grasp else 0.0
         order = SkillOrder(i, step["skill"], [list(map(float, q)) for q in path], float(grip), compliant, timeout, edge)
         out.append(
             PlanStep(

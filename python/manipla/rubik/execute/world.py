@@ -107,7 +107,7 @@ class CellWorld:
         moves = invert(solution.moves)
         model, data = self.scene.model, self.scene.data
         for move in moves:
-            pc.set_layer_turned(model, data, self.cube, move[0], {"": -1, "'": 1, "2": 2}[move[1:]] * np.pi / 2)
+            pc.set_layer_turned(model, data, self.cube, move.face, {1: -1, 3: 1, 2: 2}[move.power] * np.pi / 2)
         mujoco.mj_forward(model, data)
         reading = self.read_cube()
         if reading.facelets != target.facelets:
