@@ -12,13 +12,16 @@ from manipla.core import Status
 from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
+from manipla.cube.moves import Moves
 from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
 
 CancelToken = _cube.CancelToken
 
 
 class SolveStatus(Status):
-    """How a search ended (the Rust core's status, by its name)."""
+    """How a search ended: one member for each of the Rust core's two status enums' members
+    (``_cube.SolveStatus`` of the two-phase search, ``_cube.OptimalStatus`` of the optimal one),
+    mapped member to member (:data:`FROM_CORE`), never through their names."""
 
     TARGET_MET = "target_met"  # a solution within max_length, or the first one when there is no target
     OPTIMAL = "optimal"  # optimal search: no shorter solution exists
@@ -29,6 +32,18 @@ class SolveStatus(Status):
     @classmethod
     def successes(cls) -> frozenset[Status]:
         return frozenset({cls.TARGET_MET, cls.OPTIMAL})
+
+
+#: Each member of the core's status enums as the member of :class:`SolveStatus` it is.
+FROM_CORE: dict[_cube.SolveStatus | _cube.OptimalStatus, SolveStatus] = {
+    _cube.SolveStatus.TargetMet: SolveStatus.TARGET_MET,
+    _cube.SolveStatus.Timeout: SolveStatus.TIMEOUT,
+    _cube.SolveStatus.Exhausted: SolveStatus.EXHAUSTED,
+    _cube.SolveStatus.Cancelled: SolveStatus.CANCELLED,
+    _cube.OptimalStatus.Optimal: SolveStatus.OPTIMAL,
+    _cube.OptimalStatus.Timeout: SolveStatus.TIMEOUT,
+    _cube.OptimalStatus.Cancelled: SolveStatus.CANCELLED,
+}
 
 
 #: Bounds of the numeric arguments of :func:`solve` (inclusive). More threads
@@ -65,14 +80,14 @@ class Solution:
     shortest first) and ``enumeration_complete``.
     """
 
-    moves: tuple[str, ...] | None
+    moves: Moves | None
     status: SolveStatus
     max_length: int | None
     time_s: float
     nodes: int
     optimal: bool = False
     lower_bound: int | None = None
-    alternatives: tuple[tuple[str, ...], ...] = ()
+    alternatives: tuple[Moves, ...] = ()
     enumeration_complete: bool = False
 
     @property
@@ -195,8 +210,8 @@ def solve_twophase(
         cancel=cancel,
         progress=_ProgressBar(progress).callback(),
     )
-    moves = tuple(_cube.format_moves(indices).split()) if indices is not None else None
-    return Solution(moves, SolveStatus(status), max_length, seconds, nodes)
+    moves = _moves.from_indices(indices) if indices is not None else None
+    return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
 
 
 def solve_optimal(
@@ -253,14 +268,14 @@ def _solve_optimal(
         max_solutions=max_solutions,
         progress=_ProgressBar(progress).callback(),
     )
-    solutions = tuple(tuple(_cube.format_moves(s).split()) for s in found)
+    solutions = tuple(_moves.from_indices(s) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,
-        status=SolveStatus(status),
+        status=FROM_CORE[status],
         max_length=None,
         time_s=seconds,
         nodes=nodes,
-        optimal=status == "optimal",
+        optimal=status == _cube.OptimalStatus.Optimal,
         lower_bound=lower,
         alternatives=solutions if all_solutions else (),
         enumeration_complete=complete,
@@ -275,7 +290,7 @@ def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset:
     return _cube.optimal_lower_bound(cube.state, str(cache_dir(cache)), preset)
 
 
-def random_scramble(seed: int, threads: int = 1) -> tuple[str, ...]:
+def random_scramble(seed: int, threads: int = 1) -> Moves:
     """A random-state scramble: the inverse of a solution of a uniformly
     random state (the way competition scrambles are made). ``seed`` is in
     0..2**64."""
