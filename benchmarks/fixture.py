@@ -37,7 +37,8 @@ import numpy as np
 from manipla.fixture import coverage
 from manipla.fixture.geometry import head_vertices, point_segment_distances
 from manipla.fixture.head_csp import plan_heads
-from manipla.fixture.motion import MotionPlanner, time_plan
+from manipla.fixture.motion import MotionPlanner
+from manipla.fixture.timing import time_plan
 from manipla.fixture.nlp import place_heads_nlp
 from manipla.fixture.placement import Placer
 from manipla.fixture.contour import VertexType
