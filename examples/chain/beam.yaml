@@ -6,22 +6,22 @@ name: beam
 arms:
   - name: left
     robot: irp6_5dof
-    base: {xyz: [0.0, 0.0, 0.0], rpy_deg: [0, 0, 0]}
-    grasp: {xyz: [-0.5, 0.0, 0.0], R: [[1, 0, 0], [0, -1, 0], [0, 0, -1]]}
+    base: {xyz_m: [0.0, 0.0, 0.0], rpy_deg: [0, 0, 0]}
+    grasp: {xyz_m: [-0.5, 0.0, 0.0], R: [[1, 0, 0], [0, -1, 0], [0, 0, -1]]}
   - name: right
     robot: irp6_5dof
-    base: {xyz: [2.0, 0.0, 0.0], rpy_deg: [0, 0, 180]}
-    grasp: {xyz: [0.5, 0.0, 0.0], R: [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]}
+    base: {xyz_m: [2.0, 0.0, 0.0], rpy_deg: [0, 0, 180]}
+    grasp: {xyz_m: [0.5, 0.0, 0.0], R: [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]}
 object:
   name: beam
   spheres:
-    - {from: [-0.5, 0, 0], to: [0.5, 0, 0], count: 21, radius: 0.04}
+    - {from_m: [-0.5, 0, 0], to_m: [0.5, 0, 0], count: 21, radius_m: 0.04}
 obstacles:
-  - floor: {height: 0.0}
+  - floor: {height_m: 0.0}
 start:
-  object: {xyz: [0.95, -0.35, 0.45], rpy_deg: [0, 0, 15]}
+  object: {xyz_m: [0.95, -0.35, 0.45], rpy_deg: [0, 0, 15]}
   guess_deg: [-30, 100, -130, 30, 30, 30, 100, -130, 30, -30]
 goal:
-  object: {xyz: [1.05, 0.30, 0.60], rpy_deg: [0, 0, -20]}
+  object: {xyz_m: [1.05, 0.30, 0.60], rpy_deg: [0, 0, -20]}
   guess_deg: [30, 100, -130, 30, -30, -30, 100, -130, 30, 30]
-planner: {intervals: 25, margin: 0.005}
+planner: {intervals: 25, margin_m: 0.005}

@@ -6,23 +6,23 @@ name: beam_6dof
 arms:
   - name: left
     robot: irp6_6dof
-    base: {xyz: [0.0, 0.0, 0.0], rpy_deg: [0, 0, 0]}
-    grasp: {xyz: [-0.5, 0.0, 0.0], R: [[1, 0, 0], [0, -1, 0], [0, 0, -1]]}
+    base: {xyz_m: [0.0, 0.0, 0.0], rpy_deg: [0, 0, 0]}
+    grasp: {xyz_m: [-0.5, 0.0, 0.0], R: [[1, 0, 0], [0, -1, 0], [0, 0, -1]]}
   - name: right
     robot: irp6_6dof
-    base: {xyz: [2.0, 0.0, 0.0], rpy_deg: [0, 0, 180]}
-    grasp: {xyz: [0.5, 0.0, 0.0], R: [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]}
+    base: {xyz_m: [2.0, 0.0, 0.0], rpy_deg: [0, 0, 180]}
+    grasp: {xyz_m: [0.5, 0.0, 0.0], R: [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]}
 object:
   name: beam
   spheres:
-    - {from: [-0.5, 0, 0], to: [0.5, 0, 0], count: 21, radius: 0.04}
+    - {from_m: [-0.5, 0, 0], to_m: [0.5, 0, 0], count: 21, radius_m: 0.04}
 obstacles:
-  - box: {centre: [1.0, 0.0, 0.25], half_extents: [0.2, 0.15, 0.25]}
-  - floor: {height: 0.0}
+  - box: {centre_m: [1.0, 0.0, 0.25], half_extents_m: [0.2, 0.15, 0.25]}
+  - floor: {height_m: 0.0}
 start:
-  object: {xyz: [0.97, -0.40, 0.30], rpy_deg: [0, 0, 10]}
+  object: {xyz_m: [0.97, -0.40, 0.30], rpy_deg: [0, 0, 10]}
   guess_deg: [-30, 100, -130, 30, 0, 30, 30, 100, -130, 30, 0, -30]
 goal:
-  object: {xyz: [1.03, 0.42, 0.40], rpy_deg: [0, 10, -12]}
+  object: {xyz_m: [1.03, 0.42, 0.40], rpy_deg: [0, 10, -12]}
   guess_deg: [30, 100, -130, 30, 0, -30, -30, 100, -130, 30, 0, 30]
-planner: {intervals: 25, margin: 0.005}
+planner: {intervals: 25, margin_m: 0.005}

@@ -20,7 +20,7 @@ def test_object_poses_are_solved_by_inverse_kinematics(scene_file):
     m = problem.mechanism
     assert np.linalg.norm(m.closure(problem.q_start)) < 1e-9
     T = m.object_pose(problem.q_goal)
-    assert np.allclose(T[:3, 3], data["goal"]["object"]["xyz"], atol=1e-9)
+    assert np.allclose(T[:3, 3], data["goal"]["object"]["xyz_m"], atol=1e-9)
     assert np.degrees(np.arctan2(T[1, 0], T[0, 0])) == pytest.approx(-20, abs=1e-6)
     assert options.intervals == 25
 
@@ -46,28 +46,37 @@ def _broken(data, edit):
         (lambda d: d.pop("arms"), "'arms' is a required property"),
         (lambda d: d.update(arms=d["arms"][:1]), "arms: .* is too short"),
         (lambda d: d.update(colour="red"), "Additional properties"),
-        (lambda d: d["arms"][0].update(robot="puma"), "no shipped robot 'puma'"),
-        (lambda d: d["arms"][0]["base"].update(xyz=[0, 0]), "arms/0/base/xyz"),
+        (lambda d: d["arms"][0].update(robot="puma"), r"arms\[0\]\.robot: .*no shipped robot 'puma'"),
+        (lambda d: d["arms"][0]["base"].update(xyz_m=[0, 0]), r"arms\[0\]\.base\.xyz_m: .* is too short"),
         (lambda d: d["arms"][0]["grasp"].update(R=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "not a rotation"),
-        (lambda d: d["arms"][0]["grasp"].update(rpy_deg=[0, 0, 0]), "R or rpy_deg, not both"),
-        (lambda d: d["arms"][0]["spheres"][0].update(body="elbow_link"), "'elbow_link' is not a body"),
-        (lambda d: d["arms"][0]["spheres"][0].update(radius=-1), "radius"),
-        (lambda d: d["start"].update(q=[0.0] * 9), "start: expected 10 joint values, got 9"),
-        (lambda d: d.update(goal={}), "goal: give q, q_deg or an object pose"),
-        (lambda d: d["obstacles"].append({"cylinder": {}}), "obstacles/2"),
-        (lambda d: d["planner"].update(intervals=1), "planner/intervals"),
-        (lambda d: d.update(weights=[1, 1, 1]), "weights"),
         (
-            lambda d: d["arms"][0]["spheres"][0].update(radius=float("nan")),
-            "arms/0/spheres/0/radius: nan is not a finite",
+            lambda d: d["arms"][0]["grasp"].update(rpy_deg=[0, 0, 0]),
+            r"arms\[0\]\.grasp: give the rotation as R or rpy_deg, not both",
         ),
         (
-            lambda d: d["obstacles"][0]["box"].update(half_extents=[float("nan"), 0.1, 0.1]),
-            "obstacles/0/box/half_extents/0: nan",
+            lambda d: d["arms"][0]["spheres"][0].update(body="elbow_link"),
+            r"arms\[0\]\.spheres\[0\]\.body: 'elbow_link' is not a body",
         ),
-        (lambda d: d.update(weights=[float("nan"), 1, 1, 1, 1, 1]), "weights/0: nan"),
-        (lambda d: d["arms"][1]["base"].update(xyz=[float("inf"), 0, 0]), "arms/1/base/xyz/0: inf"),
-        (lambda d: d["start"].update(q=[float("nan")] * 10), "start/q/0: nan"),
+        (
+            lambda d: d["arms"][0]["spheres"][0].update(radius_m=-1),
+            r"arms\[0\]\.spheres\[0\]\.radius_m: -1 is less than or equal",
+        ),
+        (lambda d: d["start"].update(q_rad=[0.0] * 9), r"start\.q_rad: expected 10 joint values, got 9"),
+        (lambda d: d.update(goal={}), "goal: give q_rad, q_deg or an object pose"),
+        (lambda d: d["obstacles"].append({"cylinder": {}}), r"obstacles\[2\]: "),
+        (lambda d: d["planner"].update(intervals=1), r"planner\.intervals: 1 is less than the minimum"),
+        (lambda d: d.update(weights=[1, 1, 1]), "weights: .* is too short"),
+        (
+            lambda d: d["arms"][0]["spheres"][0].update(radius_m=float("nan")),
+            r"arms\[0\]\.spheres\[0\]\.radius_m: nan is not a finite",
+        ),
+        (
+            lambda d: d["obstacles"][0]["box"].update(half_extents_m=[float("nan"), 0.1, 0.1]),
+            r"obstacles\[0\]\.box\.half_extents_m\[0\]: nan",
+        ),
+        (lambda d: d.update(weights=[float("nan"), 1, 1, 1, 1, 1]), r"weights\[0\]: nan"),
+        (lambda d: d["arms"][1]["base"].update(xyz_m=[float("inf"), 0, 0]), r"arms\[1\]\.base\.xyz_m\[0\]: inf"),
+        (lambda d: d["start"].update(q_rad=[float("nan")] * 10), r"start\.q_rad\[0\]: nan"),
     ],
 )
 def test_bad_scenes_are_rejected_with_the_reason(box_data, edit, message):
@@ -76,8 +85,8 @@ def test_bad_scenes_are_rejected_with_the_reason(box_data, edit, message):
 
 
 def test_unreachable_goal_pose_is_a_scene_error(box_data):
-    data = _broken(box_data, lambda d: d.update(goal={"object": {"xyz": [1.0, 0.0, 3.0]}}))
-    with pytest.raises(SceneError, match="cannot be reached"):
+    data = _broken(box_data, lambda d: d.update(goal={"object": {"xyz_m": [1.0, 0.0, 3.0]}}))
+    with pytest.raises(SceneError, match=r"goal\.object: the object pose cannot be reached"):
         scene_from_dict(data)
 
 
@@ -90,7 +99,7 @@ def test_missing_and_malformed_files(tmp_path):
         load_scene(bad)
     empty = tmp_path / "empty.yaml"
     empty.write_text("")
-    with pytest.raises(SceneError, match="invalid"):
+    with pytest.raises(SceneError, match=r"\(top level\): None is not of type 'object'"):
         load_scene(empty)
 
 

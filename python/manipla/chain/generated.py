@@ -30,11 +30,11 @@ def tilted_6dof_scene(tilt_deg: float = 20.0) -> dict:
     """`beam_6dof` with the goal also rolled by tilt_deg about the beam's axis."""
     scene = _base(6, f"beam_6dof_tilt{tilt_deg:g}")
     scene["obstacles"] = [
-        {"box": {"centre": [1.0, 0.0, 0.25], "half_extents": [0.2, 0.15, 0.25]}},
-        {"floor": {"height": 0.0}},
+        {"box": {"centre_m": [1.0, 0.0, 0.25], "half_extents_m": [0.2, 0.15, 0.25]}},
+        {"floor": {"height_m": 0.0}},
     ]
-    scene["start"]["object"] = {"xyz": [0.97, -0.40, 0.30], "rpy_deg": [0, 0, 10]}
-    scene["goal"]["object"] = {"xyz": [1.03, 0.42, 0.40], "rpy_deg": [tilt_deg, 10, -12]}
+    scene["start"]["object"] = {"xyz_m": [0.97, -0.40, 0.30], "rpy_deg": [0, 0, 10]}
+    scene["goal"]["object"] = {"xyz_m": [1.03, 0.42, 0.40], "rpy_deg": [tilt_deg, 10, -12]}
     return scene
 
 
@@ -47,20 +47,23 @@ def _base(dof: int, name: str) -> dict:
             {
                 "name": "left",
                 "robot": robot,
-                "base": {"xyz": [0.0, 0.0, 0.0]},
-                "grasp": {"xyz": [-0.5, 0.0, 0.0], "R": DOWN_LEFT},
+                "base": {"xyz_m": [0.0, 0.0, 0.0]},
+                "grasp": {"xyz_m": [-0.5, 0.0, 0.0], "R": DOWN_LEFT},
             },
             {
                 "name": "right",
                 "robot": robot,
-                "base": {"xyz": [2.0, 0.0, 0.0], "rpy_deg": [0, 0, 180]},
-                "grasp": {"xyz": [0.5, 0.0, 0.0], "R": DOWN_RIGHT},
+                "base": {"xyz_m": [2.0, 0.0, 0.0], "rpy_deg": [0, 0, 180]},
+                "grasp": {"xyz_m": [0.5, 0.0, 0.0], "R": DOWN_RIGHT},
             },
         ],
-        "object": {"name": "beam", "spheres": [{"from": [-0.5, 0, 0], "to": [0.5, 0, 0], "count": 21, "radius": 0.04}]},
+        "object": {
+            "name": "beam",
+            "spheres": [{"from_m": [-0.5, 0, 0], "to_m": [0.5, 0, 0], "count": 21, "radius_m": 0.04}],
+        },
         "start": {"guess_deg": start_guess},
         "goal": {"guess_deg": goal_guess},
-        "planner": {"intervals": 25, "margin": 0.005},
+        "planner": {"intervals": 25, "margin_m": 0.005},
     }
 
 
@@ -95,8 +98,8 @@ def _draw(rng: np.random.Generator, seed: int, dof: int | None) -> dict:
     height = rng.uniform(0.35, 0.6)
     wall: dict[str, object] = {
         "name": "wall",
-        "centre": [_r(1.0 + rng.uniform(-0.05, 0.05)), _r(rng.uniform(-0.05, 0.05)), _r(height / 2)],
-        "half_extents": [_r(rng.uniform(0.2, 0.35)), _r(thickness / 2), _r(height / 2)],
+        "centre_m": [_r(1.0 + rng.uniform(-0.05, 0.05)), _r(rng.uniform(-0.05, 0.05)), _r(height / 2)],
+        "half_extents_m": [_r(rng.uniform(0.2, 0.35)), _r(thickness / 2), _r(height / 2)],
         "rpy_deg": [0, 0, _r(rng.uniform(-10, 10), 2)],
     }
     obstacles: list[dict[str, dict[str, object]]] = [{"box": wall}]
@@ -107,21 +110,29 @@ def _draw(rng: np.random.Generator, seed: int, dof: int | None) -> dict:
             {
                 "box": {
                     "name": "box",
-                    "centre": [_r(1.0 + rng.uniform(-0.3, 0.3)), _r(side * rng.uniform(0.12, 0.2)), _r(h2 / 2)],
-                    "half_extents": [_r(rng.uniform(0.05, 0.12)), _r(rng.uniform(0.03, 0.06)), _r(h2 / 2)],
+                    "centre_m": [_r(1.0 + rng.uniform(-0.3, 0.3)), _r(side * rng.uniform(0.12, 0.2)), _r(h2 / 2)],
+                    "half_extents_m": [_r(rng.uniform(0.05, 0.12)), _r(rng.uniform(0.03, 0.06)), _r(h2 / 2)],
                 }
             }
         )
-    obstacles.append({"floor": {"height": 0.0}})
+    obstacles.append({"floor": {"height_m": 0.0}})
     scene["obstacles"] = obstacles
     tilt = rng.uniform(-25, 25) if dof == 6 else 0.0
     pitch = rng.uniform(-10, 10) if dof == 6 else 0.0
     scene["start"]["object"] = {
-        "xyz": [_r(0.97 + rng.uniform(-0.04, 0.04)), _r(-0.40 + rng.uniform(-0.04, 0.04)), _r(rng.uniform(0.28, 0.40))],
+        "xyz_m": [
+            _r(0.97 + rng.uniform(-0.04, 0.04)),
+            _r(-0.40 + rng.uniform(-0.04, 0.04)),
+            _r(rng.uniform(0.28, 0.40)),
+        ],
         "rpy_deg": [0, 0, _r(10 + rng.uniform(-8, 8), 2)],
     }
     scene["goal"]["object"] = {
-        "xyz": [_r(1.03 + rng.uniform(-0.04, 0.04)), _r(0.42 + rng.uniform(-0.04, 0.04)), _r(rng.uniform(0.30, 0.45))],
+        "xyz_m": [
+            _r(1.03 + rng.uniform(-0.04, 0.04)),
+            _r(0.42 + rng.uniform(-0.04, 0.04)),
+            _r(rng.uniform(0.30, 0.45)),
+        ],
         "rpy_deg": [_r(tilt, 2), _r(pitch, 2), _r(-12 + rng.uniform(-8, 8), 2)],
     }
     return scene
