@@ -12,10 +12,10 @@ def test_the_fingerprint_follows_what_the_graph_depends_on(cell):
     assert fingerprint(cell, CostModel()) == base
     assert fingerprint(cell, CostModel(speed=0.4)) != base
     data = yaml.safe_load(SHIPPED.read_text())
-    data["cube"]["size"] = 0.056
+    data["cube"]["size_m"] = 0.056
     assert fingerprint(cell_from_dict(data), CostModel()) != base
     data = yaml.safe_load(SHIPPED.read_text())
-    data["camera"]["xyz"] = [0, 0, 3]  # the camera does not change the graph
+    data["camera"]["xyz_m"] = [0, 0, 3]  # the camera does not change the graph
     assert fingerprint(cell_from_dict(data), CostModel()) == base
 
 

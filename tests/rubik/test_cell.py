@@ -21,21 +21,30 @@ def test_the_shipped_cell_loads_with_the_seeds_frames(cell):
 @pytest.mark.parametrize(
     "edit, where",
     [
-        (lambda d: d.pop("cube"), "cube"),
-        (lambda d: d["cube"].__setitem__("size", -1), "cube/size"),
-        (lambda d: d["arms"].pop(), "arms"),
-        (lambda d: d["arms"][0].__setitem__("robot", "no_such_robot"), "robot 'no_such_robot'"),
-        (lambda d: d["arms"][0].__setitem__("robot", "irp6_5dof"), "6-DOF"),
-        (lambda d: d["arms"][1].__setitem__("name", "left"), "both arms are named"),
-        (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), "home_deg"),
-        (lambda d: d["gripper"].__setitem__("jaw_width", "wide"), "gripper/jaw_width"),
-        (lambda d: d["gripper"].__setitem__("solo_hold_layers", 3), "gripper/solo_hold_layers"),
-        (lambda d: d.__setitem__("colour", "red"), "colour"),
-        (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0), "cube/layer_hold_torque_Nm"),
-        (lambda d: d["cube"].__setitem__("size", float("nan")), "cube/size: nan is not a finite number"),
-        (lambda d: d["gripper"].__setitem__("tip_gap", float("inf")), "gripper/tip_gap: inf"),
-        (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), "cube/layer_hold_torque_Nm"),
-        (lambda d: d["camera"].__setitem__("look_at", d["camera"]["xyz"]), "coincide"),
+        (lambda d: d.pop("cube"), r"\(top level\): 'cube' is a required property"),
+        (lambda d: d["cube"].__setitem__("size_m", -1), r"cube\.size_m: -1 is less than the minimum"),
+        (lambda d: d["arms"].pop(), r"arms: .* is too short"),
+        (lambda d: d["arms"][0].__setitem__("robot", "no_such_robot"), r"arms\[0\]\.robot: 'no_such_robot'"),
+        (lambda d: d["arms"][0].__setitem__("robot", "irp6_5dof"), r"arms\[0\]\.robot: the Rubik planner needs 6-DOF"),
+        (lambda d: d["arms"][1].__setitem__("name", "left"), r"arms\[1\]\.name: both arms are named"),
+        (lambda d: d["arms"][0].__setitem__("home_deg", [0, 0, 0, 0, 0, 0]), r"arms\[0\]\.home_deg: must be 6 angles"),
+        (
+            lambda d: d["gripper"].__setitem__("jaw_width_m", "wide"),
+            r"gripper\.jaw_width_m: 'wide' is not of type 'number'",
+        ),
+        (
+            lambda d: d["gripper"].__setitem__("solo_hold_layers", 3),
+            r"gripper\.solo_hold_layers: 3 is greater than the maximum",
+        ),
+        (lambda d: d.__setitem__("colour", "red"), r"\(top level\): Additional properties .*'colour'"),
+        (
+            lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", 0),
+            r"cube\.layer_hold_torque_Nm: 0 is less than or equal",
+        ),
+        (lambda d: d["cube"].__setitem__("size_m", float("nan")), r"cube\.size_m: nan is not a finite number"),
+        (lambda d: d["gripper"].__setitem__("tip_gap_m", float("inf")), r"gripper\.tip_gap_m: inf"),
+        (lambda d: d["cube"].__setitem__("layer_hold_torque_Nm", "stiff"), r"cube\.layer_hold_torque_Nm: "),
+        (lambda d: d["camera"].__setitem__("look_at_m", d["camera"]["xyz_m"]), r"camera\.look_at_m: coincides"),
     ],
 )
 def test_bad_cells_name_the_field(edit, where):
@@ -57,9 +66,9 @@ def test_missing_and_malformed_files(tmp_path):
 @pytest.mark.parametrize(
     "edit, where",
     [
-        (lambda d: d["gripper"].__setitem__("tip_gap", 0.03), "tip_gap"),
-        (lambda d: d["gripper"].__setitem__("finger_length", 0.02), "finger_length"),
-        (lambda d: d["arms"][0].__setitem__("tool_frame", "no_such_frame"), "no_such_frame"),
+        (lambda d: d["gripper"].__setitem__("tip_gap_m", 0.03), r"gripper\.tip_gap_m: must be below"),
+        (lambda d: d["gripper"].__setitem__("finger_length_m", 0.02), r"gripper\.finger_length_m: must exceed"),
+        (lambda d: d["arms"][0].__setitem__("tool_frame", "no_such_frame"), r"arms\[0\]\.robot: .*no_such_frame"),
     ],
 )
 def test_gripper_geometry_and_tool_frames_are_checked(edit, where):

@@ -1,7 +1,11 @@
 """The work cell: two arms, a cube, a table, a camera, from one YAML/JSON file.
 
 Users bring their own arms (a shipped model name or an MJCF/URDF path,
-relative to the file) and cube size; every error names the field.
+relative to the file) and cube size; every error names the field
+(``<dotted.field>: <reason>``). Units are in the field names (docs/formats.md):
+lengths in metres (``_m``), angles in degrees (``_deg``), torques in N·m
+(``_Nm``); the names before that convention (``size``, ``xyz``, ``jaw_width``,
+...) are still read, with a warning. The schema: docs/schemas/rubik-cell.schema.json.
 """
 
 from __future__ import annotations
@@ -10,11 +14,9 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import jsonschema
 import numpy as np
-import yaml
 
-from manipla.inputs import first_non_finite
+from manipla.inputs.formats import EACH, Alias, check_schema, document_schema, read_document, rename_aliases
 from manipla.robots import RobotModel, RobotModelError
 from manipla.robots.model import MODELS_DIR
 from manipla.robots.transforms import inverse, pose, rpy_matrix
@@ -27,8 +29,8 @@ _VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems"
 _POSE = {
     "type": "object",
     "additionalProperties": False,
-    "required": ["xyz"],
-    "properties": {"xyz": _VEC3, "rpy_deg": _VEC3},
+    "required": ["xyz_m"],
+    "properties": {"xyz_m": _VEC3, "rpy_deg": _VEC3},
 }
 _POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 SCHEMA = {
@@ -57,35 +59,37 @@ SCHEMA = {
         "cube": {
             "type": "object",
             "additionalProperties": False,
-            "required": ["size", "handling_point", "stand"],
+            "required": ["size_m", "handling_point_m", "stand_m"],
             "properties": {
-                "size": {"type": "number", "minimum": 0.01, "maximum": 0.5},
-                "handling_point": _VEC3,
-                "stand": _VEC3,
+                "size_m": {"type": "number", "minimum": 0.01, "maximum": 0.5},
+                "handling_point_m": _VEC3,
+                "stand_m": _VEC3,
                 "layer_hold_torque_Nm": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
             },
         },
         "table": {
             "type": "object",
             "additionalProperties": False,
-            "required": ["centre", "half_extents"],
+            "required": ["centre_m", "half_extents_m"],
             "properties": {
-                "centre": _VEC3,
-                "half_extents": {"type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3},
+                "centre_m": _VEC3,
+                "half_extents_m": {"type": "array", "items": _POSITIVE, "minItems": 3, "maxItems": 3},
             },
         },
         "camera": {
             "type": "object",
             "additionalProperties": False,
-            "required": ["xyz", "look_at"],
-            "properties": {"xyz": _VEC3, "look_at": _VEC3},
+            "required": ["xyz_m", "look_at_m"],
+            "properties": {"xyz_m": _VEC3, "look_at_m": _VEC3},
         },
         "gripper": {
             "type": "object",
             "additionalProperties": False,
-            "required": ["jaw_width", "finger_length", "finger_radius", "palm_radius", "pregrasp_distance"],
+            "required": [
+                f"{k}_m" for k in ("jaw_width", "finger_length", "finger_radius", "palm_radius", "pregrasp_distance")
+            ],
             "properties": {
-                k: _POSITIVE
+                f"{k}_m": _POSITIVE
                 for k in (
                     "jaw_width",
                     "finger_length",
@@ -98,9 +102,37 @@ SCHEMA = {
             }
             | {"solo_hold_layers": {"type": "integer", "minimum": 1, "maximum": 2}},
         },
-        "clearance": {"type": "number", "minimum": 0},
+        "clearance_m": {"type": "number", "minimum": 0},
     },
 }
+_GRIPPER_LENGTHS = (
+    "jaw_width",
+    "finger_length",
+    "finger_radius",
+    "palm_radius",
+    "pregrasp_distance",
+    "tip_gap",
+    "finger_opening",
+)
+# Names before the units were in them: still read, with a warning (docs/formats.md).
+ALIASES = (
+    Alias(("arms", EACH, "base"), "xyz", "xyz_m"),
+    *(Alias(("cube",), k, f"{k}_m") for k in ("size", "handling_point", "stand")),
+    *(Alias(("table",), k, f"{k}_m") for k in ("centre", "half_extents")),
+    *(Alias(("camera",), k, f"{k}_m") for k in ("xyz", "look_at")),
+    *(Alias(("gripper",), k, f"{k}_m") for k in _GRIPPER_LENGTHS),
+    Alias((), "clearance", "clearance_m"),
+)
+
+
+def schema_document() -> dict:
+    """The cell format's JSON Schema as a stand-alone document (docs/schemas/rubik-cell.schema.json)."""
+    return document_schema(
+        SCHEMA,
+        "manipla Rubik cell",
+        "Two 6-DOF arms, a cube, a table, a camera and the grippers (manipla rubik --cell). Units are in "
+        "the field names: _m metres, _deg degrees, _Nm newton-metres.",
+    )
 
 
 # The simulated cube's (sim.puzzle_cube), measured: a torque ramped up at 0.02 N·m/s on its U layer,
@@ -173,45 +205,33 @@ class Cell:
 def load_cell(path: str | Path | None = None) -> Cell:
     """Read a cell file (default: the shipped IRp-6 cell)."""
     path = Path(path) if path is not None else SHIPPED
-    if not path.is_file():
-        raise CellError(f"cell file not found: {path}")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise CellError(f"{path.name}: not a text file (UTF-8)") from None
-    except yaml.YAMLError as exc:
-        raise CellError(f"{path.name}: not valid YAML/JSON: {exc}") from None
-    return cell_from_dict(data, path.parent)
+    data = read_document(path, CellError, "cell file")
+    return cell_from_dict(data, path.parent, source=path.name)
 
 
-def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
-    bad = first_non_finite(data)
-    if bad is not None:
-        raise CellError(f"cell is invalid at {bad[0]}: {bad[1]} is not a finite number")
-    try:
-        jsonschema.validate(data, SCHEMA)
-    except jsonschema.ValidationError as exc:
-        where = "/".join(map(str, exc.absolute_path)) or "(top level)"
-        raise CellError(f"cell is invalid at {where}: {exc.message}") from None
+def cell_from_dict(data, base_dir: Path = Path("."), source: str = "the cell") -> Cell:
+    """The cell `data` describes; its `source` is `data` with the deprecated names replaced."""
+    data = rename_aliases(data, ALIASES, CellError, source)
+    check_schema(data, SCHEMA, CellError)
     first, second = (_arm(spec, base_dir, i) for i, spec in enumerate(data["arms"]))  # two, by the schema
     arms = (first, second)
-    gripper = Gripper(**data["gripper"])
-    _check_gripper(gripper, float(data["cube"]["size"]))
+    gripper = Gripper(**{k.removesuffix("_m"): v for k, v in data["gripper"].items()})
+    _check_gripper(gripper, float(data["cube"]["size_m"]))
     if arms[0].name == arms[1].name:
-        raise CellError(f"arms: both arms are named {arms[0].name!r}")
+        raise CellError(f"arms[1].name: both arms are named {arms[0].name!r}")
     cube = data["cube"]
-    camera = data.get("camera", {"xyz": [0, 0, 2], "look_at": cube["handling_point"]})
+    camera = data.get("camera", {"xyz_m": [0, 0, 2], "look_at_m": cube["handling_point_m"]})
     return Cell(
         name=data.get("name", "cell"),
         arms=arms,
-        cube_size=float(cube["size"]),
-        handling_point=np.array(cube["handling_point"], float),
-        stand=np.array(cube["stand"], float),
-        table_centre=np.array(data["table"]["centre"], float),
-        table_half=np.array(data["table"]["half_extents"], float),
-        camera=_look_at(np.array(camera["xyz"], float), np.array(camera["look_at"], float)),
+        cube_size=float(cube["size_m"]),
+        handling_point=np.array(cube["handling_point_m"], float),
+        stand=np.array(cube["stand_m"], float),
+        table_centre=np.array(data["table"]["centre_m"], float),
+        table_half=np.array(data["table"]["half_extents_m"], float),
+        camera=_look_at(np.array(camera["xyz_m"], float), np.array(camera["look_at_m"], float)),
         gripper=gripper,
-        clearance=float(data.get("clearance", 0.005)),
+        clearance=float(data.get("clearance_m", 0.005)),
         layer_hold_torque=float(cube.get("layer_hold_torque_Nm", LAYER_HOLD_TORQUE)),
         source=data,
     )
@@ -220,16 +240,16 @@ def cell_from_dict(data, base_dir: Path = Path(".")) -> Cell:
 def _check_gripper(g: Gripper, size: float) -> None:
     """The fingers must reach two layers deep with the palm still outside the cube."""
     if not g.tip_gap < size / 3:
-        raise CellError(f"gripper/tip_gap must be below a layer's thickness ({size / 3:.4f} m), got {g.tip_gap}")
+        raise CellError(f"gripper.tip_gap_m: must be below a layer's thickness ({size / 3:.4f} m), got {g.tip_gap}")
     if not g.finger_length > 2 * size / 3 - g.tip_gap:
         raise CellError(
-            f"gripper/finger_length must exceed two layers less the tip gap "
+            f"gripper.finger_length_m: must exceed two layers less the tip gap "
             f"({2 * size / 3 - g.tip_gap:.4f} m), got {g.finger_length}"
         )
 
 
 def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
-    where = f"arms/{index} ({spec['name']})"
+    where = f"arms[{index}]"
     name = spec["robot"]
     try:
         candidate = base_dir / name
@@ -237,13 +257,15 @@ def _arm(spec: dict, base_dir: Path, index: int) -> CellArm:
         robot = RobotModel.from_file(candidate, tool) if candidate.suffix else RobotModel.shipped(name, tool)
         robot_file = candidate if candidate.suffix else MODELS_DIR / f"{name}.xml"
     except (RobotModelError, OSError, ValueError) as exc:
-        raise CellError(f"{where}: robot {name!r}: {exc}") from None
+        raise CellError(f"{where}.robot: {name!r}: {exc}") from None
     if robot.nq != 6:
-        raise CellError(f"{where}: the Rubik planner needs 6-DOF arms (wrist roll last); {name} has {robot.nq} joints")
+        raise CellError(
+            f"{where}.robot: the Rubik planner needs 6-DOF arms (wrist roll last); {name} has {robot.nq} joints"
+        )
     home = np.radians(spec.get("home_deg", np.degrees((robot.limits.lower + robot.limits.upper) / 2)))
     if home.shape != (robot.nq,) or not robot.within_limits(home):
-        raise CellError(f"{where}: home_deg must be {robot.nq} angles within the joint limits")
-    base = pose(spec["base"]["xyz"], rpy_matrix(*np.radians(spec["base"].get("rpy_deg", [0, 0, 0]))))
+        raise CellError(f"{where}.home_deg: must be {robot.nq} angles within the joint limits")
+    base = pose(spec["base"]["xyz_m"], rpy_matrix(*np.radians(spec["base"].get("rpy_deg", [0, 0, 0]))))
     return CellArm(spec["name"], robot, base, home, robot_file.resolve(), tool)
 
 
@@ -251,7 +273,7 @@ def _look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Camera pose with z along the line of sight (the optical axis)."""
     z = target - eye
     if np.linalg.norm(z) < 1e-9:
-        raise CellError("camera: xyz and look_at coincide")
+        raise CellError("camera.look_at_m: coincides with camera.xyz_m")
     z /= np.linalg.norm(z)
     x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
     x /= np.linalg.norm(x)

@@ -146,7 +146,7 @@ def arm_kinematics(cell: Cell) -> list[ArmKinematics]:
         if arm.robot_file is None:
             raise ValueError(f"arm {arm.name}: the cell does not say which robot file it was read from")
         base = spec["base"]
-        out.append(ArmKinematics(arm.robot_file, arm.tool_frame, base["xyz"], base.get("rpy_deg", [0, 0, 0])))
+        out.append(ArmKinematics(arm.robot_file, arm.tool_frame, base["xyz_m"], base.get("rpy_deg", [0, 0, 0])))
     return out
 
 
