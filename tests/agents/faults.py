@@ -31,35 +31,35 @@ GROUPS = ("ui", "mp", "ecp1", "cell")
 def system(deadline: float) -> dict:
     """The system data, every watcher on heartbeat deadline `deadline` (s)."""
     return {
-        "cycle": 0.002,
-        "world": {"arms": [{"name": "edp1", "robot": "irp6_5dof", "q0": Q0}]},
+        "cycle_s": 0.002,
+        "world": {"arms": [{"name": "edp1", "robot": "irp6_5dof", "q0_rad": Q0}]},
         "agents": [
             {
                 "name": "ui",
                 "role": "UI",
                 "kernel": "manipla.agents.ui:ui",
-                "period": 0.01,
+                "period_s": 0.01,
                 "args": {"me": "ui", "mp": "mp", "deadline": deadline},
             },
             {
                 "name": "mp",
                 "role": "MP",
                 "kernel": "manipla.agents.kernels:supervisor",
-                "period": 0.002,
+                "period_s": 0.002,
                 "args": {"watch": ["ecp1", "edp1", "force1"], "deadline": deadline, "task": "reach"},
             },
             {
                 "name": "ecp1",
                 "role": "ECP",
                 "kernel": "manipla.agents.kernels:joint_mover",
-                "period": 0.002,
+                "period_s": 0.002,
                 "args": {"edp": "edp1", "goal": GOAL, "speed": SPEED, "mp": "mp", "deadline": deadline},
             },
             {
                 "name": "edp1",
                 "role": "EDP",
                 "kernel": "manipla.agents.kernels:mujoco_edp",
-                "period": 0.002,
+                "period_s": 0.002,
                 "process": "cell",
                 "args": {"name": "edp1", "period": 0.002, "ecp": "ecp1", "deadline": deadline},
             },
@@ -67,7 +67,7 @@ def system(deadline: float) -> dict:
                 "name": "force1",
                 "role": "VSP",
                 "kernel": "manipla.agents.vsp:force_vsp",
-                "period": 0.002,
+                "period_s": 0.002,
                 "process": "cell",
                 "args": {"me": "force1", "arm": "edp1"},
             },

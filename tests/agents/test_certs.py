@@ -111,7 +111,7 @@ def with_ca(tmp_path, capsys):
     ],
 )
 def test_bad_tls_settings_are_refused_naming_the_field(with_ca, zenoh, says):
-    with pytest.raises(SystemFileError, match=f"system.yaml: {says}"):
+    with pytest.raises(SystemFileError, match=f"^{says}"):
         load_system(system_file(with_ca, zenoh))
 
 
@@ -126,5 +126,7 @@ def test_tls_paths_are_relative_to_the_system_file_and_reserved_names_are_refuse
     with pytest.raises(ValueError, match="zenoh.tls.certificate: .*ecp1.pem: No such file"):
         settings.tls.check("ecp1")  # checked when a session presents it
     router = {**AGENT, "name": "router"}
-    with pytest.raises(SystemFileError, match="process group 'router': with zenoh.tls the name is the router's"):
+    with pytest.raises(
+        SystemFileError, match=r"^agents\[0\]\.name: process group 'router': with zenoh.tls the name is the router's"
+    ):
         load_system(system_file(with_ca, {"tls": TLS}, [router]))

@@ -78,14 +78,14 @@ def test_the_skew_allowed_comes_from_the_system_file(tmp_path):
 
     path = tmp_path / "system.yaml"
     spec = {"name": "mp", "role": "MP", "kernel": "manipla.agents.kernels:supervisor", "args": {"watch": []}}
-    path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew": 0.01}))
+    path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew_s": 0.01}))
     mp = build_system(load_system(path)).agents["mp"]
     assert not mp.receive(encode("edp", "heartbeat/edp", 1, 0.05, Heartbeat("active")))  # 50 ms ahead: too far
-    path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew": "soon"}))
+    path.write_text(yaml.safe_dump({"agents": [spec], "max_clock_skew_s": "soon"}))
     try:
         load_system(path)
     except SystemFileError as exc:
-        assert "'max_clock_skew' must be a positive number of seconds" in str(exc)
+        assert "max_clock_skew_s: must be a positive number of seconds" in str(exc)
     else:
         raise AssertionError("a max_clock_skew that is no number was accepted")
 

@@ -35,7 +35,7 @@ def system_file(tmp_path, zenoh):
     ],
 )
 def test_bad_zenoh_settings_are_refused_with_a_clear_error(tmp_path, zenoh, message):
-    with pytest.raises(SystemFileError, match=f"system.yaml: {message}"):
+    with pytest.raises(SystemFileError, match=f"^{message}"):
         load_system(system_file(tmp_path, zenoh))
 
 

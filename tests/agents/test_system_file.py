@@ -17,41 +17,41 @@ GOOD_AGENT = "{name: a, role: ECP, kernel: 'manipla.agents.kernels:joint_mover'}
 @pytest.mark.parametrize(
     "text, says",
     [
-        ("- just\n- a list\n", "a system file is a mapping"),
+        ("- just\n- a list\n", "(top level): a system file is a mapping"),
         ("agents: [\n", "not valid YAML"),
-        ("agents: [1]\n", "agents[0] must be a mapping"),
-        ("agents: [{name: a, role: ECP}]\n", "agents[0] has no 'kernel'"),
-        ("agents: [{name: a, role: ECP, kernel: 5}]\n", "agents[0].kernel must be 'module:function'"),
-        ("agents: [{name: a, role: ECP, kernel: nocolon}]\n", "agents[0].kernel must be 'module:function'"),
-        ("agents: [{name: a, role: BOSS, kernel: 'm:f'}]\n", "agents[0].role 'BOSS' is not one of"),
-        ("agents: [{name: 'a/b', role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
-        ("agents: [{name: 7, role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', args: [1]}]\n", "agents[0].args must be a mapping"),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 0}]\n", "agents[0].period must be a positive"),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', period: 0.0015}]\n", "not a whole multiple of the cycle"),
-        ("cycle: 0\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
-        ("cycle: -0.001\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
-        ("cycle: fast\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
-        ("cycle: .inf\nagents: [" + GOOD_AGENT + "]\n", "'cycle' must be a positive number"),
-        ("agents: [" + GOOD_AGENT + ", " + GOOD_AGENT + "]\n", "agent names must be unique"),
-        ("agents: [{name: '-x', role: ECP, kernel: 'm:f'}]\n", "agents[0].name must be letters"),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', process: '../escape'}]\n", "agents[0].process must be letters"),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', process: ''}]\n", "agents[0].process must be letters"),
+        ("agents: [1]\n", "agents[0]: must be a mapping"),
+        ("agents: [{name: a, role: ECP}]\n", "agents[0]: has no 'kernel'"),
+        ("agents: [{name: a, role: ECP, kernel: 5}]\n", "agents[0].kernel: must be 'module:function'"),
+        ("agents: [{name: a, role: ECP, kernel: nocolon}]\n", "agents[0].kernel: must be 'module:function'"),
+        ("agents: [{name: a, role: BOSS, kernel: 'm:f'}]\n", "agents[0].role: 'BOSS' is not one of"),
+        ("agents: [{name: 'a/b', role: ECP, kernel: 'm:f'}]\n", "agents[0].name: must be letters"),
+        ("agents: [{name: 7, role: ECP, kernel: 'm:f'}]\n", "agents[0].name: must be letters"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', args: [1]}]\n", "agents[0].args: must be a mapping"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', period_s: 0}]\n", "agents[0].period_s: must be a positive"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', period_s: 0.0015}]\n", "not a whole multiple of the cycle"),
+        ("cycle_s: 0\nagents: [" + GOOD_AGENT + "]\n", "cycle_s: must be a positive number"),
+        ("cycle_s: -0.001\nagents: [" + GOOD_AGENT + "]\n", "cycle_s: must be a positive number"),
+        ("cycle_s: fast\nagents: [" + GOOD_AGENT + "]\n", "cycle_s: must be a positive number"),
+        ("cycle_s: .inf\nagents: [" + GOOD_AGENT + "]\n", "cycle_s: must be a positive number"),
+        ("agents: [" + GOOD_AGENT + ", " + GOOD_AGENT + "]\n", "agents[1].name: agent names must be unique"),
+        ("agents: [{name: '-x', role: ECP, kernel: 'm:f'}]\n", "agents[0].name: must be letters"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', process: '../escape'}]\n", "agents[0].process: must be letters"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', process: ''}]\n", "agents[0].process: must be letters"),
         ("agents: [" + GOOD_AGENT + "]\nagents: [" + GOOD_AGENT + "]\n", "the key 'agents' is given twice (line 2)"),
-        ("agents: [" + GOOD_AGENT + "]\nagent_count: 1\n", "unknown field(s) ['agent_count']"),
+        ("agents: [" + GOOD_AGENT + "]\nagent_count: 1\n", "(top level): unknown field(s) ['agent_count']"),
         ("agents: [{name: a, role: ECP, kernel: 'm:f', colour: red}]\n", "agents[0]: unknown field(s) ['colour']"),
         (
-            "agents: [{name: a, role: ECP, kernel: 'm:f', period: 1e300}]\n",
-            "agents[0].period 1e+300 s is longer than 10.0 s",
+            "agents: [{name: a, role: ECP, kernel: 'm:f', period_s: 1e300}]\n",
+            "agents[0].period_s: 1e+300 s is longer than 10.0 s",
         ),
-        ("agents: [{name: a, role: ECP, kernel: 'm:f', startup: soon}]\n", "agents[0].startup must be a positive"),
+        ("agents: [{name: a, role: ECP, kernel: 'm:f', startup_s: soon}]\n", "agents[0].startup_s: must be a positive"),
         (
-            "agents: [{name: a, role: ECP, kernel: 'm:f', startup: 1e6}]\n",
-            "agents[0].startup 1e6 s is longer than 600 s",
+            "agents: [{name: a, role: ECP, kernel: 'm:f', startup_s: 1e6}]\n",
+            "agents[0].startup_s: 1e6 s is longer than 600 s",
         ),
-        ("cycle: 1e-9\nagents: [" + GOOD_AGENT + "]\n", "'cycle' 1e-09 s is outside 1e-05..1.0 s"),
-        ("time_scale: 200\nagents: [" + GOOD_AGENT + "]\n", "'time_scale' 200.0 is more than 100"),
-        ("time_scale: 0\nagents: [" + GOOD_AGENT + "]\n", "'time_scale' must be a positive number"),
+        ("cycle_s: 1e-9\nagents: [" + GOOD_AGENT + "]\n", "cycle_s: 1e-09 s is outside 1e-05..1.0 s"),
+        ("time_scale: 200\nagents: [" + GOOD_AGENT + "]\n", "time_scale: 200.0 is more than 100"),
+        ("time_scale: 0\nagents: [" + GOOD_AGENT + "]\n", "time_scale: must be a positive number"),
         ("agents: &a [*a]\n", "not valid YAML (an alias refers to the list or mapping it is in)"),
         ("agents: [{name: a, role: ECP, kernel: 'm:f', args: &a {x: *a}}]\n", "an alias refers to the list or mapping"),
         (
@@ -71,14 +71,14 @@ def test_a_bad_system_file_is_refused_with_the_field_named(tmp_path, text, says)
 
 def test_a_good_system_file_with_a_slower_agent_loads(tmp_path):
     path = tmp_path / "system.yaml"
-    path.write_text("cycle: 0.002\nagents: [{name: a, role: ECP, kernel: 'm:f', period: 0.01}]\n")
-    assert load_system(path)["agents"][0]["period"] == 0.01
+    path.write_text("cycle_s: 0.002\nagents: [{name: a, role: ECP, kernel: 'm:f', period_s: 0.01}]\n")
+    assert load_system(path)["agents"][0]["period_s"] == 0.01
 
 
 def test_seconds_written_without_a_dot_are_numbers_too(tmp_path):
     path = tmp_path / "system.yaml"  # YAML reads 2e-3 as a string
-    path.write_text("cycle: 2e-3\nagents: [{name: a, role: ECP, kernel: 'm:f', period: 1e-2, process: cell-1}]\n")
-    assert load_system(path)["cycle"] == "2e-3"
+    path.write_text("cycle_s: 2e-3\nagents: [{name: a, role: ECP, kernel: 'm:f', period_s: 1e-2, process: cell-1}]\n")
+    assert load_system(path)["cycle_s"] == "2e-3"
 
 
 def test_a_kernel_names_message_classes_for_its_topics():
@@ -186,4 +186,4 @@ def test_agents_in_processes_give_their_peers_longer_to_start_unless_the_file_sa
     }
     assert build_agent(spec).kernel.startup == 5.0  # in one process all start at once
     assert build_agent(spec, wall_clock=True).kernel.startup == PROCESS_STARTUP
-    assert build_agent({**spec, "startup": 2.0}, wall_clock=True).kernel.startup == 2.0
+    assert build_agent({**spec, "startup_s": 2.0}, wall_clock=True).kernel.startup == 2.0

@@ -297,7 +297,7 @@ def test_two_hosts_shares_of_one_system_run_it_together_through_a_router(tmp_pat
     data = load_system(EXAMPLE)
     data["zenoh"] = {"mode": "client", "connect": [router]}
     for spec in data["agents"]:
-        spec["startup"] = 30.0  # the hosts' shares start one after the other
+        spec["startup_s"] = 30.0  # the hosts' shares start one after the other
     system = tmp_path / "two_hosts.yaml"
     system.write_text(yaml.safe_dump(data))
     hub = ZenohTransport(session_config(listen=[router], mode="router"))

@@ -167,14 +167,14 @@ def _edited_cell(edit, tmp_path):
 
 
 def test_a_cube_out_of_reach_is_reported_with_the_cause(tmp_path, tables_dir):
-    cell = _edited_cell(lambda d: d["cube"].__setitem__("stand", [0, -2.5, 0.5285]), tmp_path)
+    cell = _edited_cell(lambda d: d["cube"].__setitem__("stand_m", [0, -2.5, 0.5285]), tmp_path)
     plan = plan_rubik(Cube.random(1), cell)  # the stand is not part of the cached graph
     assert plan.status == "infeasible" and "reach the cube on its stand" in plan.reason
 
 
 def test_an_unreachable_cell_layout_is_reported_with_the_cause(tmp_path, tables_dir):
     def apart(d):
-        d["arms"][0]["base"]["xyz"] = [-3.0, 0, 0]
+        d["arms"][0]["base"]["xyz_m"] = [-3.0, 0, 0]
 
     plan = plan_rubik(Cube.random(1), _edited_cell(apart, tmp_path), cache=tmp_path)
     assert plan.status == "infeasible" and "cannot hold the cube together" in plan.reason

@@ -11,10 +11,10 @@ from .conftest import DOWN
 # 0.67 m in front of its base (x = 0.67 and x = 0.93), 5 cm above the block's top.
 CELL = {
     "arms": [
-        {"name": "left", "q0": DOWN["irp6_5dof"].tolist()},
-        {"name": "right", "base": [1.6, 0, 0], "yaw": 180, "q0": DOWN["irp6_5dof"].tolist()},
+        {"name": "left", "q0_rad": DOWN["irp6_5dof"].tolist()},
+        {"name": "right", "base_m": [1.6, 0, 0], "yaw_deg": 180, "q0_rad": DOWN["irp6_5dof"].tolist()},
     ],
-    "blocks": [{"name": "block", "centre": [0.8, 0.0, 0.755], "half_extents": [0.2, 0.15, 0.1]}],
+    "blocks": [{"name": "block", "centre_m": [0.8, 0.0, 0.755], "half_extents_m": [0.2, 0.15, 0.1]}],
 }
 
 
@@ -65,17 +65,50 @@ def test_a_process_share_keeps_only_its_arms():
 @pytest.mark.parametrize(
     "change, message",
     [
-        ({"arms": []}, "no arm to simulate"),
+        ({"arms": []}, r"world\.arms: no arm to simulate"),
         (
-            {"blocks": [{"name": "b", "centre": [0, 0], "half_extents": [1, 1, 1]}]},
-            r"world.blocks\[0\].centre: expected a list of 3",
+            {"blocks": [{"name": "b", "centre_m": [0, 0], "half_extents_m": [1, 1, 1]}]},
+            r"world\.blocks\[0\]\.centre_m: expected a list of 3",
         ),
-        ({"blocks": [{"name": "b", "centre": [0, 0, 0], "half_extents": [1, 1, 1], "mass": 1}]}, "a block is fixed"),
-        ({"objects": [{"name": "o", "centre": [0, 0, 0], "half_extents": [1, 1, 1]}]}, "an object needs a mass"),
-        ({"arms": [{"name": "a", "colour": "red"}]}, r"unknown field\(s\) \['colour'\]"),
-        ({"lights": []}, r"unknown section\(s\) \['lights'\]"),
+        (
+            {"blocks": [{"name": "b", "centre_m": [0, 0, 0], "half_extents_m": [1, 1, 1], "mass_kg": 1}]},
+            r"world\.blocks\[0\]\.mass_kg: a block is fixed",
+        ),
+        (
+            {"objects": [{"name": "o", "centre_m": [0, 0, 0], "half_extents_m": [1, 1, 1]}]},
+            r"world\.objects\[0\]: an object needs a mass",
+        ),
+        ({"arms": [{"name": "a", "colour": "red"}]}, r"world\.arms\[0\]: unknown field\(s\) \['colour'\]"),
+        ({"lights": []}, r"world: unknown field\(s\) \['lights'\]"),
+        ({"arms": [{"name": "a", "yaw_deg": "north"}]}, r"world\.arms\[0\]\.yaw_deg: 'north' is not of type 'number'"),
+        (
+            {"blocks": [{"name": "b", "centre_m": [0, 0, 0], "half_extents_m": [1, 1, 1], "centre": [0, 0, 0]}]},
+            r"world\.blocks\[0\]\.centre: give 'centre_m' or its deprecated name 'centre', not both",
+        ),
     ],
 )
 def test_bad_world_sections_say_what_is_wrong(change, message):
     with pytest.raises(WorldSpecError, match=message):
         World.from_spec({**CELL, **change})
+
+
+def test_the_names_before_the_units_were_in_them_still_build_the_same_world(caplog):
+    """A world section written with the old names (base, yaw, q0, centre, half_extents) builds the
+    same world, and one warning lists the names to change."""
+    old = {
+        "arms": [
+            {"name": "left", "q0": DOWN["irp6_5dof"].tolist()},
+            {"name": "right", "base": [1.6, 0, 0], "yaw": 180, "q0": DOWN["irp6_5dof"].tolist()},
+        ],
+        "blocks": [{"name": "block", "centre": [0.8, 0.0, 0.755], "half_extents": [0.2, 0.15, 0.1]}],
+    }
+    with caplog.at_level("WARNING", logger="manipla.inputs"):
+        then = World.from_spec(old)
+    (record,) = [r for r in caplog.records if r.name == "manipla.inputs.formats"]
+    assert (
+        "world.arms[1].yaw -> yaw_deg" in record.getMessage()
+        and "world.blocks[0].centre -> centre_m" in record.getMessage()
+    )
+    now = World.from_spec(CELL)
+    for arm in ("left", "right"):
+        assert np.allclose(then.driver(arm).state().tool_pose, now.driver(arm).state().tool_pose)

@@ -177,15 +177,13 @@ def refused(argv, capsys) -> str:
 
 def test_a_missing_or_invalid_system_file_is_refused(tmp_path, capsys):
     missing = tmp_path / "missing.yaml"
-    assert refused(["view", "--live", str(missing)], capsys) == f"error: --live: system file not found: {missing}\n"
+    assert refused(["view", "--live", str(missing)], capsys) == f"error: --live: {missing}: system file not found\n"
     bad = tmp_path / "bad.yaml"
     bad.write_text("agents: []\n")
-    assert (
-        refused(["view", "--live", str(bad)], capsys) == "error: --live: bad.yaml: 'agents' must be a non-empty list\n"
-    )
+    assert refused(["view", "--live", str(bad)], capsys) == "error: --live: agents: must be a non-empty list\n"
     bad.write_text(SYSTEM.read_text() + "world: {arms: [{name: edp1, colour: red}]}\n")
     assert refused(["view", "--live", str(bad)], capsys).startswith(
-        "error: --live: bad.yaml: world.arms[0] (edp1): unknown field(s) ['colour']"
+        "error: --live: world.arms[0]: unknown field(s) ['colour'] in 'edp1'"
     )
     assert refused(["view", "--live", str(SYSTEM), str(SYSTEM)], capsys).startswith(
         "error: --live: give a system file to attach to or FILE to view, not both"

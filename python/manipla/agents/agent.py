@@ -37,7 +37,7 @@ STALL_GRACE = 0.1  # s after its loop stalled that an agent waits for what its p
 # before it judges their silence again: a process continued after SIGSTOP takes
 # in the backlog on Zenoh's threads, which may run after its loop's first cycle
 MAX_CLOCK_SKEW = 1.0  # s a message may be stamped ahead of the receiver's clock (the system file's
-# max_clock_skew): a stamp further ahead would make the sender look alive
+# max_clock_skew_s): a stamp further ahead would make the sender look alive
 # (its heartbeat's age negative) for that long after it froze
 
 
@@ -214,7 +214,7 @@ class Agent:
         if (ahead := envelope.stamp - at) > self.max_skew:
             return (
                 f"{sender} on {topic} stamped {ahead:.3f} s ahead of this clock (more than the "
-                f"{self.max_skew:g} s max_clock_skew)"
+                f"{self.max_skew:g} s max_clock_skew_s)"
             ), "future"
         if not self._sequences.fresh(sender, topic, envelope.session, envelope.seq):
             return f"stale sequence number {envelope.seq} from {sender} on {topic}", "stale"

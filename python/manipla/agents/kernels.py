@@ -22,6 +22,7 @@ from .agent import Kernel, Watching
 from .behaviour import Behaviour, Context, Quiet, carried
 from .messages import Command, ForceTask, JointState, JointTarget, Report, Wrench
 from .registry import kernel_factory
+from .systemfile import block_fields
 
 if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only where an EDP is made
     from ..sim import EffectorDriver, TaskFrameCommand
@@ -277,9 +278,9 @@ def mujoco_edp(
     if own:
         from ..sim import World
 
-        blocks = [] if block is None else [{"name": "block", **block}]
+        blocks = [] if block is None else [{"name": "block", **block_fields(block)}]
         world = World.from_spec(
-            {"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0": q0})}], "blocks": blocks}
+            {"arms": [{"name": name, "robot": robot, **({} if q0 is None else {"q0_rad": q0})}], "blocks": blocks}
         )
     servo = Servo(name, world.driver(name), period, steps_world=own)
     return Kernel(

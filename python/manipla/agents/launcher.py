@@ -2,7 +2,8 @@
 
 A system file (YAML) lists agents with a role, a kernel factory
 ("module:function") and its arguments; optionally a `world` (the simulated
-cell, see manipla.sim.world) and `zenoh` settings (see zenoh_settings). A
+cell, see manipla.sim.world) and `zenoh` settings (see zenoh_settings); its
+schema and the field names before the units were in them: systemfile. A
 factory that takes a `world` argument is given the world of the process it
 runs in.
 
@@ -38,7 +39,7 @@ from pathlib import Path
 
 import yaml
 
-from ..core import InputError
+from ..inputs.formats import check_schema
 from .agent import MAX_CLOCK_SKEW, Agent, Kernel, Role
 from .lifecycle import State
 from .messages import Heartbeat, MessageError, decode
@@ -46,6 +47,7 @@ from .realtime import MAX_TIME_SCALE
 from .registry import is_kernel_factory
 from .runlog import PAYLOAD_LIMIT
 from .system import System
+from .systemfile import SCHEMA, SystemFileError, normalise
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
 from .zenoh_tls import OPERATOR, ROUTER
@@ -54,8 +56,8 @@ PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h)
 
 
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")  # names topics, log files and a command-line argument
-TOP_KEYS = {"agents", "cycle", "world", "zenoh", "realtime_priority", "wake_latency_us", "max_clock_skew", "time_scale"}
-AGENT_KEYS = {"name", "role", "kernel", "args", "period", "process", "startup"}
+TOP_KEYS = set(SCHEMA["properties"])
+AGENT_KEYS = set(SCHEMA["properties"]["agents"]["items"]["properties"])
 STARTUP_MAX = 600.0  # s: the longest start-up grace an agent may give the peers it watches
 # s a process's agents wait by default for the peers they watch to start (the Kernel's 5 s is for
 # one process, where all start at once): processes start side by side, and one importing MuJoCo
@@ -64,11 +66,7 @@ PROCESS_STARTUP = 30.0
 CYCLE_RANGE = (1e-5, 1.0)  # s: a loop faster than 10 µs cannot keep time; slower than 1 s is no control loop
 PERIOD_MAX = 10.0  # s
 MAX_ALIASES = 64  # YAML aliases a system file may use (an alias bomb expands exponentially)
-SKEW_MAX = 60.0  # s: the most max_clock_skew may allow
-
-
-class SystemFileError(InputError):
-    """A system file that cannot be used: the message names the agent and field."""
+SKEW_MAX = 60.0  # s: the most max_clock_skew_s may allow
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -117,54 +115,65 @@ def _refuse_cycles(value, inside: list) -> None:
 
 
 def load_system(path: str | Path) -> dict:
+    """The system file at `path`, checked, with the deprecated field names replaced by the new ones."""
     path = Path(path)
     if not path.is_file():
-        raise SystemFileError(f"system file not found: {path}")
+        raise SystemFileError(f"{path}: system file not found")
     try:
         data = _read_yaml(path) or {}
+    except UnicodeDecodeError:
+        raise SystemFileError(f"{path.name}: not a text file (UTF-8)") from None
     except yaml.YAMLError as exc:
         raise SystemFileError(f"{path.name}: not valid YAML ({exc})") from None
     except RecursionError:
         raise SystemFileError(f"{path.name}: not valid YAML (an alias refers to itself)") from None
     if not isinstance(data, dict):
-        raise SystemFileError(f"{path.name}: a system file is a mapping (agents, cycle, world, zenoh, ...)")
+        raise SystemFileError("(top level): a system file is a mapping (agents, cycle_s, world, zenoh, ...)")
+    data = normalise(data, path.name)
+    check_system(data, path)
+    return data
+
+
+def check_system(data: dict, path: Path) -> None:
+    """Every check of the system document (new field names) of the file at `path` (TLS paths are
+    relative to its folder): the launcher's own, whose messages say more, then the schema."""
     unknown = sorted(set(map(str, data)) - TOP_KEYS)
     if unknown:
-        raise SystemFileError(f"{path.name}: unknown field(s) {unknown}; allowed: {sorted(TOP_KEYS)}")
-    cycle = _positive_seconds(data.get("cycle", 0.001), f"{path.name}: 'cycle'")
+        raise SystemFileError(f"(top level): unknown field(s) {unknown}; allowed: {sorted(TOP_KEYS)}")
+    cycle = _positive_seconds(data.get("cycle_s", 0.001), "cycle_s")
     if not CYCLE_RANGE[0] <= cycle <= CYCLE_RANGE[1]:
-        raise SystemFileError(f"{path.name}: 'cycle' {cycle} s is outside {CYCLE_RANGE[0]}..{CYCLE_RANGE[1]} s")
+        raise SystemFileError(f"cycle_s: {cycle} s is outside {CYCLE_RANGE[0]}..{CYCLE_RANGE[1]} s")
     agents = data.get("agents")
     if not isinstance(agents, list) or not agents:
-        raise SystemFileError(f"{path.name}: 'agents' must be a non-empty list")
+        raise SystemFileError("agents: must be a non-empty list")
     for i, spec in enumerate(agents):
-        _check_agent(spec, f"{path.name}: agents[{i}]", cycle)
+        _check_agent(spec, f"agents[{i}]", cycle)
     names = [spec["name"] for spec in agents]
     if len(set(names)) != len(names):
-        raise SystemFileError(f"{path.name}: agent names must be unique, got {names}")
+        repeated = next(i for i, name in enumerate(names) if name in names[:i])
+        raise SystemFileError(f"agents[{repeated}].name: agent names must be unique, got {names}")
     if not isinstance(data.get("realtime_priority", False), bool):
-        raise SystemFileError(f"{path.name}: 'realtime_priority' must be true or false")
+        raise SystemFileError("realtime_priority: must be true or false")
     if data.get("wake_latency_us") is not None:
         try:
             check_wake_latency(data["wake_latency_us"])
         except ValueError as exc:
-            raise SystemFileError(f"{path.name}: 'wake_latency_us': {exc}") from None
-    if "world" in data and not isinstance(data["world"], dict):
-        raise SystemFileError(f"{path.name}: 'world' must be a mapping (arms, blocks, objects, camera)")
-    if (
-        "max_clock_skew" in data
-        and _positive_seconds(data["max_clock_skew"], f"{path.name}: 'max_clock_skew'") > SKEW_MAX
-    ):
-        raise SystemFileError(f"{path.name}: 'max_clock_skew' {data['max_clock_skew']} s is more than {SKEW_MAX:.0f} s")
+            raise SystemFileError(f"wake_latency_us: {exc}") from None
+    if "world" in data:
+        from ..sim.world import check_spec
+
+        check_spec(data["world"], SystemFileError)
+    if "max_clock_skew_s" in data and _positive_seconds(data["max_clock_skew_s"], "max_clock_skew_s") > SKEW_MAX:
+        raise SystemFileError(f"max_clock_skew_s: {data['max_clock_skew_s']} s is more than {SKEW_MAX:.0f} s")
     if "time_scale" in data:
-        scale = _positive_seconds(data["time_scale"], f"{path.name}: 'time_scale'")
+        scale = _positive_seconds(data["time_scale"], "time_scale", "a positive number")
         if scale > MAX_TIME_SCALE:
             raise SystemFileError(
-                f"{path.name}: 'time_scale' {scale} is more than {MAX_TIME_SCALE:g} (a 0.1 s "
+                f"time_scale: {scale} is more than {MAX_TIME_SCALE:g} (a 0.1 s "
                 "period would take less wall time than one cycle's work)"
             )
     _check_zenoh(data, path)
-    return data
+    check_schema(data, SCHEMA, SystemFileError)
 
 
 def time_scale(data: dict) -> float:
@@ -176,11 +185,16 @@ def _check_zenoh(data: dict, path: Path) -> None:
     try:
         settings = zenoh_settings(data, path)
     except ZenohSettingsError as exc:
-        raise SystemFileError(f"{path.name}: {exc}") from None
+        raise SystemFileError(str(exc)) from None
     reserved = sorted(set(groups(data)) & {ROUTER, OPERATOR})
     if settings.tls is not None and reserved:
+        where = next(
+            f"agents[{i}].{'process' if 'process' in spec else 'name'}"
+            for i, spec in enumerate(data["agents"])
+            if spec.get("process", spec["name"]) == reserved[0]
+        )
         raise SystemFileError(
-            f"{path.name}: process group {reserved[0]!r}: with zenoh.tls the name is the "
+            f"{where}: process group {reserved[0]!r}: with zenoh.tls the name is the "
             f"{reserved[0]}'s identity (its certificate's); name the group otherwise"
         )
 
@@ -191,53 +205,58 @@ def zenoh_settings(data: dict, path: Path) -> ZenohSettings:
 
 
 def clock_skew(data: dict) -> float:
-    """How far ahead of a receiver's clock a message may be stamped (max_clock_skew)."""
-    return float(data.get("max_clock_skew", MAX_CLOCK_SKEW))
+    """How far ahead of a receiver's clock a message may be stamped (max_clock_skew_s)."""
+    return float(data.get("max_clock_skew_s", MAX_CLOCK_SKEW))
 
 
-def _positive_seconds(value, where: str) -> float:
+def cycle_of(data: dict) -> float:
+    """The system's cycle in seconds (cycle_s, default 0.001)."""
+    return float(data.get("cycle_s", 0.001))
+
+
+def _positive_seconds(value, where: str, what: str = "a positive number of seconds") -> float:
     """A positive, finite number; YAML reads 2e-3 (no dot) as a string, so numeric strings count too."""
     try:
         seconds = float(value) if isinstance(value, (int, float, str)) and not isinstance(value, bool) else math.nan
     except ValueError:
         seconds = math.nan
     if not 0 < seconds < math.inf:
-        raise SystemFileError(f"{where} must be a positive number of seconds, got {value!r}")
+        raise SystemFileError(f"{where}: must be {what}, got {value!r}")
     return seconds
 
 
 def _check_agent(spec, where: str, cycle: float) -> None:
     if not isinstance(spec, dict):
-        raise SystemFileError(f"{where} must be a mapping (name, role, kernel, args, period, process)")
+        raise SystemFileError(f"{where}: must be a mapping (name, role, kernel, args, period_s, process)")
     for key in ("name", "role", "kernel"):
         if key not in spec:
-            raise SystemFileError(f"{where} has no {key!r}")
+            raise SystemFileError(f"{where}: has no {key!r}")
     unknown = sorted(set(map(str, spec)) - AGENT_KEYS)
     if unknown:
         raise SystemFileError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(AGENT_KEYS)}")
     if not isinstance(spec["name"], str) or not NAME.fullmatch(spec["name"]):
         raise SystemFileError(
-            f"{where}.name must be letters, digits, '_' or '-' (it names topics), got {spec['name']!r}"
+            f"{where}.name: must be letters, digits, '_' or '-' (it names topics), got {spec['name']!r}"
         )
     if spec["role"] not in Role.__members__:
-        raise SystemFileError(f"{where}.role {spec['role']!r} is not one of {', '.join(Role.__members__)}")
+        raise SystemFileError(f"{where}.role: {spec['role']!r} is not one of {', '.join(Role.__members__)}")
     kernel = spec["kernel"]
     if not isinstance(kernel, str) or kernel.count(":") != 1 or not all(kernel.split(":")):
-        raise SystemFileError(f"{where}.kernel must be 'module:function', got {kernel!r}")
+        raise SystemFileError(f"{where}.kernel: must be 'module:function', got {kernel!r}")
     if not isinstance(spec.get("args", {}), dict):
-        raise SystemFileError(f"{where}.args must be a mapping of the kernel's arguments")
+        raise SystemFileError(f"{where}.args: must be a mapping of the kernel's arguments")
     if "process" in spec and not (isinstance(spec["process"], str) and NAME.fullmatch(spec["process"])):
         raise SystemFileError(
-            f"{where}.process must be letters, digits, '_' or '-' (it names a log file), got {spec['process']!r}"
+            f"{where}.process: must be letters, digits, '_' or '-' (it names a log file), got {spec['process']!r}"
         )
-    if "startup" in spec and _positive_seconds(spec["startup"], f"{where}.startup") > STARTUP_MAX:
-        raise SystemFileError(f"{where}.startup {spec['startup']} s is longer than {STARTUP_MAX:.0f} s")
-    period = _positive_seconds(spec.get("period", 0.001), f"{where}.period")
+    if "startup_s" in spec and _positive_seconds(spec["startup_s"], f"{where}.startup_s") > STARTUP_MAX:
+        raise SystemFileError(f"{where}.startup_s: {spec['startup_s']} s is longer than {STARTUP_MAX:.0f} s")
+    period = _positive_seconds(spec.get("period_s", 0.001), f"{where}.period_s")
     if period > PERIOD_MAX:
-        raise SystemFileError(f"{where}.period {period} s is longer than {PERIOD_MAX} s")
+        raise SystemFileError(f"{where}.period_s: {period} s is longer than {PERIOD_MAX} s")
     ratio = period / cycle
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
-        raise SystemFileError(f"{where}.period {period} s is not a whole multiple of the cycle {cycle} s")
+        raise SystemFileError(f"{where}.period_s: {period} s is not a whole multiple of the cycle {cycle} s")
 
 
 def groups(data: dict) -> dict[str, list[dict]]:
@@ -260,6 +279,7 @@ def build_world(data: dict, arms=None):
 def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
     """The agent a spec describes. A factory that takes `world` is given the process's world, and
     one that takes `wall_clock` is told whether the loop runs on the wall clock (over Zenoh)."""
+    spec = normalise({"agents": [spec]}, f"agent {spec.get('name')}")["agents"][0]
     module, _, function = spec["kernel"].partition(":")
     if any(not part.isidentifier() for part in module.split(".")) or not function.isidentifier():
         raise SystemFileError(f"agent {spec['name']}: kernel {spec['kernel']!r} is not 'package.module:function'")
@@ -289,11 +309,11 @@ def build_agent(spec: dict, world=None, wall_clock: bool = False) -> Agent:
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} refused its arguments: {exc}") from None
     if not isinstance(kernel, Kernel):
         raise SystemFileError(f"agent {spec['name']}: {spec['kernel']} did not return a Kernel")
-    if "startup" in spec:  # across hosts the peers a process watches may come up much later
-        kernel.startup = float(spec["startup"])
+    if "startup_s" in spec:  # across hosts the peers a process watches may come up much later
+        kernel.startup = float(spec["startup_s"])
     elif wall_clock:
         kernel.startup = max(kernel.startup, PROCESS_STARTUP)
-    return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period", 0.001)))
+    return Agent(spec["name"], Role[spec["role"]], kernel, period=float(spec.get("period_s", 0.001)))
 
 
 def _check_numbers(spec: dict, signature: inspect.Signature, args: dict) -> None:
@@ -311,13 +331,14 @@ def _check_numbers(spec: dict, signature: inspect.Signature, args: dict) -> None
 def build_system(data: dict, log_path: Path | None = None, payload_limit: int = PAYLOAD_LIMIT) -> System:
     """Every agent in one System, sharing one world; the log starts with the system itself
     (what replay needs to build an agent again); it keeps bodies up to `payload_limit` bytes whole."""
+    data = normalise(data)
     world = build_world(data)
     agents = [build_agent(s, world) for s in data["agents"]]
     for agent in agents:
         agent.max_skew = clock_skew(data)
     system = System(
         agents,
-        cycle=float(data.get("cycle", 0.001)),
+        cycle=cycle_of(data),
         log_path=log_path,
         worlds=[] if world is None else [world],
         payload_limit=payload_limit,

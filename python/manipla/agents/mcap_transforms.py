@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import RobotModel, RobotModelError
+from .systemfile import normalise
 
 ROBOT = "irp6_5dof"  # what mujoco_edp and the world assume when a spec names none
 _time = {
@@ -79,6 +80,7 @@ def arms_of(system: dict | None) -> dict[str, ArmFrames]:
     """Every EDP of the system whose robot can be loaded: name ↦ its frames."""
     if not system:
         return {}
+    system = normalise(system, "the logged system")
     specs = {a["name"]: a for a in (system.get("world") or {}).get("arms", [])}
     for agent in system.get("agents", []):
         if agent.get("role") == "EDP" and agent["name"] not in specs:
@@ -95,8 +97,8 @@ def arms_of(system: dict | None) -> dict[str, ArmFrames]:
 
 def _base(spec: dict) -> np.ndarray:
     pose = np.eye(4)
-    pose[:3, 3] = spec.get("base", [0.0, 0.0, 0.0])
-    yaw = np.radians(float(spec.get("yaw", 0.0)))
+    pose[:3, 3] = spec.get("base_m", [0.0, 0.0, 0.0])
+    yaw = np.radians(float(spec.get("yaw_deg", 0.0)))
     pose[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     return pose
 

@@ -27,6 +27,7 @@ from .agent import Role
 from .access import of_system
 from .launcher import (
     SystemFileError,
+    cycle_of,
     build_agent,
     build_world,
     clock_skew,
@@ -73,7 +74,7 @@ def main() -> int:
         settings, access = _settings(args, data)
         wake = data.get("wake_latency_us") if args.wake_latency_us is None else args.wake_latency_us
         runner_options = {
-            "cycle": float(data.get("cycle", 0.001)),
+            "cycle": cycle_of(data),
             "worlds": [] if world is None else [world],
             "time_scale": time_scale(data),
             "realtime_priority": args.realtime or bool(data.get("realtime_priority", False)),

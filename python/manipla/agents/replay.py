@@ -26,7 +26,8 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 from .agent import Role
-from .launcher import build_agent
+from .launcher import build_agent, cycle_of
+from .systemfile import normalise
 from .runlog import LogFile, RunLog
 from .transport import InProcessBus, matches
 
@@ -133,7 +134,7 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
             "holds; replay --check needs that process's own log (it records its agents' inputs), "
             "or the log of an in-process run, which is lock-stepped"
         )
-    data = _system(log, data)
+    data = normalise(_system(log, data), "the logged system")
     spec = next((s for s in data["agents"] if s["name"] == name), None)
     if spec is None:
         raise ValueError(
@@ -151,7 +152,7 @@ def replay(log: LogFile, name: str, data: dict | None = None) -> Replay:
         )
     if recorded is not None:
         return _replay_recorded(log, name, spec, recorded)
-    cycle = float(data.get("cycle", 0.001))
+    cycle = cycle_of(data)
     agent = build_agent(spec)
     bus = _ReplayBus()
     now = [0.0]  # the cycle's time, which the run checked stamps against

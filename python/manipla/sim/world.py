@@ -11,13 +11,15 @@ taken at t is the state at t, whatever order the agents tick in.
 The section (YAML)::
 
     world:
-      arms:    [{name: edp1, robot: irp6_5dof, base: [x, y, z], yaw: 0, q0: [...]}, ...]
-      blocks:  [{name: block, centre: [x, y, z], half_extents: [a, b, c]}]   # fixed
-      objects: [{name: cube, centre: [...], half_extents: [...], mass: 0.3}]  # free, graspable
-      camera:  {eye: [x, y, z], target: [x, y, z]}
+      arms:    [{name: edp1, robot: irp6_5dof, base_m: [x, y, z], yaw_deg: 0, q0_rad: [...]}, ...]
+      blocks:  [{name: block, centre_m: [x, y, z], half_extents_m: [a, b, c]}]   # fixed
+      objects: [{name: cube, centre_m: [...], half_extents_m: [...], mass_kg: 0.3}]  # free, graspable
+      camera:  {eye_m: [x, y, z], target_m: [x, y, z]}
 
-An arm is named after the EDP that drives it; ``yaw`` is in degrees about
-the vertical.
+An arm is named after the EDP that drives it; ``yaw_deg`` turns its base
+about the vertical. The names before the units were in them (``base``,
+``yaw``, ``q0``, ``centre``, ``mass``, ``eye``, ...) are still read, with a
+warning; the schema is manipla.agents.systemfile's WORLD_SCHEMA.
 """
 
 from __future__ import annotations
@@ -28,12 +30,13 @@ from typing import TypedDict
 
 import numpy as np
 
+from ..agents.systemfile import WORLD_SCHEMA, normalise_world
 from ..core import InputError
 from .edp import EffectorDriver
 from .scene import Box, DualArmScene
 
-ARM_KEYS = {"name", "robot", "base", "yaw", "q0"}
-BOX_KEYS = {"name", "centre", "half_extents", "mass"}
+ARM_KEYS = set(WORLD_SCHEMA["properties"]["arms"]["items"]["properties"])
+BOX_KEYS = set(WORLD_SCHEMA["properties"]["objects"]["items"]["properties"])
 
 
 class WorldSpecError(InputError):
@@ -47,48 +50,75 @@ class _View(TypedDict, total=False):
     camera_target: list[float]
 
 
-def _numbers(value, length: int, where: str) -> list[float]:
+def _numbers(value, length: int, where: str, error: type[InputError] = WorldSpecError) -> list[float]:
     if (
         not isinstance(value, (list, tuple))
         or len(value) != length
         or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
     ):
-        raise WorldSpecError(f"{where}: expected a list of {length} numbers, got {value!r}")
+        raise error(f"{where}: expected a list of {length} numbers, got {value!r}")
     return [float(v) for v in value]
 
 
-def _entries(spec: dict, key: str, allowed: set[str]) -> list[dict]:
+def _entries(spec: dict, key: str, allowed: set[str], error: type[InputError] = WorldSpecError) -> list[dict]:
     entries = spec.get(key, [])
     if not isinstance(entries, list):
-        raise WorldSpecError(f"world.{key}: expected a list, got {type(entries).__name__}")
+        raise error(f"world.{key}: expected a list, got {type(entries).__name__}")
     for i, entry in enumerate(entries):
         if not isinstance(entry, dict) or "name" not in entry:
-            raise WorldSpecError(f"world.{key}[{i}]: expected a mapping with a 'name'")
+            raise error(f"world.{key}[{i}]: expected a mapping with a 'name'")
         unknown = set(entry) - allowed
         if unknown:
-            raise WorldSpecError(
-                f"world.{key}[{i}] ({entry['name']}): unknown field(s) {sorted(unknown)}; allowed: {sorted(allowed)}"
+            raise error(
+                f"world.{key}[{i}]: unknown field(s) {sorted(unknown)} in {entry['name']!r}; allowed: {sorted(allowed)}"
             )
     return entries
 
 
-def _base(entry: dict, where: str) -> np.ndarray:
+def check_spec(spec, error: type[InputError] = WorldSpecError) -> None:
+    """Raise `error("world.<field>: <reason>")` where the section (new field names) cannot be built;
+    the load of a system file checks its world so, before the schema, without building it."""
+    from ..inputs.formats import check_schema
+
+    if not isinstance(spec, dict):
+        raise error(f"world: expected a mapping (arms, blocks, objects, camera), got {type(spec).__name__}")
+    unknown = set(spec) - {"arms", "blocks", "objects", "camera"}
+    if unknown:
+        raise error(f"world: unknown field(s) {sorted(unknown)}; allowed: arms, blocks, objects, camera")
+    for i, a in enumerate(_entries(spec, "arms", ARM_KEYS, error)):
+        _numbers(a.get("base_m", [0, 0, 0]), 3, f"world.arms[{i}].base_m", error)
+    for key in ("blocks", "objects"):
+        for i, entry in enumerate(_entries(spec, key, BOX_KEYS, error)):
+            where = f"world.{key}[{i}]"
+            _numbers(entry.get("centre_m"), 3, f"{where}.centre_m", error)
+            _numbers(entry.get("half_extents_m"), 3, f"{where}.half_extents_m", error)
+            if key == "objects" and "mass_kg" not in entry:
+                raise error(f"{where}: an object needs a mass (mass_kg)")
+            if key == "blocks" and "mass_kg" in entry:
+                raise error(f"{where}.mass_kg: a block is fixed and takes no mass (make it an object)")
+    camera = spec.get("camera") or {}
+    if camera:
+        _numbers(camera.get("eye_m"), 3, "world.camera.eye_m", error)
+        _numbers(camera.get("target_m"), 3, "world.camera.target_m", error)
+    try:
+        check_schema({"world": spec}, {"type": "object", "properties": {"world": WORLD_SCHEMA}}, error)
+    except InputError as exc:
+        raise error(str(exc)) from None
+
+
+def _base(entry: dict) -> np.ndarray:
     pose = np.eye(4)
-    pose[:3, 3] = _numbers(entry.get("base", [0, 0, 0]), 3, f"{where}.base")
-    yaw = np.radians(float(entry.get("yaw", 0.0)))
+    pose[:3, 3] = entry.get("base_m", [0, 0, 0])
+    yaw = np.radians(float(entry.get("yaw_deg", 0.0)))
     pose[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     return pose
 
 
-def _box(entry: dict, where: str, movable: bool) -> Box:
+def _box(entry: dict, movable: bool) -> Box:
     pose = np.eye(4)
-    pose[:3, 3] = _numbers(entry.get("centre"), 3, f"{where}.centre")
-    half = _numbers(entry.get("half_extents"), 3, f"{where}.half_extents")
-    if movable and "mass" not in entry:
-        raise WorldSpecError(f"{where}: an object needs a mass (kg)")
-    if not movable and "mass" in entry:
-        raise WorldSpecError(f"{where}: a block is fixed and takes no mass (make it an object)")
-    return Box(entry["name"], half, pose, mass=float(entry["mass"]) if movable else None)
+    pose[:3, 3] = entry["centre_m"]
+    half = [float(v) for v in entry["half_extents_m"]]
+    return Box(entry["name"], half, pose, mass=float(entry["mass_kg"]) if movable else None)
 
 
 @dataclass
@@ -99,38 +129,35 @@ class World:
     @classmethod
     def from_spec(cls, spec: dict, arms: Collection[str] | None = None) -> World:
         """Build the section; ``arms`` keeps only those arms (one process's share of the cell)."""
-        if not isinstance(spec, dict):
-            raise WorldSpecError(f"world: expected a mapping, got {type(spec).__name__}")
-        unknown = set(spec) - {"arms", "blocks", "objects", "camera"}
-        if unknown:
-            raise WorldSpecError(f"world: unknown section(s) {sorted(unknown)}")
-        entries = [a for a in _entries(spec, "arms", ARM_KEYS) if arms is None or a["name"] in arms]
+        spec = normalise_world(spec, WorldSpecError)
+        check_spec(spec)
+        entries = [a for a in spec.get("arms", []) if arms is None or a["name"] in arms]
         if not entries:
             raise WorldSpecError(
-                "world: no arm to simulate here"
+                "world.arms: no arm to simulate here"
                 if arms is None or not arms
-                else f"world: none of {sorted(arms)} is an arm of the world"
+                else f"world.arms: none of {sorted(arms)} is an arm of the world"
             )
-        blocks = [_box(b, f"world.blocks[{i}]", False) for i, b in enumerate(_entries(spec, "blocks", BOX_KEYS))]
-        objects = [_box(o, f"world.objects[{i}]", True) for i, o in enumerate(_entries(spec, "objects", BOX_KEYS))]
-        camera = spec.get("camera", {})
+        blocks = [_box(b, False) for b in spec.get("blocks", [])]
+        objects = [_box(o, True) for o in spec.get("objects", [])]
+        camera = spec.get("camera") or {}
         view: _View = (
             {}
             if not camera
             else {
-                "camera_eye": _numbers(camera.get("eye"), 3, "world.camera.eye"),
-                "camera_target": _numbers(camera.get("target"), 3, "world.camera.target"),
+                "camera_eye": [float(v) for v in camera["eye_m"]],
+                "camera_target": [float(v) for v in camera["target_m"]],
             }
         )
         scene = DualArmScene.build(
-            [(a.get("robot", "irp6_5dof"), _base(a, f"world.arms[{a['name']}]"), a["name"]) for a in entries],
+            [(a.get("robot", "irp6_5dof"), _base(a), a["name"]) for a in entries],
             objects=objects,
             blocks=blocks,
             **view,
         )
         for a in entries:
-            if "q0" in a:
-                scene.set_joints(a["name"], a["q0"])
+            if "q0_rad" in a:
+                scene.set_joints(a["name"], a["q0_rad"])
         return cls(scene, {a["name"]: EffectorDriver(scene, a["name"]) for a in entries})
 
     def driver(self, arm: str) -> EffectorDriver:

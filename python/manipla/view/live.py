@@ -193,8 +193,10 @@ def world_spec(data: dict) -> dict | None:
     """The world to draw: the system file's `world` section, or — for a system without one — the
     one-arm worlds its MuJoCo EDPs build from their own arguments (each at the origin, as each EDP
     builds it); None when neither says where an arm is."""
+    from manipla.agents.systemfile import block_fields, normalise_world
+
     if data.get("world"):
-        return data["world"]
+        return normalise_world(data["world"], source="the logged world")
     arms: list[dict[str, Any]] = []
     blocks: list[dict[str, Any]] = []
     for spec in data.get("agents", []):
@@ -205,11 +207,11 @@ def world_spec(data: dict) -> dict | None:
             {
                 "name": args.get("name", spec["name"]),
                 "robot": args.get("robot", "irp6_5dof"),
-                **({"q0": args["q0"]} if "q0" in args else {}),
+                **({"q0_rad": args["q0"]} if "q0" in args else {}),
             }
         )
         if isinstance(args.get("block"), dict) and not blocks:
-            blocks.append({"name": "block", **args["block"]})
+            blocks.append({"name": "block", **block_fields(args["block"])})
     return {"arms": arms, "blocks": blocks} if arms else None
 
 
@@ -449,7 +451,7 @@ def load_live(system_file: str | Path) -> dict:
         try:
             World.from_spec(spec)
         except ValueError as exc:
-            raise ValueError(f"--live: {path.name}: {exc}") from None
+            raise ValueError(f"--live: {exc}") from None
     return data
 
 

@@ -63,9 +63,10 @@ class RunLogScene:
 
     def __init__(self, server, entries: list[dict]):
         from manipla.agents.messages import EffectorState, JointState, Wrench
+        from manipla.agents.systemfile import normalise
 
         header = next((e for e in entries if e["kind"] == "system"), None)
-        spec = header["spec"] if header else {}
+        spec = normalise(header["spec"], "the logged system") if header else {}
         self.entries = entries
         self.duration = max([float(e["t"]) for e in entries if "t" in e] + [0.0])
         self.world: World | None = None
@@ -160,11 +161,11 @@ def _steps(entries: list[dict], spec: dict) -> list[Step]:
 def _views(spec: dict) -> dict:
     world = spec.get("world") or {}
     camera = world.get("camera")
-    bases = np.array([a.get("base", [0, 0, 0]) for a in world.get("arms", [])] or [[0.0, 0.0, 0.0]], float)
+    bases = np.array([a.get("base_m", [0, 0, 0]) for a in world.get("arms", [])] or [[0.0, 0.0, 0.0]], float)
     centre = bases.mean(axis=0) + [0.0, 0.0, 0.6]
     views = {}
     if camera:
-        views["the run's camera"] = (tuple(camera["eye"]), tuple(camera["target"]))
+        views["the run's camera"] = (tuple(camera["eye_m"]), tuple(camera["target_m"]))
     views["arms"] = (tuple(centre + [0.6, -2.6, 1.2]), tuple(centre))
     views["from above"] = (tuple(centre + [0.0, -0.1, 3.0]), tuple(centre))
     return views

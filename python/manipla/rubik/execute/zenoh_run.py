@@ -53,8 +53,8 @@ def ecp_system(cell: Cell, costs: CostModel, open_gap: float, scale: float) -> d
                 "role": "ECP",
                 "kernel": "manipla.agents.skill_ecp:skill_ecp",
                 "process": f"arm_{arm.name}",
-                "period": CYCLE,
-                "startup": STARTUP,
+                "period_s": CYCLE,
+                "startup_s": STARTUP,
                 "args": {
                     "me": f"ecp_{arm.name}",
                     "edp": f"edp_{arm.name}",
@@ -66,7 +66,7 @@ def ecp_system(cell: Cell, costs: CostModel, open_gap: float, scale: float) -> d
                 },
             }
         )
-    return {"cycle": CYCLE, "time_scale": scale, "agents": agents}
+    return {"cycle_s": CYCLE, "time_scale": scale, "agents": agents}
 
 
 def execute_over_zenoh(
