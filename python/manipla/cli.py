@@ -160,6 +160,25 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return demo_main(seed=args.seed, as_json=args.json, execute=not args.no_execute, chain_scene=args.chain_scene)
 
 
+def cmd_schema(args: argparse.Namespace) -> int:
+    from manipla import schemas
+
+    if args.write is not None:
+        try:
+            written = schemas.write(args.write)
+        except OSError as e:
+            raise ValueError(f"--write: {args.write}: {e.strerror or e}") from None
+        for path in written:
+            print(path)
+        return 0
+    if args.format is None:
+        for name, (_, _, what) in schemas.FORMATS.items():
+            print(f"{name:<18} {what}")
+        return 0
+    print(schemas.text(args.format), end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="manipla", description="Planning robot manipulation tasks and running the plans."
@@ -252,6 +271,18 @@ def build_parser() -> argparse.ArgumentParser:
     from manipla.agents.command import add_parser as add_agents_commands
 
     add_agents_commands(asub)
+
+    from manipla.schemas import FORMATS
+
+    p = sub.add_parser(
+        "schema",
+        help="print the JSON Schema of an input file format (no FORMAT: list them)",
+        description="The JSON Schemas (draft 2020-12) the input files are checked against; "
+        "units are in the field names (_m, _mm, _deg, _rad, _s, ...).",
+    )
+    p.add_argument("format", nargs="?", choices=list(FORMATS), help="the format")
+    p.add_argument("--write", metavar="DIR", help="write every format's schema to DIR/<format>.schema.json")
+    p.set_defaults(func=cmd_schema)
 
     from manipla.view.command import add_parser as add_view_command
 
