@@ -4,7 +4,6 @@ The demos read a few of them (the dual-arm agents system, the closed-chain
 scene). They are not part of the installed package, so they are looked for in
 ``$MANIPLA_EXAMPLES`` (a copy of the repository's ``examples/`` folder), then in
 the source checkout this package runs from; a demo also takes the file itself
-from .core import InputError
 from its user (``--system``, ``--scene``).
 """
 
