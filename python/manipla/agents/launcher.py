@@ -47,7 +47,7 @@ from .realtime import MAX_TIME_SCALE
 from .registry import is_kernel_factory
 from .runlog import PAYLOAD_LIMIT
 from .system import System
-from .systemfile import SCHEMA, SystemFileError, normalise
+from .systemfile import SCHEMA, SystemFileError, check_world, normalise
 from .wake_latency import check as check_wake_latency
 from .zenoh_settings import ZenohSettings, ZenohSettingsError
 from .zenoh_tls import OPERATOR, ROUTER
@@ -160,9 +160,7 @@ def check_system(data: dict, path: Path) -> None:
         except ValueError as exc:
             raise SystemFileError(f"wake_latency_us: {exc}") from None
     if "world" in data:
-        from ..sim.world import check_spec
-
-        check_spec(data["world"], SystemFileError)
+        check_world(data["world"])
     if "max_clock_skew_s" in data and _positive_seconds(data["max_clock_skew_s"], "max_clock_skew_s") > SKEW_MAX:
         raise SystemFileError(f"max_clock_skew_s: {data['max_clock_skew_s']} s is more than {SKEW_MAX:.0f} s")
     if "time_scale" in data:

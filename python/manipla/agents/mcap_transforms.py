@@ -2,7 +2,7 @@
 
 A run log holds joints, not poses. The system file it starts with says
 which robot each EDP drives and where its base stands: an arm of the
-`world` section (robot, base, yaw in degrees about z), or the EDP's own
+`world` section (robot, base_m, yaw_deg about z; a log from before, base and yaw), or the EDP's own
 one-arm world (its `robot` argument, base at the origin). From those, each
 joint state becomes a `foxglove.FrameTransforms` message: `world` →
 `<edp>/base` → each of the robot's bodies and its tool frame, by the

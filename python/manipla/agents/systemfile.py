@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..core import InputError
-from ..inputs.formats import EACH, Alias, document_schema, rename_aliases
+from ..inputs.formats import EACH, Alias, check_schema, document_schema, rename_aliases
 
 NAME_PATTERN = "^[A-Za-z0-9_][A-Za-z0-9_-]*$"  # names topics, log files and a command-line argument
 ROLES = ("UI", "MP", "ECP", "EDP", "VSP")
@@ -168,6 +168,61 @@ def normalise_world(spec: Any, error=SystemFileError, source: str = "the world s
     if not isinstance(spec, dict):
         return spec
     return rename_aliases({"world": spec}, WORLD_ALIASES, error, source)["world"]
+
+
+ARM_KEYS = set(WORLD_SCHEMA["properties"]["arms"]["items"]["properties"])
+BOX_KEYS = set(WORLD_SCHEMA["properties"]["objects"]["items"]["properties"])
+
+
+def _numbers(value, length: int, where: str, error: type[InputError]) -> list[float]:
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != length
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    ):
+        raise error(f"{where}: expected a list of {length} numbers, got {value!r}")
+    return [float(v) for v in value]
+
+
+def _entries(spec: dict, key: str, allowed: set[str], error: type[InputError]) -> list[dict]:
+    entries = spec.get(key, [])
+    if not isinstance(entries, list):
+        raise error(f"world.{key}: expected a list, got {type(entries).__name__}")
+    for i, entry in enumerate(entries):
+        if not isinstance(entry, dict) or "name" not in entry:
+            raise error(f"world.{key}[{i}]: expected a mapping with a 'name'")
+        unknown = set(entry) - allowed
+        if unknown:
+            raise error(
+                f"world.{key}[{i}]: unknown field(s) {sorted(unknown)} in {entry['name']!r}; allowed: {sorted(allowed)}"
+            )
+    return entries
+
+
+def check_world(spec, error: type[InputError] = SystemFileError) -> None:
+    """Raise `error("world.<field>: <reason>")` where a world section (new field names) cannot be
+    built: the load of a system file checks it so, without building it (nor importing MuJoCo)."""
+    if not isinstance(spec, dict):
+        raise error(f"world: expected a mapping (arms, blocks, objects, camera), got {type(spec).__name__}")
+    unknown = set(spec) - {"arms", "blocks", "objects", "camera"}
+    if unknown:
+        raise error(f"world: unknown field(s) {sorted(unknown)}; allowed: arms, blocks, objects, camera")
+    for i, a in enumerate(_entries(spec, "arms", ARM_KEYS, error)):
+        _numbers(a.get("base_m", [0, 0, 0]), 3, f"world.arms[{i}].base_m", error)
+    for key in ("blocks", "objects"):
+        for i, entry in enumerate(_entries(spec, key, BOX_KEYS, error)):
+            where = f"world.{key}[{i}]"
+            _numbers(entry.get("centre_m"), 3, f"{where}.centre_m", error)
+            _numbers(entry.get("half_extents_m"), 3, f"{where}.half_extents_m", error)
+            if key == "objects" and "mass_kg" not in entry:
+                raise error(f"{where}: an object needs a mass (mass_kg)")
+            if key == "blocks" and "mass_kg" in entry:
+                raise error(f"{where}.mass_kg: a block is fixed and takes no mass (make it an object)")
+    camera = spec.get("camera") or {}
+    if camera:
+        _numbers(camera.get("eye_m"), 3, "world.camera.eye_m", error)
+        _numbers(camera.get("target_m"), 3, "world.camera.target_m", error)
+    check_schema({"world": spec}, {"type": "object", "properties": {"world": WORLD_SCHEMA}}, error)
 
 
 def block_fields(block: dict) -> dict:

@@ -30,13 +30,10 @@ from typing import TypedDict
 
 import numpy as np
 
-from ..agents.systemfile import WORLD_SCHEMA, normalise_world
+from ..agents.systemfile import check_world, normalise_world
 from ..core import InputError
 from .edp import EffectorDriver
 from .scene import Box, DualArmScene
-
-ARM_KEYS = set(WORLD_SCHEMA["properties"]["arms"]["items"]["properties"])
-BOX_KEYS = set(WORLD_SCHEMA["properties"]["objects"]["items"]["properties"])
 
 
 class WorldSpecError(InputError):
@@ -48,62 +45,6 @@ class _View(TypedDict, total=False):
 
     camera_eye: list[float]
     camera_target: list[float]
-
-
-def _numbers(value, length: int, where: str, error: type[InputError] = WorldSpecError) -> list[float]:
-    if (
-        not isinstance(value, (list, tuple))
-        or len(value) != length
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    ):
-        raise error(f"{where}: expected a list of {length} numbers, got {value!r}")
-    return [float(v) for v in value]
-
-
-def _entries(spec: dict, key: str, allowed: set[str], error: type[InputError] = WorldSpecError) -> list[dict]:
-    entries = spec.get(key, [])
-    if not isinstance(entries, list):
-        raise error(f"world.{key}: expected a list, got {type(entries).__name__}")
-    for i, entry in enumerate(entries):
-        if not isinstance(entry, dict) or "name" not in entry:
-            raise error(f"world.{key}[{i}]: expected a mapping with a 'name'")
-        unknown = set(entry) - allowed
-        if unknown:
-            raise error(
-                f"world.{key}[{i}]: unknown field(s) {sorted(unknown)} in {entry['name']!r}; allowed: {sorted(allowed)}"
-            )
-    return entries
-
-
-def check_spec(spec, error: type[InputError] = WorldSpecError) -> None:
-    """Raise `error("world.<field>: <reason>")` where the section (new field names) cannot be built;
-    the load of a system file checks its world so, before the schema, without building it."""
-    from ..inputs.formats import check_schema
-
-    if not isinstance(spec, dict):
-        raise error(f"world: expected a mapping (arms, blocks, objects, camera), got {type(spec).__name__}")
-    unknown = set(spec) - {"arms", "blocks", "objects", "camera"}
-    if unknown:
-        raise error(f"world: unknown field(s) {sorted(unknown)}; allowed: arms, blocks, objects, camera")
-    for i, a in enumerate(_entries(spec, "arms", ARM_KEYS, error)):
-        _numbers(a.get("base_m", [0, 0, 0]), 3, f"world.arms[{i}].base_m", error)
-    for key in ("blocks", "objects"):
-        for i, entry in enumerate(_entries(spec, key, BOX_KEYS, error)):
-            where = f"world.{key}[{i}]"
-            _numbers(entry.get("centre_m"), 3, f"{where}.centre_m", error)
-            _numbers(entry.get("half_extents_m"), 3, f"{where}.half_extents_m", error)
-            if key == "objects" and "mass_kg" not in entry:
-                raise error(f"{where}: an object needs a mass (mass_kg)")
-            if key == "blocks" and "mass_kg" in entry:
-                raise error(f"{where}.mass_kg: a block is fixed and takes no mass (make it an object)")
-    camera = spec.get("camera") or {}
-    if camera:
-        _numbers(camera.get("eye_m"), 3, "world.camera.eye_m", error)
-        _numbers(camera.get("target_m"), 3, "world.camera.target_m", error)
-    try:
-        check_schema({"world": spec}, {"type": "object", "properties": {"world": WORLD_SCHEMA}}, error)
-    except InputError as exc:
-        raise error(str(exc)) from None
 
 
 def _base(entry: dict) -> np.ndarray:
@@ -130,7 +71,7 @@ class World:
     def from_spec(cls, spec: dict, arms: Collection[str] | None = None) -> World:
         """Build the section; ``arms`` keeps only those arms (one process's share of the cell)."""
         spec = normalise_world(spec, WorldSpecError)
-        check_spec(spec)
+        check_world(spec, WorldSpecError)
         entries = [a for a in spec.get("arms", []) if arms is None or a["name"] in arms]
         if not entries:
             raise WorldSpecError(
