@@ -123,7 +123,7 @@ def build_posture_table(cell: Cell) -> PostureTable:
         table.by_key.setdefault((p.arm, p.approach, p.jaw, p.depth), []).append(i)
     table.pair_ok = _pairs(cell, postures)
     first, second = cell.arms
-    table.roll_sign = (_roll_sign(first), _roll_sign(second))
+    table.roll_sign = (_roll_sign(first, 0), _roll_sign(second, 1))
     return table
 
 
@@ -176,7 +176,7 @@ def _jaws_fit(p: Posture, r: Posture, cell: Cell) -> bool:
     return compatible(p.grasp(I), r.grasp(I), cell.cube_size, cell.gripper.jaw_width)
 
 
-def _roll_sign(arm: CellArm) -> float:
+def _roll_sign(arm: CellArm, index: int) -> float:
     """+1 if the last joint turns the tool about its own +z, −1 about −z; the
     planner needs the wrist roll to turn the gripper about its approach axis."""
     robot = arm.robot
@@ -188,7 +188,7 @@ def _roll_sign(arm: CellArm) -> float:
     axis = np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]]) / 2e-3
     if abs(abs(axis[2]) - 1) > 1e-3 or np.linalg.norm(T1[:3, 3] - T0[:3, 3]) > 1e-6:
         raise CellError(
-            f"arm {arm.name}: the last joint must turn the gripper about its approach "
-            f"(tool z) axis; it turns about {np.round(axis, 3)} in the tool frame"
+            f"arms[{index}].robot: the last joint must turn the gripper about its approach (tool z) "
+            f"axis; the {arm.name} arm's turns about {np.round(axis, 3)} in the tool frame"
         )
     return float(np.sign(axis[2]))
