@@ -61,3 +61,11 @@ def test_non_finite_waypoints_are_refused():
 def test_limits_that_do_not_fit_the_path_are_refused():
     with pytest.raises(ValueError, match="path: need a positive velocity and acceleration limit for each of 6 joints"):
         JointPath.through(np.zeros((2, 6)), V[:5], A[:5])
+
+
+def test_a_move_too_small_for_floats_is_no_move():
+    """A difference of a subnormal number (hypothesis found 2.2e-313 rad) made the trapezoid's acceleration
+    overflow and the reference NaN."""
+    waypoints = np.array([[0.0] * 6, [0, 0, 0, 0, 0, 2.2250738585e-313]])
+    path = JointPath.through(waypoints, V, A)
+    assert path.duration == 0.0 and np.isfinite(path.at(0.0)[0]).all()

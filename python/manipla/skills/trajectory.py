@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+STILL = 1e-200  # rad: a smaller move is none (its trapezoid, acceleration ∝ 1/Δq, overflows; its time 2√(Δq/a) < 1e-99 s)
+
 
 @dataclass(frozen=True)
 class _Segment:
@@ -77,7 +79,7 @@ class JointPath:
         segments, clock = [], 0.0
         for q0, q1 in zip(points[:-1], points[1:]):
             dq = q1 - q0
-            if not np.abs(dq).max() > 0:
+            if not np.abs(dq).max() > STILL:
                 continue
             cruise = float(np.max(np.abs(dq) / v))  # V: the time at full speed
             ramps = float(np.max(np.abs(dq) / a))  # A: what the accelerations need
