@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import json
 from pathlib import Path
+from typing import Any
 
 # format -> (module, function returning the stand-alone schema document, what the files describe)
 FORMATS: dict[str, tuple[str, str, str]] = {
@@ -23,7 +24,7 @@ FORMATS: dict[str, tuple[str, str, str]] = {
 }
 
 
-def _fixture_document() -> dict:
+def _fixture_document() -> dict[str, Any]:
     from .fixture.schema import WORKPIECE_SCHEMA
     from .inputs.formats import document_schema
 
@@ -31,17 +32,18 @@ def _fixture_document() -> dict:
         WORKPIECE_SCHEMA,
         "manipla fixture workpiece",
         "A tool path, its operation and the reconfigurable fixture that supports it (manipla fixture plan). "
-        "Lengths are in millimetres (units: mm), times in seconds, rates in radians per second, except "
-        "where a field name carries its unit (_deg).",
+        "Every number with a unit carries it in its name (_mm, _mm_per_s, _s, _rad, _rad_per_s, _deg, ...); "
+        "the unsuffixed names of earlier files are read as deprecated aliases.",
     )
 
 
-def schema(name: str) -> dict:
+def schema(name: str) -> dict[str, Any]:
     """The JSON Schema of format `name` (one of FORMATS)."""
     if name not in FORMATS:
         raise ValueError(f"FORMAT: {name!r} is not one of {', '.join(FORMATS)}")
     module, function, _ = FORMATS[name]
-    return getattr(importlib.import_module(module), function)()
+    document: dict[str, Any] = getattr(importlib.import_module(module), function)()
+    return document
 
 
 def text(name: str) -> str:

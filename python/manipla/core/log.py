@@ -11,20 +11,21 @@ from __future__ import annotations
 
 import logging
 import sys
+from typing import TextIO
 
 
-class _CurrentStderr(logging.StreamHandler):
+class _CurrentStderr(logging.StreamHandler):  # type: ignore[type-arg]  # its stream is a property here
     """A handler that writes to whatever sys.stderr is when it writes (a test's capture, say)."""
 
     def __init__(self) -> None:
         super().__init__()
 
     @property
-    def stream(self):
+    def stream(self) -> TextIO:
         return sys.stderr
 
     @stream.setter
-    def stream(self, _value) -> None:
+    def stream(self, _value: object) -> None:
         pass
 
 

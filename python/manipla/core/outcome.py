@@ -23,4 +23,4 @@ class Status(str, Enum):
         return self in self.successes()
 
     def __str__(self) -> str:
-        return self.value
+        return str(self.value)

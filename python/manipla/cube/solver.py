@@ -6,6 +6,7 @@ import math
 import os
 import sys
 from dataclasses import dataclass
+from typing import Any
 
 from manipla import _cube
 from manipla.core import Status
@@ -112,7 +113,7 @@ class Solution:
     def __str__(self) -> str:
         return " ".join(self.moves) if self.moves is not None else f"<no solution: {self.status}>"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "moves": " ".join(self.moves) if self.moves is not None else None,
             "length": self.length,
@@ -234,7 +235,9 @@ def solve_optimal(
     return _solve_optimal(cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset)
 
 
-def _common(cube, timeout, threads, progress) -> tuple[float | None, int, bool]:
+def _common(
+    cube: object, timeout: object, threads: int | None, progress: bool | None
+) -> tuple[float | None, int, bool]:
     """The checked cube and the arguments both searches take: (timeout, threads, progress)."""
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
@@ -252,7 +255,16 @@ def _common(cube, timeout, threads, progress) -> tuple[float | None, int, bool]:
 
 
 def _solve_optimal(
-    cube, timeout, threads, cancel, cache, progress, all_solutions, within, max_solutions, preset
+    cube: Cube,
+    timeout: float | None,
+    threads: int,
+    cancel: CancelToken | None,
+    cache: str | os.PathLike[str] | None,
+    progress: bool,
+    all_solutions: bool,
+    within: int,
+    max_solutions: int,
+    preset: str,
 ) -> Solution:
     _check_int("within", within, 0, MAX_WITHIN)
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)

@@ -62,7 +62,7 @@ class _ProgressBar:
         if done >= total:
             bar.close()  # type: ignore[attr-defined]
 
-    def callback(self):
+    def callback(self) -> _ProgressBar | None:
         return self if self.enabled else None
 
 

@@ -55,7 +55,7 @@ class Alias:
     new: str
 
 
-def _mappings(data: Any, place: Sequence[str], at: list[Any]) -> Iterator[tuple[list[Any], dict]]:
+def _mappings(data: Any, place: Sequence[str], at: list[Any]) -> Iterator[tuple[list[Any], dict[str, Any]]]:
     if not place:
         if isinstance(data, dict):
             yield at, data
@@ -103,7 +103,7 @@ def rename_aliases(
     return data
 
 
-def check_schema(data: Any, schema: dict, error: Callable[[str], InputError]) -> None:
+def check_schema(data: Any, schema: dict[str, Any], error: Callable[[str], InputError]) -> None:
     """Raise `error("<dotted.field>: <reason>")` for the first non-finite number, else for the
     most relevant way `data` breaks `schema` (JSON Schema draft 2020-12)."""
     import jsonschema
@@ -139,6 +139,6 @@ def read_document(path: str | Path, error: Callable[[str], InputError], what: st
         raise error(f"{where}: not valid YAML/JSON ({problem})") from None
 
 
-def document_schema(schema: dict, title: str, description: str) -> dict:
+def document_schema(schema: dict[str, Any], title: str, description: str) -> dict[str, Any]:
     """`schema` as a stand-alone document: the draft, a title and a description first."""
     return {"$schema": DRAFT, "title": title, "description": description, **schema}

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 
-def first_non_finite(data, path: str = "") -> tuple[str, float] | None:
+def first_non_finite(data: object, path: str = "") -> tuple[str, float] | None:
     """(the "a/0/b" path of the first NaN or infinity in `data`, its value), or None."""
     if isinstance(data, float) and not math.isfinite(data):
         return path or "(top level)", data
