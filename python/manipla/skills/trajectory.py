@@ -20,9 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-STILL = (
-    1e-200  # rad: a smaller move is none (its trapezoid, acceleration ∝ 1/Δq, overflows; its time 2√(Δq/a) < 1e-99 s)
-)
+STILL = 1e-200  # rad: a smaller move is none (its trapezoid overflows floats; it would last < 1e-99 s)
 
 
 @dataclass(frozen=True)
