@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mechanism import Mechanism
+from .mechanism import Mechanism, obstacle_clearance
 
 AXES = np.vstack([np.eye(3), -np.eye(3)])
 CIRCLE = 12  # directions perpendicular to the straight path, 30° apart
@@ -81,18 +81,50 @@ def detour_candidates(mech: Mechanism, targets: list[np.ndarray], shape: np.ndar
     """
     found = []
     moved = [(T, k) for T, k in zip(targets, shape) if k > 0]
-    check = mech.object_clearance_fn.map(len(moved))
-    R = np.hstack([T[:3, :3] for T, _ in moved])
-    p = np.stack([T[:3, 3] for T, _ in moved], axis=1)
     k = np.array([k for _, k in moved])
     chord = targets[-1][:3, 3] - targets[0][:3, 3]
+    clear_of = _object_clearance(mech, [T for T, _ in moved], k)
     for index, direction in enumerate(detour_directions(chord)):
-        for amplitude in DETOUR_AMPLITUDES:
-            clear = np.asarray(check(R, p + amplitude * direction[:, None] * k[None, :])).min()
-            if clear >= 0:
-                found += [(-clear, Detour(index, direction, float(a))) for a in DETOUR_AMPLITUDES if a >= amplitude][
-                    :AMPLITUDES_PER_DIRECTION
-                ]
-                break
+        first, clear = _first_clearing(clear_of, direction, k.max(initial=0.0))
+        if first is not None:
+            found += [(-clear, Detour(index, direction, float(a))) for a in DETOUR_AMPLITUDES[first:]][
+                :AMPLITUDES_PER_DIRECTION
+            ]
     found.sort(key=lambda c: (round(c[1].amplitude, 9), c[0], c[1].index))
     return [detour for _, detour in found]
+
+
+def _first_clearing(clear_at, direction: np.ndarray, k_max: float) -> tuple[int | None, float]:
+    """(index of the smallest amplitude at which the object clears, its clearance), or (None, nan).
+
+    Amplitudes are tried in order, skipping those that cannot clear: the
+    clearance is 1-Lipschitz in every centre's position and a centre moves by
+    k ≤ k_max per metre of amplitude, so at clearance c < 0 every amplitude
+    less than −c / k_max further on still collides.
+    """
+    i = 0
+    while i < DETOUR_AMPLITUDES.size:
+        clear = clear_at(direction, DETOUR_AMPLITUDES[i])
+        if clear >= 0:
+            return i, clear
+        reach = DETOUR_AMPLITUDES[i] - clear / k_max - 1e-9 if k_max > 0 else np.inf
+        i = max(i + 1, int(np.searchsorted(DETOUR_AMPLITUDES, reach)))
+    return None, float("nan")
+
+
+def _object_clearance(mech: Mechanism, poses: list[np.ndarray], k: np.ndarray):
+    """(direction, amplitude) ↦ the object's smallest clearance, the poses moved by
+    amplitude · k · direction (every pose, sphere and obstacle at once, in NumPy)."""
+    if not (mech.object_spheres and mech.obstacles and poses):
+        return lambda direction, amplitude: np.inf
+    local = np.array([c for c, _ in mech.object_spheres])
+    radii = np.array([r for _, r in mech.object_spheres])
+    R = np.stack([T[:3, :3] for T in poses])
+    p = np.stack([T[:3, 3] for T in poses])
+    centres = p[:, None, :] + local @ R.transpose(0, 2, 1)  # poses × spheres × 3
+
+    def clearance(direction: np.ndarray, amplitude: float) -> float:
+        moved = centres + (amplitude * k)[:, None, None] * direction
+        return float(min(obstacle_clearance(moved, radii, o).min() for o in mech.obstacles))
+
+    return clearance

@@ -177,18 +177,18 @@ def reach_poses(
     m = Q.shape[0]
     Rd = np.hstack([T[:3, :3] for T in targets])
     pd = np.stack([T[:3, 3] for T in targets], axis=1)
-    closure = mech.closure_jac_fn.map(m)
-    tracking = mech.tracking_jac_fn.map(m)
+    closure = mech.batched(mech.closure_jac_fn, m)
+    tracking = mech.batched(mech.tracking_jac_fn, m)
     sqrtW = np.sqrt(W)
     damping = 1e-6
     broken = np.zeros(m, dtype=bool)
     for _ in range(iterations):
         H, Jh = closure(Q.T)
         E, Je = tracking(Q.T, Rd, pd)
-        H = np.asarray(H).T
-        E = np.asarray(E).T * sqrtW
-        Jh = np.asarray(Jh).reshape(mech.n_closure, m, mech.nq).transpose(1, 0, 2)
-        Je = np.asarray(Je).reshape(6, m, mech.nq).transpose(1, 0, 2) * sqrtW[None, :, None]
+        H = H.T
+        E = E.T * sqrtW
+        Jh = Jh.reshape(mech.n_closure, m, mech.nq).transpose(1, 0, 2)
+        Je = Je.reshape(6, m, mech.nq).transpose(1, 0, 2) * sqrtW[None, :, None]
         r = np.concatenate([1e3 * H, E], axis=1)
         J = np.concatenate([1e3 * Jh, Je], axis=1)
         broken |= ~(np.isfinite(r).all(axis=1) & np.isfinite(J).all(axis=(1, 2)))
@@ -209,21 +209,19 @@ def reach_poses(
             break
     Q, residual = mech.project(Q)
     E, _ = tracking(Q.T, Rd, pd)
-    err = np.linalg.norm(np.asarray(E).T * sqrtW, axis=1)
+    err = np.linalg.norm(E.T * sqrtW, axis=1)
     err[broken | ~np.isfinite(err) | ~(residual < 1e-9)] = np.inf
     return Q, err
 
 
 def min_clearance(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
     """Smallest sphere clearance at each configuration (exact, not soft)."""
-    if not mech.obstacles:
-        return np.full(Q.shape[0], np.inf)
-    return np.asarray(mech.clearances_fn.map(Q.shape[0])(Q.T)).min(axis=0)
+    return mech.min_clearance(Q)
 
 
 def checked(mech: Mechanism, Q: np.ndarray, error: np.ndarray) -> Attempt:
     """Q (its ends already pinned) with the figures of every check."""
-    closure = np.linalg.norm(np.asarray(mech.closure_fn.map(Q.shape[0])(Q.T)), axis=0)
+    closure = mech.closure_norms(Q)
     outside = np.maximum(np.maximum(Q - mech.upper, mech.lower - Q).max(axis=1), 0.0)
     return Attempt(Q, min_clearance(mech, Q), error, closure, outside)
 

@@ -9,6 +9,7 @@ A passive joint turns the part that an arm holds relative to the object
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -19,6 +20,39 @@ from ..robots.model import RobotModel
 from ..robots.transforms import inverse
 
 SOFTMIN_SHARPNESS = 2000.0  # 1/m; the soft minimum under-reports by ≤ ln(n)/2000 m
+BATCHES_KEPT = 24  # mapped evaluators kept per mechanism (one per function and batch size)
+
+
+class Batched:
+    """A CasADi function mapped over a fixed number of points, evaluated straight into NumPy arrays.
+
+    An ordinary call of a mapped function converts its arguments to DM and
+    its results back (for 1000 points about as long as the evaluation
+    itself); a FunctionBuffer reads and writes fixed arrays instead. Each
+    call returns fresh arrays, shaped as the mapped function's outputs
+    (column-major, as `np.asarray` of its DM results).
+    """
+
+    def __init__(self, fn: ca.Function, count: int):
+        inputs = [ca.MX.sym(f"x{i}", fn.size1_in(i), fn.size2_in(i) * count) for i in range(fn.n_in())]
+        mapped = fn.map(count)(*inputs)
+        outputs = list(mapped) if isinstance(mapped, (list, tuple)) else [mapped]
+        dense = ca.Function(f"{fn.name()}_{count}", inputs, [ca.densify(o) for o in outputs])
+        self.shapes = [o.shape for o in outputs]
+        self._args = [np.zeros(x.numel()) for x in inputs]
+        self._res = [np.zeros(o.numel()) for o in outputs]
+        self._buffer, self._evaluate = dense.buffer()
+        # CasADi's stub asks for the size in bytes too; its binding takes it from the buffer.
+        for i, arg in enumerate(self._args):
+            self._buffer.set_arg(i, arg.data)  # type: ignore[call-arg]
+        for i, res in enumerate(self._res):
+            self._buffer.set_res(i, res.data)  # type: ignore[call-arg]
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        for buffer, value in zip(self._args, args):
+            buffer[:] = np.asarray(value, dtype=float).ravel(order="F")
+        self._evaluate()
+        return [res.reshape(shape, order="F").copy() for res, shape in zip(self._res, self.shapes)]
 
 
 @dataclass(frozen=True)
@@ -71,6 +105,18 @@ def capsule_spheres(robot: RobotModel) -> list[tuple[str, np.ndarray, float]]:
     return out
 
 
+def obstacle_clearance(centres: np.ndarray, radii: np.ndarray, obstacle: Box | Floor) -> np.ndarray:
+    """Signed distance − radius of spheres (centres …×3, radii broadcast over …) to one obstacle:
+    the formulas of `Mechanism._clearances`, in NumPy."""
+    if isinstance(obstacle, Floor):
+        return centres[..., 2] - obstacle.height - radii
+    local = (centres - np.asarray(obstacle.centre, dtype=float)) @ np.asarray(obstacle.rotation, dtype=float)
+    u = np.abs(local) - np.asarray(obstacle.half_extents, dtype=float)
+    outside = np.sqrt(np.sum(np.maximum(u, 0.0) ** 2, axis=-1) + 1e-18)  # the same ε as the CasADi expression
+    inside = np.minimum(u.max(axis=-1), 0.0)
+    return outside + inside - radii
+
+
 class Mechanism:
     """Arms, object spheres and obstacles, with CasADi and numpy evaluators."""
 
@@ -92,6 +138,7 @@ class Mechanism:
         self.n_closure = 6 * (len(arms) - 1)
         self.n_spheres = sum(len(a.spheres) for a in arms) + len(object_spheres)
         self.solver_cache: dict = {}  # Transcription ↦ RitzNLP, filled by the planner
+        self._batches: OrderedDict[tuple[str, int], Batched] = OrderedDict()
         self._build()
 
     # --- symbolic model -------------------------------------------------
@@ -173,6 +220,33 @@ class Mechanism:
         self.object_clearance_fn = ca.Function("object_clearance", [Ro, po], [obj_clear])
 
     # --- numeric helpers ------------------------------------------------
+    def batched(self, fn: ca.Function, count: int) -> Batched:
+        """fn (one of this mechanism's functions) mapped over count points, kept for reuse."""
+        key = (fn.name(), count)
+        batch = self._batches.get(key)
+        if batch is None:
+            batch = self._batches[key] = Batched(fn, count)
+            if len(self._batches) > BATCHES_KEPT:
+                self._batches.popitem(last=False)
+        else:
+            self._batches.move_to_end(key)
+        return batch
+
+    def sphere_centres(self, Q: np.ndarray) -> np.ndarray:
+        """Every sphere's centre at each row of Q: points × spheres × 3."""
+        Q = np.array(Q, dtype=float, ndmin=2)
+        (centres,) = self.batched(self.sphere_centres_fn, Q.shape[0])(Q.T)
+        return centres.T.reshape(Q.shape[0], self.n_spheres, 3)
+
+    def min_clearance(self, Q: np.ndarray) -> np.ndarray:
+        """The smallest sphere clearance at each row of Q, exact (not soft): the formulas of
+        `clearances_fn` evaluated in NumPy on the sphere centres."""
+        Q = np.array(Q, dtype=float, ndmin=2)
+        if not self.obstacles:
+            return np.full(Q.shape[0], np.inf)
+        centres = self.sphere_centres(Q)
+        return np.min([obstacle_clearance(centres, self.sphere_radii, o).min(axis=1) for o in self.obstacles], axis=0)
+
     def closure(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self.closure_fn(q)).ravel()
 
@@ -194,15 +268,15 @@ class Mechanism:
         singular configuration far from the manifold; it never raises).
         """
         Q = np.array(Q, dtype=float, ndmin=2)
-        batch = self.closure_jac_fn.map(Q.shape[0])
+        batch = self.batched(self.closure_jac_fn, Q.shape[0])
         for _ in range(max_iter):
             H, J = batch(Q.T)
-            H = np.asarray(H).T  # m × nc
-            J = np.asarray(J).reshape(self.n_closure, Q.shape[0], self.nq).transpose(1, 0, 2)
+            H = H.T  # m × nc
+            J = J.reshape(self.n_closure, Q.shape[0], self.nq).transpose(1, 0, 2)
             norms = np.linalg.norm(H, axis=1)
             finite = np.isfinite(norms) & np.isfinite(J).all(axis=(1, 2))
             if not (norms[finite] > tol).any():
-                break
+                return Q, norms  # the residuals at Q, just evaluated
             H[~finite], J[~finite] = 0.0, 0.0
             JJt = J @ J.transpose(0, 2, 1)
             JJt[~finite] = np.eye(self.n_closure)
@@ -211,5 +285,10 @@ class Mechanism:
             except np.linalg.LinAlgError:  # a singular row: the pseudo-inverse there
                 step = np.linalg.pinv(JJt) @ H[:, :, None]
             Q = Q - (J.transpose(0, 2, 1) @ step)[:, :, 0]
-        H = np.asarray(self.closure_fn.map(Q.shape[0])(Q.T)).T
-        return Q, np.linalg.norm(H, axis=1)
+        return Q, self.closure_norms(Q)
+
+    def closure_norms(self, Q: np.ndarray) -> np.ndarray:
+        """‖h(q)‖ of every row of Q."""
+        Q = np.array(Q, dtype=float, ndmin=2)
+        (H,) = self.batched(self.closure_fn, Q.shape[0])(Q.T)
+        return np.linalg.norm(H, axis=0)

@@ -46,6 +46,14 @@ class ClosedChainProblem:
         m = self.mechanism
         return interpolate_pose(m.object_pose(self.q_start), m.object_pose(self.q_goal), s)
 
+    def desired_path(self) -> Callable[[float], np.ndarray]:
+        """desired_pose as a function, the ends' object poses computed once (the same poses)."""
+        if self.desired is not None:
+            return self.desired
+        m = self.mechanism
+        T0, T1 = m.object_pose(self.q_start), m.object_pose(self.q_goal)
+        return lambda s: interpolate_pose(T0, T1, s)
+
 
 @dataclass
 class ClosedChainPath:
@@ -155,8 +163,9 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
     W = np.asarray(problem.weights, dtype=float)
 
     t0 = cpu_time()
+    desired = problem.desired_path()
     init = initial_path(
-        m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS, sampling_time=options.sampling_time
+        m, desired, q_start, q_goal, W, options.margin, INITIAL_POINTS, sampling_time=options.sampling_time
     )
     stats.initial_path_time = cpu_time() - t0
     stats.initial_path, stats.initial_status = init.source.value, init.status.value
@@ -176,15 +185,16 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
             violations,
         )
 
-    result = _refine(problem, init, options, stats, q_start, q_goal)
+    result = _refine(problem, desired, init, options, stats, q_start, q_goal)
     if not result.success and init.source is not Source.SAMPLED and options.sampling_time > 0:
-        result = _retry_from_sampled(problem, result, options, q_start, q_goal)
+        result = _retry_from_sampled(problem, desired, result, options, q_start, q_goal)
     result.stats.cpu_time = cpu_time() - started
     return result
 
 
 def _refine(
     problem: ClosedChainProblem,
+    desired: Callable[[float], np.ndarray],
     init: InitialPath,
     options: PlannerOptions,
     stats: PlanStats,
@@ -207,8 +217,7 @@ def _refine(
             compiled=options.compiled,
         )
         nlp = _solver(m, shape, stats)
-        desired = [problem.desired_pose(si) for si in nlp.quad_s]
-        sol = nlp.solve(C, q_start, q_goal, desired, W, margin)
+        sol = nlp.solve(C, q_start, q_goal, [desired(si) for si in nlp.quad_s], W, margin)
         stats.iterations += sol.iterations
         stats.ipopt_status, stats.objective = sol.status, sol.objective
         C = sol.control_points
@@ -246,6 +255,7 @@ def _refine(
 
 def _retry_from_sampled(
     problem: ClosedChainProblem,
+    desired: Callable[[float], np.ndarray],
     first: ClosedChainResult,
     options: PlannerOptions,
     q_start: np.ndarray,
@@ -272,7 +282,7 @@ def _retry_from_sampled(
         detour=None,
         initial_path_time=first.stats.initial_path_time + cpu_time() - t0,
     )
-    retry = _refine(problem, sampled, options, stats, q_start, q_goal)
+    retry = _refine(problem, desired, sampled, options, stats, q_start, q_goal)
     if retry.success:
         return retry
     first.reason += f"; refined from OMPL's path instead: {retry.status} ({retry.reason})"
@@ -314,8 +324,8 @@ def _dense_check(m: Mechanism, path: ClosedChainPath, options: PlannerOptions, s
     raw = path.spline(s)
     Q, residual = m.project(raw)
     knots = path.spline(path.spline.knots)
-    stats.knot_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(knots.shape[0])(knots.T)), axis=0).max())
-    stats.spline_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(s.size)(raw.T)), axis=0).max())
+    stats.knot_residual = float(m.closure_norms(knots).max())
+    stats.spline_residual = float(m.closure_norms(raw).max())
     stats.dense_residual = float(residual.max())
     stats.max_correction = float(np.abs(Q - raw).max())
     clear = min_clearance(m, Q)
