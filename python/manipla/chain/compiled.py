@@ -33,7 +33,7 @@ from ..core import ManiplaError, cache_folder
 log = logging.getLogger(__name__)
 
 COMPILER_FLAGS = ["-fPIC", "-shared", "-O1"]
-FORMAT = 2  # bump when the generated interface or the key changes
+FORMAT = 3  # bump when the generated interface or the key changes (3: the helper functions too)
 
 
 class CompileError(ManiplaError, RuntimeError):
@@ -49,17 +49,25 @@ def shape_key(parts: Iterable[str | bytes]) -> str:
     return h.hexdigest()[:20]
 
 
-def generate_c(solver: ca.Function, folder: Path, name: str = "ritz") -> Path:
-    """The C of an NLP solver's functions, written into folder by path.
+def generate_c(solver: ca.Function, folder: Path, name: str = "ritz", helpers: Iterable[ca.Function] = ()) -> Path:
+    """The C of an NLP solver's functions, and of helpers, written into folder by path.
 
     What ``solver.generate_dependencies`` writes (the oracle and every
-    function derived from it), without its writing into the working folder.
+    function derived from it), without its writing into the working folder;
+    each helper is exported under its own name (load it with ``ca.external``).
     """
     gen = ca.CodeGenerator(f"{name}.c")
     gen.add(solver.oracle())
     for function in solver.get_function():
         gen.add(solver.get_function(function))
+    for helper in helpers:
+        gen.add(helper)
     return Path(gen.generate(f"{folder}{os.sep}"))
+
+
+def library_path(key_parts: Iterable[str | bytes], cache: str | os.PathLike[str] | None = None) -> Path:
+    """Where the library of these key parts is (or will be) cached."""
+    return cache_folder(cache) / "chain" / f"ritz-{shape_key(key_parts)}.so"
 
 
 def compiled_solver(
@@ -67,14 +75,16 @@ def compiled_solver(
     build: Callable[[], ca.Function],
     options: dict,
     cache: str | os.PathLike[str] | None = None,
+    helpers: Iterable[ca.Function] = (),
 ) -> tuple[ca.Function, Path, bool]:
     """An IPOPT solver over compiled functions; (solver, library, was_cached).
 
-    key_parts: everything the generated C depends on; build: the
-    interpreted solver, called only when the library is not cached.
+    key_parts: everything the generated C depends on (the helpers' too);
+    build: the interpreted solver, called only when the library is not
+    cached; helpers: functions compiled into the same library.
     """
-    folder = cache_folder(cache) / "chain"
-    library = folder / f"ritz-{shape_key(key_parts)}.so"
+    library = library_path(key_parts, cache)
+    folder = library.parent
     if library.is_file():
         try:
             return ca.nlpsol("ritz_compiled", "ipopt", str(library), options), library, True
@@ -87,7 +97,7 @@ def compiled_solver(
     log.info("compiling the NLP for this problem shape (once; tens of seconds) into %s", library)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(dir=folder, prefix=".ritz-") as tmp:
-        source = generate_c(build(), Path(tmp))
+        source = generate_c(build(), Path(tmp), helpers=helpers)
         partial = Path(tmp) / "ritz.so"
         run = subprocess.run(
             [compiler, *COMPILER_FLAGS, str(source), "-o", str(partial)], capture_output=True, text=True

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mechanism import Mechanism, obstacle_clearance
+from .mechanism import Box, Floor, Mechanism
 
 AXES = np.vstack([np.eye(3), -np.eye(3)])
 CIRCLE = 12  # directions perpendicular to the straight path, 30° apart
@@ -114,7 +114,8 @@ def _first_clearing(clear_at, direction: np.ndarray, k_max: float) -> tuple[int 
 
 def _object_clearance(mech: Mechanism, poses: list[np.ndarray], k: np.ndarray):
     """(direction, amplitude) ↦ the object's smallest clearance, the poses moved by
-    amplitude · k · direction (every pose, sphere and obstacle at once, in NumPy)."""
+    amplitude · k · direction (every pose, sphere and obstacle at once, in NumPy; the formulas of
+    `Mechanism._clearances`, each box's frame applied to the unmoved centres once)."""
     if not (mech.object_spheres and mech.obstacles and poses):
         return lambda direction, amplitude: np.inf
     local = np.array([c for c, _ in mech.object_spheres])
@@ -122,9 +123,20 @@ def _object_clearance(mech: Mechanism, poses: list[np.ndarray], k: np.ndarray):
     R = np.stack([T[:3, :3] for T in poses])
     p = np.stack([T[:3, 3] for T in poses])
     centres = p[:, None, :] + local @ R.transpose(0, 2, 1)  # poses × spheres × 3
+    floors = [centres[:, :, 2] - o.height - radii for o in mech.obstacles if isinstance(o, Floor)]
+    boxes = [
+        ((centres - np.asarray(o.centre)) @ np.asarray(o.rotation), np.asarray(o.rotation), np.asarray(o.half_extents))
+        for o in mech.obstacles
+        if isinstance(o, Box)
+    ]
 
     def clearance(direction: np.ndarray, amplitude: float) -> float:
-        moved = centres + (amplitude * k)[:, None, None] * direction
-        return float(min(obstacle_clearance(moved, radii, o).min() for o in mech.obstacles))
+        shift = (amplitude * k)[:, None]  # poses × 1
+        best = min((float((clear + shift * direction[2]).min()) for clear in floors), default=np.inf)
+        for box_local, rotation, half in boxes:
+            u = np.abs(box_local + shift[:, :, None] * (direction @ rotation)) - half
+            outside = np.sqrt(np.sum(np.maximum(u, 0.0) ** 2, axis=-1) + 1e-18)
+            best = min(best, float((outside + np.minimum(u.max(axis=-1), 0.0) - radii).min()))
+        return best
 
     return clearance

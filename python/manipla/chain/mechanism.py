@@ -139,6 +139,7 @@ class Mechanism:
         self.n_spheres = sum(len(a.spheres) for a in arms) + len(object_spheres)
         self.solver_cache: dict = {}  # Transcription ↦ RitzNLP, filled by the planner
         self._batches: OrderedDict[tuple[str, int], Batched] = OrderedDict()
+        self._compiled: dict[str, ca.Function] = {}  # helper name ↦ its compiled version (use_compiled)
         self._build()
 
     # --- symbolic model -------------------------------------------------
@@ -220,12 +221,24 @@ class Mechanism:
         self.object_clearance_fn = ca.Function("object_clearance", [Ro, po], [obj_clear])
 
     # --- numeric helpers ------------------------------------------------
+    def helper_functions(self) -> list[ca.Function]:
+        """The functions the planner evaluates in batches outside the NLP (projection, initial
+        path, dense check): compiled beside the NLP when it is (`use_compiled`)."""
+        return [self.closure_fn, self.closure_jac_fn, self.sphere_centres_fn, self.tracking_jac_fn]
+
+    def use_compiled(self, library) -> None:
+        """Evaluate the helper functions from a compiled library that exports them by name."""
+        if not self._compiled:
+            self._compiled = {fn.name(): ca.external(fn.name(), str(library)) for fn in self.helper_functions()}
+            self._batches.clear()
+
     def batched(self, fn: ca.Function, count: int) -> Batched:
-        """fn (one of this mechanism's functions) mapped over count points, kept for reuse."""
+        """fn (one of this mechanism's functions) mapped over count points, kept for reuse;
+        its compiled version where `use_compiled` gave one."""
         key = (fn.name(), count)
         batch = self._batches.get(key)
         if batch is None:
-            batch = self._batches[key] = Batched(fn, count)
+            batch = self._batches[key] = Batched(self._compiled.get(fn.name(), fn), count)
             if len(self._batches) > BATCHES_KEPT:
                 self._batches.popitem(last=False)
         else:

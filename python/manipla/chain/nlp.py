@@ -69,6 +69,22 @@ def clearance_grid(intervals: int, per_interval: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, intervals * per_interval + 1)
 
 
+def key_parts(m: Mechanism, t: Transcription) -> list[str | bytes]:
+    """What the generated C depends on, cheap to compute: the mechanism's functions in the NLP and
+    the helpers compiled beside them (serialised: kinematics, bases, grasps, spheres, obstacles), the
+    transcription's structural fields (not the solver options, which are given when the library is
+    loaded), the source of the modules that write the formulation, and NumPy's version (quadrature
+    nodes, bases)."""
+    here = Path(__file__).parent
+    return [
+        *(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
+        *(fn.serialize() for fn in m.helper_functions()),
+        repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points), float(t.smoothness_weight))),
+        *((here / name).read_bytes() for name in FORMULATION_MODULES),
+        f"numpy {np.__version__}",
+    ]
+
+
 class RitzNLP:
     """One IPOPT solver for a mechanism and a transcription.
 
@@ -129,8 +145,12 @@ class RitzNLP:
         if shape.compiled:
             try:  # the interpreted solver is built only when no library of this shape is cached
                 self.solver, library, cached = compiled_solver(
-                    self.key_parts(), lambda: ca.nlpsol("ritz", "ipopt", problem, options), options
+                    self.key_parts(),
+                    lambda: ca.nlpsol("ritz", "ipopt", problem, options),
+                    options,
+                    helpers=mechanism.helper_functions(),
                 )
+                mechanism.use_compiled(library)
                 self.compiled = True
                 self.compile_note = f"{'cached' if cached else 'compiled'} {library.name}"
             except CompileError as exc:
@@ -140,18 +160,7 @@ class RitzNLP:
         self.setup_time = cpu_time() - started
 
     def key_parts(self) -> list[str | bytes]:
-        """What the generated C depends on, cheap to compute: the mechanism's functions in the NLP
-        (serialised: kinematics, bases, grasps, spheres, obstacles), the transcription's structural
-        fields (not the solver options, which are given when the library is loaded), the source of
-        the modules that write the formulation, and NumPy's version (quadrature nodes, bases)."""
-        m, t = self.mechanism, self.shape
-        here = Path(__file__).parent
-        return [
-            *(fn.serialize() for fn in (m.closure_fn, m.tracking_fn, m.soft_clearance_fn)),
-            repr((t.intervals, t.quadrature, tuple(float(c) for c in t.clearance_points), float(t.smoothness_weight))),
-            *((here / name).read_bytes() for name in FORMULATION_MODULES),
-            f"numpy {np.__version__}",
-        ]
+        return key_parts(self.mechanism, self.shape)
 
     def solve(
         self,

@@ -23,8 +23,9 @@ from . import bspline
 from .clock import cpu_time
 from .initial import InitialPath, Source, initial_path, min_clearance, sampled_initial_path
 from .mechanism import Mechanism
-from .nlp import RitzNLP, Transcription
-from ..robots.transforms import interpolate_pose
+from .compiled import library_path
+from .nlp import RitzNLP, Transcription, key_parts
+from ..robots.transforms import interpolate_pose, pose_interpolator
 
 CLOSURE_TOLERANCE = 1e-6  # start/goal residual accepted (then projected exactly)
 INITIAL_POINTS = 51  # configurations of the initial path
@@ -51,8 +52,7 @@ class ClosedChainProblem:
         if self.desired is not None:
             return self.desired
         m = self.mechanism
-        T0, T1 = m.object_pose(self.q_start), m.object_pose(self.q_goal)
-        return lambda s: interpolate_pose(T0, T1, s)
+        return pose_interpolator(m.object_pose(self.q_start), m.object_pose(self.q_goal))
 
 
 @dataclass
@@ -161,6 +161,9 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
             return ClosedChainResult(status, reason, None, np.zeros(0), empty, stats)
     q_start, q_goal = checked[0][2], checked[1][2]
     W = np.asarray(problem.weights, dtype=float)
+    shape = _shape(options)
+    if options.compiled and shape not in m.solver_cache and library_path(key_parts(m, shape)).is_file():
+        _solver(m, shape, stats)  # cached: loaded now, so the initial path runs compiled too
 
     t0 = cpu_time()
     desired = problem.desired_path()
@@ -208,15 +211,7 @@ def _refine(
     end_clear = min_clearance(m, np.vstack([q_start, q_goal])).min()
     margin = min(options.margin, end_clear)
     while True:
-        shape = Transcription(
-            options.intervals,
-            options.quadrature,
-            extra,
-            options.smoothness_weight,
-            options.max_iter,
-            compiled=options.compiled,
-        )
-        nlp = _solver(m, shape, stats)
+        nlp = _solver(m, _shape(options, extra), stats)
         sol = nlp.solve(C, q_start, q_goal, [desired(si) for si in nlp.quad_s], W, margin)
         stats.iterations += sol.iterations
         stats.ipopt_status, stats.objective = sol.status, sol.objective
@@ -287,6 +282,18 @@ def _retry_from_sampled(
         return retry
     first.reason += f"; refined from OMPL's path instead: {retry.status} ({retry.reason})"
     return first
+
+
+def _shape(options: PlannerOptions, extra: tuple[float, ...] = ()) -> Transcription:
+    """The NLP's transcription for these options, with extra clearance points."""
+    return Transcription(
+        options.intervals,
+        options.quadrature,
+        extra,
+        options.smoothness_weight,
+        options.max_iter,
+        compiled=options.compiled,
+    )
 
 
 def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:

@@ -75,3 +75,21 @@ def slerp(Ra: np.ndarray, Rb: np.ndarray, t: float) -> np.ndarray:
 def interpolate_pose(Ta: np.ndarray, Tb: np.ndarray, t: float) -> np.ndarray:
     """Straight line in position, geodesic in rotation."""
     return pose((1 - t) * Ta[:3, 3] + t * Tb[:3, 3], slerp(Ta[:3, :3], Tb[:3, :3], t))
+
+
+def pose_interpolator(Ta: np.ndarray, Tb: np.ndarray):
+    """t ↦ interpolate_pose(Ta, Tb, t), the geodesic's axis and angle computed once (the same poses)."""
+    Ra, pa, pb = Ta[:3, :3].copy(), Ta[:3, 3].copy(), Tb[:3, 3].copy()
+    M = Ra.T @ Tb[:3, :3]
+    angle = np.arccos(np.clip((np.trace(M) - 1.0) / 2.0, -1.0, 1.0))
+    if angle < 1e-12:
+        return lambda t: pose((1 - t) * pa + t * pb, Ra.copy())
+    axis = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    axis /= np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+
+    def at(t: float) -> np.ndarray:
+        a = t * angle
+        return pose((1 - t) * pa + t * pb, Ra @ (np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K))
+
+    return at
