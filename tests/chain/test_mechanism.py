@@ -99,3 +99,16 @@ def test_a_mechanism_needs_two_arms():
     robot = RobotModel.shipped("irp6_5dof")
     with pytest.raises(ValueError, match="two arms"):
         Mechanism([Arm(robot, np.eye(4), np.eye(4))], [], [])
+
+
+def test_batched_evaluators_and_numpy_clearance_equal_casadi(box_scene):
+    """The planner's batched NumPy paths give what the CasADi functions give, point by point."""
+    m = box_scene[0].mechanism
+    Q = np.random.default_rng(5).uniform(m.lower, m.upper, (37, m.nq))
+    exact = np.asarray(m.clearances_fn.map(Q.shape[0])(Q.T)).min(axis=0)
+    assert np.abs(m.min_clearance(Q) - exact).max() < 1e-14
+    H, J = m.batched(m.closure_jac_fn, Q.shape[0])(Q.T)
+    H0, J0 = m.closure_jac_fn.map(Q.shape[0])(Q.T)
+    assert np.array_equal(H, np.asarray(H0)) and np.array_equal(J, np.asarray(J0))
+    assert np.array_equal(m.closure_norms(Q), np.linalg.norm(np.asarray(H0), axis=0))
+    assert m.batched(m.closure_jac_fn, Q.shape[0]) is m.batched(m.closure_jac_fn, Q.shape[0])  # kept

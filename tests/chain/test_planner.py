@@ -177,6 +177,13 @@ def test_compiled_solver_gives_the_interpreted_plan(scene_file, monkeypatch):
     assert first.status == interpreted.status == "success"
     C1, C2 = first.path.spline.control_points, interpreted.path.spline.control_points
     assert np.abs(C1 - C2).max() < 1e-8
+    # the batched helpers now run from the same library, and give the interpreter's values
+    m = problem.mechanism
+    assert sorted(m._compiled) == sorted(fn.name() for fn in m.helper_functions())
+    Q = first.Q[::50]
+    H, J = m.batched(m.closure_jac_fn, Q.shape[0])(Q.T)
+    H0, J0 = m.closure_jac_fn.map(Q.shape[0])(Q.T)
+    assert np.abs(H - np.asarray(H0)).max() < 1e-15 and np.abs(J - np.asarray(J0)).max() < 1e-13
     problem.mechanism.solver_cache.clear()  # as a new process would start
     generated.clear(), built.clear()
     again = plan_closed_chain(problem, replace(options, intervals=4, compiled=True))
