@@ -10,6 +10,7 @@ import pytest
 from manipla.chain import ClosedChainProblem, load_scene, plan_closed_chain
 from manipla.chain import compiled
 from manipla.chain.checker import PathChecker
+from manipla.chain.nlp import RitzNLP, Transcription
 from manipla.chain.timing import time_scale
 
 SCENARIOS = ["beam", "beam_over_box", "beam_6dof"]
@@ -223,3 +224,28 @@ def test_set_up_is_timed_on_the_cpu_clock(scene_file, monkeypatch):
     monkeypatch.setattr(time, "monotonic", lambda: float(next(wall)))
     result = plan_closed_chain(problem, replace(options, intervals=5))
     assert result.success and 0 < result.stats.setup_time <= result.stats.cpu_time < 100, result.stats
+
+
+def test_assembled_derivatives_equal_casadis_automatic_ones(box_scene):
+    """The NLP's Jacobian and Hessian, assembled from per-point symbolic derivatives, are the exact
+    derivatives that CasADi's AD gives of the whole problem (with extra clearance points too)."""
+    problem, _, _ = box_scene
+    nlp = RitzNLP(problem.mechanism, Transcription(6, 2, (0.31, 0.77), 6e-5))
+    x, p, f, g = (nlp.problem[k] for k in ("x", "p", "f", "g"))
+    lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", g.shape[0])
+    auto_jac = casadi.Function("j", [x, p], [casadi.jacobian(g, x)])
+    auto_hess = casadi.Function(
+        "h", [x, p, lam_f, lam_g], [casadi.triu(casadi.hessian(lam_f * f + casadi.dot(lam_g, g), x)[0])]
+    )
+    jac_g, hess_lag = nlp.solver.get_function("nlp_jac_g"), nlp.solver.get_function("nlp_hess_l")
+    rng = np.random.default_rng(3)
+    m = problem.mechanism
+    X = rng.uniform(np.tile(m.lower, x.shape[0] // m.nq), np.tile(m.upper, x.shape[0] // m.nq))
+    G = nlp.quad_s.size
+    R = np.hstack([problem.desired_pose(s)[:3, :3] for s in nlp.quad_s])
+    P = np.concatenate([R.ravel(order="F"), rng.normal(size=3 * G), rng.uniform(0.2, 1.0, 6)])
+    L = rng.normal(size=g.shape[0])
+    J1, J2 = np.asarray(jac_g(X, P)[1]), np.asarray(auto_jac(X, P))
+    H1, H2 = np.asarray(hess_lag(X, P, 0.7, L)), np.asarray(auto_hess(X, P, 0.7, L))
+    assert np.abs(J1 - J2).max() <= 1e-12 * max(1.0, np.abs(J2).max())
+    assert np.abs(H1 - H2).max() <= 1e-12 * max(1.0, np.abs(H2).max())

@@ -140,13 +140,21 @@ class RitzNLP:
             "ipopt.max_iter": shape.max_iter,
             "ipopt.mu_strategy": "adaptive",
         }
-        problem = {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
+        g_all = ca.vertcat(*g)
+        problem = {"x": x, "f": f, "g": g_all, "p": p}
+        self.problem = problem  # the symbolic NLP (its derivatives are checked against CasADi's in the tests)
+
+        def build() -> ca.Function:
+            """The interpreted solver, with the assembled derivatives (a library has its own)."""
+            jac_g, hess_lag = self._derivatives(x, p, qp, g_all, (link, ends), Hs, (G, K, P))
+            return ca.nlpsol("ritz", "ipopt", problem, {**options, "jac_g": jac_g, "hess_lag": hess_lag})
+
         self.compiled, self.compile_note = False, ""
         if shape.compiled:
             try:  # the interpreted solver is built only when no library of this shape is cached
                 self.solver, library, cached = compiled_solver(
                     self.key_parts(),
-                    lambda: ca.nlpsol("ritz", "ipopt", problem, options),
+                    build,
                     options,
                     helpers=mechanism.helper_functions(),
                 )
@@ -156,11 +164,78 @@ class RitzNLP:
             except CompileError as exc:
                 self.compile_note = f"interpreted: {exc}"
         if not self.compiled:
-            self.solver = ca.nlpsol("ritz", "ipopt", problem, options)
+            self.solver = build()
         self.setup_time = cpu_time() - started
 
     def key_parts(self) -> list[str | bytes]:
         return key_parts(self.mechanism, self.shape)
+
+    def _derivatives(self, x, p, qp, g, linear, Hs: np.ndarray, sizes: tuple[int, int, int]):
+        """The constraint Jacobian and the Lagrangian's Hessian (upper triangle), assembled from
+        per-point derivatives taken symbolically on each point's own function (SX), mapped.
+
+        The same exact derivatives as CasADi's automatic ones of the whole NLP, evaluated more
+        cheaply: a point's clearance Jacobian in reverse mode (two rows) instead of ten forward
+        directions, and its Hessian blocks without the Map's colouring. The link and end equations
+        are linear (a constant Jacobian, no Hessian); the smoothness term's Hessian is constant.
+        """
+        m, shape = self.mechanism, self.shape
+        n, n_c = m.nq, self.n_c
+        G, K, P = sizes
+        q = ca.SX.sym("q", n)
+        point_jacobians, point_hessians = [], []  # (mapped blocks, their pattern, first point, count)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
+        # closure at the interior knots: rows after the link and end equations
+        first_closure = sum(e.shape[0] for e in linear)
+        lam_closure = ca.reshape(lam_g[first_closure : self.n_eq], m.n_closure, K - 2)
+        h = m.closure_fn(q)
+        lam = ca.SX.sym("lam", m.n_closure)
+        jh = ca.Function("closure_point_jac", [q], [ca.jacobian(h, q)])
+        hh = ca.Function("closure_point_hess", [q, lam], [ca.triu(ca.hessian(ca.dot(lam, h), q)[0])])
+        knots = qp[:, G + 1 : G + K - 1]
+        point_jacobians.append((jh.map(K - 2)(knots), jh.sparsity_out(0), G + 1, K - 2))
+        point_hessians.append((hh.map(K - 2)(knots, lam_closure), hh.sparsity_out(0), G + 1, K - 2))
+        # tracking at the quadrature points, weighted by σ·w_g
+        Rd, pd, W, scale = ca.SX.sym("Rd", 3, 3), ca.SX.sym("pd", 3), ca.SX.sym("W", 6), ca.SX.sym("scale")
+        track = m.tracking_fn(q, Rd, pd, W)
+        ht = ca.Function("tracking_point_hess", [q, Rd, pd, W, scale], [ca.triu(ca.hessian(scale * track, q)[0])])
+        n_par = 9 * G
+        p_Rd, p_pd, p_W = ca.reshape(p[:n_par], 3, 3 * G), ca.reshape(p[n_par : n_par + 3 * G], 3, G), p[-6:]
+        weights = lam_f * ca.DM(self.quad_w).T
+        blocks = ht.map(G)(qp[:, :G], p_Rd, p_pd, ca.repmat(p_W, 1, G), weights)
+        point_hessians.append((blocks, ht.sparsity_out(0), 0, G))
+        # soft clearance at every point
+        n_obst = len(m.obstacles)
+        if n_obst:
+            soft = m.soft_clearance_fn(q)
+            mu = ca.SX.sym("mu", n_obst)
+            jc = ca.Function("clearance_point_jac", [q], [ca.jacobian(soft, q)])
+            hc = ca.Function("clearance_point_hess", [q, mu], [ca.triu(ca.hessian(ca.dot(mu, soft), q)[0])])
+            lam_clear = ca.reshape(lam_g[self.n_eq :], n_obst, P)
+            point_jacobians.append((jc.map(P)(qp), jc.sparsity_out(0), 0, P))
+            point_hessians.append((hc.map(P)(qp, lam_clear), hc.sparsity_out(0), 0, P))
+
+        lin = ca.vertcat(*linear)
+        J_linear = ca.Function("linear_jac", [x], [ca.jacobian(lin, x)])(np.zeros(x.shape[0]))
+        rows = [ca.MX(J_linear)]
+        for blocks, pattern, first, count in point_jacobians:
+            diagonal = ca.sparsity_cast(blocks, ca.diagcat(*[pattern] * count))
+            before, after = n_c + first * n, (P - first - count) * n
+            rows.append(ca.horzcat(ca.MX(diagonal.shape[0], before), diagonal, ca.MX(diagonal.shape[0], after)))
+        jac_g = ca.Function("nlp_jac_g", [x, p], [g, ca.vertcat(*rows)], ["x", "p"], ["g", "jac_g_x"])
+
+        H_q = ca.MX(n * P, n * P)
+        for blocks, pattern, first, count in point_hessians:
+            diagonal = ca.sparsity_cast(blocks, ca.diagcat(*[pattern] * count))
+            H_q += ca.diagcat(
+                ca.MX(first * n, first * n), diagonal, ca.MX((P - first - count) * n, (P - first - count) * n)
+            )
+        H_c = ca.triu(_sparse(np.kron(np.eye(n), 2 * shape.smoothness_weight * Hs)))
+        hess = ca.diagcat(lam_f * ca.MX(H_c), H_q)
+        hess_lag = ca.Function(
+            "nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
+        )
+        return jac_g, hess_lag
 
     def solve(
         self,
