@@ -79,64 +79,75 @@ def detour_candidates(mech: Mechanism, targets: list[np.ndarray], shape: np.ndar
     amplitude, then by the object's clearance at that first amplitude (more
     free space first).
     """
-    found = []
     moved = [(T, k) for T, k in zip(targets, shape) if k > 0]
     k = np.array([k for _, k in moved])
     chord = targets[-1][:3, 3] - targets[0][:3, 3]
-    clear_of = _object_clearance(mech, [T for T, _ in moved], k)
-    for index, direction in enumerate(detour_directions(chord)):
-        first, clear = _first_clearing(clear_of, direction, k.max(initial=0.0))
-        if first is not None:
-            found += [(-clear, Detour(index, direction, float(a))) for a in DETOUR_AMPLITUDES[first:]][
-                :AMPLITUDES_PER_DIRECTION
-            ]
+    directions = detour_directions(chord)
+    first, clear = _first_clearing(_object_clearance(mech, [T for T, _ in moved], k), directions, k.max(initial=0.0))
+    found = [
+        (-clear[index], Detour(index, direction, float(a)))
+        for index, direction in enumerate(directions)
+        if first[index] >= 0
+        for a in DETOUR_AMPLITUDES[first[index] :][:AMPLITUDES_PER_DIRECTION]
+    ]
     found.sort(key=lambda c: (round(c[1].amplitude, 9), c[0], c[1].index))
     return [detour for _, detour in found]
 
 
-def _first_clearing(clear_at, direction: np.ndarray, k_max: float) -> tuple[int | None, float]:
-    """(index of the smallest amplitude at which the object clears, its clearance), or (None, nan).
+def _first_clearing(clear_at, directions: np.ndarray, k_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per direction, the index of the smallest amplitude at which the object clears (−1: none) and
+    its clearance there.
 
-    Amplitudes are tried in order, skipping those that cannot clear: the
-    clearance is 1-Lipschitz in every centre's position and a centre moves by
-    k ≤ k_max per metre of amplitude, so at clearance c < 0 every amplitude
-    less than −c / k_max further on still collides.
+    Amplitudes are tried in order, every direction still searching at once,
+    skipping those that cannot clear: the clearance is 1-Lipschitz in every
+    centre's position and a centre moves by k ≤ k_max per metre of
+    amplitude, so at clearance c < 0 every amplitude less than −c / k_max
+    further on still collides.
     """
-    i = 0
-    while i < DETOUR_AMPLITUDES.size:
-        clear = clear_at(direction, DETOUR_AMPLITUDES[i])
-        if clear >= 0:
-            return i, clear
-        reach = DETOUR_AMPLITUDES[i] - clear / k_max - 1e-9 if k_max > 0 else np.inf
-        i = max(i + 1, int(np.searchsorted(DETOUR_AMPLITUDES, reach)))
-    return None, float("nan")
+    count = len(directions)
+    at = np.zeros(count, dtype=int)
+    first, clear_first = np.full(count, -1), np.full(count, np.nan)
+    active = np.arange(count)
+    while active.size:
+        clear = clear_at(directions[active], DETOUR_AMPLITUDES[at[active]])
+        done = clear >= 0
+        first[active[done]], clear_first[active[done]] = at[active[done]], clear[done]
+        rest, clear = active[~done], clear[~done]
+        reach = DETOUR_AMPLITUDES[at[rest]] - clear / k_max - 1e-9 if k_max > 0 else np.full(rest.size, np.inf)
+        at[rest] = np.maximum(at[rest] + 1, np.searchsorted(DETOUR_AMPLITUDES, reach))
+        active = rest[at[rest] < DETOUR_AMPLITUDES.size]
+    return first, clear_first
 
 
 def _object_clearance(mech: Mechanism, poses: list[np.ndarray], k: np.ndarray):
-    """(direction, amplitude) ↦ the object's smallest clearance, the poses moved by
-    amplitude · k · direction (every pose, sphere and obstacle at once, in NumPy; the formulas of
-    `Mechanism._clearances`, each box's frame applied to the unmoved centres once)."""
+    """(directions D × 3, amplitudes D) ↦ the object's smallest clearance with the poses moved by
+    amplitude · k · direction, for each of the D (every pose, sphere and obstacle at once, in NumPy;
+    the formulas of `Mechanism._clearances`, each box's frame applied to the unmoved centres once)."""
     if not (mech.object_spheres and mech.obstacles and poses):
-        return lambda direction, amplitude: np.inf
+        return lambda directions, amplitudes: np.full(len(amplitudes), np.inf)
     local = np.array([c for c, _ in mech.object_spheres])
     radii = np.array([r for _, r in mech.object_spheres])
     R = np.stack([T[:3, :3] for T in poses])
     p = np.stack([T[:3, 3] for T in poses])
     centres = p[:, None, :] + local @ R.transpose(0, 2, 1)  # poses × spheres × 3
-    floors = [centres[:, :, 2] - o.height - radii for o in mech.obstacles if isinstance(o, Floor)]
+    # a floor's clearance moves with the pose's height: its smallest per pose moves the same
+    floors = [(centres[:, :, 2] - o.height - radii).min(axis=1) for o in mech.obstacles if isinstance(o, Floor)]
     boxes = [
         ((centres - np.asarray(o.centre)) @ np.asarray(o.rotation), np.asarray(o.rotation), np.asarray(o.half_extents))
         for o in mech.obstacles
         if isinstance(o, Box)
     ]
 
-    def clearance(direction: np.ndarray, amplitude: float) -> float:
-        shift = (amplitude * k)[:, None]  # poses × 1
-        best = min((float((clear + shift * direction[2]).min()) for clear in floors), default=np.inf)
+    def clearance(directions: np.ndarray, amplitudes: np.ndarray) -> np.ndarray:
+        shift = amplitudes[:, None] * k[None, :]  # D × poses
+        best = np.full(len(amplitudes), np.inf)
+        for lowest in floors:
+            best = np.minimum(best, (lowest[None, :] + shift * directions[:, 2, None]).min(axis=1))
         for box_local, rotation, half in boxes:
-            u = np.abs(box_local + shift[:, :, None] * (direction @ rotation)) - half
+            offset = shift[:, :, None, None] * (directions @ rotation)[:, None, None, :]  # D × poses × 1 × 3
+            u = np.abs(box_local[None] + offset) - half
             outside = np.sqrt(np.sum(np.maximum(u, 0.0) ** 2, axis=-1) + 1e-18)
-            best = min(best, float((outside + np.minimum(u.max(axis=-1), 0.0) - radii).min()))
+            best = np.minimum(best, (outside + np.minimum(u.max(axis=-1), 0.0) - radii).min(axis=(1, 2)))
         return best
 
     return clearance
