@@ -85,18 +85,21 @@ def key_parts(m: Mechanism, t: Transcription) -> list[str | bytes]:
     ]
 
 
-def _soft_clearance_hessian(m: Mechanism, q: ca.SX, mu: ca.SX) -> ca.SX:
-    """∇²(Σₒ μₒ sₒ(q)) of the soft minima sₒ = −ln Σⱼ exp(−k dⱼ)/k, written out.
+def _soft_clearance_hessian(m: Mechanism) -> ca.Function:
+    """(q, μ) ↦ the upper triangle of ∇²(Σₒ μₒ sₒ(q)), sₒ = −ln Σⱼ exp(−k dⱼ)/k the soft minima, written out.
 
     With the soft-min weights wⱼ = softmax(−k d)ⱼ (their sum 1) and gradients ∇dⱼ:
     ∇²sₒ = Σⱼ wⱼ ∇²dⱼ − k (Σⱼ wⱼ ∇dⱼ∇dⱼᵀ − ∇sₒ∇sₒᵀ), ∇sₒ = Σⱼ wⱼ ∇dⱼ. The first sum is the
-    Hessian of one weighted sum of the distances, its weights held fixed; the same exact
-    Hessian as AD of the log-sum-exp, in about 30 % fewer operations.
+    Hessian of one weighted sum of the distances, its weights held fixed: the same exact Hessian
+    as AD of the log-sum-exp in about 30 % fewer operations. The two parts are functions of
+    their own (so each is a C function of its own, of about half the size: the compiler's time
+    grows faster than a function's length).
     """
+    q = ca.SX.sym("q", m.nq)
+    mu = ca.SX.sym("mu", len(m.obstacles))
     d = m.clearances_fn(q)  # every sphere against each obstacle in turn
     spheres = m.n_spheres
     J = ca.jacobian(d, q)
-    lam = ca.SX.sym("lam", d.shape[0])
     weights, outer = [], ca.SX(m.nq, m.nq)
     for o in range(len(m.obstacles)):
         rows = slice(o * spheres, (o + 1) * spheres)
@@ -106,8 +109,12 @@ def _soft_clearance_hessian(m: Mechanism, q: ca.SX, mu: ca.SX) -> ca.SX:
         grad = ca.mtimes(Jo.T, w)
         outer -= SOFTMIN_SHARPNESS * mu[o] * (ca.mtimes(Jo.T, w * Jo) - ca.mtimes(grad, grad.T))
         weights.append(mu[o] * w)
-    fixed = ca.hessian(ca.dot(lam, d), q)[0]
-    return ca.substitute(fixed, lam, ca.vertcat(*weights)) + outer
+    weighted = ca.Function("clearance_point_weights", [q, mu], [ca.vertcat(*weights), ca.triu(outer)])
+    lam = ca.SX.sym("lam", d.shape[0])
+    fixed = ca.Function("clearance_point_fixed_hess", [q, lam], [ca.triu(ca.hessian(ca.dot(lam, d), q)[0])])
+    qm, mum = ca.MX.sym("q", m.nq), ca.MX.sym("mu", len(m.obstacles))
+    w, H_outer = weighted(qm, mum)
+    return ca.Function("clearance_point_hess", [qm, mum], [fixed(qm, w) + H_outer])
 
 
 class RitzNLP:
@@ -233,9 +240,8 @@ class RitzNLP:
         n_obst = len(m.obstacles)
         if n_obst:
             soft = m.soft_clearance_fn(q)
-            mu = ca.SX.sym("mu", n_obst)
             jc = ca.Function("clearance_point_jac", [q], [ca.jacobian(soft, q)])
-            hc = ca.Function("clearance_point_hess", [q, mu], [ca.triu(_soft_clearance_hessian(m, q, mu))])
+            hc = _soft_clearance_hessian(m)
             lam_clear = ca.reshape(lam_g[self.n_eq :], n_obst, P)
             point_jacobians.append((jc.map(P)(qp), jc.sparsity_out(0), 0, P))
             point_hessians.append((hc.map(P)(qp, lam_clear), hc.sparsity_out(0), 0, P))
