@@ -113,8 +113,8 @@ def _soft_clearance_hessian(m: Mechanism) -> ca.Function:
     lam = ca.SX.sym("lam", d.shape[0])
     fixed = ca.Function("clearance_point_fixed_hess", [q, lam], [ca.triu(ca.hessian(ca.dot(lam, d), q)[0])])
     qm, mum = ca.MX.sym("q", m.nq), ca.MX.sym("mu", len(m.obstacles))
-    w, H_outer = weighted(qm, mum)
-    return ca.Function("clearance_point_hess", [qm, mum], [fixed(qm, w) + H_outer])
+    w_mx, outer_mx = weighted(qm, mum)
+    return ca.Function("clearance_point_hess", [qm, mum], [fixed(qm, w_mx) + outer_mx])
 
 
 class RitzNLP:
