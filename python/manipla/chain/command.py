@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--compiled",
         action="store_true",
-        help="compile the NLP functions to C (about 30 s once per scene shape, then cached; ~3x faster)",
+        help="compile the NLP functions to C (8–30 s once per scene shape, then cached; ~3x faster)",
     )
     p.add_argument("--plot", metavar="FILE", help="write a picture of the plan (PNG or SVG)")
     p.add_argument("--trajectory", metavar="FILE", help="time-scale the path and write q(t) samples as JSON")

@@ -94,7 +94,7 @@ def compiled_solver(
     if compiler is None:
         raise CompileError("no C compiler found (set CC or install gcc)")
     folder.mkdir(parents=True, exist_ok=True)
-    log.info("compiling the NLP for this problem shape (once; tens of seconds) into %s", library)
+    log.info("compiling the NLP for this problem shape (once; 8–30 s) into %s", library)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(dir=folder, prefix=".ritz-") as tmp:
         source = generate_c(build(), Path(tmp), helpers=helpers)

@@ -146,7 +146,7 @@ class PlannerOptions:
     dense_per_interval: int = 40
     max_refinements: int = 3
     max_iter: int = 500
-    compiled: bool = False  # C-compile the NLP functions (cached; ~30 s the first time)
+    compiled: bool = False  # C-compile the NLP functions (cached; 8–30 s CPU the first time)
     sampling_time: float = 5.0  # s of OMPL for the initial path when no detour works (0: none)
 
 
