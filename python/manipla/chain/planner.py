@@ -23,8 +23,9 @@ from . import bspline
 from .clock import cpu_time
 from .initial import InitialPath, Source, initial_path, min_clearance, sampled_initial_path
 from .mechanism import Mechanism
-from .nlp import RitzNLP, Transcription
-from ..robots.transforms import interpolate_pose
+from .compiled import library_path
+from .nlp import RitzNLP, Transcription, key_parts
+from ..robots.transforms import interpolate_pose, pose_interpolator
 
 CLOSURE_TOLERANCE = 1e-6  # start/goal residual accepted (then projected exactly)
 INITIAL_POINTS = 51  # configurations of the initial path
@@ -45,6 +46,13 @@ class ClosedChainProblem:
             return self.desired(s)
         m = self.mechanism
         return interpolate_pose(m.object_pose(self.q_start), m.object_pose(self.q_goal), s)
+
+    def desired_path(self) -> Callable[[float], np.ndarray]:
+        """desired_pose as a function, the ends' object poses computed once (the same poses)."""
+        if self.desired is not None:
+            return self.desired
+        m = self.mechanism
+        return pose_interpolator(m.object_pose(self.q_start), m.object_pose(self.q_goal))
 
 
 @dataclass
@@ -138,7 +146,7 @@ class PlannerOptions:
     dense_per_interval: int = 40
     max_refinements: int = 3
     max_iter: int = 500
-    compiled: bool = False  # C-compile the NLP functions (cached; ~30 s the first time)
+    compiled: bool = False  # C-compile the NLP functions (cached; 8–30 s CPU the first time)
     sampling_time: float = 5.0  # s of OMPL for the initial path when no detour works (0: none)
 
 
@@ -153,10 +161,14 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
             return ClosedChainResult(status, reason, None, np.zeros(0), empty, stats)
     q_start, q_goal = checked[0][2], checked[1][2]
     W = np.asarray(problem.weights, dtype=float)
+    shape = _shape(options)
+    if options.compiled and shape not in m.solver_cache and library_path(key_parts(m, shape)).is_file():
+        _solver(m, shape, stats)  # cached: loaded now, so the initial path runs compiled too
 
     t0 = cpu_time()
+    desired = problem.desired_path()
     init = initial_path(
-        m, problem.desired_pose, q_start, q_goal, W, options.margin, INITIAL_POINTS, sampling_time=options.sampling_time
+        m, desired, q_start, q_goal, W, options.margin, INITIAL_POINTS, sampling_time=options.sampling_time
     )
     stats.initial_path_time = cpu_time() - t0
     stats.initial_path, stats.initial_status = init.source.value, init.status.value
@@ -176,15 +188,16 @@ def plan_closed_chain(problem: ClosedChainProblem, options: PlannerOptions = Pla
             violations,
         )
 
-    result = _refine(problem, init, options, stats, q_start, q_goal)
+    result = _refine(problem, desired, init, options, stats, q_start, q_goal)
     if not result.success and init.source is not Source.SAMPLED and options.sampling_time > 0:
-        result = _retry_from_sampled(problem, result, options, q_start, q_goal)
+        result = _retry_from_sampled(problem, desired, result, options, q_start, q_goal)
     result.stats.cpu_time = cpu_time() - started
     return result
 
 
 def _refine(
     problem: ClosedChainProblem,
+    desired: Callable[[float], np.ndarray],
     init: InitialPath,
     options: PlannerOptions,
     stats: PlanStats,
@@ -198,17 +211,8 @@ def _refine(
     end_clear = min_clearance(m, np.vstack([q_start, q_goal])).min()
     margin = min(options.margin, end_clear)
     while True:
-        shape = Transcription(
-            options.intervals,
-            options.quadrature,
-            extra,
-            options.smoothness_weight,
-            options.max_iter,
-            compiled=options.compiled,
-        )
-        nlp = _solver(m, shape, stats)
-        desired = [problem.desired_pose(si) for si in nlp.quad_s]
-        sol = nlp.solve(C, q_start, q_goal, desired, W, margin)
+        nlp = _solver(m, _shape(options, extra), stats)
+        sol = nlp.solve(C, q_start, q_goal, [desired(si) for si in nlp.quad_s], W, margin)
         stats.iterations += sol.iterations
         stats.ipopt_status, stats.objective = sol.status, sol.objective
         C = sol.control_points
@@ -246,6 +250,7 @@ def _refine(
 
 def _retry_from_sampled(
     problem: ClosedChainProblem,
+    desired: Callable[[float], np.ndarray],
     first: ClosedChainResult,
     options: PlannerOptions,
     q_start: np.ndarray,
@@ -272,11 +277,23 @@ def _retry_from_sampled(
         detour=None,
         initial_path_time=first.stats.initial_path_time + cpu_time() - t0,
     )
-    retry = _refine(problem, sampled, options, stats, q_start, q_goal)
+    retry = _refine(problem, desired, sampled, options, stats, q_start, q_goal)
     if retry.success:
         return retry
     first.reason += f"; refined from OMPL's path instead: {retry.status} ({retry.reason})"
     return first
+
+
+def _shape(options: PlannerOptions, extra: tuple[float, ...] = ()) -> Transcription:
+    """The NLP's transcription for these options, with extra clearance points."""
+    return Transcription(
+        options.intervals,
+        options.quadrature,
+        extra,
+        options.smoothness_weight,
+        options.max_iter,
+        compiled=options.compiled,
+    )
 
 
 def _solver(m: Mechanism, shape: Transcription, stats: PlanStats) -> RitzNLP:
@@ -314,8 +331,8 @@ def _dense_check(m: Mechanism, path: ClosedChainPath, options: PlannerOptions, s
     raw = path.spline(s)
     Q, residual = m.project(raw)
     knots = path.spline(path.spline.knots)
-    stats.knot_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(knots.shape[0])(knots.T)), axis=0).max())
-    stats.spline_residual = float(np.linalg.norm(np.asarray(m.closure_fn.map(s.size)(raw.T)), axis=0).max())
+    stats.knot_residual = float(m.closure_norms(knots).max())
+    stats.spline_residual = float(m.closure_norms(raw).max())
     stats.dense_residual = float(residual.max())
     stats.max_correction = float(np.abs(Q - raw).max())
     clear = min_clearance(m, Q)
