@@ -33,6 +33,15 @@ _POSE = {
     "properties": {"xyz_m": _VEC3, "rpy_deg": _VEC3},
 }
 _POSITIVE = {"type": "number", "exclusiveMinimum": 0}
+_GRIPPER_LENGTHS = (
+    "jaw_width",
+    "finger_length",
+    "finger_radius",
+    "palm_radius",
+    "pregrasp_distance",
+    "tip_gap",
+    "finger_opening",
+)
 SCHEMA = {
     "type": "object",
     "additionalProperties": False,
@@ -88,32 +97,12 @@ SCHEMA = {
             "required": [
                 f"{k}_m" for k in ("jaw_width", "finger_length", "finger_radius", "palm_radius", "pregrasp_distance")
             ],
-            "properties": {
-                f"{k}_m": _POSITIVE
-                for k in (
-                    "jaw_width",
-                    "finger_length",
-                    "finger_radius",
-                    "palm_radius",
-                    "pregrasp_distance",
-                    "tip_gap",
-                    "finger_opening",
-                )
-            }
+            "properties": {f"{k}_m": _POSITIVE for k in _GRIPPER_LENGTHS}
             | {"solo_hold_layers": {"type": "integer", "minimum": 1, "maximum": 2}},
         },
         "clearance_m": {"type": "number", "minimum": 0},
     },
 }
-_GRIPPER_LENGTHS = (
-    "jaw_width",
-    "finger_length",
-    "finger_radius",
-    "palm_radius",
-    "pregrasp_distance",
-    "tip_gap",
-    "finger_opening",
-)
 # Names before the units were in them: still read, with a warning (docs/formats.md).
 ALIASES = (
     Alias(("arms", EACH, "base"), "xyz", "xyz_m"),
