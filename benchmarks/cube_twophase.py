@@ -1,6 +1,6 @@
 """Two-phase solvers side by side on the same seeded random states.
 
-manipla and the `kociemba` package (C implementation of Kociemba's
+manipla (each table preset, in a fresh process each) and the `kociemba` package (C implementation of Kociemba's
 algorithm, from PyPI) always run; Chen Shuang's min2phase (Java) and
 efrantar's rob-twophase (C++) run too when a driver command is given in
 MIN2PHASE_DRIVER / ROB_TWOPHASE_DRIVER (built by the user from their public
@@ -10,7 +10,11 @@ strings on stdin, one per line, and writes "<seconds> <length> <moves>" per
 state, timing the solve alone.
 Everything is single-threaded; every solution is checked.
 
-    python benchmarks/cube_twophase.py [--states 200] [--json]
+    python benchmarks/cube_twophase.py [--states 200] [--rounds 1] [--targets 20,none] [--json]
+
+Ratios are to rob-twophase when its driver is given, else to kociemba;
+with several rounds, each solver's pooled times are summarised and the
+ratio of its median to the reference's is also given per round.
 """
 
 from __future__ import annotations
@@ -26,9 +30,12 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 
-from manipla.cube import Cube, solve
+from manipla.cube import Cube
 from manipla.cube import tables as cube_tables
+
+PRESETS = ("small", "fast")
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -57,11 +64,12 @@ def time_subprocess(code: str, env: dict[str, str] | None = None) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def manipla_init() -> tuple[float, float]:
+def manipla_init(preset: str) -> tuple[float, float]:
     """Cold (empty cache: build every table) and cached start-up times."""
     code = (
         "import time; t = time.perf_counter(); from manipla.cube import tables, Cube, solve; "
-        "tables.load(progress=False); solve(Cube.random(0), threads=1); print(time.perf_counter() - t)"
+        f"tables.load(progress=False, preset={preset!r}); solve(Cube.random(0), threads=1, preset={preset!r}); "
+        "print(time.perf_counter() - t)"
     )
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "MANIPLA_CACHE": tmp}
@@ -70,14 +78,24 @@ def manipla_init() -> tuple[float, float]:
     return cold, cached
 
 
-def run_manipla(states: list[Cube], max_length: int | None) -> tuple[list[float], list[int]]:
+def run_manipla(states: list[Cube], max_length: int | None, preset: str) -> tuple[list[float], list[int]]:
+    """One fresh process per preset: a process serves `small` requests with `fast` tables once loaded."""
+    code = (
+        "import json, sys, time; from manipla.cube import Cube, solve, tables; "
+        f"tables.load(progress=False, preset={preset!r}); rows = []\n"
+        "for f in sys.stdin.read().split():\n"
+        "    c = Cube.from_facelets(f); t0 = time.perf_counter()\n"
+        f"    sol = solve(c, max_length={max_length!r}, timeout=None, threads=1, progress=False, preset={preset!r})\n"
+        "    rows.append((time.perf_counter() - t0, ' '.join(map(str, sol.moves))))\n"
+        "print(json.dumps(rows))"
+    )
+    stdin = "".join(c.facelets + "\n" for c in states)
+    out = subprocess.run([sys.executable, "-c", code], input=stdin, capture_output=True, text=True, check=True)
     times, lengths = [], []
-    for c in states:
-        t0 = time.perf_counter()
-        sol = solve(c, max_length=max_length, timeout=None, threads=1, progress=False)
-        times.append(time.perf_counter() - t0)
-        assert sol.target_met and c.apply(sol.moves).is_solved, f"manipla failed on {c.facelets}"
-        lengths.append(sol.length)
+    for c, (seconds, moves) in zip(states, json.loads(out.stdout), strict=True):
+        assert c.apply(moves).is_solved, f"manipla failed on {c.facelets}"
+        times.append(seconds)
+        lengths.append(len(moves.split()))
     return times, lengths
 
 
@@ -120,14 +138,18 @@ def run_driver(command: str, states: list[Cube], max_length: int | None) -> tupl
 
 
 def table(rows: list[dict], reference: dict) -> str:
-    head = "| solver | init cold (s) | init cached (s) | median (ms) | p90 (ms) | max (ms) | mean len | max len | median ratio | p90 ratio |"
-    lines = [head, "|" + "---|" * 10]
+    head = (
+        "| solver | init cold (s) | init cached (s) | median (ms) | p90 (ms) | max (ms) | mean len | max len "
+        "| median ratio | p90 ratio | median ratio by round |"
+    )
+    lines = [head, "|" + "---|" * 11]
     fmt = lambda x, spec: "–" if x is None else format(x, spec)
     for r in rows:
         lines.append(
             f"| {r['solver']} | {fmt(r['init_cold_s'], '.2f')} | {fmt(r['init_cached_s'], '.3f')} | {r['median_ms']:.3f} | "
             f"{r['p90_ms']:.3f} | {r['max_ms']:.1f} | {r['mean_len']:.2f} | {r['max_len']} | "
-            f"{r['median_ms'] / reference['median_ms']:.4f} | {r['p90_ms'] / reference['p90_ms']:.4f} |"
+            f"{r['median_ms'] / reference['median_ms']:.4f} | {r['p90_ms'] / reference['p90_ms']:.4f} | "
+            f"{r['round_median_ratio_min']:.2f}–{r['round_median_ratio_max']:.2f} |"
         )
     return "\n".join(lines)
 
@@ -137,44 +159,69 @@ def main() -> int:
     parser.add_argument("--states", type=int, default=200)
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--targets", default="20,none", help="comma-separated length targets; 'none' = first solution")
+    parser.add_argument("--rounds", type=int, default=1, help="rounds of fresh processes, the solvers' order rotated")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
     states = [Cube.random(args.first_seed + i) for i in range(args.states)]
-    cube_tables.load(progress=False)
-    cold, cached = manipla_init()
+    for preset in PRESETS:
+        cube_tables.load(progress=False, preset=preset)
+    init = {preset: manipla_init(preset) for preset in PRESETS}
     k_init = kociemba_init()
     drivers = {"min2phase": os.environ.get("MIN2PHASE_DRIVER"), "rob-twophase": os.environ.get("ROB_TWOPHASE_DRIVER")}
+    reference = "rob-twophase" if drivers["rob-twophase"] else "kociemba (C, PyPI)"
 
-    report = {
+    def runners(target: int | None) -> dict[str, Callable[[], tuple[list[float], list[int]]]]:
+        run: dict[str, Callable[[], tuple[list[float], list[int]]]] = {
+            f"manipla {preset}": (lambda p=preset: run_manipla(states, target, p)) for preset in PRESETS
+        }
+        run["kociemba (C, PyPI)"] = lambda: run_kociemba(states, target)
+        for name, command in drivers.items():
+            if command:
+                run[name] = lambda c=command: run_driver(c, states, target)[:2]
+        return run
+
+    report: dict = {
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
         "states": args.states,
+        "rounds": args.rounds,
+        "reference": reference,
         "results": {},
     }
     for target_text in args.targets.split(","):
         target = None if target_text == "none" else int(target_text)
+        run = runners(target)
+        names = list(run)
+        times: dict[str, list[float]] = {n: [] for n in names}
+        lengths: dict[str, list[int]] = {n: [] for n in names}
+        round_medians: dict[str, list[float]] = {n: [] for n in names}
+        for r in range(args.rounds):
+            for name in names[r % len(names) :] + names[: r % len(names)]:
+                t, length = run[name]()
+                times[name] += t
+                lengths[name] += length
+                round_medians[name].append(statistics.median(t))
         rows = []
-        t, l = run_manipla(states, target)
-        rows.append(summarise("manipla", t, l, cold, cached))
-        t, l = run_kociemba(states, target)
-        kociemba_row = summarise("kociemba (C, PyPI)", t, l, None, k_init)
-        rows.append(kociemba_row)
-        for name, command in drivers.items():
-            if command:
-                t, l, _ = run_driver(command, states, target)
-                rows.append(summarise(name, t, l, None, None))
+        for name in names:
+            init_cold, init_cached = init.get(name.removeprefix("manipla "), (None, None))
+            if name == "kociemba (C, PyPI)":
+                init_cached = k_init
+            row = summarise(name, times[name], lengths[name], init_cold, init_cached)
+            ratios = [a / b for a, b in zip(round_medians[name], round_medians[reference], strict=True)]
+            row["round_median_ratio_min"], row["round_median_ratio_max"] = min(ratios), max(ratios)
+            rows.append(row)
         label = f"max_length={target}" if target is not None else "no length target (first solution)"
         report["results"][label] = rows
         if not args.json:
-            print(f"\n{args.states} random states, one thread, {label}; ratios are solver / kociemba\n")
-            print(table(rows, kociemba_row))
+            print(
+                f"\n{args.states} random states x {args.rounds} rounds, one thread, {label}; ratios are solver / {reference}\n"
+            )
+            print(table(rows, next(r for r in rows if r["solver"] == reference)))
     report["manipla_max_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(
-            f"\nmanipla process peak RSS: {report['manipla_max_rss_mib']:.0f} MiB (includes the kociemba module); machine: {report['machine']}"
-        )
+        print(f"\nmachine: {report['machine']}")
     return 0
 
 

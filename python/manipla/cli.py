@@ -220,7 +220,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true", help="with --optimal: list every optimal solution")
     p.add_argument("--within", type=int, default=0, help="with --all: also solutions up to this many moves longer")
     p.add_argument(
-        "--preset", choices=["small", "large"], default="small", help="optimal solver's tables (large: 800 MiB, faster)"
+        "--preset",
+        choices=["small", "fast", "large"],
+        default="small",
+        help="tables: small (91 MiB); fast (655 MB, two-phase about twice as fast); large (886 MiB, optimal faster)",
     )
     p.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
     p.add_argument("--cache", default=None, help="table folder (default: $MANIPLA_CACHE or the user cache)")
@@ -243,7 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = csub.add_parser("tables", help="list the cached table files; 'build' builds them now")
     p.add_argument("action", nargs="?", choices=["list", "build"], default="list")
-    p.add_argument("--preset", choices=["small", "large"], default="small", help="which optimal-solver tables to build")
+    p.add_argument(
+        "--preset", choices=["small", "fast", "large"], default="small", help="which preset's tables to build"
+    )
     p.add_argument("--cache", default=None, help="table folder (default: $MANIPLA_CACHE or the user cache)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_tables)

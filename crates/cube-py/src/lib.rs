@@ -8,8 +8,10 @@ use manipla_cube::facelet::{Facelets, STANDARD_COLOURS};
 use manipla_cube::moves::{Move, MoveSeq};
 use manipla_cube::optimal::{self, OptimalOptions, OptimalStatus as CoreOptimalStatus, OptimalTables, Preset};
 use manipla_cube::tables::cache::{self, FileState};
-use manipla_cube::tables::pruning::{CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE2_FILE};
-use manipla_cube::tables::Tables;
+use manipla_cube::tables::pruning::{
+    CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE1_MOVES_FILE, PHASE2_FILE,
+};
+use manipla_cube::tables::{Tables, TwoPhasePreset};
 use manipla_cube::twophase::{self, Interrupt, SolveOptions, SolveStatus as CoreSolveStatus};
 use manipla_cube::CubeError;
 use pyo3::exceptions::PyValueError;
@@ -267,32 +269,44 @@ fn load_error(err: CubeError, failed: &Failed) -> PyErr {
 }
 
 /// The tables for `dir`, loaded once per process (built and cached if needed).
-/// The loader lock is only ever taken with the GIL released, so a second
-/// Python thread waiting for it cannot block the first one's progress reports.
-fn tables(py: Python<'_>, dir: PathBuf, progress: Option<PyObject>) -> PyResult<Arc<Tables>> {
+/// A `small` request is served by `fast` tables already loaded (they give
+/// the same solutions). The loader lock is only ever taken with the GIL
+/// released, so a second Python thread waiting for it cannot block the
+/// first one's progress reports.
+fn tables(py: Python<'_>, dir: PathBuf, preset: TwoPhasePreset, progress: Option<PyObject>) -> PyResult<Arc<Tables>> {
     let (report, failed) = reporter(progress);
     py.allow_threads(|| {
         let mut slot = TABLES.lock().map_err(|_| PyValueError::new_err("table loader poisoned"))?;
-        if let Some(t) = slot.as_ref().filter(|t| t.dir == dir) {
+        let enough = |t: &&Arc<Tables>| t.dir == dir && (preset == TwoPhasePreset::Small || t.phase1_moves.is_some());
+        if let Some(t) = slot.as_ref().filter(enough) {
             return Ok(t.clone());
         }
-        let loaded = Arc::new(Tables::load_or_build(&dir, &report).map_err(|e| load_error(e, &failed))?);
+        let loaded = Arc::new(Tables::load_or_build(&dir, preset, &report).map_err(|e| load_error(e, &failed))?);
         *slot = Some(loaded.clone());
         Ok(loaded)
     })
 }
 
-/// Load (or build and cache) the two-phase tables in `dir`.
+fn parse_twophase_preset(name: &str) -> PyResult<TwoPhasePreset> {
+    match name {
+        "small" | "large" => Ok(TwoPhasePreset::Small),
+        "fast" => Ok(TwoPhasePreset::Fast),
+        other => Err(bad_preset(other)),
+    }
+}
+
+/// Load (or build and cache) the two-phase tables of `preset` in `dir`
+/// (`large` is an optimal-solver preset; its two-phase tables are `small`'s).
 #[pyfunction]
-#[pyo3(signature = (dir, progress = None))]
-fn load_tables(py: Python<'_>, dir: PathBuf, progress: Option<PyObject>) -> PyResult<()> {
-    tables(py, dir, progress).map(|_| ())
+#[pyo3(signature = (dir, progress = None, preset = "small"))]
+fn load_tables(py: Python<'_>, dir: PathBuf, progress: Option<PyObject>, preset: &str) -> PyResult<()> {
+    tables(py, dir, parse_twophase_preset(preset)?, progress).map(|_| ())
 }
 
 /// (name, path, size in bytes or None, state) of every table file in `dir`.
 #[pyfunction]
 fn table_files(dir: PathBuf) -> Vec<(String, String, Option<u64>, String)> {
-    [PHASE1_FILE, PHASE2_FILE, CORNSLICE_FILE, CORNER_PDB_FILE, LARGE_FILE]
+    [PHASE1_FILE, PHASE2_FILE, CORNSLICE_FILE, PHASE1_MOVES_FILE, CORNER_PDB_FILE, LARGE_FILE]
         .iter()
         .map(|f| {
             let path = f.path(&dir);
@@ -329,12 +343,19 @@ fn ctrl_c_hook() -> (Interrupt, Arc<Mutex<Option<PyErr>>>) {
 /// Loaded optimal tables, one per preset (small, large).
 static OPTIMAL_TABLES: Mutex<[Option<Arc<OptimalTables>>; 2]> = Mutex::new([None, None]);
 
+/// The optimal solver's tables of a preset (`fast` is a two-phase preset;
+/// its optimal tables are `small`'s).
 fn parse_preset(name: &str) -> PyResult<Preset> {
     match name {
-        "small" => Ok(Preset::Small),
+        "small" | "fast" => Ok(Preset::Small),
         "large" => Ok(Preset::Large),
-        other => Err(PyValueError::new_err(format!("preset must be 'small' or 'large', not {other:?}"))),
+        other => Err(bad_preset(other)),
     }
+}
+
+fn bad_preset(name: &str) -> PyErr {
+    let shown: String = name.chars().take(20).collect();
+    PyValueError::new_err(format!("preset must be 'small', 'fast' or 'large', not {shown:?}"))
 }
 
 fn optimal_tables(
@@ -344,7 +365,7 @@ fn optimal_tables(
     progress: Option<PyObject>,
 ) -> PyResult<Arc<OptimalTables>> {
     let preset = parse_preset(preset)?;
-    let base = tables(py, dir.clone(), progress.as_ref().map(|p| p.clone_ref(py)))?;
+    let base = tables(py, dir.clone(), TwoPhasePreset::Small, progress.as_ref().map(|p| p.clone_ref(py)))?;
     let (report, failed) = reporter(progress);
     py.allow_threads(|| {
         let mut slots = OPTIMAL_TABLES.lock().map_err(|_| PyValueError::new_err("table loader poisoned"))?;
@@ -421,7 +442,7 @@ fn solve_optimal(
 /// The GIL is released; Ctrl-C (or a CancelToken) stops the search. The
 /// calling thread searches too and looks for Ctrl-C every 20 ms.
 #[pyfunction]
-#[pyo3(signature = (state, dir, max_length = None, timeout = None, threads = 1, cancel = None, progress = None))]
+#[pyo3(signature = (state, dir, max_length = None, timeout = None, threads = 1, cancel = None, progress = None, preset = "small"))]
 // Each argument is one of the Python function's keyword arguments.
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -433,8 +454,9 @@ fn solve(
     threads: usize,
     cancel: Option<&CancelToken>,
     progress: Option<PyObject>,
+    preset: &str,
 ) -> PyResult<(SolveStatus, Option<Vec<usize>>, u64, f64)> {
-    let t = tables(py, dir, progress)?;
+    let t = tables(py, dir, parse_twophase_preset(preset)?, progress)?;
     let (interrupt, interrupted) = ctrl_c_hook();
     let options = SolveOptions {
         max_length,

@@ -7,7 +7,7 @@ use manipla_cube::cubie::CubieCube;
 use manipla_cube::moves::{Move, MoveSeq};
 use manipla_cube::optimal::{solve_optimal, OptimalOptions, OptimalTables, Preset};
 use manipla_cube::random::{random_cube, Rng};
-use manipla_cube::tables::{default_cache_dir, no_progress, Tables};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables, TwoPhasePreset};
 use std::sync::Arc;
 
 fn main() {
@@ -17,7 +17,7 @@ fn main() {
     let threads: usize = args.next().map_or(2, |s| s.parse().expect("threads"));
     let preset = if args.next().as_deref() == Some("large") { Preset::Large } else { Preset::Small };
     let dir = default_cache_dir();
-    let base = Arc::new(Tables::load_or_build(&dir, &no_progress).expect("tables"));
+    let base = Arc::new(Tables::load_or_build(&dir, TwoPhasePreset::Small, &no_progress).expect("tables"));
     let t = OptimalTables::load_or_build(base, &dir, preset, &|name, done, total| {
         eprintln!("{name}: {done}/{total}");
         std::ops::ControlFlow::Continue(())

@@ -1,9 +1,9 @@
 //! Solve seeded random states on one thread and print timing percentiles.
 //!
-//! cargo run --release --example solve_random -- [states] [max_length|none]
+//! cargo run --release --example solve_random -- [states] [max_length|none] [small|fast]
 
 use manipla_cube::random::random_cube;
-use manipla_cube::tables::{default_cache_dir, no_progress, Tables};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables, TwoPhasePreset};
 use manipla_cube::twophase::{solve, SolveOptions};
 use std::time::Instant;
 
@@ -11,8 +11,10 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let states: u64 = args.next().map_or(200, |s| s.parse().expect("states: a number"));
     let max_length = args.next().and_then(|s| s.parse().ok());
+    let preset =
+        args.next().map_or(TwoPhasePreset::Small, |s| TwoPhasePreset::parse(&s).expect("preset: small or fast"));
     let t0 = Instant::now();
-    let tables = Tables::load_or_build(&default_cache_dir(), &no_progress).expect("tables");
+    let tables = Tables::load_or_build(&default_cache_dir(), preset, &no_progress).expect("tables");
     eprintln!("tables ready in {:?}", t0.elapsed());
     let options = SolveOptions { max_length, threads: 1, ..Default::default() };
     let mut times = Vec::new();
@@ -28,7 +30,7 @@ fn main() {
     times.sort_by(f64::total_cmp);
     let pct = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
     println!(
-        "{states} states, max_length {max_length:?}: median {:.3} ms, p90 {:.3} ms, max {:.3} ms, mean length {:.2}, mean nodes {}",
+        "{states} states, {preset:?}, max_length {max_length:?}: median {:.3} ms, p90 {:.3} ms, max {:.3} ms, mean length {:.2}, mean nodes {}",
         pct(0.5),
         pct(0.9),
         pct(1.0),

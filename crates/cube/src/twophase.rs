@@ -17,13 +17,14 @@ use crate::symmetry::{symmetries, N_SYM_D4H, SYM_URF3};
 use crate::tables::axis::AxisTable;
 use crate::tables::move_tables::{is_phase2_move, PHASE2_MOVES};
 use crate::tables::pruning::neighbour_distance;
-use crate::tables::Tables;
+use crate::tables::{Phase1MoveTable, Tables};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// Longest phase-2 part tried: longer ones are rare and slow to find, and a
-/// longer phase 1 usually gives a shorter total.
+/// Longest phase-2 part tried beyond what a length target asks for: longer
+/// ones are rare and slow to find, and a longer phase 1 usually gives a
+/// shorter total.
 const MAX_PHASE2: usize = 10;
 const MAX_PHASE1: usize = 20;
 const MAX_DEPTH: usize = 32;
@@ -263,6 +264,52 @@ fn phase1_index(t: &Tables, flip: usize, twist: usize, slice_sorted: usize) -> u
     N_TWIST * class + t.syms.twist_conj[N_SYM_D4H * twist + sym] as usize
 }
 
+/// The phase-1 table entry of a node and its symmetry to the class representative.
+fn entry_of(t: &Tables, node: &Phase1Node) -> (usize, usize) {
+    let raw = N_FLIP * (node.slice_sorted / N_PERM_4) + node.flip;
+    let (class, sym) = t.syms.flipslice.class_sym(raw);
+    (N_TWIST * class + t.syms.twist_conj[N_SYM_D4H * node.twist + sym] as usize, sym)
+}
+
+/// Whether a phase-1 child at distance `dist` with `togo` moves left is
+/// searched. It must be able to reach H in time; and near the end of phase
+/// 1 a child with moves to spare is skipped: the solutions through it are
+/// found from a shorter phase 1 (Rokicki's rule, as rob-twophase applies it).
+#[inline(always)]
+fn worth_visiting(dist: usize, togo: usize) -> bool {
+    dist <= togo && (dist == togo || dist + togo >= 5)
+}
+
+const ALL_MOVES_MASK: u32 = (1 << N_MOVE) - 1;
+
+const PHASE2_MOVES_MASK: u32 = {
+    let mut mask = 0;
+    let mut k = 0;
+    while k < PHASE2_MOVES.len() {
+        mask |= 1 << PHASE2_MOVES[k];
+        k += 1;
+    }
+    mask
+};
+
+/// `ALLOWED_AFTER[last]`: the moves that may follow `last` in a canonical sequence.
+const ALLOWED_AFTER: [u32; N_MOVE] = {
+    let mut table = [0u32; N_MOVE];
+    let mut last = 0;
+    while last < N_MOVE {
+        let mut m = 0;
+        while m < N_MOVE {
+            let (a, b) = (last / 3, m / 3);
+            if !(a == b || a == b + 3) {
+                table[last] |= 1 << m;
+            }
+            m += 1;
+        }
+        last += 1;
+    }
+    table
+};
+
 /// Exact phase-1 distance, by walking down the mod-3 table.
 pub fn phase1_depth(t: &Tables, flip: usize, twist: usize, slice_sorted: usize) -> usize {
     AxisTable::phase1(t).depth(t, flip, twist, slice_sorted) as usize
@@ -281,6 +328,10 @@ struct Searcher<'a> {
     t: &'a Tables,
     shared: &'a Shared,
     path: [u8; MAX_DEPTH],
+    /// `ud_along[k]`: (U-edge, D-edge) coordinates after the first k moves,
+    /// valid for k up to `ud_valid`.
+    ud_along: [(u16, u16); MAX_DEPTH + 1],
+    ud_valid: usize,
     n1: usize,
     n2: usize,
     nodes: u64,
@@ -291,7 +342,19 @@ struct Searcher<'a> {
 
 impl<'a> Searcher<'a> {
     fn new(t: &'a Tables, shared: &'a Shared, calling_thread: bool) -> Self {
-        Searcher { t, shared, path: [0; MAX_DEPTH], n1: 0, n2: 0, nodes: 0, next_check: 0, calling_thread, dir: None }
+        Searcher {
+            t,
+            shared,
+            path: [0; MAX_DEPTH],
+            ud_along: [(0, 0); MAX_DEPTH + 1],
+            ud_valid: 0,
+            n1: 0,
+            n2: 0,
+            nodes: 0,
+            next_check: 0,
+            calling_thread,
+            dir: None,
+        }
     }
 
     /// Iterative deepening over the phase-1 length, all directions per length.
@@ -306,7 +369,15 @@ impl<'a> Searcher<'a> {
                 }
                 self.dir = Some(dir.clone());
                 self.n1 = 0;
-                self.search1(dir.root, dir.lower_bound, depth1);
+                self.ud_along[0] = (dir.u_edges as u16, dir.d_edges as u16);
+                self.ud_valid = 0;
+                match &self.t.phase1_moves {
+                    Some(pm) => {
+                        let (idx, sym) = entry_of(self.t, &dir.root);
+                        self.search1_fast(pm, dir.root, idx, sym, dir.lower_bound, depth1)
+                    }
+                    None => self.search1(dir.root, dir.lower_bound, depth1),
+                }
             }
         }
         self.shared.nodes.fetch_add(self.nodes, Relaxed);
@@ -349,13 +420,100 @@ impl<'a> Searcher<'a> {
         self.nodes += n as u64;
         for &(m, mut child, idx) in &children[..n] {
             let dist1 = if togo == 1 { 0 } else { neighbour_distance(dist, self.t.phase1.get(idx)) };
-            if dist1 >= togo {
+            if !worth_visiting(dist1, togo - 1) {
                 continue;
             }
             child.corners = mv.corners[N_MOVE * node.corners + m as usize] as usize;
             self.path[self.n1] = m;
+            self.ud_valid = self.ud_valid.min(self.n1);
             self.n1 += 1;
             self.search1(child, dist1, togo - 1);
+            self.n1 -= 1;
+            if self.stopping() {
+                return;
+            }
+        }
+    }
+
+    /// Phase 1 with the move table (`fast` preset): the node's one entry
+    /// names the children worth visiting and their exact distances, so only
+    /// those children's entries are read, each prefetched before the first
+    /// of them is searched.
+    fn search1_fast(
+        &mut self,
+        pm: &Phase1MoveTable,
+        node: Phase1Node,
+        idx: usize,
+        sym: usize,
+        dist: usize,
+        togo: usize,
+    ) {
+        if togo == 0 {
+            self.phase1_leaf(node);
+            return;
+        }
+        let classes = pm.classes(idx, sym);
+        let farther = ALL_MOVES_MASK & !(classes.closer | classes.same);
+        let mut allowed = 0;
+        if dist > 0 && worth_visiting(dist - 1, togo - 1) {
+            allowed |= classes.closer;
+        }
+        if worth_visiting(dist, togo - 1) {
+            allowed |= classes.same;
+        }
+        if worth_visiting(dist + 1, togo - 1) {
+            allowed |= farther;
+        }
+        if self.n1 > 0 {
+            allowed &= ALLOWED_AFTER[self.path[self.n1 - 1] as usize];
+        }
+        // In H with few moves left, phase-2 moves are generated by phase 2.
+        if dist == 0 && togo < 5 {
+            allowed &= !PHASE2_MOVES_MASK;
+        }
+        let mv = &self.t.moves;
+        let fs = &self.t.syms.flipslice;
+        let mut children =
+            [(0u8, Phase1Node { flip: 0, twist: 0, slice_sorted: 0, corners: 0 }, 0usize, 0usize); N_MOVE];
+        let mut n = 0;
+        let mut bits = allowed;
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let flip1 = mv.flip[N_MOVE * node.flip + m] as usize;
+            let twist1 = mv.twist[N_MOVE * node.twist + m] as usize;
+            let slice1 = mv.slice_sorted[N_MOVE * node.slice_sorted + m] as usize;
+            let raw1 = N_FLIP * (slice1 / N_PERM_4) + flip1;
+            if togo > 1 {
+                fs.prefetch(raw1);
+            }
+            let child = Phase1Node { flip: flip1, twist: twist1, slice_sorted: slice1, corners: node.corners };
+            children[n] = (m as u8, child, raw1, 0);
+            n += 1;
+        }
+        self.nodes += n as u64;
+        if togo > 1 {
+            for (_, child, raw_then_idx, sym1) in &mut children[..n] {
+                let (class1, s1) = fs.class_sym(*raw_then_idx);
+                *raw_then_idx = N_TWIST * class1 + self.t.syms.twist_conj[N_SYM_D4H * child.twist + s1] as usize;
+                *sym1 = s1;
+                pm.prefetch(*raw_then_idx);
+            }
+        }
+        for &(m, mut child, idx1, sym1) in &children[..n] {
+            let bit = 1u32 << m;
+            let dist1 = if classes.closer & bit != 0 {
+                dist - 1
+            } else if classes.same & bit != 0 {
+                dist
+            } else {
+                dist + 1
+            };
+            child.corners = mv.corners[N_MOVE * node.corners + m as usize] as usize;
+            self.path[self.n1] = m;
+            self.ud_valid = self.ud_valid.min(self.n1);
+            self.n1 += 1;
+            self.search1_fast(pm, child, idx1, sym1, dist1, togo - 1);
             self.n1 -= 1;
             if self.stopping() {
                 return;
@@ -373,10 +531,22 @@ impl<'a> Searcher<'a> {
         self.shared.stop.load(Relaxed)
     }
 
+    /// One more than the longest phase 2 worth trying after this phase 1:
+    /// shorter than the best total found, and at most 10 moves — or longer
+    /// where the total still meets the target (a short phase 1 with a long
+    /// phase 2 is often the first solution within the target).
+    fn phase2_limit(&self) -> usize {
+        let best = self.shared.best_len.load(Relaxed);
+        let reach = match self.shared.target {
+            usize::MAX => MAX_PHASE2 + 1,
+            target => (target + 1).saturating_sub(self.n1).max(MAX_PHASE2 + 1),
+        };
+        best.saturating_sub(self.n1).min(reach)
+    }
+
     /// A phase-1 solution: try to complete it with a short phase 2.
     fn phase1_leaf(&mut self, node: Phase1Node) {
-        let best = self.shared.best_len.load(Relaxed);
-        let limit = best.saturating_sub(self.n1).min(MAX_PHASE2 + 1);
+        let limit = self.phase2_limit();
         if limit == 0 || self.t.cornslice.get(node.corners, node.slice_sorted) as usize >= limit {
             return;
         }
@@ -391,23 +561,19 @@ impl<'a> Searcher<'a> {
         }
     }
 
-    /// The phase-2 U/D-edge coordinate at the end of the current phase-1 path.
-    fn ud_edges_after_phase1(&self) -> usize {
-        let dir = self.dir.as_ref().expect("a direction is being searched");
+    /// The phase-2 U/D-edge coordinate at the end of the current phase-1
+    /// path. The U- and D-edge coordinates along the path are kept, so a
+    /// leaf only follows the moves changed since the last leaf.
+    fn ud_edges_after_phase1(&mut self) -> usize {
         let mv = &self.t.moves;
-        let (mut u, mut d) = (dir.u_edges, dir.d_edges);
-        for &m in &self.path[..self.n1] {
-            u = mv.u_edges[N_MOVE * u + m as usize] as usize;
-            d = mv.d_edges[N_MOVE * d + m as usize] as usize;
+        for k in self.ud_valid..self.n1 {
+            let (u, d) = self.ud_along[k];
+            let m = self.path[k] as usize;
+            self.ud_along[k + 1] = (mv.u_edges[N_MOVE * u as usize + m], mv.d_edges[N_MOVE * d as usize + m]);
         }
-        let mut ep = [0u8; 8];
-        for (k, &p) in edge4_positions(U_EDGES, u).iter().enumerate() {
-            ep[p as usize] = k as u8;
-        }
-        for (k, &p) in edge4_positions(D_EDGES, d).iter().enumerate() {
-            ep[p as usize] = 4 + k as u8;
-        }
-        perm_rank(&ep)
+        self.ud_valid = self.n1;
+        let (u, d) = self.ud_along[self.n1];
+        mv.ud_merge[N_PERM_4 * u as usize + d as usize % N_PERM_4] as usize
     }
 
     fn search2(&mut self, corners: usize, ud_edges: usize, slice_sorted: usize, togo: usize) -> bool {

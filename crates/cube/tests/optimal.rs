@@ -4,7 +4,7 @@ use manipla_cube::cubie::CubieCube;
 use manipla_cube::moves::{Move, MoveSeq};
 use manipla_cube::optimal::{lower_bound, solve_optimal, OptimalOptions, OptimalStatus, OptimalTables, Preset};
 use manipla_cube::random::random_cube;
-use manipla_cube::tables::{default_cache_dir, no_progress, Tables};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables, TwoPhasePreset};
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
@@ -13,7 +13,7 @@ fn tables() -> &'static OptimalTables {
     static T: OnceLock<OptimalTables> = OnceLock::new();
     T.get_or_init(|| {
         let dir = default_cache_dir();
-        let base = Arc::new(Tables::load_or_build(&dir, &no_progress).unwrap());
+        let base = Arc::new(Tables::load_or_build(&dir, TwoPhasePreset::Small, &no_progress).unwrap());
         OptimalTables::load_or_build(base, &dir, Preset::Small, &no_progress).unwrap()
     })
 }

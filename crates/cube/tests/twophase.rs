@@ -1,17 +1,18 @@
 //! Two-phase solver on full tables (built once into the shared cache).
 
+use manipla_cube::coord;
 use manipla_cube::cubie::CubieCube;
-use manipla_cube::moves::MoveSeq;
+use manipla_cube::moves::{Move, MoveSeq};
 use manipla_cube::random::random_cube;
-use manipla_cube::tables::{default_cache_dir, Tables};
-use manipla_cube::twophase::{solve, SolveOptions, SolveStatus};
+use manipla_cube::tables::{default_cache_dir, no_progress, Tables, TwoPhasePreset};
+use manipla_cube::twophase::{phase1_depth, solve, SolveOptions, SolveStatus};
 use std::sync::OnceLock;
 
 fn tables() -> &'static Tables {
     static T: OnceLock<Tables> = OnceLock::new();
     T.get_or_init(|| {
         let t0 = std::time::Instant::now();
-        let t = Tables::load_or_build(&default_cache_dir(), &|name, done, total| {
+        let t = Tables::load_or_build(&default_cache_dir(), TwoPhasePreset::Small, &|name, done, total| {
             eprintln!("{name}: {done}/{total}");
             std::ops::ControlFlow::Continue(())
         })
@@ -19,6 +20,12 @@ fn tables() -> &'static Tables {
         eprintln!("tables ready in {:?}", t0.elapsed());
         t
     })
+}
+
+/// The `fast` preset's tables (the phase-1 move table, 564 MB, built once into the shared cache).
+fn fast_tables() -> &'static Tables {
+    static T: OnceLock<Tables> = OnceLock::new();
+    T.get_or_init(|| Tables::load_or_build(&default_cache_dir(), TwoPhasePreset::Fast, &no_progress).unwrap())
 }
 
 fn options(max_length: Option<usize>, threads: usize) -> SolveOptions {
@@ -155,4 +162,63 @@ fn cancellation_stops_the_search() {
     stopper.join().unwrap();
     assert_eq!(r.status, SolveStatus::Cancelled);
     assert!(r.elapsed < std::time::Duration::from_secs(2));
+}
+
+/// The phase-1 state of a cube: (flip, twist, ordered slice edges).
+fn phase1_state(c: &CubieCube) -> (usize, usize, usize) {
+    (coord::flip(c), coord::twist(c), coord::slice_sorted(c))
+}
+
+#[test]
+fn the_move_table_names_every_childs_distance_exactly() {
+    let t = fast_tables();
+    let moves = t.phase1_moves.as_ref().expect("the fast preset has the move table");
+    // Random states, and states near H (where the search decides most).
+    let mut cubes: Vec<CubieCube> = (0..150).map(random_cube).collect();
+    for text in ["R", "R U", "F2 R", "U R2 D' F", "R2 U F2 D L2 B", "L U2 R' D2 F B2"] {
+        cubes.push(CubieCube::from_moves(&MoveSeq::parse(text).unwrap()));
+    }
+    for c in &cubes {
+        let (flip, twist, slice) = phase1_state(c);
+        let d = phase1_depth(t, flip, twist, slice);
+        let raw = coord::N_FLIP * (slice / coord::N_PERM_4) + flip;
+        let (class, sym) = t.syms.flipslice.class_sym(raw);
+        let idx = coord::N_TWIST * class + t.syms.twist_conj[16 * twist + sym] as usize;
+        let classes = moves.classes(idx, sym);
+        assert_eq!(classes.closer & classes.same, 0);
+        for m in Move::all() {
+            let mut child = *c;
+            child.apply_move(m);
+            let (f1, t1, s1) = phase1_state(&child);
+            let d1 = phase1_depth(t, f1, t1, s1);
+            let bit = 1 << m.index();
+            let named = if classes.closer & bit != 0 {
+                d - 1
+            } else if classes.same & bit != 0 {
+                d
+            } else {
+                d + 1
+            };
+            assert_eq!(named, d1, "move {m} from a state at distance {d}");
+        }
+    }
+}
+
+#[test]
+fn the_fast_preset_finds_the_small_presets_solutions() {
+    // Both searches visit the same phase-1 sequences in the same order; the
+    // fast one only reads fewer table entries to do it.
+    let (small, fast) = (tables(), fast_tables());
+    let (mut small_nodes, mut fast_nodes) = (0, 0);
+    for seed in 200..260 {
+        let c = random_cube(seed);
+        for target in [Some(20), None] {
+            let a = solve(small, &c, &options(target, 1));
+            let b = solve(fast, &c, &options(target, 1));
+            assert_eq!(a.moves, b.moves, "seed {seed}, target {target:?}");
+            (small_nodes, fast_nodes) = (small_nodes + a.nodes, fast_nodes + b.nodes);
+        }
+    }
+    // The small search counts every child it looks up, the fast one the children it visits.
+    assert!(fast_nodes * 3 < small_nodes, "the fast preset took {fast_nodes} nodes, the small {small_nodes}");
 }

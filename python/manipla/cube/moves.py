@@ -98,8 +98,8 @@ Moves = tuple[Move, ...]
 
 
 def from_indices(indices: Iterable[int]) -> Moves:
-    """The moves of core indices (as the Rust core gives them)."""
-    return tuple(Move.from_index(i) for i in indices)
+    """The moves of core indices (as the Rust core gives them; each in 0..18)."""
+    return tuple(map(_BY_INDEX.__getitem__, indices))
 
 
 def _indices(text: str | Iterable[str]) -> list[int]:

@@ -10,11 +10,12 @@ from typing import Any
 
 from manipla import _cube
 from manipla.core import Status
+from manipla.core.cache import cache_folder_text
 from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
 from manipla.cube.moves import Moves
-from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
+from manipla.cube.tables import PRESETS, _ProgressBar
 
 CancelToken = _cube.CancelToken
 
@@ -159,9 +160,14 @@ def solve(
     the proven ``lower_bound`` and the best solution found, and never claims
     optimality. ``all_solutions=True`` collects every canonical solution of
     optimal length up to optimal + ``within`` (at most ``max_solutions``;
-    0 means no limit). ``preset``: ``"small"`` (91 MiB of tables in all,
-    the two-phase ones included) or ``"large"`` (886 MiB; several times
-    faster on hard states; its extra table is built once, in about 80 s).
+    0 means no limit).
+
+    ``preset`` names the tables: ``"small"`` (91 MiB in all); ``"fast"``
+    (655 MB: the two-phase search's phase-1 move table, built once in about
+    20 s; same solutions as ``small``, found about twice as fast); or
+    ``"large"`` (886 MiB: the optimal solver's edge table, several times
+    faster on hard states, built once in about 80 s; its two-phase tables
+    are ``small``'s).
 
     ``threads`` defaults to all cores (at most ``MAX_THREADS``); with one
     thread the two-phase result is deterministic. The GIL is released while
@@ -185,7 +191,7 @@ def solve(
     _check_preset(preset)
     if all_solutions or within:
         raise ValueError("all_solutions and within apply to optimal=True searches only")
-    return solve_twophase(cube, max_length, timeout, threads, cancel, cache, progress)
+    return solve_twophase(cube, max_length, timeout, threads, cancel, cache, progress, preset)
 
 
 def solve_twophase(
@@ -196,20 +202,23 @@ def solve_twophase(
     cancel: CancelToken | None = None,
     cache: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    preset: str = "small",
 ) -> Solution:
     """Kociemba's two-phase search: the first solution of at most ``max_length`` moves (None: the first
     solution), or the best found within ``timeout`` s (None: no budget). The arguments as in :func:`solve`."""
     timeout, threads, progress = _common(cube, timeout, threads, progress)
+    _check_preset(preset)
     if max_length is not None:
         _check_int("max_length", max_length, 0, MAX_LENGTH)
     status, indices, nodes, seconds = _cube.solve(
         cube.state,
-        str(cache_dir(cache)),
+        cache_folder_text(cache),
         max_length=max_length,
         timeout=timeout,
         threads=threads,
         cancel=cancel,
         progress=_ProgressBar(progress).callback(),
+        preset=preset,
     )
     moves = _moves.from_indices(indices) if indices is not None else None
     return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
@@ -270,7 +279,7 @@ def _solve_optimal(
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
     status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
         cube.state,
-        str(cache_dir(cache)),
+        cache_folder_text(cache),
         preset=preset,
         timeout=timeout,
         threads=threads,
@@ -299,7 +308,7 @@ def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset:
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
     _check_preset(preset)
-    return _cube.optimal_lower_bound(cube.state, str(cache_dir(cache)), preset)
+    return _cube.optimal_lower_bound(cube.state, cache_folder_text(cache), preset)
 
 
 def random_scramble(seed: int, threads: int = 1) -> Moves:

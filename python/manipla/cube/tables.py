@@ -66,11 +66,13 @@ class _ProgressBar:
         return self if self.enabled else None
 
 
-PRESETS = ("small", "large")
-# Files each use needs; the large preset adds a 795 MiB edge table.
+PRESETS = ("small", "fast", "large")
+# Files each preset needs: "fast" adds the two-phase solver's 564 MB phase-1
+# move table, "large" the optimal solver's 795 MiB edge table.
 TWO_PHASE_FILES = ("phase1_prune", "phase2_prune", "cornslice_prune")
 PRESET_FILES = {
     "small": (*TWO_PHASE_FILES, "corners_pdb"),
+    "fast": (*TWO_PHASE_FILES, "phase1_moves", "corners_pdb"),
     "large": (*TWO_PHASE_FILES, "corners_pdb", "optimal_large_prune"),
 }
 
@@ -81,8 +83,12 @@ def load(
     optimal: bool = False,
     preset: str = "small",
 ) -> Path:
-    """Load the tables into this process, building any that is not valid;
-    with ``optimal``, the optimal solver's tables of ``preset`` too.
+    """Load the two-phase tables of ``preset`` into this process, building
+    any that is not valid; with ``optimal``, the optimal solver's tables of
+    ``preset`` too. Presets: ``"small"``; ``"fast"``, the two-phase
+    solver's move table (564 MB more, about twice as fast); ``"large"``,
+    the optimal solver's edge table (795 MiB more; its two-phase tables are
+    ``small``'s).
 
     ``progress``: show bars while building (default: when stderr is a terminal).
     """
@@ -92,7 +98,7 @@ def load(
     if progress is None:
         progress = sys.stderr.isatty()
     bar = _ProgressBar(progress).callback()
-    _cube.load_tables(str(folder), bar)
+    _cube.load_tables(str(folder), bar, preset)
     if optimal:
         _cube.load_optimal_tables(str(folder), preset, bar)
     return folder

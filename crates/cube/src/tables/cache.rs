@@ -43,6 +43,9 @@ pub enum Golden {
     Depth4(&'static [u64]),
     /// One byte per entry, the distance.
     Depth8(&'static [u64]),
+    /// Four bytes per entry, each move's change of distance (`phase1_moves`):
+    /// how many (entry, move) pairs bring the state closer, keep it, take it farther.
+    MoveChanges([u64; 3]),
 }
 
 /// Name, size and depth histogram of one cached table.
@@ -172,6 +175,14 @@ fn mod3_popcounts(words: &[u8]) -> [u64; 3] {
 fn check_histogram(file: &TableFile, payload: &[u8]) -> Result<(), String> {
     let (bits, expected): (usize, Vec<u64>) = match file.golden {
         Golden::None => return Ok(()),
+        Golden::MoveChanges(expected) => {
+            let found = super::phase1_moves::move_counts_of_payload(payload);
+            return if found == expected {
+                Ok(())
+            } else {
+                Err(format!("move changes {found:?} differ from the committed {expected:?}: altered or built wrong"))
+            };
+        }
         Golden::Mod3(depths) => {
             let c = super::pruning::mod3_counts(depths);
             (2, vec![c[0], c[1], c[2], 0])

@@ -5,6 +5,7 @@ pub mod axis;
 pub mod cache;
 pub mod memory;
 pub mod move_tables;
+pub mod phase1_moves;
 pub mod pruning;
 pub mod sym_classes;
 
@@ -13,6 +14,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 pub use move_tables::MoveTables;
+pub use phase1_moves::Phase1MoveTable;
 pub use pruning::{CornSliceTable, DepthTable, Mod3Table};
 pub use sym_classes::SymClasses;
 
@@ -26,6 +28,26 @@ pub fn no_progress(_: &str, _: u64, _: u64) -> ControlFlow<()> {
     ControlFlow::Continue(())
 }
 
+/// Which tables the two-phase solver uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TwoPhasePreset {
+    /// The mod-3 phase-1 table (35 MB) with the phase-2 tables: 90 MB in all.
+    Small,
+    /// Adds the phase-1 move table (564 MB), which makes phase 1 about twice
+    /// as fast: 654 MB in all.
+    Fast,
+}
+
+impl TwoPhasePreset {
+    pub fn parse(name: &str) -> Option<TwoPhasePreset> {
+        match name {
+            "small" => Some(TwoPhasePreset::Small),
+            "fast" => Some(TwoPhasePreset::Fast),
+            _ => None,
+        }
+    }
+}
+
 /// Every table of the two-phase solver.
 pub struct Tables {
     pub moves: MoveTables,
@@ -36,6 +58,8 @@ pub struct Tables {
     pub phase2: DepthTable,
     /// Exact phase-2 distance over (corner permutation, slice permutation).
     pub cornslice: CornSliceTable,
+    /// Per-move phase-1 distance changes (the `fast` preset only).
+    pub phase1_moves: Option<Phase1MoveTable>,
     /// Where the cached files are.
     pub dir: PathBuf,
 }
@@ -44,7 +68,7 @@ impl Tables {
     /// Load the pruning tables from `dir`, building (and caching) any that is
     /// missing, truncated, corrupt or of another format version. Fails with
     /// [`CubeError::Interrupted`] when `progress` stops a build.
-    pub fn load_or_build(dir: &Path, progress: Progress) -> Result<Tables, CubeError> {
+    pub fn load_or_build(dir: &Path, preset: TwoPhasePreset, progress: Progress) -> Result<Tables, CubeError> {
         let moves = MoveTables::build();
         let syms = SymClasses::build();
         let phase1 =
@@ -53,7 +77,13 @@ impl Tables {
             cache::load_or_build(dir, &pruning::PHASE2_FILE, progress, |p| pruning::build_phase2(&moves, &syms, p))?;
         let cornslice =
             cache::load_or_build(dir, &pruning::CORNSLICE_FILE, progress, |_| Some(pruning::build_cornslice(&moves)))?;
-        Ok(Tables { moves, syms, phase1, phase2, cornslice, dir: dir.to_path_buf() })
+        let phase1_moves = match preset {
+            TwoPhasePreset::Small => None,
+            TwoPhasePreset::Fast => Some(cache::load_or_build(dir, &pruning::PHASE1_MOVES_FILE, progress, |p| {
+                phase1_moves::build(&moves, &syms, &phase1, p)
+            })?),
+        };
+        Ok(Tables { moves, syms, phase1, phase2, cornslice, phase1_moves, dir: dir.to_path_buf() })
     }
 }
 

@@ -20,6 +20,37 @@ pub struct MoveTables {
     pub corners: Vec<u16>,
     /// Valid for phase-2 moves only (others leave the subgroup).
     pub ud_edges: Vec<u16>,
+    /// `ud_merge[24 * u_edges + d_edges % 24]`: the phase-2 U/D-edge
+    /// coordinate of a cube in H, from its U- and D-edge coordinates (in H
+    /// the D edges fill the U/D places the U edges leave, so only their
+    /// order is needed). Valid where the U edges are on U/D places.
+    pub ud_merge: Vec<u16>,
+}
+
+/// The merge table of `MoveTables::ud_merge`.
+fn ud_merge_table() -> Vec<u16> {
+    let mut table = vec![0u16; N_EDGE4 * N_PERM_4];
+    for u in 0..N_EDGE4 {
+        let u_places = edge4_positions(U_EDGES, u);
+        if u_places.iter().any(|&p| p >= 8) {
+            continue;
+        }
+        let d_places: Vec<usize> = (0..8).filter(|p| !u_places.contains(&(*p as u8))).collect();
+        for d_order in 0..N_PERM_4 {
+            let mut order = [0u8; 4];
+            perm_unrank(d_order, &mut order);
+            let mut ep = [0u8; 8];
+            for (k, &p) in u_places.iter().enumerate() {
+                ep[p as usize] = U_EDGES + k as u8;
+            }
+            // The edge coordinates list the group's edges by increasing place.
+            for (k, &p) in d_places.iter().enumerate() {
+                ep[p] = D_EDGES + order[k];
+            }
+            table[N_PERM_4 * u + d_order] = perm_rank(&ep) as u16;
+        }
+    }
+    table
 }
 
 /// Tabulate a coordinate: `set` puts a value on a cube, `get` reads it back.
@@ -57,6 +88,7 @@ impl MoveTables {
             d_edges: tabulate(N_EDGE4, false, |c, v| set_edge4(c, D_EDGES, v), |c| edge4(c, D_EDGES)),
             corners: tabulate(N_CORNERS, false, set_corners, corners),
             ud_edges: tabulate(N_UD_EDGES, true, set_ud_edges, ud_edges),
+            ud_merge: ud_merge_table(),
         }
     }
 }
@@ -103,5 +135,17 @@ mod tests {
             c.apply_move(Move::from_index(m));
         }
         assert_eq!(ud, ud_edges(&c));
+    }
+
+    #[test]
+    fn merging_u_and_d_edges_gives_the_ud_edge_coordinate_in_h() {
+        let t = MoveTables::build();
+        let mut rng = crate::random::Rng::new(11);
+        let mut c = CubieCube::SOLVED;
+        for _ in 0..2000 {
+            c.apply_move(Move::from_index(PHASE2_MOVES[rng.below(10) as usize]));
+            let (u, d) = (edge4(&c, U_EDGES), edge4(&c, D_EDGES));
+            assert_eq!(t.ud_merge[N_PERM_4 * u + d % N_PERM_4] as usize, ud_edges(&c));
+        }
     }
 }

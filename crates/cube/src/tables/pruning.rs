@@ -33,6 +33,12 @@ pub const PHASE2_FILE: TableFile =
     TableFile { name: "phase2_prune", entries: N_PHASE2_ENTRIES, golden: Golden::Depth4(PHASE2_DEPTHS) };
 pub const CORNSLICE_FILE: TableFile =
     TableFile { name: "cornslice_prune", entries: N_CORNSLICE_ENTRIES, golden: Golden::Depth8(CORNSLICE_DEPTHS) };
+/// The `fast` preset's phase-1 move table (`phase1_moves`), over the phase-1 table's entries.
+pub const PHASE1_MOVES_FILE: TableFile = TableFile {
+    name: "phase1_moves",
+    entries: N_PHASE1_ENTRIES,
+    golden: Golden::MoveChanges(super::phase1_moves::PHASE1_MOVE_COUNTS),
+};
 /// Flip-slice classes with the slice edges' order (optimal solver, large preset).
 pub const N_FLIPSLICESORTED_CLASS: usize = 1_523_864;
 pub const N_LARGE_ENTRIES: usize = N_FLIPSLICESORTED_CLASS * N_TWIST;
