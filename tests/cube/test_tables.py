@@ -187,6 +187,21 @@ def test_a_table_altered_under_a_recomputed_checksum_is_not_trusted(copied_cache
         assert _file(copied_cache, name).state == "valid" and path.read_bytes() == good
 
 
+def test_two_entries_swapped_under_a_recomputed_checksum_are_seen(copied_cache):
+    # A swap keeps the depth histogram; the payload's committed CRC-32 still differs.
+    path = _file(copied_cache, "cornslice_prune").path
+    good = path.read_bytes()
+    data = bytearray(good)
+    i = 64 + 5000
+    j = next(k for k in range(i + 1, len(data)) if data[k] != data[i])  # one byte per entry: its distance
+    data[i], data[j] = data[j], data[i]
+    path.write_bytes(_with_checksum(data))
+    state = _file(copied_cache, "cornslice_prune").state
+    assert state.startswith("invalid: contents differ from the committed table's (CRC-32 "), state
+    tables.load(copied_cache, progress=False)
+    assert _file(copied_cache, "cornslice_prune").state == "valid" and path.read_bytes() == good
+
+
 def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
     _copy(tables_dir, tmp_path, ("phase1_prune", "cornslice_prune"))
     code = f"from manipla.cube import tables\ntables.load({str(tmp_path)!r}, progress=False)"

@@ -2,8 +2,9 @@
 
 Tables are built on first use (about 9 s on 2 cores) and cached under
 ``$MANIPLA_CACHE`` (default: the user cache folder, ``~/.cache/manipla``).
-Each file carries a format version and a checksum, and its values must be
-counted as the committed depth histogram says; a missing, truncated,
+Each file carries a format version and a checksum, its values must be
+counted as the committed depth histogram says, and its payload's checksum
+must be the committed table's (which sees two entries swapped); a missing, truncated,
 corrupt, altered or stale file is rebuilt, never used. A table path that is
 not a regular file (a FIFO, say) raises
 :class:`~manipla.cube.errors.TableCacheError`, as does a

@@ -3,8 +3,9 @@
 //! One file per table: a 64-byte header (magic, format version, table name,
 //! entry count, payload length, CRC-32 of the payload), then the payload.
 //! A file whose header or checksum does not match is rebuilt; so is one
-//! whose values are not counted as the committed depth histogram says (a
-//! file altered under a recomputed checksum). A table path that is not a
+//! whose values are not counted as the committed depth histogram says, or
+//! whose payload's CRC-32 is not the committed table's (a file altered
+//! under a recomputed checksum). A table path that is not a
 //! regular file (a FIFO, a device, a folder) is refused, never read.
 //!
 //! A table is written to a temporary file in the same folder, which is
@@ -191,6 +192,40 @@ fn check_histogram(file: &TableFile, payload: &[u8]) -> Result<(), String> {
     }
 }
 
+/// The CRC-32 of each table's payload as this format version's builders
+/// make it. A build is deterministic (a distance per entry, whatever the
+/// threads do; little-endian words), so a payload with another checksum,
+/// even under a header written to match it, is not the table: this sees
+/// what the histogram cannot, such as two entries swapped, and costs
+/// nothing (the header's checksum is computed anyway). Keyed by name, not
+/// kept in [`TableFile`], so that the builders' file stays as it is; a unit
+/// test checks every table has one. When a table's layout changes (and
+/// `FORMAT_VERSION` with it), take the new values from
+/// `cargo run --release --example table_check_cost`.
+const GOLDEN_CRC: &[(&str, u32)] = &[
+    ("phase1_prune", 0xf3d8_4b85),
+    ("phase2_prune", 0x1c89_7d49),
+    ("cornslice_prune", 0x0fcc_df29),
+    ("corners_pdb", 0xcdfa_33d3),
+    ("optimal_large_prune", 0x0605_b532),
+];
+
+/// The committed payload checksum of a table (None for tables outside the
+/// list, as the unit tests' are).
+pub fn golden_crc(file: &TableFile) -> Option<u32> {
+    GOLDEN_CRC.iter().find(|(name, _)| *name == file.name).map(|&(_, crc)| crc)
+}
+
+/// Whether a payload whose CRC-32 is `crc` is the committed table.
+fn check_golden_crc(file: &TableFile, crc: u32) -> Result<(), String> {
+    match golden_crc(file) {
+        Some(golden) if golden != crc => Err(format!(
+            "contents differ from the committed table's (CRC-32 {crc:08x}, not {golden:08x}): altered or built wrong"
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Open a table path for reading without blocking (a FIFO at the path would
 /// block a plain open) and refuse anything but a regular file.
 fn open_regular(path: &Path) -> Result<fs::File, FileState> {
@@ -261,6 +296,7 @@ pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
         return Err(FileState::Invalid("checksum mismatch".into()));
     }
     check_histogram(file, payload).map_err(FileState::Invalid)?;
+    check_golden_crc(file, u32::from_le_bytes(expected[60..64].try_into().unwrap())).map_err(FileState::Invalid)?;
     bytes.drain(..HEADER_LEN); // in place: no second copy of a large table
     Ok(bytes)
 }
@@ -412,7 +448,13 @@ pub fn load_or_build<T: Cached>(
     }
     let temp = TempFile::create(dir, file)?;
     let table = build(progress).ok_or_else(|| interrupted(file))?;
-    temp.commit(dir, file, &table.to_bytes())?;
+    let payload = table.to_bytes();
+    // As the builders check their depth histograms: a table that is not
+    // the committed one is a bug, and caching it would rebuild it on every load.
+    if let Err(why) = check_golden_crc(file, crc32fast::hash(&payload)) {
+        panic!("{}: the table just built is not the committed one: {why}", file.name);
+    }
+    temp.commit(dir, file, &payload)?;
     Ok(table)
 }
 
@@ -504,6 +546,16 @@ mod tests {
             p[i / 4] |= ((i % 3) as u8) << (2 * (i % 4));
         }
         p
+    }
+
+    #[test]
+    fn every_table_has_a_committed_checksum() {
+        use crate::tables::pruning::{CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE2_FILE};
+        for file in [PHASE1_FILE, PHASE2_FILE, CORNSLICE_FILE, CORNER_PDB_FILE, LARGE_FILE] {
+            assert!(golden_crc(&file).is_some(), "{} has no entry in GOLDEN_CRC", file.name);
+        }
+        assert_eq!(GOLDEN_CRC.len(), 5, "an entry names no table");
+        assert_eq!(golden_crc(&FILE), None);
     }
 
     #[test]
