@@ -121,7 +121,32 @@ def test_a_lone_surrogate_is_a_cube_error(facelets, where):
         moves.parse("R \ud800 U")
 
 
+def test_every_other_string_for_the_core_is_checked_for_surrogates(tmp_path):
+    from manipla.cube import solve, tables
+
+    # a cache folder that is no file name: the binding's path conversion panicked
+    for call in (
+        lambda: tables.load(tmp_path / "\ud800", progress=False),
+        lambda: tables.table_files(tmp_path / "\ud800"),
+        lambda: solve(Cube(), cache=tmp_path / "\ud800"),
+    ):
+        with pytest.raises(errors.TableCacheError, match="is no file name: character .* is a lone surrogate"):
+            call()
+    assert list(tmp_path.iterdir()) == []
+    # a surrogate that stands for an undecodable byte is a file name
+    assert tables.table_files(tmp_path / "\udcff")[0].state == "missing"
+    # the colour letters the core writes facelets with
+    with pytest.raises(errors.FaceletCharacterError, match="colours must be six different characters"):
+        Cube(colours="\ud800URFDL")
+    for bad in ("URFDL", "URFDLBX", "URFDLU"):
+        with pytest.raises(errors.FaceletCharacterError):
+            Cube(colours=bad)
+    assert Cube(colours="wrgyob").coloured_facelets == "w" * 9 + "r" * 9 + "g" * 9 + "y" * 9 + "o" * 9 + "b" * 9
+
+
 def test_messages_quote_long_input_short():
+    from manipla.cube import tables
+
     with pytest.raises(errors.MoveSyntaxError) as e:
         moves.parse("R " + "x" * 1_000_000)
     assert len(str(e.value)) < 200 and "(1000000 characters)" in str(e.value)
@@ -131,6 +156,15 @@ def test_messages_quote_long_input_short():
     with pytest.raises(ValueError) as e:
         Cube.random(10**4000)
     assert len(str(e.value)) < 100
+    for call in (
+        lambda: moves.Move.of("x" * 1_000_000, 1),
+        lambda: moves.Move.from_index(10**5000),  # its repr alone is refused past 4300 digits
+        lambda: Cube(colours="x" * 1_000_000),
+        lambda: tables.load(preset="x" * 1_000_000),
+    ):
+        with pytest.raises(ValueError) as e:
+            call()
+        assert len(str(e.value)) < 150 and "Exceeds the limit" not in str(e.value), str(e.value)[:200]
 
 
 def test_documented_lenient_forms():

@@ -37,7 +37,9 @@ class FaceletLengthError(InvalidCube):
 
 class FaceletCharacterError(InvalidCube):
     """The facelet string holds something that is not a character: a lone
-    surrogate (which is what an undecodable byte on a command line becomes)."""
+    surrogate (which is what an undecodable byte on a command line becomes);
+    or the colour letters a ``Cube`` is made with are not six different
+    characters."""
 
 
 class RepeatedCentreError(InvalidCube):

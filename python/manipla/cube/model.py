@@ -50,6 +50,22 @@ class Cube:
     state: _cube.CubeState = field(default_factory=_cube.CubeState)
     colours: str = STANDARD_COLOURS
 
+    def __post_init__(self) -> None:
+        # Checked here, not where the colours are first used: the core writes facelets with them, and
+        # a lone surrogate is no text for it (a UnicodeEncodeError far from where the cube was made).
+        colours = self.colours
+        if colours is STANDARD_COLOURS:
+            return
+        if not (
+            isinstance(colours, str)
+            and len(colours) == 6
+            and len(set(colours)) == 6
+            and not any("\ud800" <= c <= "\udfff" for c in colours)
+        ):
+            raise FaceletCharacterError(
+                f"colours must be six different characters (the faces' letters, URFDLB order), got {brief(colours)}"
+            )
+
     @classmethod
     def from_facelets(cls, facelets: str) -> Cube:
         """Read Kociemba's 54-character facelet string (URFDLB order, any six

@@ -23,6 +23,7 @@ from collections.abc import Iterable
 from enum import Enum
 
 from manipla import _cube
+from manipla.cube.errors import brief
 
 FACES = "URFDLB"
 _SURROGATE = re.compile("[\ud800-\udfff]")
@@ -56,14 +57,14 @@ class Move(str, Enum):
     def from_index(cls, index: int) -> Move:
         """The move of core index ``index`` (0..18)."""
         if not (isinstance(index, int) and 0 <= index < 18):
-            raise ValueError(f"move index {index!r} is not in 0..18")
+            raise ValueError(f"move index {brief(index)} is not in 0..18")
         return _BY_INDEX[index]
 
     @classmethod
     def of(cls, face: str, power: int) -> Move:
         """The turn of ``face`` by ``power`` (1, 2, 3)."""
         if not (isinstance(face, str) and len(face) == 1 and face in FACES and power in (1, 2, 3)):
-            raise ValueError(f"no face turn of face {face!r} with power {power!r}")
+            raise ValueError(f"no face turn of face {brief(face)} with power {brief(power)}")
         return _BY_INDEX[3 * FACES.index(face) + power - 1]
 
     @property

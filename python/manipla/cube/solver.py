@@ -14,7 +14,7 @@ from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
 from manipla.cube.moves import Moves
-from manipla.cube.tables import PRESETS, _ProgressBar, cache_dir
+from manipla.cube.tables import PRESETS, _ProgressBar, core_dir
 
 CancelToken = _cube.CancelToken
 
@@ -204,7 +204,7 @@ def solve_twophase(
         _check_int("max_length", max_length, 0, MAX_LENGTH)
     status, indices, nodes, seconds = _cube.solve(
         cube.state,
-        str(cache_dir(cache)),
+        core_dir(cache),
         max_length=max_length,
         timeout=timeout,
         threads=threads,
@@ -270,7 +270,7 @@ def _solve_optimal(
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
     status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
         cube.state,
-        str(cache_dir(cache)),
+        core_dir(cache),
         preset=preset,
         timeout=timeout,
         threads=threads,
@@ -299,7 +299,7 @@ def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset:
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
     _check_preset(preset)
-    return _cube.optimal_lower_bound(cube.state, str(cache_dir(cache)), preset)
+    return _cube.optimal_lower_bound(cube.state, core_dir(cache), preset)
 
 
 def random_scramble(seed: int, threads: int = 1) -> Moves:

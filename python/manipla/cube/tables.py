@@ -21,12 +21,27 @@ from pathlib import Path
 
 from manipla import _cube
 from manipla.core import cache_folder
+from manipla.cube.errors import TableCacheError, brief
 
 
 def cache_dir(path: str | os.PathLike[str] | None = None) -> Path:
     """The table folder: ``path``, else ``$MANIPLA_CACHE``, else the user cache (`core.cache_folder`,
     whose rule the Rust core's default follows)."""
     return cache_folder(path)
+
+
+def core_dir(path: str | os.PathLike[str] | None = None) -> str:
+    """The table folder as the Rust core is handed it. A path that is no file name at all (a lone
+    surrogate that stands for no undecodable byte, such as ``"\\ud800"``) raises
+    :class:`~manipla.cube.errors.TableCacheError` here, where the binding's own conversion would panic."""
+    folder = cache_dir(path)
+    try:
+        os.fsencode(folder)
+    except UnicodeEncodeError as e:
+        raise TableCacheError(
+            f"table cache: {brief(str(folder))} is no file name: character {e.start} is a lone surrogate"
+        ) from None
+    return str(folder)
 
 
 @dataclass(frozen=True)
@@ -39,7 +54,7 @@ class TableFile:
 
 def table_files(path: str | os.PathLike[str] | None = None) -> list[TableFile]:
     """Every table file, its size and whether it is usable."""
-    return [TableFile(n, Path(p), s, st) for n, p, s, st in _cube.table_files(str(cache_dir(path)))]
+    return [TableFile(n, Path(p), s, st) for n, p, s, st in _cube.table_files(core_dir(path))]
 
 
 class _ProgressBar:
@@ -88,12 +103,13 @@ def load(
     ``progress``: show bars while building (default: when stderr is a terminal).
     """
     if preset not in PRESETS:
-        raise ValueError(f"preset must be one of {PRESETS}, not {preset!r}")
+        raise ValueError(f"preset must be one of {PRESETS}, not {brief(preset)}")
     folder = cache_dir(path)
+    core = core_dir(folder)
     if progress is None:
         progress = sys.stderr.isatty()
     bar = _ProgressBar(progress).callback()
-    _cube.load_tables(str(folder), bar)
+    _cube.load_tables(core, bar)
     if optimal:
-        _cube.load_optimal_tables(str(folder), preset, bar)
+        _cube.load_optimal_tables(core, preset, bar)
     return folder
