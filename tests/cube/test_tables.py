@@ -218,6 +218,13 @@ def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
     sleeper = subprocess.Popen(["sleep", "60"])
     live = tmp_path / f".phase2_prune.{sleeper.pid}-0.tmp"
     live.write_bytes(b"partial")
+    # under this process's id, from an earlier run that had it (a container's process has the same id
+    # each run), and a day old under a live process's id (the id taken since): both removed
+    (tmp_path / f".phase2_prune.{os.getpid()}-0.tmp").write_bytes(b"partial")
+    aged = tmp_path / f".phase2_prune.{sleeper.pid}-1.tmp"
+    aged.write_bytes(b"partial")
+    day_ago = time.time() - 25 * 3600
+    os.utime(aged, (day_ago, day_ago))
     try:
         _copy(tables_dir, tmp_path, ("phase2_prune",))  # so that loading builds nothing
         tables.load(tmp_path, progress=False)

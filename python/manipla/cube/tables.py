@@ -9,7 +9,8 @@ corrupt, altered or stale file is rebuilt, never used. A table path that is
 not a regular file (a FIFO, say) raises
 :class:`~manipla.cube.errors.TableCacheError`, as does a
 folder that cannot be written (before any build). Ctrl-C stops a build;
-nothing is cached then. Temporary files of writers that died are removed.
+nothing is cached then. Temporary files of writers that died are removed
+(docs/cube.md, *The table cache*, gives the rule).
 """
 
 from __future__ import annotations

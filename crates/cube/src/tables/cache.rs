@@ -389,10 +389,18 @@ fn process_alive(pid: u32) -> bool {
     }
 }
 
-/// Remove the temporary files of `file` in `dir` whose writers are gone:
-/// the process named in the file name no longer runs and nobody holds the
-/// file's lock (a writer in another process namespace does). Returns the
-/// files removed.
+/// A temporary file this old is a dead writer's whatever process has its id
+/// now: no build takes a day (the largest takes minutes).
+const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
+
+/// Remove the temporary files of `file` in `dir` whose writers are gone.
+/// Nobody may hold the file's lock (a live writer does, in whatever process
+/// namespace), and either the process named in the file name is not running,
+/// or it is this process (a writer of an earlier run that had the same id,
+/// as a container's process often does; this process's own live temporaries
+/// are locked), or the file is older than a day (its id since taken by an
+/// unrelated process). A file whose lock cannot be taken at all (a file
+/// system without locks) is kept. Returns the files removed.
 pub fn remove_stale_temporaries(dir: &Path, file: &TableFile) -> Vec<PathBuf> {
     let prefix = format!(".{}.", file.name);
     let mut removed = Vec::new();
@@ -403,11 +411,13 @@ pub fn remove_stale_temporaries(dir: &Path, file: &TableFile) -> Vec<PathBuf> {
         let Some(middle) = name.strip_prefix(&prefix).and_then(|n| n.strip_suffix(".tmp")) else { continue };
         // `PID-SEQ` (or `PID`, as earlier versions named them).
         let Ok(pid) = middle.split('-').next().unwrap_or("").parse::<u32>() else { continue };
-        if pid == std::process::id() || process_alive(pid) {
+        let path = entry.path();
+        let Ok(meta) = fs::symlink_metadata(&path) else { continue };
+        if !meta.is_file() {
             continue;
         }
-        let path = entry.path();
-        if !fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+        let old = meta.modified().ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age > STALE_AFTER);
+        if pid != std::process::id() && process_alive(pid) && !old {
             continue;
         }
         let Ok(f) = fs::OpenOptions::new().read(true).open(&path) else { continue };
@@ -673,15 +683,26 @@ mod tests {
         fs::write(&locked, "partial").unwrap();
         let holder = fs::File::open(&locked).unwrap();
         holder.lock().unwrap();
+        // An earlier run's under this process's id (a container's process has the same id each run),
+        // and this process's own live one.
+        let me = std::process::id();
+        fs::write(dir.join(format!(".unit.{me}-0.tmp")), "partial").unwrap();
+        let live_here = TempFile::create(&dir, &FILE).unwrap();
+        // A day old, under the id of a process that runs now (the id taken since by another process).
+        let aged = dir.join(format!(".unit.{live}-1.tmp"));
+        let f = fs::File::create(&aged).unwrap();
+        f.set_modified(std::time::SystemTime::now() - STALE_AFTER - std::time::Duration::from_secs(60)).unwrap();
+        drop(f);
 
         let removed = remove_stale_temporaries(&dir, &FILE);
         sleeper.kill().unwrap();
         sleeper.wait().unwrap();
-        assert_eq!(removed.len(), 2, "{removed:?}");
-        let mut kept = vec![names[2].clone(), names[3].clone(), format!(".unit.{dead}-1.tmp")];
+        assert_eq!(removed.len(), 4, "{removed:?}");
+        let own = live_here.path().file_name().unwrap().to_string_lossy().into_owned();
+        let mut kept = vec![names[2].clone(), names[3].clone(), format!(".unit.{dead}-1.tmp"), own];
         kept.sort();
         assert_eq!(temporaries(&dir), kept);
-        drop(holder);
+        drop((holder, live_here));
         fs::remove_dir_all(&dir).unwrap();
     }
 }
