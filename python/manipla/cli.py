@@ -291,7 +291,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        # The parser imports every package's commands (seconds): a Ctrl-C then is an interruption too.
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     log_to_stderr()  # the packages' notes (a library compiled, real-time settings refused) as manipla: lines
     try:
         return args.func(args)

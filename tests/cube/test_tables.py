@@ -145,9 +145,35 @@ def test_ctrl_c_stops_tables_build_while_its_bars_show(tables_dir, tmp_path):
         proc.kill()
         pytest.fail("Ctrl-C did not stop the build")
     stopped_in = time.monotonic() - t0
-    assert proc.returncode == 130 and b"interrupted" in err and b"ready in" not in out, (out, err[-500:])
+    assert proc.returncode == 130 and b"ready in" not in out, (out, err[-500:])
+    assert (seen + err).endswith(b"\ninterrupted\n"), err[-300:]  # on a line of its own, the bar ended
+    assert b"Traceback" not in err
     assert stopped_in < 30  # the build itself takes longer on a loaded machine; normally 0.1 s
     assert _file(tmp_path, "phase2_prune").state == "missing" and _temporaries(tmp_path) == []
+    # what the folder holds is complete tables only: the two copied, nothing partial
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cornslice_prune.v2.bin", "phase1_prune.v2.bin"]
+    assert {f.name: f.state for f in tables.table_files(tmp_path) if f.size_bytes is not None} == {
+        "phase1_prune": "valid",
+        "cornslice_prune": "valid",
+    }
+
+
+@pytest.mark.parametrize("delay_s", [0.3, 0.8, 1.5])
+def test_ctrl_c_while_the_command_starts_is_no_traceback(tmp_path, delay_s):
+    # The parser imports every package's commands, which takes seconds: a Ctrl-C then printed a
+    # KeyboardInterrupt traceback. Before Python installs its handler the default action ends it quietly.
+    code = f"import sys\nfrom manipla.cli import main\nsys.exit(main(['cube', 'tables', '--cache', {str(tmp_path)!r}]))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint
+    )
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert b"Traceback" not in err, err[-800:].decode(errors="replace")
+    assert proc.returncode in (130, -signal.SIGINT, 0), proc.returncode  # 0: it was done before the signal
+    if proc.returncode == 130:
+        assert err.endswith(b"interrupted\n")
+    assert list(tmp_path.iterdir()) == []  # listing writes nothing
 
 
 def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):

@@ -202,15 +202,16 @@ def solve_twophase(
     timeout, threads, progress = _common(cube, timeout, threads, progress)
     if max_length is not None:
         _check_int("max_length", max_length, 0, MAX_LENGTH)
-    status, indices, nodes, seconds = _cube.solve(
-        cube.state,
-        core_dir(cache),
-        max_length=max_length,
-        timeout=timeout,
-        threads=threads,
-        cancel=cancel,
-        progress=_ProgressBar(progress).callback(),
-    )
+    with _ProgressBar(progress) as bars:
+        status, indices, nodes, seconds = _cube.solve(
+            cube.state,
+            core_dir(cache),
+            max_length=max_length,
+            timeout=timeout,
+            threads=threads,
+            cancel=cancel,
+            progress=bars.callback(),
+        )
     moves = _moves.from_indices(indices) if indices is not None else None
     return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
 
@@ -268,18 +269,19 @@ def _solve_optimal(
 ) -> Solution:
     _check_int("within", within, 0, MAX_WITHIN)
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
-    status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
-        cube.state,
-        core_dir(cache),
-        preset=preset,
-        timeout=timeout,
-        threads=threads,
-        cancel=cancel,
-        enumerate=all_solutions,
-        within=within,
-        max_solutions=max_solutions,
-        progress=_ProgressBar(progress).callback(),
-    )
+    with _ProgressBar(progress) as bars:
+        status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
+            cube.state,
+            core_dir(cache),
+            preset=preset,
+            timeout=timeout,
+            threads=threads,
+            cancel=cancel,
+            enumerate=all_solutions,
+            within=within,
+            max_solutions=max_solutions,
+            progress=bars.callback(),
+        )
     solutions = tuple(_moves.from_indices(s) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,

@@ -82,6 +82,15 @@ class _ProgressBar:
     def callback(self) -> _ProgressBar | None:
         return self if self.enabled else None
 
+    def __enter__(self) -> _ProgressBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        # A build stopped (Ctrl-C) leaves its bar open mid-line: end it, so that what is printed
+        # next (the command line's "interrupted") starts a line of its own.
+        for bar in self.bars.values():
+            bar.close()  # type: ignore[attr-defined]
+
 
 PRESETS = ("small", "large")
 # Files each use needs; the large preset adds a 795 MiB edge table.
@@ -109,8 +118,8 @@ def load(
     core = core_dir(folder)
     if progress is None:
         progress = sys.stderr.isatty()
-    bar = _ProgressBar(progress).callback()
-    _cube.load_tables(core, bar)
-    if optimal:
-        _cube.load_optimal_tables(core, preset, bar)
+    with _ProgressBar(progress) as bars:
+        _cube.load_tables(core, bars.callback())
+        if optimal:
+            _cube.load_optimal_tables(core, preset, bars.callback())
     return folder
