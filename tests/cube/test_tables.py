@@ -93,6 +93,9 @@ def test_unwritable_folder_gives_a_clear_error(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(TableCacheError, match="table cache"):
         tables.load(blocker / "sub", progress=False)
+    with pytest.raises(TableCacheError, match=f"^table cache: {blocker} is a file, not a folder"):
+        tables.load(blocker, progress=False)
+    assert blocker.read_text() == "not a folder"
 
 
 def test_an_unwritable_folder_is_reported_before_any_table_is_built(tmp_path, monkeypatch):

@@ -327,7 +327,19 @@ static TEMP_SEQ: AtomicU64 = AtomicU64::new(0);
 impl TempFile {
     /// `.NAME.PID-SEQ.tmp` in `dir` (created if needed), new and locked.
     pub fn create(dir: &Path, file: &TableFile) -> Result<TempFile, CubeError> {
-        fs::create_dir_all(dir).map_err(|e| cache_error("cannot create", dir, e))?;
+        fs::create_dir_all(dir).map_err(|e| match fs::metadata(dir) {
+            // "File exists" would not say that the folder is the problem.
+            Ok(meta) if !meta.is_dir() => {
+                let kind = if meta.is_file() { "a file" } else { kind_of(&meta) };
+                CubeError::Cache {
+                    reason: format!(
+                        "{} is {kind}, not a folder (set MANIPLA_CACHE to a writable folder)",
+                        dir.display()
+                    ),
+                }
+            }
+            _ => cache_error("cannot create", dir, e),
+        })?;
         loop {
             let seq = TEMP_SEQ.fetch_add(1, Relaxed);
             let path = dir.join(format!(".{}.{}-{seq}.tmp", file.name, std::process::id()));
