@@ -195,6 +195,19 @@ def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):
     assert _file(copied_cache, "cornslice_prune").state == f"invalid: {path} is a FIFO, not a regular file"
 
 
+def test_a_file_larger_than_its_table_is_refused_unread(copied_cache):
+    # a sparse file: nothing on disk, but reading it whole would take its size in memory
+    path = _file(copied_cache, "cornslice_prune").path
+    good = path.read_bytes()
+    os.truncate(path, 300 * 2**20)
+    t0 = time.perf_counter()
+    state = _file(copied_cache, "cornslice_prune").state
+    assert state == f"invalid: {300 * 2**20} bytes, more than the table can be ({64 + 967680 + 8})", state
+    assert time.perf_counter() - t0 < 1.0
+    tables.load(copied_cache, progress=False)  # rebuilt in its place
+    assert path.read_bytes() == good
+
+
 def _with_checksum(data: bytearray) -> bytearray:
     data[60:64] = zlib.crc32(bytes(data[64:])).to_bytes(4, "little")
     return data

@@ -273,7 +273,14 @@ fn kind_of(meta: &fs::Metadata) -> &'static str {
 pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
     let path = file.path(dir);
     let mut f = open_regular(&path)?;
-    let mut bytes = Vec::new();
+    // No table stores more than a byte an entry (and a last word's padding): a larger file is
+    // refused before it is read, not read whole into memory (a stray huge or sparse file).
+    let size = f.metadata().map_or(0, |m| m.len());
+    let most = (HEADER_LEN + file.entries + 8) as u64;
+    if size > most {
+        return Err(FileState::Invalid(format!("{size} bytes, more than the table can be ({most})")));
+    }
+    let mut bytes = Vec::with_capacity(size as usize);
     std::io::Read::read_to_end(&mut f, &mut bytes).map_err(|e| FileState::Invalid(format!("unreadable: {e}")))?;
     if bytes.len() < HEADER_LEN {
         return Err(FileState::Invalid("truncated header".into()));
@@ -521,6 +528,11 @@ mod tests {
 
         fs::write(&path, &good[..10]).unwrap();
         assert_eq!(state(&dir, &FILE), FileState::Invalid("truncated header".into()));
+
+        let mut longer = good.clone();
+        longer.resize(HEADER_LEN + 5 + 9, 0);
+        fs::write(&path, &longer).unwrap();
+        assert_eq!(state(&dir, &FILE), FileState::Invalid("78 bytes, more than the table can be (77)".into()));
         fs::remove_dir_all(&dir).unwrap();
     }
 
