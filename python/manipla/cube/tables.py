@@ -64,6 +64,7 @@ class _ProgressBar:
     def __init__(self, enabled: bool) -> None:
         self.enabled = enabled
         self.bars: dict[str, object] = {}
+        self.making: str | None = None  # the bar being made (and drawn, before it is kept)
 
     def __call__(self, name: str, done: int, total: int) -> None:
         if not self.enabled:
@@ -72,9 +73,11 @@ class _ProgressBar:
 
         bar = self.bars.get(name)
         if bar is None:
+            self.making = name
             bar = self.bars[name] = tqdm(
                 total=total, desc=f"building {name}", unit=" entries", unit_scale=True, file=sys.stderr
             )
+            self.making = None
         bar.update(done - bar.n)  # type: ignore[attr-defined]
         if done >= total:
             bar.close()  # type: ignore[attr-defined]
@@ -87,7 +90,10 @@ class _ProgressBar:
 
     def __exit__(self, *exc: object) -> None:
         # A build stopped (Ctrl-C) leaves its bar open mid-line: end it, so that what is printed
-        # next (the command line's "interrupted") starts a line of its own.
+        # next (the command line's "interrupted") starts a line of its own. A Ctrl-C soon after a
+        # bar shows can land while tqdm makes it, after its first drawing and before it is kept.
+        if self.making is not None and self.making not in self.bars:
+            sys.stderr.write("\n")
         for bar in self.bars.values():
             bar.close()  # type: ignore[attr-defined]
 
