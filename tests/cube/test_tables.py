@@ -93,6 +93,9 @@ def test_unwritable_folder_gives_a_clear_error(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(TableCacheError, match="table cache"):
         tables.load(blocker / "sub", progress=False)
+    with pytest.raises(TableCacheError, match=f"^table cache: {blocker} is a file, not a folder"):
+        tables.load(blocker, progress=False)
+    assert blocker.read_text() == "not a folder"
 
 
 def test_an_unwritable_folder_is_reported_before_any_table_is_built(tmp_path, monkeypatch):
@@ -145,9 +148,35 @@ def test_ctrl_c_stops_tables_build_while_its_bars_show(tables_dir, tmp_path):
         proc.kill()
         pytest.fail("Ctrl-C did not stop the build")
     stopped_in = time.monotonic() - t0
-    assert proc.returncode == 130 and b"interrupted" in err and b"ready in" not in out, (out, err[-500:])
+    assert proc.returncode == 130 and b"ready in" not in out, (out, err[-500:])
+    assert (seen + err).endswith(b"\ninterrupted\n"), err[-300:]  # on a line of its own, the bar ended
+    assert b"Traceback" not in err
     assert stopped_in < 30  # the build itself takes longer on a loaded machine; normally 0.1 s
     assert _file(tmp_path, "phase2_prune").state == "missing" and _temporaries(tmp_path) == []
+    # what the folder holds is complete tables only: the two copied, nothing partial
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cornslice_prune.v2.bin", "phase1_prune.v2.bin"]
+    assert {f.name: f.state for f in tables.table_files(tmp_path) if f.size_bytes is not None} == {
+        "phase1_prune": "valid",
+        "cornslice_prune": "valid",
+    }
+
+
+@pytest.mark.parametrize("delay_s", [0.3, 0.8, 1.5])
+def test_ctrl_c_while_the_command_starts_is_no_traceback(tmp_path, delay_s):
+    # The parser imports every package's commands, which takes seconds: a Ctrl-C then printed a
+    # KeyboardInterrupt traceback. Before Python installs its handler the default action ends it quietly.
+    code = f"import sys\nfrom manipla.cli import main\nsys.exit(main(['cube', 'tables', '--cache', {str(tmp_path)!r}]))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint
+    )
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert b"Traceback" not in err, err[-800:].decode(errors="replace")
+    assert proc.returncode in (130, -signal.SIGINT, 0), proc.returncode  # 0: it was done before the signal
+    if proc.returncode == 130:
+        assert err.endswith(b"interrupted\n")
+    assert list(tmp_path.iterdir()) == []  # listing writes nothing
 
 
 def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):
@@ -164,6 +193,19 @@ def test_a_fifo_at_a_table_path_is_refused_not_waited_on(copied_cache):
     assert done.stderr.startswith(f"error: table cache: {path} is a FIFO, not a regular file: remove it")
     assert path.is_fifo()  # refused, not replaced
     assert _file(copied_cache, "cornslice_prune").state == f"invalid: {path} is a FIFO, not a regular file"
+
+
+def test_a_file_larger_than_its_table_is_refused_unread(copied_cache):
+    # a sparse file: nothing on disk, but reading it whole would take its size in memory
+    path = _file(copied_cache, "cornslice_prune").path
+    good = path.read_bytes()
+    os.truncate(path, 300 * 2**20)
+    t0 = time.perf_counter()
+    state = _file(copied_cache, "cornslice_prune").state
+    assert state == f"invalid: {300 * 2**20} bytes, more than the table can be ({64 + 967680 + 8})", state
+    assert time.perf_counter() - t0 < 1.0
+    tables.load(copied_cache, progress=False)  # rebuilt in its place
+    assert path.read_bytes() == good
 
 
 def _with_checksum(data: bytearray) -> bytearray:
@@ -187,6 +229,21 @@ def test_a_table_altered_under_a_recomputed_checksum_is_not_trusted(copied_cache
         assert _file(copied_cache, name).state == "valid" and path.read_bytes() == good
 
 
+def test_two_entries_swapped_under_a_recomputed_checksum_are_seen(copied_cache):
+    # A swap keeps the depth histogram; the payload's committed CRC-32 still differs.
+    path = _file(copied_cache, "cornslice_prune").path
+    good = path.read_bytes()
+    data = bytearray(good)
+    i = 64 + 5000
+    j = next(k for k in range(i + 1, len(data)) if data[k] != data[i])  # one byte per entry: its distance
+    data[i], data[j] = data[j], data[i]
+    path.write_bytes(_with_checksum(data))
+    state = _file(copied_cache, "cornslice_prune").state
+    assert state.startswith("invalid: contents differ from the committed table's (CRC-32 "), state
+    tables.load(copied_cache, progress=False)
+    assert _file(copied_cache, "cornslice_prune").state == "valid" and path.read_bytes() == good
+
+
 def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
     _copy(tables_dir, tmp_path, ("phase1_prune", "cornslice_prune"))
     code = f"from manipla.cube import tables\ntables.load({str(tmp_path)!r}, progress=False)"
@@ -203,6 +260,13 @@ def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
     sleeper = subprocess.Popen(["sleep", "60"])
     live = tmp_path / f".phase2_prune.{sleeper.pid}-0.tmp"
     live.write_bytes(b"partial")
+    # under this process's id, from an earlier run that had it (a container's process has the same id
+    # each run), and a day old under a live process's id (the id taken since): both removed
+    (tmp_path / f".phase2_prune.{os.getpid()}-0.tmp").write_bytes(b"partial")
+    aged = tmp_path / f".phase2_prune.{sleeper.pid}-1.tmp"
+    aged.write_bytes(b"partial")
+    day_ago = time.time() - 25 * 3600
+    os.utime(aged, (day_ago, day_ago))
     try:
         _copy(tables_dir, tmp_path, ("phase2_prune",))  # so that loading builds nothing
         tables.load(tmp_path, progress=False)

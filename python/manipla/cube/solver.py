@@ -10,12 +10,11 @@ from typing import Any
 
 from manipla import _cube
 from manipla.core import Status
-from manipla.core.cache import cache_folder_text
 from manipla.cube import moves as _moves
 from manipla.cube.errors import brief
 from manipla.cube.model import Cube
 from manipla.cube.moves import Moves
-from manipla.cube.tables import PRESETS, _ProgressBar
+from manipla.cube.tables import PRESETS, _ProgressBar, core_dir
 
 CancelToken = _cube.CancelToken
 
@@ -210,16 +209,17 @@ def solve_twophase(
     _check_preset(preset)
     if max_length is not None:
         _check_int("max_length", max_length, 0, MAX_LENGTH)
-    status, indices, nodes, seconds = _cube.solve(
-        cube.state,
-        cache_folder_text(cache),
-        max_length=max_length,
-        timeout=timeout,
-        threads=threads,
-        cancel=cancel,
-        progress=_ProgressBar(progress).callback(),
-        preset=preset,
-    )
+    with _ProgressBar(progress) as bars:
+        status, indices, nodes, seconds = _cube.solve(
+            cube.state,
+            core_dir(cache),
+            max_length=max_length,
+            timeout=timeout,
+            threads=threads,
+            cancel=cancel,
+            progress=bars.callback(),
+            preset=preset,
+        )
     moves = _moves.from_indices(indices) if indices is not None else None
     return Solution(moves, FROM_CORE[status], max_length, seconds, nodes)
 
@@ -277,18 +277,19 @@ def _solve_optimal(
 ) -> Solution:
     _check_int("within", within, 0, MAX_WITHIN)
     _check_int("max_solutions", max_solutions, 0, MAX_SOLUTIONS)
-    status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
-        cube.state,
-        cache_folder_text(cache),
-        preset=preset,
-        timeout=timeout,
-        threads=threads,
-        cancel=cancel,
-        enumerate=all_solutions,
-        within=within,
-        max_solutions=max_solutions,
-        progress=_ProgressBar(progress).callback(),
-    )
+    with _ProgressBar(progress) as bars:
+        status, found, lower, complete, nodes, seconds = _cube.solve_optimal(
+            cube.state,
+            core_dir(cache),
+            preset=preset,
+            timeout=timeout,
+            threads=threads,
+            cancel=cancel,
+            enumerate=all_solutions,
+            within=within,
+            max_solutions=max_solutions,
+            progress=bars.callback(),
+        )
     solutions = tuple(_moves.from_indices(s) for s in found)
     return Solution(
         moves=solutions[0] if solutions else None,
@@ -308,7 +309,7 @@ def lower_bound(cube: Cube, cache: str | os.PathLike[str] | None = None, preset:
     if not isinstance(cube, Cube):
         raise TypeError(f"cube must be a Cube, not {type(cube).__name__}")
     _check_preset(preset)
-    return _cube.optimal_lower_bound(cube.state, cache_folder_text(cache), preset)
+    return _cube.optimal_lower_bound(cube.state, core_dir(cache), preset)
 
 
 def random_scramble(seed: int, threads: int = 1) -> Moves:

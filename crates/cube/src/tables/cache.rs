@@ -3,8 +3,9 @@
 //! One file per table: a 64-byte header (magic, format version, table name,
 //! entry count, payload length, CRC-32 of the payload), then the payload.
 //! A file whose header or checksum does not match is rebuilt; so is one
-//! whose values are not counted as the committed depth histogram says (a
-//! file altered under a recomputed checksum). A table path that is not a
+//! whose values are not counted as the committed depth histogram says, or
+//! whose payload's CRC-32 is not the committed table's (a file altered
+//! under a recomputed checksum). A table path that is not a
 //! regular file (a FIFO, a device, a folder) is refused, never read.
 //!
 //! A table is written to a temporary file in the same folder, which is
@@ -202,6 +203,41 @@ fn check_histogram(file: &TableFile, payload: &[u8]) -> Result<(), String> {
     }
 }
 
+/// The CRC-32 of each table's payload as this format version's builders
+/// make it. A build is deterministic (a distance per entry, whatever the
+/// threads do; little-endian words), so a payload with another checksum,
+/// even under a header written to match it, is not the table: this sees
+/// what the histogram cannot, such as two entries swapped, and costs
+/// nothing (the header's checksum is computed anyway). Keyed by name, not
+/// kept in [`TableFile`], so that the builders' file stays as it is; a unit
+/// test checks every table has one. When a table's layout changes (and
+/// `FORMAT_VERSION` with it), take the new values from
+/// `cargo run --release --example table_check_cost`.
+const GOLDEN_CRC: &[(&str, u32)] = &[
+    ("phase1_prune", 0xf3d8_4b85),
+    ("phase2_prune", 0x1c89_7d49),
+    ("cornslice_prune", 0x0fcc_df29),
+    ("corners_pdb", 0xcdfa_33d3),
+    ("optimal_large_prune", 0x0605_b532),
+    ("phase1_moves", 0xe429_15e6),
+];
+
+/// The committed payload checksum of a table (None for tables outside the
+/// list, as the unit tests' are).
+pub fn golden_crc(file: &TableFile) -> Option<u32> {
+    GOLDEN_CRC.iter().find(|(name, _)| *name == file.name).map(|&(_, crc)| crc)
+}
+
+/// Whether a payload whose CRC-32 is `crc` is the committed table.
+fn check_golden_crc(file: &TableFile, crc: u32) -> Result<(), String> {
+    match golden_crc(file) {
+        Some(golden) if golden != crc => Err(format!(
+            "contents differ from the committed table's (CRC-32 {crc:08x}, not {golden:08x}): altered or built wrong"
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Open a table path for reading without blocking (a FIFO at the path would
 /// block a plain open) and refuse anything but a regular file.
 fn open_regular(path: &Path) -> Result<fs::File, FileState> {
@@ -249,7 +285,16 @@ fn kind_of(meta: &fs::Metadata) -> &'static str {
 pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
     let path = file.path(dir);
     let mut f = open_regular(&path)?;
-    let mut bytes = Vec::new();
+    // No table stores more than a byte an entry (four for the phase-1 move table), and a last
+    // word's padding: a larger file is refused before it is read, not read whole into memory (a
+    // stray huge or sparse file).
+    let size = f.metadata().map_or(0, |m| m.len());
+    let per_entry = if matches!(file.golden, Golden::MoveChanges(_)) { 4 } else { 1 };
+    let most = (HEADER_LEN + per_entry * file.entries + 8) as u64;
+    if size > most {
+        return Err(FileState::Invalid(format!("{size} bytes, more than the table can be ({most})")));
+    }
+    let mut bytes = Vec::with_capacity(size as usize);
     std::io::Read::read_to_end(&mut f, &mut bytes).map_err(|e| FileState::Invalid(format!("unreadable: {e}")))?;
     if bytes.len() < HEADER_LEN {
         return Err(FileState::Invalid("truncated header".into()));
@@ -272,6 +317,7 @@ pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
         return Err(FileState::Invalid("checksum mismatch".into()));
     }
     check_histogram(file, payload).map_err(FileState::Invalid)?;
+    check_golden_crc(file, u32::from_le_bytes(expected[60..64].try_into().unwrap())).map_err(FileState::Invalid)?;
     bytes.drain(..HEADER_LEN); // in place: no second copy of a large table
     Ok(bytes)
 }
@@ -302,7 +348,19 @@ static TEMP_SEQ: AtomicU64 = AtomicU64::new(0);
 impl TempFile {
     /// `.NAME.PID-SEQ.tmp` in `dir` (created if needed), new and locked.
     pub fn create(dir: &Path, file: &TableFile) -> Result<TempFile, CubeError> {
-        fs::create_dir_all(dir).map_err(|e| cache_error("cannot create", dir, e))?;
+        fs::create_dir_all(dir).map_err(|e| match fs::metadata(dir) {
+            // "File exists" would not say that the folder is the problem.
+            Ok(meta) if !meta.is_dir() => {
+                let kind = if meta.is_file() { "a file" } else { kind_of(&meta) };
+                CubeError::Cache {
+                    reason: format!(
+                        "{} is {kind}, not a folder (set MANIPLA_CACHE to a writable folder)",
+                        dir.display()
+                    ),
+                }
+            }
+            _ => cache_error("cannot create", dir, e),
+        })?;
         loop {
             let seq = TEMP_SEQ.fetch_add(1, Relaxed);
             let path = dir.join(format!(".{}.{}-{seq}.tmp", file.name, std::process::id()));
@@ -364,10 +422,18 @@ fn process_alive(pid: u32) -> bool {
     }
 }
 
-/// Remove the temporary files of `file` in `dir` whose writers are gone:
-/// the process named in the file name no longer runs and nobody holds the
-/// file's lock (a writer in another process namespace does). Returns the
-/// files removed.
+/// A temporary file this old is a dead writer's whatever process has its id
+/// now: no build takes a day (the largest takes minutes).
+const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
+
+/// Remove the temporary files of `file` in `dir` whose writers are gone.
+/// Nobody may hold the file's lock (a live writer does, in whatever process
+/// namespace), and either the process named in the file name is not running,
+/// or it is this process (a writer of an earlier run that had the same id,
+/// as a container's process often does; this process's own live temporaries
+/// are locked), or the file is older than a day (its id since taken by an
+/// unrelated process). A file whose lock cannot be taken at all (a file
+/// system without locks) is kept. Returns the files removed.
 pub fn remove_stale_temporaries(dir: &Path, file: &TableFile) -> Vec<PathBuf> {
     let prefix = format!(".{}.", file.name);
     let mut removed = Vec::new();
@@ -378,11 +444,13 @@ pub fn remove_stale_temporaries(dir: &Path, file: &TableFile) -> Vec<PathBuf> {
         let Some(middle) = name.strip_prefix(&prefix).and_then(|n| n.strip_suffix(".tmp")) else { continue };
         // `PID-SEQ` (or `PID`, as earlier versions named them).
         let Ok(pid) = middle.split('-').next().unwrap_or("").parse::<u32>() else { continue };
-        if pid == std::process::id() || process_alive(pid) {
+        let path = entry.path();
+        let Ok(meta) = fs::symlink_metadata(&path) else { continue };
+        if !meta.is_file() {
             continue;
         }
-        let path = entry.path();
-        if !fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+        let old = meta.modified().ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age > STALE_AFTER);
+        if pid != std::process::id() && process_alive(pid) && !old {
             continue;
         }
         let Ok(f) = fs::OpenOptions::new().read(true).open(&path) else { continue };
@@ -423,7 +491,13 @@ pub fn load_or_build<T: Cached>(
     }
     let temp = TempFile::create(dir, file)?;
     let table = build(progress).ok_or_else(|| interrupted(file))?;
-    temp.commit(dir, file, &table.to_bytes())?;
+    let payload = table.to_bytes();
+    // As the builders check their depth histograms: a table that is not
+    // the committed one is a bug, and caching it would rebuild it on every load.
+    if let Err(why) = check_golden_crc(file, crc32fast::hash(&payload)) {
+        panic!("{}: the table just built is not the committed one: {why}", file.name);
+    }
+    temp.commit(dir, file, &payload)?;
     Ok(table)
 }
 
@@ -468,6 +542,11 @@ mod tests {
 
         fs::write(&path, &good[..10]).unwrap();
         assert_eq!(state(&dir, &FILE), FileState::Invalid("truncated header".into()));
+
+        let mut longer = good.clone();
+        longer.resize(HEADER_LEN + 5 + 9, 0);
+        fs::write(&path, &longer).unwrap();
+        assert_eq!(state(&dir, &FILE), FileState::Invalid("78 bytes, more than the table can be (77)".into()));
         fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -515,6 +594,18 @@ mod tests {
             p[i / 4] |= ((i % 3) as u8) << (2 * (i % 4));
         }
         p
+    }
+
+    #[test]
+    fn every_table_has_a_committed_checksum() {
+        use crate::tables::pruning::{
+            CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE1_MOVES_FILE, PHASE2_FILE,
+        };
+        for file in [PHASE1_FILE, PHASE2_FILE, CORNSLICE_FILE, CORNER_PDB_FILE, LARGE_FILE, PHASE1_MOVES_FILE] {
+            assert!(golden_crc(&file).is_some(), "{} has no entry in GOLDEN_CRC", file.name);
+        }
+        assert_eq!(GOLDEN_CRC.len(), 6, "an entry names no table");
+        assert_eq!(golden_crc(&FILE), None);
     }
 
     #[test]
@@ -632,15 +723,26 @@ mod tests {
         fs::write(&locked, "partial").unwrap();
         let holder = fs::File::open(&locked).unwrap();
         holder.lock().unwrap();
+        // An earlier run's under this process's id (a container's process has the same id each run),
+        // and this process's own live one.
+        let me = std::process::id();
+        fs::write(dir.join(format!(".unit.{me}-0.tmp")), "partial").unwrap();
+        let live_here = TempFile::create(&dir, &FILE).unwrap();
+        // A day old, under the id of a process that runs now (the id taken since by another process).
+        let aged = dir.join(format!(".unit.{live}-1.tmp"));
+        let f = fs::File::create(&aged).unwrap();
+        f.set_modified(std::time::SystemTime::now() - STALE_AFTER - std::time::Duration::from_secs(60)).unwrap();
+        drop(f);
 
         let removed = remove_stale_temporaries(&dir, &FILE);
         sleeper.kill().unwrap();
         sleeper.wait().unwrap();
-        assert_eq!(removed.len(), 2, "{removed:?}");
-        let mut kept = vec![names[2].clone(), names[3].clone(), format!(".unit.{dead}-1.tmp")];
+        assert_eq!(removed.len(), 4, "{removed:?}");
+        let own = live_here.path().file_name().unwrap().to_string_lossy().into_owned();
+        let mut kept = vec![names[2].clone(), names[3].clone(), format!(".unit.{dead}-1.tmp"), own];
         kept.sort();
         assert_eq!(temporaries(&dir), kept);
-        drop(holder);
+        drop((holder, live_here));
         fs::remove_dir_all(&dir).unwrap();
     }
 }
