@@ -26,6 +26,11 @@ use std::time::{Duration, Instant};
 /// ones are rare and slow to find, and a longer phase 1 usually gives a
 /// shorter total.
 const MAX_PHASE2: usize = 10;
+/// With no length target, phase 2 may still run past `MAX_PHASE2` where the
+/// total stays within this (God's number): the first solution then comes
+/// about twice as soon, no longer on average (20.14 moves against 20.13 on
+/// 400 random states).
+const FIRST_SOLUTION_TOTAL: usize = 20;
 const MAX_PHASE1: usize = 20;
 const MAX_DEPTH: usize = 32;
 
@@ -234,7 +239,10 @@ fn directions(tables: &Tables, cube: &CubieCube) -> Vec<Direction> {
             seen.push(c);
             let root =
                 Phase1Node { flip: flip(&c), twist: twist(&c), slice_sorted: slice_sorted(&c), corners: corners(&c) };
-            let lower_bound = phase1_depth(tables, root.flip, root.twist, root.slice_sorted);
+            let lower_bound = match &tables.phase1_moves {
+                Some(pm) => phase1_depth_by_moves(tables, pm, root),
+                None => phase1_depth(tables, root.flip, root.twist, root.slice_sorted),
+            };
             dirs.push(Direction {
                 sym,
                 inverse,
@@ -309,6 +317,25 @@ const ALLOWED_AFTER: [u32; N_MOVE] = {
     }
     table
 };
+
+/// Exact phase-1 distance, by following moves the move table names closer
+/// (one entry a step, where the mod-3 walk reads up to 18).
+fn phase1_depth_by_moves(t: &Tables, pm: &Phase1MoveTable, mut node: Phase1Node) -> usize {
+    let mv = &t.moves;
+    let mut depth = 0;
+    loop {
+        let (idx, sym) = entry_of(t, &node);
+        let closer = pm.classes(idx, sym).closer;
+        if closer == 0 {
+            return depth; // only a state in H has no move closer to H
+        }
+        let m = closer.trailing_zeros() as usize;
+        node.flip = mv.flip[N_MOVE * node.flip + m] as usize;
+        node.twist = mv.twist[N_MOVE * node.twist + m] as usize;
+        node.slice_sorted = mv.slice_sorted[N_MOVE * node.slice_sorted + m] as usize;
+        depth += 1;
+    }
+}
 
 /// Exact phase-1 distance, by walking down the mod-3 table.
 pub fn phase1_depth(t: &Tables, flip: usize, twist: usize, slice_sorted: usize) -> usize {
@@ -484,10 +511,14 @@ impl<'a> Searcher<'a> {
             let twist1 = mv.twist[N_MOVE * node.twist + m] as usize;
             let slice1 = mv.slice_sorted[N_MOVE * node.slice_sorted + m] as usize;
             let raw1 = N_FLIP * (slice1 / N_PERM_4) + flip1;
+            let mut child = Phase1Node { flip: flip1, twist: twist1, slice_sorted: slice1, corners: node.corners };
             if togo > 1 {
                 fs.prefetch(raw1);
+            } else {
+                // The children are phase-1 leaves: their phase-2 precheck is the next lookup.
+                child.corners = mv.corners[N_MOVE * node.corners + m] as usize;
+                self.t.cornslice.prefetch(child.corners, slice1);
             }
-            let child = Phase1Node { flip: flip1, twist: twist1, slice_sorted: slice1, corners: node.corners };
             children[n] = (m as u8, child, raw1, 0);
             n += 1;
         }
@@ -509,7 +540,9 @@ impl<'a> Searcher<'a> {
             } else {
                 dist + 1
             };
-            child.corners = mv.corners[N_MOVE * node.corners + m as usize] as usize;
+            if togo > 1 {
+                child.corners = mv.corners[N_MOVE * node.corners + m as usize] as usize;
+            }
             self.path[self.n1] = m;
             self.ud_valid = self.ud_valid.min(self.n1);
             self.n1 += 1;
@@ -533,25 +566,24 @@ impl<'a> Searcher<'a> {
 
     /// One more than the longest phase 2 worth trying after this phase 1:
     /// shorter than the best total found, and at most 10 moves — or longer
-    /// where the total still meets the target (a short phase 1 with a long
-    /// phase 2 is often the first solution within the target).
+    /// where the total still meets the target (with no target, 20 moves): a
+    /// short phase 1 with a long phase 2 is often the first solution within it.
     fn phase2_limit(&self) -> usize {
         let best = self.shared.best_len.load(Relaxed);
-        let reach = match self.shared.target {
-            usize::MAX => MAX_PHASE2 + 1,
-            target => (target + 1).saturating_sub(self.n1).max(MAX_PHASE2 + 1),
-        };
+        let within = self.shared.target.min(FIRST_SOLUTION_TOTAL);
+        let reach = (within + 1).saturating_sub(self.n1).max(MAX_PHASE2 + 1);
         best.saturating_sub(self.n1).min(reach)
     }
 
     /// A phase-1 solution: try to complete it with a short phase 2.
     fn phase1_leaf(&mut self, node: Phase1Node) {
         let limit = self.phase2_limit();
-        if limit == 0 || self.t.cornslice.get(node.corners, node.slice_sorted) as usize >= limit {
+        let precheck = self.t.cornslice.get(node.corners, node.slice_sorted) as usize;
+        if limit == 0 || precheck >= limit {
             return;
         }
         let ud_edges = self.ud_edges_after_phase1();
-        let dist2 = phase2_depth(self.t, node.corners, ud_edges);
+        let dist2 = phase2_depth(self.t, node.corners, ud_edges).max(precheck);
         for togo2 in dist2..limit {
             self.n2 = 0;
             if self.search2(node.corners, ud_edges, node.slice_sorted, togo2) {

@@ -458,6 +458,19 @@ impl CornSliceTable {
     pub fn get(&self, corners: usize, slice_sorted: usize) -> u32 {
         self.depth[N_PERM_4 * corners + slice_sorted] as u32
     }
+
+    /// Ask the CPU to start loading an entry's cache line.
+    #[inline(always)]
+    pub fn prefetch(&self, corners: usize, slice_sorted: usize) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: prefetching is a hint and never faults; the index is in bounds.
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch(self.depth.as_ptr().add(N_PERM_4 * corners + slice_sorted) as *const i8, _MM_HINT_T0);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (corners, slice_sorted);
+    }
 }
 
 impl Cached for CornSliceTable {
