@@ -36,6 +36,7 @@ from manipla.cube import Cube
 from manipla.cube import tables as cube_tables
 
 PRESETS = ("small", "fast")
+KOCIEMBA = "kociemba (C, PyPI)"
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -78,25 +79,32 @@ def manipla_init(preset: str) -> tuple[float, float]:
     return cold, cached
 
 
-def run_manipla(states: list[Cube], max_length: int | None, preset: str) -> tuple[list[float], list[int]]:
-    """One fresh process per preset: a process serves `small` requests with `fast` tables once loaded."""
+def run_manipla(states: list[Cube], max_length: int | None, preset: str) -> tuple[list[float], list[float], list[int]]:
+    """Times around the Python call, the solver's own timer (as the C++ and Java drivers report
+    theirs) and lengths. One fresh process per preset: a process serves `small` requests with
+    `fast` tables once loaded."""
     code = (
         "import json, sys, time; from manipla.cube import Cube, solve, tables; "
         f"tables.load(progress=False, preset={preset!r}); rows = []\n"
+        # Warm up as the reference drivers do: solves of other random states before the timed ones.
+        "for i in range(50):\n"
+        f"    solve(Cube.random(10**12 + i), max_length={max_length!r}, timeout=None, threads=1, progress=False, "
+        f"preset={preset!r})\n"
         "for f in sys.stdin.read().split():\n"
         "    c = Cube.from_facelets(f); t0 = time.perf_counter()\n"
         f"    sol = solve(c, max_length={max_length!r}, timeout=None, threads=1, progress=False, preset={preset!r})\n"
-        "    rows.append((time.perf_counter() - t0, ' '.join(map(str, sol.moves))))\n"
+        "    rows.append((time.perf_counter() - t0, sol.time_s, ' '.join(map(str, sol.moves))))\n"
         "print(json.dumps(rows))"
     )
     stdin = "".join(c.facelets + "\n" for c in states)
     out = subprocess.run([sys.executable, "-c", code], input=stdin, capture_output=True, text=True, check=True)
-    times, lengths = [], []
-    for c, (seconds, moves) in zip(states, json.loads(out.stdout), strict=True):
+    times, own_times, lengths = [], [], []
+    for c, (seconds, own_seconds, moves) in zip(states, json.loads(out.stdout), strict=True):
         assert c.apply(moves).is_solved, f"manipla failed on {c.facelets}"
         times.append(seconds)
+        own_times.append(own_seconds)
         lengths.append(len(moves.split()))
-    return times, lengths
+    return times, own_times, lengths
 
 
 def run_kociemba(states: list[Cube], max_length: int | None) -> tuple[list[float], list[int]]:
@@ -160,6 +168,12 @@ def main() -> int:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--targets", default="20,none", help="comma-separated length targets; 'none' = first solution")
     parser.add_argument("--rounds", type=int, default=1, help="rounds of fresh processes, the solvers' order rotated")
+    parser.add_argument(
+        "--kociemba-rounds",
+        type=int,
+        default=1,
+        help="rounds that also run kociemba (0: none; it takes seconds to minutes on some states at 20 moves)",
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
@@ -167,18 +181,23 @@ def main() -> int:
     for preset in PRESETS:
         cube_tables.load(progress=False, preset=preset)
     init = {preset: manipla_init(preset) for preset in PRESETS}
-    k_init = kociemba_init()
+    k_init = kociemba_init() if args.kociemba_rounds else None
     drivers = {"min2phase": os.environ.get("MIN2PHASE_DRIVER"), "rob-twophase": os.environ.get("ROB_TWOPHASE_DRIVER")}
-    reference = "rob-twophase" if drivers["rob-twophase"] else "kociemba (C, PyPI)"
+    reference = "rob-twophase" if drivers["rob-twophase"] else KOCIEMBA
 
-    def runners(target: int | None) -> dict[str, Callable[[], tuple[list[float], list[int]]]]:
-        run: dict[str, Callable[[], tuple[list[float], list[int]]]] = {
-            f"manipla {preset}": (lambda p=preset: run_manipla(states, target, p)) for preset in PRESETS
-        }
-        run["kociemba (C, PyPI)"] = lambda: run_kociemba(states, target)
+    # Each runner solves every state once and gives one or more rows: (times, lengths) by name.
+    Rows = dict[str, tuple[list[float], list[int]]]
+
+    def runners(target: int | None) -> dict[str, Callable[[], Rows]]:
+        def manipla(preset: str) -> Rows:
+            times, own_times, lengths = run_manipla(states, target, preset)
+            return {f"manipla {preset}": (times, lengths), f"manipla {preset}, own timer": (own_times, lengths)}
+
+        run: dict[str, Callable[[], Rows]] = {f"manipla {p}": (lambda p=p: manipla(p)) for p in PRESETS}
+        run[KOCIEMBA] = lambda: {KOCIEMBA: run_kociemba(states, target)}
         for name, command in drivers.items():
             if command:
-                run[name] = lambda c=command: run_driver(c, states, target)[:2]
+                run[name] = lambda name=name, c=command: {name: run_driver(c, states, target)[:2]}
         return run
 
     report: dict = {
@@ -191,23 +210,25 @@ def main() -> int:
     for target_text in args.targets.split(","):
         target = None if target_text == "none" else int(target_text)
         run = runners(target)
-        names = list(run)
-        times: dict[str, list[float]] = {n: [] for n in names}
-        lengths: dict[str, list[int]] = {n: [] for n in names}
-        round_medians: dict[str, list[float]] = {n: [] for n in names}
+        order = list(run)
+        times: dict[str, list[float]] = {}
+        lengths: dict[str, list[int]] = {}
+        round_medians: dict[str, list[float]] = {}
         for r in range(args.rounds):
-            for name in names[r % len(names) :] + names[: r % len(names)]:
-                t, length = run[name]()
-                times[name] += t
-                lengths[name] += length
-                round_medians[name].append(statistics.median(t))
+            for runner in order[r % len(order) :] + order[: r % len(order)]:
+                if runner == KOCIEMBA and r >= args.kociemba_rounds:
+                    continue
+                for name, (t, length) in run[runner]().items():
+                    times.setdefault(name, []).extend(t)
+                    lengths.setdefault(name, []).extend(length)
+                    round_medians.setdefault(name, []).append(statistics.median(t))
         rows = []
-        for name in names:
+        for name in sorted(times, key=lambda n: (order.index(n.removesuffix(", own timer")), n)):
             init_cold, init_cached = init.get(name.removeprefix("manipla "), (None, None))
-            if name == "kociemba (C, PyPI)":
+            if name == KOCIEMBA:
                 init_cached = k_init
             row = summarise(name, times[name], lengths[name], init_cold, init_cached)
-            ratios = [a / b for a, b in zip(round_medians[name], round_medians[reference], strict=True)]
+            ratios = [a / b for a, b in zip(round_medians[name], round_medians[reference])]
             row["round_median_ratio_min"], row["round_median_ratio_max"] = min(ratios), max(ratios)
             rows.append(row)
         label = f"max_length={target}" if target is not None else "no length target (first solution)"

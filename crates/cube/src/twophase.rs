@@ -272,6 +272,19 @@ fn phase1_index(t: &Tables, flip: usize, twist: usize, slice_sorted: usize) -> u
     N_TWIST * class + t.syms.twist_conj[N_SYM_D4H * twist + sym] as usize
 }
 
+/// Ask the CPU to start loading the cache line of `value`.
+#[inline(always)]
+fn prefetch<T>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching is a hint and never faults; the reference is valid.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch(value as *const T as *const i8, _MM_HINT_T0);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}
+
 /// The phase-1 table entry of a node and its symmetry to the class representative.
 fn entry_of(t: &Tables, node: &Phase1Node) -> (usize, usize) {
     let raw = N_FLIP * (node.slice_sorted / N_PERM_4) + node.flip;
@@ -500,6 +513,13 @@ impl<'a> Searcher<'a> {
         }
         let mv = &self.t.moves;
         let fs = &self.t.syms.flipslice;
+        if togo == 1 {
+            // The children are phase-1 leaves, and each needs the U/D edges at its end:
+            // bring them up to this node now, once, and start loading the next step's rows.
+            let (u, d) = self.ud_edges_at_end();
+            prefetch(&mv.u_edges[N_MOVE * u as usize]);
+            prefetch(&mv.d_edges[N_MOVE * d as usize]);
+        }
         let mut children =
             [(0u8, Phase1Node { flip: 0, twist: 0, slice_sorted: 0, corners: 0 }, 0usize, 0usize); N_MOVE];
         let mut n = 0;
@@ -597,6 +617,12 @@ impl<'a> Searcher<'a> {
     /// path. The U- and D-edge coordinates along the path are kept, so a
     /// leaf only follows the moves changed since the last leaf.
     fn ud_edges_after_phase1(&mut self) -> usize {
+        let (u, d) = self.ud_edges_at_end();
+        self.t.moves.ud_merge[N_PERM_4 * u as usize + d as usize % N_PERM_4] as usize
+    }
+
+    /// The (U-edge, D-edge) coordinates at the end of the current phase-1 path.
+    fn ud_edges_at_end(&mut self) -> (u16, u16) {
         let mv = &self.t.moves;
         for k in self.ud_valid..self.n1 {
             let (u, d) = self.ud_along[k];
@@ -604,8 +630,7 @@ impl<'a> Searcher<'a> {
             self.ud_along[k + 1] = (mv.u_edges[N_MOVE * u as usize + m], mv.d_edges[N_MOVE * d as usize + m]);
         }
         self.ud_valid = self.n1;
-        let (u, d) = self.ud_along[self.n1];
-        mv.ud_merge[N_PERM_4 * u as usize + d as usize % N_PERM_4] as usize
+        self.ud_along[self.n1]
     }
 
     fn search2(&mut self, corners: usize, ud_edges: usize, slice_sorted: usize, togo: usize) -> bool {
