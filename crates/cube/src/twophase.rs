@@ -58,7 +58,8 @@ pub enum SolveStatus {
     /// The time budget ran out first; the best solution found is returned.
     Timeout,
     /// The solver's search space was exhausted (phase-1 lengths up to the
-    /// best found, phase 2 up to 10 moves); not a proof that nothing shorter exists.
+    /// best found, phase 2 up to 10 moves or as long as the target allows);
+    /// not a proof that nothing shorter exists.
     Exhausted,
     /// Cancelled from outside; the best solution found (if any) is returned.
     Cancelled,
