@@ -11,7 +11,7 @@ use manipla_cube::tables::cache::{self, FileState};
 use manipla_cube::tables::pruning::{
     CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE1_MOVES_FILE, PHASE2_FILE,
 };
-use manipla_cube::tables::{Tables, TwoPhasePreset};
+use manipla_cube::tables::{Tables, TwoPhasePreset, POLL};
 use manipla_cube::twophase::{self, Interrupt, SolveOptions, SolveStatus as CoreSolveStatus};
 use manipla_cube::CubeError;
 use pyo3::exceptions::PyValueError;
@@ -237,15 +237,17 @@ type Failed = Arc<Mutex<Option<PyErr>>>;
 
 /// Reports table-build progress to a Python callback (taking the GIL for
 /// each report) and looks for Ctrl-C. The first error, the callback's own
-/// or the KeyboardInterrupt of a signal, stops the build and is kept.
+/// or the KeyboardInterrupt of a signal, stops the build and is kept. A
+/// load's polls (named `POLL`) only look for Ctrl-C: they report nothing,
+/// so no bar shows for a table that is read, not built.
 fn reporter(progress: Option<PyObject>) -> (impl Fn(&str, u64, u64) -> ControlFlow<()> + Sync, Failed) {
     let failed: Failed = Arc::new(Mutex::new(None));
     let keep = failed.clone();
     let report = move |name: &str, done: u64, total: u64| {
         Python::with_gil(|py| {
             let result = match &progress {
-                Some(cb) => cb.call1(py, (name, done, total)).map(|_| ()),
-                None => Ok(()),
+                Some(cb) if name != POLL => cb.call1(py, (name, done, total)).map(|_| ()),
+                _ => Ok(()),
             };
             match result.and_then(|()| py.check_signals()) {
                 Ok(()) => ControlFlow::Continue(()),

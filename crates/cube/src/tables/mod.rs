@@ -20,12 +20,44 @@ pub use sym_classes::SymClasses;
 
 /// Called with (table name, work done, work total) while tables are built,
 /// from the thread that asked for them, at least every 50 ms; `Break`
-/// stops the build at once (the Python layer breaks on Ctrl-C).
+/// stops the build at once (the Python layer breaks on Ctrl-C). Loads call
+/// it too, with the name [`POLL`] and no counts, every 20 ms or so of a
+/// long read or computation: nothing to report, only a chance to stop.
 pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) -> ControlFlow<()> + Sync);
+
+/// The table name of a call that reports nothing (see [`Progress`]): a
+/// reporter shows no bar for it, and only looks for a reason to stop.
+pub const POLL: &str = "";
 
 /// A progress callback that reports nothing and never stops a build.
 pub fn no_progress(_: &str, _: u64, _: u64) -> ControlFlow<()> {
     ControlFlow::Continue(())
+}
+
+/// Asks `progress` whether to stop, at most once per [`Poller::EVERY`]:
+/// cheap enough to call in a loop that loads a table.
+pub struct Poller<'a> {
+    progress: Progress<'a>,
+    last: std::time::Instant,
+}
+
+impl<'a> Poller<'a> {
+    /// Often enough that a Ctrl-C acts within a fraction of a second, seldom
+    /// enough that taking Python's lock for each poll costs nothing.
+    pub const EVERY: std::time::Duration = std::time::Duration::from_millis(20);
+
+    pub fn new(progress: Progress<'a>) -> Self {
+        Poller { progress, last: std::time::Instant::now() }
+    }
+
+    /// `Break` when the callback says to stop (asked only if `EVERY` has passed).
+    pub fn check(&mut self) -> ControlFlow<()> {
+        if self.last.elapsed() < Self::EVERY {
+            return ControlFlow::Continue(());
+        }
+        self.last = std::time::Instant::now();
+        (self.progress)(POLL, 0, 0)
+    }
 }
 
 /// Which tables the two-phase solver uses.
