@@ -71,7 +71,8 @@ impl OptimalTables {
         let large = match preset {
             Preset::Small => None,
             Preset::Large => {
-                let classes = reduce_flipslicesorted();
+                // Computed, not cached: a tenth of a second, and nothing on disk to trust.
+                let classes = reduce_flipslicesorted(progress).ok_or_else(|| cache::interrupted(&LARGE_FILE))?;
                 let table = cache::load_or_build(dir, &LARGE_FILE, progress, |p| {
                     pruning::build_large(&base.moves, &base.syms, &classes, p)
                 })?;

@@ -7,6 +7,8 @@
 use crate::coord::*;
 use crate::cubie::CubieCube;
 use crate::symmetry::{symmetries, N_SYM_D4H};
+use crate::tables::{Poller, Progress};
+use std::ops::ControlFlow;
 
 /// Number of flip-slice classes.
 pub const N_FLIPSLICE_CLASS: usize = 64430;
@@ -54,38 +56,51 @@ impl SymClass {
     }
 }
 
-/// Reduce a raw coordinate space: `cube(x)` builds a cube with raw value `x`,
-/// `raw(c)` reads it.
-fn reduce(n_raw: usize, cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> SymClass {
+/// Reduce a raw coordinate space: `conj(x, s)` is the raw value of
+/// `s * x * s^-1`. Classes are numbered in the order of their smallest raw
+/// value, which is their representative; `sym[y]` is the first symmetry
+/// that maps `y` to it. `poll` is asked whether to stop every 64 Ki raw
+/// values (None when it says so).
+fn reduce(
+    n_raw: usize,
+    conj: impl Fn(usize, usize) -> usize,
+    mut poll: impl FnMut() -> ControlFlow<()>,
+) -> Option<SymClass> {
     let syms = symmetries();
-    let mut classidx = vec![UNSET; n_raw];
-    let mut sym = vec![0u8; n_raw];
+    // `class << 4 | sym` straight away: one array, one random access a conjugate.
+    let mut packed = vec![UNSET; n_raw];
     let mut rep = Vec::new();
     let mut self_sym = Vec::new();
     for x in 0..n_raw {
-        if classidx[x] != UNSET {
+        if x % (1 << 16) == 0 && poll().is_break() {
+            return None;
+        }
+        if packed[x] != UNSET {
             continue;
         }
         let class = rep.len() as u32;
-        let c = cube(x);
+        assert!(class < 1 << 28, "class index must fit beside the symmetry in 32 bits");
         let mut mask = 0u16;
         for s in 0..N_SYM_D4H {
             // y = s^-1 * x * s, so that s * y * s^-1 = x (the representative).
-            let y = raw(&syms.conjugate(&c, syms.inverse[s]));
+            let y = conj(x, syms.inverse[s]);
             if y == x {
                 mask |= 1 << s;
             }
-            if classidx[y] == UNSET {
-                classidx[y] = class;
-                sym[y] = s as u8;
+            if packed[y] == UNSET {
+                packed[y] = class << 4 | s as u32;
             }
         }
         rep.push(x as u32);
         self_sym.push(mask);
     }
-    assert!(rep.len() < 1 << 28, "class index must fit beside the symmetry in 32 bits");
-    let packed = classidx.iter().zip(&sym).map(|(&c, &s)| c << 4 | s as u32).collect();
-    SymClass { packed, rep, self_sym }
+    Some(SymClass { packed, rep, self_sym })
+}
+
+/// The raw conjugation of a coordinate that `cube(x)` puts on a cube and
+/// `raw(c)` reads back, by multiplying cubies (for the small spaces).
+fn cubie_conj(cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> impl Fn(usize, usize) -> usize {
+    move |x, s| raw(&symmetries().conjugate(&cube(x), s))
 }
 
 fn conj_table(n: usize, cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> Vec<u16> {
@@ -100,42 +115,118 @@ fn conj_table(n: usize, cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCu
     table
 }
 
+/// The 12 edge orientations of a cube as one number, edge 0 the highest
+/// bit: the flip coordinate is this shifted right by one (it leaves out the
+/// last edge, whose orientation the others fix).
+fn edge_orientations(c: &CubieCube) -> u16 {
+    c.eo.iter().fold(0, |acc, &o| 2 * acc + o as u16)
+}
+
+/// `s * c * s^-1`, edges only (corners are left solved).
+fn conjugate_edges(c: &CubieCube, s: usize) -> CubieCube {
+    let syms = symmetries();
+    let mut d = syms.cubes[s];
+    d.edge_multiply(c);
+    d.edge_multiply(&syms.cubes[syms.inverse[s]]);
+    d
+}
+
+/// How the 16 symmetries conjugate (flip, ordered slice edges), as lookups:
+/// multiplying cubies for each of the 24 million raw values of the large
+/// table's edge coordinate took seconds on every load, the lookups take
+/// milliseconds. The conjugate's edge orientations are those of the
+/// cube's own edges carried to their new places (a function of the flip)
+/// plus what the symmetry adds at the places of the slice edges (a
+/// function of the slice coordinate): `flip_eo ^ slice_eo`. A unit test
+/// checks this against cubie conjugation.
+struct EdgeConj {
+    /// `slice[16 * slice_sorted + s]`: the conjugate's slice coordinate.
+    slice: Vec<u16>,
+    /// `slice_eo[16 * slice_sorted + s]`: the conjugate's edge orientations
+    /// ([`edge_orientations`]) less those of the slice edges at home.
+    slice_eo: Vec<u16>,
+    /// `flip_eo[16 * flip + s]`: the conjugate's edge orientations when the
+    /// slice edges are at home.
+    flip_eo: Vec<u16>,
+}
+
+impl EdgeConj {
+    fn build() -> EdgeConj {
+        let home: Vec<u16> =
+            (0..N_SYM_D4H).map(|s| edge_orientations(&conjugate_edges(&CubieCube::SOLVED, s))).collect();
+        let mut slice = vec![0u16; N_EDGE4 * N_SYM_D4H];
+        let mut slice_eo = vec![0u16; N_EDGE4 * N_SYM_D4H];
+        for ss in 0..N_EDGE4 {
+            let mut c = CubieCube::SOLVED;
+            set_slice_sorted(&mut c, ss);
+            for s in 0..N_SYM_D4H {
+                let d = conjugate_edges(&c, s);
+                slice[N_SYM_D4H * ss + s] = slice_sorted(&d) as u16;
+                slice_eo[N_SYM_D4H * ss + s] = edge_orientations(&d) ^ home[s];
+            }
+        }
+        let mut flip_eo = vec![0u16; N_FLIP * N_SYM_D4H];
+        for f in 0..N_FLIP {
+            let mut c = CubieCube::SOLVED;
+            set_flip(&mut c, f);
+            for s in 0..N_SYM_D4H {
+                flip_eo[N_SYM_D4H * f + s] = edge_orientations(&conjugate_edges(&c, s));
+            }
+        }
+        EdgeConj { slice, slice_eo, flip_eo }
+    }
+
+    /// (flip, slice_sorted) of `s * c * s^-1` for a cube `c` with these.
+    #[inline(always)]
+    fn conj(&self, flip: usize, slice_sorted: usize, s: usize) -> (usize, usize) {
+        let at = N_SYM_D4H * slice_sorted + s;
+        let eo = self.flip_eo[N_SYM_D4H * flip + s] ^ self.slice_eo[at];
+        ((eo >> 1) as usize, self.slice[at] as usize)
+    }
+}
+
 /// Flip x ordered slice-edge positions, reduced: the edge part of the
-/// optimal solver's large table.
-pub fn reduce_flipslicesorted() -> SymClass {
+/// optimal solver's large table. Computed on each load of the large preset
+/// (about 0.1 s); `progress` is polled ([`Poller`]) and None returned when it
+/// says to stop.
+pub fn reduce_flipslicesorted(progress: Progress) -> Option<SymClass> {
+    let ec = EdgeConj::build();
+    let mut poller = Poller::new(progress);
     reduce(
         N_FLIP * N_EDGE4,
-        |x| {
-            let mut c = CubieCube::SOLVED;
-            set_slice_sorted(&mut c, x / N_FLIP);
-            set_flip(&mut c, x % N_FLIP);
-            c
+        |x, s| {
+            let (f, ss) = ec.conj(x % N_FLIP, x / N_FLIP, s);
+            N_FLIP * ss + f
         },
-        |c| N_FLIP * slice_sorted(c) + flip(c),
+        || poller.check(),
     )
 }
 
 impl SymClasses {
     pub fn build() -> SymClasses {
+        let ec = EdgeConj::build();
         let flipslice = reduce(
             N_FLIPSLICE,
-            |x| {
-                let mut c = CubieCube::SOLVED;
-                set_slice_sorted(&mut c, N_PERM_4 * (x / N_FLIP));
-                set_flip(&mut c, x % N_FLIP);
-                c
+            |x, s| {
+                let (f, ss) = ec.conj(x % N_FLIP, N_PERM_4 * (x / N_FLIP), s);
+                N_FLIP * (ss / N_PERM_4) + f
             },
-            |c| N_FLIP * (slice_sorted(c) / N_PERM_4) + flip(c),
-        );
+            || ControlFlow::Continue(()),
+        )
+        .expect("never stopped");
         let corners_class = reduce(
             N_CORNERS,
-            |x| {
-                let mut c = CubieCube::SOLVED;
-                set_corners(&mut c, x);
-                c
-            },
-            corners,
-        );
+            cubie_conj(
+                |x| {
+                    let mut c = CubieCube::SOLVED;
+                    set_corners(&mut c, x);
+                    c
+                },
+                corners,
+            ),
+            || ControlFlow::Continue(()),
+        )
+        .expect("never stopped");
         let twist_conj = conj_table(
             N_TWIST,
             |x| {
@@ -169,6 +260,62 @@ mod tests {
         assert_eq!(s.flipslice.rep.len(), N_FLIPSLICE_CLASS);
         assert_eq!(s.corners.rep.len(), N_CORNER_CLASS);
         assert!(s.flipslice.packed.iter().all(|&p| (p >> 4) < N_FLIPSLICE_CLASS as u32));
+    }
+
+    /// CRC-32 of a reduction's three arrays (little-endian), in order.
+    fn digest(c: &SymClass) -> u32 {
+        let mut h = crc32fast::Hasher::new();
+        c.packed.iter().for_each(|p| h.update(&p.to_le_bytes()));
+        c.rep.iter().for_each(|p| h.update(&p.to_le_bytes()));
+        c.self_sym.iter().for_each(|p| h.update(&p.to_le_bytes()));
+        h.finalize()
+    }
+
+    /// The digests of the reductions as cubie conjugation made them (before
+    /// the lookups of `EdgeConj`): the pruning tables' files index by these
+    /// classes, so any change of class order or symmetry would be a new table.
+    #[test]
+    fn reductions_are_the_cubie_ones() {
+        let s = SymClasses::build();
+        assert_eq!(digest(&s.flipslice), 0xa6ce_483c, "flip-slice classes");
+        assert_eq!(digest(&s.corners), 0xde17_bcd5, "corner classes");
+        let large = reduce_flipslicesorted(&crate::tables::no_progress).unwrap();
+        assert_eq!(large.rep.len(), crate::tables::pruning::N_FLIPSLICESORTED_CLASS);
+        assert_eq!(digest(&large), 0x3779_4ead, "flip-sorted-slice classes");
+    }
+
+    #[test]
+    fn edge_lookups_conjugate_as_cubies_do() {
+        let ec = EdgeConj::build();
+        let syms = symmetries();
+        let mut rng = crate::random::Rng::new(5);
+        // Every flip and every slice coordinate, each beside a random other.
+        let mut pairs: Vec<(usize, usize)> = (0..N_FLIP).map(|f| (f, rng.below(N_EDGE4 as u64) as usize)).collect();
+        pairs.extend((0..N_EDGE4).map(|ss| (rng.below(N_FLIP as u64) as usize, ss)));
+        for (f, ss) in pairs {
+            let mut c = CubieCube::SOLVED;
+            set_slice_sorted(&mut c, ss);
+            set_flip(&mut c, f);
+            for s in 0..N_SYM_D4H {
+                let d = syms.conjugate(&c, s);
+                assert_eq!(ec.conj(f, ss, s), (flip(&d), slice_sorted(&d)), "flip {f}, slice {ss}, symmetry {s}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_large_reduction_stops_when_told() {
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let stop = |name: &str, _: u64, _: u64| {
+            assert_eq!(name, crate::tables::POLL, "a load reports no progress of its own");
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            ControlFlow::Break(())
+        };
+        let t = std::time::Instant::now();
+        // The poller waits its interval before the first poll.
+        assert!(reduce_flipslicesorted(&stop).is_none());
+        assert_eq!(calls.into_inner(), 1);
+        assert!(t.elapsed() < std::time::Duration::from_secs(2), "{:?}", t.elapsed());
     }
 
     #[test]
