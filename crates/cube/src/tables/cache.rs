@@ -13,7 +13,7 @@
 //! locked while its writer lives, and renamed when complete: a reader never
 //! sees half a file. Temporary files left by writers that died are removed.
 
-use super::Progress;
+use super::{Poller, Progress};
 use crate::error::CubeError;
 use std::fs;
 use std::io::Write;
@@ -30,6 +30,45 @@ pub trait Cached: Sized {
     fn to_bytes(&self) -> Vec<u8>;
     /// None when the payload cannot be this table.
     fn from_bytes(bytes: &[u8], entries: usize) -> Option<Self>;
+    /// The table from a payload as read; the default copies its bytes
+    /// ([`Cached::from_bytes`]), a table of words takes them as they are
+    /// (no second copy of a large table).
+    fn from_payload(payload: Payload, entries: usize) -> Option<Self> {
+        Self::from_bytes(payload.bytes(), entries)
+    }
+}
+
+/// A payload as read: the file's bytes in 8-byte words (the last one padded
+/// with zeros), so that a table of words can keep the memory it was read into.
+pub struct Payload {
+    words: Vec<u64>,
+    len: usize,
+}
+
+impl Payload {
+    /// The payload's bytes, as stored.
+    pub fn bytes(&self) -> &[u8] {
+        &as_bytes(&self.words)[..self.len]
+    }
+
+    /// The payload as little-endian words (as tables store them), in the
+    /// machine's order; the last one padded with zeros.
+    pub fn into_words(mut self) -> Vec<u64> {
+        if cfg!(target_endian = "big") {
+            self.words.iter_mut().for_each(|w| *w = u64::from_le(*w));
+        }
+        self.words
+    }
+}
+
+fn as_bytes(words: &[u64]) -> &[u8] {
+    // SAFETY: the same memory, whose alignment suits bytes and whose every byte is initialized.
+    unsafe { std::slice::from_raw_parts(words.as_ptr().cast::<u8>(), std::mem::size_of_val(words)) }
+}
+
+fn as_bytes_mut(words: &mut [u64]) -> &mut [u8] {
+    // SAFETY: as `as_bytes`; and every byte pattern is a valid u64.
+    unsafe { std::slice::from_raw_parts_mut(words.as_mut_ptr().cast::<u8>(), std::mem::size_of_val(words)) }
 }
 
 /// How many entries a valid table holds at each distance (the committed
@@ -171,35 +210,75 @@ fn mod3_popcounts(words: &[u8]) -> [u64; 3] {
     mod3_popcounts_portable(words)
 }
 
-/// Whether a payload holds as many entries at each value as its committed
-/// depth histogram says; the first disagreement when not.
-fn check_histogram(file: &TableFile, payload: &[u8]) -> Result<(), String> {
-    let (bits, expected): (usize, Vec<u64>) = match file.golden {
-        Golden::None => return Ok(()),
-        Golden::MoveChanges(expected) => {
-            let found = super::phase1_moves::move_counts_of_payload(payload);
-            return if found == expected {
-                Ok(())
-            } else {
-                Err(format!("move changes {found:?} differ from the committed {expected:?}: altered or built wrong"))
-            };
+/// Counts a payload's values piece by piece as it is read, for the check
+/// against the committed depth histogram (or move changes): each piece is
+/// counted while it is still in the CPU's cache.
+struct Counter {
+    file: TableFile,
+    /// Bits per entry of a histogram (0: nothing to count).
+    bits: usize,
+    counts: Vec<u64>,
+    moves: [u64; 3],
+    /// Entries of the pieces counted so far.
+    seen: usize,
+}
+
+impl Counter {
+    fn new(file: &TableFile) -> Counter {
+        let bits = match file.golden {
+            Golden::None | Golden::MoveChanges(_) => 0,
+            Golden::Mod3(_) => 2,
+            Golden::Depth4(_) => 4,
+            Golden::Depth8(_) => 8,
+        };
+        Counter { file: *file, bits, counts: vec![0; 1 << bits], moves: [0; 3], seen: 0 }
+    }
+
+    /// Count the next piece; every piece but the last is a whole number of
+    /// words, so that each starts at an entry.
+    fn add(&mut self, piece: &[u8]) {
+        if let Golden::MoveChanges(_) = self.file.golden {
+            let found = super::phase1_moves::move_counts_of_payload(piece);
+            self.moves.iter_mut().zip(found).for_each(|(total, n)| *total += n);
+        } else if let Some(per_byte) = 8usize.checked_div(self.bits) {
+            let entries = (piece.len() * per_byte).min(self.file.entries.saturating_sub(self.seen));
+            let found = value_counts(piece, entries, self.bits);
+            self.counts.iter_mut().zip(found).for_each(|(total, n)| *total += n);
+            self.seen += piece.len() * per_byte;
         }
-        Golden::Mod3(depths) => {
-            let c = super::pruning::mod3_counts(depths);
-            (2, vec![c[0], c[1], c[2], 0])
+    }
+
+    /// Whether the payload held as many entries at each value as the
+    /// committed histogram says; the first disagreement when not.
+    fn check(&self) -> Result<(), String> {
+        let expected: Vec<u64> = match self.file.golden {
+            Golden::None => return Ok(()),
+            Golden::MoveChanges(expected) => {
+                let found = self.moves;
+                return if found == expected {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "move changes {found:?} differ from the committed {expected:?}: altered or built wrong"
+                    ))
+                };
+            }
+            Golden::Mod3(depths) => {
+                let c = super::pruning::mod3_counts(depths);
+                vec![c[0], c[1], c[2], 0]
+            }
+            Golden::Depth4(depths) | Golden::Depth8(depths) => depths.to_vec(),
+        };
+        let found = &self.counts;
+        let at = |v: &Vec<u64>, i: usize| v.get(i).copied().unwrap_or(0);
+        match (0..found.len()).find(|&i| at(found, i) != at(&expected, i)) {
+            None => Ok(()),
+            Some(i) => Err(format!(
+                "depth histogram differs from the committed one ({} entries hold {i}, {} should): altered or built wrong",
+                at(found, i),
+                at(&expected, i)
+            )),
         }
-        Golden::Depth4(depths) => (4, depths.to_vec()),
-        Golden::Depth8(depths) => (8, depths.to_vec()),
-    };
-    let found = value_counts(payload, file.entries, bits);
-    let at = |v: &Vec<u64>, i: usize| v.get(i).copied().unwrap_or(0);
-    match (0..found.len()).find(|&i| at(&found, i) != at(&expected, i)) {
-        None => Ok(()),
-        Some(i) => Err(format!(
-            "depth histogram differs from the committed one ({} entries hold {i}, {} should): altered or built wrong",
-            at(&found, i),
-            at(&expected, i)
-        )),
     }
 }
 
@@ -281,8 +360,46 @@ fn kind_of(meta: &fs::Metadata) -> &'static str {
     "a special file"
 }
 
-/// Read and check a cache file; the payload when every check passes.
-pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
+/// Files are read in pieces this large: each is checksummed and counted
+/// while it is in the CPU's cache, and a stop is heard between two.
+const PIECE: usize = 4 << 20;
+
+/// Why a file was not read: it is not a valid table, or `progress` said to stop.
+pub enum Unread {
+    Bad(FileState),
+    Stopped,
+}
+
+impl From<FileState> for Unread {
+    fn from(state: FileState) -> Unread {
+        Unread::Bad(state)
+    }
+}
+
+fn unreadable(e: std::io::Error) -> FileState {
+    FileState::Invalid(format!("unreadable: {e}"))
+}
+
+/// Read up to `buf.len()` bytes (fewer only at the end of the file).
+fn read_full(f: &mut fs::File, buf: &mut [u8]) -> Result<usize, FileState> {
+    let mut n = 0;
+    while n < buf.len() {
+        match std::io::Read::read(f, &mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(unreadable(e)),
+        }
+    }
+    Ok(n)
+}
+
+/// Read and check a cache file; the payload when every check passes. The
+/// payload is read once, piece by piece, into the memory the table will
+/// keep, its checksum and value counts taken as it comes; `poller` is asked
+/// between pieces whether to stop (a Ctrl-C is heard within a few tens of
+/// milliseconds, even while 795 MiB are read).
+pub fn read_payload(dir: &Path, file: &TableFile, poller: &mut Poller) -> Result<Payload, Unread> {
     let path = file.path(dir);
     let mut f = open_regular(&path)?;
     // No table stores more than a byte an entry (four for the phase-1 move table), and a last
@@ -292,40 +409,72 @@ pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
     let per_entry = if matches!(file.golden, Golden::MoveChanges(_)) { 4 } else { 1 };
     let most = (HEADER_LEN + per_entry * file.entries + 8) as u64;
     if size > most {
-        return Err(FileState::Invalid(format!("{size} bytes, more than the table can be ({most})")));
+        return Err(FileState::Invalid(format!("{size} bytes, more than the table can be ({most})")).into());
     }
-    let mut bytes = Vec::with_capacity(size as usize);
-    std::io::Read::read_to_end(&mut f, &mut bytes).map_err(|e| FileState::Invalid(format!("unreadable: {e}")))?;
-    if bytes.len() < HEADER_LEN {
-        return Err(FileState::Invalid("truncated header".into()));
+    let mut head = [0u8; HEADER_LEN];
+    if read_full(&mut f, &mut head)? < HEADER_LEN {
+        return Err(FileState::Invalid("truncated header".into()).into());
     }
-    let (head, payload) = bytes.split_at(HEADER_LEN);
-    let expected = header(file, payload);
+    // What this table's header says, but for the payload's length and checksum, checked below.
+    let expected = header(file, &[]);
     if head[..8] != expected[..8] {
-        return Err(FileState::Invalid("not a manipla table file".into()));
+        return Err(FileState::Invalid("not a manipla table file".into()).into());
     }
     if head[8..12] != expected[8..12] {
-        return Err(FileState::Invalid("other format version".into()));
+        return Err(FileState::Invalid("other format version".into()).into());
     }
     if head[12..52] != expected[12..52] {
-        return Err(FileState::Invalid("header names another table".into()));
+        return Err(FileState::Invalid("header names another table".into()).into());
     }
-    if head[52..60] != expected[52..60] {
-        return Err(FileState::Invalid("truncated payload".into()));
+    let len = u64::from_le_bytes(head[52..60].try_into().unwrap());
+    let truncated = || FileState::Invalid("truncated payload".into());
+    if size.checked_sub(HEADER_LEN as u64) != Some(len) {
+        return Err(truncated().into());
     }
-    if head[60..64] != expected[60..64] {
-        return Err(FileState::Invalid("checksum mismatch".into()));
+    let len = len as usize;
+    let mut words: Vec<u64> = super::memory::table_vec(len.div_ceil(8));
+    let (mut crc, mut counter) = (crc32fast::Hasher::new(), Counter::new(file));
+    while words.len() * 8 < len {
+        if poller.check().is_break() {
+            return Err(Unread::Stopped);
+        }
+        let start = words.len() * 8;
+        let piece = PIECE.min(len - start);
+        words.resize(words.len() + piece.div_ceil(8), 0);
+        let buf = &mut as_bytes_mut(&mut words)[start..start + piece];
+        if read_full(&mut f, buf)? < piece {
+            return Err(truncated().into()); // the file shrank while read
+        }
+        crc.update(buf);
+        counter.add(buf);
     }
-    check_histogram(file, payload).map_err(FileState::Invalid)?;
-    check_golden_crc(file, u32::from_le_bytes(expected[60..64].try_into().unwrap())).map_err(FileState::Invalid)?;
-    bytes.drain(..HEADER_LEN); // in place: no second copy of a large table
-    Ok(bytes)
+    if read_full(&mut f, &mut [0u8; 1])? > 0 {
+        return Err(truncated().into()); // the file grew while read
+    }
+    let crc = crc.finalize();
+    if head[60..64] != crc.to_le_bytes() {
+        return Err(FileState::Invalid("checksum mismatch".into()).into());
+    }
+    counter.check().map_err(FileState::Invalid)?;
+    check_golden_crc(file, crc).map_err(FileState::Invalid)?;
+    Ok(Payload { words, len })
+}
+
+/// Read and check a cache file (with no way to stop); the payload's bytes
+/// when every check passes.
+pub fn read(dir: &Path, file: &TableFile) -> Result<Vec<u8>, FileState> {
+    match read_payload(dir, file, &mut Poller::new(&super::no_progress)) {
+        Ok(payload) => Ok(payload.bytes().to_vec()),
+        Err(Unread::Bad(state)) => Err(state),
+        Err(Unread::Stopped) => unreachable!("no_progress never stops"),
+    }
 }
 
 pub fn state(dir: &Path, file: &TableFile) -> FileState {
-    match read(dir, file) {
+    match read_payload(dir, file, &mut Poller::new(&super::no_progress)) {
         Ok(_) => FileState::Valid,
-        Err(s) => s,
+        Err(Unread::Bad(state)) => state,
+        Err(Unread::Stopped) => unreachable!("no_progress never stops"),
     }
 }
 
@@ -476,13 +625,14 @@ pub fn load_or_build<T: Cached>(
     build: impl FnOnce(Progress) -> Option<T>,
 ) -> Result<T, CubeError> {
     remove_stale_temporaries(dir, file);
-    match read(dir, file) {
+    match read_payload(dir, file, &mut Poller::new(progress)) {
         Ok(payload) => {
-            if let Some(table) = T::from_bytes(&payload, file.entries) {
+            if let Some(table) = T::from_payload(payload, file.entries) {
                 return Ok(table);
             }
         }
-        Err(FileState::NotAFile(why)) => {
+        Err(Unread::Stopped) => return Err(interrupted(file)),
+        Err(Unread::Bad(FileState::NotAFile(why))) => {
             return Err(CubeError::Cache {
                 reason: format!("{why}: remove it, or set MANIPLA_CACHE to another folder"),
             })
@@ -654,6 +804,61 @@ mod tests {
         assert!(matches!(r, Err(CubeError::Interrupted { .. })), "{:?}", r.err());
         assert_eq!(state(&dir, &FILE), FileState::Missing);
         assert!(temporaries(&dir).is_empty());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A poller whose interval has passed, as it is 20 ms into a read.
+    fn due(progress: Progress) -> Poller {
+        let mut poller = Poller::new(progress);
+        poller.last -= Poller::EVERY;
+        poller
+    }
+
+    #[test]
+    fn a_read_asks_whether_to_stop_between_pieces() {
+        let dir = temp_dir("pieces");
+        let payload: Vec<u8> = (0..2 * PIECE + 100).map(|i| (i * 7 % 251) as u8).collect();
+        let file = TableFile { name: "pieces", entries: payload.len(), golden: Golden::None };
+        write(&dir, &file, &payload).unwrap();
+        // Each poll takes the poller's interval, so that every piece's check polls.
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let slow = |name: &str, _: u64, _: u64| {
+            assert_eq!(name, super::super::POLL);
+            calls.fetch_add(1, Relaxed);
+            std::thread::sleep(Poller::EVERY);
+            std::ops::ControlFlow::Continue(())
+        };
+        let read = read_payload(&dir, &file, &mut due(&slow)).ok().expect("a valid file");
+        assert_eq!(read.bytes(), &payload[..]);
+        assert_eq!(calls.swap(0, Relaxed), 3, "one poll before each of the three pieces");
+        let stop_second = |_: &str, _: u64, _: u64| match calls.fetch_add(1, Relaxed) {
+            0 => std::ops::ControlFlow::Continue(()),
+            _ => std::ops::ControlFlow::Break(()),
+        };
+        let slow_stop = |n: &str, d: u64, t: u64| {
+            std::thread::sleep(Poller::EVERY);
+            stop_second(n, d, t)
+        };
+        assert!(matches!(read_payload(&dir, &file, &mut due(&slow_stop)), Err(Unread::Stopped)));
+        assert_eq!(calls.load(Relaxed), 2, "the read went on after it was told to stop");
+        // A stopped read leaves the valid file as it was.
+        assert_eq!(state(&dir, &file), FileState::Valid);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_packed_table_keeps_the_words_it_was_read_into() {
+        use crate::tables::pruning::Mod3Table;
+        let dir = temp_dir("words");
+        let words: Vec<u64> = (0..1000u64).map(|i| i.wrapping_mul(0x9e37_79b9_7f4a_7c15)).collect();
+        let file = TableFile { name: "words", entries: 32 * words.len() - 5, golden: Golden::None };
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        write(&dir, &file, &bytes).unwrap();
+        let t = load_or_build::<Mod3Table>(&dir, &file, &super::super::no_progress, |_| None).unwrap();
+        assert_eq!(t.words, words);
+        assert_eq!(t.entries, file.entries);
+        let copied = Mod3Table::from_bytes(&bytes, file.entries).unwrap();
+        assert_eq!((copied.words, copied.entries), (words, file.entries));
         fs::remove_dir_all(&dir).unwrap();
     }
 

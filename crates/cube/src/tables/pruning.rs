@@ -9,7 +9,7 @@
 //! symmetry classes that runs forwards while the frontier is small and
 //! backwards once most entries are known, on all cores.
 
-use super::cache::{Cached, Golden, TableFile};
+use super::cache::{Cached, Golden, Payload, TableFile};
 use super::move_tables::{MoveTables, PHASE2_MOVES};
 use super::sym_classes::{SymClass, SymClasses, N_CORNER_CLASS, N_FLIPSLICE_CLASS};
 use super::Progress;
@@ -133,6 +133,11 @@ impl<const BITS: usize> Cached for PackedTable<BITS> {
         let mut words = super::memory::table_vec(bytes.len() / 8);
         words.extend(bytes.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().unwrap())));
         Some(PackedTable { words, entries })
+    }
+    fn from_payload(payload: Payload, entries: usize) -> Option<Self> {
+        // The words as read: no copy of (up to) 795 MiB.
+        (payload.bytes().len() == entries.div_ceil(per_word(BITS)) * 8)
+            .then(|| PackedTable { words: payload.into_words(), entries })
     }
 }
 
