@@ -53,10 +53,19 @@ fn ud_merge_table() -> Vec<u16> {
     table
 }
 
+/// Which cubies a coordinate reads: only those are turned (the tables are
+/// built on every load, and turning both halves took twice as long).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Cubies {
+    Corners,
+    Edges,
+}
+
 /// Tabulate a coordinate: `set` puts a value on a cube, `get` reads it back.
 fn tabulate(
     n: usize,
     only_phase2: bool,
+    cubies: Cubies,
     set: impl Fn(&mut CubieCube, usize),
     get: impl Fn(&CubieCube) -> usize,
 ) -> Vec<u16> {
@@ -67,7 +76,10 @@ fn tabulate(
         for (face, basic) in BASIC_MOVES.iter().enumerate() {
             let mut turned = c;
             for power in 0..3 {
-                turned.multiply(basic);
+                match cubies {
+                    Cubies::Corners => turned.corner_multiply(basic),
+                    Cubies::Edges => turned.edge_multiply(basic),
+                }
                 let m = 3 * face + power;
                 if !only_phase2 || is_phase2_move(m) {
                     table[N_MOVE * value + m] = get(&turned) as u16;
@@ -81,13 +93,13 @@ fn tabulate(
 impl MoveTables {
     pub fn build() -> MoveTables {
         MoveTables {
-            twist: tabulate(N_TWIST, false, set_twist, twist),
-            flip: tabulate(N_FLIP, false, set_flip, flip),
-            slice_sorted: tabulate(N_EDGE4, false, set_slice_sorted, slice_sorted),
-            u_edges: tabulate(N_EDGE4, false, |c, v| set_edge4(c, U_EDGES, v), |c| edge4(c, U_EDGES)),
-            d_edges: tabulate(N_EDGE4, false, |c, v| set_edge4(c, D_EDGES, v), |c| edge4(c, D_EDGES)),
-            corners: tabulate(N_CORNERS, false, set_corners, corners),
-            ud_edges: tabulate(N_UD_EDGES, true, set_ud_edges, ud_edges),
+            twist: tabulate(N_TWIST, false, Cubies::Corners, set_twist, twist),
+            flip: tabulate(N_FLIP, false, Cubies::Edges, set_flip, flip),
+            slice_sorted: tabulate(N_EDGE4, false, Cubies::Edges, set_slice_sorted, slice_sorted),
+            u_edges: tabulate(N_EDGE4, false, Cubies::Edges, |c, v| set_edge4(c, U_EDGES, v), |c| edge4(c, U_EDGES)),
+            d_edges: tabulate(N_EDGE4, false, Cubies::Edges, |c, v| set_edge4(c, D_EDGES, v), |c| edge4(c, D_EDGES)),
+            corners: tabulate(N_CORNERS, false, Cubies::Corners, set_corners, corners),
+            ud_edges: tabulate(N_UD_EDGES, true, Cubies::Edges, set_ud_edges, ud_edges),
             ud_merge: ud_merge_table(),
         }
     }
@@ -118,6 +130,18 @@ mod tests {
             (tw, fl, sl, co, ue, de),
             (twist(&c), flip(&c), slice_sorted(&c), corners(&c), edge4(&c, U_EDGES), edge4(&c, D_EDGES))
         );
+    }
+
+    /// The tables as turning whole cubies made them (before each coordinate
+    /// turned only its own half): the pruning tables' files depend on them.
+    #[test]
+    fn move_tables_are_the_whole_cubie_ones() {
+        let m = MoveTables::build();
+        let mut h = crc32fast::Hasher::new();
+        for v in [&m.twist, &m.flip, &m.slice_sorted, &m.u_edges, &m.d_edges, &m.corners, &m.ud_edges, &m.ud_merge] {
+            v.iter().for_each(|x| h.update(&x.to_le_bytes()));
+        }
+        assert_eq!(h.finalize(), 0xc6bd_ad50);
     }
 
     #[test]

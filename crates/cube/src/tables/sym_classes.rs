@@ -97,19 +97,25 @@ fn reduce(
     Some(SymClass { packed, rep, self_sym })
 }
 
-/// The raw conjugation of a coordinate that `cube(x)` puts on a cube and
-/// `raw(c)` reads back, by multiplying cubies (for the small spaces).
-fn cubie_conj(cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> impl Fn(usize, usize) -> usize {
-    move |x, s| raw(&symmetries().conjugate(&cube(x), s))
+/// The raw conjugation of a corner coordinate that `cube(x)` puts on a
+/// cube and `raw(c)` reads back, by multiplying corner cubies.
+fn corner_conj(cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> impl Fn(usize, usize) -> usize {
+    move |x, s| raw(&conjugate_corners(&cube(x), s))
 }
 
-fn conj_table(n: usize, cube: impl Fn(usize) -> CubieCube, raw: impl Fn(&CubieCube) -> usize) -> Vec<u16> {
-    let syms = symmetries();
+/// `table[16 * x + s]`: the raw value of `s * x * s^-1`, by `conj` (which
+/// conjugates the cubies that `raw` reads).
+fn conj_table(
+    n: usize,
+    cube: impl Fn(usize) -> CubieCube,
+    conj: fn(&CubieCube, usize) -> CubieCube,
+    raw: impl Fn(&CubieCube) -> usize,
+) -> Vec<u16> {
     let mut table = vec![0u16; n * N_SYM_D4H];
     for x in 0..n {
         let c = cube(x);
         for s in 0..N_SYM_D4H {
-            table[N_SYM_D4H * x + s] = raw(&syms.conjugate(&c, s)) as u16;
+            table[N_SYM_D4H * x + s] = raw(&conj(&c, s)) as u16;
         }
     }
     table
@@ -122,12 +128,22 @@ fn edge_orientations(c: &CubieCube) -> u16 {
     c.eo.iter().fold(0, |acc, &o| 2 * acc + o as u16)
 }
 
-/// `s * c * s^-1`, edges only (corners are left solved).
+/// `s * c * s^-1`, edges only (the corners are the symmetry's): half the
+/// work of a whole conjugation, for the tables built on every load.
 fn conjugate_edges(c: &CubieCube, s: usize) -> CubieCube {
     let syms = symmetries();
     let mut d = syms.cubes[s];
     d.edge_multiply(c);
     d.edge_multiply(&syms.cubes[syms.inverse[s]]);
+    d
+}
+
+/// `s * c * s^-1`, corners only (the edges are the symmetry's).
+fn conjugate_corners(c: &CubieCube, s: usize) -> CubieCube {
+    let syms = symmetries();
+    let mut d = syms.cubes[s];
+    d.corner_multiply(c);
+    d.corner_multiply(&syms.cubes[syms.inverse[s]]);
     d
 }
 
@@ -216,7 +232,7 @@ impl SymClasses {
         .expect("never stopped");
         let corners_class = reduce(
             N_CORNERS,
-            cubie_conj(
+            corner_conj(
                 |x| {
                     let mut c = CubieCube::SOLVED;
                     set_corners(&mut c, x);
@@ -234,6 +250,7 @@ impl SymClasses {
                 set_twist(&mut c, x);
                 c
             },
+            conjugate_corners,
             twist,
         );
         let ud_edges_conj = conj_table(
@@ -243,6 +260,7 @@ impl SymClasses {
                 set_ud_edges(&mut c, x);
                 c
             },
+            conjugate_edges,
             ud_edges,
         );
         SymClasses { flipslice, corners: corners_class, twist_conj, ud_edges_conj }
@@ -279,6 +297,13 @@ mod tests {
         let s = SymClasses::build();
         assert_eq!(digest(&s.flipslice), 0xa6ce_483c, "flip-slice classes");
         assert_eq!(digest(&s.corners), 0xde17_bcd5, "corner classes");
+        let table_crc = |t: &[u16]| {
+            let mut h = crc32fast::Hasher::new();
+            t.iter().for_each(|x| h.update(&x.to_le_bytes()));
+            h.finalize()
+        };
+        assert_eq!(table_crc(&s.twist_conj), 0xba79_aa68, "twist conjugation");
+        assert_eq!(table_crc(&s.ud_edges_conj), 0x79bc_6323, "U/D-edge conjugation");
         let large = reduce_flipslicesorted(&crate::tables::no_progress).unwrap();
         assert_eq!(large.rep.len(), crate::tables::pruning::N_FLIPSLICESORTED_CLASS);
         assert_eq!(digest(&large), 0x3779_4ead, "flip-sorted-slice classes");
