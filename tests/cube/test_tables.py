@@ -1,6 +1,7 @@
 """The table cache: damaged files are detected and rebuilt, never used."""
 
 import functools
+import json
 import os
 import shutil
 import signal
@@ -275,3 +276,67 @@ def test_temporaries_of_writers_that_died_are_removed(tables_dir, tmp_path):
         sleeper.kill()
         sleeper.wait()
         tables.load(tables_dir, progress=False)
+
+
+_LOAD_INTERRUPTED = """
+import json, os, signal, sys, threading, time
+from manipla.cube import tables
+
+def load(folder):
+    tables.load(folder, progress=False, optimal=True, preset="large")
+
+t0 = time.monotonic()
+load(sys.argv[1])  # the whole load, timed: the page cache is warm after it
+whole = time.monotonic() - t0
+for fraction, folder in zip(json.loads(sys.argv[3]), sys.argv[4:]):
+    sent = []
+    def ctrl_c():
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+    timer = threading.Timer(fraction * whole, ctrl_c)
+    done = None
+    try:
+        timer.start()
+        load(folder)  # another folder: loaded afresh, not served from memory
+        done = time.monotonic()
+        time.sleep(5)  # the signal comes during this
+        outcome = "no signal"
+    except KeyboardInterrupt:
+        caught = time.monotonic()
+        outcome = "loaded first" if done is not None else caught - sent[0]
+    print(json.dumps([fraction, whole, outcome]), flush=True)
+load(sys.argv[2])  # an interrupted load leaves nothing in the way of the next
+print(json.dumps(["loaded", tables.table_files(sys.argv[2])[0].state]), flush=True)
+"""
+
+
+@pytest.mark.wall_clock
+def test_ctrl_c_while_the_large_preset_loads_acts_at_once(tables_dir, tmp_path):
+    # Before, the large table's symmetry classes (seconds) and its 795 MiB read ran with no stop
+    # check: a Ctrl-C took 1-4 s to act. Each folder links to the shared files (read, never written).
+    valid = _valid_files(tables_dir)
+    if "optimal_large_prune" not in valid:
+        pytest.skip("the shared cache holds no valid large table (never built by the tests: minutes)")
+    fractions = [0.15, 0.4, 0.65]  # the two-phase tables; the symmetry classes; the large table's read
+    folders = []
+    for k in range(len(fractions) + 1):
+        folder = tmp_path / f"cache{k}"
+        folder.mkdir()
+        for name in tables.PRESET_FILES["large"]:
+            (folder / valid[name].name).symlink_to(valid[name])
+        folders.append(folder)
+    fresh = tmp_path / "fresh"
+    shutil.copytree(folders[0], fresh, symlinks=True)
+    args = [sys.executable, "-c", _LOAD_INTERRUPTED, str(folders[0]), str(fresh), json.dumps(fractions)]
+    done = subprocess.run(
+        [*args, *map(str, folders[1:])], capture_output=True, text=True, timeout=120, preexec_fn=_default_sigint
+    )
+    assert done.returncode == 0, done.stderr[-800:]
+    lines = [json.loads(line) for line in done.stdout.splitlines()]
+    for fraction, whole, outcome in lines[:-1]:
+        # normally 0.02 s or less; 0.5 on a loaded machine, where the load itself took `whole`
+        assert isinstance(outcome, float) and outcome < 0.5, (fraction, whole, outcome)
+    assert lines[-1] == ["loaded", "valid"]
+    for folder in folders:  # nothing written: the links, and no temporaries
+        assert sorted(p.name for p in folder.iterdir()) == sorted(valid[n].name for n in tables.PRESET_FILES["large"])
+        assert all(p.is_symlink() for p in folder.iterdir())

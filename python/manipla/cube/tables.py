@@ -8,7 +8,7 @@ must be the committed table's (which sees two entries swapped); a missing, trunc
 corrupt, altered or stale file is rebuilt, never used. A table path that is
 not a regular file (a FIFO, say) raises
 :class:`~manipla.cube.errors.TableCacheError`, as does a
-folder that cannot be written (before any build). Ctrl-C stops a build;
+folder that cannot be written (before any build). Ctrl-C stops a build, or a load (within 0.15 s);
 nothing is cached then. Temporary files of writers that died are removed
 (docs/cube.md, *The table cache*, gives the rule).
 """
