@@ -7,10 +7,13 @@
 use manipla_cube::optimal::{OptimalTables, Preset};
 use manipla_cube::tables::cache::{self, Cached};
 use manipla_cube::tables::pruning::{
-    CornSliceTable, DepthTable, Mod3Table, CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE2_FILE,
+    CornSliceTable, DepthTable, Mod3Table, CORNER_PDB_FILE, CORNSLICE_FILE, LARGE_FILE, PHASE1_FILE, PHASE1_MOVES_FILE,
+    PHASE2_FILE,
 };
 use manipla_cube::tables::sym_classes::reduce_flipslicesorted;
-use manipla_cube::tables::{default_cache_dir, no_progress, MoveTables, SymClasses, Tables, TwoPhasePreset, POLL};
+use manipla_cube::tables::{
+    default_cache_dir, no_progress, MoveTables, Phase1MoveTable, SymClasses, Tables, TwoPhasePreset, POLL,
+};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -59,4 +62,11 @@ fn main() {
     let large = best(|| OptimalTables::load_or_build(two_phase(), &dir, Preset::Large, &fail).expect("tables load"));
     println!("{:<28} {small:>8.1} ms", "optimal small preset, whole");
     println!("{:<28} {large:>8.1} ms", "optimal large preset, whole");
+    // The two-phase `fast` preset, where its move table is cached (a build takes 20 s).
+    if cache::state(&dir, &PHASE1_MOVES_FILE) == cache::FileState::Valid {
+        let moves = best(|| cached::<Phase1MoveTable>(&dir, &PHASE1_MOVES_FILE));
+        let fast = best(|| Tables::load_or_build(&dir, TwoPhasePreset::Fast, &fail).expect("tables load"));
+        println!("{:<28} {moves:>8.1} ms", "phase1_moves read");
+        println!("{:<28} {fast:>8.1} ms", "two-phase fast preset, whole");
+    }
 }

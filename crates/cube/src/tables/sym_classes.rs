@@ -203,7 +203,7 @@ impl EdgeConj {
 
 /// Flip x ordered slice-edge positions, reduced: the edge part of the
 /// optimal solver's large table. Computed on each load of the large preset
-/// (about 0.1 s); `progress` is polled ([`Poller`]) and None returned when it
+/// (about 0.2 s); `progress` is polled ([`Poller`]) and None returned when it
 /// says to stop.
 pub fn reduce_flipslicesorted(progress: Progress) -> Option<SymClass> {
     let ec = EdgeConj::build();
