@@ -285,28 +285,33 @@ from manipla.cube import tables
 def load(folder):
     tables.load(folder, progress=False, optimal=True, preset="large")
 
-t0 = time.monotonic()
-load(sys.argv[1])  # the whole load, timed: the page cache is warm after it
-whole = time.monotonic() - t0
-for fraction, folder in zip(json.loads(sys.argv[3]), sys.argv[4:]):
+step, folders = float(sys.argv[2]), sys.argv[3:]
+load(folders.pop())  # the first load warms the page cache (and this process's memory)
+# A Ctrl-C 1, 2, 3, ... steps into a load (of another folder each time: loaded afresh, not served
+# from memory), until a load ends first: every part of the load is hit, however long it takes.
+for k, folder in enumerate(folders, start=1):
     sent = []
     def ctrl_c():
         sent.append(time.monotonic())
         os.kill(os.getpid(), signal.SIGINT)
-    timer = threading.Timer(fraction * whole, ctrl_c)
-    done = None
+    timer = threading.Timer(k * step, ctrl_c)
+    done = False
     try:
         timer.start()
-        load(folder)  # another folder: loaded afresh, not served from memory
-        done = time.monotonic()
-        time.sleep(5)  # the signal comes during this
-        outcome = "no signal"
+        load(folder)
+        done = True
+        timer.cancel()
+        timer.join()
+        if sent:
+            time.sleep(2)  # sent as the load ended: it comes during this
+        outcome = "loaded first"
     except KeyboardInterrupt:
-        caught = time.monotonic()
-        outcome = "loaded first" if done is not None else caught - sent[0]
-    print(json.dumps([fraction, whole, outcome]), flush=True)
-load(sys.argv[2])  # an interrupted load leaves nothing in the way of the next
-print(json.dumps(["loaded", tables.table_files(sys.argv[2])[0].state]), flush=True)
+        outcome = "loaded first" if done else time.monotonic() - sent[0]
+    print(json.dumps([k * step, outcome]), flush=True)
+    if outcome == "loaded first":
+        break
+load(sys.argv[1])  # an interrupted load leaves nothing in the way of the next
+print(json.dumps(["loaded", tables.table_files(sys.argv[1])[0].state]), flush=True)
 """
 
 
@@ -317,26 +322,29 @@ def test_ctrl_c_while_the_large_preset_loads_acts_at_once(tables_dir, tmp_path):
     valid = _valid_files(tables_dir)
     if "optimal_large_prune" not in valid:
         pytest.skip("the shared cache holds no valid large table (never built by the tests: minutes)")
-    fractions = [0.15, 0.4, 0.65]  # the two-phase tables; the symmetry classes; the large table's read
+    step, most = 0.15, 12  # a load takes 0.7 s on two quiet cores, 2 s when they are shared
     folders = []
-    for k in range(len(fractions) + 1):
+    for k in range(most + 2):
         folder = tmp_path / f"cache{k}"
         folder.mkdir()
         for name in tables.PRESET_FILES["large"]:
             (folder / valid[name].name).symlink_to(valid[name])
         folders.append(folder)
-    fresh = tmp_path / "fresh"
-    shutil.copytree(folders[0], fresh, symlinks=True)
-    args = [sys.executable, "-c", _LOAD_INTERRUPTED, str(folders[0]), str(fresh), json.dumps(fractions)]
     done = subprocess.run(
-        [*args, *map(str, folders[1:])], capture_output=True, text=True, timeout=120, preexec_fn=_default_sigint
+        [sys.executable, "-c", _LOAD_INTERRUPTED, str(folders[0]), str(step), *map(str, folders[1:])],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_default_sigint,
     )
     assert done.returncode == 0, done.stderr[-800:]
     lines = [json.loads(line) for line in done.stdout.splitlines()]
-    for fraction, whole, outcome in lines[:-1]:
-        # normally 0.02 s or less; 0.5 on a loaded machine, where the load itself took `whole`
-        assert isinstance(outcome, float) and outcome < 0.5, (fraction, whole, outcome)
-    assert lines[-1] == ["loaded", "valid"]
+    assert lines[-1] == ["loaded", "valid"], done.stdout
+    latencies = [outcome for _, outcome in lines[:-1] if outcome != "loaded first"]
+    # The two-phase tables, the symmetry classes and the large table's read each take 0.15 s or more.
+    assert len(latencies) >= 3, done.stdout
+    # normally 0.05 s or less; 0.5 on a loaded machine
+    assert max(latencies) < 0.5, done.stdout
     for folder in folders:  # nothing written: the links, and no temporaries
         assert sorted(p.name for p in folder.iterdir()) == sorted(valid[n].name for n in tables.PRESET_FILES["large"])
         assert all(p.is_symlink() for p in folder.iterdir())
