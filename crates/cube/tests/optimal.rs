@@ -228,3 +228,29 @@ fn large_preset_solves_certified_positions_optimally() {
         assert!(x.is_solved());
     }
 }
+
+#[test]
+fn a_large_preset_load_stops_at_its_first_poll() {
+    // The symmetry classes and the 795 MiB read poll the callback every 20 ms: the first poll's
+    // `Break` stops the load there, as a Ctrl-C does in Python.
+    let polls = std::sync::atomic::AtomicUsize::new(0);
+    let stop = |name: &str, _: u64, _: u64| {
+        assert_eq!(name, manipla_cube::tables::POLL, "a load of cached tables builds nothing");
+        polls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        std::ops::ControlFlow::Break(())
+    };
+    let t = std::time::Instant::now();
+    let r = OptimalTables::load_or_build(tables().base.clone(), &default_cache_dir(), Preset::Large, &stop);
+    match r {
+        // The corner database's read (2 ms) polls only on a machine slowed tenfold.
+        Err(manipla_cube::CubeError::Interrupted { table }) => {
+            assert!(table == "optimal_large_prune" || table == "corners_pdb", "{table}")
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("the load went on after it was told to stop"),
+    }
+    assert_eq!(polls.into_inner(), 1);
+    assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
+    // Nothing was written or removed: the next load reads the same table.
+    assert_eq!(large_tables().preset(), Preset::Large);
+}
