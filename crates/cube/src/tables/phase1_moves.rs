@@ -18,7 +18,7 @@
 //! conjugated twist), so it describes the class representative; a move `m`
 //! of the searched state is the move `s m s^-1` of the representative.
 
-use super::cache::Cached;
+use super::cache::{Cached, Payload};
 use super::move_tables::MoveTables;
 use super::pruning::{Mod3Table, N_PHASE1_ENTRIES};
 use super::sym_classes::{SymClasses, N_FLIPSLICE_CLASS};
@@ -39,9 +39,12 @@ const CODE_MASK: u32 = (1 << GROUP_BITS) - 1;
 /// closer, same, farther. A cached file that counts otherwise is rejected.
 pub const PHASE1_MOVE_COUNTS: [u64; 3] = [548_441_058, 1_440_393_683, 547_516_639];
 
-/// One 32-bit entry per phase-1 state.
+/// One 32-bit entry per phase-1 state, two to a 64-bit word (the first in
+/// the low half), as the file stores them: a loaded table keeps the memory
+/// it was read into.
 pub struct Phase1MoveTable {
-    pub entries: Vec<u32>,
+    words: Vec<u64>,
+    len: usize,
     /// `decode[(s * GROUPS + g) * CODES + code]`: the closer moves (bits 0..17)
     /// and the same-distance moves (bits 32..49) of a state whose
     /// representative, by symmetry `s`, has `code` in group `g`.
@@ -56,15 +59,26 @@ pub struct MoveClasses {
 }
 
 impl Phase1MoveTable {
-    fn new(entries: Vec<u32>) -> Self {
-        Phase1MoveTable { entries, decode: decode_tables() }
+    fn new(entries: &[u32]) -> Self {
+        let mut words = super::memory::table_vec(entries.len().div_ceil(2));
+        words.extend(entries.chunks(2).map(|p| p[0] as u64 | (p.get(1).copied().unwrap_or(0) as u64) << 32));
+        Phase1MoveTable { words, len: entries.len(), decode: decode_tables() }
+    }
+
+    #[inline(always)]
+    fn entry(&self, idx: usize) -> u32 {
+        (self.words[idx / 2] >> (32 * (idx % 2))) as u32
+    }
+
+    fn entries(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len).map(|i| self.entry(i))
     }
 
     /// The moves of a state whose entry is `idx` and whose symmetry to its
     /// class representative is `sym`.
     #[inline(always)]
     pub fn classes(&self, idx: usize, sym: usize) -> MoveClasses {
-        let e = self.entries[idx];
+        let e = self.entry(idx);
         let base = sym * GROUPS * CODES;
         let mut both = 0u64;
         for g in 0..GROUPS {
@@ -81,7 +95,7 @@ impl Phase1MoveTable {
         // SAFETY: prefetching is a hint and never faults; the index is in bounds.
         unsafe {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            _mm_prefetch(self.entries.as_ptr().add(idx) as *const i8, _MM_HINT_T0);
+            _mm_prefetch(self.words.as_ptr().add(idx / 2) as *const i8, _MM_HINT_T0);
         }
         #[cfg(not(target_arch = "x86_64"))]
         let _ = idx;
@@ -129,28 +143,38 @@ pub fn move_counts_of_payload(payload: &[u8]) -> [u64; 3] {
 
 /// Counts of closer, same and farther moves over the whole table.
 pub fn move_counts(entries: impl IntoIterator<Item = u32>) -> [u64; 3] {
-    let mut per_code = vec![[0u64; 3]; CODES];
-    for (code, counts) in per_code.iter_mut().enumerate() {
+    // Per 10-bit code, its closer count in the low half and its same count in
+    // the high half, so that one addition counts both; a malformed code counts
+    // 18 farther moves (it cannot match the committed counts).
+    let mut per_code = [0u64; 1 << GROUP_BITS];
+    for (code, counts) in per_code.iter_mut().enumerate().take(CODES) {
         for k in 0..GROUP_MOVES {
-            counts[code / 3usize.pow(k as u32) % 3] += 1;
+            match code / 3usize.pow(k as u32) % 3 {
+                0 => *counts += 1,
+                1 => *counts += 1 << 32,
+                _ => {}
+            }
         }
     }
-    let mut total = [0u64; 3];
-    for e in entries {
+    let (mut closer, mut same, mut all) = (0u64, 0u64, 0u64);
+    let mut packed = 0u64;
+    for (n, e) in entries.into_iter().enumerate() {
         for g in 0..GROUPS {
-            let code = ((e >> (GROUP_BITS * g as u32)) & CODE_MASK) as usize;
-            let c = &per_code[code.min(CODES - 1)];
-            total[0] += c[0];
-            total[1] += c[1];
-            total[2] += c[2];
+            packed += per_code[((e >> (GROUP_BITS * g as u32)) & CODE_MASK) as usize];
+        }
+        all += N_MOVE as u64;
+        // Each half grows by at most 18 an entry: empty it long before it fills.
+        if n % (1 << 24) == (1 << 24) - 1 {
+            (closer, same, packed) = (closer + (packed & 0xffff_ffff), same + (packed >> 32), 0);
         }
     }
-    total
+    (closer, same) = (closer + (packed & 0xffff_ffff), same + (packed >> 32));
+    [closer, same, all - closer - same]
 }
 
 /// Whether every entry is well formed: three codes below 729, top bits clear.
-fn well_formed(entries: &[u32]) -> bool {
-    entries.iter().all(|&e| {
+fn well_formed(mut entries: impl Iterator<Item = u32>) -> bool {
+    entries.all(|e| {
         e >> (GROUP_BITS * GROUPS as u32) == 0
             && (0..GROUPS).all(|g| ((e >> (GROUP_BITS * g as u32)) & CODE_MASK) < CODES as u32)
     })
@@ -158,15 +182,21 @@ fn well_formed(entries: &[u32]) -> bool {
 
 impl Cached for Phase1MoveTable {
     fn to_bytes(&self) -> Vec<u8> {
-        self.entries.iter().flat_map(|e| e.to_le_bytes()).collect()
+        self.entries().flat_map(|e| e.to_le_bytes()).collect()
     }
     fn from_bytes(bytes: &[u8], entries: usize) -> Option<Self> {
-        if bytes.len() != 4 * entries {
-            return None;
-        }
-        let mut words = super::memory::table_vec(entries);
-        words.extend(bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().unwrap())));
-        well_formed(&words).then(|| Phase1MoveTable::new(words))
+        let words: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().unwrap())).collect();
+        (bytes.len() == 4 * entries && well_formed(words.iter().copied())).then(|| Phase1MoveTable::new(&words))
+    }
+    /// The words as read: no second copy of 564 MB. Not scanned again: the
+    /// read has compared the payload with the committed table's checksum and
+    /// move counts.
+    fn from_payload(payload: Payload, entries: usize) -> Option<Self> {
+        (payload.bytes().len() == 4 * entries).then(|| Phase1MoveTable {
+            words: payload.into_words(),
+            len: entries,
+            decode: decode_tables(),
+        })
     }
 }
 
@@ -214,7 +244,7 @@ pub fn build(moves: &MoveTables, syms: &SymClasses, mod3: &Mod3Table, progress: 
     progress(name, total, total).is_continue().then_some(())?;
     let counts = move_counts(entries.iter().copied());
     assert_eq!(counts, PHASE1_MOVE_COUNTS, "{name}: move counts differ from the committed ones");
-    Some(Phase1MoveTable::new(entries))
+    Some(Phase1MoveTable::new(&entries))
 }
 
 /// The entries of one flip-slice class: one per twist.
@@ -261,7 +291,7 @@ mod tests {
     #[test]
     fn an_entry_decodes_to_its_moves_under_the_identity() {
         let changes: [u32; N_MOVE] = std::array::from_fn(|m| (m as u32 * 7 + 1) % 3);
-        let t = Phase1MoveTable::new(vec![entry(&changes)]);
+        let t = Phase1MoveTable::new(&[entry(&changes)]);
         let classes = t.classes(0, 0);
         for (m, &c) in changes.iter().enumerate() {
             assert_eq!(classes.closer >> m & 1 == 1, c == 0, "move {m}");
@@ -274,7 +304,7 @@ mod tests {
     fn a_symmetry_maps_each_move_to_its_conjugate() {
         let syms = symmetries();
         let changes: [u32; N_MOVE] = std::array::from_fn(|m| (m as u32 % 5) % 3);
-        let t = Phase1MoveTable::new(vec![entry(&changes)]);
+        let t = Phase1MoveTable::new(&[entry(&changes)]);
         for s in 0..N_SYM_D4H {
             let classes = t.classes(0, s);
             for m in 0..N_MOVE {
@@ -287,9 +317,9 @@ mod tests {
 
     #[test]
     fn malformed_entries_are_refused() {
-        assert!(well_formed(&[entry(&[2; N_MOVE])]));
-        assert!(!well_formed(&[1 << 30]));
-        assert!(!well_formed(&[CODES as u32]));
+        assert!(well_formed([entry(&[2; N_MOVE])].into_iter()));
+        assert!(!well_formed([1 << 30].into_iter()));
+        assert!(!well_formed([CODES as u32].into_iter()));
         assert!(Phase1MoveTable::from_bytes(&[0; 7], 2).is_none());
     }
 
@@ -302,12 +332,12 @@ mod tests {
             golden: Golden::MoveChanges(move_counts(entries.iter().copied())),
         };
         let dir = std::env::temp_dir().join(format!("manipla-phase1-moves-test-{}", std::process::id()));
-        let payload = Phase1MoveTable::new(entries.clone()).to_bytes();
+        let payload = Phase1MoveTable::new(&entries).to_bytes();
         cache::write(&dir, &file, &payload).unwrap();
         assert_eq!(cache::state(&dir, &file), FileState::Valid);
         let mut altered = entries;
         altered[3] = entry(&[0; N_MOVE]); // every move of one state now "closer"
-        cache::write(&dir, &file, &Phase1MoveTable::new(altered).to_bytes()).unwrap();
+        cache::write(&dir, &file, &Phase1MoveTable::new(&altered).to_bytes()).unwrap();
         assert!(matches!(cache::state(&dir, &file), FileState::Invalid(why) if why.contains("move changes")));
         let _ = std::fs::remove_dir_all(&dir);
     }
