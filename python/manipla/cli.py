@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 
@@ -295,10 +297,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parser_with_ctrl_c_held() -> argparse.ArgumentParser:
+    """The parser, built with a Ctrl-C held until the imports are done. Building it imports
+    every package's commands (seconds), and a Ctrl-C inside an extension module's initialisation
+    (MuJoCo's) comes out as an ImportError, not a KeyboardInterrupt; so a Ctrl-C then is only
+    noted, and raised once the parser is built. Outside the main thread, signals cannot be
+    held and the parser is built as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        return build_parser()
+    held: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    try:
+        parser = build_parser()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     try:
-        # The parser imports every package's commands (seconds): a Ctrl-C then is an interruption too.
-        args = build_parser().parse_args(argv)
+        args = _parser_with_ctrl_c_held().parse_args(argv)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

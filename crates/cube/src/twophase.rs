@@ -514,7 +514,7 @@ impl<'a> Searcher<'a> {
         }
         let mv = &self.t.moves;
         let fs = &self.t.syms.flipslice;
-        if togo == 1 {
+        if togo == 1 && allowed != 0 {
             // The children are phase-1 leaves, and each needs the U/D edges at its end:
             // bring them up to this node now, once, and start loading the next step's rows.
             let (u, d) = self.ud_edges_at_end();
