@@ -123,7 +123,7 @@ def generated(seed: int, count: int, fault_plans: int) -> None:
     plan_status: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as folder:
         for o in fixture_outlines.OUTLINES.outlines(seed, count):
-            fp, data, t_plan = fixture_outlines.plan_workpiece(o.workpiece())
+            fp, data, t_plan, _ = fixture_outlines.plan_workpiece(o.workpiece())
             plan_status[fp.status] = plan_status.get(fp.status, 0) + 1
             path = Path(folder) / f"{o.name}_plan.json"
             save_plan(data, path)
