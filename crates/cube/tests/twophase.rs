@@ -222,3 +222,20 @@ fn the_fast_preset_finds_the_small_presets_solutions() {
     // The small search counts every child it looks up, the fast one the children it visits.
     assert!(fast_nodes * 3 < small_nodes, "the fast preset took {fast_nodes} nodes, the small {small_nodes}");
 }
+
+#[test]
+fn the_fast_preset_solves_on_several_threads() {
+    let t = fast_tables();
+    for seed in 300..320 {
+        let c = random_cube(seed);
+        for (target, threads) in [(Some(20), 2), (None, 2), (Some(20), 6), (None, 6)] {
+            let r = solve(t, &c, &options(target, threads));
+            assert!(r.target_met(), "seed {seed}, {threads} threads");
+            let moves = r.moves.unwrap();
+            assert!(target.is_none_or(|n| moves.len() <= n));
+            let mut d = c;
+            d.apply(&moves);
+            assert!(d.is_solved(), "seed {seed}, {threads} threads: {moves}");
+        }
+    }
+}
