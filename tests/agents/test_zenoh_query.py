@@ -25,9 +25,13 @@ def test_every_agent_answers_a_state_query(tmp_path, monkeypatch):
     ]
     try:
         states, deadline = {}, time.time() + 40
-        while time.time() < deadline:  # until each is up and the EDP has taken orders
+        while time.time() < deadline:  # until each is up, the EDP has taken orders and the MP a heartbeat
             states = query_states(agents, timeout=2.0, expect=("mp", "ecp1", "edp1"))
-            if len(states) == 3 and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0:
+            if (
+                len(states) == 3
+                and states["edp1"]["received_seq"].get("ecp1 edp1/target", 0) > 0
+                and states["mp"]["received_seq"].get("edp1 heartbeat/edp1", 0) > 0
+            ):
                 break
             time.sleep(0.5)
         assert set(states) == {"mp", "ecp1", "edp1"}
