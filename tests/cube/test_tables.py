@@ -321,7 +321,7 @@ def test_ctrl_c_while_the_large_preset_loads_acts_at_once(tables_dir, tmp_path):
     # check: a Ctrl-C took 1-4 s to act. Each folder links to the shared files (read, never written).
     valid = _valid_files(tables_dir)
     if "optimal_large_prune" not in valid:
-        pytest.skip("the shared cache holds no valid large table (never built by the tests: minutes)")
+        pytest.skip("no valid large table in the shared cache: `make test` builds it first, in `cargo test`")
     step, most = 0.15, 12  # a load takes 0.7 s on two quiet cores, 2 s when they are shared
     folders = []
     for k in range(most + 2):
