@@ -26,7 +26,7 @@ class ViewError(InputError):
 
 
 def load(path: str | Path):
-    """(kind, content) of a file — the plan's dict, or a run log's entries — or ViewError."""
+    """(kind, content) of a file — the plan (a fixture plan as a PlanFile), or a run log's entries — or ViewError."""
     path = Path(path)
     if not path.exists():
         raise ViewError(f"{path}: no such file")
@@ -45,7 +45,7 @@ def load(path: str | Path):
         if fmt == "manipla-rubik-plan":
             return "rubik", _rubik_plan(path)
         if isinstance(fmt, str) and fmt.startswith("manipla.fixture.heads/"):
-            return "fixture", data
+            return "fixture", _fixture_plan(path, data)
         if fmt == "manipla.chain.trajectory/1":
             return "chain", data
         if isinstance(data.get("t"), (int, float)) and "kind" in data:  # a run log of one entry
@@ -70,6 +70,17 @@ def _rubik_plan(path: Path) -> dict:
     except PlanFileError as exc:
         reason = str(exc).removeprefix(f"{path.name}: ")
         raise ViewError(f"{path}: {reason}") from None
+
+
+def _fixture_plan(path: Path, data: dict):
+    """The fixture plan read into types here, so that a malformed one is refused before a server starts."""
+    from manipla.fixture.planfile import PlanFileError
+    from manipla.fixture.planfile_read import parse_plan
+
+    try:
+        return parse_plan(data)
+    except PlanFileError as exc:
+        raise ViewError(f"{path}: {exc}") from None
 
 
 def _json_lines(text: str) -> list[dict] | None:

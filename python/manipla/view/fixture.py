@@ -1,7 +1,7 @@
 """A fixture plan in the viewer: the bench of docking pins, each agent's mobile base, tripod PKM and
 head, the tool running along the tool line, over the plan's motion timeline.
 
-Drawn from the plan file alone (`fixture.planfile.fixture_to_dict`), in
+Drawn from the plan file alone (`fixture.planfile_read.PlanFile`), in
 metres (the plan is in mm). Over time, per agent (`agent_at`):
 
 - the base stands on its step's pins; between two steps with pivots it
@@ -27,12 +27,13 @@ import trimesh
 
 from manipla.fixture.animate import tool_keys
 from manipla.fixture.draw import AGENT_COLOURS, bench_pins
+from manipla.fixture.planfile_read import BaseStep, Interval, PkmConfig, PlanFile
+from manipla.fixture.planfile_read import Step as PlanStep
 
 from .mjscene import merged
 from .timeline import Step
 
 MM = 1e-3
-CONFIG_KEYS = ("phi", "rho", "tau", "z", "q6")
 
 
 def _hex(colour: str) -> tuple[int, int, int]:
@@ -47,7 +48,7 @@ def _wrap(a: float) -> float:
 class AgentState:
     centre: tuple[float, float]  # base centre (mm)
     heading: float  # base heading (rad)
-    config: dict  # PKM configuration (phi, rho, tau, z, q6), relative to the base
+    config: PkmConfig  # relative to the base; between two planned ones interpolated (legs: those of the later)
     step: int  # index into the agent's steps of the step under way or next
     phase: str  # what the agent does now
     locked: bool  # its head supports the part
@@ -56,73 +57,66 @@ class AgentState:
 class FixtureMotion:
     """Where every agent and the tool are at any time of a fixture plan (mm, rad)."""
 
-    def __init__(self, plan: dict):
-        motion = plan.get("motion") or {}
-        if not motion.get("agents") or not any(a["steps"] for a in motion["agents"]):
+    def __init__(self, plan: PlanFile):
+        motion = plan.motion
+        if motion is None or not any(a.steps for a in motion.agents):
             raise ValueError("the plan has no motion of the agents to show; plan it with `manipla fixture plan`")
-        self.plan, self.prm = plan, plan["parameters"]
-        bench = self.prm["bench"]
-        pins = bench_pins(bench)
-        self.pin_xy = {(i % int(bench["columns"]), i // int(bench["columns"])): p for i, p in enumerate(pins)}
-        self.agents = [sorted(a["steps"], key=lambda s: s["head"]) for a in motion["agents"]]
-        self.agent_ids = [int(a["agent"]) for a in motion["agents"]]
+        self.plan, self.prm = plan, plan.parameters
+        bench = self.prm.bench
+        self.pin_xy = {(i % bench.columns, i // bench.columns): p for i, p in enumerate(bench_pins(bench))}
+        self.agents = [[_timed(s) for s in sorted(a.steps, key=lambda s: s.head)] for a in motion.agents]
+        self.agent_ids = [a.agent for a in motion.agents]
         self._keys = [self._config_keys(steps) for steps in self.agents]
-        tool = motion.get("tool")
-        self.tool = (
-            tool_keys([tuple(p) for p in plan["path"]["points"]], plan["path"]["kind"] == "contour", tool)
-            if tool and tool.get("timeline")
-            else []
-        )
-        ends = [s[part]["tF"] for steps in self.agents for s in steps for part in "hbp" if "tF" in s[part]]
-        self.duration = max(ends + [float(tool["end"]) if tool else 0.0])
+        tool = motion.tool
+        self.tool = tool_keys(list(plan.path.points), plan.path.closed, tool) if tool and tool.timeline else []
+        ends = [i.end_s for steps in self.agents for s in steps for i in (s.head_times, s.docked, s.pkm_times)]
+        self.duration = max(ends + [tool.end if tool else 0.0])
 
-    def _config_keys(self, steps) -> list[tuple[float, dict]]:
+    def _config_keys(self, steps: list[_TimedStep]) -> list[tuple[float, PkmConfig]]:
         """(time, configuration) keyframes of one agent's PKM."""
-        keys: list[tuple[float, dict]] = []
+        keys: list[tuple[float, PkmConfig]] = []
         for j, s in enumerate(steps):
-            p = s["p"]
-            transfer = p.get("transfer") or [p["config"]]
+            p, docked = s.pkm_times, s.docked
+            transfer = list(s.transfer) or [s.support]
             if j == 0:
-                t0 = min(s["b"]["tS"], p["tS"])
-                keys += _spread(transfer, t0, p["tS"])
+                t0 = min(docked.start_s, p.start_s)
+                keys += _spread(transfer, t0, p.start_s)
             else:
                 prev = steps[j - 1]
-                if s["b"]["pivots"]:
-                    before = [c for c in transfer if c["name"] in ("lower", "retract")]
-                    after = [c for c in transfer if c["name"] not in ("lower", "retract")]
-                    keys += _spread(before, prev["p"]["tF"], prev["b"]["tF"])
+                if s.base.pivots:
+                    before = [c for c in transfer if c.name in ("lower", "retract")]
+                    after = [c for c in transfer if c.name not in ("lower", "retract")]
+                    keys += _spread(before, prev.pkm_times.end_s, prev.docked.end_s)
                     if before:
-                        keys.append((s["b"]["tS"], before[-1]))
-                    keys += _spread(after, s["b"]["tS"], p["tS"])
+                        keys.append((docked.start_s, before[-1]))
+                    keys += _spread(after, docked.start_s, p.start_s)
                 else:
-                    keys += _spread(transfer, prev["p"]["tF"], p["tS"])
-            keys.append((p["tF"], p["config"]))
+                    keys += _spread(transfer, prev.pkm_times.end_s, p.start_s)
+            keys.append((p.end_s, s.support))
         return keys
 
     def base_at(self, agent: int, t: float) -> tuple[tuple[float, float], float, str]:
         """(centre, heading, phase) of one agent's base at time t."""
         steps = self.agents[agent]
         for j, s in enumerate(steps):
-            b = s["b"]
-            if t < b["tS"] and j > 0 and b["pivots"] and t > steps[j - 1]["b"]["tF"]:
-                return self._pivoting(steps[j - 1]["b"], b, t)
-            if t <= b["tF"] or j == len(steps) - 1:
-                if t < b["tS"] and j > 0:
-                    b = steps[j - 1]["b"]
-                return (b["x"], b["y"]), b["heading"], "base docked"
+            if t < s.docked.start_s and j > 0 and s.base.pivots and t > steps[j - 1].docked.end_s:
+                return self._pivoting(steps[j - 1], s, t)
+            if t <= s.docked.end_s or j == len(steps) - 1:
+                b = steps[j - 1].base if t < s.docked.start_s and j > 0 else s.base
+                return (b.x, b.y), b.heading, "base docked"
         raise AssertionError("unreachable")
 
-    def _pivoting(self, a: dict, b: dict, t: float):
+    def _pivoting(self, a: _TimedStep, b: _TimedStep, t: float):
         """The base swinging through b's pivots (each ±60° about a leg's pin), evenly over the move."""
-        pivots = b["pivots"]
-        g = (t - a["tF"]) / max(b["tS"] - a["tF"], 1e-9) * len(pivots)
-        centre, heading = np.array([a["x"], a["y"]], float), float(a["heading"])
+        pivots = b.base.pivots
+        g = (t - a.docked.end_s) / max(b.docked.start_s - a.docked.end_s, 1e-9) * len(pivots)
+        centre, heading = np.array([a.base.x, a.base.y], float), a.base.heading
         for i, pv in enumerate(pivots):
             share = min(max(g - i, 0.0), 1.0)
             if share == 0.0:
                 break
-            pin = np.array(self.pin_xy[tuple(pv["pin"])], float)
-            angle = pv["sign"] * math.pi / 3 * share
+            pin = np.array(self.pin_xy[pv.pin], float)
+            angle = pv.sign * math.pi / 3 * share
             c, s_ = math.cos(angle), math.sin(angle)
             d = centre - pin
             centre = pin + np.array([c * d[0] - s_ * d[1], s_ * d[0] + c * d[1]])
@@ -133,58 +127,63 @@ class FixtureMotion:
             f"base moving: pivot {min(int(g) + 1, len(pivots))} of {len(pivots)}",
         )
 
-    def config_at(self, agent: int, t: float) -> dict:
+    def config_at(self, agent: int, t: float) -> PkmConfig:
         keys = self._keys[agent]
         times = [k[0] for k in keys]
         i = bisect.bisect_right(times, t)
         if i == 0:
-            return dict(keys[0][1])
+            return keys[0][1]
         if i == len(keys):
-            return dict(keys[-1][1])
+            return keys[-1][1]
         (ta, a), (tb, b) = keys[i - 1], keys[i]
         f = (t - ta) / (tb - ta) if tb > ta else 1.0
-        out = {k: a[k] + f * (b[k] - a[k]) for k in CONFIG_KEYS}
-        out["phi"] = a["phi"] + f * _wrap(b["phi"] - a["phi"])
-        out["name"] = b.get("name", "")
-        return out
+        return PkmConfig(
+            b.name,
+            a.phi + f * _wrap(b.phi - a.phi),
+            a.rho + f * (b.rho - a.rho),
+            a.tau + f * (b.tau - a.tau),
+            a.z + f * (b.z - a.z),
+            a.q6 + f * (b.q6 - a.q6),
+            b.legs,
+        )
 
     def agent_at(self, agent: int, t: float) -> AgentState:
         centre, heading, phase = self.base_at(agent, t)
         steps = self.agents[agent]
-        j = next((j for j, s in enumerate(steps) if t <= s["p"]["tF"]), len(steps) - 1)
-        h = steps[j]["h"]
-        locked = h["tS"] <= t <= h["tF"]
+        j = next((j for j, s in enumerate(steps) if t <= s.pkm_times.end_s), len(steps) - 1)
+        h = steps[j].head_times
+        locked = h.start_s <= t <= h.end_s
         config = self.config_at(agent, t)
         if locked:
-            phase = f"supports head {steps[j]['head'] + 1}"
-        elif phase == "base docked" and steps[j]["p"]["tS"] > t:
-            phase = f"PKM to head {steps[j]['head'] + 1}: {config.get('name', '')}"
+            phase = f"supports head {steps[j].head + 1}"
+        elif phase == "base docked" and steps[j].pkm_times.start_s > t:
+            phase = f"PKM to head {steps[j].head + 1}: {config.name}"
         elif phase == "base docked":
-            phase = f"PKM leaves head {steps[j]['head'] + 1}"
+            phase = f"PKM leaves head {steps[j].head + 1}"
         return AgentState(centre, heading, config, j, phase, locked)
 
     def head_pose(self, state: AgentState) -> tuple[np.ndarray, float]:
         """(centroid xyz, rotation about z) of the agent's head (mm, rad); the head stays level."""
-        c, direction = state.config, state.heading + state.config["phi"]
-        x = state.centre[0] + c["rho"] * math.cos(direction)
-        y = state.centre[1] + c["rho"] * math.sin(direction)
-        return np.array([x, y, c["z"]]), direction + c["q6"]
+        c, direction = state.config, state.heading + state.config.phi
+        x = state.centre[0] + c.rho * math.cos(direction)
+        y = state.centre[1] + c.rho * math.sin(direction)
+        return np.array([x, y, c.z]), direction + c.q6
 
     def legs(self, state: AgentState) -> np.ndarray:
         """(5, 2, 3) segments: the three tripod legs, platform → wrist, wrist → head (mm)."""
-        k, c = self.prm["pkm"], state.config
-        direction = state.heading + c["phi"]
+        k, c = self.prm.pkm, state.config
+        direction = state.heading + c.phi
         R = np.array(
             [[math.cos(direction), -math.sin(direction), 0], [math.sin(direction), math.cos(direction), 0], [0, 0, 1]]
         )
         origin = np.array([*state.centre, 0.0])
-        px = c["rho"] - k["mount"] - k["tool_offset"] * math.sin(c["tau"])
-        pz = c["z"] - k["tool_offset"] * math.cos(c["tau"]) - k["wrist_offset"]
-        lower = [np.array([k["mount"] + l[0], l[1], 0.0]) for l in k["lower_joints"]]
-        upper = [np.array([k["mount"] + px + u[0], u[1], pz]) for u in k["upper_joints"]]
-        platform = np.array([k["mount"] + px, 0.0, pz])
-        wrist = platform + [0.0, 0.0, k["wrist_offset"]]
-        head = np.array([c["rho"], 0.0, c["z"]])
+        px = c.rho - k.mount - k.tool_offset * math.sin(c.tau)
+        pz = c.z - k.tool_offset * math.cos(c.tau) - k.wrist_offset
+        lower = [np.array([k.mount + l[0], l[1], 0.0]) for l in k.lower_joints]
+        upper = [np.array([k.mount + px + u[0], u[1], pz]) for u in k.upper_joints]
+        platform = np.array([k.mount + px, 0.0, pz])
+        wrist = platform + [0.0, 0.0, k.wrist_offset]
+        head = np.array([c.rho, 0.0, c.z])
         local = [(a, b) for a, b in zip(lower, upper)] + [(platform, wrist), (wrist, head)]
         return np.array([[origin + R @ a, origin + R @ b] for a, b in local])
 
@@ -202,7 +201,27 @@ class FixtureMotion:
         return xa + f * (xb - xa), ya + f * (yb - ya)
 
 
-def _spread(configs: list[dict], t0: float, t1: float) -> list[tuple[float, dict]]:
+@dataclass(frozen=True)
+class _TimedStep:
+    """A plan step with the times the viewer needs (a motion without a tool timeline has none)."""
+
+    head: int
+    pose: tuple[float, float, float]
+    head_times: Interval
+    base: BaseStep
+    docked: Interval
+    support: PkmConfig
+    transfer: tuple[PkmConfig, ...]
+    pkm_times: Interval
+
+
+def _timed(s: PlanStep) -> _TimedStep:
+    if s.pkm is None or s.pkm.holds is None or s.locked is None or s.base.docked is None:
+        raise ValueError(f"step {s.head} of the plan has no PKM times to show; plan it with `manipla fixture plan`")
+    return _TimedStep(s.head, s.pose, s.locked, s.base, s.base.docked, s.pkm.support, s.pkm.transfer, s.pkm.holds)
+
+
+def _spread(configs: list[PkmConfig], t0: float, t1: float) -> list[tuple[float, PkmConfig]]:
     """Configurations reached evenly over [t0, t1], the last at t1."""
     n = len(configs)
     return [(t0 + (i + 1) / n * (t1 - t0), c) for i, c in enumerate(configs)]
@@ -228,12 +247,12 @@ def _quat_z(angle: float) -> tuple[float, float, float, float]:
 class FixtureScene:
     title = "fixture plan"
 
-    def __init__(self, server, plan: dict):
+    def __init__(self, server, plan: PlanFile):
         self.motion = m = FixtureMotion(plan)
         self.server, prm = server, m.prm
         scene = server.scene
         pins = np.array(list(m.pin_xy.values()))
-        lo, hi = pins.min(axis=0) - prm["base"]["radius"], pins.max(axis=0) + prm["base"]["radius"]
+        lo, hi = pins.min(axis=0) - prm.base.radius, pins.max(axis=0) + prm.base.radius
         centre, size = (lo + hi) / 2 * MM, (hi - lo) * MM
         scene.add_box(
             "/bench", color=(205, 205, 210), dimensions=(size[0], size[1], 0.02), position=(centre[0], centre[1], -0.01)
@@ -249,10 +268,10 @@ class FixtureScene:
         scene.add_mesh_simple(
             "/pins", np.asarray(studs.vertices, np.float32), np.asarray(studs.faces, np.uint32), color=(120, 120, 125)
         )
-        side, thick = float(prm["head"]["side"]), float(prm["head"]["height"])
-        top = (float(prm["pkm"]["support_height"]) + thick / 2) * MM
-        points = np.array(plan["path"]["points"], float) * MM
-        ring = np.vstack([points, points[:1]]) if plan["path"]["kind"] == "contour" else points
+        side, thick = prm.head.side, prm.head.height
+        top = (prm.pkm.support_height + thick / 2) * MM
+        points = np.array(plan.path.points, float) * MM
+        ring = np.vstack([points, points[:1]]) if plan.path.closed else points
         line = np.stack([ring[:-1], ring[1:]], axis=1)
         scene.add_line_segments(
             "/part/tool_line",
@@ -262,12 +281,12 @@ class FixtureScene:
             thickness_units="screen",
         )
         outlines = []
-        for h in plan["heads"]:
+        for h in plan.heads:
             r = side / math.sqrt(3)
             corners = [
                 (
-                    h["x"] + r * math.cos(h["theta"] + k * 2 * math.pi / 3),
-                    h["y"] + r * math.sin(h["theta"] + k * 2 * math.pi / 3),
+                    h.x + r * math.cos(h.theta + k * 2 * math.pi / 3),
+                    h.y + r * math.sin(h.theta + k * 2 * math.pi / 3),
                 )
                 for k in range(3)
             ]
@@ -282,14 +301,14 @@ class FixtureScene:
         )
         self.tool = scene.add_cylinder("/tool", radius=0.01, height=0.12, color=(200, 30, 30))
         prism = _prism(side * MM, thick * MM)
-        circum = float(prm["base"]["leg_side"]) / math.sqrt(3) * MM
+        circum = prm.base.leg_side / math.sqrt(3) * MM
         self.bases, self.heads, self.pkms = [], [], []
         for i, a in enumerate(m.agent_ids):
             colour = _hex(AGENT_COLOURS[a % len(AGENT_COLOURS)])
             base = scene.add_frame(f"/agent{a + 1}/base", show_axes=False)
             scene.add_cylinder(
                 f"/agent{a + 1}/base/plate",
-                radius=float(prm["base"]["radius"]) * MM,
+                radius=prm.base.radius * MM,
                 height=0.03,
                 color=colour,
                 opacity=0.45,
@@ -347,12 +366,12 @@ class FixtureScene:
                 lines.append(
                     f"- agent {a + 1}: {state.phase}; base at ({state.centre[0]:.0f}, "
                     f"{state.centre[1]:.0f}) mm, {math.degrees(state.heading):.0f}°; PKM φ "
-                    f"{math.degrees(c['phi']):.0f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.0f}°, "
-                    f"z {c['z']:.0f} mm"
+                    f"{math.degrees(c.phi):.0f}°, ρ {c.rho:.0f} mm, τ {math.degrees(c.tau):.0f}°, "
+                    f"z {c.z:.0f} mm"
                 )
             tool = m.tool_at(t)
             if tool is not None:
-                top = (m.prm["pkm"]["support_height"] + m.prm["head"]["height"] / 2) * MM
+                top = (m.prm.pkm.support_height + m.prm.head.height / 2) * MM
                 self.tool.position = (tool[0] * MM, tool[1] * MM, top + 0.06)
                 lines.insert(0, f"tool at ({tool[0]:.0f}, {tool[1]:.0f}) mm")
         return "\n".join(lines)
@@ -370,19 +389,18 @@ def _steps(m: FixtureMotion) -> list[Step]:
     for i, steps in enumerate(m.agents):
         agent = m.agent_ids[i] + 1
         for s in steps:
-            h, b, p = s["h"], s["b"], s["p"]
-            x, y, theta = h["pose"]
-            c = p["config"]
+            h, b, docked, p, c = s.head_times, s.base, s.docked, s.pkm_times, s.support
+            x, y, theta = s.pose
             details = "\n".join(
                 [
-                    f"- head at ({x:.0f}, {y:.0f}) mm, {math.degrees(theta):.0f}°; locked {h['tS']:.1f}–{h['tF']:.1f} s",
-                    f"- base on pins {', '.join(f'({q[0]},{q[1]})' for q in b['legs'])}, {len(b['pivots'])} pivot(s) "
-                    f"to get there; docked {b['tS']:.1f}–{b['tF']:.1f} s",
-                    f"- PKM φ {math.degrees(c['phi']):.1f}°, ρ {c['rho']:.0f} mm, τ {math.degrees(c['tau']):.1f}°, "
-                    f"z {c['z']:.0f} mm, q6 {math.degrees(c['q6']):.1f}°, legs "
-                    + ", ".join(f"{v:.0f}" for v in c["legs"])
-                    + f" mm; {p['tS']:.1f}–{p['tF']:.1f} s",
+                    f"- head at ({x:.0f}, {y:.0f}) mm, {math.degrees(theta):.0f}°; locked {h.start_s:.1f}–{h.end_s:.1f} s",
+                    f"- base on pins {', '.join(f'({q[0]},{q[1]})' for q in b.legs)}, {len(b.pivots)} pivot(s) "
+                    f"to get there; docked {docked.start_s:.1f}–{docked.end_s:.1f} s",
+                    f"- PKM φ {math.degrees(c.phi):.1f}°, ρ {c.rho:.0f} mm, τ {math.degrees(c.tau):.1f}°, "
+                    f"z {c.z:.0f} mm, q6 {math.degrees(c.q6):.1f}°, legs "
+                    + ", ".join(f"{v:.0f}" for v in c.legs)
+                    + f" mm; {p.start_s:.1f}–{p.end_s:.1f} s",
                 ]
             )
-            out.append(Step(f"head {s['head'] + 1}: agent {agent}", h["tS"], h["tF"], details))
+            out.append(Step(f"head {s.head + 1}: agent {agent}", h.start_s, h.end_s, details))
     return sorted(out, key=lambda s: s.start)
