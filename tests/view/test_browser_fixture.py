@@ -16,9 +16,9 @@ def test_a_fixture_plan_in_the_page_shows_both_agents_and_moves_a_base_when_scru
     try:
         motion = viewer.scene.motion
         i, j = next(
-            (i, j) for i, agent in enumerate(motion.agents) for j, s in enumerate(agent) if j > 0 and s["b"]["pivots"]
+            (i, j) for i, agent in enumerate(motion.agents) for j, s in enumerate(agent) if j > 0 and s.base.pivots
         )
-        start, end = motion.agents[i][j - 1]["b"]["tF"], motion.agents[i][j]["b"]["tS"]
+        start, end = motion.agents[i][j - 1].docked.end_s, motion.agents[i][j].docked.start_s
         with browser(chromium, viewer, tmp_path) as client:
             wxyz, position = look_at(*viewer.scene.views["from above"])
             shots = []
